@@ -1,0 +1,19 @@
+//! # gadp_core
+//!
+//! The real-time core of gadp-stack: gripper profiles ([`profile`]), the gripper mapping of the
+//! observation ([`mapping`]), the exact safety projection of action chunks ([`projection`]) and
+//! the action-chunk scheduler ([`scheduler`]). With the `python` feature it builds the
+//! `gadp_stack.core` extension module.
+
+pub mod constraints;
+pub mod error;
+pub mod limits;
+pub mod mapping;
+pub mod profile;
+pub mod projection;
+
+pub use constraints::{HalfSpace, KeepOutBox, SafetyConstraints};
+pub use error::{ProfileError, ProjectionError, SchedulerError};
+pub use mapping::GripperMapping;
+pub use profile::{profile_json_schema, GripperKind, GripperProfile};
+pub use projection::{project_chunk, Mode, ProjectionOutcome, Projector, SolverChoice, Status};

@@ -1,0 +1,60 @@
+//! Every numeric limit of the core, named, with its margin (libfranka style).
+//!
+//! A limit that guards hardware is the physical bound *minus* a margin, so that a value that
+//! passes validation is never on the edge of what the hardware accepts.
+
+/// Shortest flange-to-TCP length accepted for a gripper profile, in metres.
+pub const TCP_LENGTH_MIN_M: f64 = 0.05;
+/// Longest flange-to-TCP length accepted for a gripper profile, in metres (a Panda with a
+/// 0.40 m tool cannot reach the table of a tabletop cell any more).
+pub const TCP_LENGTH_MAX_M: f64 = 0.40;
+/// Narrowest maximum jaw opening accepted, in metres.
+pub const JAW_WIDTH_MAX_MIN_M: f64 = 0.01;
+/// Widest maximum jaw opening accepted, in metres (two-finger grippers of this class).
+pub const JAW_WIDTH_MAX_MAX_M: f64 = 0.25;
+/// Deepest fingertip reach below the TCP accepted, in metres.
+pub const FINGERTIP_BELOW_TCP_MAX_M: f64 = 0.05;
+/// Smallest finger dimension (length, thickness, pad) accepted, in metres.
+pub const FINGER_DIMENSION_MIN_M: f64 = 0.001;
+/// Largest finger thickness or pad dimension accepted, in metres.
+pub const FINGER_DIMENSION_MAX_M: f64 = 0.10;
+/// Tightest calibration tolerance a profile may ask for, in metres (below MuJoCo's geometry
+/// resolution at this scale a check would only measure noise).
+pub const CALIBRATION_TOLERANCE_MIN_M: f64 = 1e-5;
+/// Loosest calibration tolerance a profile may ask for, in metres.
+pub const CALIBRATION_TOLERANCE_MAX_M: f64 = 0.01;
+/// Longest gripper name accepted, in bytes.
+pub const PROFILE_NAME_MAX_LEN: usize = 64;
+
+/// Default clearance kept between the lowest fingertip point and the table, in metres
+/// (the paper's epsilon_safe).
+pub const EPS_SAFE_DEFAULT_M: f64 = 0.01;
+/// Largest clearance accepted for `eps_safe`, in metres.
+pub const EPS_SAFE_MAX_M: f64 = 0.10;
+/// Largest coordinate magnitude accepted for any constraint, in metres: a tabletop cell is
+/// a few metres across, and the QP path uses [`QP_UNBOUNDED_M`] as "no bound".
+pub const COORDINATE_LIMIT_M: f64 = 10.0;
+/// Stand-in bound for an absent constraint row in the clarabel path, in metres: two orders of
+/// magnitude beyond [`COORDINATE_LIMIT_M`] so that it can never be active.
+pub const QP_UNBOUNDED_M: f64 = 1.0e3;
+/// Longest action chunk the projection accepts (the reference horizon is 4, Diffusion Policy's 16).
+pub const MAX_HORIZON: usize = 1024;
+/// Violation below which a path counts as feasible, in metres: a few hundred ulps of a
+/// coordinate near 1 m, far below any physical effect.
+pub const FEASIBILITY_TOLERANCE_M: f64 = 1e-12;
+/// Violation above which a projected chunk is refused and replaced by the hold fallback, in
+/// metres (the clarabel path converges to about 1e-10).
+pub const VERIFY_TOLERANCE_M: f64 = 1e-9;
+
+/// Shortest action period the scheduler accepts, in seconds (1 kHz, libfranka's rate).
+pub const ACTION_PERIOD_MIN_S: f64 = 1e-3;
+/// Longest action period the scheduler accepts, in seconds.
+pub const ACTION_PERIOD_MAX_S: f64 = 10.0;
+/// Longest chunk the scheduler accepts, in actions.
+pub const SCHEDULER_MAX_CHUNK_LEN: usize = 1024;
+/// Widest action vector the scheduler accepts.
+pub const SCHEDULER_MAX_ACTION_DIM: usize = 64;
+/// Default number of consecutive starved ticks before the scheduler stops the arm.
+pub const STARVED_TICKS_DEFAULT: u32 = 10;
+/// Largest latency offset accepted between observation time and execution, in seconds.
+pub const EXECUTION_OFFSET_MAX_S: f64 = 5.0;

@@ -1,0 +1,255 @@
+//! Gripper profiles: one YAML file per two-finger gripper, parsed into a typed struct,
+//! validated as a whole before anyone may use it.
+
+use std::path::Path;
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+use crate::error::ProfileError;
+use crate::limits::*;
+
+/// The mechanical family of a gripper; the simulator builds each family differently.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum GripperKind {
+    /// Franka hand with flexible fin-ray fingertips (soft contact); the base gripper G0.
+    FinRay,
+    /// Franka hand with rigid 3D-printed fingertips.
+    PrintedFingertips,
+    /// Robotiq 2F-85 adaptive gripper on an adapter flange.
+    Robotiq2f85,
+}
+
+/// Finger geometry the simulator needs to build the fingers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct FingerGeometry {
+    /// Length of one finger from the hand's finger joint to the fingertip end, in metres.
+    #[schemars(range(min = FINGER_DIMENSION_MIN_M, max = TCP_LENGTH_MAX_M))]
+    pub length_m: f64,
+    /// Finger thickness along the closing direction, in metres.
+    #[schemars(range(min = FINGER_DIMENSION_MIN_M, max = FINGER_DIMENSION_MAX_M))]
+    pub thickness_m: f64,
+    /// Contact pad extent along the finger (vertical when pointing down), in metres.
+    #[schemars(range(min = FINGER_DIMENSION_MIN_M, max = FINGER_DIMENSION_MAX_M))]
+    pub pad_length_m: f64,
+    /// Contact pad extent across the finger, in metres.
+    #[schemars(range(min = FINGER_DIMENSION_MIN_M, max = FINGER_DIMENSION_MAX_M))]
+    pub pad_width_m: f64,
+}
+
+/// Where the mapping's numbers come from and how closely a simulator check must match them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    /// `nominal` (from drawings) or `measured` (mechanical measurement on the mounted gripper).
+    #[serde(default = "Calibration::default_source")]
+    pub source: CalibrationSource,
+    /// Largest accepted difference between profile and measured geometry, in metres.
+    #[serde(default = "Calibration::default_tolerance")]
+    #[schemars(range(min = CALIBRATION_TOLERANCE_MIN_M, max = CALIBRATION_TOLERANCE_MAX_M))]
+    pub tolerance_m: f64,
+}
+
+/// Origin of a profile's dimensions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CalibrationSource {
+    /// Taken from drawings or the paper's table.
+    Nominal,
+    /// Measured on the mounted gripper.
+    Measured,
+}
+
+impl Calibration {
+    fn default_source() -> CalibrationSource {
+        CalibrationSource::Nominal
+    }
+    fn default_tolerance() -> f64 {
+        0.001
+    }
+}
+
+impl Default for Calibration {
+    fn default() -> Self {
+        Calibration { source: Self::default_source(), tolerance_m: Self::default_tolerance() }
+    }
+}
+
+/// A validated two-finger gripper profile.
+///
+/// Lengths are in metres. The TCP (tool centre point) lies on the gripper's axis between the
+/// pad centres; `tcp_length_m` is its distance from the arm's flange.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GripperProfile {
+    /// Short identifier (`G0`, `robotiq-2f85`, ...): letters, digits, `_`, `-`, `.`.
+    #[schemars(length(min = 1, max = PROFILE_NAME_MAX_LEN))]
+    pub name: String,
+    /// Mechanical family.
+    pub kind: GripperKind,
+    /// Free text for people.
+    #[serde(default)]
+    pub description: String,
+    /// Flange-to-TCP length, in metres.
+    #[schemars(range(min = TCP_LENGTH_MIN_M, max = TCP_LENGTH_MAX_M))]
+    pub tcp_length_m: f64,
+    /// Largest jaw opening, in metres.
+    #[schemars(range(min = JAW_WIDTH_MAX_MIN_M, max = JAW_WIDTH_MAX_MAX_M))]
+    pub max_width_m: f64,
+    /// Smallest jaw opening (fully closed), in metres.
+    #[schemars(range(min = 0.0, max = JAW_WIDTH_MAX_MAX_M))]
+    pub min_width_m: f64,
+    /// How far the lowest fingertip point reaches below the TCP when the gripper points down,
+    /// in metres: the table constraint keeps *this* point above the table.
+    #[schemars(range(min = 0.0, max = FINGERTIP_BELOW_TCP_MAX_M))]
+    pub fingertip_below_tcp_m: f64,
+    /// Finger geometry for the simulator.
+    pub finger: FingerGeometry,
+    /// Calibration provenance and tolerance.
+    #[serde(default)]
+    pub calibration: Calibration,
+}
+
+/// Placeholder file name used in errors for YAML parsed from a string.
+pub const IN_MEMORY_SOURCE: &str = "<string>";
+
+impl GripperProfile {
+    /// Reads, parses and validates a profile file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ProfileError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ProfileError::Io { file: file.clone(), reason: e.to_string() })?;
+        Self::from_yaml_str(&text, &file)
+    }
+
+    /// Parses and validates profile YAML; `source` names it in errors.
+    pub fn from_yaml_str(text: &str, source: &str) -> Result<Self, ProfileError> {
+        let deserializer = serde_yaml_ng::Deserializer::from_str(text);
+        let profile: GripperProfile =
+            serde_path_to_error::deserialize(deserializer).map_err(|e| ProfileError::Format {
+                file: source.to_string(),
+                field: e.path().to_string(),
+                reason: e.inner().to_string(),
+            })?;
+        profile.validate().map_err(|v| ProfileError::Invalid {
+            file: source.to_string(),
+            field: v.field.to_string(),
+            value: v.value,
+            reason: v.reason,
+        })?;
+        Ok(profile)
+    }
+
+    /// Checks every rule; the first broken rule is returned.
+    pub fn validate(&self) -> Result<(), RuleViolation> {
+        check_name(&self.name)?;
+        let lengths: [(&'static str, f64, f64, f64); 9] = [
+            ("tcp_length_m", self.tcp_length_m, TCP_LENGTH_MIN_M, TCP_LENGTH_MAX_M),
+            ("max_width_m", self.max_width_m, JAW_WIDTH_MAX_MIN_M, JAW_WIDTH_MAX_MAX_M),
+            ("min_width_m", self.min_width_m, 0.0, JAW_WIDTH_MAX_MAX_M),
+            ("fingertip_below_tcp_m", self.fingertip_below_tcp_m, 0.0, FINGERTIP_BELOW_TCP_MAX_M),
+            ("finger.length_m", self.finger.length_m, FINGER_DIMENSION_MIN_M, TCP_LENGTH_MAX_M),
+            ("finger.thickness_m", self.finger.thickness_m, FINGER_DIMENSION_MIN_M, FINGER_DIMENSION_MAX_M),
+            ("finger.pad_length_m", self.finger.pad_length_m, FINGER_DIMENSION_MIN_M, FINGER_DIMENSION_MAX_M),
+            ("finger.pad_width_m", self.finger.pad_width_m, FINGER_DIMENSION_MIN_M, FINGER_DIMENSION_MAX_M),
+            (
+                "calibration.tolerance_m",
+                self.calibration.tolerance_m,
+                CALIBRATION_TOLERANCE_MIN_M,
+                CALIBRATION_TOLERANCE_MAX_M,
+            ),
+        ];
+        for (field, value, min, max) in lengths {
+            check_range(field, value, min, max)?;
+        }
+        if self.min_width_m >= self.max_width_m {
+            return Err(RuleViolation::new(
+                "min_width_m",
+                self.min_width_m,
+                format!("must be below max_width_m = {}", self.max_width_m),
+            ));
+        }
+        if self.finger.length_m >= self.tcp_length_m {
+            return Err(RuleViolation::new(
+                "finger.length_m",
+                self.finger.length_m,
+                format!("a finger must be shorter than tcp_length_m = {}", self.tcp_length_m),
+            ));
+        }
+        if self.fingertip_below_tcp_m > self.finger.pad_length_m {
+            return Err(RuleViolation::new(
+                "fingertip_below_tcp_m",
+                self.fingertip_below_tcp_m,
+                format!(
+                    "the TCP lies on the pads, so the fingertip cannot reach further below it than \
+                     finger.pad_length_m = {}",
+                    self.finger.pad_length_m
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A stable id of this exact profile content: `name@` + 16 hex digits of a hash of the
+    /// canonical JSON form. Two files with the same name but different numbers get different
+    /// ids, so a chunk computed for one is never executed with the other.
+    pub fn id(&self) -> String {
+        let canonical = serde_json::to_string(self).expect("a validated profile always serialises");
+        format!("{}@{:016x}", self.name, fnv1a64(canonical.as_bytes()))
+    }
+}
+
+/// One broken validation rule, before the file name is attached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RuleViolation {
+    /// Dotted path of the field.
+    pub field: &'static str,
+    /// The refused value, formatted.
+    pub value: String,
+    /// The rule.
+    pub reason: String,
+}
+
+impl RuleViolation {
+    fn new(field: &'static str, value: impl std::fmt::Display, reason: String) -> Self {
+        RuleViolation { field, value: value.to_string(), reason }
+    }
+}
+
+fn check_range(field: &'static str, value: f64, min: f64, max: f64) -> Result<(), RuleViolation> {
+    if !value.is_finite() {
+        return Err(RuleViolation::new(field, value, "must be a finite number".into()));
+    }
+    if value < min || value > max {
+        return Err(RuleViolation::new(field, value, format!("must lie in [{min}, {max}] m")));
+    }
+    Ok(())
+}
+
+fn check_name(name: &str) -> Result<(), RuleViolation> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
+    if name.is_empty() || name.len() > PROFILE_NAME_MAX_LEN || !name.chars().all(allowed) {
+        return Err(RuleViolation::new(
+            "name",
+            format!("{name:?}"),
+            format!("must be 1-{PROFILE_NAME_MAX_LEN} characters of letters, digits, '_', '-', '.'"),
+        ));
+    }
+    Ok(())
+}
+
+/// FNV-1a, 64 bit: stable across runs and platforms, unlike std's randomly seeded hasher.
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325_u64, |hash, &b| {
+        (hash ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The JSON schema of the profile format, as committed under `configs/schema/`.
+pub fn profile_json_schema() -> String {
+    let schema = schemars::schema_for!(GripperProfile);
+    serde_json::to_string_pretty(&schema).expect("a schema always serialises") + "\n"
+}
