@@ -18,6 +18,7 @@ pub enum GripperKind {
     /// Franka hand with rigid 3D-printed fingertips.
     PrintedFingertips,
     /// Robotiq 2F-85 adaptive gripper on an adapter flange.
+    #[serde(rename = "robotiq_2f85")]
     Robotiq2f85,
 }
 

@@ -303,12 +303,11 @@ impl Projector {
     /// Joint mode through clarabel; answer rows become `d + nu`.
     fn solve_qp(&mut self) -> Result<(Result<(), Status>, u32), ProjectionError> {
         let t = self.bounds.len();
-        let fresh = !matches!(&self.qp, Some(q) if q.horizon() == t);
-        if fresh {
-            self.qp = Some(QpCache::new(&self.bounds, &self.planes, &self.fingertip_offset)?);
+        if !matches!(&self.qp, Some(q) if q.horizon() == t) {
+            self.qp = Some(QpCache::new(&self.bounds, &self.planes));
         }
         let qp = self.qp.as_mut().expect("set up above");
-        let outcome = qp.solve(&self.bounds, &self.planes, &self.fingertip_offset, fresh, &mut self.answer)?;
+        let outcome = qp.solve(&self.bounds, &self.planes, &self.fingertip_offset, &mut self.answer)?;
         Ok(match outcome {
             QpOutcome::Solved { iterations } => {
                 for (j, row) in self.answer.iter_mut().enumerate() {

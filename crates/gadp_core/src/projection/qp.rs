@@ -13,8 +13,11 @@
 //! | 3 | 3T | `-nu_k <= d_k - step_lo` (only with step bounds) |
 //! | 4 | P*T | `-n . sum_{i<=j} nu_i <= n . q_j - rhs` per plane |
 //!
-//! The matrices depend only on T, the presence of step bounds and the plane normals, so the
-//! solver is built once per horizon and afterwards only `b` is updated. Absent bounds use
+//! The matrices depend only on T, the presence of step bounds and the plane normals, so they
+//! are built once per horizon and reused; only `b` is refilled per call. The clarabel solver
+//! itself is set up afresh for every call: a solver re-run after `update_b` returns answers
+//! that differ from a fresh one in the last bits (its factorisation keeps state), and the
+//! projection must give bit-identical output for identical input. Absent bounds use
 //! [`QP_UNBOUNDED_M`].
 
 use clarabel::algebra::CscMatrix;
@@ -37,10 +40,12 @@ pub(crate) enum QpOutcome {
     Failed { iterations: u32 },
 }
 
-/// A clarabel solver set up for one horizon; reused while the horizon stays.
+/// The QP matrices for one horizon; reused while the horizon stays.
 pub(crate) struct QpCache {
     horizon: usize,
-    solver: DefaultSolver<f64>,
+    p_mat: CscMatrix<f64>,
+    a_mat: CscMatrix<f64>,
+    q: Vec<f64>,
     b: Vec<f64>,
     has_steps: bool,
 }
@@ -48,9 +53,8 @@ pub(crate) struct QpCache {
 fn settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
         .verbose(false)
-        // In-place updates of `b` need presolve and zero-dropping off.
+        // Rows with the stand-in bound stay, so every call has the same structure.
         .presolve_enable(false)
-        .input_sparse_dropzeros(false)
         .tol_gap_abs(1e-11)
         .tol_gap_rel(1e-11)
         .tol_feas(1e-11)
@@ -70,12 +74,8 @@ impl QpCache {
         self.horizon
     }
 
-    /// Builds the solver for `b.len()` steps and the current data.
-    pub(crate) fn new(
-        b: &AxisBounds,
-        planes: &[(Vector3<f64>, f64)],
-        fingertip_offset: &Vector3<f64>,
-    ) -> Result<Self, ProjectionError> {
+    /// Builds the matrices for `b.len()` steps.
+    pub(crate) fn new(b: &AxisBounds, planes: &[(Vector3<f64>, f64)]) -> Self {
         let t = b.len();
         let n = 3 * t;
         let has_steps = b.step_lo.iter().chain(&b.step_hi).any(|s| s.is_finite());
@@ -114,32 +114,23 @@ impl QpCache {
         }
         let a_mat = CscMatrix::new(m, n, colptr, rowval, nzval);
         let p_mat = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), vec![2.0; n]);
-        let q = vec![0.0; n];
-        let mut rhs = vec![0.0; m];
-        fill_b(&mut rhs, b, planes, fingertip_offset, has_steps);
-        let cones = [NonnegativeConeT(m)];
-        let solver = DefaultSolver::new(&p_mat, &q, &a_mat, &rhs, &cones, settings())
-            .map_err(|e| ProjectionError::Solver(e.to_string()))?;
-        Ok(QpCache { horizon: t, solver, b: rhs, has_steps })
+        QpCache { horizon: t, p_mat, a_mat, q: vec![0.0; n], b: vec![0.0; m], has_steps }
     }
 
-    /// Solves for the current data; with `fresh` the data were set up by [`Self::new`].
+    /// Solves for the current data, writing the corrections `nu` on success.
     pub(crate) fn solve(
         &mut self,
         b: &AxisBounds,
         planes: &[(Vector3<f64>, f64)],
         fingertip_offset: &Vector3<f64>,
-        fresh: bool,
         nu: &mut [[f64; 3]],
     ) -> Result<QpOutcome, ProjectionError> {
-        if !fresh {
-            fill_b(&mut self.b, b, planes, fingertip_offset, self.has_steps);
-            self.solver
-                .update_b(&self.b)
-                .map_err(|e| ProjectionError::Solver(e.to_string()))?;
-        }
-        self.solver.solve();
-        let sol = &self.solver.solution;
+        fill_b(&mut self.b, b, planes, fingertip_offset, self.has_steps);
+        let cones = [NonnegativeConeT(self.b.len())];
+        let mut solver = DefaultSolver::new(&self.p_mat, &self.q, &self.a_mat, &self.b, &cones, settings())
+            .map_err(|e| ProjectionError::Solver(e.to_string()))?;
+        solver.solve();
+        let sol = &solver.solution;
         let iterations = sol.iterations;
         Ok(match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => {

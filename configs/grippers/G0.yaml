@@ -1,0 +1,17 @@
+# Gripper profile G0 (values from the paper's gripper table; see configs/schema/gripper-profile.schema.json).
+# finger.length_m = tcp_length_m - 0.0584 (flange to finger joint) + fingertip_below_tcp_m.
+name: G0
+kind: fin_ray
+description: "Base gripper: Franka hand with flexible fin-ray fingertips (all demonstrations)."
+tcp_length_m: 0.2
+max_width_m: 0.08
+min_width_m: 0.0
+fingertip_below_tcp_m: 0.01
+finger:
+  length_m: 0.1516
+  thickness_m: 0.02
+  pad_length_m: 0.02
+  pad_width_m: 0.02
+calibration:
+  source: nominal
+  tolerance_m: 0.001

@@ -1,0 +1,17 @@
+# Gripper profile G2 (values from the paper's gripper table; see configs/schema/gripper-profile.schema.json).
+# finger.length_m = tcp_length_m - 0.0584 (flange to finger joint) + fingertip_below_tcp_m.
+name: G2
+kind: printed_fingertips
+description: "Franka hand with short 3D-printed fingertips."
+tcp_length_m: 0.175
+max_width_m: 0.085
+min_width_m: 0.0
+fingertip_below_tcp_m: 0.0085
+finger:
+  length_m: 0.1251
+  thickness_m: 0.012
+  pad_length_m: 0.017
+  pad_width_m: 0.018
+calibration:
+  source: nominal
+  tolerance_m: 0.001

@@ -1,0 +1,17 @@
+# Gripper profile G3 (values from the paper's gripper table; see configs/schema/gripper-profile.schema.json).
+# finger.length_m = tcp_length_m - 0.0584 (flange to finger joint) + fingertip_below_tcp_m.
+name: G3
+kind: printed_fingertips
+description: "Franka hand with wide 3D-printed fingertips."
+tcp_length_m: 0.18
+max_width_m: 0.1
+min_width_m: 0.0
+fingertip_below_tcp_m: 0.0085
+finger:
+  length_m: 0.1301
+  thickness_m: 0.012
+  pad_length_m: 0.017
+  pad_width_m: 0.018
+calibration:
+  source: nominal
+  tolerance_m: 0.001

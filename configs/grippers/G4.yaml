@@ -1,0 +1,17 @@
+# Gripper profile G4 (values from the paper's gripper table; see configs/schema/gripper-profile.schema.json).
+# finger.length_m = tcp_length_m - 0.0584 (flange to finger joint) + fingertip_below_tcp_m.
+name: G4
+kind: printed_fingertips
+description: "Franka hand with the shortest, narrowest 3D-printed fingertips."
+tcp_length_m: 0.16
+max_width_m: 0.075
+min_width_m: 0.0
+fingertip_below_tcp_m: 0.0085
+finger:
+  length_m: 0.1101
+  thickness_m: 0.012
+  pad_length_m: 0.017
+  pad_width_m: 0.018
+calibration:
+  source: nominal
+  tolerance_m: 0.001

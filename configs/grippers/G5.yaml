@@ -1,0 +1,17 @@
+# Gripper profile G5 (values from the paper's gripper table; see configs/schema/gripper-profile.schema.json).
+# finger.length_m: the 2F-85's own finger (adapter + gripper body make up the rest of tcp_length_m).
+name: G5
+kind: robotiq_2f85
+description: "Robotiq 2F-85 on an adapter flange."
+tcp_length_m: 0.16
+max_width_m: 0.085
+min_width_m: 0.0
+fingertip_below_tcp_m: 0.011
+finger:
+  length_m: 0.065
+  thickness_m: 0.01
+  pad_length_m: 0.022
+  pad_width_m: 0.022
+calibration:
+  source: nominal
+  tolerance_m: 0.001

@@ -1,0 +1,75 @@
+//! Shared helpers of the projection tests.
+#![allow(dead_code)] // each test binary uses a different subset
+
+use std::path::Path;
+
+use gadp_core::{GripperProfile, Mode, ProjectionOutcome, Projector, SafetyConstraints, SolverChoice};
+use nalgebra::Vector3;
+use proptest::prelude::*;
+
+/// Tolerance the issue asks every output to meet.
+pub const TOL: f64 = 1e-9;
+
+pub fn profile(name: &str) -> GripperProfile {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/grippers/{name}.yaml"));
+    GripperProfile::load(path).unwrap()
+}
+
+pub fn project(
+    profile: &GripperProfile,
+    c: &SafetyConstraints,
+    mode: Mode,
+    solver: SolverChoice,
+    start: &Vector3<f64>,
+    deltas: &[Vector3<f64>],
+) -> ProjectionOutcome {
+    Projector::new(profile, c.clone(), mode, solver).unwrap().project(start, deltas).unwrap()
+}
+
+/// Path waypoints `start + cumsum(steps)`.
+pub fn path(start: &Vector3<f64>, steps: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    steps
+        .iter()
+        .scan(*start, |p, s| {
+            *p += s;
+            Some(*p)
+        })
+        .collect()
+}
+
+/// Largest violation of table, workspace and step constraints, computed independently of the
+/// crate's own check.
+pub fn violation(profile: &GripperProfile, c: &SafetyConstraints, start: &Vector3<f64>, steps: &[Vector3<f64>]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (p, s) in path(start, steps).iter().zip(steps) {
+        worst = worst.max(c.table_z + c.eps_safe - (p.z - profile.fingertip_below_tcp_m));
+        for a in 0..3 {
+            if let Some(min) = c.workspace_min {
+                worst = worst.max(min[a] - p[a]);
+            }
+            if let Some(max) = c.workspace_max {
+                worst = worst.max(p[a] - max[a]);
+            }
+            if let Some(step) = c.max_step_m {
+                worst = worst.max(s[a].abs() - step[a]);
+            }
+        }
+        for b in &c.keepout_boxes {
+            let q = Vector3::new(p.x, p.y, p.z - profile.fingertip_below_tcp_m);
+            let depth = (0..3)
+                .map(|a| (q[a] - (b.min[a] - c.eps_safe)).min(b.max[a] + c.eps_safe - q[a]))
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(depth);
+        }
+    }
+    worst
+}
+
+pub fn vec3(range: std::ops::Range<f64>, z: std::ops::Range<f64>) -> impl Strategy<Value = Vector3<f64>> {
+    (range.clone(), range, z).prop_map(|(x, y, z)| Vector3::new(x, y, z))
+}
+
+/// A start above the table and a chunk that tends downwards, as a policy near a grasp emits.
+pub fn start_and_chunk(max_len: usize) -> impl Strategy<Value = (Vector3<f64>, Vec<Vector3<f64>>)> {
+    (vec3(-0.3..0.3, 0.02..0.35), prop::collection::vec(vec3(-0.04..0.04, -0.08..0.03), 1..=max_len))
+}

@@ -1,0 +1,151 @@
+//! Problem class: every axis-aligned family together (table, workspace box, per-step bounds,
+//! keep-out boxes); the exact chain solver checked against clarabel as the oracle.
+
+mod common;
+
+use common::*;
+use gadp_core::{KeepOutBox, Mode, SafetyConstraints, SolverChoice, Status};
+use nalgebra::Vector3;
+use proptest::prelude::*;
+
+fn constraints(step: f64, boxes: Vec<KeepOutBox>) -> SafetyConstraints {
+    SafetyConstraints {
+        workspace_min: Some([-0.25, -0.25, 0.0]),
+        workspace_max: Some([0.25, 0.25, 0.30]),
+        max_step_m: Some([step; 3]),
+        keepout_boxes: boxes,
+        ..SafetyConstraints::default()
+    }
+}
+
+fn keepout() -> impl Strategy<Value = Vec<KeepOutBox>> {
+    prop::collection::vec(
+        (vec3(-0.2..0.2, 0.0..0.05), vec3(0.02..0.1, 0.02..0.1)).prop_map(|(lo, size)| KeepOutBox {
+            min: [lo.x, lo.y, lo.z],
+            max: [lo.x + size.x, lo.y + size.y, lo.z + size.z],
+        }),
+        0..=2,
+    )
+}
+
+#[test]
+fn a_keepout_box_is_passed_over_its_top() {
+    let g = profile("G0");
+    // The nominal path descends onto a box; it is above it, so the top face is chosen.
+    let b = KeepOutBox { min: [-0.05, -0.05, 0.0], max: [0.05, 0.05, 0.06] };
+    let c = constraints(0.05, vec![b]);
+    let start = Vector3::new(0.0, 0.0, 0.2);
+    let deltas = vec![Vector3::new(0.0, 0.0, -0.05); 3];
+    let out = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+    assert_eq!(out.status, Status::Solved);
+    let lowest = path(&start, &out.corrected).iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    assert!((lowest - (0.06 + c.eps_safe + g.fingertip_below_tcp_m)).abs() < 1e-12, "{lowest}");
+}
+
+#[test]
+fn an_unreachable_floor_returns_the_hold_fallback() {
+    let g = profile("G0");
+    // Start 5 cm under the safe height with steps of at most 1 cm: no chunk of 2 steps is safe.
+    let c = constraints(0.01, vec![]);
+    let start = Vector3::new(0.0, 0.0, c.table_z + c.eps_safe + g.fingertip_below_tcp_m - 0.05);
+    let deltas = vec![Vector3::new(0.0, 0.0, -0.01); 2];
+    for solver in [SolverChoice::Chain, SolverChoice::Clarabel] {
+        let out = project(&g, &c, Mode::Joint, solver, &start, &deltas);
+        assert_eq!(out.status, Status::Infeasible, "{solver}");
+        assert!(out.status.is_hold());
+        assert!(out.corrected.iter().all(|d| *d == Vector3::zeros()), "hold: zero displacement");
+    }
+}
+
+#[test]
+fn greedy_can_trap_itself_where_the_joint_optimum_exists() {
+    // Descend, then move over a box whose top is 4 cm above the fingertips while z may change
+    // by only 2 cm a step: the greedy clamp, without look-ahead, cannot climb it in one step;
+    // the joint optimum starts climbing a step earlier.
+    let g = profile("G0");
+    let safe = SafetyConstraints::default().eps_safe + g.fingertip_below_tcp_m;
+    let b = KeepOutBox { min: [0.015, -0.1, 0.0], max: [0.3, 0.1, 0.04] };
+    let c = SafetyConstraints { max_step_m: Some([0.12, 0.12, 0.02]), ..constraints(0.02, vec![b]) };
+    let start = Vector3::new(-0.03, 0.0, safe + 0.02);
+    let deltas = vec![Vector3::new(0.0, 0.0, -0.02), Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.1, 0.0, 0.0)];
+    let greedy = project(&g, &c, Mode::Greedy, SolverChoice::Auto, &start, &deltas);
+    let joint = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+    assert_eq!(joint.status, Status::Solved);
+    assert_eq!(greedy.status, Status::Infeasible);
+    assert!(violation(&g, &c, &start, &joint.corrected) <= TOL);
+    let top = path(&start, &joint.corrected)[2].z - g.fingertip_below_tcp_m;
+    assert!((top - (0.04 + c.eps_safe)).abs() < 1e-12, "passes the box top with eps_safe: {top}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn chain_matches_the_clarabel_oracle(
+        (start, deltas) in start_and_chunk(12),
+        step in 0.02f64..0.08,
+        boxes in keepout(),
+    ) {
+        let g = profile("G5");
+        let c = constraints(step, boxes);
+        let chain = project(&g, &c, Mode::Joint, SolverChoice::Chain, &start, &deltas);
+        let qp = project(&g, &c, Mode::Joint, SolverChoice::Clarabel, &start, &deltas);
+        prop_assert_eq!(chain.status.is_hold(), qp.status.is_hold(), "chain {:?} vs clarabel {:?}", chain, qp);
+        if !chain.status.is_hold() {
+            prop_assert!(violation(&g, &c, &start, &chain.corrected) <= TOL);
+            // The chain result is feasible and no costlier than clarabel's: it is the optimum.
+            prop_assert!(chain.cost <= qp.cost + 1e-9, "chain {} vs clarabel {}", chain.cost, qp.cost);
+            for (a, b) in chain.corrected.iter().zip(&qp.corrected) {
+                prop_assert!((a - b).amax() < 1e-5, "{} vs {}", a, b);
+            }
+        }
+    }
+
+    #[test]
+    fn every_solved_output_meets_every_family(
+        (start, deltas) in start_and_chunk(16),
+        step in 0.02f64..0.08,
+        boxes in keepout(),
+    ) {
+        let g = profile("G1");
+        let c = constraints(step, boxes);
+        for mode in [Mode::Joint, Mode::Greedy, Mode::Independent] {
+            let out = project(&g, &c, mode, SolverChoice::Auto, &start, &deltas);
+            if !out.status.is_hold() {
+                prop_assert!(violation(&g, &c, &start, &out.corrected) <= TOL, "{mode}: {out:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn joint_is_idempotent_with_every_family(
+        (start, deltas) in start_and_chunk(16),
+        step in 0.02f64..0.08,
+        boxes in keepout(),
+    ) {
+        let g = profile("G2");
+        let c = constraints(step, boxes);
+        let once = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+        prop_assume!(!once.status.is_hold());
+        let twice = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &once.corrected);
+        for (a, b) in once.corrected.iter().zip(&twice.corrected) {
+            prop_assert!((a - b).amax() <= 1e-12);
+        }
+    }
+
+    #[test]
+    fn joint_never_costs_more_than_greedy_with_every_family(
+        (start, deltas) in start_and_chunk(16),
+        step in 0.02f64..0.08,
+        boxes in keepout(),
+    ) {
+        let g = profile("G3");
+        let c = constraints(step, boxes);
+        let joint = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+        let greedy = project(&g, &c, Mode::Greedy, SolverChoice::Auto, &start, &deltas);
+        if !greedy.status.is_hold() {
+            prop_assert!(!joint.status.is_hold(), "greedy found a safe chunk, so one exists");
+            prop_assert!(joint.cost <= greedy.cost + 1e-12);
+        }
+    }
+}
