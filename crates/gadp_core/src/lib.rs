@@ -17,3 +17,6 @@ pub use error::{ProfileError, ProjectionError, SchedulerError};
 pub use mapping::GripperMapping;
 pub use profile::{profile_json_schema, GripperKind, GripperProfile};
 pub use projection::{project_chunk, Mode, ProjectionOutcome, Projector, SolverChoice, Status};
+pub mod scheduler;
+
+pub use scheduler::{Chunk, Command, Scheduler, SchedulerConfig};
