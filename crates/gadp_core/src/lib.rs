@@ -20,3 +20,6 @@ pub use projection::{project_chunk, Mode, ProjectionOutcome, Projector, SolverCh
 pub mod scheduler;
 
 pub use scheduler::{Chunk, Command, Scheduler, SchedulerConfig};
+
+#[cfg(feature = "python")]
+mod python;

@@ -1,0 +1,33 @@
+"""gadp-stack: one diffusion policy, trained with a base gripper, driving other two-finger grippers.
+
+The real-time core (gripper profiles, mapping, safety projection, action-chunk scheduler) is the
+Rust extension module :mod:`gadp_stack.core`.
+"""
+
+from gadp_stack import core
+from gadp_stack.core import (
+    ActionScheduler,
+    GadpError,
+    GripperMapping,
+    GripperProfile,
+    ProfileError,
+    ProjectionError,
+    Projector,
+    SafetyConstraints,
+    SchedulerError,
+    project_chunk,
+)
+
+__all__ = [
+    "ActionScheduler",
+    "GadpError",
+    "GripperMapping",
+    "GripperProfile",
+    "ProfileError",
+    "ProjectionError",
+    "Projector",
+    "SafetyConstraints",
+    "SchedulerError",
+    "core",
+    "project_chunk",
+]

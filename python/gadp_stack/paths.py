@@ -1,0 +1,17 @@
+"""Where the project's configuration files live (the package is installed editable from the repo)."""
+
+from pathlib import Path
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+GRIPPER_DIR = REPO_ROOT / "configs" / "grippers"
+SCHEMA_DIR = REPO_ROOT / "configs" / "schema"
+PROFILE_SCHEMA = SCHEMA_DIR / "gripper-profile.schema.json"
+BASE_GRIPPER = GRIPPER_DIR / "G0.yaml"
+
+
+def gripper_profile_path(name_or_path: str) -> Path:
+    """A gripper name (``G3``) resolves under ``configs/grippers/``; anything else is a path."""
+    candidate = GRIPPER_DIR / f"{name_or_path}.yaml"
+    if "/" not in name_or_path and not name_or_path.endswith((".yaml", ".yml")) and candidate.exists():
+        return candidate
+    return Path(name_or_path)
