@@ -209,6 +209,13 @@ pub struct PySafetyConstraints {
     inner: SafetyConstraints,
 }
 
+/// Three coordinates as a Python tuple.
+type Triple = (f64, f64, f64);
+
+fn triple(v: [f64; 3]) -> Triple {
+    (v[0], v[1], v[2])
+}
+
 fn step_bound(obj: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
     if let Ok(v) = obj.extract::<f64>() {
         return Ok([v; 3]);
@@ -262,24 +269,24 @@ impl PySafetyConstraints {
         self.inner.eps_safe
     }
     #[getter]
-    fn workspace_min(&self) -> Option<[f64; 3]> {
-        self.inner.workspace_min
+    fn workspace_min(&self) -> Option<Triple> {
+        self.inner.workspace_min.map(triple)
     }
     #[getter]
-    fn workspace_max(&self) -> Option<[f64; 3]> {
-        self.inner.workspace_max
+    fn workspace_max(&self) -> Option<Triple> {
+        self.inner.workspace_max.map(triple)
     }
     #[getter]
-    fn max_step_m(&self) -> Option<[f64; 3]> {
-        self.inner.max_step_m
+    fn max_step_m(&self) -> Option<Triple> {
+        self.inner.max_step_m.map(triple)
     }
     #[getter]
-    fn keepout_boxes(&self) -> Vec<([f64; 3], [f64; 3])> {
-        self.inner.keepout_boxes.iter().map(|b| (b.min, b.max)).collect()
+    fn keepout_boxes(&self) -> Vec<(Triple, Triple)> {
+        self.inner.keepout_boxes.iter().map(|b| (triple(b.min), triple(b.max))).collect()
     }
     #[getter]
-    fn planes(&self) -> Vec<([f64; 3], f64)> {
-        self.inner.planes.iter().map(|p| (p.normal, p.offset)).collect()
+    fn planes(&self) -> Vec<(Triple, f64)> {
+        self.inner.planes.iter().map(|p| (triple(p.normal), p.offset)).collect()
     }
     fn to_json(&self) -> String {
         serde_json::to_string(&self.inner).expect("constraints always serialise")

@@ -1,0 +1,141 @@
+"""Type stubs of the Rust extension module gadp_stack.core."""
+
+from collections.abc import Sequence
+from os import PathLike
+
+import numpy as np
+import numpy.typing as npt
+
+EPS_SAFE_DEFAULT_M: float
+MAX_HORIZON: int
+
+class GadpError(ValueError): ...
+
+class ProfileError(GadpError):
+    file: str
+    field: str | None
+    value: str | None
+
+class ProjectionError(GadpError): ...
+class SchedulerError(GadpError): ...
+
+class GripperProfile:
+    @staticmethod
+    def load(path: str | PathLike[str]) -> GripperProfile: ...
+    @staticmethod
+    def from_yaml(text: str, source: str = "<string>") -> GripperProfile: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def tcp_length_m(self) -> float: ...
+    @property
+    def max_width_m(self) -> float: ...
+    @property
+    def min_width_m(self) -> float: ...
+    @property
+    def fingertip_below_tcp_m(self) -> float: ...
+    @property
+    def id(self) -> str: ...
+    def to_json(self) -> str: ...
+
+class GripperMapping:
+    def __init__(self, base: GripperProfile, mounted: GripperProfile) -> None: ...
+    @property
+    def height_offset_m(self) -> float: ...
+    @property
+    def width_scale(self) -> float: ...
+    def map_height(self, z: float) -> float: ...
+    def unmap_height(self, z: float) -> float: ...
+    def map_width(self, g: float) -> float: ...
+    def unmap_width(self, g: float) -> float: ...
+    def map_proprio(self, proprio: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def unmap_proprio(self, proprio: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+
+_Vec3 = tuple[float, float, float] | Sequence[float]
+
+class SafetyConstraints:
+    def __init__(
+        self,
+        table_z: float = 0.0,
+        eps_safe: float = 0.01,
+        workspace_min: _Vec3 | None = None,
+        workspace_max: _Vec3 | None = None,
+        max_step_m: float | _Vec3 | None = None,
+        keepout_boxes: Sequence[tuple[_Vec3, _Vec3]] = (),
+        planes: Sequence[tuple[_Vec3, float]] = (),
+    ) -> None: ...
+    @staticmethod
+    def from_json(text: str) -> SafetyConstraints: ...
+    table_z: float
+    eps_safe: float
+    workspace_min: tuple[float, float, float] | None
+    workspace_max: tuple[float, float, float] | None
+    max_step_m: tuple[float, float, float] | None
+    keepout_boxes: list[tuple[tuple[float, float, float], tuple[float, float, float]]]
+    planes: list[tuple[tuple[float, float, float], float]]
+    def to_json(self) -> str: ...
+
+class ProjectionResult:
+    status: str  # unchanged | solved | infeasible | solver_failed | violated
+    correction: npt.NDArray[np.float64]
+    iterations: int
+    cost: float
+    max_violation_m: float
+    is_hold: bool
+
+class Projector:
+    def __init__(
+        self, profile: GripperProfile, constraints: SafetyConstraints, mode: str = "joint", solver: str = "auto"
+    ) -> None: ...
+    @property
+    def mode(self) -> str: ...
+    def project(
+        self, start_tcp: npt.ArrayLike, deltas: npt.ArrayLike
+    ) -> tuple[npt.NDArray[np.float64], ProjectionResult]: ...
+
+def project_chunk(
+    start_tcp: npt.ArrayLike,
+    deltas: npt.ArrayLike,
+    profile: GripperProfile,
+    constraints: SafetyConstraints,
+    mode: str = "joint",
+    solver: str = "auto",
+) -> tuple[npt.NDArray[np.float64], ProjectionResult]: ...
+
+class SchedulerCommand:
+    kind: str  # execute | wait | hold | stopped
+    action: npt.NDArray[np.float64] | None
+    due: float | None
+    late_s: float | None
+    seq: int | None
+    starved_ticks: int
+
+class ActionScheduler:
+    def __init__(
+        self,
+        profile_id: str,
+        action_dim: int = 7,
+        execution_offset_s: float = 0.0,
+        max_starved_ticks: int = 10,
+        aggregation: str = "latest_only",
+    ) -> None: ...
+    def submit(
+        self, seq: int, t_obs: float, dt: float, profile_id: str, actions: npt.ArrayLike, now: float
+    ) -> dict[str, int]: ...
+    def tick(self, now: float) -> SchedulerCommand: ...
+    def mount_profile(self, profile_id: str) -> int: ...
+    def resume(self, now: float) -> int: ...
+    @property
+    def mounted_profile(self) -> str: ...
+    @property
+    def queued(self) -> int: ...
+    @property
+    def is_stopped(self) -> bool: ...
+    def stats(self) -> dict[str, int]: ...
+
+def aggregation_names() -> list[str]: ...
+def profile_json_schema() -> str: ...

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Sets up everything gadp-stack needs on a fresh machine of this kind (Debian, Python 3.11,
+# a Rust toolchain, package registries only): the project venv with pinned Python packages,
+# and the Rust core built into it as gadp_stack.core. Safe to re-run: it only redoes what changed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+VENV=.venv
+need_apt=()
+command -v cargo >/dev/null || { echo "setup: cargo (the Rust toolchain) is required" >&2; exit 1; }
+python3 -c "import venv, ensurepip" 2>/dev/null || need_apt+=(python3-venv)
+command -v cc >/dev/null || need_apt+=(build-essential)
+if [ ${#need_apt[@]} -gt 0 ]; then
+  echo "setup: installing Debian packages: ${need_apt[*]}"
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${need_apt[@]}"
+fi
+
+if [ ! -x "$VENV/bin/python" ]; then
+  echo "setup: creating $VENV"
+  python3 -m venv "$VENV"
+fi
+
+# Reinstall the Python packages only when their pins change (pip's cache is kept between runs).
+stamp="$VENV/.requirements.sha256"
+want=$(sha256sum requirements.txt | cut -d' ' -f1)
+if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+  echo "setup: installing Python packages (requirements.txt)"
+  "$VENV/bin/python" -m pip install -q --upgrade pip
+  "$VENV/bin/python" -m pip install -q -r requirements.txt
+  echo "$want" > "$stamp"
+fi
+
+# Build the Rust core (release) into the venv as gadp_stack.core; cargo rebuilds only what changed.
+echo "setup: building the Rust core"
+VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" "$VENV/bin/maturin" develop --release --quiet
+echo "setup: done"
