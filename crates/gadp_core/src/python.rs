@@ -442,6 +442,7 @@ impl PyActionScheduler {
     }
 
     /// Queues a chunk `actions` (N x action_dim) that arrives at `now`; returns a report dict.
+    #[allow(clippy::too_many_arguments)] // mirrors the Python signature
     #[pyo3(signature = (seq, t_obs, dt, profile_id, actions, now))]
     fn submit<'py>(
         &mut self,
