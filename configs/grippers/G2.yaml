@@ -5,7 +5,7 @@ kind: printed_fingertips
 description: "Franka hand with short 3D-printed fingertips."
 tcp_length_m: 0.175
 max_width_m: 0.085
-min_width_m: 0.0
+min_width_m: 0.005
 fingertip_below_tcp_m: 0.0085
 finger:
   length_m: 0.1251

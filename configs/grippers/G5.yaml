@@ -6,12 +6,12 @@ description: "Robotiq 2F-85 on an adapter flange."
 tcp_length_m: 0.16
 max_width_m: 0.085
 min_width_m: 0.0
-fingertip_below_tcp_m: 0.011
+fingertip_below_tcp_m: 0.0188  # measured by `gadp sim check` (bounding boxes of the finger links: conservative)
 finger:
   length_m: 0.065
   thickness_m: 0.01
-  pad_length_m: 0.022
+  pad_length_m: 0.0375
   pad_width_m: 0.022
 calibration:
-  source: nominal
+  source: measured
   tolerance_m: 0.001

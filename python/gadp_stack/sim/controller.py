@@ -1,0 +1,72 @@
+"""Cartesian control of the Panda: damped least-squares IK of the TCP site on the *commanded*
+joint positions, fixed tool-down orientation, a weak nullspace pull to the home posture, joint
+position servos with velocity feed-forward.
+
+Each relative action moves the commanded TCP target from the previous commanded target (not the
+measured TCP, which would make the wrist fight contacts) along a smooth cosine profile over the
+action period; the servo runs at 100 Hz on 500 Hz physics.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+IK_DAMPING = 0.05
+NULLSPACE_GAIN = 0.05
+# Panda joint speed limits (rad/s) with a 10 % margin.
+JOINT_SPEED_LIMIT = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]) * 0.9
+# Commanded joint positions stay this far inside the joint ranges (rad).
+JOINT_RANGE_MARGIN_RAD = 0.02
+# kv / kp of the joint servos: the position servo lags by this times the velocity.
+SERVO_LAG_S = 0.1
+
+
+def orientation_error(current: np.ndarray, desired: np.ndarray) -> np.ndarray:
+    """Small-angle rotation (world frame) taking `current` to `desired` (3x3 matrices)."""
+    return 0.5 * sum(np.cross(current[:, i], desired[:, i]) for i in range(3))
+
+
+class CartesianController:
+    """Servo-rate IK from a TCP target to joint position commands."""
+
+    def __init__(self, model: mujoco.MjModel, tcp_site: str, home_q: np.ndarray) -> None:
+        self.model = model
+        self.site_id = model.site(tcp_site).id
+        self.kin = mujoco.MjData(model)
+        self.home_q = np.asarray(home_q, dtype=float)
+        self.q_range = model.jnt_range[:7].copy()
+        self.jacp = np.zeros((3, model.nv))
+        self.jacr = np.zeros((3, model.nv))
+        self.q_des = self.home_q.copy()
+        self.orientation = np.eye(3)
+
+    def reset(self, q: np.ndarray) -> None:
+        """Starts commanding from joint positions `q`, keeping the TCP orientation they give."""
+        self.q_des = np.array(q[:7], dtype=float)
+        self.orientation = self.site_pose(self.q_des)[1]
+
+    def site_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        self.kin.qpos[:7] = q
+        mujoco.mj_kinematics(self.model, self.kin)
+        return self.kin.site_xpos[self.site_id].copy(), self.kin.site_xmat[self.site_id].reshape(3, 3).copy()
+
+    def commanded_tcp(self) -> np.ndarray:
+        return self.site_pose(self.q_des)[0]
+
+    def servo(self, target: np.ndarray, dt: float) -> np.ndarray:
+        """One servo tick towards `target`; returns the 7 arm actuator commands."""
+        pos, rot = self.site_pose(self.q_des)
+        mujoco.mj_comPos(self.model, self.kin)
+        mujoco.mj_jacSite(self.model, self.kin, self.jacp, self.jacr, self.site_id)
+        jac = np.vstack([self.jacp[:, :7], self.jacr[:, :7]])
+        err = np.concatenate([target - pos, orientation_error(rot, self.orientation)])
+        jjt = jac @ jac.T + IK_DAMPING**2 * np.eye(6)
+        dq = jac.T @ np.linalg.solve(jjt, err)
+        pinv = jac.T @ np.linalg.solve(jjt, np.eye(6))
+        dq += (np.eye(7) - pinv @ jac) @ (NULLSPACE_GAIN * (self.home_q - self.q_des))
+        dq = np.clip(dq, -JOINT_SPEED_LIMIT * dt, JOINT_SPEED_LIMIT * dt)
+        q_new = np.clip(self.q_des + dq, self.q_range[:, 0] + JOINT_RANGE_MARGIN_RAD, self.q_range[:, 1] - JOINT_RANGE_MARGIN_RAD)
+        qdot = (q_new - self.q_des) / dt
+        self.q_des = q_new
+        return q_new + SERVO_LAG_S * qdot

@@ -1,0 +1,147 @@
+"""Grippers built from their YAML profiles with MjSpec.
+
+* `fin_ray` and `printed_fingertips`: the Franka hand (Menagerie mesh) with its fingers rebuilt
+  as boxes from the profile: a beam from the finger joint down to a contact pad whose centre lies
+  at `tcp_length_m` below the flange and whose lower edge is the fingertip. The pads sit
+  `max_width_m / 2 - stroke` off the finger axis, so with the hand's 4 cm stroke per finger the
+  jaw opens to `max_width_m` (and closes to `max_width_m - 0.08` when that is positive, as offset
+  printed fingertips do). Fin-ray pads get soft contact parameters.
+* `robotiq_2f85`: Menagerie's 2F-85 on a cylindrical adapter whose length makes the TCP (the
+  midpoint of its pads) `tcp_length_m` from the flange.
+
+A new profile file makes a new gripper without code; `gadp sim check` measures the result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from gadp_stack.core import GripperProfile
+from gadp_stack.sim.assets import franka_hand_xml, robotiq_2f85_xml
+
+# Franka hand geometry (Menagerie hand.xml): flange to finger joint, and finger stroke.
+FRANKA_FINGER_JOINT_Z_M = 0.0584
+FRANKA_STROKE_M = 0.04
+# Finger actuator: a position servo on the finger tendon, force-limited so grasps can slip.
+FRANKA_FINGER_KP_N_PER_M = 2000.0
+FRANKA_FINGER_KV = 100.0
+# Continuous grip force of the Franka hand is 70 N; we squeeze with 40 N on the tendon
+# (20 N per finger), a margin below it.
+FRANKA_TENDON_FORCE_LIMIT_N = 40.0
+FRANKA_CLOSE_OVERTRAVEL_M = 0.01
+# 2F-85: stock actuator maps ctrl 0..255 to the tendon; its force limit is raised from the
+# stock 5 to give a squeeze comparable to the Franka fingers on a 0.1 kg object.
+ROBOTIQ_CTRL_OPEN = 0.0
+ROBOTIQ_CTRL_CLOSED = 255.0
+ROBOTIQ_FORCE_LIMIT = 10.0
+# 2F-85 TCP (midpoint of the pad centres, fully open) from its mount, measured in the compiled
+# Menagerie model with `gadp sim check` (its `pinch` site lies 14 mm lower).
+ROBOTIQ_TCP_FROM_MOUNT_M = 0.14173
+ADAPTER_RADIUS_M = 0.035
+PLA_DENSITY = 1240.0
+
+PRINTED_CONTACT = {"solref": [0.004, 1.0], "solimp": [0.95, 0.99, 0.001, 0.5, 2.0], "friction": [0.9, 0.02, 0.001]}
+FIN_RAY_CONTACT = {"solref": [0.012, 1.0], "solimp": [0.9, 0.97, 0.002, 0.5, 2.0], "friction": [1.1, 0.02, 0.001]}
+FINGER_RGBA = {"fin_ray": [0.95, 0.45, 0.1, 1.0], "printed_fingertips": [0.3, 0.3, 0.32, 1.0]}
+
+
+class GripperBuildError(ValueError):
+    """A valid profile that this simulator cannot build (names the profile and field)."""
+
+
+@dataclass
+class GripperBuild:
+    """A gripper spec ready to attach at the flange, with what the simulator needs to drive it."""
+
+    profile: GripperProfile
+    spec: mujoco.MjSpec
+    mount_offset_m: float
+    actuator: str
+    ctrl_open: float
+    ctrl_close: float
+    finger_bodies: tuple[str, ...]
+    left_pads: tuple[str, ...]
+    right_pads: tuple[str, ...]
+
+
+def build_gripper(profile: GripperProfile) -> GripperBuild:
+    if profile.kind == "robotiq_2f85":
+        return _robotiq(profile)
+    return _franka_fingers(profile)
+
+
+def _franka_fingers(profile: GripperProfile) -> GripperBuild:
+    import json
+
+    finger = json.loads(profile.to_json())["finger"]
+    spec = mujoco.MjSpec.from_file(str(franka_hand_xml()))
+    inner_offset = profile.max_width_m / 2.0 - FRANKA_STROKE_M
+    joint_min = max(0.0, -inner_offset)
+    tip_z = finger["length_m"]  # fingertip end, finger frame (z down the finger)
+    pad_len = finger["pad_length_m"]
+    thick = finger["thickness_m"]
+    half_w = finger["pad_width_m"] / 2.0
+    contact = FIN_RAY_CONTACT if profile.kind == "fin_ray" else PRINTED_CONTACT
+    rgba = FINGER_RGBA.get(profile.kind, FINGER_RGBA["printed_fingertips"])
+    pads = {}
+    for side in ("left", "right"):
+        body = spec.body(f"{side}_finger")
+        for geom in list(body.geoms):
+            spec.delete(geom)
+        body.explicitinertial = False
+        y = inner_offset + thick / 2.0
+        beam_len = tip_z - pad_len
+        body.add_geom(
+            name=f"{side}_beam", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, thick / 2.0, beam_len / 2.0],
+            pos=[0.0, y, beam_len / 2.0], rgba=rgba, density=PLA_DENSITY, **contact,
+        )
+        body.add_geom(
+            name=f"{side}_pad", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, thick / 2.0, pad_len / 2.0],
+            pos=[0.0, y, tip_z - pad_len / 2.0], rgba=rgba, density=PLA_DENSITY, condim=4, **contact,
+        )
+        pads[side] = (f"{side}_pad",)
+        joint = body.joints[0]
+        joint.range = [joint_min, FRANKA_STROKE_M]
+    actuator = spec.actuators[0]
+    actuator.gainprm[0] = FRANKA_FINGER_KP_N_PER_M
+    actuator.biasprm[0:3] = [0.0, -FRANKA_FINGER_KP_N_PER_M, -FRANKA_FINGER_KV]
+    actuator.ctrlrange = [joint_min - FRANKA_CLOSE_OVERTRAVEL_M, FRANKA_STROKE_M]
+    actuator.forcerange = [-FRANKA_TENDON_FORCE_LIMIT_N, FRANKA_TENDON_FORCE_LIMIT_N]
+    return GripperBuild(
+        profile=profile, spec=spec, mount_offset_m=0.0, actuator=actuator.name,
+        ctrl_open=FRANKA_STROKE_M, ctrl_close=joint_min - FRANKA_CLOSE_OVERTRAVEL_M,
+        finger_bodies=("left_finger", "right_finger"), left_pads=pads["left"], right_pads=pads["right"],
+    )
+
+
+def _robotiq(profile: GripperProfile) -> GripperBuild:
+    spec = mujoco.MjSpec.from_file(str(robotiq_2f85_xml()))
+    actuator = spec.actuators[0]
+    actuator.forcerange = [-ROBOTIQ_FORCE_LIMIT, ROBOTIQ_FORCE_LIMIT]
+    offset = profile.tcp_length_m - ROBOTIQ_TCP_FROM_MOUNT_M
+    if offset < 0:
+        raise GripperBuildError(
+            f"{profile.name}: field `tcp_length_m` = {profile.tcp_length_m}: shorter than the 2F-85 itself "
+            f"({ROBOTIQ_TCP_FROM_MOUNT_M:.4f} m)"
+        )
+    fingers = tuple(
+        f"{side}_{part}" for side in ("left", "right") for part in ("driver", "coupler", "spring_link", "follower", "pad")
+    )
+    return GripperBuild(
+        profile=profile, spec=spec, mount_offset_m=offset, actuator=actuator.name,
+        ctrl_open=ROBOTIQ_CTRL_OPEN, ctrl_close=ROBOTIQ_CTRL_CLOSED, finger_bodies=fingers,
+        left_pads=("left_pad1", "left_pad2"), right_pads=("right_pad1", "right_pad2"),
+    )
+
+
+def lowest_point_z(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int) -> float:
+    """World z of the lowest point of a geom's oriented bounding box (exact for boxes,
+    conservative for meshes)."""
+    center_local = model.geom_aabb[geom_id, :3]
+    half = model.geom_aabb[geom_id, 3:]
+    rot = data.geom_xmat[geom_id].reshape(3, 3)
+    center = data.geom_xpos[geom_id] + rot @ center_local
+    return float(center[2] - np.abs(rot[2, :]) @ half)

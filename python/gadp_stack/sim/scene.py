@@ -1,0 +1,151 @@
+"""The pick-and-place cell: table, Panda arm with the mounted gripper, the object (pink block or
+an unseen banana), the bin to place it in, a fixed depth camera (stands for the D455) and a
+wrist RGB-D camera (stands for the Kinect)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from gadp_stack.sim.assets import panda_arm_xml
+from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, GripperBuild
+
+PHYSICS_TIMESTEP_S = 0.002  # 500 Hz
+# Menagerie's Panda joint servo gains; kv = kp / 10. Torque limits: 87 N m (joints 1-4), 12 N m (5-7).
+ARM_KP = (4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0)
+ARM_FORCE_LIMIT_NM = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+ARM_HOME_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853)
+OBJECTS = ("block", "banana")
+BLOCK_HALF_M = 0.025
+BLOCK_MASS_KG = 0.1
+BANANA_ARC_RADIUS_M = 0.08
+BANANA_SEGMENT_RADIUS_M = 0.02
+BANANA_SEGMENTS = 5
+BANANA_ARC_RAD = 1.6
+BANANA_MASS_KG = 0.12
+BIN_INNER_HALF_M = 0.09
+BIN_WALL_HEIGHT_M = 0.06
+BIN_WALL_THICKNESS_M = 0.01
+TABLE_HALF = (0.7, 0.7, 0.02)
+TABLE_CENTER_XY = (0.45, 0.0)
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Scene layout; validated at construction."""
+
+    object: str = "block"
+    randomize_object: bool = False
+    object_xy: tuple[float, float] = (0.5, -0.08)
+    object_region: tuple[tuple[float, float], tuple[float, float]] = ((0.44, -0.15), (0.58, -0.02))
+    object_yaw_range_rad: float = 0.3
+    bin_xy: tuple[float, float] = (0.48, 0.2)
+    front_camera_pos: tuple[float, float, float] = (1.15, 0.05, 0.6)
+    front_camera_target: tuple[float, float, float] = (0.5, 0.05, 0.0)
+    front_camera_fovy_deg: float = 50.0
+    wrist_camera_fovy_deg: float = 70.0
+    front_size: tuple[int, int] = (240, 320)
+    wrist_size: tuple[int, int] = (120, 160)
+    extras: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.object not in OBJECTS:
+            raise ValueError(f"scene.object = {self.object!r}: expected one of {OBJECTS}")
+        (x0, y0), (x1, y1) = self.object_region
+        if not (x0 < x1 and y0 < y1):
+            raise ValueError(f"scene.object_region = {self.object_region}: min must be below max")
+        for name, (h, w) in (("front_size", self.front_size), ("wrist_size", self.wrist_size)):
+            if not (16 <= h <= 1080 and 16 <= w <= 1920):
+                raise ValueError(f"scene.{name} = {(h, w)}: expected 16..1080 x 16..1920 pixels")
+
+
+def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
+    forward = (target - pos) / np.linalg.norm(target - pos)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    return [*right, *up]
+
+
+def _add_object(world: mujoco.MjsBody, kind: str) -> None:
+    body = world.add_body(name="object", pos=[0.5, 0.0, 0.1])
+    body.add_freejoint(name="object_free")
+    if kind == "block":
+        body.add_geom(
+            name="object_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[BLOCK_HALF_M] * 3, mass=BLOCK_MASS_KG,
+            rgba=[1.0, 0.45, 0.7, 1.0], friction=[1.0, 0.02, 0.001], condim=4,
+        )
+        return
+    # The banana: a curved chain of capsules along an arc in the horizontal plane.
+    angles = np.linspace(-BANANA_ARC_RAD / 2, BANANA_ARC_RAD / 2, BANANA_SEGMENTS + 1)
+    points = np.stack([BANANA_ARC_RADIUS_M * (np.cos(angles) - 1.0), BANANA_ARC_RADIUS_M * np.sin(angles)], axis=1)
+    points[:, 0] -= points[:, 0].mean()  # centre the arc on the body origin
+    for i in range(BANANA_SEGMENTS):
+        a, b = points[i], points[i + 1]
+        taper = 1.0 - 0.25 * abs(i - (BANANA_SEGMENTS - 1) / 2) / ((BANANA_SEGMENTS - 1) / 2)
+        body.add_geom(
+            name=f"object_geom{i}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[a[0], a[1], 0.0, b[0], b[1], 0.0],
+            size=[BANANA_SEGMENT_RADIUS_M * taper, 0, 0], mass=BANANA_MASS_KG / BANANA_SEGMENTS,
+            rgba=[0.95, 0.85, 0.2, 1.0], friction=[1.0, 0.02, 0.001], condim=4,
+        )
+
+
+def _add_bin(world: mujoco.MjsBody, xy: tuple[float, float]) -> None:
+    body = world.add_body(name="bin", pos=[xy[0], xy[1], 0.0])
+    h, t, r = BIN_WALL_HEIGHT_M, BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
+    rgba = [0.2, 0.4, 0.85, 1.0]
+    body.add_geom(name="bin_floor", type=mujoco.mjtGeom.mjGEOM_BOX, size=[r + t, r + t, t / 2], pos=[0, 0, t / 2], rgba=rgba)
+    for i, (px, py, sx, sy) in enumerate(((r + t / 2, 0, t / 2, r + t), (-r - t / 2, 0, t / 2, r + t), (0, r + t / 2, r, t / 2), (0, -r - t / 2, r, t / 2))):
+        body.add_geom(name=f"bin_wall{i}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[sx, sy, h / 2], pos=[px, py, h / 2], rgba=rgba)
+
+
+def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
+    spec = mujoco.MjSpec.from_file(str(panda_arm_xml()))
+    spec.option.timestep = PHYSICS_TIMESTEP_S
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10.0
+    spec.visual.global_.offwidth = max(cfg.front_size[1], cfg.wrist_size[1], 640)
+    spec.visual.global_.offheight = max(cfg.front_size[0], cfg.wrist_size[0], 480)
+    spec.visual.quality.shadowsize = 0
+    world = spec.worldbody
+    world.add_light(name="sun", pos=[0.5, 0.0, 2.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                    diffuse=[0.6, 0.6, 0.6], castshadow=False)
+    world.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(TABLE_HALF),
+                   pos=[TABLE_CENTER_XY[0], TABLE_CENTER_XY[1], -TABLE_HALF[2]], rgba=[0.55, 0.45, 0.35, 1.0])
+    for i, (kp, limit) in enumerate(zip(ARM_KP, ARM_FORCE_LIMIT_NM), start=1):
+        joint = spec.joint(f"joint{i}")
+        joint.actgravcomp = True
+        spec.add_actuator(
+            name=f"actuator{i}", target=f"joint{i}", trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            gainprm=[kp] + [0.0] * 9, biasprm=[0.0, -kp, -kp / 10.0] + [0.0] * 7,
+            ctrlrange=list(joint.range), forcerange=[-limit, limit],
+        )
+    for body in spec.bodies:
+        if body.name.startswith("link") or body.name == "attachment":
+            body.gravcomp = 1.0
+    mount = spec.body("attachment")
+    mount.add_site(name="tcp", pos=[0.0, 0.0, gripper.profile.tcp_length_m], size=[0.004, 0, 0], group=4)
+    mount.add_camera(name="wrist", pos=[0.075, 0.0, 0.03], quat=[0.0, 1.0, 0.0, 0.0], fovy=cfg.wrist_camera_fovy_deg)
+    if gripper.mount_offset_m > 0:
+        adapter = mount.add_body(name="adapter")
+        adapter.add_geom(name="adapter_geom", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                         fromto=[0, 0, 0, 0, 0, gripper.mount_offset_m], size=[ADAPTER_RADIUS_M, 0, 0],
+                         rgba=[0.15, 0.15, 0.15, 1.0], mass=0.05)
+        adapter.gravcomp = 1.0
+        site = adapter.add_site(name="gripper_mount", pos=[0.0, 0.0, gripper.mount_offset_m], quat=[0.7071068, 0, 0, 0.7071068])
+    else:
+        site = spec.site("attachment_site")
+    spec.attach(gripper.spec, prefix="gripper/", site=site)
+    for body in spec.bodies:
+        if body.name.startswith("gripper/"):
+            body.gravcomp = 1.0
+    _add_object(world, cfg.object)
+    _add_bin(world, cfg.bin_xy)
+    pos = np.array(cfg.front_camera_pos)
+    world.add_camera(name="front", pos=list(pos), xyaxes=_look_at(pos, np.array(cfg.front_camera_target)),
+                     fovy=cfg.front_camera_fovy_deg)
+    return spec
