@@ -1,6 +1,7 @@
 """Gripper profiles through the Python API: shipped files, fixtures, schema, typed errors."""
 
 import json
+import re
 
 import jsonschema
 import pytest
@@ -50,7 +51,7 @@ def test_one_invalid_fixture_per_rule():
 
 
 def test_range_and_ordering_errors_carry_field_and_value():
-    text = (GRIPPER_DIR / "G2.yaml").read_text().replace("min_width_m: 0.0", "min_width_m: 0.09")
+    text = re.sub(r"(?m)^min_width_m: .*$", "min_width_m: 0.09", (GRIPPER_DIR / "G2.yaml").read_text())
     with pytest.raises(ProfileError) as info:
         GripperProfile.from_yaml(text, source="edited-G2.yaml")
     assert (info.value.file, info.value.field, info.value.value) == ("edited-G2.yaml", "min_width_m", "0.09")

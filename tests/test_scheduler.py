@@ -48,10 +48,13 @@ def test_non_finite_actions_never_reach_the_queue(profiles, bad):
 def test_starvation_stops_until_resume(profiles):
     pid = profiles["G0"].id
     s = ActionScheduler(pid, action_dim=3, max_starved_ticks=2)
-    assert s.tick(0.0).kind == "hold"
-    assert s.tick(0.01).kind == "stopped"
-    assert s.is_stopped and s.tick(0.02).kind == "stopped"
-    s.resume(0.03)
+    assert s.tick(0.0).kind == "hold", "waiting for the first chunk"
+    s.submit(1, 0.0, 0.5, pid, np.zeros((2, 3)), 0.1)
+    assert s.tick(0.5).kind == "execute"
+    assert s.tick(1.0).kind == "hold"
+    assert s.tick(1.01).kind == "stopped"
+    assert s.is_stopped and s.tick(1.02).kind == "stopped"
+    s.resume(1.03)
     assert not s.is_stopped
     assert s.stats()["stops"] == 1
 

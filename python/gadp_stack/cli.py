@@ -65,6 +65,84 @@ def _bench_projection(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load_gripper(name_or_path: str) -> GripperProfile:
+    from gadp_stack.paths import gripper_profile_path
+
+    return GripperProfile.load(gripper_profile_path(name_or_path))
+
+
+def _sim_config(args: argparse.Namespace, render: bool):
+    from gadp_stack.sim.env import SimConfig
+    from gadp_stack.sim.scene import SceneConfig
+
+    return SimConfig(render=render, scene=SceneConfig(object=args.object, randomize_object=args.randomize))
+
+
+def _sim_check(args: argparse.Namespace) -> int:
+    import json as _json
+
+    from gadp_stack.sim.check import measure
+
+    console = Console()
+    failed = 0
+    for given in args.profiles:
+        try:
+            profile = _load_gripper(given)
+        except ProfileError as e:
+            console.print(f"[red]refused[/red] {e}")
+            failed += 1
+            continue
+        tolerance = _json.loads(profile.to_json())["calibration"]["tolerance_m"]
+        table = Table(title=f"{profile.name} ({given}), tolerance {tolerance * 1e3:.2f} mm")
+        for column in ("quantity", "profile m", "measured m", "difference mm", "verdict"):
+            table.add_column(column)
+        for m in measure(profile):
+            ok = abs(m.error_m) <= tolerance
+            failed += not ok
+            table.add_row(m.quantity, f"{m.profile_m:.5f}", f"{m.measured_m:.5f}", f"{m.error_m * 1e3:+.2f}",
+                          "ok" if ok else "[red]MISMATCH[/red]")
+        console.print(table)
+    return 1 if failed else 0
+
+
+def _sim_expert(args: argparse.Namespace) -> int:
+    import json as _json
+
+    from gadp_stack.sim.env import PandaSim
+    from gadp_stack.sim.expert import run_episode
+
+    sim = PandaSim(_load_gripper(args.gripper), _sim_config(args, render=False))
+    outcomes = [run_episode(sim, args.seed + i) for i in range(args.episodes)]
+    wins = sum(o["success"] for o in outcomes)
+    pose = "randomised" if args.randomize else "fixed"
+    print(f"expert with {sim.profile.name} on the {args.object} ({pose} pose): {wins}/{len(outcomes)} = {100 * wins / len(outcomes):.1f}% success")
+    if args.json:
+        args.json.write_text(_json.dumps(outcomes, indent=1))
+    return 0
+
+
+def _collect(args: argparse.Namespace) -> int:
+    from gadp_stack.sim.collect import collect
+
+    outcomes = collect(_load_gripper(args.gripper), args.episodes, args.out, _sim_config(args, render=True), args.seed)
+    wins = sum(o["success"] for o in outcomes)
+    print(f"wrote {len(outcomes)} episodes ({wins} successful) to {args.out}")
+    return 0
+
+
+def _bench_sim(args: argparse.Namespace) -> int:
+    from gadp_stack.sim import bench
+
+    bench.run(args.episodes, args.swaps)
+    return 0
+
+
+def _add_scene_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--object", default="block", choices=("block", "banana"))
+    p.add_argument("--randomize", action="store_true", help="randomise the object pose from the seed")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gadp", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -82,6 +160,25 @@ def build_parser() -> argparse.ArgumentParser:
     demo = commands.add_parser("demo", help="gripper mapping and safety projection on every shipped gripper")
     demo.set_defaults(func=_demo)
 
+    sim = commands.add_parser("sim", help="the MuJoCo emulator")
+    sim_commands = sim.add_subparsers(dest="sim_command", required=True)
+    sim_check = sim_commands.add_parser("check", help="measure grippers built from profiles against the profiles")
+    sim_check.add_argument("profiles", nargs="+", help="gripper names (G3) or profile paths")
+    sim_check.set_defaults(func=_sim_check)
+    sim_expert = sim_commands.add_parser("expert", help="success rate of the scripted expert")
+    sim_expert.add_argument("--gripper", default="G0")
+    sim_expert.add_argument("--episodes", type=int, default=50)
+    sim_expert.add_argument("--json", type=Path, default=None, help="write every episode's outcome")
+    _add_scene_args(sim_expert)
+    sim_expert.set_defaults(func=_sim_expert)
+
+    collect = commands.add_parser("collect", help="record expert demonstrations to a zarr dataset")
+    collect.add_argument("--gripper", default="G0")
+    collect.add_argument("--episodes", type=int, default=59)
+    collect.add_argument("--out", type=Path, required=True)
+    _add_scene_args(collect)
+    collect.set_defaults(func=_collect)
+
     bench = commands.add_parser("bench", help="benchmarks")
     bench_commands = bench.add_subparsers(dest="bench_command", required=True)
     projection = bench_commands.add_parser("projection", help="Rust projection vs reference IPOPT and greedy clamp")
@@ -91,6 +188,10 @@ def build_parser() -> argparse.ArgumentParser:
     projection.add_argument("--seed", type=int, default=0)
     projection.add_argument("--json", type=Path, default=None, help="also write the figures as JSON")
     projection.set_defaults(func=_bench_projection)
+    bench_sim = bench_commands.add_parser("sim", help="emulator real-time factor with cameras, gripper swap time")
+    bench_sim.add_argument("--episodes", type=int, default=3)
+    bench_sim.add_argument("--swaps", type=int, default=12)
+    bench_sim.set_defaults(func=_bench_sim)
     return parser
 
 

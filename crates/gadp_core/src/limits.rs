@@ -56,5 +56,8 @@ pub const SCHEDULER_MAX_CHUNK_LEN: usize = 1024;
 pub const SCHEDULER_MAX_ACTION_DIM: usize = 64;
 /// Default number of consecutive starved ticks before the scheduler stops the arm.
 pub const STARVED_TICKS_DEFAULT: u32 = 10;
+/// How far a chunk's observation time may lie ahead of the scheduler clock, in seconds (clock
+/// jitter between processes on one host; a chunk from further ahead is refused).
+pub const OBSERVATION_FUTURE_TOLERANCE_S: f64 = 0.01;
 /// Largest latency offset accepted between observation time and execution, in seconds.
 pub const EXECUTION_OFFSET_MAX_S: f64 = 5.0;

@@ -149,3 +149,23 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_keepout_box_flush_with_a_workspace_wall_stays_feasible() {
+    // Found by review: hi == lo on a band made the chain solver report a false infeasible.
+    let g = profile("G0");
+    let wall = 0.344_032_280_245_574_03;
+    let c = SafetyConstraints {
+        workspace_min: Some([wall, -1.0, -1.0]),
+        workspace_max: Some([2.0, 1.0, 1.0]),
+        max_step_m: Some([0.02; 3]),
+        keepout_boxes: vec![KeepOutBox { min: [wall + 0.01, -0.5, -0.5], max: [1.0, 0.5, 0.5] }],
+        ..SafetyConstraints::default()
+    };
+    let start = Vector3::new(0.344_638_991_967_221_75, 0.087_214_830_857_799_6, 0.234_500_419_935_440_52);
+    let deltas = vec![Vector3::new(0.003_077_624_551_696_503, -0.002_585_331_882_013_131, -0.000_709_902_206_313_847_2)];
+    let chain = project(&g, &c, Mode::Joint, SolverChoice::Chain, &start, &deltas);
+    let qp = project(&g, &c, Mode::Joint, SolverChoice::Clarabel, &start, &deltas);
+    assert_eq!((chain.status, qp.status), (Status::Solved, Status::Solved));
+    assert!((chain.cost - qp.cost).abs() < 1e-9);
+}

@@ -21,6 +21,15 @@ fn nan_and_inf_are_refused_naming_the_element() {
 }
 
 #[test]
+fn displacements_beyond_the_cell_are_refused() {
+    // Found by review: 1e308 steps overflowed to an infinite "solved" chunk.
+    let g = profile("G0");
+    let huge = vec![Vector3::new(0.0, 0.0, -1e308); 2];
+    let err = project_chunk(&Vector3::new(0.0, 0.0, 0.3), &huge, &g, &SafetyConstraints::default(), Mode::Joint).unwrap_err();
+    assert!(matches!(&err, ProjectionError::InvalidInput { what, .. } if what == "deltas[0][2]"), "{err}");
+}
+
+#[test]
 fn empty_and_overlong_chunks_are_refused() {
     let g = profile("G0");
     let c = SafetyConstraints::default();

@@ -179,3 +179,49 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_queued_action_half_a_period_before_the_new_chunk_is_merged_not_lost() {
+    // Found by review: the tie at exactly -dt/2 used to drop the queued action.
+    let mut s = Scheduler::new(config("average"), "G0@1").unwrap();
+    s.submit(&chunk(1, 0.0, "G0@1", &[1.0, 2.0, 3.0]), 0.1).unwrap(); // queued: 0.5, 1.0
+    // First fresh slot at 0.75: the queued 0.5 lies exactly half a period before it.
+    let r = s.submit(&chunk(2, 0.25, "G0@1", &[10.0, 20.0, 30.0]), 0.3).unwrap();
+    assert_eq!(r.superseded, 0, "{r:?}");
+}
+
+#[test]
+fn each_new_slot_merges_with_at_most_one_queued_action() {
+    let mut s = Scheduler::new(config("average"), "G0@1").unwrap();
+    // Old chunk at half the period: two queued actions fall on one new slot.
+    s.submit(&Chunk { dt: 0.25, ..chunk(1, 0.0, "G0@1", &[0.0, 0.0, 0.0, 0.0]) }, 0.0).unwrap();
+    let r = s.submit(&chunk(2, 0.0, "G0@1", &[8.0, 8.0]), 0.0).unwrap();
+    assert_eq!(r.merged + r.superseded, 3);
+    let (_, v) = executed(s.tick(0.5).unwrap()).unwrap();
+    assert_eq!(v, 4.0, "one average of old and new, not an average of averages");
+}
+
+#[test]
+fn chunks_from_future_observations_are_refused() {
+    let mut s = Scheduler::new(config("latest_only"), "G0@1").unwrap();
+    let err = s.submit(&chunk(1, 1e6, "G0@1", &[1.0, 2.0]), 0.0).unwrap_err();
+    assert!(err.to_string().contains("future"), "{err}");
+}
+
+#[test]
+fn actions_overdue_by_a_whole_period_are_dropped_at_the_tick() {
+    let mut s = Scheduler::new(config("latest_only"), "G0@1").unwrap();
+    s.submit(&chunk(1, 0.0, "G0@1", &[1.0, 2.0, 3.0, 4.0]), 0.1).unwrap();
+    // The controller stalls until 1.2: the actions due at 0.5 (period over at 1.0) are stale.
+    assert_eq!(executed(s.tick(1.2).unwrap()), Some((1.0, 3.0)));
+    assert_eq!(s.stats().actions_stale, 2);
+}
+
+#[test]
+fn waiting_for_the_first_chunk_is_not_starvation() {
+    let mut s = Scheduler::new(config("latest_only"), "G0@1").unwrap();
+    for k in 0..10 {
+        assert_eq!(s.tick(k as f64 * 0.1).unwrap(), Command::Hold { starved_ticks: 0 });
+    }
+    assert!(!s.is_stopped());
+}

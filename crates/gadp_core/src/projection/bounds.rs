@@ -125,7 +125,7 @@ impl AxisBounds {
 
 /// Largest violation (metres) of the *original* constraints by the path `start + cumsum(steps)`:
 /// table, workspace, step bounds, keep-out boxes (penetration depth into the eps-inflated box)
-/// and planes. 0 when the path is feasible.
+/// and planes. 0 when the path is feasible; `+inf` when a waypoint is not finite.
 pub(crate) fn path_violation(
     start: &Vector3<f64>,
     steps: &[Vector3<f64>],
@@ -138,6 +138,9 @@ pub(crate) fn path_violation(
     let mut p = *start;
     for s in steps {
         p += s;
+        if !(p.iter().all(|c| c.is_finite()) && s.iter().all(|c| c.is_finite())) {
+            return f64::INFINITY;
+        }
         let q = p + fingertip_offset(fingertip_below_tcp);
         worst = worst.max(floor - p.z);
         for a in 0..3 {

@@ -41,6 +41,14 @@ pub(crate) struct ChainWorkspace {
     lam_hi: Vec<f64>,
 }
 
+/// Relative size of the rounding error a walk over the breakpoints can accumulate.
+const ROUNDING_RELATIVE: f64 = 1e-12;
+
+/// True when a bound is missed by no more than accumulated rounding.
+fn within_rounding(miss: f64, bound: f64) -> bool {
+    miss <= ROUNDING_RELATIVE * (1.0 + bound.abs())
+}
+
 /// The first step whose bounds cannot be met.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct InfeasibleAt(pub usize);
@@ -148,7 +156,9 @@ impl ChainWorkspace {
         }
         // Past the last breakpoint: the right tail.
         if slope <= 0.0 {
-            return None;
+            // A flat tail that misses `lo` by rounding only (a bound exactly at the edge of
+            // reach, or a zero-width band) is met there.
+            return within_rounding(lo - value, lo).then(|| self.cut_left(lambda, slope, lo));
         }
         let cross = lambda + (lo - value) / slope;
         Some(self.cut_left(cross, slope, lo))
@@ -197,7 +207,7 @@ impl ChainWorkspace {
             value = prev_value;
         }
         if slope <= 0.0 {
-            return None;
+            return within_rounding(value - hi, hi).then(|| self.cut_right(lambda, slope, hi));
         }
         let cross = lambda - (value - hi) / slope;
         Some(self.cut_right(cross, slope, hi))
@@ -242,6 +252,17 @@ mod tests {
         // The floor rises by 0.2 at step 1 but a step can climb only 0.05.
         let r = solve(0.0, &[0.0, 0.0], &[-1.0, 0.2], &[1.0, 1.0], 0.05);
         assert_eq!(r, Err(InfeasibleAt(1)));
+    }
+
+    #[test]
+    fn a_zero_width_band_at_the_edge_of_reach_is_feasible() {
+        // Found by review: the floor rises exactly one capped step; rounding used to make it
+        // look unreachable.
+        let (x0, step) = (0.31196202441202114, 0.005105495857279019);
+        let s = solve(x0, &[-0.016234713866787615], &[x0 + step], &[f64::INFINITY], step).unwrap();
+        assert!((s[0] - step).abs() < 1e-15, "{s:?}");
+        let s = solve(0.0, &[0.01, 0.01], &[0.005, 0.02], &[0.005, 0.02], f64::INFINITY).unwrap();
+        assert!((s[0] - 0.005).abs() < 1e-15 && (s[1] - 0.015).abs() < 1e-15, "{s:?}");
     }
 
     #[test]

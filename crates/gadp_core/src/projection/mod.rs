@@ -31,7 +31,7 @@ use nalgebra::Vector3;
 
 use crate::constraints::SafetyConstraints;
 use crate::error::ProjectionError;
-use crate::limits::{FEASIBILITY_TOLERANCE_M, MAX_HORIZON, VERIFY_TOLERANCE_M};
+use crate::limits::{COORDINATE_LIMIT_M, FEASIBILITY_TOLERANCE_M, MAX_HORIZON, VERIFY_TOLERANCE_M};
 use crate::profile::GripperProfile;
 use bounds::{path_violation, plane_rows, AxisBounds};
 use chain::{AxisProblem, ChainWorkspace};
@@ -132,8 +132,8 @@ pub struct ProjectionOutcome {
     pub iterations: u32,
     /// `sum ||correction_j||^2`.
     pub cost: f64,
-    /// Largest constraint violation of the path of the mode's answer before any fallback, in
-    /// metres (0 when feasible).
+    /// Largest constraint violation, in metres, of the path of the mode's answer (0 when
+    /// feasible); for the hold fallback of `infeasible` and `solver_failed`, of the input chunk.
     pub max_violation_m: f64,
 }
 
@@ -218,7 +218,8 @@ impl Projector {
         let violation = |s: &Self, steps: &[Vector3<f64>]| {
             path_violation(start, steps, s.fingertip_below_tcp, &s.constraints, &s.planes)
         };
-        if violation(self, deltas) <= FEASIBILITY_TOLERANCE_M {
+        let input_violation = violation(self, deltas);
+        if input_violation <= FEASIBILITY_TOLERANCE_M {
             return Ok(ProjectionOutcome {
                 corrected: deltas.to_vec(),
                 correction: vec![Vector3::zeros(); t],
@@ -250,11 +251,12 @@ impl Projector {
             max_violation_m,
         };
         if let Err(status) = solved {
-            return Ok(hold(status, f64::NAN));
+            return Ok(hold(status, input_violation));
         }
         let corrected: Vec<Vector3<f64>> = self.answer.iter().map(|s| Vector3::from(*s)).collect();
         let max_violation_m = violation(self, &corrected);
-        if max_violation_m > VERIFY_TOLERANCE_M {
+        // `!(x <= tol)` also refuses NaN.
+        if !(max_violation_m <= VERIFY_TOLERANCE_M) {
             return Ok(hold(Status::Violated, max_violation_m));
         }
         let correction: Vec<Vector3<f64>> = corrected.iter().zip(deltas).map(|(c, d)| c - d).collect();
@@ -328,12 +330,18 @@ fn check_input(start: &Vector3<f64>, deltas: &[Vector3<f64>]) -> Result<(), Proj
     if let Some(a) = (0..3).find(|&a| !start[a].is_finite()) {
         return Err(invalid(format!("start_tcp[{a}]"), "must be finite"));
     }
+    if let Some(a) = (0..3).find(|&a| start[a].abs() > COORDINATE_LIMIT_M) {
+        return Err(invalid(format!("start_tcp[{a}]"), "must lie within the cell (|coordinate| <= 10 m)"));
+    }
     if deltas.is_empty() || deltas.len() > MAX_HORIZON {
         return Err(invalid("deltas".into(), "must hold 1 to 1024 displacements"));
     }
     for (j, d) in deltas.iter().enumerate() {
         if let Some(a) = (0..3).find(|&a| !d[a].is_finite()) {
             return Err(invalid(format!("deltas[{j}][{a}]"), "must be finite"));
+        }
+        if let Some(a) = (0..3).find(|&a| d[a].abs() > COORDINATE_LIMIT_M) {
+            return Err(invalid(format!("deltas[{j}][{a}]"), "must be at most 10 m"));
         }
     }
     Ok(())

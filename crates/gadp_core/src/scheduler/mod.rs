@@ -10,8 +10,11 @@
 //!   actions before its first slot stay and run first. Due times in the queue only increase.
 //! * A chunk computed for another gripper profile than the mounted one is refused, and mounting
 //!   a profile clears the queue: no action planned for one gripper runs with another.
+//! * Queued actions whose whole period passed unexecuted (a late controller) are dropped as
+//!   stale at the next tick; chunks from observations in the future are refused.
 //! * When the last action's period has elapsed and nothing is queued, each tick returns
-//!   [`Command::Hold`] and counts as starved; after `max_starved_ticks` consecutive starved ticks
+//!   [`Command::Hold`] and counts as starved (once an action has run since start, mount or
+//!   resume: waiting for the first chunk is not starvation); after `max_starved_ticks` consecutive starved ticks
 //!   the scheduler stops and returns [`Command::Stopped`] until [`Scheduler::resume`].
 //! * NaN/Inf never pass: chunks with non-finite numbers are refused whole.
 
@@ -157,6 +160,9 @@ pub struct Scheduler {
     last_now: f64,
     /// End of the period of the last emitted action.
     busy_until: f64,
+    /// Whether an action ran since start, mount or resume: only then does an empty queue
+    /// count as starvation.
+    armed: bool,
     starved: u32,
     stopped: bool,
     stats: SchedulerStats,
@@ -184,6 +190,7 @@ impl Scheduler {
             last_seq: None,
             last_now: f64::NEG_INFINITY,
             busy_until: f64::NEG_INFINITY,
+            armed: false,
             starved: 0,
             stopped: false,
             stats: SchedulerStats::default(),
@@ -235,6 +242,9 @@ impl Scheduler {
         let dropped = self.queue.len();
         self.queue.clear();
         self.mounted = profile_id.to_string();
+        self.armed = false;
+        self.starved = 0;
+        self.busy_until = f64::NEG_INFINITY;
         dropped
     }
 
@@ -245,9 +255,12 @@ impl Scheduler {
         self.queue.retain(|s| s.due > now);
         let stale = before - self.queue.len();
         self.stats.actions_stale += stale as u64;
-        self.stopped = false;
-        self.starved = 0;
-        self.busy_until = f64::NEG_INFINITY;
+        if self.stopped {
+            self.stopped = false;
+            self.starved = 0;
+            self.armed = false;
+            self.busy_until = f64::NEG_INFINITY;
+        }
         Ok(stale)
     }
 
@@ -268,6 +281,9 @@ impl Scheduler {
         if !c.t_obs.is_finite() {
             return Err(invalid(format!("t_obs = {} is not finite", c.t_obs)));
         }
+        if c.t_obs > self.last_now + OBSERVATION_FUTURE_TOLERANCE_S {
+            return Err(invalid(format!("t_obs = {} lies in the future (now = {})", c.t_obs, self.last_now)));
+        }
         if !(c.dt.is_finite() && (ACTION_PERIOD_MIN_S..=ACTION_PERIOD_MAX_S).contains(&c.dt)) {
             return Err(invalid(format!("dt = {} outside [0.001, 10] s", c.dt)));
         }
@@ -285,7 +301,8 @@ impl Scheduler {
         Ok(())
     }
 
-    /// Queues a chunk that arrives at `now`. A refused chunk changes nothing.
+    /// Queues a chunk that arrives at `now`. A refused chunk leaves the queue as it was (the
+    /// clock reading still counts: time has passed).
     pub fn submit(&mut self, chunk: &Chunk, now: f64) -> Result<SubmitReport, SchedulerError> {
         self.advance_clock(now)?;
         if let Err(e) = self.check_chunk(chunk) {
@@ -312,12 +329,15 @@ impl Scheduler {
         let overlap_from = fresh[0].due - 0.5 * chunk.dt;
         let keep = self.queue.iter().position(|s| s.due >= overlap_from).unwrap_or(self.queue.len());
         let mut merged_action = vec![0.0; dim];
+        let mut merged = vec![false; fresh.len()];
         for old in self.queue.drain(keep..) {
-            let slot = ((old.due - fresh[0].due) / chunk.dt).round();
-            match fresh.get_mut(slot.max(0.0) as usize) {
-                Some(new) if slot >= 0.0 => {
+            // Nearest fresh slot; each fresh slot merges with at most one queued action.
+            let slot = ((old.due - fresh[0].due) / chunk.dt).round().max(0.0) as usize;
+            match fresh.get_mut(slot) {
+                Some(new) if !merged[slot] => {
                     (self.aggregate)(&old.action, &new.action, &mut merged_action);
                     new.action.copy_from_slice(&merged_action);
+                    merged[slot] = true;
                     report.merged += 1;
                 }
                 _ => report.superseded += 1,
@@ -335,9 +355,16 @@ impl Scheduler {
         if self.stopped {
             return Ok(Command::Stopped);
         }
+        // An action whose whole period has passed unexecuted (the controller ticked too late)
+        // describes motion that should be over: stale.
+        while self.queue.front().is_some_and(|s| s.due + s.dt <= now) {
+            self.queue.pop_front();
+            self.stats.actions_stale += 1;
+        }
         if self.queue.front().is_some_and(|s| s.due <= now) {
             let slot = self.queue.pop_front().expect("checked above");
             self.starved = 0;
+            self.armed = true;
             self.busy_until = now.max(slot.due) + slot.dt;
             self.stats.actions_executed += 1;
             return Ok(Command::Execute { late_s: now - slot.due, due: slot.due, seq: slot.seq, action: slot.action });
@@ -345,6 +372,10 @@ impl Scheduler {
         if !self.queue.is_empty() || now < self.busy_until {
             self.starved = 0;
             return Ok(Command::Wait);
+        }
+        if !self.armed {
+            // Nothing was executed yet (start-up, after a swap or a resume): hold, not starved.
+            return Ok(Command::Hold { starved_ticks: 0 });
         }
         self.starved += 1;
         self.stats.starved_ticks_total += 1;

@@ -1,0 +1,73 @@
+"""Demonstration datasets in zarr, laid out like Diffusion Policy's replay buffer:
+
+```
+PATH/
+  data/point_cloud   (N, P, 3) float32   world-frame points, front depth camera, cropped, FPS
+  data/wrist_rgb     (N, H, W, 3) uint8
+  data/wrist_depth   (N, H, W) float32  metres along the optical axis
+  data/state         (N, 7) float32     x, y, z, roll, pitch, yaw, width (base gripper TCP frame)
+  data/action        (N, 8) float32     dx, dy, dz, droll, dpitch, dyaw, open, close
+  data/timestamp     (N,) float64       sim time the action was issued
+  data/camera_timestamp (N,) float64    sim time of the camera frames in the observation
+  meta/episode_ends  (E,) int64         exclusive end index of each episode in data/*
+  meta/episode_seed, episode_success, episode_collisions, episode_min_clearance_m
+  attrs: format, version, and per-episode records (gripper, profile id, object, outcome)
+```
+Every step is one observation and the action taken from it (2 Hz)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import zarr
+
+FORMAT = "gadp-replay-buffer"
+VERSION = 1
+STEP_CHUNK = 64
+
+
+class DemoWriter:
+    """Appends whole episodes; a partly recorded episode is never written."""
+
+    def __init__(self, path: Path, point_count: int, wrist_size: tuple[int, int]) -> None:
+        self.root = zarr.open_group(str(path), mode="w")
+        h, w = wrist_size
+        data = self.root.create_group("data")
+        meta = self.root.create_group("meta")
+        specs = {
+            "point_cloud": ((point_count, 3), "float32"),
+            "wrist_rgb": ((h, w, 3), "uint8"),
+            "wrist_depth": ((h, w), "float32"),
+            "state": ((7,), "float32"),
+            "action": ((8,), "float32"),
+            "timestamp": ((), "float64"),
+            "camera_timestamp": ((), "float64"),
+        }
+        self.data = {k: data.create_array(k, shape=(0, *s), chunks=(STEP_CHUNK, *s), dtype=t) for k, (s, t) in specs.items()}
+        meta_specs = {"episode_ends": "int64", "episode_seed": "int64", "episode_success": "bool",
+                      "episode_collisions": "int64", "episode_min_clearance_m": "float64"}
+        self.meta = {k: meta.create_array(k, shape=(0,), chunks=(1024,), dtype=t) for k, t in meta_specs.items()}
+        self.records: list[dict] = []
+        self.steps = 0
+        self.root.attrs.update({"format": FORMAT, "version": VERSION, "episodes": []})
+
+    def add_episode(self, steps: list[dict], outcome: dict, profile_id: str) -> None:
+        if not steps:
+            raise ValueError("an episode needs at least one step")
+        for key, array in self.data.items():
+            array.append(np.stack([s[key] for s in steps]).astype(array.dtype))
+        self.steps += len(steps)
+        values = {"episode_ends": self.steps, "episode_seed": outcome["seed"], "episode_success": outcome["success"],
+                  "episode_collisions": outcome["collisions"], "episode_min_clearance_m": outcome["min_clearance_m"]}
+        for key, value in values.items():
+            self.meta[key].append(np.array([value], dtype=self.meta[key].dtype))
+        self.records.append({**outcome, "profile_id": profile_id, "steps": len(steps)})
+        self.root.attrs["episodes"] = self.records
+
+
+def load_episode_ends(path: Path) -> np.ndarray:
+    root = zarr.open_group(str(path), mode="r")
+    if root.attrs.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a {FORMAT} dataset (attrs.format = {root.attrs.get('format')!r})")
+    return np.asarray(root["meta/episode_ends"][:])
