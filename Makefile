@@ -7,6 +7,7 @@ setup:
 run: setup
 	.venv/bin/gadp profiles check configs/grippers
 	.venv/bin/gadp demo
+	.venv/bin/gadp sim check G0 G1 G2 G3 G4 G5
 
 test:
 	bash scripts/test.sh

@@ -1,6 +1,10 @@
 """Shared fixtures of the Python test suite."""
 
+import os
 from pathlib import Path
+
+# Headless rendering; set before any test module imports mujoco.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 import pytest
 

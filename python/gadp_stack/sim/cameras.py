@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-import fpsample  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
+import fpsample
+import mujoco
+import numpy as np
 
 # Points kept for the policy: above the table (drops the table plane) and inside the cell.
 CROP_MIN = np.array([0.2, -0.4, 0.004])

@@ -1,0 +1,144 @@
+"""The MuJoCo emulator: grippers from profiles, calibration check, hot swap, expert, cameras,
+physical honesty of the failure modes, dataset. Real MuJoCo, short episodes, small renders."""
+
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+import zarr
+
+from gadp_stack.core import GripperProfile
+from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
+from gadp_stack.sim.check import measure
+from gadp_stack.sim.collect import collect
+from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.expert import run_episode
+from gadp_stack.sim.grippers import GripperBuildError
+from gadp_stack.sim.scene import SceneConfig
+
+FIXTURES = REPO_ROOT / "tests" / "fixtures" / "grippers"
+SHIPPED = sorted(GRIPPER_DIR.glob("G*.yaml"))
+
+
+@pytest.fixture(scope="module")
+def g0_sim():
+    return PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False))
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
+def test_every_shipped_profile_builds_and_measures_within_its_tolerance(path):
+    profile = GripperProfile.load(path)
+    for m in measure(profile):
+        assert abs(m.error_m) <= 1e-3, f"{profile.name} {m.quantity}: profile {m.profile_m}, measured {m.measured_m}"
+
+
+def test_sim_check_command_passes_shipped_and_flags_an_inconsistent_profile():
+    run = lambda *a: subprocess.run([sys.executable, "-m", "gadp_stack.cli", "sim", "check", *a],
+                                    capture_output=True, text=True, cwd=REPO_ROOT, timeout=300, env={"COLUMNS": "200", "PATH": ""})
+    ok = run("G0", "G5")
+    assert ok.returncode == 0, ok.stdout + ok.stderr
+    # valid-minimal's finger length does not give its stated TCP length: a calibration error.
+    bad = run(str(FIXTURES / "valid-minimal.yaml"))
+    assert bad.returncode == 1 and "MISMATCH" in bad.stdout
+    refused = run(str(FIXTURES / "invalid-nan.yaml"))
+    assert refused.returncode == 1 and "tcp_length_m" in refused.stdout
+
+
+def test_swap_keeps_the_arm_and_object_state_and_the_episode_goes_on(g0_sim):
+    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False))
+    sim.reset(seed=3)
+    for _ in range(4):
+        sim.step(np.array([0.0, 0.0, -0.02, 0, 0, 0, 1, 0]))
+    mujoco.mj_forward(sim.model, sim.data)  # positions of the current state (mj_step leaves them one step behind)
+    arm, t = sim.data.qpos[:7].copy(), sim.data.time
+    obj, _ = sim.object_pose()
+    flange = sim.data.site_xpos[sim.flange_site].copy()
+    sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))
+    assert sim.profile.name == "G5"
+    np.testing.assert_array_equal(sim.data.qpos[:7], arm)
+    assert sim.data.time == t
+    np.testing.assert_allclose(sim.object_pose()[0], obj, atol=1e-12)
+    np.testing.assert_allclose(sim.data.site_xpos[sim.flange_site], flange, atol=1e-9)
+    before = sim.observe().tcp
+    sim.step(np.array([0.0, 0.0, 0.02, 0, 0, 0, 1, 0]))
+    assert sim.observe().tcp[2] > before[2] + 0.015 and not sim.stats.reflex
+
+
+def test_an_unbuildable_profile_is_refused_and_the_mounted_gripper_keeps_working():
+    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G2.yaml"), SimConfig(render=False))
+    text = (GRIPPER_DIR / "G5.yaml").read_text().replace("tcp_length_m: 0.16", "tcp_length_m: 0.12")
+    short_robotiq = GripperProfile.from_yaml(text, source="short-2f85.yaml")
+    with pytest.raises(GripperBuildError, match="tcp_length_m"):
+        sim.swap_gripper(short_robotiq)
+    assert sim.profile.name == "G2"
+    z = sim.observe().tcp[2]
+    sim.step(np.array([0.0, 0.0, -0.02, 0, 0, 0, 1, 0]))
+    assert sim.observe().tcp[2] < z - 0.015
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_actions_never_reach_a_motor(g0_sim, bad):
+    g0_sim.reset(seed=0)
+    ctrl = g0_sim.data.ctrl.copy()
+    action = np.zeros(8)
+    action[2] = bad
+    with pytest.raises(ValueError, match="not finite"):
+        g0_sim.step(action)
+    np.testing.assert_array_equal(g0_sim.data.ctrl, ctrl)
+
+
+def test_the_expert_succeeds_on_at_least_95_percent_of_50_fixed_pose_g0_episodes(g0_sim):
+    outcomes = [run_episode(g0_sim, seed) for seed in range(50)]
+    wins = sum(o["success"] for o in outcomes)
+    assert wins >= 48, f"{wins}/50"
+    assert all(o["collisions"] == 0 and o["min_clearance_m"] > 0.005 for o in outcomes)
+
+
+def test_the_g0_plan_closes_on_air_with_a_short_gripper_and_strikes_the_table_with_a_long_one():
+    """The paper's failure modes: without mapping and projection, replaying G0's plan fails."""
+    short = PandaSim(GripperProfile.load(GRIPPER_DIR / "G4.yaml"), SimConfig(render=False))
+    outcome = run_episode(short, 0)
+    assert not outcome["success"] and not outcome["reflex"] and not short.stats.lifted
+    long = PandaSim(GripperProfile.load(GRIPPER_DIR / "G1.yaml"), SimConfig(render=False))
+    outcome = run_episode(long, 0)
+    assert not outcome["success"] and outcome["reflex"] and outcome["collisions"] >= 1
+    assert outcome["min_clearance_m"] <= 0.0
+
+
+def test_randomised_poses_depend_only_on_the_seed():
+    cfg = SimConfig(render=False, scene=SceneConfig(randomize_object=True))
+    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), cfg)
+    a = [sim.reset(s) and sim.object_pose()[0][:2].copy() for s in (1, 2, 1)]
+    np.testing.assert_array_equal(a[0], a[2])
+    assert np.linalg.norm(a[0] - a[1]) > 1e-4
+
+
+def test_the_point_cloud_puts_the_block_where_it_is():
+    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=True))
+    obs = sim.reset(seed=0)
+    pc = obs.point_cloud
+    assert pc.shape == (2048, 3) and pc.dtype == np.float32
+    pos, _ = sim.object_pose()
+    top = pc[(np.linalg.norm(pc[:, :2] - pos[:2], axis=1) < 0.04) & (np.abs(pc[:, 2] - 0.05) < 0.01)]
+    assert len(top) > 20
+    assert abs(np.median(top[:, 2]) - 2 * 0.025) < 0.002, "top face height"
+    assert np.linalg.norm(top[:, :2].mean(axis=0) - pos[:2]) < 0.006, "top face centre"
+    assert np.all(pc[:, 2] >= 0.0), "the table plane is cropped away"
+
+
+def test_collect_writes_a_replay_buffer(tmp_path):
+    cfg = SimConfig(render=True, point_count=128, scene=SceneConfig(front_size=(60, 80), wrist_size=(24, 32)))
+    out = tmp_path / "demos.zarr"
+    outcomes = collect(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), 2, out, cfg)
+    root = zarr.open_group(str(out), mode="r")
+    ends = root["meta/episode_ends"][:]
+    n = int(ends[-1])
+    assert len(ends) == 2 and ends[0] < ends[1]
+    assert root["data/point_cloud"].shape == (n, 128, 3)
+    assert root["data/wrist_rgb"].shape == (n, 24, 32, 3) and root["data/wrist_rgb"].dtype == np.uint8
+    assert root["data/state"].shape == (n, 7) and root["data/action"].shape == (n, 8)
+    assert np.all(np.diff(root["data/timestamp"][: ends[0]]) > 0)
+    assert list(root["meta/episode_success"][:]) == [o["success"] for o in outcomes]
+    assert [e["gripper"] for e in root.attrs["episodes"]] == ["G0", "G0"]
