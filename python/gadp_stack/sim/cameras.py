@@ -12,32 +12,32 @@ CROP_MAX = np.array([0.85, 0.45, 0.45])
 
 
 class Camera:
-    """One named camera with an RGB and a depth renderer of its own resolution."""
+    """One named camera with a renderer of its own resolution (RGB and depth share it)."""
 
     def __init__(self, model: mujoco.MjModel, name: str, size: tuple[int, int]) -> None:
         self.name = name
         self.height, self.width = size
         self.cam_id = model.camera(name).id
         self.fovy = float(model.cam_fovy[self.cam_id])
-        self.rgb = mujoco.Renderer(model, self.height, self.width)
-        self.depth = mujoco.Renderer(model, self.height, self.width)
-        self.depth.enable_depth_rendering()
-        for renderer in (self.rgb, self.depth):
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-            renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = False
+        self.renderer = mujoco.Renderer(model, self.height, self.width)
+        flags = self.renderer.scene.flags
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX):
+            flags[flag] = False
 
     def render_depth(self, data: mujoco.MjData) -> np.ndarray:
-        self.depth.update_scene(data, camera=self.cam_id)
-        return self.depth.render().astype(np.float32)
+        self.renderer.enable_depth_rendering()
+        try:
+            self.renderer.update_scene(data, camera=self.cam_id)
+            return self.renderer.render().astype(np.float32)
+        finally:
+            self.renderer.disable_depth_rendering()
 
     def render_rgb(self, data: mujoco.MjData) -> np.ndarray:
-        self.rgb.update_scene(data, camera=self.cam_id)
-        return self.rgb.render()
+        self.renderer.update_scene(data, camera=self.cam_id)
+        return self.renderer.render()
 
     def close(self) -> None:
-        self.rgb.close()
-        self.depth.close()
+        self.renderer.close()
 
     def points_world(self, data: mujoco.MjData, depth: np.ndarray) -> np.ndarray:
         """Back-projects a depth image (distance along the optical axis) to world points."""

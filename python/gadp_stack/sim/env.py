@@ -108,6 +108,7 @@ class PandaSim:
         self.mapping = GripperMapping(self.base, gripper.profile)
         self.controller = CartesianController(m, "tcp", np.array(ARM_HOME_Q))
         self.flange_site = m.site("attachment_site").id
+        self.tcp_site = m.site("tcp").id
         self.actuator_id = m.actuator("gripper/" + gripper.actuator).id
         self.table_id = m.geom("table").id
         gripper_bodies = {m.body(i).id for i in range(m.nbody) if m.body(i).name.startswith(("gripper/", "adapter"))}
@@ -164,6 +165,7 @@ class PandaSim:
         d.ctrl[:7] = d.qpos[:7]
         self.target = self.controller.commanded_tcp()
         self.gripper_closed = False
+        self._touching = False
         self.stats = EpisodeStats()
         self._object_start_z = float(d.xpos[self.object_body][2])
         self._settle(0.3)
@@ -220,8 +222,6 @@ class PandaSim:
         if min(lowest_point_z(m, d, g) for g in self.object_geoms) > LIFT_HEIGHT_M:
             self.stats.lifted = True
 
-    _touching = False
-
     def step(self, action: np.ndarray) -> Observation:
         """Executes one relative action over one action period and returns the observation."""
         a = np.asarray(action, dtype=float)
@@ -235,7 +235,7 @@ class PandaSim:
         self.gripper_closed = bool(a[7] > a[6])
         d = self.data
         d.ctrl[self.actuator_id] = self.gripper.ctrl_close if self.gripper_closed else self.gripper.ctrl_open
-        measured = d.site_xpos[self.model.site("tcp").id]
+        measured = d.site_xpos[self.tcp_site]
         if np.linalg.norm(self.target - measured) > RESYNC_DISTANCE_M:
             self.target = measured.copy()
         start = self.target.copy()
@@ -277,7 +277,7 @@ class PandaSim:
         rot = d.site_xmat[self.flange_site].reshape(3, 3)
         base_frame_tcp = flange + rot[:, 2] * self.base.tcp_length_m
         proprio = np.concatenate([base_frame_tcp, _euler_xyz(rot), [self.jaw_width()]])
-        return Observation(time_s=float(d.time), proprio=proprio, tcp=d.site_xpos[self.model.site("tcp").id].copy(), **self._frames)
+        return Observation(time_s=float(d.time), proprio=proprio, tcp=d.site_xpos[self.tcp_site].copy(), **self._frames)
 
     def object_pose(self) -> tuple[np.ndarray, float]:
         """Object position and yaw (privileged: for the scripted expert and the outcome)."""

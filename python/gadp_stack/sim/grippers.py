@@ -14,6 +14,7 @@ A new profile file makes a new gripper without code; `gadp sim check` measures t
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import mujoco
@@ -74,8 +75,6 @@ def build_gripper(profile: GripperProfile) -> GripperBuild:
 
 
 def _franka_fingers(profile: GripperProfile) -> GripperBuild:
-    import json
-
     finger = json.loads(profile.to_json())["finger"]
     spec = mujoco.MjSpec.from_file(str(franka_hand_xml()))
     inner_offset = profile.max_width_m / 2.0 - FRANKA_STROKE_M

@@ -4,7 +4,7 @@ wrist RGB-D camera (stands for the Kinect)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -48,7 +48,6 @@ class SceneConfig:
     wrist_camera_fovy_deg: float = 70.0
     front_size: tuple[int, int] = (240, 320)
     wrist_size: tuple[int, int] = (120, 160)
-    extras: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.object not in OBJECTS:
