@@ -4,8 +4,13 @@ The real-time core (gripper profiles, mapping, safety projection, action-chunk s
 Rust extension module :mod:`gadp_stack.core`.
 """
 
-from gadp_stack import core
-from gadp_stack.core import (
+import os
+
+# Headless rendering through Mesa's EGL; MuJoCo reads this when it is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from gadp_stack import core  # noqa: E402
+from gadp_stack.core import (  # noqa: E402
     ActionScheduler,
     GadpError,
     GripperMapping,

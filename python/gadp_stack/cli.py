@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -137,6 +138,14 @@ def _bench_sim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_grasp(args: argparse.Namespace) -> int:
+    from gadp_stack.grasp.train import train
+
+    record = train(args.samples, args.epochs, args.batch, args.seed, args.out)
+    print(json.dumps(record, indent=2))
+    return 0
+
+
 def _add_scene_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--object", default="block", choices=("block", "banana"))
     p.add_argument("--randomize", action="store_true", help="randomise the object pose from the seed")
@@ -178,6 +187,14 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--out", type=Path, required=True)
     _add_scene_args(collect)
     collect.set_defaults(func=_collect)
+
+    grasp = commands.add_parser("train-grasp", help="train GG-CNN on rendered depth with analytic grasp labels")
+    grasp.add_argument("--samples", type=int, default=3000)
+    grasp.add_argument("--epochs", type=int, default=15)
+    grasp.add_argument("--batch", type=int, default=16)
+    grasp.add_argument("--seed", type=int, default=0)
+    grasp.add_argument("--out", type=Path, default=Path("models/ggcnn/ggcnn.safetensors"))
+    grasp.set_defaults(func=_train_grasp)
 
     bench = commands.add_parser("bench", help="benchmarks")
     bench_commands = bench.add_subparsers(dest="bench_command", required=True)
