@@ -146,6 +146,38 @@ def _train_grasp(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train(args: argparse.Namespace) -> int:
+    import os
+
+    # glibc returns large activation buffers to the OS every step and re-faults them; keeping them
+    # made training 1.8-2.7x faster here (FACTS.md). The allocator reads these only at start-up.
+    if os.environ.get("MALLOC_MMAP_MAX_") is None:
+        env = {**os.environ, "MALLOC_MMAP_MAX_": "0", "MALLOC_TRIM_THRESHOLD_": str(1 << 40)}
+        os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
+    from gadp_stack.policy.config import PRESETS
+    from gadp_stack.policy.train import train
+
+    command = "gadp " + " ".join(sys.argv[1:])
+    record = train(PRESETS[args.preset], args.data, args.out, args.steps, args.batch, args.lr, args.seed, command)
+    print(json.dumps(record, indent=2))
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from gadp_stack.policy.evaluate import evaluate
+
+    print(evaluate(args.checkpoint, args.grippers.split(","), args.objects.split(","), args.trials, args.out,
+                   args.workers, projection=not args.no_projection, mode=args.mode, first_seed=args.seed))
+    return 0
+
+
+def _bench_policy(args: argparse.Namespace) -> int:
+    from gadp_stack.policy import bench
+
+    bench.run(args.checkpoint, args.calls, args.threads)
+    return 0
+
+
 def _add_scene_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--object", default="block", choices=("block", "banana"))
     p.add_argument("--randomize", action="store_true", help="randomise the object pose from the seed")
@@ -189,12 +221,34 @@ def build_parser() -> argparse.ArgumentParser:
     collect.set_defaults(func=_collect)
 
     grasp = commands.add_parser("train-grasp", help="train GG-CNN on rendered depth with analytic grasp labels")
-    grasp.add_argument("--samples", type=int, default=3000)
-    grasp.add_argument("--epochs", type=int, default=15)
+    grasp.add_argument("--samples", type=int, default=2000)
+    grasp.add_argument("--epochs", type=int, default=12)
     grasp.add_argument("--batch", type=int, default=16)
     grasp.add_argument("--seed", type=int, default=0)
     grasp.add_argument("--out", type=Path, default=Path("models/ggcnn/ggcnn.safetensors"))
     grasp.set_defaults(func=_train_grasp)
+
+    train = commands.add_parser("train", help="train the policy on a `gadp collect` dataset (resumes)")
+    train.add_argument("--data", type=Path, required=True)
+    train.add_argument("--preset", default="cpu", choices=("cpu", "paper"))
+    train.add_argument("--steps", type=int, default=3000)
+    train.add_argument("--batch", type=int, default=64)
+    train.add_argument("--lr", type=float, default=3e-4)
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--out", type=Path, default=Path("models/policy/cpu.safetensors"))
+    train.set_defaults(func=_train)
+
+    ev = commands.add_parser("eval", help="closed-loop evaluation over grippers x objects x trials")
+    ev.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
+    ev.add_argument("--grippers", default="G0,G1,G2,G3,G4,G5", help="names or profile paths, comma-separated")
+    ev.add_argument("--objects", default="block,banana")
+    ev.add_argument("--trials", type=int, default=20)
+    ev.add_argument("--out", type=Path, required=True)
+    ev.add_argument("--workers", type=int, default=2)
+    ev.add_argument("--no-projection", action="store_true")
+    ev.add_argument("--mode", default="joint", choices=("joint", "greedy", "independent"))
+    ev.add_argument("--seed", type=int, default=0)
+    ev.set_defaults(func=_eval)
 
     bench = commands.add_parser("bench", help="benchmarks")
     bench_commands = bench.add_subparsers(dest="bench_command", required=True)
@@ -209,6 +263,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench_sim.add_argument("--episodes", type=int, default=3)
     bench_sim.add_argument("--swaps", type=int, default=12)
     bench_sim.set_defaults(func=_bench_sim)
+    bench_policy = bench_commands.add_parser("policy", help="observation -> safe chunk latency")
+    bench_policy.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
+    bench_policy.add_argument("--calls", type=int, default=200)
+    bench_policy.add_argument("--threads", type=int, default=2)
+    bench_policy.set_defaults(func=_bench_policy)
     return parser
 
 

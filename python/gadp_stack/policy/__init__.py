@@ -1,0 +1,2 @@
+"""The gripper-agnostic diffusion policy: Simple-DP3-style multi-modal policy, DDIM denoising with
+the Rust safety projection inside the loop, training and closed-loop evaluation."""

@@ -1,0 +1,48 @@
+"""Policy checkpoints: EMA weights (and normalisers) as safetensors with the full config in its
+metadata, so that a checkpoint never loads into a model of another shape silently."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from safetensors import safe_open
+from safetensors.torch import save_file
+
+from gadp_stack.policy.config import PolicyConfig
+from gadp_stack.policy.policy import GADPPolicy
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that does not fit the requested configuration, or is not a policy."""
+
+
+def save_policy(policy: GADPPolicy, path: Path, record: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tensors = {k: v.detach().contiguous() for k, v in policy.state_dict().items()}
+    save_file(tensors, str(path), metadata={"config": policy.cfg.to_json(), "record": json.dumps(record)})
+
+
+def read_config(path: Path) -> PolicyConfig:
+    with safe_open(str(path), framework="pt") as f:
+        meta = f.metadata() or {}
+    if "config" not in meta:
+        raise CheckpointError(f"{path}: no policy config in its metadata: not a gadp policy checkpoint")
+    return PolicyConfig.from_json(meta["config"])
+
+
+def load_policy(path: Path, expect: PolicyConfig | None = None) -> GADPPolicy:
+    """Loads a checkpoint; with `expect`, refuses one whose config differs, naming the fields."""
+    cfg = read_config(path)
+    if expect is not None and expect != cfg:
+        saved, wanted = json.loads(cfg.to_json()), json.loads(expect.to_json())
+        diff = {k: (saved.get(k), wanted.get(k)) for k in wanted if saved.get(k) != wanted.get(k)}
+        raise CheckpointError(f"{path}: config mismatch (field: checkpoint vs requested): {diff}")
+    policy = GADPPolicy(cfg)
+    with safe_open(str(path), framework="pt") as f:
+        state = {k: f.get_tensor(k) for k in f.keys()}
+    try:
+        policy.load_state_dict(state, strict=True)
+    except RuntimeError as e:
+        raise CheckpointError(f"{path}: weights do not fit the config: {e}") from e
+    return policy.eval()

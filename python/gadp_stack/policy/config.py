@@ -1,0 +1,87 @@
+"""Policy configuration, validated at construction. Two presets: `paper` (the reference's sizes)
+and `cpu` (smaller encoders that train on this machine's two cores in well under an hour)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+
+PROJECTION_MODES = ("joint", "greedy", "independent")
+
+
+@dataclass(frozen=True)
+class ProjectionConfig:
+    enabled: bool = True
+    mode: str = "joint"
+    last_k_steps: int = 1  # the MM policy projects after the last denoising step; the paper allows k <= 2
+    eps_safe_m: float = 0.01
+    table_z_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in PROJECTION_MODES:
+            raise ValueError(f"projection.mode = {self.mode!r}: expected one of {PROJECTION_MODES}")
+        if not (1 <= self.last_k_steps <= 10):
+            raise ValueError(f"projection.last_k_steps = {self.last_k_steps}: expected 1..10")
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    horizon: int = 4
+    n_obs_steps: int = 2
+    n_action_steps: int = 3
+    action_dim: int = 8
+    state_dim: int = 7
+    point_count: int = 512
+    map_size: int = 84
+    map_encoder: str = "small_cnn"  # small_cnn | resnet18
+    use_gstar: bool = True  # False: the wrist RGB image replaces G* (ablation)
+    use_mapping: bool = True
+    point_dims: tuple[int, ...] = (64, 128, 256)
+    point_feature: int = 256
+    state_dims: tuple[int, ...] = (64, 64)
+    map_feature: int = 64
+    down_dims: tuple[int, ...] = (64, 128, 256)
+    kernel_size: int = 5
+    n_groups: int = 8
+    step_embed_dim: int = 128
+    train_timesteps: int = 100
+    inference_steps: int = 10
+    projection: ProjectionConfig = field(default_factory=ProjectionConfig)
+
+    def __post_init__(self) -> None:
+        if not (1 <= self.n_obs_steps <= self.horizon):
+            raise ValueError(f"n_obs_steps = {self.n_obs_steps}: expected 1..horizon ({self.horizon})")
+        if not (1 <= self.n_action_steps <= self.horizon - self.n_obs_steps + 1):
+            raise ValueError(f"n_action_steps = {self.n_action_steps}: expected 1..horizon - n_obs_steps + 1")
+        if self.horizon % (2 ** (len(self.down_dims) - 1)):
+            raise ValueError(f"horizon = {self.horizon}: must be divisible by 2^(len(down_dims) - 1)")
+        if self.map_encoder not in ("small_cnn", "resnet18"):
+            raise ValueError(f"map_encoder = {self.map_encoder!r}: expected small_cnn or resnet18")
+        if not (16 <= self.point_count <= 4096):
+            raise ValueError(f"point_count = {self.point_count}: expected 16..4096")
+        if not (1 <= self.inference_steps <= self.train_timesteps):
+            raise ValueError(f"inference_steps = {self.inference_steps}: expected 1..train_timesteps")
+
+    @property
+    def action_start(self) -> int:
+        """Index in the predicted chunk of the first action to execute (the current step)."""
+        return self.n_obs_steps - 1
+
+    def to_json(self) -> str:
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str) -> "PolicyConfig":
+        raw = json.loads(text)
+        raw["projection"] = ProjectionConfig(**raw.get("projection", {}))
+        for key in ("point_dims", "state_dims", "down_dims"):
+            if key in raw:
+                raw[key] = tuple(raw[key])
+        return cls(**raw)
+
+
+PRESETS = {
+    "cpu": PolicyConfig(),
+    "paper": PolicyConfig(point_count=2048, map_encoder="resnet18", down_dims=(128, 256, 384)),
+}

@@ -1,0 +1,126 @@
+"""The networks of the Simple-DP3-style multi-modal policy: point-cloud encoder, proprio MLP,
+grasp-map encoder and the 1-D conditional UNet with FiLM (Diffusion Policy's ConditionalUnet1D)."""
+
+from __future__ import annotations
+
+import math
+
+import torchvision
+from torch import nn
+
+from gadp_stack.policy.config import PolicyConfig
+from gadp_stack.torch_runtime import torch
+
+
+class PointEncoder(nn.Module):
+    """Per-point MLP with LayerNorm and ReLU, max-pool, projection (DP3's simple encoder)."""
+
+    def __init__(self, dims: tuple[int, ...], out: int) -> None:
+        super().__init__()
+        layers, prev = [], 3
+        for d in dims:
+            layers += [nn.Linear(prev, d), nn.LayerNorm(d), nn.ReLU()]
+            prev = d
+        self.mlp = nn.Sequential(*layers)
+        self.proj = nn.Sequential(nn.Linear(prev, out), nn.LayerNorm(out))
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:  # (B, N, 3) -> (B, out)
+        return self.proj(self.mlp(points).max(dim=1).values)
+
+
+def mlp(dims: tuple[int, ...], inp: int) -> nn.Sequential:
+    layers, prev = [], inp
+    for d in dims:
+        layers += [nn.Linear(prev, d), nn.ReLU()]
+        prev = d
+    return nn.Sequential(*layers)
+
+
+def map_encoder(kind: str, channels: int, out: int) -> nn.Module:
+    if kind == "resnet18":
+        # ResNet-18 from scratch with GroupNorm instead of BatchNorm (the reference's choice).
+        net = torchvision.models.resnet18(weights=None, num_classes=out, norm_layer=lambda c: nn.GroupNorm(c // 16, c))
+        net.conv1 = nn.Conv2d(channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
+        return net
+    layers, prev = [], channels
+    for c in (16, 32, 64, 64):
+        layers += [nn.Conv2d(prev, c, 3, stride=2, padding=1), nn.GroupNorm(8, c), nn.ReLU()]
+        prev = c
+    return nn.Sequential(*layers, nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(prev, out))
+
+
+class SinusoidalPosEmb(nn.Module):
+    def __init__(self, dim: int) -> None:
+        super().__init__()
+        self.dim = dim
+
+    def forward(self, t: torch.Tensor) -> torch.Tensor:
+        half = self.dim // 2
+        freq = torch.exp(torch.arange(half, device=t.device) * -(math.log(10000) / (half - 1)))
+        arg = t[:, None].float() * freq[None]
+        return torch.cat([arg.sin(), arg.cos()], dim=-1)
+
+
+class Conv1dBlock(nn.Sequential):
+    def __init__(self, inp: int, out: int, kernel: int, groups: int) -> None:
+        super().__init__(nn.Conv1d(inp, out, kernel, padding=kernel // 2), nn.GroupNorm(groups, out), nn.Mish())
+
+
+class ConditionalResidualBlock1D(nn.Module):
+    """Two conv blocks; the condition sets a per-channel scale and bias (FiLM) between them."""
+
+    def __init__(self, inp: int, out: int, cond_dim: int, kernel: int, groups: int) -> None:
+        super().__init__()
+        self.first = Conv1dBlock(inp, out, kernel, groups)
+        self.second = Conv1dBlock(out, out, kernel, groups)
+        self.film = nn.Sequential(nn.Mish(), nn.Linear(cond_dim, 2 * out))
+        self.residual = nn.Conv1d(inp, out, 1) if inp != out else nn.Identity()
+        self.out = out
+
+    def forward(self, x: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        h = self.first(x)
+        scale, bias = self.film(cond).reshape(-1, 2, self.out, 1).unbind(dim=1)
+        return self.second(scale * h + bias) + self.residual(x)
+
+
+class ConditionalUnet1D(nn.Module):
+    def __init__(self, action_dim: int, cond_dim: int, cfg: PolicyConfig) -> None:
+        super().__init__()
+        k, g, e = cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim
+        self.step_encoder = nn.Sequential(SinusoidalPosEmb(e), nn.Linear(e, 4 * e), nn.Mish(), nn.Linear(4 * e, e))
+        cond = e + cond_dim
+        dims = (action_dim, *cfg.down_dims)
+        self.down = nn.ModuleList()
+        for i, (a, b) in enumerate(zip(dims[:-1], dims[1:])):
+            last = i == len(dims) - 2
+            self.down.append(nn.ModuleList([
+                ConditionalResidualBlock1D(a, b, cond, k, g), ConditionalResidualBlock1D(b, b, cond, k, g),
+                nn.Conv1d(b, b, 3, stride=2, padding=1) if not last else nn.Identity(),
+            ]))
+        mid = cfg.down_dims[-1]
+        self.mid = nn.ModuleList([ConditionalResidualBlock1D(mid, mid, cond, k, g), ConditionalResidualBlock1D(mid, mid, cond, k, g)])
+        self.up = nn.ModuleList()
+        rev = list(reversed(cfg.down_dims))
+        for i, (a, b) in enumerate(zip(rev[:-1], rev[1:])):
+            self.up.append(nn.ModuleList([
+                ConditionalResidualBlock1D(2 * a, b, cond, k, g), ConditionalResidualBlock1D(b, b, cond, k, g),
+                nn.ConvTranspose1d(b, b, 4, stride=2, padding=1),
+            ]))
+        first = cfg.down_dims[0]
+        self.final = nn.Sequential(Conv1dBlock(first, first, k, g), nn.Conv1d(first, action_dim, 1))
+
+    def forward(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor) -> torch.Tensor:
+        """`sample (B, T, action_dim)`, `timestep (B,)`, `global_cond (B, cond_dim)` -> like sample."""
+        x = sample.transpose(1, 2)
+        cond = torch.cat([self.step_encoder(timestep), global_cond], dim=-1)
+        skips = []
+        for res1, res2, down in self.down:
+            x = res2(res1(x, cond), cond)
+            skips.append(x)
+            x = down(x)
+        for block in self.mid:
+            x = block(x, cond)
+        for res1, res2, up in self.up:
+            x = torch.cat([x, skips.pop()], dim=1)
+            x = up(res2(res1(x, cond), cond))
+        return self.final(x).transpose(1, 2)

@@ -1,0 +1,140 @@
+"""The gripper-agnostic diffusion policy: observation encoders + conditional UNet, trained with
+DDPM/MSE (DDIM scheduler, prediction type "sample"), sampled with 10 DDIM steps and the Rust
+safety projection after each of the last K steps (paper eq. 6, Algorithm 1)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from diffusers import DDIMScheduler
+
+from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
+from gadp_stack.policy.config import PolicyConfig
+from gadp_stack.policy.networks import ConditionalUnet1D, PointEncoder, map_encoder, mlp
+from gadp_stack.policy.normalizer import LimitsNormalizer
+from gadp_stack.torch_runtime import torch
+
+TRANSLATION = slice(0, 3)
+
+
+def make_scheduler(cfg: PolicyConfig) -> DDIMScheduler:
+    return DDIMScheduler(
+        num_train_timesteps=cfg.train_timesteps, beta_schedule="squaredcos_cap_v2", clip_sample=True,
+        set_alpha_to_one=True, steps_offset=0, prediction_type="sample",
+    )
+
+
+class GADPPolicy(torch.nn.Module):
+    def __init__(self, cfg: PolicyConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.points = PointEncoder(cfg.point_dims, cfg.point_feature)
+        self.state = mlp(cfg.state_dims, cfg.state_dim)
+        self.map = map_encoder(cfg.map_encoder, 1 if cfg.use_gstar else 3, cfg.map_feature)
+        per_step = cfg.point_feature + cfg.state_dims[-1] + cfg.map_feature
+        self.unet = ConditionalUnet1D(cfg.action_dim, per_step * cfg.n_obs_steps, cfg)
+        self.state_norm = LimitsNormalizer(cfg.state_dim)
+        self.action_norm = LimitsNormalizer(cfg.action_dim)
+        self.scheduler = make_scheduler(cfg)
+
+    def encode(self, points: torch.Tensor, state: torch.Tensor, grasp_map: torch.Tensor) -> torch.Tensor:
+        """`points (B, To, N, 3)`, `state (B, To, 7)` (mapped, raw), `grasp_map (B, To, C, H, W)`."""
+        b, to = state.shape[:2]
+        feats = [
+            self.points(points.flatten(0, 1)),
+            self.state(self.state_norm.normalize(state).flatten(0, 1)),
+            self.map(grasp_map.flatten(0, 1)),
+        ]
+        return torch.cat(feats, dim=-1).reshape(b, -1)
+
+    def loss(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+        cond = self.encode(batch["points"], batch["state"], batch["map"])
+        clean = self.action_norm.normalize(batch["action"])
+        noise = torch.randn_like(clean)
+        t = torch.randint(0, self.cfg.train_timesteps, (clean.shape[0],), device=clean.device)
+        noisy = self.scheduler.add_noise(clean, noise, t)
+        return torch.nn.functional.mse_loss(self.unet(noisy, t, cond), clean)
+
+
+@dataclass
+class SampleResult:
+    """One inference: the executable chunk (raw units) and what the projection did."""
+
+    actions: np.ndarray  # (n_action_steps, action_dim)
+    denoised: np.ndarray  # the same steps before the last projection
+    projection_status: str
+    projection_seconds: float
+
+
+class _Encoder(torch.nn.Module):
+    """The observation encoders as one traceable module."""
+
+    def __init__(self, policy: GADPPolicy) -> None:
+        super().__init__()
+        self.policy = policy
+
+    def forward(self, points: torch.Tensor, state: torch.Tensor, grasp_map: torch.Tensor) -> torch.Tensor:
+        return self.policy.encode(points, state, grasp_map)
+
+
+class Sampler:
+    """DDIM sampling with the safety projection inside the loop, for one mounted gripper."""
+
+    def __init__(self, policy: GADPPolicy, profile: GripperProfile, seed: int = 0) -> None:
+        self.policy = policy.eval()
+        self.cfg = policy.cfg
+        self.scheduler = make_scheduler(self.cfg)
+        self.scheduler.set_timesteps(self.cfg.inference_steps)
+        self.generator = torch.Generator().manual_seed(seed)
+        self._encode = None  # traced replacements, see optimize()
+        self._unet = None
+        p = self.cfg.projection
+        self.projector = Projector(profile, SafetyConstraints(table_z=p.table_z_m, eps_safe=p.eps_safe_m), mode=p.mode) if p.enabled else None
+
+    def _project(self, sample: torch.Tensor, start_tcp: np.ndarray) -> tuple[torch.Tensor, np.ndarray, str]:
+        """Projects the executed steps of a normalised chunk; returns it renormalised, the raw
+        projected steps and the status."""
+        norm = self.policy.action_norm
+        raw = norm.unnormalize(sample[0]).double().numpy()
+        s, e = self.cfg.action_start, self.cfg.action_start + self.cfg.n_action_steps
+        safe, result = self.projector.project(start_tcp, raw[s:e, TRANSLATION])
+        raw[s:e, TRANSLATION] = safe
+        return norm.normalize(torch.from_numpy(raw).float())[None], raw[s:e], result.status
+
+    def optimize(self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray) -> None:
+        """Traces and freezes the encoders and the UNet for this observation shape (the hot path
+        then skips Python module dispatch); the results stay numerically equivalent."""
+        with torch.inference_mode():
+            args = (torch.from_numpy(points).float()[None], torch.from_numpy(state).float()[None], torch.from_numpy(grasp_map).float()[None])
+            encoder = torch.jit.freeze(torch.jit.trace(_Encoder(self.policy).eval(), args))
+            cond = encoder(*args)
+            x = torch.zeros((1, self.cfg.horizon, self.cfg.action_dim))
+            unet = torch.jit.freeze(torch.jit.trace(self.policy.unet.eval(), (x, torch.zeros(1, dtype=torch.long), cond)))
+        self._encode, self._unet = encoder, unet
+
+    @torch.inference_mode()
+    def sample(self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray, start_tcp: np.ndarray) -> SampleResult:
+        """One chunk from an observation history (`To` steps each) and the mounted gripper's
+        real TCP position `start_tcp` (world frame)."""
+        encode = self._encode or self.policy.encode
+        unet = self._unet or self.policy.unet
+        cond = encode(torch.from_numpy(points).float()[None], torch.from_numpy(state).float()[None], torch.from_numpy(grasp_map).float()[None])
+        x = torch.randn((1, self.cfg.horizon, self.cfg.action_dim), generator=self.generator)
+        steps = self.scheduler.timesteps
+        status, spent = "off", 0.0
+        s, e = self.cfg.action_start, self.cfg.action_start + self.cfg.n_action_steps
+        executed = None
+        for i, t in enumerate(steps):
+            pred = unet(x, t.expand(1), cond)
+            x = self.scheduler.step(pred, t, x).prev_sample
+            if self.projector is not None and i >= len(steps) - self.cfg.projection.last_k_steps:
+                denoised = self.policy.action_norm.unnormalize(x[0]).double().numpy()[s:e]
+                t0 = time.perf_counter()
+                x, executed, status = self._project(x, start_tcp)
+                spent += time.perf_counter() - t0
+        final = self.policy.action_norm.unnormalize(x[0]).double().numpy()[s:e]
+        if executed is None:
+            executed, denoised = final, final
+        return SampleResult(actions=executed, denoised=denoised, projection_status=status, projection_seconds=spent)

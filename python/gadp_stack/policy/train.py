@@ -1,0 +1,82 @@
+"""`gadp train`: trains the policy on a `gadp collect` dataset (CPU here, a GPU when present),
+with a progress bar and the loss, EMA weights, checkpoints, and resume."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+from diffusers.training_utils import EMAModel
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from gadp_stack.grasp.ggcnn import GraspPredictor
+from gadp_stack.paths import REPO_ROOT
+from gadp_stack.policy.checkpoint import save_policy
+from gadp_stack.policy.config import PolicyConfig
+from gadp_stack.policy.data import DemoDataset
+from gadp_stack.policy.observation import ObservationPipeline
+from gadp_stack.policy.policy import GADPPolicy
+from gadp_stack.torch_runtime import torch
+
+GGCNN_WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
+WARMUP_FRACTION = 0.05
+
+
+def train(cfg: PolicyConfig, data: Path, out: Path, steps: int, batch: int, lr: float, seed: int, command: str) -> dict:
+    torch.manual_seed(seed)
+    np.random.seed(seed)
+    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
+    dataset = DemoDataset(data, cfg, pipeline)
+    policy = GADPPolicy(cfg)
+    policy.state_norm.fit(dataset.state.numpy())
+    policy.action_norm.fit(dataset.action.numpy())
+    policy.to(device)
+    opt = torch.optim.AdamW(policy.parameters(), lr=lr, betas=(0.95, 0.999), weight_decay=1e-6)
+    warmup = max(1, int(WARMUP_FRACTION * steps))
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt, lambda s: min(1.0, (s + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * min(1.0, s / steps)))
+    )
+    ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
+    state_file = out.with_suffix(".train-state.pt")
+    step = 0
+    if state_file.exists():  # resume
+        saved = torch.load(state_file, map_location=device, weights_only=False)
+        policy.load_state_dict(saved["policy"])
+        opt.load_state_dict(saved["opt"])
+        sched.load_state_dict(saved["sched"])
+        ema.load_state_dict(saved["ema"])
+        step = saved["step"]
+    loader_gen = torch.Generator().manual_seed(seed + step)
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[loss]}"), TimeRemainingColumn())
+    t0, losses = time.time(), []
+    with Progress(*columns) as progress:
+        task = progress.add_task("train policy", total=steps, completed=step, loss="")
+        while step < steps:
+            order = torch.randperm(len(dataset), generator=loader_gen)
+            for k in range(0, len(order) - batch + 1, batch):
+                b = {key: v.to(device) for key, v in dataset.batch(order[k : k + batch]).items()}
+                loss = policy.loss(b)
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                sched.step()
+                ema.step(policy.parameters())
+                step += 1
+                losses.append(loss.item())
+                progress.update(task, completed=step, loss=f"loss {np.mean(losses[-50:]):.4f}")
+                if step % 500 == 0 or step == steps:
+                    torch.save({"policy": policy.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
+                                "ema": ema.state_dict(), "step": step}, state_file)
+                if step >= steps:
+                    break
+    record = {"command": command, "data": str(data), "episodes_samples": len(dataset), "steps": steps, "batch": batch,
+              "lr": lr, "seed": seed, "final_loss_mean_last_100": float(np.mean(losses[-100:])) if losses else None,
+              "train_seconds_this_run": round(time.time() - t0, 1), "device": str(device), "torch": torch.__version__}
+    ema.copy_to(policy.parameters())
+    save_policy(policy.cpu(), out, record)
+    out.with_suffix(".json").write_text(json.dumps({"config": json.loads(cfg.to_json()), "record": record}, indent=2) + "\n")
+    return record

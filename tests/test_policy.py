@@ -1,0 +1,118 @@
+"""The diffusion policy: overfitting, sampling shapes and determinism, the projection hook,
+the gripper mapping, checkpoint config checks. Tiny networks, synthetic data."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from gadp_stack.core import GripperMapping, GripperProfile
+from gadp_stack.paths import GRIPPER_DIR
+from gadp_stack.policy.checkpoint import CheckpointError, load_policy, save_policy
+from gadp_stack.policy.config import PolicyConfig, ProjectionConfig
+from gadp_stack.policy.observation import ObservationPipeline
+from gadp_stack.policy.policy import GADPPolicy, Sampler
+from gadp_stack.torch_runtime import torch
+
+TINY = PolicyConfig(
+    point_count=32, map_size=16, use_gstar=False, point_dims=(16, 32), point_feature=32, state_dims=(16, 16),
+    map_feature=16, down_dims=(16, 32), step_embed_dim=16,
+)
+
+
+def batch(n=8, seed=0, cfg=TINY):
+    g = torch.Generator().manual_seed(seed)
+    return {
+        "points": torch.rand((n, cfg.n_obs_steps, cfg.point_count, 3), generator=g),
+        "state": torch.rand((n, cfg.n_obs_steps, 7), generator=g),
+        "map": torch.rand((n, cfg.n_obs_steps, 3, cfg.map_size, cfg.map_size), generator=g),
+        "action": torch.rand((n, cfg.horizon, 8), generator=g) * 0.04 - 0.02,
+    }
+
+
+def fitted(cfg=TINY, data=None):
+    torch.manual_seed(0)
+    policy = GADPPolicy(cfg)
+    data = data or batch(cfg=cfg)
+    policy.state_norm.fit(data["state"].flatten(0, 1).numpy())
+    policy.action_norm.fit(data["action"].flatten(0, 1).numpy())
+    return policy, data
+
+
+def test_the_policy_overfits_a_tiny_dataset():
+    policy, data = fitted()
+    opt = torch.optim.AdamW(policy.parameters(), lr=3e-3)
+    first = None
+    for step in range(300):
+        loss = policy.loss(data)
+        first = first if first is not None else loss.item()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert loss.item() < first / 10, (first, loss.item())
+    profile = GripperProfile.load(GRIPPER_DIR / "G0.yaml")
+    cfg = dataclasses.replace(TINY, projection=ProjectionConfig(enabled=False))
+    policy.cfg = cfg
+    out = Sampler(policy, profile, seed=0).sample(data["points"][0].numpy(), data["state"][0].numpy(),
+                                                  data["map"][0].numpy(), np.array([0.5, 0.0, 0.3]))
+    target = data["action"][0, cfg.action_start : cfg.action_start + cfg.n_action_steps].numpy()
+    assert np.abs(out.actions - target).max() < 0.01
+
+
+def test_sampling_shapes_and_determinism_under_a_seed():
+    policy, data = fitted()
+    profile = GripperProfile.load(GRIPPER_DIR / "G1.yaml")
+    obs = (data["points"][0].numpy(), data["state"][0].numpy(), data["map"][0].numpy(), np.array([0.5, 0.0, 0.2]))
+    a = Sampler(policy, profile, seed=4).sample(*obs)
+    b = Sampler(policy, profile, seed=4).sample(*obs)
+    c = Sampler(policy, profile, seed=5).sample(*obs)
+    assert a.actions.shape == (TINY.n_action_steps, 8)
+    assert np.array_equal(a.actions, b.actions)
+    assert not np.array_equal(a.actions, c.actions)
+
+
+@pytest.mark.parametrize("name", ["G1", "G4", "G5"])
+def test_the_projection_hook_keeps_every_chunk_safe_for_the_mounted_gripper(name):
+    policy, data = fitted()
+    # Untrained networks: chunks go anywhere. Start just above the safe height and push down.
+    policy.action_norm.offset.copy_(policy.action_norm.offset + torch.tensor([0, 0, 0.5, 0, 0, 0, 0, 0]))
+    profile = GripperProfile.load(GRIPPER_DIR / f"{name}.yaml")
+    safe = 0.01 + profile.fingertip_below_tcp_m
+    for seed in range(10):
+        start = np.array([0.5, 0.0, safe + 0.005])
+        out = Sampler(policy, profile, seed=seed).sample(data["points"][0].numpy(), data["state"][0].numpy(),
+                                                         data["map"][0].numpy(), start)
+        path = start[2] + np.cumsum(out.actions[:, 2])
+        assert np.all(path - profile.fingertip_below_tcp_m >= 0.01 - 1e-9), (seed, path)
+        assert out.projection_status in ("unchanged", "solved")
+
+
+def test_mapping_is_applied_to_the_state_the_policy_sees():
+    g0, g1 = (GripperProfile.load(GRIPPER_DIR / f"{n}.yaml") for n in ("G0", "G1"))
+    mapping = GripperMapping(g0, g1)
+    proprio = np.array([[0.5, 0.0, 0.07, np.pi, 0.0, 0.0, 0.115]])
+    on = ObservationPipeline(TINY, None).state(proprio, mapping)
+    off = ObservationPipeline(dataclasses.replace(TINY, use_mapping=False), None).state(proprio, mapping)
+    assert on[0, 2] == pytest.approx(0.07 - 0.035) and on[0, 6] == pytest.approx(0.08)
+    assert off[0, 2] == pytest.approx(0.07) and off[0, 6] == pytest.approx(0.115)
+
+
+def test_a_checkpoint_with_another_config_is_refused(tmp_path):
+    policy, _ = fitted()
+    path = tmp_path / "tiny.safetensors"
+    save_policy(policy, path, {"command": "test"})
+    assert load_policy(path, expect=TINY).cfg == TINY
+    other = dataclasses.replace(TINY, down_dims=(16, 64))
+    with pytest.raises(CheckpointError, match="down_dims"):
+        load_policy(path, expect=other)
+    (tmp_path / "bad.safetensors").write_bytes(b"not a checkpoint")
+    with pytest.raises(Exception):
+        load_policy(tmp_path / "bad.safetensors")
+
+
+def test_configs_are_validated():
+    with pytest.raises(ValueError, match="n_action_steps"):
+        PolicyConfig(n_action_steps=4)
+    with pytest.raises(ValueError, match="projection.mode"):
+        ProjectionConfig(mode="fast")
+    assert PolicyConfig.from_json(TINY.to_json()) == TINY
