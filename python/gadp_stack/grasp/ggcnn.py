@@ -19,6 +19,7 @@ STRIDES = (3, 2, 2, 2, 2, 3)
 INPUT_MULTIPLE = 12  # product of the encoder strides
 # Depth is fed as metres relative to the image's median, clipped to this range.
 DEPTH_CLIP_M = 0.3
+INFERENCE_BATCH = 64
 
 
 class GGCNN(nn.Module):
@@ -68,9 +69,10 @@ class GraspPredictor:
     def quality(self, depth: np.ndarray) -> np.ndarray:
         """Quality maps `(N, H, W)` (or `(H, W)`) in [0, 1] for depth images of the same shape."""
         single = np.ndim(depth) == 2
-        batch = np.asarray(depth)[None] if single else np.asarray(depth)
-        x = torch.from_numpy(normalise_depth(batch))[:, None]
-        q = self.net(x)[:, 0].numpy()
+        images = np.asarray(depth)[None] if single else np.asarray(depth)
+        x = torch.from_numpy(normalise_depth(images))[:, None]
+        # In slices: full-resolution activations of thousands of images do not fit in memory.
+        q = torch.cat([self.net(x[i : i + INFERENCE_BATCH])[:, 0] for i in range(0, len(x), INFERENCE_BATCH)]).numpy()
         return q[0] if single else q
 
 

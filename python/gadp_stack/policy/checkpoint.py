@@ -17,10 +17,23 @@ class CheckpointError(ValueError):
     """A checkpoint that does not fit the requested configuration, or is not a policy."""
 
 
+def _stored(key: str, value):
+    """Network weights are stored as float16 (half the size, small enough for git); the
+    normalisers stay float32, their offsets and scales set the action units."""
+    if value.is_floating_point() and "_norm." not in key:
+        return value.detach().half().contiguous()
+    return value.detach().contiguous()
+
+
 def save_policy(policy: GADPPolicy, path: Path, record: dict) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tensors = {k: v.detach().contiguous() for k, v in policy.state_dict().items()}
+    tensors = {k: _stored(k, v) for k, v in policy.state_dict().items()}
     save_file(tensors, str(path), metadata={"config": policy.cfg.to_json(), "record": json.dumps(record)})
+
+
+def read_record(path: Path) -> dict:
+    with safe_open(str(path), framework="pt") as f:
+        return json.loads((f.metadata() or {}).get("record", "{}"))
 
 
 def read_config(path: Path) -> PolicyConfig:
@@ -40,7 +53,10 @@ def load_policy(path: Path, expect: PolicyConfig | None = None) -> GADPPolicy:
         raise CheckpointError(f"{path}: config mismatch (field: checkpoint vs requested): {diff}")
     policy = GADPPolicy(cfg)
     with safe_open(str(path), framework="pt") as f:
-        state = {k: f.get_tensor(k) for k in f.keys()}
+        state = {}
+        for key in f.keys():
+            tensor = f.get_tensor(key)
+            state[key] = tensor.float() if tensor.is_floating_point() else tensor
     try:
         policy.load_state_dict(state, strict=True)
     except RuntimeError as e:
