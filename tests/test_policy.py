@@ -116,3 +116,15 @@ def test_configs_are_validated():
     with pytest.raises(ValueError, match="projection.mode"):
         ProjectionConfig(mode="fast")
     assert PolicyConfig.from_json(TINY.to_json()) == TINY
+
+
+def test_the_paper_preset_builds_and_takes_a_training_step():
+    from gadp_stack.policy.config import PRESETS
+
+    cfg = PRESETS["paper"]
+    policy, data = fitted(cfg, batch(n=2, cfg=dataclasses.replace(cfg, use_gstar=False)))
+    data["map"] = data["map"][:, :, :1]  # G* has one channel
+    loss = policy.loss(data)
+    loss.backward()
+    assert torch.isfinite(loss)
+    assert sum(p.numel() for p in policy.parameters()) > 15e6

@@ -167,7 +167,7 @@ def _eval(args: argparse.Namespace) -> int:
     from gadp_stack.policy.evaluate import evaluate
 
     print(evaluate(args.checkpoint, args.grippers.split(","), args.objects.split(","), args.trials, args.out,
-                   args.workers, projection=not args.no_projection, mode=args.mode, first_seed=args.seed))
+                   args.workers, projection=not args.no_projection, mode=args.mode, first_seed=args.seed, videos=args.videos))
     return 0
 
 
@@ -248,6 +248,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--no-projection", action="store_true")
     ev.add_argument("--mode", default="joint", choices=("joint", "greedy", "independent"))
     ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
     ev.set_defaults(func=_eval)
 
     bench = commands.add_parser("bench", help="benchmarks")

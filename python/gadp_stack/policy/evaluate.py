@@ -13,7 +13,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 _worker: dict = {}
 
 
-def _init(checkpoint: str, projection: bool, mode: str) -> None:
+def _init(checkpoint: str, projection: bool, mode: str, videos: int, video_dir: str) -> None:
     from gadp_stack.torch_runtime import torch
 
     torch.set_num_threads(1)
@@ -29,6 +29,7 @@ def _init(checkpoint: str, projection: bool, mode: str) -> None:
     pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
     _worker["runner"] = PolicyRunner(policy, pipeline)
     _worker["sims"] = {}
+    _worker["videos"] = (videos, Path(video_dir))
 
 
 def _episode(job: tuple[str, str, int]) -> dict:
@@ -37,13 +38,24 @@ def _episode(job: tuple[str, str, int]) -> dict:
     from gadp_stack.sim.env import PandaSim, SimConfig
     from gadp_stack.sim.scene import SceneConfig
 
-    gripper, obj, seed = job
+    gripper, obj, trial, seed = job
     key = (gripper, obj)
     if key not in _worker["sims"]:
         _worker["sims"].clear()
         profile = GripperProfile.load(gripper_profile_path(gripper))
         _worker["sims"][key] = PandaSim(profile, SimConfig(scene=SceneConfig(object=obj)))
-    return _worker["runner"].rollout(_worker["sims"][key], seed)
+    videos, video_dir = _worker["videos"]
+    frames = [] if trial < videos else None
+    outcome = _worker["runner"].rollout(_worker["sims"][key], seed, frames=frames)
+    if frames:
+        from PIL import Image
+
+        video_dir.mkdir(parents=True, exist_ok=True)
+        images = [Image.fromarray(f) for f in frames]
+        path = video_dir / f"{outcome['gripper']}_{obj}_seed{seed}.gif"
+        images[0].save(path, save_all=True, append_images=images[1:], duration=100, loop=0)
+        outcome["video"] = str(path)
+    return outcome
 
 
 def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
@@ -68,12 +80,13 @@ def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
 
 
 def evaluate(checkpoint: Path, grippers: list[str], objects: list[str], trials: int, out: Path, workers: int,
-             projection: bool = True, mode: str = "joint", first_seed: int = 0) -> str:
-    jobs = [(g, o, first_seed + t) for g in grippers for o in objects for t in range(trials)]
+             projection: bool = True, mode: str = "joint", first_seed: int = 0, videos: int = 0) -> str:
+    """`videos` > 0 also writes an animated GIF of the front camera for that many trials per cell."""
+    jobs = [(g, o, t, first_seed + t) for g in grippers for o in objects for t in range(trials)]
     episodes = []
     ctx = mp.get_context("spawn")
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rate]}"), TimeRemainingColumn())
-    with ctx.Pool(workers, initializer=_init, initargs=(str(checkpoint), projection, mode)) as pool, Progress(*columns) as progress:
+    with ctx.Pool(workers, initializer=_init, initargs=(str(checkpoint), projection, mode, videos, str(out / "videos"))) as pool, Progress(*columns) as progress:
         task = progress.add_task("eval", total=len(jobs), rate="")
         for job, result in zip(jobs, pool.imap(_episode, jobs)):
             episodes.append({**result, "job_gripper": job[0]})

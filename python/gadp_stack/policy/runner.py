@@ -30,7 +30,8 @@ class PolicyRunner:
             self.pipeline.maps(obs.wrist_depth[None], obs.wrist_rgb[None])[0],
         )
 
-    def rollout(self, sim: PandaSim, seed: int, max_actions: int = MAX_ACTIONS) -> dict:
+    def rollout(self, sim: PandaSim, seed: int, max_actions: int = MAX_ACTIONS, frames: list | None = None) -> dict:
+        """One episode; with `frames`, the front camera's RGB image after every action is appended."""
         obs = sim.reset(seed)
         mapping = GripperMapping(self.base, sim.profile)
         sampler = Sampler(self.policy, sim.profile, seed=seed)
@@ -43,6 +44,8 @@ class PolicyRunner:
             for action in result.actions:
                 obs = sim.step(action)
                 history.append(self._encode(obs, mapping))
+                if frames is not None:
+                    frames.append(sim.cameras["front"].render_rgb(sim.data))
                 if sim.stats.reflex or sim.success():
                     break
         return {**sim.outcome(), "projection_statuses": statuses}

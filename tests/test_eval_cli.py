@@ -1,0 +1,25 @@
+"""`gadp eval` end to end with the shipped checkpoint: one short closed-loop episode in a worker
+process, the JSON of every episode, the Markdown table and a rollout video."""
+
+import json
+import subprocess
+import sys
+
+from gadp_stack.paths import REPO_ROOT
+
+
+def test_eval_writes_episodes_table_and_video(tmp_path):
+    out = tmp_path / "eval"
+    r = subprocess.run(
+        [sys.executable, "-m", "gadp_stack.cli", "eval", "--grippers", "G1", "--objects", "block", "--trials", "1",
+         "--workers", "1", "--videos", "1", "--out", str(out)],
+        capture_output=True, text=True, cwd=REPO_ROOT, timeout=600, env={"COLUMNS": "200", "PATH": ""},
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    episodes = json.loads((out / "episodes.json").read_text())
+    assert len(episodes) == 1
+    assert {"gripper", "object", "seed", "success", "collisions", "min_clearance_m"} <= set(episodes[0])
+    assert episodes[0]["gripper"] == "G1" and episodes[0]["object"] == "block"
+    table = (out / "table.md").read_text()
+    assert "| block |" in table and "projection on (joint)" in table
+    assert (out / "videos" / "G1_block_seed0.gif").stat().st_size > 1000
