@@ -134,7 +134,6 @@ class Sampler:
                 t0 = time.perf_counter()
                 x, executed, status = self._project(x, start_tcp)
                 spent += time.perf_counter() - t0
-        final = self.policy.action_norm.unnormalize(x[0]).double().numpy()[s:e]
-        if executed is None:
-            executed, denoised = final, final
+        if executed is None:  # projection off
+            executed = denoised = self.policy.action_norm.unnormalize(x[0]).double().numpy()[s:e]
         return SampleResult(actions=executed, denoised=denoised, projection_status=status, projection_seconds=spent)
