@@ -142,3 +142,20 @@ def test_collect_writes_a_replay_buffer(tmp_path):
     assert np.all(np.diff(root["data/timestamp"][: ends[0]]) > 0)
     assert list(root["meta/episode_success"][:]) == [o["success"] for o in outcomes]
     assert [e["gripper"] for e in root.attrs["episodes"]] == ["G0", "G0"]
+
+
+def test_a_swap_that_fails_while_mounting_leaves_the_old_cell_whole(monkeypatch):
+    import gadp_stack.sim.env as env
+
+    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=True))
+    model = sim.model
+
+    def broken(*_):
+        raise RuntimeError("compile failed")
+
+    monkeypatch.setattr(env, "build_scene", broken)
+    with pytest.raises(RuntimeError, match="compile failed"):
+        sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))
+    assert sim.model is model and sim.profile.name == "G0"
+    obs = sim.step(np.array([0.0, 0.0, -0.02, 0, 0, 0, 1, 0]))
+    assert obs.point_cloud is not None and not sim.stats.reflex

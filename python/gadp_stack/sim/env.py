@@ -316,19 +316,20 @@ class PandaSim:
         """Replaces the mounted gripper in place: the arm, object and time keep their state.
         The new gripper is built and compiled first; if that fails nothing changes."""
         build = build_gripper(profile)
-        old = (self.gripper, self.spec, self.model, self.data, self.controller, self.cameras)
+        saved = dict(self.__dict__)  # everything _mount replaces, restored whole on failure
         arm_q, arm_v = self.data.qpos[:7].copy(), self.data.qvel[:7].copy()
         a = self.object_qadr
         obj_q = self.data.qpos[a : a + 7].copy()
         obj_v = self.data.qvel[self.model.jnt_dofadr[self.model.joint("object_free").id] :][:6].copy()
         t, q_des, stats, closed = self.data.time, self.controller.q_des.copy(), self.stats, self.gripper_closed
-        self.cameras = {}
+        self.cameras = {}  # the old renderers stay open until the new cell works
         try:
             self._mount(build)
         except Exception:
-            self.gripper, self.spec, self.model, self.data, self.controller, self.cameras = old
+            self.__dict__.clear()
+            self.__dict__.update(saved)
             raise
-        for c in old[5].values():
+        for c in saved["cameras"].values():
             c.close()
         m, d = self.model, self.data
         d.time = t
