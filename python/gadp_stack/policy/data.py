@@ -42,6 +42,7 @@ class DemoDataset(torch.utils.data.Dataset):
         i, s, e = (np.array(x)[:, None] for x in zip(*rows))
         # Per sample: the observation steps and the action steps it reads, clamped to its episode.
         self.obs_index = torch.from_numpy(np.clip(i + np.arange(-c.n_obs_steps + 1, 1), s, e - 1))
+        self.rows = torch.from_numpy(i[:, 0])  # the dataset rows of the kept episodes
         self.action_index = torch.from_numpy(np.clip(i - c.action_start + np.arange(c.horizon), s, e - 1))
 
     def __len__(self) -> int:

@@ -41,12 +41,19 @@ def _episode(job: tuple[str, str, int]) -> dict:
     gripper, obj, trial, seed = job
     key = (gripper, obj)
     if key not in _worker["sims"]:
+        for old in _worker["sims"].values():
+            for camera in old.cameras.values():
+                camera.close()
         _worker["sims"].clear()
         profile = GripperProfile.load(gripper_profile_path(gripper))
         _worker["sims"][key] = PandaSim(profile, SimConfig(scene=SceneConfig(object=obj)))
     videos, video_dir = _worker["videos"]
     frames = [] if trial < videos else None
-    outcome = _worker["runner"].rollout(_worker["sims"][key], seed, frames=frames)
+    sim = _worker["sims"][key]
+    try:
+        outcome = _worker["runner"].rollout(sim, seed, frames=frames)
+    except (ValueError, FloatingPointError) as e:  # a refused action or chunk: the episode failed safely
+        return {**sim.outcome(), "success": False, "error": str(e)}
     if frames:
         from PIL import Image
 

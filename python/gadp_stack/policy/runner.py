@@ -39,7 +39,7 @@ class PolicyRunner:
         statuses: dict[str, int] = {}
         while sim.stats.actions < max_actions and not sim.stats.reflex and not sim.success():
             points, state, maps = (np.stack(x) for x in zip(*history))
-            result = sampler.sample(points, state, maps, start_tcp=sim.observe().tcp)
+            result = sampler.sample(points, state, maps, start_tcp=sim.planning_origin())
             statuses[result.projection_status] = statuses.get(result.projection_status, 0) + 1
             for action in result.actions:
                 obs = sim.step(action)

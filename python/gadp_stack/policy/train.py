@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -31,9 +32,11 @@ def train(cfg: PolicyConfig, data: Path, out: Path, steps: int, batch: int, lr: 
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
     dataset = DemoDataset(data, cfg, pipeline)
+    if len(dataset) < batch:
+        raise ValueError(f"{data}: {len(dataset)} training samples, fewer than one batch of {batch}")
     policy = GADPPolicy(cfg)
-    policy.state_norm.fit(dataset.state.numpy())
-    policy.action_norm.fit(dataset.action.numpy())
+    policy.state_norm.fit(dataset.state[dataset.rows].numpy())
+    policy.action_norm.fit(dataset.action[dataset.rows].numpy())
     policy.to(device)
     opt = torch.optim.AdamW(policy.parameters(), lr=lr, betas=(0.95, 0.999), weight_decay=1e-6)
     warmup = max(1, int(WARMUP_FRACTION * steps))
@@ -42,9 +45,12 @@ def train(cfg: PolicyConfig, data: Path, out: Path, steps: int, batch: int, lr: 
     )
     ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
     state_file = out.with_suffix(".train-state.pt")
+    run = {"config": cfg.to_json(), "data": str(Path(data).resolve()), "samples": len(dataset), "steps": steps, "batch": batch, "lr": lr, "seed": seed}
     step = 0
-    if state_file.exists():  # resume
+    if state_file.exists():  # resume, but only the same run
         saved = torch.load(state_file, map_location=device, weights_only=False)
+        if saved.get("run") != run:
+            raise ValueError(f"{state_file} belongs to another run (config, data, steps, batch, lr or seed differ); delete it to start afresh")
         policy.load_state_dict(saved["policy"])
         opt.load_state_dict(saved["opt"])
         sched.load_state_dict(saved["sched"])
@@ -69,8 +75,10 @@ def train(cfg: PolicyConfig, data: Path, out: Path, steps: int, batch: int, lr: 
                 losses.append(loss.item())
                 progress.update(task, completed=step, loss=f"loss {np.mean(losses[-50:]):.4f}")
                 if step % 500 == 0 or step == steps:
+                    tmp = state_file.with_suffix(".tmp")
                     torch.save({"policy": policy.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
-                                "ema": ema.state_dict(), "step": step}, state_file)
+                                "ema": ema.state_dict(), "step": step, "run": run}, tmp)
+                    os.replace(tmp, state_file)  # a crash mid-write never leaves a broken state
                 if step >= steps:
                     break
     record = {"command": command, "data": str(data), "episodes_samples": len(dataset), "steps": steps, "batch": batch,

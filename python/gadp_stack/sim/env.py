@@ -235,9 +235,7 @@ class PandaSim:
         self.gripper_closed = bool(a[7] > a[6])
         d = self.data
         d.ctrl[self.actuator_id] = self.gripper.ctrl_close if self.gripper_closed else self.gripper.ctrl_open
-        measured = d.site_xpos[self.tcp_site]
-        if np.linalg.norm(self.target - measured) > RESYNC_DISTANCE_M:
-            self.target = measured.copy()
+        self.target = self.planning_origin()
         start = self.target.copy()
         goal = np.clip(start + delta, TARGET_MIN, TARGET_MAX)
         ticks = int(round(self.config.action_period_s * self.config.servo_hz))
@@ -248,6 +246,15 @@ class PandaSim:
         self.target = goal
         self.stats.actions += 1
         return self.observe()
+
+    def planning_origin(self) -> np.ndarray:
+        """Where the next action starts from: the commanded TCP target, or the measured TCP when
+        the two drifted apart by more than `RESYNC_DISTANCE_M` (e.g. blocked by a contact). The
+        safety projection must plan from this point, not from the measured TCP."""
+        measured = self.data.site_xpos[self.tcp_site]
+        if np.linalg.norm(self.target - measured) > RESYNC_DISTANCE_M:
+            return measured.copy()
+        return self.target.copy()
 
     def _capture(self) -> None:
         """Renders the cameras when a camera period has elapsed (5 Hz by default)."""
@@ -337,7 +344,8 @@ class PandaSim:
         a = self.object_qadr
         d.qpos[a : a + 7] = obj_q
         d.qvel[m.jnt_dofadr[m.joint("object_free").id] :][:6] = obj_v
-        self._open_fingers()
+        if not closed:  # a closed gripper's new fingers start at rest and its actuator closes them
+            self._open_fingers()
         self.gripper_closed = closed
         d.ctrl[self.actuator_id] = build.ctrl_close if closed else build.ctrl_open
         mujoco.mj_forward(m, d)
