@@ -178,6 +178,50 @@ def _bench_policy(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from gadp_stack.stack import launch
+    from gadp_stack.stack.profile import LaunchProfileError, load_profile
+
+    try:
+        profile = load_profile(args.profile, args.gripper, args.namespace)
+    except LaunchProfileError as e:
+        Console(stderr=True).print(f"[red]refused[/red] {e}")
+        return 2
+    host = args.host or profile.spec.hosts()[0]
+    if host not in profile.spec.zenoh:
+        Console(stderr=True).print(f"[red]refused[/red] --host {host}: the profile defines hosts {sorted(profile.spec.zenoh)}")
+        return 2
+    run_dir = args.run_dir or launch.default_run_dir(profile)
+    return launch.run(profile, host, args.episodes, run_dir, duration_s=args.duration)
+
+
+def _gripper_set(args: argparse.Namespace) -> int:
+    from gadp_stack.stack.operator import set_gripper
+
+    return set_gripper(args.gripper, args.profile, args.host, args.namespace, args.timeout)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from gadp_stack.stack.replay import replay_journal
+
+    report = replay_journal(args.journal if args.journal.is_file() else args.journal / "controller.journal")
+    print(report.summary())
+    return 0 if report.identical else 1
+
+
+def _launch_schema(args: argparse.Namespace) -> int:
+    from gadp_stack.paths import LAUNCH_SCHEMA
+    from gadp_stack.stack.profile import json_schema
+
+    text = json.dumps(json_schema(), indent=2, sort_keys=True) + "\n"
+    if args.write:
+        LAUNCH_SCHEMA.write_text(text)
+        print(f"wrote {LAUNCH_SCHEMA}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def _add_scene_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--object", default="block", choices=("block", "banana"))
     p.add_argument("--randomize", action="store_true", help="randomise the object pose from the seed")
@@ -197,6 +241,9 @@ def build_parser() -> argparse.ArgumentParser:
     schema = commands.add_parser("schema", help="print the gripper profile JSON schema")
     schema.add_argument("--write", action="store_true", help=f"write it to {PROFILE_SCHEMA}")
     schema.set_defaults(func=_schema)
+    launch_schema = commands.add_parser("launch-schema", help="print the launch profile JSON schema")
+    launch_schema.add_argument("--write", action="store_true", help="write it to configs/schema/launch-profile.schema.json")
+    launch_schema.set_defaults(func=_launch_schema)
 
     demo = commands.add_parser("demo", help="gripper mapping and safety projection on every shipped gripper")
     demo.set_defaults(func=_demo)
@@ -250,6 +297,30 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
     ev.set_defaults(func=_eval)
+
+    run = commands.add_parser("run", help="start the stack from a launch profile and run episodes")
+    run.add_argument("profile", type=Path)
+    run.add_argument("--episodes", type=int, default=1)
+    run.add_argument("--gripper", default=None, help="gripper name or profile path (overrides the profile's)")
+    run.add_argument("--host", default=None, help="which host of the profile this is (default: its first)")
+    run.add_argument("--namespace", default=None, help="overrides the profile's key namespace")
+    run.add_argument("--run-dir", type=Path, default=None)
+    run.add_argument("--duration", type=float, default=None, help="hosts without the sim: stop after this many seconds")
+    run.set_defaults(func=_run)
+
+    gripper = commands.add_parser("gripper", help="gripper operations on a running stack")
+    gripper_commands = gripper.add_subparsers(dest="gripper_command", required=True)
+    gset = gripper_commands.add_parser("set", help="hot-swap the mounted gripper (validated first; applied at the next chunk boundary)")
+    gset.add_argument("gripper", help="gripper name (G3) or profile path")
+    gset.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"), help="launch profile of the running stack")
+    gset.add_argument("--host", default=None)
+    gset.add_argument("--namespace", default=None)
+    gset.add_argument("--timeout", type=float, default=10.0)
+    gset.set_defaults(func=_gripper_set)
+
+    rp = commands.add_parser("replay", help="replay a controller journal; exit 1 unless the commands are byte-identical")
+    rp.add_argument("journal", type=Path, help="a run folder or its controller.journal")
+    rp.set_defaults(func=_replay)
 
     bench = commands.add_parser("bench", help="benchmarks")
     bench_commands = bench.add_subparsers(dest="bench_command", required=True)

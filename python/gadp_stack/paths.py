@@ -6,6 +6,8 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 GRIPPER_DIR = REPO_ROOT / "configs" / "grippers"
 SCHEMA_DIR = REPO_ROOT / "configs" / "schema"
 PROFILE_SCHEMA = SCHEMA_DIR / "gripper-profile.schema.json"
+LAUNCH_SCHEMA = SCHEMA_DIR / "launch-profile.schema.json"
+PROFILE_DIR = REPO_ROOT / "configs" / "profiles"
 BASE_GRIPPER = GRIPPER_DIR / "G0.yaml"
 
 

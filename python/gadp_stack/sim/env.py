@@ -3,6 +3,7 @@ Cartesian controller, cameras at 5 Hz, episode outcome and safety figures, live 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -222,8 +223,9 @@ class PandaSim:
         if min(lowest_point_z(m, d, g) for g in self.object_geoms) > LIFT_HEIGHT_M:
             self.stats.lifted = True
 
-    def step(self, action: np.ndarray) -> Observation:
-        """Executes one relative action over one action period and returns the observation."""
+    def step(self, action: np.ndarray, on_tick: Callable[[int], None] | None = None) -> Observation:
+        """Executes one relative action over one action period and returns the observation.
+        `on_tick(k)` runs after servo tick k (the stack's sim node paces and publishes there)."""
         a = np.asarray(action, dtype=float)
         if a.shape != (ACTION_DIM,):
             raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
@@ -243,9 +245,16 @@ class PandaSim:
             s = 0.5 - 0.5 * np.cos(np.pi * k / ticks)
             self._servo_tick(start + s * (goal - start))
             self._capture()
+            if on_tick is not None:
+                on_tick(k)
         self.target = goal
         self.stats.actions += 1
         return self.observe()
+
+    def hold_tick(self) -> None:
+        """One servo tick holding the commanded target (the arm idles between actions)."""
+        self._servo_tick(self.target)
+        self._capture()
 
     def planning_origin(self) -> np.ndarray:
         """Where the next action starts from: the commanded TCP target, or the measured TCP when

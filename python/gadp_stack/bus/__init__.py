@@ -1,0 +1,1 @@
+"""The Zenoh bus of the running stack: key expressions, the versioned message schema, sessions."""

@@ -1,0 +1,225 @@
+"""The bus's message schema, version `SCHEMA_VERSION`: msgspec structs encoded as MessagePack.
+
+Every message is a map with a `type` tag and a `header` (schema version, sending node, per-node
+sequence number, wall-clock send time, gripper profile id, episode). Arrays travel as
+`[dtype, shape, raw little-endian bytes]`, so any MessagePack client can read them (numpy:
+`np.frombuffer(data, dtype).reshape(shape)`). The README's bus section lists every type.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Literal, Union
+
+import msgspec
+import numpy as np
+
+SCHEMA_VERSION = 1
+
+
+class SchemaError(ValueError):
+    """A payload that is not a message of this schema version (names the key and the reason)."""
+
+
+class Array(msgspec.Struct, array_like=True, frozen=True):
+    """An n-d array: numpy dtype string (little-endian), shape, raw bytes."""
+
+    dtype: str
+    shape: tuple[int, ...]
+    data: bytes
+
+    @classmethod
+    def of(cls, a: np.ndarray) -> "Array":
+        a = np.ascontiguousarray(a)
+        if a.dtype.byteorder == ">":
+            a = a.astype(a.dtype.newbyteorder("<"))
+        return cls(a.dtype.str, tuple(int(n) for n in a.shape), a.tobytes())
+
+    def numpy(self) -> np.ndarray:
+        out = np.frombuffer(self.data, dtype=np.dtype(self.dtype))
+        expected = int(np.prod(self.shape)) if self.shape else 1
+        if out.size != expected:
+            raise SchemaError(f"array of shape {self.shape} carries {out.size} {self.dtype} values")
+        return out.reshape(self.shape)
+
+
+class Header(msgspec.Struct, frozen=True):
+    """Who sent it, when (wall clock, ns since the epoch) and for which gripper and episode."""
+
+    node: str
+    seq: int
+    stamp_ns: int
+    profile_id: str
+    episode: int
+    schema: int = SCHEMA_VERSION
+
+
+def _snake(name: str) -> str:
+    return "".join("_" + c.lower() if c.isupper() and i else c.lower() for i, c in enumerate(name))
+
+
+class _Message(msgspec.Struct, frozen=True, tag_field="type", tag=_snake):
+    header: Header
+
+
+class RobotState(_Message, frozen=True):
+    """The arm at servo rate. `sim_time_s` is the robot clock; `planning_origin` is where the next
+    action starts from (see PandaSim.planning_origin); `last_command_seq` the newest command it
+    has started; `idle` whether no action is running."""
+
+    sim_time_s: float
+    proprio: Array
+    tcp: Array
+    planning_origin: Array
+    gripper_closed: bool
+    idle: bool
+    last_command_seq: int
+    reflex: bool
+
+
+class Frame(_Message, frozen=True):
+    """Camera data at an action boundary (`event` = "action_end") or, while idle, once per action
+    period (`event` = "idle")."""
+
+    event: Literal["action_end", "idle"]
+    sim_time_s: float
+    camera_time_s: float
+    proprio: Array
+    planning_origin: Array
+    point_cloud: Array
+    wrist_depth: Array
+    idle: bool
+    last_command_seq: int
+
+
+class Observation(_Message, frozen=True):
+    """A frame after perception: the policy's point subset, the G* map, the raw proprio."""
+
+    frame_seq: int
+    frame_stamp_ns: int
+    event: Literal["action_end", "idle"]
+    sim_time_s: float
+    points: Array
+    grasp_map: Array
+    proprio: Array
+    planning_origin: Array
+    idle: bool
+    last_command_seq: int
+    perception_s: float
+
+
+class ActionChunk(_Message, frozen=True):
+    """Actions `(n, 8)` for the mounted gripper, action `i` due at `t_obs + i * dt` (+ the
+    controller's execution offset). `denoised` is the chunk before the safety projection."""
+
+    obs_seq: int
+    obs_stamp_ns: int
+    t_obs: float
+    dt: float
+    start_tcp: Array
+    actions: Array
+    denoised: Array
+    projection_status: str
+    compute_s: float
+
+
+class Command(_Message, frozen=True):
+    """One controller tick's decision, sent to the arm. `execute` carries an action; `hold` and
+    `stopped` keep the arm where it is."""
+
+    cmd_seq: int
+    kind: Literal["execute", "hold", "stopped"]
+    action: Array | None
+    chunk_seq: int
+    due: float
+    robot_time_s: float
+
+
+class ControllerStatus(_Message, frozen=True):
+    """The scheduler as the policy needs it: mounted gripper, queue, newest chunk seen."""
+
+    state: Literal["waiting", "running", "holding", "stopped", "swapping", "no_robot"]
+    queued: int
+    last_chunk_seq: int
+    last_command_seq: int
+    chunks_accepted: int
+    chunks_refused: int
+    actions_executed: int
+    actions_stale: int
+    clamped: int
+
+
+class GripperMounted(_Message, frozen=True):
+    """The gripper now mounted, with its whole profile, so no node needs the file."""
+
+    name: str
+    profile_yaml: str
+    source: str
+
+
+class Heartbeat(_Message, frozen=True):
+    pid: int
+    uptime_s: float
+    restarts: int
+
+
+class EpisodeEnd(_Message, frozen=True):
+    """An episode's outcome (PandaSim.outcome() as JSON) and why it ended."""
+
+    reason: str
+    outcome_json: str
+
+
+Message = Union[RobotState, Frame, Observation, ActionChunk, Command, ControllerStatus, GripperMounted, Heartbeat, EpisodeEnd]
+MESSAGE_TYPES: tuple[type, ...] = Message.__args__  # type: ignore[attr-defined]
+
+_encoder = msgspec.msgpack.Encoder()
+_decoder = msgspec.msgpack.Decoder(Message)
+
+
+def header(node: str, seq: int, profile_id: str, episode: int, stamp_ns: int | None = None) -> Header:
+    return Header(node=node, seq=seq, stamp_ns=time.time_ns() if stamp_ns is None else stamp_ns, profile_id=profile_id, episode=episode)
+
+
+def encode(message: Message) -> bytes:
+    return _encoder.encode(message)
+
+
+def decode(payload: bytes, key: str = "?") -> Message:
+    """Decodes a bus payload; a payload of another schema version or shape raises SchemaError."""
+    try:
+        msg = _decoder.decode(payload)
+    except msgspec.ValidationError as e:
+        raise SchemaError(f"{key}: not a gadp message of schema {SCHEMA_VERSION}: {e}") from e
+    except msgspec.DecodeError as e:
+        raise SchemaError(f"{key}: undecodable payload: {e}") from e
+    if msg.header.schema != SCHEMA_VERSION:
+        raise SchemaError(f"{key}: schema version {msg.header.schema}, this node speaks {SCHEMA_VERSION}")
+    return msg
+
+
+# Request/reply payloads of the queryables (JSON: small, human-typed by outside clients).
+class EpisodeRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    episode: int
+    seed: int
+    object: Literal["block", "banana"] = "block"
+    randomize: bool = False
+    max_actions: int = 90
+
+
+class GripperRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """`gripper/set`: a profile's YAML text and where it came from (for error messages)."""
+
+    profile_yaml: str
+    source: str = "<query>"
+
+
+def to_json(obj) -> bytes:
+    return msgspec.json.encode(obj)
+
+
+def from_json(payload: bytes, kind: type, key: str = "?"):
+    try:
+        return msgspec.json.decode(payload, type=kind)
+    except (msgspec.ValidationError, msgspec.DecodeError) as e:
+        raise SchemaError(f"{key}: bad {kind.__name__} request: {e}") from e

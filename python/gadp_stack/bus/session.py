@@ -1,0 +1,49 @@
+"""Zenoh sessions from a launch profile's per-host settings. No transport of our own: peers on
+loopback by default, endpoints, usrpwd authentication and access control are Zenoh's."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import zenoh
+
+from gadp_stack.stack.profile import ZenohSettings
+
+KEEP_ALIVES_PER_LEASE = 4  # Zenoh's default ratio: a peer is declared gone after lease_ms of silence
+
+
+class BusConfigError(ValueError):
+    """A Zenoh setting that cannot be turned into a session (names the setting)."""
+
+
+def zenoh_config_dict(z: ZenohSettings) -> dict:
+    conf: dict = {
+        "mode": z.mode,
+        "scouting": {"multicast": {"enabled": z.multicast_scouting}},
+        "transport": {"link": {"tx": {"lease": z.lease_ms, "keep_alive": KEEP_ALIVES_PER_LEASE}}},
+    }
+    if z.listen:
+        conf["listen"] = {"endpoints": list(z.listen)}
+    if z.connect:
+        # Keep retrying a lost or not-yet-started peer instead of failing: links come back.
+        conf["connect"] = {"endpoints": list(z.connect), "timeout_ms": -1, "exit_on_failure": False}
+    if z.auth is not None:
+        password = os.environ.get(z.auth.password_env)
+        if password is None:
+            raise BusConfigError(f"zenoh.auth.password_env: environment variable {z.auth.password_env} is not set")
+        usrpwd = {"user": z.auth.user, "password": password}
+        if z.auth.dictionary_file:
+            usrpwd["dictionary_file"] = z.auth.dictionary_file
+        conf["transport"]["auth"] = {"usrpwd": usrpwd}
+    if z.access_control is not None:
+        conf["access_control"] = z.access_control
+    return conf
+
+
+def open_session(z: ZenohSettings) -> zenoh.Session:
+    try:
+        config = zenoh.Config.from_json5(json.dumps(zenoh_config_dict(z)))
+    except Exception as e:  # zenoh raises its own ZError for a config it refuses
+        raise BusConfigError(f"zenoh settings refused by Zenoh: {e}") from e
+    return zenoh.open(config)

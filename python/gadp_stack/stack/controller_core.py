@@ -1,0 +1,182 @@
+"""The controller's logic, free of I/O: the Rust action-chunk scheduler on the robot clock, the
+final limit clamp, starvation hold, gripper swaps at chunk boundaries. Every output is a pure
+function of the input events and the clock readings passed in, so a journal of those events
+replays to byte-identical commands (`gadp replay`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.core import ActionScheduler, GripperProfile, SchedulerError
+from gadp_stack.stack.limits import clamp_action
+
+ACTION_DIM = 8
+STATUS_PERIOD_S = 0.1  # status is also sent on every change
+MOUNTED_PERIOD_S = 1.0  # late joiners (a restarted policy) learn the gripper within this
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    tick_period_s: float
+    execution_offset_s: float
+    max_starved_ticks: int
+    aggregation: str
+    resume_on_fresh_chunk: bool
+    swap_at: str
+    robot_state_timeout_s: float
+    table_z_m: float
+    eps_safe_m: float
+
+    @classmethod
+    def from_profile(cls, spec) -> "ControllerSettings":
+        period = 1.0 / spec.rates.controller_hz
+        s = spec.scheduler
+        return cls(period, s.execution_offset_s, max(1, int(round(s.max_starved_s / period))), s.aggregation,
+                   s.resume_on_fresh_chunk, s.swap_at, spec.processes.controller.inputs.robot_state_timeout_s,
+                   spec.constraints.table_z_m, spec.constraints.eps_safe_m)
+
+
+@dataclass
+class Output:
+    """A message to publish (`key` is a Keys attribute name) or an action for the node (`swap`)."""
+
+    key: str
+    message: object = None
+    swap: tuple[str, str] | None = None  # (profile_yaml, source) to mount on the arm
+
+
+class ControllerCore:
+    def __init__(self, settings: ControllerSettings, profile_yaml: str, source: str) -> None:
+        self.settings = settings
+        self.seq = 0
+        self.cmd_seq = 0
+        self.episode = -1
+        self.last_chunk_seq = 0
+        self.clamped = 0
+        self.state = "no_robot"
+        self.robot: msg.RobotState | None = None
+        self.robot_recv = -np.inf
+        self.pending_swap: tuple[str, str, str] | None = None  # (yaml, source, request id)
+        self.swapping = False
+        self._last_status: tuple | None = None
+        self._next_status = -np.inf
+        self._next_mounted = -np.inf
+        self._mount(profile_yaml, source)
+
+    # -- helpers -----------------------------------------------------------------------------
+    def _mount(self, yaml_text: str, source: str) -> None:
+        self.profile = GripperProfile.from_yaml(yaml_text, source)
+        self.profile_yaml, self.profile_source = yaml_text, source
+        self.scheduler = self._new_scheduler()
+
+    def _new_scheduler(self) -> ActionScheduler:
+        s = self.settings
+        return ActionScheduler(self.profile.id, ACTION_DIM, s.execution_offset_s, s.max_starved_ticks, s.aggregation)
+
+    def _header(self, wall_ns: int) -> msg.Header:
+        self.seq += 1
+        return msg.header("controller", self.seq, self.profile.id, self.episode, wall_ns)
+
+    def robot_now(self, mono: float) -> float | None:
+        """The robot clock, extrapolated from the newest state by the local monotonic clock."""
+        if self.robot is None:
+            return None
+        return self.robot.sim_time_s + (mono - self.robot_recv)
+
+    def mounted_message(self, wall_ns: int) -> Output:
+        return Output("gripper_mounted", msg.GripperMounted(header=self._header(wall_ns), name=self.profile.name,
+                                                            profile_yaml=self.profile_yaml, source=self.profile_source))
+
+    def _status(self, mono: float, wall_ns: int, force: bool = False) -> list[Output]:
+        st = self.scheduler.stats()
+        snapshot = (self.state, self.scheduler.queued, self.last_chunk_seq, self.cmd_seq, st["chunks_accepted"],
+                    st["chunks_refused"], st["actions_executed"], st["actions_stale"], self.clamped, self.episode, self.profile.id)
+        if not force and snapshot == self._last_status and mono < self._next_status:
+            return []
+        self._last_status, self._next_status = snapshot, mono + STATUS_PERIOD_S
+        return [Output("controller_status", msg.ControllerStatus(
+            header=self._header(wall_ns), state=self.state, queued=self.scheduler.queued, last_chunk_seq=self.last_chunk_seq,
+            last_command_seq=self.cmd_seq, chunks_accepted=st["chunks_accepted"], chunks_refused=st["chunks_refused"],
+            actions_executed=st["actions_executed"], actions_stale=st["actions_stale"], clamped=self.clamped))]
+
+    # -- events ------------------------------------------------------------------------------
+    def on_state(self, state: msg.RobotState, mono: float, wall_ns: int) -> list[Output]:
+        if state.header.episode != self.episode:
+            self.episode = state.header.episode
+            self.scheduler = self._new_scheduler()
+        self.robot, self.robot_recv = state, mono
+        return []
+
+    def on_chunk(self, chunk: msg.ActionChunk, mono: float, wall_ns: int) -> list[Output]:
+        self.last_chunk_seq = max(self.last_chunk_seq, chunk.header.seq)
+        now = self.robot_now(mono)
+        if self.swapping or now is None or chunk.header.episode != self.episode:
+            return self._status(mono, wall_ns, force=True)  # seen (its seq counts) but not accepted
+        try:
+            if self.scheduler.is_stopped and self.settings.resume_on_fresh_chunk and chunk.header.profile_id == self.profile.id:
+                self.scheduler.resume(now)
+            self.scheduler.submit(chunk.header.seq, chunk.t_obs, chunk.dt, chunk.header.profile_id, chunk.actions.numpy(), now)
+        except SchedulerError:
+            pass  # counted in the scheduler's stats: foreign profile, stale seq, non-finite...
+        except msg.SchemaError:
+            pass
+        return self._status(mono, wall_ns, force=True)
+
+    def request_swap(self, profile_yaml: str, source: str, request_id: str) -> None:
+        """A validated profile to mount at the next boundary (a newer request replaces it)."""
+        self.pending_swap = (profile_yaml, source, request_id)
+
+    def swap_done(self, ok: bool, profile_yaml: str, source: str, mono: float, wall_ns: int) -> list[Output]:
+        """The arm reports the swap: mount the new profile (clearing the queue) or keep the old one."""
+        self.swapping = False
+        if ok:
+            self.profile = GripperProfile.from_yaml(profile_yaml, source)
+            self.profile_yaml, self.profile_source = profile_yaml, source
+            self.scheduler.mount_profile(self.profile.id)
+            return [self.mounted_message(wall_ns), *self._status(mono, wall_ns, force=True)]
+        return self._status(mono, wall_ns, force=True)
+
+    def _at_boundary(self) -> bool:
+        r = self.robot
+        robot_done = r is not None and r.idle and r.last_command_seq == self.cmd_seq
+        return robot_done and (self.scheduler.queued == 0 or self.settings.swap_at == "action_boundary")
+
+    def tick(self, mono: float, wall_ns: int) -> list[Output]:
+        now = self.robot_now(mono)
+        out: list[Output] = []
+        if mono >= self._next_mounted:
+            self._next_mounted = mono + MOUNTED_PERIOD_S
+            out.append(self.mounted_message(wall_ns))
+        if now is None or mono - self.robot_recv > self.settings.robot_state_timeout_s:
+            self.state = "no_robot"
+            return out + self._status(mono, wall_ns)
+        if self.pending_swap is not None and not self.swapping and self._at_boundary():
+            yaml_text, source, _ = self.pending_swap
+            self.pending_swap, self.swapping = None, True
+            out.append(Output("swap", swap=(yaml_text, source)))
+        if self.swapping:
+            self.state = "swapping"
+            return out + self._status(mono, wall_ns)
+        try:
+            c = self.scheduler.tick(now)
+        except SchedulerError:
+            c = None
+        if c is not None and c.kind == "execute":
+            action, clamped = clamp_action(c.action, self.robot.planning_origin.numpy(),
+                                           self.settings.table_z_m + self.settings.eps_safe_m + self.profile.fingertip_below_tcp_m)
+            self.clamped += clamped
+            if action is not None:
+                self.cmd_seq += 1
+                self.state = "running"
+                out.append(Output("command", msg.Command(header=self._header(wall_ns), cmd_seq=self.cmd_seq, kind="execute",
+                                                         action=msg.Array.of(action), chunk_seq=int(c.seq), due=float(c.due), robot_time_s=now)))
+        elif c is not None and c.kind in ("hold", "stopped"):
+            state = "stopped" if c.kind == "stopped" else ("holding" if self.scheduler.stats()["actions_executed"] else "waiting")
+            if state != self.state:
+                out.append(Output("command", msg.Command(header=self._header(wall_ns), cmd_seq=self.cmd_seq, kind=c.kind, action=None,
+                                                         chunk_seq=self.last_chunk_seq, due=now, robot_time_s=now)))
+            self.state = state
+        return out + self._status(mono, wall_ns)

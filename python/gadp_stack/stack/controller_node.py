@@ -1,0 +1,153 @@
+"""The `controller` node: runs ControllerCore at `controller_hz` on the robot clock, publishes
+commands and status, serves `gripper/set` (validate, then swap at the next chunk boundary), and
+journals every input with its clock readings for replay."""
+
+from __future__ import annotations
+
+import json
+import queue
+import time
+
+import msgspec
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.bus.recordlog import RecordWriter
+from gadp_stack.core import GripperProfile, ProfileError
+from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
+from gadp_stack.stack.node import Node
+
+SIM_QUERY_TIMEOUT_S = 10.0
+JOURNAL_NAME = "controller.journal"
+
+
+class ControllerNode(Node):
+    name = "controller"
+
+    def __init__(self, profile, host, run_dir) -> None:
+        super().__init__(profile, host, run_dir)
+        self.settings = ControllerSettings.from_profile(self.spec)
+        yaml_text, source = self._mounted_on_arm()
+        self.core = ControllerCore(self.settings, yaml_text, source)
+        self.profile_id = self.core.profile.id
+        self.inputs: queue.SimpleQueue = queue.SimpleQueue()
+        self.session.declare_subscriber(self.keys.robot_state, lambda s: self._enqueue("state", s.payload.to_bytes()))
+        self.session.declare_subscriber(self.keys.chunk, lambda s: self._enqueue("chunk", s.payload.to_bytes()))
+        self.gripper_queries = self.session.declare_queryable(self.keys.gripper_set)
+        self.waiting_swaps: list[tuple[object, float]] = []  # operator queries to answer once mounted
+        self.journal = RecordWriter(run_dir / JOURNAL_NAME)
+        self.journal.write("init", 0.0, 0, msgspec.json.encode({"settings": self.settings.__dict__, "yaml": yaml_text, "source": source}))
+        self.overruns = 0
+
+    def _mounted_on_arm(self) -> tuple[str, str]:
+        """Asks the arm which gripper is mounted (it is the authority), waiting for it to come up."""
+        deadline = time.monotonic() + self.spec.startup_timeout_s
+        while time.monotonic() < deadline and not self.stopping.is_set():
+            for reply in self.session.get(self.keys.sim_gripper, timeout=2.0):
+                if reply.ok is not None:
+                    r = json.loads(reply.ok.payload.to_bytes())
+                    return r["profile_yaml"], r["source"]
+            time.sleep(0.2)
+        raise TimeoutError(f"no arm answered on {self.keys.sim_gripper} within {self.spec.startup_timeout_s} s")
+
+    def _enqueue(self, kind: str, payload: bytes) -> None:
+        self.inputs.put((kind, time.monotonic(), time.time_ns(), payload))
+
+    def _publish(self, outputs, mono: float, wall_ns: int) -> None:
+        for o in outputs:
+            if o.swap is not None:
+                yaml_text, source = o.swap
+                self.journal.write("out:swap", mono, wall_ns, yaml_text.encode())
+                request = msg.to_json(msg.GripperRequest(profile_yaml=yaml_text, source=source))
+                self.session.get(self.keys.sim_gripper, payload=request, timeout=SIM_QUERY_TIMEOUT_S,
+                                 handler=lambda reply, y=yaml_text, s=source: self._on_swap_reply(reply, y, s))
+                continue
+            payload = self.put(getattr(self.keys, o.key), o.message)
+            self.journal.write("out:" + o.key, mono, wall_ns, payload)
+
+    def _on_swap_reply(self, reply, yaml_text: str, source: str) -> None:
+        ok = reply.ok is not None
+        detail = "" if ok else reply.err.payload.to_string()
+        self._enqueue("swap_reply", msgspec.json.encode({"ok": ok, "yaml": yaml_text, "source": source, "error": detail}))
+
+    def _handle(self, kind: str, mono: float, wall_ns: int, payload: bytes) -> None:
+        self.journal.write(kind, mono, wall_ns, payload)
+        outputs = replay_event(self.core, kind, mono, wall_ns, payload)
+        if kind == "swap_reply":
+            r = json.loads(payload)
+            for query, t0 in self.waiting_swaps:
+                if r["ok"]:
+                    query.reply(query.key_expr, msg.to_json({"profile_id": self.core.profile.id, "name": self.core.profile.name,
+                                                             "elapsed_s": time.monotonic() - t0}))
+                else:
+                    query.reply_err(f"the arm refused the gripper: {r['error']}")
+            self.waiting_swaps.clear()
+            if r["ok"]:
+                self.profile_id = self.core.profile.id
+        self._publish(outputs, mono, wall_ns)
+
+    def _serve_gripper_set(self) -> None:
+        while (query := self.gripper_queries.try_recv()) is not None:
+            payload = query.payload.to_bytes() if query.payload else b""
+            try:
+                req = msg.from_json(payload, msg.GripperRequest, str(query.key_expr))
+                GripperProfile.from_yaml(req.profile_yaml, req.source)  # refused here: nothing changes
+            except (msg.SchemaError, ProfileError) as e:
+                query.reply_err(str(e))
+                continue
+            mono, wall_ns = time.monotonic(), time.time_ns()
+            self._handle("swap_request", mono, wall_ns, payload)
+            self.waiting_swaps.append((query, mono))
+
+    def run(self) -> None:
+        self.announce()
+        period = self.settings.tick_period_s
+        next_tick = time.monotonic()
+        while not self.stopping.is_set():
+            delay = next_tick - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            while True:
+                try:
+                    self._handle(*self.inputs.get_nowait())
+                except queue.Empty:
+                    break
+            self._serve_gripper_set()
+            mono, wall_ns = time.monotonic(), time.time_ns()
+            self._handle("tick", mono, wall_ns, b"")
+            self.journal.flush()
+            self.beat()
+            next_tick += period
+            if mono - next_tick > period:  # far behind (a stall): re-anchor rather than burst
+                self.overruns += 1
+                next_tick = mono + period
+
+    def close(self) -> None:
+        self.journal.close()
+        super().close()
+
+
+def replay_event(core: ControllerCore, kind: str, mono: float, wall_ns: int, payload: bytes) -> list:
+    """Applies one journaled input to the core and returns its outputs (live and replay alike)."""
+    if kind == "tick":
+        return core.tick(mono, wall_ns)
+    if kind == "state":
+        m = _decode(payload)
+        return core.on_state(m, mono, wall_ns) if isinstance(m, msg.RobotState) else []
+    if kind == "chunk":
+        m = _decode(payload)
+        return core.on_chunk(m, mono, wall_ns) if isinstance(m, msg.ActionChunk) else []
+    if kind == "swap_request":
+        req = msg.from_json(payload, msg.GripperRequest)
+        core.request_swap(req.profile_yaml, req.source, str(wall_ns))
+        return []
+    if kind == "swap_reply":
+        r = json.loads(payload)
+        return core.swap_done(r["ok"], r["yaml"], r["source"], mono, wall_ns)
+    raise ValueError(f"unknown journal record kind {kind!r}")
+
+
+def _decode(payload: bytes):
+    try:
+        return msg.decode(payload)
+    except msg.SchemaError:
+        return None  # a malformed message is dropped, live and in replay alike

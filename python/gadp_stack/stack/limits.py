@@ -1,0 +1,35 @@
+"""The controller's final limits on every command, each with its margin (libfranka style). They
+act after the safety projection, so they bite only on a chunk that should not have got this far."""
+
+import numpy as np
+
+from gadp_stack.sim import env as sim_env
+
+# Largest translation one action may command per axis: the arm's own clamp, less 10% margin.
+MAX_STEP_MARGIN = 0.9
+MAX_STEP_M = sim_env.MAX_ACTION_STEP_M * MAX_STEP_MARGIN
+# The commanded TCP target stays this far inside the arm's reachable target box.
+WORKSPACE_MARGIN_M = 0.01
+WORKSPACE_MIN_M = sim_env.TARGET_MIN + WORKSPACE_MARGIN_M
+WORKSPACE_MAX_M = sim_env.TARGET_MAX - WORKSPACE_MARGIN_M
+# Rotation increments are bounded too (the emulator holds the tool orientation, a real arm may not).
+MAX_ROTATION_STEP_RAD = 0.3
+# Gripper channels (open, close scores) are bounded to the range the policy was trained on, with margin.
+GRIPPER_CHANNEL_MIN = -0.5
+GRIPPER_CHANNEL_MAX = 1.5
+
+
+def clamp_action(action: np.ndarray, origin: np.ndarray, tcp_floor_z: float) -> tuple[np.ndarray | None, bool]:
+    """The action the arm may run from `origin`, and whether any limit changed it; None when it
+    is not finite (it is then never sent)."""
+    a = np.asarray(action, dtype=np.float64).copy()
+    if a.shape != (8,) or not np.all(np.isfinite(a)) or not np.all(np.isfinite(origin)):
+        return None, True
+    before = a.copy()
+    a[:3] = np.clip(a[:3], -MAX_STEP_M, MAX_STEP_M)
+    lo = np.maximum(WORKSPACE_MIN_M, [-np.inf, -np.inf, tcp_floor_z])
+    goal = np.clip(origin + a[:3], lo, WORKSPACE_MAX_M)
+    a[:3] = goal - origin
+    a[3:6] = np.clip(a[3:6], -MAX_ROTATION_STEP_RAD, MAX_ROTATION_STEP_RAD)
+    a[6:8] = np.clip(a[6:8], GRIPPER_CHANNEL_MIN, GRIPPER_CHANNEL_MAX)
+    return a, bool(np.any(np.abs(a - before) > 1e-12))

@@ -1,0 +1,71 @@
+"""Operator commands on a running stack, as any outside Zenoh client would send them."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from rich.console import Console
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.bus.keys import Keys
+from gadp_stack.bus.session import open_session
+from gadp_stack.core import GripperProfile, ProfileError
+from gadp_stack.paths import gripper_profile_path
+from gadp_stack.stack.profile import LaunchProfileError, load_profile
+
+
+def set_gripper(name_or_path: str, profile_path: Path, host: str | None, namespace: str | None, timeout_s: float) -> int:
+    """`gadp gripper set`: validates locally, asks the controller, then waits for the first chunk
+    planned for the new gripper. Exit 0 swapped, 2 refused, 1 no answer."""
+    err = Console(stderr=True)
+    path = gripper_profile_path(name_or_path)
+    try:
+        text = path.read_text()
+        new = GripperProfile.from_yaml(text, str(path))
+        launch = load_profile(profile_path, namespace=namespace)
+    except OSError as e:
+        err.print(f"[red]refused[/red] {path}: cannot read: {e.strerror}")
+        return 2
+    except (ProfileError, LaunchProfileError) as e:
+        err.print(f"[red]refused[/red] {e}")
+        return 2
+    spec = launch.spec
+    keys = Keys(spec.namespace)
+    session = open_session(spec.zenoh[host or spec.hosts()[0]])
+    first_chunk: list[float] = []
+    session.declare_subscriber(keys.chunk, lambda s: _first_for(s, new.id, first_chunk))
+    try:
+        time.sleep(0.3)  # let the subscriber's declaration reach the policy's publisher
+        t0 = time.monotonic()
+        req = msg.to_json(msg.GripperRequest(profile_yaml=text, source=str(path)))
+        replies = list(session.get(keys.gripper_set, payload=req, timeout=timeout_s))
+        if not replies:
+            err.print(f"no controller answered on {keys.gripper_set} within {timeout_s} s")
+            return 1
+        r = replies[0]
+        if r.ok is None:
+            err.print(f"[red]refused[/red] {r.err.payload.to_string()}")
+            return 2
+        answer = json.loads(r.ok.payload.to_bytes())
+        mounted_s = time.monotonic() - t0
+        deadline = time.monotonic() + timeout_s
+        while not first_chunk and time.monotonic() < deadline:
+            time.sleep(0.005)
+        chunk = f", first chunk for it after {first_chunk[0] - t0:.3f} s" if first_chunk else ", no chunk for it yet"
+        print(f"mounted {answer['name']} ({answer['profile_id']}) after {mounted_s:.3f} s{chunk}")
+        return 0
+    finally:
+        session.close()
+
+
+def _first_for(sample, profile_id: str, out: list[float]) -> None:
+    if out:
+        return
+    try:
+        m = msg.decode(sample.payload.to_bytes())
+    except msg.SchemaError:
+        return
+    if m.header.profile_id == profile_id:
+        out.append(time.monotonic())

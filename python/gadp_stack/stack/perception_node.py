@@ -1,0 +1,71 @@
+"""The `perception` node: camera frame -> the policy's point subset and the gripper-agnostic G*
+map (GG-CNN quality on the wrist depth, the paper's filter). Always works on the newest frame:
+an older one waiting behind it is dropped, never queued."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.stack.node import Node
+
+
+class PerceptionNode(Node):
+    name = "perception"
+
+    def __init__(self, profile, host, run_dir) -> None:
+        super().__init__(profile, host, run_dir)
+        from gadp_stack.torch_runtime import torch
+
+        torch.set_num_threads(self.node_spec.threads)
+        from gadp_stack.grasp.ggcnn import GraspPredictor
+        from gadp_stack.policy.checkpoint import read_config
+        from gadp_stack.policy.observation import ObservationPipeline
+
+        cfg = read_config(profile.checkpoint_path)
+        self.pipeline = ObservationPipeline(cfg, GraspPredictor(profile.ggcnn_path) if cfg.use_gstar else None)
+        self.use_gstar = cfg.use_gstar
+        self._latest: msg.Frame | None = None
+        self._lock = threading.Lock()
+        self._wake = threading.Event()
+        self.dropped = 0
+        self.session.declare_subscriber(self.keys.frame, self._on_frame)
+
+    def _on_frame(self, sample) -> None:
+        try:
+            frame = msg.decode(sample.payload.to_bytes(), str(sample.key_expr))
+        except msg.SchemaError:
+            return
+        if isinstance(frame, msg.Frame):
+            with self._lock:
+                self.dropped += self._latest is not None
+                self._latest = frame
+            self._wake.set()
+
+    def process(self, f: msg.Frame) -> msg.Observation:
+        t0 = time.perf_counter()
+        points = self.pipeline.points(f.point_cloud.numpy()[None])[0]
+        depth = f.wrist_depth.numpy()[None]
+        if not self.use_gstar:
+            raise RuntimeError("the stack's frames carry no wrist RGB: use a G* checkpoint")
+        grasp_map = self.pipeline.maps(depth, np.zeros((*depth.shape, 3), np.uint8))[0]
+        self.profile_id, self.episode = f.header.profile_id, f.header.episode
+        return msg.Observation(
+            header=self.header(), frame_seq=f.header.seq, frame_stamp_ns=f.header.stamp_ns, event=f.event, sim_time_s=f.sim_time_s,
+            points=msg.Array.of(points), grasp_map=msg.Array.of(grasp_map.astype(np.float32)), proprio=f.proprio,
+            planning_origin=f.planning_origin, idle=f.idle, last_command_seq=f.last_command_seq, perception_s=time.perf_counter() - t0)
+
+    def run(self) -> None:
+        self.announce()
+        while not self.stopping.is_set():
+            self.beat()
+            if not self._wake.wait(0.05):
+                continue
+            with self._lock:
+                frame, self._latest = self._latest, None
+                self._wake.clear()
+            if frame is not None:
+                self.put(self.keys.observation, self.process(frame))

@@ -1,0 +1,168 @@
+"""The `policy` node: gripper mapping + DDIM denoising with the safety projection, one chunk per
+chunk boundary. It plans when the arm is idle at the end of its last chunk, for the gripper the
+controller reports mounted, and re-plans when a chunk it sent is not seen within the input timeout
+(lost, refused, or the controller restarted)."""
+
+from __future__ import annotations
+
+import queue
+import time
+from collections import deque
+
+import numpy as np
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.core import GripperMapping, GripperProfile, Projector, SafetyConstraints
+from gadp_stack.paths import BASE_GRIPPER
+from gadp_stack.stack.node import Node
+
+POLL_S = 0.002
+
+
+class PolicyNode(Node):
+    name = "policy"
+
+    def __init__(self, profile, host, run_dir) -> None:
+        super().__init__(profile, host, run_dir)
+        from gadp_stack.torch_runtime import torch
+
+        torch.set_num_threads(self.node_spec.threads)
+        from gadp_stack.policy.checkpoint import load_policy
+
+        self.policy = load_policy(profile.checkpoint_path)
+        self.cfg = self.policy.cfg
+        self.base = GripperProfile.load(BASE_GRIPPER)
+        self.observations: queue.SimpleQueue = queue.SimpleQueue()
+        self.status: msg.ControllerStatus | None = None
+        self.mounted: msg.GripperMounted | None = None
+        self.sampler = None
+        self.sampler_key: tuple[str, int] | None = None
+        self.mapping: GripperMapping | None = None
+        self.history: deque = deque(maxlen=self.cfg.n_obs_steps)
+        self.history_key: tuple[str, int] | None = None
+        self.last_event = ""
+        self.latest: msg.Observation | None = None
+        self.unabsorbed: msg.Observation | None = None
+        self.used_obs_seq = -1
+        self.last_sent_seq: int | None = None
+        self.last_sent_at = -np.inf
+        self.traced = None
+        s = self.session
+        s.declare_subscriber(self.keys.observation, self._on_observation)
+        s.declare_subscriber(self.keys.controller_status, self._on_status)
+        s.declare_subscriber(self.keys.gripper_mounted, self._on_mounted)
+
+    # -- inputs (Zenoh callback threads: hand over only) --------------------------------------
+    def _decode(self, sample, kind):
+        try:
+            m = msg.decode(sample.payload.to_bytes(), str(sample.key_expr))
+        except msg.SchemaError:
+            return None
+        return m if isinstance(m, kind) else None
+
+    def _on_observation(self, sample) -> None:
+        if (m := self._decode(sample, msg.Observation)) is not None:
+            self.observations.put((time.perf_counter(), m))
+
+    def _on_status(self, sample) -> None:
+        if (m := self._decode(sample, msg.ControllerStatus)) is not None:
+            self.status = m
+
+    def _on_mounted(self, sample) -> None:
+        if (m := self._decode(sample, msg.GripperMounted)) is not None:
+            self.mounted = m
+
+    # -- state -------------------------------------------------------------------------------
+    def _sampler_for(self, profile_id: str, episode: int):
+        """The sampler (mapping + projector) of the mounted gripper, rebuilt on a swap or a new episode."""
+        m = self.mounted
+        if m is None or m.header.profile_id != profile_id:
+            return None
+        if self.sampler_key != (profile_id, episode):
+            from gadp_stack.policy.policy import Sampler
+
+            profile = GripperProfile.from_yaml(m.profile_yaml, m.source)
+            sampler = Sampler(self.policy, profile, seed=max(episode, 0))
+            c = self.spec.constraints
+            sampler.projector = Projector(profile, SafetyConstraints(table_z=c.table_z_m, eps_safe=c.eps_safe_m), mode=c.mode) if c.enabled else None
+            if self.traced is not None:
+                sampler._encode, sampler._unet = self.traced
+            self.sampler, self.sampler_key = sampler, (profile_id, episode)
+            self.mapping = GripperMapping(self.base, profile)
+        return self.sampler
+
+    def _encode(self, o: msg.Observation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        rows = o.proprio.numpy().reshape(1, 7).astype(np.float64)
+        state = (self.mapping.map_proprio(rows) if self.cfg.use_mapping else rows).astype(np.float32)[0]
+        return o.points.numpy(), state, o.grasp_map.numpy()
+
+    def _absorb(self, o: msg.Observation) -> None:
+        """Keeps the observation history at action boundaries, as in training: an idle frame
+        after another idle frame replaces it (the arm did not move)."""
+        key = (o.header.profile_id, o.header.episode)
+        if self._sampler_for(*key) is None:
+            self.unabsorbed = o  # its gripper's mount message has not arrived yet
+            return
+        self.unabsorbed = None
+        if key != self.history_key:
+            self.history.clear()
+            self.history_key = key
+        item = self._encode(o)
+        if o.event == "idle" and self.last_event == "idle" and self.history:
+            self.history[-1] = item
+        else:
+            self.history.append(item)
+        self.last_event = o.event
+        self.latest = o
+
+    def _should_plan(self) -> bool:
+        o, st = self.latest, self.status
+        if o is None or st is None or o.header.seq == self.used_obs_seq or not o.idle or st.queued != 0:
+            return False
+        if st.state in ("swapping", "no_robot") or st.header.profile_id != o.header.profile_id or st.header.episode != o.header.episode:
+            return False
+        if o.header.episode < 0:
+            return False
+        timed_out = time.monotonic() - self.last_sent_at > self.node_spec.inputs.chunk_timeout_s
+        if self.last_sent_seq is None or timed_out:
+            return True
+        return st.last_chunk_seq >= self.last_sent_seq and o.last_command_seq == st.last_command_seq
+
+    def _plan(self, received_at: float) -> None:
+        o = self.latest
+        sampler = self._sampler_for(o.header.profile_id, o.header.episode)
+        while len(self.history) < self.cfg.n_obs_steps:
+            self.history.appendleft(self.history[0])
+        points, state, maps = (np.stack(x) for x in zip(*self.history))
+        if self.traced is None:
+            sampler.optimize(points, state, maps)
+            self.traced = (sampler._encode, sampler._unet)
+        result = sampler.sample(points, state, maps, start_tcp=o.planning_origin.numpy())
+        seq = max(self.status.last_chunk_seq, self.last_sent_seq or 0) + 1
+        self.profile_id, self.episode = o.header.profile_id, o.header.episode
+        h = self.header()
+        chunk = msg.ActionChunk(
+            header=msg.Header(node=h.node, seq=seq, stamp_ns=h.stamp_ns, profile_id=h.profile_id, episode=h.episode),
+            obs_seq=o.header.seq, obs_stamp_ns=o.header.stamp_ns, t_obs=o.sim_time_s, dt=self.spec.rates.action_period_s,
+            start_tcp=o.planning_origin, actions=msg.Array.of(result.actions), denoised=msg.Array.of(result.denoised),
+            projection_status=result.projection_status, compute_s=time.perf_counter() - received_at)
+        self.put(self.keys.chunk, chunk)
+        self.used_obs_seq, self.last_sent_seq, self.last_sent_at = o.header.seq, seq, time.monotonic()
+
+    def run(self) -> None:
+        self.announce()
+        received_at = time.perf_counter()
+        while not self.stopping.is_set():
+            self.beat()
+            try:
+                received_at, o = self.observations.get(timeout=POLL_S * 10)
+                self._absorb(o)
+                while True:
+                    received_at, o = self.observations.get_nowait()
+                    self._absorb(o)
+            except queue.Empty:
+                pass
+            if self.unabsorbed is not None:
+                self._absorb(self.unabsorbed)
+            if self._should_plan():
+                self._plan(received_at)

@@ -1,0 +1,237 @@
+"""Typed YAML launch profiles (dora-rs style descriptors): unknown keys, wrong types, bad values
+and missing files are errors naming the file and the key. `gadp schema --launch --write` keeps
+the committed JSON schema in step with these models."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+NODE_NAMES = ("sim", "perception", "policy", "controller", "recorder")
+
+
+class LaunchProfileError(ValueError):
+    """A launch profile that cannot be used: names the file, the key path and the value."""
+
+    def __init__(self, file: str, key: str, message: str, value: object = None) -> None:
+        self.file, self.key, self.value = file, key, value
+        shown = "" if value is None else f" (value: {value!r})"
+        super().__init__(f"{file}: {key}: {message}{shown}")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ZenohAuth(_Strict):
+    """usrpwd authentication of this host's Zenoh session."""
+
+    user: str = Field(min_length=1)
+    password_env: str = Field(min_length=1, description="environment variable holding the password")
+    dictionary_file: str | None = Field(default=None, description="user:password lines accepted from peers (listening host)")
+
+
+class ZenohSettings(_Strict):
+    """One host's Zenoh session. Empty listen/connect with multicast scouting = the embedded
+    default: peers find each other on loopback, no router needed."""
+
+    mode: Literal["peer", "client"] = "peer"
+    listen: list[str] = Field(default_factory=list)
+    connect: list[str] = Field(default_factory=list)
+    multicast_scouting: bool = True
+    lease_ms: int = Field(default=3000, ge=200, le=60000, description="link lease: a silent peer is dropped after this")
+    auth: ZenohAuth | None = None
+    access_control: dict | None = Field(default=None, description="Zenoh access_control block, passed as is")
+
+
+class RestartPolicy(_Strict):
+    policy: Literal["never", "on-failure", "always"] = "on-failure"
+    max_restarts: int = Field(default=3, ge=0, le=100)
+    backoff_s: float = Field(default=0.5, ge=0.0, le=60.0, description="first delay; doubles per restart")
+    max_backoff_s: float = Field(default=5.0, ge=0.0, le=300.0)
+
+
+class Inputs(_Strict):
+    """Input timeouts of a node, in seconds (dora-rs style): past them the node acts as if the
+    input were gone (the controller holds the arm)."""
+
+    robot_state_timeout_s: float = Field(default=0.5, gt=0.0, le=60.0)
+    chunk_timeout_s: float = Field(default=2.0, gt=0.0, le=60.0, description="policy: re-plan when a sent chunk is not seen by then")
+
+
+class NodeSpec(_Strict):
+    enabled: bool = True
+    host: str = Field(default="local", description="`gadp run --host H` starts only the nodes of host H")
+    restart: RestartPolicy = Field(default_factory=RestartPolicy)
+    inputs: Inputs = Field(default_factory=Inputs)
+    threads: int = Field(default=1, ge=1, le=64, description="torch/BLAS threads")
+    args: list[str] = Field(default_factory=list, description="extra command-line arguments")
+    env: dict[str, str] = Field(default_factory=dict)
+
+
+class Processes(_Strict):
+    sim: NodeSpec = Field(default_factory=NodeSpec)
+    perception: NodeSpec = Field(default_factory=NodeSpec)
+    policy: NodeSpec = Field(default_factory=NodeSpec)
+    controller: NodeSpec = Field(default_factory=NodeSpec)
+    recorder: NodeSpec = Field(default_factory=NodeSpec)
+
+
+class Rates(_Strict):
+    action_period_s: float = Field(default=0.5, ge=0.05, le=5.0)
+    servo_hz: float = Field(default=100.0, ge=100.0, le=2000.0)
+    state_hz: float = Field(default=50.0, gt=0.0, le=500.0)
+    controller_hz: float = Field(default=50.0, ge=5.0, le=1000.0)
+    camera_hz: float = Field(default=5.0, ge=0.5, le=30.0)
+    heartbeat_hz: float = Field(default=5.0, ge=0.5, le=100.0)
+
+
+class Constraints(_Strict):
+    table_z_m: float = Field(default=0.0, ge=-1.0, le=2.0)
+    eps_safe_m: float = Field(default=0.01, ge=0.0, le=0.2)
+    mode: Literal["joint", "greedy", "independent"] = "joint"
+    enabled: bool = True
+
+
+class SchedulerSettings(_Strict):
+    aggregation: str = "latest_only"
+    execution_offset_s: float = Field(default=0.25, ge=0.0, le=5.0, description="latency allowance before action 0 runs")
+    max_starved_s: float = Field(default=2.0, gt=0.0, le=60.0, description="hold this long without actions, then stop")
+    resume_on_fresh_chunk: bool = True
+    swap_at: Literal["chunk_boundary", "action_boundary"] = "chunk_boundary"
+
+
+class EpisodeSettings(_Strict):
+    object: Literal["block", "banana"] = "block"
+    randomize: bool = False
+    first_seed: int = 0
+    max_actions: int = Field(default=90, ge=1, le=10000)
+    timeout_s: float = Field(default=120.0, gt=0.0, le=3600.0, description="wall-clock limit: past it the episode is reported failed")
+
+
+class Render(_Strict):
+    front_size: tuple[int, int] = Field(default=(240, 320), description="(height, width) px; the policy was trained on 240x320")
+    wrist_size: tuple[int, int] = Field(default=(120, 160), description="(height, width) px; GG-CNN was trained on 120x160")
+    point_count: int = Field(default=2048, ge=16, le=16384)
+
+
+class Recording(_Strict):
+    dir: str = "runs"
+    rerun: bool = True
+    bus_log: bool = True
+
+
+class LaunchProfile(_Strict):
+    """A whole stack: what runs where, at which rates, with which gripper and checkpoint."""
+
+    version: Literal[1] = 1
+    name: str = Field(min_length=1)
+    namespace: str = Field(default="gadp", pattern=r"^[A-Za-z0-9_\-]+$")
+    gripper: str = Field(description="gripper name (G3) or profile path, relative to this file")
+    checkpoint: str = Field(description="policy checkpoint, relative to this file")
+    ggcnn: str = Field(description="GG-CNN weights, relative to this file")
+    zenoh: dict[str, ZenohSettings] = Field(default_factory=lambda: {"local": ZenohSettings()}, description="Zenoh session per host")
+    rates: Rates = Field(default_factory=Rates)
+    constraints: Constraints = Field(default_factory=Constraints)
+    scheduler: SchedulerSettings = Field(default_factory=SchedulerSettings)
+    episode: EpisodeSettings = Field(default_factory=EpisodeSettings)
+    render: Render = Field(default_factory=Render)
+    record: Recording = Field(default_factory=Recording)
+    processes: Processes = Field(default_factory=Processes)
+    startup_timeout_s: float = Field(default=60.0, gt=0.0, le=600.0)
+
+    @field_validator("rates")
+    @classmethod
+    def _whole_ticks(cls, r: Rates) -> Rates:
+        ticks = r.action_period_s * r.servo_hz
+        if abs(ticks - round(ticks)) > 1e-9:
+            raise ValueError(f"action_period_s * servo_hz = {ticks}: must be a whole number of servo ticks")
+        return r
+
+    @model_validator(mode="after")
+    def _hosts_known(self) -> "LaunchProfile":
+        for name in NODE_NAMES:
+            spec: NodeSpec = getattr(self.processes, name)
+            if spec.enabled and spec.host not in self.zenoh:
+                raise ValueError(f"processes.{name}.host = {spec.host!r}: no zenoh.{spec.host} session is defined")
+        for name in ("sim", "controller"):
+            if not getattr(self.processes, name).enabled:
+                raise ValueError(f"processes.{name}.enabled = false: the stack cannot run without it")
+        return self
+
+    def hosts(self) -> list[str]:
+        return sorted({getattr(self.processes, n).host for n in NODE_NAMES if getattr(self.processes, n).enabled})
+
+    def nodes_on(self, host: str) -> list[str]:
+        return [n for n in NODE_NAMES if getattr(self.processes, n).enabled and getattr(self.processes, n).host == host]
+
+    def node(self, name: str) -> NodeSpec:
+        return getattr(self.processes, name)
+
+
+class ResolvedProfile(BaseModel):
+    """A validated profile with its file paths resolved and checked."""
+
+    model_config = ConfigDict(frozen=True, arbitrary_types_allowed=True)
+
+    source: Path
+    spec: LaunchProfile
+    gripper_path: Path
+    checkpoint_path: Path
+    ggcnn_path: Path
+
+
+def _key(loc: tuple) -> str:
+    return ".".join(str(p) for p in loc) or "<root>"
+
+
+def load_profile(path: str | Path, gripper_override: str | None = None, namespace: str | None = None) -> ResolvedProfile:
+    """Reads, validates and resolves a launch profile; raises LaunchProfileError. `namespace`
+    replaces the profile's (to run two stacks side by side)."""
+    from gadp_stack.core import GripperProfile, ProfileError
+    from gadp_stack.paths import gripper_profile_path
+
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise LaunchProfileError(str(path), "<file>", f"cannot read: {e.strerror}") from e
+    except yaml.YAMLError as e:
+        raise LaunchProfileError(str(path), "<file>", f"not YAML: {e}") from e
+    if not isinstance(raw, dict):
+        raise LaunchProfileError(str(path), "<root>", "expected a mapping", type(raw).__name__)
+    if namespace is not None:
+        raw["namespace"] = namespace
+    try:
+        spec = LaunchProfile.model_validate(raw)
+    except ValidationError as e:
+        err = e.errors()[0]
+        value = err.get("input") if err["type"] != "missing" else None
+        if isinstance(value, dict):
+            value = None
+        raise LaunchProfileError(str(path), _key(err["loc"]), err["msg"], value) from e
+
+    def resolve(key: str, given: str, named: bool = False) -> Path:
+        p = gripper_profile_path(given) if named else Path(given)
+        if not p.is_absolute() and not (named and p != Path(given)):
+            p = (path.parent / p).resolve()
+        if not p.is_file():
+            raise LaunchProfileError(str(path), key, f"file not found: {p}", given)
+        return p
+
+    gripper = resolve("gripper" if gripper_override is None else "--gripper", gripper_override or spec.gripper, named=True)
+    try:
+        GripperProfile.load(gripper)
+    except ProfileError as e:
+        raise LaunchProfileError(str(path), "gripper", f"refused gripper profile: {e}", str(gripper)) from e
+    return ResolvedProfile(
+        source=path.resolve(), spec=spec, gripper_path=gripper,
+        checkpoint_path=resolve("checkpoint", spec.checkpoint), ggcnn_path=resolve("ggcnn", spec.ggcnn),
+    )
+
+
+def json_schema() -> dict:
+    return LaunchProfile.model_json_schema()

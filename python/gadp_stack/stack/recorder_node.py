@@ -1,0 +1,103 @@
+"""The `recorder` node: writes every bus message to the raw bus log and a rerun.io recording
+(point cloud, G*, denoised vs projected chunk as TCP paths, the table plane and safety floor, the
+TCP trail). `rerun RUN_DIR/recording.rrd` opens it."""
+
+from __future__ import annotations
+
+import queue
+import time
+
+import numpy as np
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.bus.recordlog import RecordWriter
+from gadp_stack.stack.node import Node
+
+BUS_LOG_NAME = "bus.log"
+RERUN_NAME = "recording.rrd"
+TABLE_HALF_SIZE_M = (0.5, 0.6)
+
+
+def chunk_path(start_tcp: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """The cumulative TCP path of a chunk of relative actions, from its start point."""
+    return np.vstack([start_tcp, start_tcp + np.cumsum(actions[:, :3], axis=0)])
+
+
+class RecorderNode(Node):
+    name = "recorder"
+
+    def __init__(self, profile, host, run_dir) -> None:
+        super().__init__(profile, host, run_dir)
+        rec = self.spec.record
+        self.samples: queue.SimpleQueue = queue.SimpleQueue()
+        self.bus_log = RecordWriter(run_dir / BUS_LOG_NAME) if rec.bus_log else None
+        self.rr = None
+        if rec.rerun:
+            import rerun as rr
+
+            self.rr = rr
+            self.rec = rr.RecordingStream("gadp-stack", recording_id=run_dir.name)
+            self.rec.save(str(run_dir / RERUN_NAME))
+            self._log_table()
+        self.session.declare_subscriber(self.keys.all, lambda s: self.samples.put((time.time_ns(), str(s.key_expr), s.payload.to_bytes())))
+
+    def _log_table(self) -> None:
+        rr, c = self.rr, self.spec.constraints
+        hx, hy = TABLE_HALF_SIZE_M
+        self.rec.log("world/table", rr.Boxes3D(centers=[[0.5, 0.0, c.table_z_m - 0.005]], half_sizes=[[hx, hy, 0.005]],
+                                               colors=[[120, 100, 80]], fill_mode="solid"), static=True)
+        floor = c.table_z_m + c.eps_safe_m
+        self.rec.log("world/safety_floor", rr.Boxes3D(centers=[[0.5, 0.0, floor]], half_sizes=[[hx, hy, 0.0]],
+                                                      colors=[[255, 60, 60, 80]]), static=True)
+
+    def _log(self, key: str, m) -> None:
+        rr, rec = self.rr, self.rec
+        if isinstance(m, msg.RobotState):
+            rec.set_time("robot_time", duration=m.sim_time_s)
+            rec.log("world/tcp", rr.Points3D([m.tcp.numpy()], radii=0.006, colors=[[40, 200, 40]]))
+        elif isinstance(m, msg.Observation):
+            rec.set_time("robot_time", duration=m.sim_time_s)
+            rec.log("world/point_cloud", rr.Points3D(m.points.numpy(), radii=0.003))
+            rec.log("perception/gstar", rr.Image(m.grasp_map.numpy()[0]))
+        elif isinstance(m, msg.ActionChunk):
+            rec.set_time("robot_time", duration=m.t_obs)
+            start = m.start_tcp.numpy()
+            rec.log("world/chunk/denoised", rr.LineStrips3D([chunk_path(start, m.denoised.numpy())], colors=[[250, 160, 0]], radii=0.002))
+            rec.log("world/chunk/projected", rr.LineStrips3D([chunk_path(start, m.actions.numpy())], colors=[[0, 140, 255]], radii=0.002))
+            rec.log("policy/projection_status", rr.TextLog(m.projection_status))
+        elif isinstance(m, msg.EpisodeEnd):
+            rec.log("episodes", rr.TextLog(f"episode {m.header.episode}: {m.reason} {m.outcome_json}"))
+        elif isinstance(m, msg.GripperMounted):
+            rec.log("episodes", rr.TextLog(f"gripper mounted: {m.name} ({m.header.profile_id})"))
+
+    def run(self) -> None:
+        self.announce()
+        last_flush = time.monotonic()
+        while not self.stopping.is_set():
+            self.beat()
+            try:
+                stamp, key, payload = self.samples.get(timeout=0.05)
+            except queue.Empty:
+                continue
+            while True:
+                if self.bus_log is not None:
+                    self.bus_log.write(stamp, key, payload)
+                if self.rr is not None and payload:
+                    try:
+                        self._log(key, msg.decode(payload, key))
+                    except msg.SchemaError:
+                        pass  # raw bytes are in the bus log; rerun shows schema messages only
+                try:
+                    stamp, key, payload = self.samples.get_nowait()
+                except queue.Empty:
+                    break
+            if time.monotonic() - last_flush > 0.5 and self.bus_log is not None:
+                self.bus_log.flush()
+                last_flush = time.monotonic()
+
+    def close(self) -> None:
+        if self.bus_log is not None:
+            self.bus_log.close()
+        if self.rr is not None:
+            self.rec.flush()
+        super().close()

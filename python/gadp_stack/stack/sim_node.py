@@ -1,0 +1,191 @@
+"""The `sim` node: the MuJoCo Panda emulator behind the robot's bus interface. It paces physics
+to the wall clock, publishes the arm state at `state_hz` and a camera frame at every action
+boundary (and once per action period while idle), executes each controller command once, and
+serves episode resets and gripper swaps between actions. A real arm's driver offers the same keys."""
+
+from __future__ import annotations
+
+import queue
+import time
+
+import numpy as np
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.core import GripperProfile, ProfileError
+from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.scene import SceneConfig
+from gadp_stack.stack.node import Node
+
+# Behind the wall clock by more than this (a slow render, a swap), the pacing re-anchors instead
+# of running physics fast to catch up.
+MAX_PACING_LAG_S = 0.1
+
+
+class SimNode(Node):
+    name = "sim"
+
+    def __init__(self, profile, host, run_dir) -> None:
+        super().__init__(profile, host, run_dir)
+        self.gripper_yaml = profile.gripper_path.read_text()
+        self.gripper_source = str(profile.gripper_path)
+        ep = self.spec.episode
+        self.sim = PandaSim(GripperProfile.load(profile.gripper_path), self._config(ep.object, ep.randomize))
+        self.profile_id = self.sim.profile.id
+        self.commands: queue.SimpleQueue = queue.SimpleQueue()
+        self.session.declare_subscriber(self.keys.command, self._on_command)
+        self.episode_queries = self.session.declare_queryable(self.keys.episode_start)
+        self.gripper_queries = self.session.declare_queryable(self.keys.sim_gripper)
+        self.in_episode = False
+        self.max_actions = ep.max_actions
+        self.last_command_seq = 0
+        self.pending: list[msg.Command] = []
+        self.refused = 0
+        self._period_ticks = int(round(self.spec.rates.action_period_s * self.spec.rates.servo_hz))
+        self._state_every = max(1, int(round(self.spec.rates.servo_hz / self.spec.rates.state_hz)))
+        self._ticks = 0
+        self._idle_ticks = 0
+        self._anchor()
+
+    def _config(self, obj: str, randomize: bool) -> SimConfig:
+        r, rates = self.spec.render, self.spec.rates
+        scene = SceneConfig(object=obj, randomize_object=randomize, front_size=tuple(r.front_size), wrist_size=tuple(r.wrist_size))
+        return SimConfig(action_period_s=rates.action_period_s, servo_hz=rates.servo_hz, camera_hz=rates.camera_hz,
+                         render=True, point_count=r.point_count, scene=scene)
+
+    # -- pacing ------------------------------------------------------------------------------
+    def _anchor(self) -> None:
+        self._wall0, self._sim0 = time.monotonic(), self.sim.data.time
+
+    def _pace(self) -> None:
+        due = self._wall0 + (self.sim.data.time - self._sim0)
+        lag = time.monotonic() - due
+        if lag < 0:
+            time.sleep(-lag)
+        elif lag > MAX_PACING_LAG_S:
+            self._anchor()
+
+    def _after_tick(self, idle: bool) -> None:
+        self._pace()
+        self._ticks += 1
+        if self._ticks % self._state_every == 0:
+            self._publish_state(idle)
+        self._take_commands()
+        self.beat()
+
+    # -- messages ----------------------------------------------------------------------------
+    def _publish_state(self, idle: bool) -> None:
+        s, obs = self.sim, self.sim.observe()
+        self.put(self.keys.robot_state, msg.RobotState(
+            header=self.header(), sim_time_s=float(s.data.time), proprio=msg.Array.of(obs.proprio), tcp=msg.Array.of(obs.tcp),
+            planning_origin=msg.Array.of(s.planning_origin()), gripper_closed=s.gripper_closed, idle=idle,
+            last_command_seq=self.last_command_seq, reflex=s.stats.reflex))
+
+    def _publish_frame(self, event: str) -> None:
+        obs = self.sim.observe()
+        if obs.point_cloud is None:
+            return
+        self._publish_state(idle=True)  # the state the frame's observer can plan from comes first
+        self.put(self.keys.frame, msg.Frame(
+            header=self.header(), event=event, sim_time_s=float(obs.time_s), camera_time_s=float(obs.camera_time_s),
+            proprio=msg.Array.of(obs.proprio), planning_origin=msg.Array.of(self.sim.planning_origin()),
+            point_cloud=msg.Array.of(obs.point_cloud.astype(np.float32)), wrist_depth=msg.Array.of(obs.wrist_depth.astype(np.float32)),
+            idle=True, last_command_seq=self.last_command_seq))
+
+    def _on_command(self, sample) -> None:
+        try:
+            self.commands.put(msg.decode(sample.payload.to_bytes(), str(sample.key_expr)))
+        except msg.SchemaError:
+            self.refused += 1
+
+    def _take_commands(self) -> None:
+        while True:
+            try:
+                c = self.commands.get_nowait()
+            except queue.Empty:
+                return
+            fresh = isinstance(c, msg.Command) and c.cmd_seq > self.last_command_seq and all(c.cmd_seq != p.cmd_seq for p in self.pending)
+            ours = self.in_episode and c.header.episode == self.episode and c.header.profile_id == self.profile_id
+            if fresh and ours and c.kind == "execute":
+                self.pending.append(c)
+            elif fresh and not ours:
+                self.refused += 1
+
+    # -- actions and episodes ----------------------------------------------------------------
+    def _execute(self, c: msg.Command) -> None:
+        self.last_command_seq = c.cmd_seq
+        try:
+            self.sim.step(c.action.numpy(), on_tick=lambda _k: self._after_tick(idle=False))
+        except (ValueError, msg.SchemaError, FloatingPointError):
+            self.refused += 1  # non-finite or malformed: never reaches a motor
+            return
+        self._idle_ticks = 0
+        self._publish_frame("action_end")
+        s = self.sim
+        reason = "success" if s.success() else "reflex" if s.stats.reflex else "max_actions" if s.stats.actions >= self.max_actions else None
+        if reason:
+            self._end_episode(reason)
+
+    def _end_episode(self, reason: str) -> None:
+        self.in_episode = False
+        self.pending.clear()
+        self.put(self.keys.episode_end, msg.EpisodeEnd(header=self.header(), reason=reason, outcome_json=msg.to_json(self.sim.outcome()).decode()))
+
+    def _serve_episode(self, query) -> None:
+        try:
+            req = msg.from_json(query.payload.to_bytes() if query.payload else b"", msg.EpisodeRequest, str(query.key_expr))
+        except msg.SchemaError as e:
+            query.reply_err(str(e))
+            return
+        cfg = self.sim.config.scene
+        if (cfg.object, cfg.randomize_object) != (req.object, req.randomize):
+            self.sim = PandaSim(self.sim.profile, self._config(req.object, req.randomize))
+        if self.in_episode:
+            self._end_episode("superseded")
+        self.sim.reset(req.seed)
+        self.episode, self.max_actions, self.in_episode = req.episode, req.max_actions, True
+        self.pending.clear()
+        self._anchor()
+        self._publish_frame("idle")
+        query.reply(query.key_expr, msg.to_json({"episode": req.episode, "profile_id": self.profile_id, "sim_time_s": float(self.sim.data.time)}))
+
+    def _serve_gripper(self, query) -> None:
+        payload = query.payload.to_bytes() if query.payload else b""
+        if payload:
+            try:
+                req = msg.from_json(payload, msg.GripperRequest, str(query.key_expr))
+                profile = GripperProfile.from_yaml(req.profile_yaml, req.source)
+                t0 = time.monotonic()
+                self.sim.swap_gripper(profile)
+            except (msg.SchemaError, ProfileError, ValueError) as e:
+                query.reply_err(str(e))  # refused: the mounted gripper stays as it was
+                return
+            self.gripper_yaml, self.gripper_source, self.profile_id = req.profile_yaml, req.source, profile.id
+            self.pending.clear()
+            self._anchor()
+            swap_s = time.monotonic() - t0
+        else:
+            swap_s = 0.0
+        query.reply(query.key_expr, msg.to_json({"profile_id": self.profile_id, "name": self.sim.profile.name,
+                                                 "profile_yaml": self.gripper_yaml, "source": self.gripper_source, "swap_s": swap_s}))
+        if payload:
+            self._publish_frame("idle")
+
+    def _serve_queries(self) -> None:
+        for q, serve in ((self.episode_queries, self._serve_episode), (self.gripper_queries, self._serve_gripper)):
+            while (query := q.try_recv()) is not None:
+                serve(query)
+
+    def run(self) -> None:
+        self.announce()
+        self._publish_state(idle=True)
+        while not self.stopping.is_set():
+            self._serve_queries()
+            self._take_commands()
+            if self.pending:
+                self._execute(self.pending.pop(0))
+                continue
+            self.sim.hold_tick()
+            self._idle_ticks += 1
+            self._after_tick(idle=True)
+            if self._idle_ticks % self._period_ticks == 0:
+                self._publish_frame("idle")

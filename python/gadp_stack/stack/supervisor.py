@@ -1,0 +1,240 @@
+"""The launcher/supervisor behind `gadp run`: starts this host's nodes as child processes, watches
+their exits, liveliness tokens and heartbeats, restarts them per the profile's restart policy,
+drives the episodes (on the host that runs the sim), and shuts everything down on Ctrl-C."""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.bus.keys import Keys
+from gadp_stack.bus.session import open_session
+from gadp_stack.stack.profile import ResolvedProfile
+
+# A node that announced itself and then sent no heartbeat for this long is hung: it is killed
+# and restarted like a crashed one.
+HUNG_AFTER_S = 6.0
+# Children get SIGTERM first, SIGKILL after this.
+STOP_GRACE_S = 5.0
+# Start order: the arm first (the controller asks it for the mounted gripper), the recorder early.
+START_ORDER = ("recorder", "sim", "controller", "perception", "policy")
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """Runs in the child before exec: the kernel sends it SIGTERM if the supervisor dies, so no
+    node outlives it, even after a kill -9 of the supervisor."""
+    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+@dataclass
+class Child:
+    name: str
+    proc: subprocess.Popen | None = None
+    restarts: int = 0
+    next_start: float = 0.0
+    failed: bool = False
+    started_at: float = 0.0
+    events: list[str] = field(default_factory=list)
+
+
+class Supervisor:
+    def __init__(self, profile: ResolvedProfile, host: str, run_dir: Path, console: Console | None = None) -> None:
+        self.profile = profile
+        self.spec = profile.spec
+        self.host = host
+        self.run_dir = run_dir
+        self.console = console or Console()
+        self.keys = Keys(self.spec.namespace)
+        self.children = {n: Child(n) for n in START_ORDER if n in self.spec.nodes_on(host)}
+        self.stop_requested = threading.Event()
+        self.alive: set[str] = set()
+        self.beats: dict[str, float] = {}
+        self.ends: dict[int, msg.EpisodeEnd] = {}
+        self.status: msg.ControllerStatus | None = None
+        self.log: list[str] = []
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "logs").mkdir(exist_ok=True)
+        self.session = open_session(self.spec.zenoh[host])
+        s = self.session
+        s.liveliness().declare_subscriber(self.keys.alive_all, self._on_alive, history=True)
+        s.declare_subscriber(self.keys.heartbeat("*"), self._on_beat)
+        s.declare_subscriber(self.keys.episode_end, self._on_end)
+        s.declare_subscriber(self.keys.controller_status, self._on_status)
+
+    # -- bus callbacks -----------------------------------------------------------------------
+    def _on_alive(self, sample) -> None:
+        node = str(sample.key_expr).rsplit("/", 1)[-1]
+        if sample.kind == sample.kind.PUT:
+            self.alive.add(node)
+            self.beats[node] = time.monotonic()
+        else:
+            self.alive.discard(node)
+
+    def _on_beat(self, sample) -> None:
+        self.beats[str(sample.key_expr).rsplit("/", 1)[-1]] = time.monotonic()
+
+    def _on_end(self, sample) -> None:
+        try:
+            m = msg.decode(sample.payload.to_bytes())
+        except msg.SchemaError:
+            return
+        if isinstance(m, msg.EpisodeEnd):
+            self.ends[m.header.episode] = m
+
+    def _on_status(self, sample) -> None:
+        try:
+            m = msg.decode(sample.payload.to_bytes())
+        except msg.SchemaError:
+            return
+        if isinstance(m, msg.ControllerStatus):
+            self.status = m
+
+    # -- processes ---------------------------------------------------------------------------
+    def note(self, text: str) -> None:
+        line = f"[{time.strftime('%H:%M:%S')}] {text}"
+        self.log.append(line)
+        self.console.print(line, highlight=False)
+
+    def _start(self, c: Child) -> None:
+        spec = self.spec.node(c.name)
+        env = {**os.environ, **spec.env, "GADP_RESTARTS": str(c.restarts), "OMP_NUM_THREADS": str(spec.threads),
+               "PYTHONUNBUFFERED": "1"}
+        cmd = [sys.executable, "-m", "gadp_stack.stack.node", c.name, "--profile", str(self.profile.source), "--host", self.host,
+               "--run-dir", str(self.run_dir), "--gripper", str(self.profile.gripper_path), "--namespace", self.spec.namespace, *spec.args]
+        log = open(self.run_dir / "logs" / f"{c.name}.log", "ab")
+        c.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                  preexec_fn=_die_with_parent, start_new_session=True)
+        log.close()
+        c.started_at = time.monotonic()
+        self.beats.pop(c.name, None)
+
+    def start_all(self) -> None:
+        for c in self.children.values():
+            self._start(c)
+            self.note(f"started {c.name} (pid {c.proc.pid})")
+
+    def kill(self, name: str, sig: int = signal.SIGKILL) -> None:
+        c = self.children[name]
+        if c.proc is not None and c.proc.poll() is None:
+            os.kill(c.proc.pid, sig)
+
+    def supervise(self) -> None:
+        """One pass: restart exited or hung children per their policy."""
+        now = time.monotonic()
+        for c in self.children.values():
+            if c.failed or c.proc is None:
+                if c.proc is None and not c.failed and now >= c.next_start:
+                    self._start(c)
+                    self.note(f"restarted {c.name} (pid {c.proc.pid}, restart {c.restarts})")
+                continue
+            code = c.proc.poll()
+            beat = self.beats.get(c.name)
+            if code is None and beat is not None and now - beat > HUNG_AFTER_S:
+                self.note(f"{c.name} sent no heartbeat for {now - beat:.1f} s: killing it")
+                c.proc.kill()
+                code = c.proc.wait()
+            if code is None:
+                continue
+            restart = self.spec.node(c.name).restart
+            failure = code != 0
+            self.note(f"{c.name} exited with {'signal ' + str(-code) if code < 0 else 'code ' + str(code)}")
+            c.proc = None
+            wanted = restart.policy == "always" or (restart.policy == "on-failure" and failure)
+            if wanted and c.restarts < restart.max_restarts:
+                delay = min(restart.backoff_s * 2**c.restarts, restart.max_backoff_s)
+                c.restarts += 1
+                c.next_start = now + delay
+            elif wanted or failure:
+                c.failed = True
+                self.note(f"{c.name} will not be restarted ({c.restarts}/{restart.max_restarts} restarts used)")
+
+    def critical_failure(self) -> str | None:
+        for name in ("sim", "controller"):
+            if name in self.children and self.children[name].failed:
+                return name
+        return None
+
+    def wait_until_up(self, timeout_s: float) -> bool:
+        deadline = time.monotonic() + timeout_s
+        want = set(self.spec.nodes_on(self.host)) if self.host else set()
+        everyone = {n for h in self.spec.hosts() for n in self.spec.nodes_on(h)}
+        while time.monotonic() < deadline and not self.stop_requested.is_set():
+            self.supervise()
+            if self.critical_failure():
+                return False
+            if everyone <= self.alive or (want <= self.alive and "sim" not in want):
+                return True
+            time.sleep(0.1)
+        missing = sorted(everyone - self.alive)
+        self.note(f"not up after {timeout_s:.0f} s: {', '.join(missing)}")
+        return False
+
+    def shutdown(self) -> None:
+        for c in self.children.values():
+            if c.proc is not None and c.proc.poll() is None:
+                c.proc.terminate()
+        deadline = time.monotonic() + STOP_GRACE_S
+        for c in self.children.values():
+            if c.proc is None:
+                continue
+            try:
+                c.proc.wait(max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                c.proc.kill()
+                c.proc.wait()
+        try:
+            self.session.close()
+        except Exception:
+            pass
+
+    # -- episodes ----------------------------------------------------------------------------
+    def run_episode(self, k: int, seed: int, on_progress=None) -> dict:
+        ep = self.spec.episode
+        req = msg.EpisodeRequest(episode=k, seed=seed, object=ep.object, randomize=ep.randomize, max_actions=ep.max_actions)
+        started = time.monotonic()
+        while True:
+            replies = list(self.session.get(self.keys.episode_start, payload=msg.to_json(req), timeout=10.0))
+            if any(r.ok is not None for r in replies):
+                break
+            if self.stop_requested.is_set() or time.monotonic() - started > ep.timeout_s:
+                return {"episode": k, "seed": seed, "success": False, "reason": "sim did not start the episode"}
+            self.supervise()
+            time.sleep(0.5)
+        while not self.stop_requested.is_set():
+            self.supervise()
+            if (bad := self.critical_failure()) is not None:
+                return {"episode": k, "seed": seed, "success": False, "reason": f"{bad} failed"}
+            if k in self.ends:
+                end = self.ends[k]
+                return {"episode": k, **json.loads(end.outcome_json), "reason": end.reason, "wall_s": time.monotonic() - started}
+            if time.monotonic() - started > ep.timeout_s:
+                return {"episode": k, "seed": seed, "success": False, "reason": "timeout", "wall_s": time.monotonic() - started}
+            if on_progress:
+                on_progress(self)
+            time.sleep(0.05)
+        return {"episode": k, "seed": seed, "success": False, "reason": "interrupted"}
+
+
+def outcome_table(outcomes: list[dict]) -> Table:
+    t = Table(title="Episodes")
+    for col in ("episode", "gripper", "object", "success", "reason", "actions", "collisions", "min clearance mm", "wall s"):
+        t.add_column(col)
+    for o in outcomes:
+        clearance = o.get("min_clearance_m")
+        t.add_row(str(o["episode"]), str(o.get("gripper", "")), str(o.get("object", "")), "yes" if o.get("success") else "[red]no[/red]",
+                  o.get("reason", ""), str(o.get("actions", "")), str(o.get("collisions", "")),
+                  f"{clearance * 1e3:.1f}" if isinstance(clearance, float) else "", f"{o.get('wall_s', 0):.1f}")
+    return t
