@@ -37,6 +37,7 @@ class ControllerNode(Node):
         self.journal = RecordWriter(run_dir / JOURNAL_NAME)
         self.journal.write("init", 0.0, 0, msgspec.json.encode({"settings": self.settings.__dict__, "yaml": yaml_text, "source": source}))
         self.overruns = 0
+        self.swap_started = 0.0
 
     def _mounted_on_arm(self) -> tuple[str, str]:
         """Asks the arm which gripper is mounted (it is the authority), waiting for it to come up."""
@@ -57,6 +58,7 @@ class ControllerNode(Node):
             if o.swap is not None:
                 yaml_text, source = o.swap
                 self.journal.write("out:swap", mono, wall_ns, yaml_text.encode())
+                self.swap_started = mono
                 request = msg.to_json(msg.GripperRequest(profile_yaml=yaml_text, source=source))
                 self.session.get(self.keys.sim_gripper, payload=request, timeout=SIM_QUERY_TIMEOUT_S,
                                  handler=lambda reply, y=yaml_text, s=source: self._on_swap_reply(reply, y, s))
@@ -76,8 +78,9 @@ class ControllerNode(Node):
             r = json.loads(payload)
             for query, t0 in self.waiting_swaps:
                 if r["ok"]:
-                    query.reply(query.key_expr, msg.to_json({"profile_id": self.core.profile.id, "name": self.core.profile.name,
-                                                             "elapsed_s": time.monotonic() - t0}))
+                    query.reply(query.key_expr, msg.to_json({
+                        "profile_id": self.core.profile.id, "name": self.core.profile.name, "elapsed_s": mono - t0,
+                        "boundary_wait_s": self.swap_started - t0, "swap_s": mono - self.swap_started}))
                 else:
                     query.reply_err(f"the arm refused the gripper: {r['error']}")
             self.waiting_swaps.clear()

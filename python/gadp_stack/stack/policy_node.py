@@ -46,11 +46,23 @@ class PolicyNode(Node):
         self.used_obs_seq = -1
         self.last_sent_seq: int | None = None
         self.last_sent_at = -np.inf
-        self.traced = None
+        self._trace()
         s = self.session
         s.declare_subscriber(self.keys.observation, self._on_observation)
         s.declare_subscriber(self.keys.controller_status, self._on_status)
         s.declare_subscriber(self.keys.gripper_mounted, self._on_mounted)
+
+    def _trace(self) -> None:
+        """Traces the networks for the observation shapes before announcing, so that the first
+        chunk of an episode (or after a restart) costs what every other chunk costs."""
+        from gadp_stack.policy.policy import Sampler
+
+        c = self.cfg
+        channels = 1 if c.use_gstar else 3
+        sampler = Sampler(self.policy, self.base, seed=0)
+        sampler.optimize(np.zeros((c.n_obs_steps, c.point_count, 3), np.float32), np.zeros((c.n_obs_steps, 7), np.float32),
+                         np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32))
+        self.traced = (sampler._encode, sampler._unet)
 
     # -- inputs (Zenoh callback threads: hand over only) --------------------------------------
     def _decode(self, sample, kind):
@@ -85,8 +97,7 @@ class PolicyNode(Node):
             sampler = Sampler(self.policy, profile, seed=max(episode, 0))
             c = self.spec.constraints
             sampler.projector = Projector(profile, SafetyConstraints(table_z=c.table_z_m, eps_safe=c.eps_safe_m), mode=c.mode) if c.enabled else None
-            if self.traced is not None:
-                sampler._encode, sampler._unet = self.traced
+            sampler._encode, sampler._unet = self.traced
             self.sampler, self.sampler_key = sampler, (profile_id, episode)
             self.mapping = GripperMapping(self.base, profile)
         return self.sampler
@@ -134,9 +145,6 @@ class PolicyNode(Node):
         while len(self.history) < self.cfg.n_obs_steps:
             self.history.appendleft(self.history[0])
         points, state, maps = (np.stack(x) for x in zip(*self.history))
-        if self.traced is None:
-            sampler.optimize(points, state, maps)
-            self.traced = (sampler._encode, sampler._unet)
         result = sampler.sample(points, state, maps, start_tcp=o.planning_origin.numpy())
         seq = max(self.status.last_chunk_seq, self.last_sent_seq or 0) + 1
         self.profile_id, self.episode = o.header.profile_id, o.header.episode

@@ -1,5 +1,5 @@
 """Typed YAML launch profiles (dora-rs style descriptors): unknown keys, wrong types, bad values
-and missing files are errors naming the file and the key. `gadp schema --launch --write` keeps
+and missing files are errors naming the file and the key. `gadp launch-schema --write` keeps
 the committed JSON schema in step with these models."""
 
 from __future__ import annotations
@@ -214,19 +214,22 @@ def load_profile(path: str | Path, gripper_override: str | None = None, namespac
             value = None
         raise LaunchProfileError(str(path), _key(err["loc"]), err["msg"], value) from e
 
-    def resolve(key: str, given: str, named: bool = False) -> Path:
+    def resolve(key: str, given: str, named: bool = False, base: Path = path.parent) -> Path:
+        """Paths in the profile are relative to its file, a command-line path to the working
+        folder; a bare gripper name (G3) is one of configs/grippers/."""
         p = gripper_profile_path(given) if named else Path(given)
         if not p.is_absolute() and not (named and p != Path(given)):
-            p = (path.parent / p).resolve()
+            p = (base / p).resolve()
         if not p.is_file():
             raise LaunchProfileError(str(path), key, f"file not found: {p}", given)
         return p
 
-    gripper = resolve("gripper" if gripper_override is None else "--gripper", gripper_override or spec.gripper, named=True)
+    gripper_key = "gripper" if gripper_override is None else "--gripper"
+    gripper = resolve(gripper_key, gripper_override or spec.gripper, named=True, base=path.parent if gripper_override is None else Path.cwd())
     try:
         GripperProfile.load(gripper)
     except ProfileError as e:
-        raise LaunchProfileError(str(path), "gripper", f"refused gripper profile: {e}", str(gripper)) from e
+        raise LaunchProfileError(str(path), gripper_key, f"refused gripper profile: {e}", str(gripper)) from e
     return ResolvedProfile(
         source=path.resolve(), spec=spec, gripper_path=gripper,
         checkpoint_path=resolve("checkpoint", spec.checkpoint), ggcnn_path=resolve("ggcnn", spec.ggcnn),

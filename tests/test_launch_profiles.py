@@ -1,0 +1,216 @@
+"""Launch profiles through the Python API: shipped files, fixtures, schema, typed errors."""
+
+import copy
+import json
+import tempfile
+import types
+import typing
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pydantic import BaseModel
+
+from gadp_stack.paths import GRIPPER_DIR, LAUNCH_SCHEMA, PROFILE_DIR, REPO_ROOT
+from gadp_stack.stack.profile import LaunchProfile, LaunchProfileError, json_schema, load_profile
+
+FIXTURES = REPO_ROOT / "tests" / "fixtures" / "profiles"
+VALID = sorted(FIXTURES.glob("valid-*.yaml"))
+INVALID = sorted(FIXTURES.glob("invalid-*.yaml"))
+SHIPPED = sorted(PROFILE_DIR.glob("*.yaml"))
+SCHEMA = json.loads(LAUNCH_SCHEMA.read_text())
+
+# Invalid fixtures the JSON schema alone refuses; the others break rules only load_profile checks
+# (files on disk, cross-field rules) and so conform to the schema.
+SCHEMA_VIOLATIONS = {
+    "invalid-unknown-top-level-key.yaml", "invalid-unknown-nested-key.yaml", "invalid-unknown-zenoh-key.yaml",
+    "invalid-wrong-type.yaml", "invalid-out-of-range.yaml", "invalid-bad-enum.yaml",
+    "invalid-missing-checkpoint-key.yaml", "invalid-version.yaml", "invalid-namespace-slash.yaml",
+    "invalid-not-a-mapping.yaml",
+}
+
+
+def _header(path: Path, tag: str) -> str | None:
+    """The value of a `# tag: value` line in the fixture's leading comment block."""
+    for line in path.read_text().splitlines():
+        if not line.startswith("#"):
+            return None
+        if line.startswith(f"# {tag}: "):
+            return line.removeprefix(f"# {tag}: ")
+    return None
+
+
+def expected_key(path: Path) -> str:
+    """The key an invalid fixture must be refused for (its first line, `# expect-key:`)."""
+    first = path.read_text().splitlines()[0]
+    assert first.startswith("# expect-key: "), f"{path} lacks its header"
+    return first.removeprefix("# expect-key: ")
+
+
+@pytest.mark.parametrize("path", SHIPPED + VALID, ids=lambda p: p.name)
+def test_valid_profiles_load(path):
+    resolved = load_profile(path)
+    assert resolved.source == path.resolve()
+    assert resolved.gripper_path.is_file() and resolved.checkpoint_path.is_file() and resolved.ggcnn_path.is_file()
+    assert resolved.spec.hosts() and all(h in resolved.spec.zenoh for h in resolved.spec.hosts())
+
+
+@pytest.mark.parametrize("path", SHIPPED + VALID, ids=lambda p: p.name)
+def test_valid_profiles_conform_to_the_committed_schema(path):
+    jsonschema.validate(yaml.safe_load(path.read_text()), SCHEMA)
+
+
+def test_the_fixtures_cover_what_they_claim():
+    full = load_profile(FIXTURES / "valid-full.yaml").spec
+    assert full.hosts() == ["gpu", "local"] and full.nodes_on("gpu") == ["policy"]
+    assert not full.node("recorder").enabled and full.zenoh["local"].auth is not None
+    g3 = load_profile(FIXTURES / "valid-g3-path-always.yaml")
+    assert g3.gripper_path == GRIPPER_DIR / "G3.yaml"
+    assert {g3.spec.node(n).restart.policy for n in ("sim", "perception", "policy", "controller", "recorder")} == {"always"}
+    minimal = load_profile(FIXTURES / "valid-minimal.yaml").spec
+    assert minimal.model_dump(exclude={"name", "gripper", "checkpoint", "ggcnn"}) == LaunchProfile(
+        name="x", gripper="x", checkpoint="x", ggcnn="x").model_dump(exclude={"name", "gripper", "checkpoint", "ggcnn"})
+
+
+@pytest.mark.parametrize("path", INVALID, ids=lambda p: p.name)
+def test_invalid_fixtures_raise_launch_profile_error_naming_the_key(path):
+    key = expected_key(path)
+    with pytest.raises(LaunchProfileError) as info:
+        load_profile(path)
+    err = info.value
+    assert isinstance(err, ValueError)
+    assert err.file == str(path) and path.name in str(err)
+    assert err.key == key or err.key.startswith(key + "."), f"{path.name}: key {err.key!r}, expected {key!r}"
+    assert f": {err.key}: " in str(err)
+    message = _header(path, "expect-message")
+    if message is not None:
+        assert message in str(err)
+
+
+def test_one_invalid_fixture_per_rule():
+    keys = [expected_key(p) for p in INVALID]
+    assert len(INVALID) >= 15
+    assert {"checkpoint", "gripper", "rates", "version", "namespace", "<root>", "processes.policy.restrat",
+            "rates.controller_hz", "scheduler.execution_offset_s", "processes.sim.restart.policy"} <= set(keys)
+    assert SCHEMA_VIOLATIONS <= {p.name for p in INVALID}
+
+
+@pytest.mark.parametrize("path", INVALID, ids=lambda p: p.name)
+def test_schema_refuses_exactly_the_pure_schema_violations(path):
+    data = yaml.safe_load(path.read_text())
+    if path.name in SCHEMA_VIOLATIONS:
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(data, SCHEMA)
+    else:
+        jsonschema.validate(data, SCHEMA)
+
+
+def test_committed_schema_is_current():
+    assert SCHEMA == json_schema(), "stale: run `gadp launch-schema --write`"
+
+
+def test_gripper_override_resolves_a_shipped_name():
+    for path in [SHIPPED[0], FIXTURES / "valid-minimal.yaml"]:
+        resolved = load_profile(path, gripper_override="G3")
+        assert resolved.gripper_path == GRIPPER_DIR / "G3.yaml"
+
+
+def test_an_unknown_gripper_override_names_the_flag():
+    path = FIXTURES / "valid-minimal.yaml"
+    with pytest.raises(LaunchProfileError) as info:
+        load_profile(path, gripper_override="G99")
+    assert info.value.key == "--gripper" and info.value.value == "G99" and path.name in str(info.value)
+
+
+def test_namespace_override_applies_and_is_validated():
+    path = SHIPPED[0]
+    assert load_profile(path, namespace="second_stack-2").spec.namespace == "second_stack-2"
+    assert load_profile(path).spec.namespace == yaml.safe_load(path.read_text())["namespace"]
+    for bad in ("a/b", "", "with space"):
+        with pytest.raises(LaunchProfileError) as info:
+            load_profile(path, namespace=bad)
+        assert info.value.key == "namespace" and info.value.value == bad
+
+
+# --- unknown keys at any depth ---------------------------------------------------------------
+
+
+def _submodel(annotation) -> tuple[str, type[BaseModel]] | None:
+    """('model', M) for a nested model field, ('mapping', M) for dict[str, M], ('optional', M)
+    for M | None; None for leaves and free-form mappings."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return "model", annotation
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin is dict and len(args) == 2 and isinstance(args[1], type) and issubclass(args[1], BaseModel):
+        return "mapping", args[1]
+    if origin in (typing.Union, types.UnionType):
+        models = [a for a in args if isinstance(a, type) and issubclass(a, BaseModel)]
+        if len(models) == 1:
+            return "optional", models[0]
+    return None
+
+
+def _levels(model: type[BaseModel], data: dict, path: tuple = ()) -> list[tuple[tuple, type[BaseModel]]]:
+    """Every mapping in a profile that is validated as a model, present in `data` or creatable
+    there empty (models without required keys), with its path."""
+    out = [(path, model)]
+    for name, field in model.model_fields.items():
+        sub = _submodel(field.annotation)
+        if sub is None:
+            continue
+        kind, cls = sub
+        given = data.get(name)
+        if kind == "mapping":
+            hosts = given if isinstance(given, dict) else {"local": {}}
+            for host, value in hosts.items():
+                out += _levels(cls, value if isinstance(value, dict) else {}, path + (name, host))
+        elif isinstance(given, dict):
+            out += _levels(cls, given, path + (name,))
+        elif given is None and kind == "model" and not any(f.is_required() for f in cls.model_fields.values()):
+            out += _levels(cls, {}, path + (name,))
+    return out
+
+
+BASES = {p.name: yaml.safe_load(p.read_text()) for p in SHIPPED + VALID}
+LEVELS = {name: _levels(LaunchProfile, data) for name, data in BASES.items()}
+
+values = st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text("abcxyz019 _-", max_size=8) | st.lists(st.integers(), max_size=3)
+key_names = st.text(st.characters(exclude_categories=("Cc", "Cs", "Zl", "Zp")), min_size=1, max_size=24)
+
+
+def _insert(data: dict, path: tuple, key: str, value) -> dict:
+    data = copy.deepcopy(data)
+    node = data
+    for part in path:
+        if part == "zenoh" and "zenoh" not in node:
+            node["zenoh"] = {}
+        node = node.setdefault(part, {})
+    node[key] = value
+    return data
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_an_unknown_key_at_any_depth_is_named(data):
+    base = data.draw(st.sampled_from(sorted(BASES)), label="base")
+    path, model = data.draw(st.sampled_from(LEVELS[base]), label="level")
+    key = data.draw(key_names.filter(lambda k: k not in model.model_fields), label="key")
+    profile = _insert(BASES[base], path, key, data.draw(values, label="value"))
+    with tempfile.TemporaryDirectory() as tmp:
+        file = Path(tmp) / "profile.yaml"
+        file.write_text(yaml.safe_dump(profile, allow_unicode=True))
+        assert yaml.safe_load(file.read_text()) == profile  # the YAML round trip is not what is tested
+        with pytest.raises(LaunchProfileError) as info:
+            load_profile(file)
+    assert info.value.key == ".".join(path + (key,))
+    assert info.value.file == str(file) and "Extra inputs are not permitted" in str(info.value)
+
+
+def test_a_refused_gripper_override_names_the_flag():
+    bad = (REPO_ROOT / "tests" / "fixtures" / "grippers" / "invalid-kind.yaml").resolve()
+    with pytest.raises(LaunchProfileError) as info:
+        load_profile(FIXTURES / "valid-minimal.yaml", gripper_override=str(bad))
+    assert info.value.key == "--gripper" and "refused gripper profile" in str(info.value)

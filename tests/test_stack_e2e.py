@@ -1,0 +1,164 @@
+"""End to end on the real stack: separate node processes over real Zenoh sessions, the real
+MuJoCo Panda and the shipped policy. One launch covers an episode with a gripper hot-swap, a
+refused bad gripper, a kill -9 of the policy mid-episode, and Ctrl-C; the artefacts it leaves are
+then checked (replay determinism, commands executed once each, the recording)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import time
+
+import pytest
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.bus.recordlog import read_records
+from gadp_stack.paths import REPO_ROOT
+from gadp_stack.stack.replay import replay_journal
+from stack_harness import GADP, BusWatch, new_namespace, pid_exists, start_run, stop_run
+
+STARTUP_S = 90.0
+G3 = REPO_ROOT / "configs" / "grippers" / "G3.yaml"
+BAD_GRIPPER = REPO_ROOT / "tests" / "fixtures" / "grippers" / "invalid-nan.yaml"
+
+
+@pytest.fixture(scope="module")
+def session_run(tmp_path_factory):
+    """Runs the scenario once; the tests below check its parts."""
+    ns = new_namespace("e2e")
+    run_dir = tmp_path_factory.mktemp("run")
+    watch = BusWatch(ns)
+    proc = start_run(ns, run_dir, "--episodes", "2")
+    facts: dict = {"run_dir": run_dir, "watch": watch}
+    try:
+        watch.wait_for(lambda: {"sim", "controller", "perception", "policy", "recorder"} <= watch.alive, STARTUP_S, "all nodes alive")
+        pids = {n: watch.wait_for(lambda n=n: [b.pid for b in watch.of(msg.Heartbeat) if b.header.node == n], 10, f"{n} heartbeat")[-1]
+                for n in ("sim", "controller", "perception", "policy", "recorder")}
+        facts["pids"] = pids
+        # Episode 0 starts; swap to G3 once the first chunk ran (before the grasp).
+        watch.wait_for(lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 0], 60, "first command")
+        t_swap = time.monotonic()
+        swap = subprocess.run([*GADP, "gripper", "set", str(G3), "--namespace", ns], capture_output=True, text=True, timeout=30, cwd=REPO_ROOT)
+        facts["swap"], facts["t_swap"] = swap, t_swap
+        facts["bad"] = subprocess.run([*GADP, "gripper", "set", str(BAD_GRIPPER), "--namespace", ns], capture_output=True, text=True,
+                                      timeout=30, cwd=REPO_ROOT)
+        # kill -9 of the policy mid-episode.
+        time.sleep(1.0)
+        t_kill = time.monotonic()
+        import os
+
+        os.kill(pids["policy"], signal.SIGKILL)
+        facts["t_kill"] = t_kill
+        facts["new_policy_pid"] = watch.wait_for(
+            lambda: [b.pid for b in watch.of(msg.Heartbeat, t_kill) if b.header.node == "policy" and b.pid != pids["policy"]], 60, "policy restarted")[-1]
+        watch.wait_for(lambda: [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0], 150, "end of episode 0")
+        # Ctrl-C during episode 1.
+        watch.wait_for(lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 1], 60, "episode 1 running")
+        t_int = time.monotonic()
+        facts["output"] = stop_run(proc)
+        facts["stop_s"] = time.monotonic() - t_int
+        facts["code"] = proc.returncode
+        yield facts
+    finally:
+        if proc.poll() is None:
+            import os
+
+            os.killpg(proc.pid, signal.SIGKILL)
+        watch.close()
+
+
+def test_swap_accepted_and_applied(session_run):
+    swap = session_run["swap"]
+    assert swap.returncode == 0, swap.stderr
+    assert "mounted G3" in swap.stdout and "first chunk for it after" in swap.stdout
+    watch = session_run["watch"]
+    mounted = [m for m in watch.of(msg.GripperMounted) if m.name == "G3"]
+    assert mounted, "the controller never announced G3"
+    g3 = mounted[0].header.profile_id
+    # After the mount, every command the controller sent is for G3 and every chunk it got for G0 was refused.
+    first_g3 = min(t for t, _, m in watch.messages if isinstance(m, msg.GripperMounted) and m.name == "G3")
+    later = [m for t, _, m in watch.messages if isinstance(m, msg.Command) and m.kind == "execute" and t > first_g3 + 0.05 and m.header.episode == 0]
+    assert later and all(c.header.profile_id == g3 for c in later)
+    end = [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0][0]
+    assert json.loads(end.outcome_json)["gripper"] == "G3"
+
+
+def test_bad_gripper_refused_and_stack_keeps_working(session_run):
+    bad = session_run["bad"]
+    assert bad.returncode == 2
+    assert "invalid-nan.yaml" in bad.stderr and "refused" in bad.stderr
+    watch = session_run["watch"]
+    names = {m.name for m in watch.of(msg.GripperMounted)}
+    assert names <= {"G0", "G3"}
+    after = [c for c in watch.of(msg.Command, session_run["t_kill"]) if c.kind == "execute"]
+    assert after, "no command ran after the refused swap"
+
+
+def test_policy_killed_controller_holds_and_supervisor_restarts(session_run):
+    watch, t_kill = session_run["watch"], session_run["t_kill"]
+    assert session_run["new_policy_pid"] != session_run["pids"]["policy"]
+    statuses = watch.of(msg.ControllerStatus, t_kill)
+    assert any(s.state in ("holding", "stopped") for s in statuses), "the controller never held while the policy was down"
+    # Every command is finite and within the arm's step limit, also while the policy was down.
+    from gadp_stack.stack.limits import MAX_STEP_M
+
+    for c in watch.of(msg.Command):
+        if c.kind == "execute":
+            a = c.action.numpy()
+            assert all(abs(x) <= MAX_STEP_M + 1e-12 for x in a[:3])
+    ends = [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0]
+    assert ends and ends[0].reason in ("success", "max_actions", "reflex")
+    restarts = json.loads((session_run["run_dir"] / "outcomes.json").read_text())["restarts"]
+    assert restarts["policy"] == 1 and restarts["sim"] == 0 and restarts["controller"] == 0
+
+
+def test_ctrl_c_stops_everything(session_run):
+    assert session_run["code"] == 130, session_run["output"]
+    assert session_run["stop_s"] < 15
+    for name, pid in {**session_run["pids"], "policy": session_run["new_policy_pid"]}.items():
+        assert not pid_exists(pid), f"{name} (pid {pid}) outlived the launcher"
+    outcomes = json.loads((session_run["run_dir"] / "outcomes.json").read_text())["outcomes"]
+    assert [o["episode"] for o in outcomes][:1] == [0]
+
+
+def test_commands_executed_once_each_and_replay_identical(session_run):
+    run_dir = session_run["run_dir"]
+    report = replay_journal(run_dir / "controller.journal")
+    assert report.identical, report.summary()
+    assert report.commands > 10
+    # The bus log: each execute command id appears once, ids increase, and the arm reported
+    # starting every one of them (its last_command_seq walks through all of them).
+    # Commands sent after their episode ended are refused by the arm by design, so they are left out.
+    cmds, done, ended = [], set(), {}
+    for stamp, key, payload in read_records(run_dir / "bus.log"):
+        try:
+            m = msg.decode(payload)
+        except msg.SchemaError:
+            continue
+        if isinstance(m, msg.Command) and m.kind == "execute":
+            cmds.append((stamp, m.header.episode, m.cmd_seq))
+        elif isinstance(m, msg.RobotState):
+            done.add(m.last_command_seq)
+        elif isinstance(m, msg.EpisodeEnd):
+            ended[m.header.episode] = stamp
+    ids = [c for _, _, c in cmds]
+    assert ids == sorted(set(ids)), "a command id was sent twice or out of order"
+    live = [c for stamp, ep, c in cmds if stamp < ended.get(ep, float("inf")) and c <= max(done)]
+    assert set(live) <= done, f"commands never started by the arm: {sorted(set(live) - done)[:5]}"
+
+
+def test_recording_written(session_run):
+    run_dir = session_run["run_dir"]
+    rrd = run_dir / "recording.rrd"
+    assert rrd.stat().st_size > 10_000
+    logs = {p.name for p in (run_dir / "logs").iterdir()}
+    assert {"sim.log", "policy.log", "controller.log", "perception.log", "recorder.log"} <= logs
+
+
+def test_invalid_launch_profile_refused(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((REPO_ROOT / "configs" / "profiles" / "sim.yaml").read_text().replace("controller_hz: 50", "controller_hz: fast"))
+    r = subprocess.run([*GADP, "run", str(bad), "--run-dir", str(tmp_path / "run")], capture_output=True, text=True, timeout=60, cwd=REPO_ROOT)
+    assert r.returncode == 2
+    assert "bad.yaml" in r.stderr and "rates.controller_hz" in r.stderr
