@@ -129,7 +129,8 @@ def test_commands_executed_once_each_and_replay_identical(session_run):
     assert report.commands > 10
     # The bus log: each execute command id appears once, ids increase, and the arm reported
     # starting every one of them (its last_command_seq walks through all of them).
-    # Commands sent after their episode ended are refused by the arm by design, so they are left out.
+    # Commands arriving after their episode ended are refused by the arm by design, and those
+    # queued when it ended are listed in its EpisodeEnd: every other one must have run.
     cmds, done, ended = [], set(), {}
     for stamp, key, payload in read_records(run_dir / "bus.log"):
         try:
@@ -142,6 +143,7 @@ def test_commands_executed_once_each_and_replay_identical(session_run):
             done.add(m.last_command_seq)
         elif isinstance(m, msg.EpisodeEnd):
             ended[m.header.episode] = stamp
+            done.update(m.unexecuted_commands)
     ids = [c for _, _, c in cmds]
     assert ids == sorted(set(ids)), "a command id was sent twice or out of order"
     live = [c for stamp, ep, c in cmds if stamp < ended.get(ep, float("inf")) and c <= max(done)]

@@ -30,10 +30,10 @@ class Array(msgspec.Struct, array_like=True, frozen=True):
 
     @classmethod
     def of(cls, a: np.ndarray) -> "Array":
-        a = np.ascontiguousarray(a)
+        a = np.asarray(a)
         if a.dtype.byteorder == ">":
             a = a.astype(a.dtype.newbyteorder("<"))
-        return cls(a.dtype.str, tuple(int(n) for n in a.shape), a.tobytes())
+        return cls(a.dtype.str, tuple(int(n) for n in a.shape), a.tobytes(order="C"))
 
     def numpy(self) -> np.ndarray:
         out = np.frombuffer(self.data, dtype=np.dtype(self.dtype))
@@ -164,10 +164,12 @@ class Heartbeat(_Message, frozen=True):
 
 
 class EpisodeEnd(_Message, frozen=True):
-    """An episode's outcome (PandaSim.outcome() as JSON) and why it ended."""
+    """An episode's outcome (PandaSim.outcome() as JSON), why it ended, and the commands that
+    arrived for it but were not run because it ended first (every command is run or listed here)."""
 
     reason: str
     outcome_json: str
+    unexecuted_commands: list[int]
 
 
 Message = Union[RobotState, Frame, Observation, ActionChunk, Command, ControllerStatus, GripperMounted, Heartbeat, EpisodeEnd]

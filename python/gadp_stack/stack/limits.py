@@ -28,8 +28,9 @@ def clamp_action(action: np.ndarray, origin: np.ndarray, tcp_floor_z: float) -> 
     before = a.copy()
     a[:3] = np.clip(a[:3], -MAX_STEP_M, MAX_STEP_M)
     lo = np.maximum(WORKSPACE_MIN_M, [-np.inf, -np.inf, tcp_floor_z])
-    goal = np.clip(origin + a[:3], lo, WORKSPACE_MAX_M)
-    a[:3] = goal - origin
+    goal = origin + a[:3]
+    bounded = np.clip(goal, lo, WORKSPACE_MAX_M)
+    a[:3] = np.where(bounded != goal, bounded - origin, a[:3])  # untouched axes keep their exact value
     a[3:6] = np.clip(a[3:6], -MAX_ROTATION_STEP_RAD, MAX_ROTATION_STEP_RAD)
     a[6:8] = np.clip(a[6:8], GRIPPER_CHANNEL_MIN, GRIPPER_CHANNEL_MAX)
     return a, bool(np.any(np.abs(a - before) > 1e-12))

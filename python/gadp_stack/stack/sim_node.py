@@ -126,9 +126,12 @@ class SimNode(Node):
             self._end_episode(reason)
 
     def _end_episode(self, reason: str) -> None:
+        self._take_commands()
+        unexecuted = [c.cmd_seq for c in self.pending]
         self.in_episode = False
         self.pending.clear()
-        self.put(self.keys.episode_end, msg.EpisodeEnd(header=self.header(), reason=reason, outcome_json=msg.to_json(self.sim.outcome()).decode()))
+        self.put(self.keys.episode_end, msg.EpisodeEnd(header=self.header(), reason=reason, outcome_json=msg.to_json(self.sim.outcome()).decode(),
+                                                       unexecuted_commands=unexecuted))
 
     def _serve_episode(self, query) -> None:
         try:

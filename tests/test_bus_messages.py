@@ -1,0 +1,82 @@
+"""The bus schema: round trips, version and shape checks, and the record files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.bus.recordlog import RecordWriter, read_records
+
+DTYPES = st.sampled_from([np.float32, np.float64, np.int32, np.uint8])
+
+
+@given(hnp.arrays(DTYPES, hnp.array_shapes(min_dims=0, max_dims=4, max_side=6)))
+def test_array_round_trip_is_exact(a):
+    b = msg.Array.of(a).numpy()
+    assert b.dtype == a.dtype and b.shape == a.shape
+    assert a.tobytes() == b.tobytes()
+
+
+def test_big_endian_arrays_travel_little_endian():
+    a = np.arange(5, dtype=">f8")
+    wire = msg.Array.of(a)
+    assert wire.dtype == "<f8"
+    assert np.array_equal(wire.numpy(), a)
+
+
+@settings(max_examples=50)
+@given(st.integers(0, 2**40), st.integers(-1, 1000), st.text(max_size=20),
+       hnp.arrays(np.float64, (3, 8), elements=st.floats(-1, 1)))
+def test_every_message_round_trips(seq, episode, profile_id, actions):
+    h = msg.header("policy", seq, profile_id, episode)
+    a = msg.Array.of(actions)
+    chunk = msg.ActionChunk(header=h, obs_seq=1, obs_stamp_ns=2, t_obs=0.5, dt=0.5, start_tcp=msg.Array.of(np.zeros(3)), actions=a,
+                            denoised=a, projection_status="solved", compute_s=0.01)
+    back = msg.decode(msg.encode(chunk))
+    assert back == chunk
+    assert type(back) is msg.ActionChunk
+
+
+def test_type_tag_is_snake_case():
+    cmd = msg.Command(header=msg.header("controller", 1, "G0@x", 0), cmd_seq=1, kind="hold", action=None, chunk_seq=0, due=0.0, robot_time_s=0.0)
+    assert b"\xa4type\xa7command" in msg.encode(cmd)
+
+
+def test_other_schema_version_refused():
+    h = msg.Header(node="x", seq=1, stamp_ns=0, profile_id="", episode=0, schema=msg.SCHEMA_VERSION + 1)
+    payload = msg.encode(msg.Heartbeat(header=h, pid=1, uptime_s=0.0, restarts=0))
+    with pytest.raises(msg.SchemaError, match="schema version"):
+        msg.decode(payload, "gadp/x/health/x")
+
+
+@given(st.binary(max_size=64))
+def test_garbage_is_a_schema_error_never_a_crash(payload):
+    with pytest.raises(msg.SchemaError):
+        msg.decode(payload)
+
+
+def test_array_with_wrong_byte_count_refused():
+    with pytest.raises(msg.SchemaError, match="carries"):
+        msg.Array("<f8", (4,), b"\x00" * 8).numpy()
+
+
+def test_unknown_request_fields_refused():
+    with pytest.raises(msg.SchemaError, match="EpisodeRequest"):
+        msg.from_json(b'{"episode": 0, "seed": 1, "sneaky": true}', msg.EpisodeRequest, "gadp/x/sim/episode/start")
+
+
+def test_record_file_ignores_a_truncated_tail(tmp_path):
+    path = tmp_path / "log"
+    w = RecordWriter(path)
+    for i in range(5):
+        w.write("tick", float(i), i, bytes([i]) * i)
+    w.close()
+    data = path.read_bytes()
+    path.write_bytes(data[:-2])  # a kill in the middle of the last record
+    records = list(read_records(path))
+    assert [r[0] for r in records] == ["tick"] * 4
+    assert records[3] == ["tick", 3.0, 3, b"\x03\x03\x03"]

@@ -1,0 +1,267 @@
+"""The controller's logic without processes: timing on the robot clock, starvation hold, the
+final limit clamp, gripper swaps at chunk boundaries, and journal replay."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.bus.recordlog import RecordWriter
+from gadp_stack.core import GripperProfile
+from gadp_stack.paths import GRIPPER_DIR
+from gadp_stack.stack import limits
+from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
+from gadp_stack.stack.controller_node import JOURNAL_NAME, replay_event
+from gadp_stack.stack.replay import replay_journal
+
+PERIOD = 0.02
+SETTINGS = ControllerSettings(tick_period_s=PERIOD, execution_offset_s=0.1, max_starved_ticks=10, aggregation="latest_only",
+                              resume_on_fresh_chunk=True, swap_at="chunk_boundary", robot_state_timeout_s=0.5, table_z_m=0.0, eps_safe_m=0.01)
+G0_YAML = (GRIPPER_DIR / "G0.yaml").read_text()
+G3_YAML = (GRIPPER_DIR / "G3.yaml").read_text()
+ORIGIN = np.array([0.5, 0.0, 0.2])
+
+
+class Rig:
+    """A core driven as the node drives it, journaling inputs and outputs the same way."""
+
+    def __init__(self, tmp_path=None, settings=SETTINGS) -> None:
+        self.core = ControllerCore(settings, G0_YAML, "G0.yaml")
+        self.mono = 100.0
+        self.sim_time = 0.0
+        self.idle = True
+        self.last_cmd = 0
+        self.episode = 0
+        self.commands: list[msg.Command] = []
+        self.outputs: list = []
+        self.journal = None
+        if tmp_path is not None:
+            import msgspec
+
+            self.journal = RecordWriter(tmp_path / JOURNAL_NAME)
+            self.journal.write("init", 0.0, 0, msgspec.json.encode({"settings": settings.__dict__, "yaml": G0_YAML, "source": "G0.yaml"}))
+
+    def event(self, kind: str, payload: bytes = b"") -> list:
+        wall = int(self.mono * 1e9)
+        if self.journal:
+            self.journal.write(kind, self.mono, wall, payload)
+        out = replay_event(self.core, kind, self.mono, wall, payload)
+        for o in out:
+            if self.journal:
+                self.journal.write(*(("out:swap", self.mono, wall, o.swap[0].encode()) if o.swap else ("out:" + o.key, self.mono, wall, msg.encode(o.message))))
+            if o.key == "command":
+                self.commands.append(o.message)
+                if o.message.kind == "execute":
+                    self.last_cmd = o.message.cmd_seq
+        self.outputs.extend(out)
+        return out
+
+    def state(self, profile_id: str | None = None) -> None:
+        pid = profile_id or self.core.profile.id
+        s = msg.RobotState(header=msg.header("sim", 1, pid, self.episode), sim_time_s=self.sim_time, proprio=msg.Array.of(np.zeros(7)),
+                           tcp=msg.Array.of(ORIGIN), planning_origin=msg.Array.of(ORIGIN), gripper_closed=False, idle=self.idle,
+                           last_command_seq=self.last_cmd, reflex=False)
+        self.event("state", msg.encode(s))
+
+    def chunk(self, seq: int, actions: np.ndarray, profile_id: str | None = None, t_obs: float | None = None) -> None:
+        pid = profile_id or self.core.profile.id
+        h = msg.Header(node="policy", seq=seq, stamp_ns=0, profile_id=pid, episode=self.episode)
+        a = msg.Array.of(np.asarray(actions, dtype=np.float64))
+        c = msg.ActionChunk(header=h, obs_seq=1, obs_stamp_ns=0, t_obs=self.sim_time if t_obs is None else t_obs, dt=0.5,
+                            start_tcp=msg.Array.of(ORIGIN), actions=a, denoised=a, projection_status="unchanged", compute_s=0.0)
+        self.event("chunk", msg.encode(c))
+
+    def run(self, seconds: float) -> None:
+        for _ in range(int(round(seconds / PERIOD))):
+            self.mono += PERIOD
+            self.sim_time += PERIOD
+            self.state()
+            self.event("tick")
+
+    def executed(self) -> list[msg.Command]:
+        return [c for c in self.commands if c.kind == "execute"]
+
+
+def step(dz: float = -0.01, close: bool = False) -> np.ndarray:
+    return np.array([0.0, 0.0, dz, 0.0, 0.0, 0.0, 0.0 if close else 1.0, 1.0 if close else 0.0])
+
+
+def test_waits_for_the_first_chunk_then_runs_it_on_the_robot_clock():
+    rig = Rig()
+    rig.run(0.2)
+    assert rig.core.state == "waiting" and not rig.executed()
+    t_obs = rig.sim_time
+    rig.chunk(1, np.stack([step()] * 3))
+    rig.run(0.09)
+    assert not rig.executed(), "ran before the execution offset"
+    rig.run(0.04)
+    assert len(rig.executed()) == 1
+    rig.run(1.0)
+    cmds = rig.executed()
+    assert len(cmds) == 3
+    assert [c.due for c in cmds] == pytest.approx([t_obs + 0.1 + 0.5 * i for i in range(3)])
+    assert all(0.0 <= c.robot_time_s - c.due < PERIOD + 1e-9 for c in cmds)
+
+
+def test_starvation_holds_then_stops_and_a_fresh_chunk_resumes():
+    rig = Rig()
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()]))
+    rig.run(0.7)
+    assert rig.core.state == "holding"
+    rig.run(PERIOD * SETTINGS.max_starved_ticks)
+    assert rig.core.state == "stopped"
+    assert [c.kind for c in rig.commands] == ["hold", "execute", "hold", "stopped"]
+    rig.chunk(2, np.stack([step()]))
+    rig.run(0.2)
+    assert rig.core.state == "running" and len(rig.executed()) == 2
+
+
+def test_chunk_for_another_gripper_is_refused():
+    rig = Rig()
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()]), profile_id="G9@deadbeef")
+    rig.run(1.0)
+    assert not rig.executed()
+    assert rig.core.scheduler.stats()["chunks_refused"] == 1
+
+
+def test_no_robot_state_means_no_command():
+    rig = Rig()
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()] * 3))
+    for _ in range(100):  # the arm falls silent: ticks without states
+        rig.mono += PERIOD
+        rig.event("tick")
+    assert rig.core.state == "no_robot"
+    # Action 0 ran within the input timeout; action 1 (due 0.5 s later) did not.
+    assert len(rig.executed()) == 1
+
+
+def test_swap_waits_for_the_chunk_boundary_and_old_chunks_are_refused():
+    rig = Rig()
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()] * 3))
+    rig.run(0.2)
+    rig.idle = False
+    rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
+    rig.run(0.8)
+    assert not any(o.swap for o in rig.outputs), "swapped in the middle of a chunk"
+    rig.run(0.6)
+    rig.idle = True  # the arm finished the chunk's last action
+    rig.run(0.1)
+    swaps = [o for o in rig.outputs if o.swap]
+    assert len(swaps) == 1 and len(rig.executed()) == 3
+    assert rig.core.state == "swapping"
+    old_id = rig.core.profile.id
+    rig.chunk(2, np.stack([step()]), profile_id=old_id)  # in flight during the swap: refused
+    import json
+
+    rig.event("swap_reply", json.dumps({"ok": True, "yaml": G3_YAML, "source": "G3.yaml", "error": ""}).encode())
+    g3 = GripperProfile.from_yaml(G3_YAML, "G3.yaml").id
+    assert rig.core.profile.id == g3
+    assert any(isinstance(o.message, msg.GripperMounted) and o.message.name == "G3" for o in rig.outputs)
+    rig.chunk(3, np.stack([step()]), profile_id=old_id)
+    rig.run(0.7)
+    assert len(rig.executed()) == 3, "a chunk planned for the old gripper ran"
+    rig.chunk(4, np.stack([step()]))
+    rig.run(0.3)
+    cmds = rig.executed()
+    assert len(cmds) == 4 and cmds[-1].header.profile_id == g3
+
+
+def test_failed_swap_keeps_the_mounted_gripper():
+    import json
+
+    rig = Rig()
+    rig.run(0.05)
+    before = rig.core.profile.id
+    rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
+    rig.run(0.05)
+    rig.event("swap_reply", json.dumps({"ok": False, "yaml": G3_YAML, "source": "G3.yaml", "error": "mujoco said no"}).encode())
+    assert rig.core.profile.id == before and not rig.core.swapping
+    rig.chunk(1, np.stack([step()]))
+    rig.run(0.3)
+    assert len(rig.executed()) == 1
+
+
+finite = st.floats(-10, 10, allow_nan=False)
+wild = st.one_of(finite, st.just(float("nan")), st.just(float("inf")), st.just(-float("inf")), st.floats(-1e6, 1e6))
+
+
+@settings(max_examples=300)
+@given(hnp.arrays(np.float64, 8, elements=wild), hnp.arrays(np.float64, 3, elements=st.floats(-1, 1)))
+def test_clamp_never_lets_a_bad_action_through(action, origin):
+    floor = 0.02
+    out, changed = limits.clamp_action(action, origin, floor)
+    if not np.all(np.isfinite(action)):
+        assert out is None and changed
+        return
+    assert np.all(np.isfinite(out))
+    assert np.all(np.abs(out[3:6]) <= limits.MAX_ROTATION_STEP_RAD)
+    goal = origin + out[:3]
+    assert np.all(goal >= np.maximum(limits.WORKSPACE_MIN_M, [-np.inf, -np.inf, floor]) - 1e-12)
+    assert np.all(goal <= limits.WORKSPACE_MAX_M + 1e-12)
+    inside = np.all(origin >= limits.WORKSPACE_MIN_M) and np.all(origin <= limits.WORKSPACE_MAX_M) and origin[2] >= floor
+    if inside:
+        assert np.all(np.abs(out[:3]) <= limits.MAX_STEP_M + 1e-12)
+
+
+@given(hnp.arrays(np.float64, 8, elements=st.floats(-0.01, 0.01)))
+def test_clamp_leaves_a_safe_action_alone(action):
+    action[6:8] = [0.0, 1.0]
+    out, changed = limits.clamp_action(action, ORIGIN, 0.02)
+    assert not changed and np.array_equal(out, action)
+
+
+def test_commands_stay_in_limits_for_a_wild_chunk():
+    rig = Rig()
+    rig.run(0.05)
+    rig.chunk(1, np.array([[0.0, 0.0, -1.0, 0, 0, 0, 0, 1], [5.0, -5.0, 0.3, 9, 9, 9, 7, -7]]))
+    rig.run(1.2)
+    cmds = rig.executed()
+    assert len(cmds) == 2
+    floor = SETTINGS.table_z_m + SETTINGS.eps_safe_m + rig.core.profile.fingertip_below_tcp_m
+    for c in cmds:
+        a = c.action.numpy()
+        assert np.all(np.abs(a[:3]) <= limits.MAX_STEP_M + 1e-12) and (ORIGIN + a[:3])[2] >= floor - 1e-12
+    assert rig.core.clamped == 2
+
+
+def test_non_finite_chunk_never_becomes_a_command():
+    rig = Rig()
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step(), step() * np.nan]))
+    rig.run(1.2)
+    assert not rig.executed()
+
+
+def test_journal_replays_byte_identical_and_detects_tampering(tmp_path):
+    rig = Rig(tmp_path)
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()] * 3))
+    rig.run(1.8)
+    rig.chunk(2, np.stack([step(close=True)] * 2), t_obs=rig.sim_time - 0.1)
+    rig.run(1.5)
+    rig.journal.close()
+    report = replay_journal(tmp_path / JOURNAL_NAME)
+    assert report.identical, report.summary()
+    assert report.commands == len(rig.commands) and report.commands >= 5
+
+    from gadp_stack.bus.recordlog import read_records
+
+    records = list(read_records(tmp_path / JOURNAL_NAME))
+    i = next(k for k, r in enumerate(records) if r[0] == "chunk")
+    chunk = msg.decode(records[i][3])
+    bumped = msg.encode(msg.ActionChunk(**{**{f: getattr(chunk, f) for f in chunk.__struct_fields__},
+                                           "actions": msg.Array.of(chunk.actions.numpy() * 0.5)}))
+    tampered = tmp_path / "tampered" / JOURNAL_NAME
+    w = RecordWriter(tampered)
+    for r in records:
+        w.write(*(r if r is not records[i] else [r[0], r[1], r[2], bumped]))
+    w.close()
+    assert not replay_journal(tampered).identical
