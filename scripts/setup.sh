@@ -16,6 +16,8 @@ need_apt=()
 command -v cargo >/dev/null || { echo "setup: cargo (the Rust toolchain) is required" >&2; exit 1; }
 python3 -c "import venv, ensurepip" 2>/dev/null || need_apt+=(python3-venv)
 command -v cc >/dev/null || need_apt+=(build-essential)
+# The multi-host tests build their hosts as network namespaces (ip netns, veth).
+command -v ip >/dev/null || need_apt+=(iproute2)
 for p in "${GL_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || need_apt+=("$p")
 done

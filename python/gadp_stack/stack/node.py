@@ -34,7 +34,7 @@ class Node:
         self.profile_id = ""
         self.episode = -1
         self.restarts = int(os.environ.get("GADP_RESTARTS", "0"))
-        self.session = open_session(profile.spec.zenoh[host])
+        self.session = open_session(profile.spec.zenoh[host].for_nodes())
         self._publishers: dict[str, object] = {}
         self._next_beat = 0.0
         self._beat_period = 1.0 / profile.spec.rates.heartbeat_hz

@@ -1,0 +1,144 @@
+"""Two hosts as network namespaces joined by veth (scripts/netns.sh): the robot host runs the sim,
+perception, controller and recorder, the compute host the policy, each behind an in-process
+Zenoh router with usrpwd authentication and access control (configs/profiles/multihost.yaml).
+Checked: episodes run across the link, an operator with credentials hot-swaps the gripper, peers
+without the right credentials cannot command the arm, cutting the link makes the controller
+hold, and healing it resumes the episode. Needs root and iproute2 (scripts/setup.sh installs it)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+import uuid
+
+import pytest
+
+from gadp_stack.bus import messages as msg
+from gadp_stack.bus.recordlog import read_records
+from gadp_stack.paths import REPO_ROOT
+
+PROFILE = REPO_ROOT / "configs" / "profiles" / "multihost.yaml"
+NETNS = ["bash", str(REPO_ROOT / "scripts" / "netns.sh")]
+ROBOT_ENDPOINT = "tcp/10.77.0.2:7447"  # the robot host's address in the profile and netns.sh
+CUT_S = 5.0
+
+
+class Host:
+    """One `gadp run --host H` inside a namespace, its output collected by a thread."""
+
+    def __init__(self, ns: str, args: list[str], env: dict) -> None:
+        self.lines: list[str] = []
+        self.proc = subprocess.Popen(["ip", "netns", "exec", ns, sys.executable, "-m", "gadp_stack.cli", *args], cwd=REPO_ROOT, env=env,
+                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        threading.Thread(target=lambda: self.lines.extend(self.proc.stdout), daemon=True).start()
+
+    def wait_line(self, text: str, timeout_s: float) -> None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if any(text in line for line in self.lines):
+                return
+            if self.proc.poll() is not None:
+                break
+            time.sleep(0.1)
+        raise AssertionError(f"no '{text}' within {timeout_s} s:\n{''.join(self.lines)}")
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGINT)
+            try:
+                self.proc.wait(20)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+
+
+@pytest.fixture(scope="module")
+def two_hosts(tmp_path_factory):
+    assert os.geteuid() == 0 and shutil.which("ip"), "the multi-host test needs root and iproute2 (ip netns)"
+    prefix = "g" + uuid.uuid4().hex[:6]
+    subprocess.run([*NETNS, "up", prefix], check=True)
+    tmp = tmp_path_factory.mktemp("multihost")
+    users = tmp / "users.txt"
+    users.write_text("robot:robot-secret\npolicy:policy-secret\noperator:operator-secret\n")
+    env = {**os.environ, "GADP_ZENOH_USERS": str(users), "GADP_ROBOT_PASSWORD": "robot-secret", "GADP_POLICY_PASSWORD": "policy-secret",
+           "GADP_OPERATOR_PASSWORD": "operator-secret"}
+    namespace = "mh-" + uuid.uuid4().hex[:6]
+    robot_dir = tmp / "robot"
+    hosts = []
+    facts: dict = {"robot_dir": robot_dir}
+    try:
+        robot = Host(prefix + "b", ["run", str(PROFILE), "--host", "robot", "--episodes", "1", "--namespace", namespace, "--run-dir", str(robot_dir)], env)
+        compute = Host(prefix + "a", ["run", str(PROFILE), "--host", "compute", "--namespace", namespace, "--run-dir", str(tmp / "compute"), "--duration", "150"], env)
+        hosts = [robot, compute]
+        robot.wait_line("all nodes up", 90)
+        time.sleep(4.0)  # the episode is running
+        intruder = subprocess.run(["ip", "netns", "exec", prefix + "a", sys.executable, str(REPO_ROOT / "tests" / "netns_intruder.py"),
+                                   ROBOT_ENDPOINT, namespace, "policy-secret"], capture_output=True, text=True, timeout=60, env=env, cwd=REPO_ROOT)
+        assert intruder.returncode == 0, intruder.stderr
+        facts["intruder"] = json.loads(intruder.stdout.strip().splitlines()[-1])
+        facts["operator"] = subprocess.run(["ip", "netns", "exec", prefix + "a", sys.executable, "-m", "gadp_stack.cli", "gripper", "set", "G3",
+                                            "--profile", str(PROFILE), "--host", "operator", "--namespace", namespace],
+                                           capture_output=True, text=True, timeout=60, env=env, cwd=REPO_ROOT)
+        time.sleep(2.0)
+        facts["cut_ns"] = time.time_ns()
+        subprocess.run([*NETNS, "cut", prefix], check=True)
+        time.sleep(CUT_S)
+        facts["heal_ns"] = time.time_ns()
+        subprocess.run([*NETNS, "heal", prefix], check=True)
+        robot.proc.wait(200)
+        facts["robot_output"] = "".join(robot.lines)
+        yield facts
+    finally:
+        for h in hosts:
+            h.stop()
+        subprocess.run([*NETNS, "down", prefix], check=False)
+
+
+def _bus(run_dir):
+    for stamp, key, payload in read_records(run_dir / "bus.log"):
+        try:
+            yield stamp, msg.decode(payload)
+        except msg.SchemaError:
+            continue
+
+
+def test_episode_runs_across_hosts(two_hosts):
+    outcomes = json.loads((two_hosts["robot_dir"] / "outcomes.json").read_text())["outcomes"]
+    assert len(outcomes) == 1 and outcomes[0]["reason"] in ("success", "max_actions", "reflex"), two_hosts["robot_output"]
+    chunks = [m for _, m in _bus(two_hosts["robot_dir"]) if isinstance(m, msg.ActionChunk)]
+    assert len(chunks) > 5 and {c.header.node for c in chunks} == {"policy"}
+
+
+def test_operator_with_credentials_swaps_the_gripper(two_hosts):
+    op = two_hosts["operator"]
+    assert op.returncode == 0, op.stderr + op.stdout
+    assert "mounted G3" in op.stdout
+
+
+def test_peers_without_the_right_credentials_cannot_command_the_arm(two_hosts):
+    i = two_hosts["intruder"]
+    assert i["no_credentials"]["peers"] == 0 and i["wrong_password"]["peers"] == 0
+    assert i["policy"]["peers"] == 1, "the policy's credentials should open a session"
+    for who in ("no_credentials", "wrong_password", "policy"):
+        assert i[who]["gripper_set_replies"] == 0 and i[who]["sim_replies"] == 0, who
+    intruding = [m for _, m in _bus(two_hosts["robot_dir"]) if m.header.node == "intruder"]
+    assert not intruding, "a command from a peer without command rights reached the robot host"
+
+
+def test_cut_link_holds_and_healing_resumes(two_hosts):
+    cut, heal = two_hosts["cut_ns"], two_hosts["heal_ns"]
+    events = list(_bus(two_hosts["robot_dir"]))
+    # The queue may hold the rest of a chunk (3 actions of 0.5 s) when the link goes.
+    settle = cut + int(2.0e9)
+    during = [m for t, m in events if settle < t < heal and isinstance(m, msg.Command) and m.kind == "execute"]
+    assert not during, f"commands ran while the policy was unreachable: {[c.cmd_seq for c in during]}"
+    states = {m.state for t, m in events if settle < t < heal and isinstance(m, msg.ControllerStatus)}
+    assert states and states <= {"holding", "stopped"}
+    after = [t for t, m in events if t > heal and isinstance(m, msg.Command) and m.kind == "execute"]
+    assert after, "the episode did not resume after the link healed"
+    print(f"first command {(after[0] - heal) / 1e9:.2f} s after the link healed")
