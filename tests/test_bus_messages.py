@@ -35,7 +35,7 @@ def test_every_message_round_trips(seq, episode, profile_id, actions):
     h = msg.header("policy", seq, profile_id, episode)
     a = msg.Array.of(actions)
     chunk = msg.ActionChunk(header=h, obs_seq=1, obs_stamp_ns=2, t_obs=0.5, dt=0.5, start_tcp=msg.Array.of(np.zeros(3)), actions=a,
-                            denoised=a, projection_status="solved", compute_s=0.01)
+                            denoised=a, projection_status="solved", compute_s=0.01, wait_s=0.0)
     back = msg.decode(msg.encode(chunk))
     assert back == chunk
     assert type(back) is msg.ActionChunk

@@ -72,7 +72,7 @@ class Rig:
         h = msg.Header(node="policy", seq=seq, stamp_ns=0, profile_id=pid, episode=self.episode)
         a = msg.Array.of(np.asarray(actions, dtype=np.float64))
         c = msg.ActionChunk(header=h, obs_seq=1, obs_stamp_ns=0, t_obs=self.sim_time if t_obs is None else t_obs, dt=0.5,
-                            start_tcp=msg.Array.of(ORIGIN), actions=a, denoised=a, projection_status="unchanged", compute_s=0.0)
+                            start_tcp=msg.Array.of(ORIGIN), actions=a, denoised=a, projection_status="unchanged", compute_s=0.0, wait_s=0.0)
         self.event("chunk", msg.encode(c))
 
     def run(self, seconds: float) -> None:

@@ -222,6 +222,13 @@ def _launch_schema(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_stack(args: argparse.Namespace) -> int:
+    from gadp_stack.stack import bench
+
+    bench.run(args.profile, args.episodes, args.json)
+    return 0
+
+
 def _add_scene_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--object", default="block", choices=("block", "banana"))
     p.add_argument("--randomize", action="store_true", help="randomise the object pose from the seed")
@@ -335,6 +342,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench_sim.add_argument("--episodes", type=int, default=3)
     bench_sim.add_argument("--swaps", type=int, default=12)
     bench_sim.set_defaults(func=_bench_sim)
+    bench_stack = bench_commands.add_parser("stack", help="stack messaging latency vs raw Zenoh ping, controller tick jitter")
+    bench_stack.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"))
+    bench_stack.add_argument("--episodes", type=int, default=2)
+    bench_stack.add_argument("--json", type=Path, default=None)
+    bench_stack.set_defaults(func=_bench_stack)
     bench_policy = bench_commands.add_parser("policy", help="observation -> safe chunk latency")
     bench_policy.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
     bench_policy.add_argument("--calls", type=int, default=200)

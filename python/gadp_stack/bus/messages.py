@@ -110,7 +110,9 @@ class Observation(_Message, frozen=True):
 
 class ActionChunk(_Message, frozen=True):
     """Actions `(n, 8)` for the mounted gripper, action `i` due at `t_obs + i * dt` (+ the
-    controller's execution offset). `denoised` is the chunk before the safety projection."""
+    controller's execution offset). `denoised` is the chunk before the safety projection;
+    `wait_s` is how long the observation waited in the policy before planning began (for the arm
+    to finish its chunk, or for the controller's status), `compute_s` the planning itself."""
 
     obs_seq: int
     obs_stamp_ns: int
@@ -121,6 +123,7 @@ class ActionChunk(_Message, frozen=True):
     denoised: Array
     projection_status: str
     compute_s: float
+    wait_s: float
 
 
 class Command(_Message, frozen=True):

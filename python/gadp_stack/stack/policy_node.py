@@ -17,6 +17,7 @@ from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.stack.node import Node
 
 POLL_S = 0.002
+WARMUP_SAMPLES = 3
 
 
 class PolicyNode(Node):
@@ -46,6 +47,7 @@ class PolicyNode(Node):
         self.used_obs_seq = -1
         self.last_sent_seq: int | None = None
         self.last_sent_at = -np.inf
+        self.sent_episode = -1
         self._trace()
         s = self.session
         s.declare_subscriber(self.keys.observation, self._on_observation)
@@ -63,6 +65,9 @@ class PolicyNode(Node):
         sampler.optimize(np.zeros((c.n_obs_steps, c.point_count, 3), np.float32), np.zeros((c.n_obs_steps, 7), np.float32),
                          np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32))
         self.traced = (sampler._encode, sampler._unet)
+        for _ in range(WARMUP_SAMPLES):  # TorchScript optimises a frozen graph on its first runs
+            sampler.sample(np.zeros((c.n_obs_steps, c.point_count, 3), np.float32), np.zeros((c.n_obs_steps, 7), np.float32),
+                           np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32), start_tcp=np.array([0.5, 0.0, 0.3]))
 
     # -- inputs (Zenoh callback threads: hand over only) --------------------------------------
     def _decode(self, sample, kind):
@@ -135,11 +140,12 @@ class PolicyNode(Node):
         if o.header.episode < 0:
             return False
         timed_out = time.monotonic() - self.last_sent_at > self.node_spec.inputs.chunk_timeout_s
-        if self.last_sent_seq is None or timed_out:
-            return True
+        if self.last_sent_seq is None or timed_out or self.sent_episode != o.header.episode:
+            return True  # nothing of ours is pending in this episode
         return st.last_chunk_seq >= self.last_sent_seq and o.last_command_seq == st.last_command_seq
 
     def _plan(self, received_at: float) -> None:
+        started = time.perf_counter()
         o = self.latest
         sampler = self._sampler_for(o.header.profile_id, o.header.episode)
         while len(self.history) < self.cfg.n_obs_steps:
@@ -153,9 +159,10 @@ class PolicyNode(Node):
             header=msg.Header(node=h.node, seq=seq, stamp_ns=h.stamp_ns, profile_id=h.profile_id, episode=h.episode),
             obs_seq=o.header.seq, obs_stamp_ns=o.header.stamp_ns, t_obs=o.sim_time_s, dt=self.spec.rates.action_period_s,
             start_tcp=o.planning_origin, actions=msg.Array.of(result.actions), denoised=msg.Array.of(result.denoised),
-            projection_status=result.projection_status, compute_s=time.perf_counter() - received_at)
+            projection_status=result.projection_status, compute_s=time.perf_counter() - started, wait_s=started - received_at)
         self.put(self.keys.chunk, chunk)
         self.used_obs_seq, self.last_sent_seq, self.last_sent_at = o.header.seq, seq, time.monotonic()
+        self.sent_episode = o.header.episode
 
     def run(self) -> None:
         self.announce()
