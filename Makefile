@@ -7,11 +7,12 @@ setup:
 run: setup
 	.venv/bin/gadp profiles check configs/grippers
 	.venv/bin/gadp demo
-	.venv/bin/gadp sim check G0 G1 G2 G3 G4 G5
+	.venv/bin/gadp run configs/profiles/sim.yaml --episodes 2
 
 test:
 	bash scripts/test.sh
 
 bench: setup
 	.venv/bin/gadp bench projection
+	.venv/bin/gadp bench stack --episodes 2
 	cargo bench --bench projection
