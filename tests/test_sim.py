@@ -159,3 +159,23 @@ def test_a_swap_that_fails_while_mounting_leaves_the_old_cell_whole(monkeypatch)
     assert sim.model is model and sim.profile.name == "G0"
     obs = sim.step(np.array([0.0, 0.0, -0.02, 0, 0, 0, 1, 0]))
     assert obs.point_cloud is not None and not sim.stats.reflex
+
+
+def test_a_swap_back_reuses_the_cached_cell_and_the_arm_keeps_its_pose():
+    g0, g3 = GripperProfile.load(GRIPPER_DIR / "G0.yaml"), GripperProfile.load(GRIPPER_DIR / "G3.yaml")
+    sim = PandaSim(g0, SimConfig(render=True))
+    sim.prepare([g3])
+    g0_model = sim.model
+    sim.step(np.array([0.0, 0.0, -0.03, 0, 0, 0, 1, 0]))
+    flange = sim.data.site_xpos[sim.flange_site].copy()
+    sim.swap_gripper(g3)
+    assert sim.profile.name == "G3" and len(sim._cells) == 2
+    assert np.allclose(sim.data.site_xpos[sim.flange_site], flange, atol=1e-6)
+    sim.step(np.array([0.0, 0.0, 0.02, 0, 0, 0, 1, 0]))
+    flange = sim.data.site_xpos[sim.flange_site].copy()
+    sim.swap_gripper(g0)
+    assert sim.model is g0_model, "swapping back rebuilt the cell"
+    assert np.allclose(sim.data.site_xpos[sim.flange_site], flange, atol=1e-6)
+    obs = sim.step(np.array([0.0, 0.0, -0.02, 0, 0, 0, 1, 0]))
+    assert obs.point_cloud is not None and not sim.stats.reflex
+    sim.close()

@@ -42,8 +42,7 @@ def _episode(job: tuple[str, str, int]) -> dict:
     key = (gripper, obj)
     if key not in _worker["sims"]:
         for old in _worker["sims"].values():
-            for camera in old.cameras.values():
-                camera.close()
+            old.close()
         _worker["sims"].clear()
         profile = GripperProfile.load(gripper_profile_path(gripper))
         _worker["sims"][key] = PandaSim(profile, SimConfig(scene=SceneConfig(object=obj)))

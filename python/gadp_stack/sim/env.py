@@ -27,6 +27,8 @@ RESYNC_DISTANCE_M = 0.01
 # Collision reflex: total normal force between gripper and table above which the arm stops,
 # as the Panda's collision reflex would (franka_ros default thresholds are tens of newtons).
 REFLEX_FORCE_N = 30.0
+# Gripper cells kept built for swaps (each holds a compiled model and two renderers).
+MAX_CACHED_CELLS = 8
 # The object counts as picked once its lowest point rose this far above the table (m).
 LIFT_HEIGHT_M = 0.03
 
@@ -96,40 +98,63 @@ class PandaSim:
         self.rng = np.random.default_rng(0)
         self.cameras: dict[str, cam.Camera] = {}
         self.seed = 0
-        self._mount(build_gripper(profile))
+        self._cells: dict[str, dict] = {}
+        self.__dict__.update(self._cell_for(profile))
         self.reset(seed=0)
 
     # -- model -----------------------------------------------------------------------------
-    def _mount(self, gripper: GripperBuild) -> None:
-        self.gripper = gripper
-        self.spec = build_scene(gripper, self.config.scene)
-        self.model = self.spec.compile()
-        self.data = mujoco.MjData(self.model)
-        m = self.model
-        self.mapping = GripperMapping(self.base, gripper.profile)
-        self.controller = CartesianController(m, "tcp", np.array(ARM_HOME_Q))
-        self.flange_site = m.site("attachment_site").id
-        self.tcp_site = m.site("tcp").id
-        self.actuator_id = m.actuator("gripper/" + gripper.actuator).id
-        self.table_id = m.geom("table").id
+    def _build_cell(self, gripper: GripperBuild) -> dict:
+        """Everything that depends on the mounted gripper: the compiled scene, its data, ids and
+        renderers. Builds without touching the current cell, so a failure changes nothing."""
+        spec = build_scene(gripper, self.config.scene)
+        m = spec.compile()
         gripper_bodies = {m.body(i).id for i in range(m.nbody) if m.body(i).name.startswith(("gripper/", "adapter"))}
-        self.gripper_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in gripper_bodies and m.geom_contype[g]}
+        gripper_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in gripper_bodies and m.geom_contype[g]}
         finger_bodies = {m.body("gripper/" + b).id for b in gripper.finger_bodies}
-        self.finger_geoms = [g for g in self.gripper_geoms if m.geom_bodyid[g] in finger_bodies]
-        self.pads = ([m.geom("gripper/" + n).id for n in gripper.left_pads], [m.geom("gripper/" + n).id for n in gripper.right_pads])
-        self.object_body = m.body("object").id
-        self.object_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == self.object_body}
-        self.object_qadr = m.jnt_qposadr[m.joint("object_free").id]
-        self.physics_per_servo = int(round(1.0 / (self.config.servo_hz * m.opt.timestep)))
-        self._make_cameras()
-
-    def _make_cameras(self) -> None:
-        for c in self.cameras.values():
-            c.close()
-        self.cameras = {}
+        object_body = m.body("object").id
+        cameras = {}
         if self.config.render:
             sc = self.config.scene
-            self.cameras = {"front": cam.Camera(self.model, "front", sc.front_size), "wrist": cam.Camera(self.model, "wrist", sc.wrist_size)}
+            cameras = {"front": cam.Camera(m, "front", sc.front_size), "wrist": cam.Camera(m, "wrist", sc.wrist_size)}
+        return dict(
+            gripper=gripper, spec=spec, model=m, data=mujoco.MjData(m), mapping=GripperMapping(self.base, gripper.profile),
+            controller=CartesianController(m, "tcp", np.array(ARM_HOME_Q)), flange_site=m.site("attachment_site").id,
+            tcp_site=m.site("tcp").id, actuator_id=m.actuator("gripper/" + gripper.actuator).id, table_id=m.geom("table").id,
+            gripper_geoms=gripper_geoms, finger_geoms=[g for g in gripper_geoms if m.geom_bodyid[g] in finger_bodies],
+            pads=([m.geom("gripper/" + n).id for n in gripper.left_pads], [m.geom("gripper/" + n).id for n in gripper.right_pads]),
+            object_body=object_body, object_geoms={g for g in range(m.ngeom) if m.geom_bodyid[g] == object_body},
+            object_qadr=m.jnt_qposadr[m.joint("object_free").id],
+            physics_per_servo=int(round(1.0 / (self.config.servo_hz * m.opt.timestep))), cameras=cameras,
+        )
+
+    def _cell_for(self, profile: GripperProfile) -> dict:
+        """The cell of a profile: cached (a swap back is then a state copy), or built now."""
+        cell = self._cells.pop(profile.id, None) or self._build_cell(build_gripper(profile))
+        self._cells[profile.id] = cell  # most recently used last
+        while len(self._cells) > MAX_CACHED_CELLS:
+            old_id = next(iter(self._cells))
+            if old_id == profile.id:
+                break
+            for c in self._cells.pop(old_id)["cameras"].values():
+                c.close()
+        return cell
+
+    def close(self) -> None:
+        """Releases the renderers of every cell."""
+        for cell in self._cells.values():
+            for c in cell["cameras"].values():
+                c.close()
+        self._cells.clear()
+        self.cameras = {}
+
+    def prepare(self, profiles: list[GripperProfile]) -> None:
+        """Builds the cells of grippers that may be swapped in later, so that those swaps skip
+        the scene compile and the renderer set-up."""
+        current = self.profile
+        for p in profiles[: MAX_CACHED_CELLS - 1]:
+            if p.id != current.id:
+                self._cell_for(p)
+        self._cells[current.id] = self._cells.pop(current.id)
 
     @property
     def profile(self) -> GripperProfile:
@@ -330,23 +355,16 @@ class PandaSim:
     # -- hot swap --------------------------------------------------------------------------
     def swap_gripper(self, profile: GripperProfile) -> None:
         """Replaces the mounted gripper in place: the arm, object and time keep their state.
-        The new gripper is built and compiled first; if that fails nothing changes."""
-        build = build_gripper(profile)
-        saved = dict(self.__dict__)  # everything _mount replaces, restored whole on failure
+        The new cell is built (or taken from the cache) first; if that fails nothing changes."""
+        cell = self._cell_for(profile)
         arm_q, arm_v = self.data.qpos[:7].copy(), self.data.qvel[:7].copy()
         a = self.object_qadr
         obj_q = self.data.qpos[a : a + 7].copy()
         obj_v = self.data.qvel[self.model.jnt_dofadr[self.model.joint("object_free").id] :][:6].copy()
         t, q_des, stats, closed = self.data.time, self.controller.q_des.copy(), self.stats, self.gripper_closed
-        self.cameras = {}  # the old renderers stay open until the new cell works
-        try:
-            self._mount(build)
-        except Exception:
-            self.__dict__.clear()
-            self.__dict__.update(saved)
-            raise
-        for c in saved["cameras"].values():
-            c.close()
+        self.__dict__.update(cell)
+        build = self.gripper
+        mujoco.mj_resetData(self.model, self.data)  # a cached cell's data holds its last use
         m, d = self.model, self.data
         d.time = t
         d.qpos[:7], d.qvel[:7] = arm_q, arm_v

@@ -30,6 +30,7 @@ class SimNode(Node):
         self.gripper_source = str(profile.gripper_path)
         ep = self.spec.episode
         self.sim = PandaSim(GripperProfile.load(profile.gripper_path), self._config(ep.object, ep.randomize))
+        self._prepare_shipped()
         self.profile_id = self.sim.profile.id
         self.commands: queue.SimpleQueue = queue.SimpleQueue()
         self.session.declare_subscriber(self.keys.command, self._on_command)
@@ -45,6 +46,13 @@ class SimNode(Node):
         self._ticks = 0
         self._idle_ticks = 0
         self._anchor()
+
+    def _prepare_shipped(self) -> None:
+        """Builds the shipped grippers' cells up front: a swap to one of them is then a state
+        copy and a render, not a compile and two renderer set-ups."""
+        from gadp_stack.paths import GRIPPER_DIR
+
+        self.sim.prepare([GripperProfile.load(p) for p in sorted(GRIPPER_DIR.glob("G*.yaml"))])
 
     def _config(self, obj: str, randomize: bool) -> SimConfig:
         r, rates = self.spec.render, self.spec.rates
@@ -141,7 +149,10 @@ class SimNode(Node):
             return
         cfg = self.sim.config.scene
         if (cfg.object, cfg.randomize_object) != (req.object, req.randomize):
-            self.sim = PandaSim(self.sim.profile, self._config(req.object, req.randomize))
+            profile = self.sim.profile
+            self.sim.close()
+            self.sim = PandaSim(profile, self._config(req.object, req.randomize))
+            self._prepare_shipped()
         if self.in_episode:
             self._end_episode("superseded")
         self.sim.reset(req.seed)
