@@ -6,6 +6,7 @@ then checked (replay determinism, commands executed once each, the recording).""
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import time
@@ -46,12 +47,21 @@ def session_run(tmp_path_factory):
         # kill -9 of the policy mid-episode.
         time.sleep(1.0)
         t_kill = time.monotonic()
-        import os
-
         os.kill(pids["policy"], signal.SIGKILL)
         facts["t_kill"] = t_kill
         facts["new_policy_pid"] = watch.wait_for(
             lambda: [b.pid for b in watch.of(msg.Heartbeat, t_kill) if b.header.node == "policy" and b.pid != pids["policy"]], 60, "policy restarted")[-1]
+        # The restarted policy plans again; then kill -9 of perception: same story.
+        watch.wait_for(lambda: [c for c in watch.of(msg.ActionChunk, t_kill) if c.header.node == "policy"], 60, "a chunk from the new policy")
+        t_kill_perception = time.monotonic()
+        os.kill(pids["perception"], signal.SIGKILL)
+        facts["t_kill_perception"] = t_kill_perception
+        facts["new_perception_pid"] = watch.wait_for(
+            lambda: [b.pid for b in watch.of(msg.Heartbeat, t_kill_perception) if b.header.node == "perception" and b.pid != pids["perception"]],
+            60, "perception restarted")[-1]
+        facts["resumed_after_perception"] = watch.wait_for(
+            lambda: [c for c in watch.of(msg.ActionChunk, t_kill_perception + 0.5) if c.header.episode == 0]
+            or [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0], 60, "planning after the perception restart")
         watch.wait_for(lambda: [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0], 150, "end of episode 0")
         # Ctrl-C during episode 1.
         watch.wait_for(lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 1], 60, "episode 1 running")
@@ -62,8 +72,6 @@ def session_run(tmp_path_factory):
         yield facts
     finally:
         if proc.poll() is None:
-            import os
-
             os.killpg(proc.pid, signal.SIGKILL)
         watch.close()
 
@@ -110,13 +118,18 @@ def test_policy_killed_controller_holds_and_supervisor_restarts(session_run):
     ends = [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0]
     assert ends and ends[0].reason in ("success", "max_actions", "reflex")
     restarts = json.loads((session_run["run_dir"] / "outcomes.json").read_text())["restarts"]
-    assert restarts["policy"] == 1 and restarts["sim"] == 0 and restarts["controller"] == 0
+    assert restarts == {"recorder": 0, "sim": 0, "controller": 0, "perception": 1, "policy": 1}
+
+
+def test_perception_killed_is_restarted_and_planning_resumes(session_run):
+    assert session_run["new_perception_pid"] != session_run["pids"]["perception"]
+    assert session_run["resumed_after_perception"]
 
 
 def test_ctrl_c_stops_everything(session_run):
     assert session_run["code"] == 130, session_run["output"]
     assert session_run["stop_s"] < 15
-    for name, pid in {**session_run["pids"], "policy": session_run["new_policy_pid"]}.items():
+    for name, pid in {**session_run["pids"], "policy": session_run["new_policy_pid"], "perception": session_run["new_perception_pid"]}.items():
         assert not pid_exists(pid), f"{name} (pid {pid}) outlived the launcher"
     outcomes = json.loads((session_run["run_dir"] / "outcomes.json").read_text())["outcomes"]
     assert [o["episode"] for o in outcomes][:1] == [0]
@@ -150,10 +163,18 @@ def test_commands_executed_once_each_and_replay_identical(session_run):
     assert set(live) <= done, f"commands never started by the arm: {sorted(set(live) - done)[:5]}"
 
 
-def test_recording_written(session_run):
+def test_recording_written_and_readable_by_rerun(session_run):
+    import sys
+    from pathlib import Path
+
     run_dir = session_run["run_dir"]
     rrd = run_dir / "recording.rrd"
-    assert rrd.stat().st_size > 10_000
+    rerun = Path(sys.executable).parent / "rerun"
+    verify = subprocess.run([str(rerun), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120)
+    assert verify.returncode == 0, verify.stdout + verify.stderr
+    printed = subprocess.run([str(rerun), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=120).stdout
+    for entity in ("/world/point_cloud", "/perception/gstar", "/world/chunk/denoised", "/world/chunk/projected", "/world/table"):
+        assert entity in printed, f"{entity} missing from the recording"
     logs = {p.name for p in (run_dir / "logs").iterdir()}
     assert {"sim.log", "policy.log", "controller.log", "perception.log", "recorder.log"} <= logs
 
