@@ -42,14 +42,17 @@ def _profiles_check(args: argparse.Namespace) -> int:
     return 1 if failures else 0
 
 
-def _schema(args: argparse.Namespace) -> int:
-    schema = profile_json_schema()
-    if args.write:
-        PROFILE_SCHEMA.write_text(schema)
-        print(f"wrote {PROFILE_SCHEMA}")
+def _write_or_print(text: str, path: Path, write: bool) -> int:
+    if write:
+        path.write_text(text)
+        print(f"wrote {path}")
     else:
-        sys.stdout.write(schema)
+        sys.stdout.write(text)
     return 0
+
+
+def _schema(args: argparse.Namespace) -> int:
+    return _write_or_print(profile_json_schema(), PROFILE_SCHEMA, args.write)
 
 
 def _demo(_: argparse.Namespace) -> int:
@@ -213,13 +216,7 @@ def _launch_schema(args: argparse.Namespace) -> int:
     from gadp_stack.paths import LAUNCH_SCHEMA
     from gadp_stack.stack.profile import json_schema
 
-    text = json.dumps(json_schema(), indent=2, sort_keys=True) + "\n"
-    if args.write:
-        LAUNCH_SCHEMA.write_text(text)
-        print(f"wrote {LAUNCH_SCHEMA}")
-    else:
-        sys.stdout.write(text)
-    return 0
+    return _write_or_print(json.dumps(json_schema(), indent=2, sort_keys=True) + "\n", LAUNCH_SCHEMA, args.write)
 
 
 def _bench_stack(args: argparse.Namespace) -> int:

@@ -203,6 +203,16 @@ def decode(payload: bytes, key: str = "?") -> Message:
     return msg
 
 
+def decode_sample(sample, kind: type):
+    """The message in a Zenoh sample if it is a valid `kind`, else None (a node drops what it
+    cannot read instead of failing on it)."""
+    try:
+        m = decode(sample.payload.to_bytes(), str(sample.key_expr))
+    except SchemaError:
+        return None
+    return m if isinstance(m, kind) else None
+
+
 # Request/reply payloads of the queryables (JSON: small, human-typed by outside clients).
 class EpisodeRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     episode: int

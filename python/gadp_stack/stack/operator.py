@@ -64,9 +64,6 @@ def set_gripper(name_or_path: str, profile_path: Path, host: str | None, namespa
 def _first_for(sample, profile_id: str, out: list[float]) -> None:
     if out:
         return
-    try:
-        m = msg.decode(sample.payload.to_bytes())
-    except msg.SchemaError:
-        return
-    if m.header.profile_id == profile_id:
+    m = msg.decode_sample(sample, msg.ActionChunk)
+    if m is not None and m.header.profile_id == profile_id:
         out.append(time.monotonic())

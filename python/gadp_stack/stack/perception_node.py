@@ -35,11 +35,7 @@ class PerceptionNode(Node):
         self.session.declare_subscriber(self.keys.frame, self._on_frame)
 
     def _on_frame(self, sample) -> None:
-        try:
-            frame = msg.decode(sample.payload.to_bytes(), str(sample.key_expr))
-        except msg.SchemaError:
-            return
-        if isinstance(frame, msg.Frame):
+        if (frame := msg.decode_sample(sample, msg.Frame)) is not None:
             with self._lock:
                 self.dropped += self._latest is not None
                 self._latest = frame

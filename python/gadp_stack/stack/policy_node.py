@@ -70,23 +70,16 @@ class PolicyNode(Node):
                            np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32), start_tcp=np.array([0.5, 0.0, 0.3]))
 
     # -- inputs (Zenoh callback threads: hand over only) --------------------------------------
-    def _decode(self, sample, kind):
-        try:
-            m = msg.decode(sample.payload.to_bytes(), str(sample.key_expr))
-        except msg.SchemaError:
-            return None
-        return m if isinstance(m, kind) else None
-
     def _on_observation(self, sample) -> None:
-        if (m := self._decode(sample, msg.Observation)) is not None:
+        if (m := msg.decode_sample(sample, msg.Observation)) is not None:
             self.observations.put((time.perf_counter(), m))
 
     def _on_status(self, sample) -> None:
-        if (m := self._decode(sample, msg.ControllerStatus)) is not None:
+        if (m := msg.decode_sample(sample, msg.ControllerStatus)) is not None:
             self.status = m
 
     def _on_mounted(self, sample) -> None:
-        if (m := self._decode(sample, msg.GripperMounted)) is not None:
+        if (m := msg.decode_sample(sample, msg.GripperMounted)) is not None:
             self.mounted = m
 
     # -- state -------------------------------------------------------------------------------

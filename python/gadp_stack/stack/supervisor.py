@@ -87,19 +87,11 @@ class Supervisor:
         self.beats[str(sample.key_expr).rsplit("/", 1)[-1]] = time.monotonic()
 
     def _on_end(self, sample) -> None:
-        try:
-            m = msg.decode(sample.payload.to_bytes())
-        except msg.SchemaError:
-            return
-        if isinstance(m, msg.EpisodeEnd):
+        if (m := msg.decode_sample(sample, msg.EpisodeEnd)) is not None:
             self.ends[m.header.episode] = m
 
     def _on_status(self, sample) -> None:
-        try:
-            m = msg.decode(sample.payload.to_bytes())
-        except msg.SchemaError:
-            return
-        if isinstance(m, msg.ControllerStatus):
+        if (m := msg.decode_sample(sample, msg.ControllerStatus)) is not None:
             self.status = m
 
     # -- processes ---------------------------------------------------------------------------
