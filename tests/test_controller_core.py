@@ -174,6 +174,24 @@ def test_swap_waits_for_the_chunk_boundary_and_old_chunks_are_refused():
     assert len(cmds) == 4 and cmds[-1].header.profile_id == g3
 
 
+def test_action_boundary_swap_goes_after_the_running_action():
+    from dataclasses import replace
+
+    rig = Rig(settings=replace(SETTINGS, swap_at="action_boundary"))
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()] * 3))
+    rig.run(0.15)
+    assert len(rig.executed()) == 1
+    rig.idle = False
+    rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
+    rig.run(0.4)  # the action is still running
+    assert not any(o.swap for o in rig.outputs)
+    rig.idle = True
+    rig.run(0.6)
+    assert len([o for o in rig.outputs if o.swap]) == 1
+    assert len(rig.executed()) == 1, "an action of the old gripper's chunk started after the swap request"
+
+
 def test_failed_swap_keeps_the_mounted_gripper():
     import json
 

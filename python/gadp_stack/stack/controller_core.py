@@ -157,7 +157,8 @@ class ControllerCore:
             yaml_text, source, _ = self.pending_swap
             self.pending_swap, self.swapping = None, True
             out.append(Output("swap", swap=(yaml_text, source)))
-        if self.swapping:
+        held_for_swap = self.pending_swap is not None and self.settings.swap_at == "action_boundary"
+        if self.swapping or held_for_swap:  # action_boundary: no further action of the old chunk starts
             self.state = "swapping"
             return out + self._status(mono, wall_ns)
         try:
