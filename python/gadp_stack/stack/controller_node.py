@@ -80,7 +80,7 @@ class ControllerNode(Node):
                 if r["ok"]:
                     query.reply(query.key_expr, msg.to_json({
                         "profile_id": self.core.profile.id, "name": self.core.profile.name, "elapsed_s": mono - t0,
-                        "boundary_wait_s": self.swap_started - t0, "swap_s": mono - self.swap_started}))
+                        "boundary": self.settings.swap_at, "boundary_wait_s": self.swap_started - t0, "swap_s": mono - self.swap_started}))
                 else:
                     query.reply_err(f"the arm refused the gripper: {r['error']}")
             self.waiting_swaps.clear()

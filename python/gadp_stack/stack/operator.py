@@ -55,7 +55,7 @@ def set_gripper(name_or_path: str, profile_path: Path, host: str | None, namespa
             time.sleep(0.005)
         chunk = f", first chunk for it after {first_chunk[0] - t0:.3f} s" if first_chunk else ", no chunk for it yet"
         print(f"mounted {answer['name']} ({answer['profile_id']}) after {mounted_s:.3f} s (waited {answer['boundary_wait_s']:.3f} s "
-              f"for the chunk boundary, swap {answer['swap_s']:.3f} s){chunk}")
+              f"for the {answer['boundary'].replace('_', ' ')}, swap {answer['swap_s']:.3f} s){chunk}")
         return 0
     finally:
         session.close()
