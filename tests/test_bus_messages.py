@@ -80,3 +80,40 @@ def test_record_file_ignores_a_truncated_tail(tmp_path):
     records = list(read_records(path))
     assert [r[0] for r in records] == ["tick"] * 4
     assert records[3] == ["tick", 3.0, 3, b"\x03\x03\x03"]
+
+
+@pytest.mark.parametrize("array, reason", [
+    (msg.Array("foo", (1,), b"\x00" * 8), "not a numpy dtype"),
+    (msg.Array("|O8", (1,), b"\x00" * 8), "not numeric"),
+    (msg.Array("<f8", (3,), b"\x00" * 7), "whole number"),
+])
+def test_bad_array_dtypes_are_schema_errors(array, reason):
+    with pytest.raises(msg.SchemaError, match=reason):
+        array.numpy()
+
+
+def _command(action):
+    return msg.Command(header=msg.header("x", 1, "G0@x", 0), cmd_seq=1, kind="execute", action=action, chunk_seq=0, due=0.0, robot_time_s=0.0)
+
+
+@pytest.mark.parametrize("action, reason", [
+    (None, "without an action"),
+    (msg.Array.of(np.zeros(3)), "shape"),
+    (msg.Array("|O8", (8,), b"\x00" * 64), "not numeric"),
+])
+def test_malformed_commands_are_refused_at_decoding(action, reason):
+    with pytest.raises(msg.SchemaError, match=reason):
+        msg.decode(msg.encode(_command(action)))
+
+
+def test_chunk_with_wrong_action_width_refused():
+    a = msg.Array.of(np.zeros((3, 7)))
+    chunk = msg.ActionChunk(header=msg.header("p", 1, "G0@x", 0), obs_seq=1, obs_stamp_ns=0, t_obs=0.0, dt=0.5,
+                            start_tcp=msg.Array.of(np.zeros(3)), actions=a, denoised=a, projection_status="x", compute_s=0.0, wait_s=0.0)
+    with pytest.raises(msg.SchemaError, match="ActionChunk.actions has shape"):
+        msg.decode(msg.encode(chunk))
+
+
+def test_negative_seed_refused():
+    with pytest.raises(msg.SchemaError):
+        msg.from_json(b'{"episode": 0, "seed": -1}', msg.EpisodeRequest)

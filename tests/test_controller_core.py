@@ -15,7 +15,7 @@ from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.stack import limits
 from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
-from gadp_stack.stack.controller_node import JOURNAL_NAME, replay_event
+from gadp_stack.stack.controller_node import JOURNAL_NAME, replay_event, swap_record
 from gadp_stack.stack.replay import replay_journal
 
 PERIOD = 0.02
@@ -36,6 +36,8 @@ class Rig:
         self.idle = True
         self.last_cmd = 0
         self.episode = 0
+        self.origin = ORIGIN
+        self.arm_profile: str | None = None
         self.commands: list[msg.Command] = []
         self.outputs: list = []
         self.journal = None
@@ -52,7 +54,7 @@ class Rig:
         out = replay_event(self.core, kind, self.mono, wall, payload)
         for o in out:
             if self.journal:
-                self.journal.write(*(("out:swap", self.mono, wall, o.swap[0].encode()) if o.swap else ("out:" + o.key, self.mono, wall, msg.encode(o.message))))
+                self.journal.write(*(("out:swap", self.mono, wall, swap_record(o.swap)) if o.swap else ("out:" + o.key, self.mono, wall, msg.encode(o.message))))
             if o.key == "command":
                 self.commands.append(o.message)
                 if o.message.kind == "execute":
@@ -61,9 +63,9 @@ class Rig:
         return out
 
     def state(self, profile_id: str | None = None) -> None:
-        pid = profile_id or self.core.profile.id
+        pid = profile_id or self.arm_profile or self.core.profile.id
         s = msg.RobotState(header=msg.header("sim", 1, pid, self.episode), sim_time_s=self.sim_time, proprio=msg.Array.of(np.zeros(7)),
-                           tcp=msg.Array.of(ORIGIN), planning_origin=msg.Array.of(ORIGIN), gripper_closed=False, idle=self.idle,
+                           tcp=msg.Array.of(self.origin), planning_origin=msg.Array.of(self.origin), gripper_closed=False, idle=self.idle,
                            last_command_seq=self.last_cmd, reflex=False)
         self.event("state", msg.encode(s))
 
@@ -161,7 +163,7 @@ def test_swap_waits_for_the_chunk_boundary_and_old_chunks_are_refused():
     rig.chunk(2, np.stack([step()]), profile_id=old_id)  # in flight during the swap: refused
     import json
 
-    rig.event("swap_reply", json.dumps({"ok": True, "yaml": G3_YAML, "source": "G3.yaml", "error": ""}).encode())
+    rig.event("swap_reply", json.dumps({"ok": True, "yaml": G3_YAML, "source": "G3.yaml", "error": "", "request": "r"}).encode())
     g3 = GripperProfile.from_yaml(G3_YAML, "G3.yaml").id
     assert rig.core.profile.id == g3
     assert any(isinstance(o.message, msg.GripperMounted) and o.message.name == "G3" for o in rig.outputs)
@@ -200,7 +202,7 @@ def test_failed_swap_keeps_the_mounted_gripper():
     before = rig.core.profile.id
     rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
     rig.run(0.05)
-    rig.event("swap_reply", json.dumps({"ok": False, "yaml": G3_YAML, "source": "G3.yaml", "error": "mujoco said no"}).encode())
+    rig.event("swap_reply", json.dumps({"ok": False, "yaml": G3_YAML, "source": "G3.yaml", "error": "mujoco said no", "request": "r"}).encode())
     assert rig.core.profile.id == before and not rig.core.swapping
     rig.chunk(1, np.stack([step()]))
     rig.run(0.3)
@@ -283,3 +285,76 @@ def test_journal_replays_byte_identical_and_detects_tampering(tmp_path):
         w.write(*(r if r is not records[i] else [r[0], r[1], r[2], bumped]))
     w.close()
     assert not replay_journal(tampered).identical
+
+
+def test_clamp_plans_from_where_the_arm_will_be_not_where_it_started():
+    """While an action runs the arm reports the start of that action as its planning origin;
+    the next action must be clamped from the end of the running one."""
+    rig = Rig()
+    rig.origin = np.array([0.5, 0.0, 0.10])
+    rig.run(0.05)
+    rig.idle = False  # from here the arm is busy and keeps reporting the same origin
+    rig.chunk(1, np.stack([step(dz=-0.04)] * 3))
+    rig.run(1.5)
+    cmds = rig.executed()
+    assert len(cmds) == 3
+    floor = SETTINGS.table_z_m + SETTINGS.eps_safe_m + rig.core.profile.fingertip_below_tcp_m
+    final_z = 0.10 + sum(c.action.numpy()[2] for c in cmds)
+    assert final_z >= floor - 1e-12, f"the chunk ends {floor - final_z:.3f} m below the floor"
+    assert cmds[0].action.numpy()[2] == pytest.approx(-0.04) and cmds[-1].action.numpy()[2] > -0.04
+
+
+def test_a_restarted_controller_continues_the_arms_command_numbers():
+    rig = Rig()
+    rig.last_cmd = 40  # the arm ran 40 commands of the previous controller
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()]))
+    rig.run(0.2)
+    assert [c.cmd_seq for c in rig.executed()] == [41]
+
+
+def test_an_arm_reporting_another_gripper_is_read_back_before_anything_runs():
+    import json
+
+    rig = Rig()
+    g3 = GripperProfile.from_yaml(G3_YAML, "G3.yaml").id
+    rig.arm_profile = g3  # e.g. the sim restarted with another gripper than the controller had
+    rig.run(0.05)
+    resync = [o for o in rig.outputs if o.swap]
+    assert len(resync) == 1 and resync[0].swap == ("", "", "resync")
+    rig.chunk(1, np.stack([step()]))
+    rig.run(0.3)
+    assert not rig.executed()
+    rig.event("swap_reply", json.dumps({"ok": True, "yaml": G3_YAML, "source": "G3.yaml", "error": "", "request": "resync"}).encode())
+    assert rig.core.profile.id == g3
+    rig.chunk(2, np.stack([step()]))
+    rig.run(0.3)
+    assert len(rig.executed()) == 1 and rig.executed()[0].header.profile_id == g3
+
+
+def test_replay_of_a_restarted_controller_and_a_cut_tail(tmp_path):
+    first = Rig(tmp_path)
+    first.run(0.05)
+    first.chunk(1, np.stack([step()] * 2))
+    first.run(1.2)
+    first.journal.close()
+    second = Rig(tmp_path)  # appends a second init, as a restarted controller does
+    second.last_cmd = first.last_cmd
+    second.run(0.05)
+    second.chunk(2, np.stack([step()]))
+    second.run(0.3)
+    second.journal.close()
+    report = replay_journal(tmp_path / JOURNAL_NAME)
+    assert report.identical, report.summary()
+    assert report.commands == len(first.executed()) + len(second.executed()) + sum(c.kind != "execute" for c in first.commands + second.commands)
+
+    from gadp_stack.bus.recordlog import read_records
+
+    records = list(read_records(tmp_path / JOURNAL_NAME))
+    last_input = max(i for i, r in enumerate(records) if not r[0].startswith("out:"))
+    cut = tmp_path / "cut" / JOURNAL_NAME
+    w = RecordWriter(cut)
+    for r in records[: last_input + 1]:  # killed after journaling the input, before its outputs
+        w.write(*r)
+    w.close()
+    assert replay_journal(cut).identical

@@ -44,6 +44,11 @@ def session_run(tmp_path_factory):
         facts["swap"], facts["t_swap"] = swap, t_swap
         facts["bad"] = subprocess.run([*GADP, "gripper", "set", str(BAD_GRIPPER), "--namespace", ns], capture_output=True, text=True,
                                       timeout=30, cwd=REPO_ROOT)
+        # The same bad profile sent straight to the controller's queryable, as an outside client would.
+        raw = msg.to_json(msg.GripperRequest(profile_yaml=BAD_GRIPPER.read_text(), source=str(BAD_GRIPPER)))
+        facts["bad_raw"] = [r.err.payload.to_string() if r.ok is None else "accepted"
+                            for r in watch.session.get(watch.keys.gripper_set, payload=raw, timeout=10.0)]
+        facts["mounted_after_bad"] = watch.wait_for(lambda: [m for m in watch.of(msg.GripperMounted, time.monotonic() - 0.5)], 5, "mounted")[-1].name
         # kill -9 of the policy mid-episode.
         time.sleep(1.0)
         t_kill = time.monotonic()
@@ -96,6 +101,8 @@ def test_bad_gripper_refused_and_stack_keeps_working(session_run):
     bad = session_run["bad"]
     assert bad.returncode == 2
     assert "invalid-nan.yaml" in bad.stderr and "refused" in bad.stderr
+    assert len(session_run["bad_raw"]) == 1 and "invalid-nan.yaml" in session_run["bad_raw"][0], session_run["bad_raw"]
+    assert session_run["mounted_after_bad"] == "G3"
     watch = session_run["watch"]
     names = {m.name for m in watch.of(msg.GripperMounted)}
     assert names <= {"G0", "G3"}
@@ -159,7 +166,9 @@ def test_commands_executed_once_each_and_replay_identical(session_run):
             done.update(m.unexecuted_commands)
     ids = [c for _, _, c in cmds]
     assert ids == sorted(set(ids)), "a command id was sent twice or out of order"
-    live = [c for stamp, ep, c in cmds if stamp < ended.get(ep, float("inf")) and c <= max(done)]
+    # Ctrl-C stops the arm too: a command sent in the last second may not have started.
+    last = max(stamp for stamp, _, _ in cmds)
+    live = [c for stamp, ep, c in cmds if stamp < min(ended.get(ep, float("inf")), last - 1_000_000_000)]
     assert set(live) <= done, f"commands never started by the arm: {sorted(set(live) - done)[:5]}"
 
 

@@ -9,12 +9,13 @@ sequence number, wall-clock send time, gripper profile id, episode). Arrays trav
 from __future__ import annotations
 
 import time
-from typing import Literal, Union
+from typing import Annotated, Literal, Union
 
 import msgspec
 import numpy as np
 
 SCHEMA_VERSION = 1
+NUMERIC_KINDS = "biuf"  # bool, int, unsigned, float: never objects or strings
 
 
 class SchemaError(ValueError):
@@ -36,7 +37,15 @@ class Array(msgspec.Struct, array_like=True, frozen=True):
         return cls(a.dtype.str, tuple(int(n) for n in a.shape), a.tobytes(order="C"))
 
     def numpy(self) -> np.ndarray:
-        out = np.frombuffer(self.data, dtype=np.dtype(self.dtype))
+        try:
+            dtype = np.dtype(self.dtype)
+        except TypeError as e:
+            raise SchemaError(f"array dtype {self.dtype!r} is not a numpy dtype") from e
+        if dtype.kind not in NUMERIC_KINDS:
+            raise SchemaError(f"array dtype {self.dtype!r} is not numeric")
+        if len(self.data) % dtype.itemsize:
+            raise SchemaError(f"array of {len(self.data)} bytes is not a whole number of {self.dtype}")
+        out = np.frombuffer(self.data, dtype=dtype)
         expected = int(np.prod(self.shape)) if self.shape else 1
         if out.size != expected:
             raise SchemaError(f"array of shape {self.shape} carries {out.size} {self.dtype} values")
@@ -190,8 +199,31 @@ def encode(message: Message) -> bytes:
     return _encoder.encode(message)
 
 
+# Array fields whose shape the receivers rely on: None is any length along that axis.
+_SHAPES: dict[type, dict[str, tuple]] = {
+    RobotState: {"proprio": (7,), "tcp": (3,), "planning_origin": (3,)},
+    Frame: {"proprio": (7,), "planning_origin": (3,), "point_cloud": (None, 3), "wrist_depth": (None, None)},
+    Observation: {"points": (None, 3), "grasp_map": (None, None, None), "proprio": (7,), "planning_origin": (3,)},
+    ActionChunk: {"start_tcp": (3,), "actions": (None, 8), "denoised": (None, 8)},
+    Command: {"action": (8,)},
+}
+
+
+def _check_shapes(m, key: str) -> None:
+    for field, want in _SHAPES.get(type(m), {}).items():
+        a = getattr(m, field)
+        if a is None:
+            if isinstance(m, Command) and m.kind == "execute":
+                raise SchemaError(f"{key}: an execute command without an action")
+            continue
+        shape = a.numpy().shape
+        if len(shape) != len(want) or any(w is not None and w != n for w, n in zip(want, shape)):
+            raise SchemaError(f"{key}: {type(m).__name__}.{field} has shape {shape}, expected {want}")
+
+
 def decode(payload: bytes, key: str = "?") -> Message:
-    """Decodes a bus payload; a payload of another schema version or shape raises SchemaError."""
+    """Decodes a bus payload; a payload of another schema version, or with an array of the wrong
+    dtype or shape, raises SchemaError."""
     try:
         msg = _decoder.decode(payload)
     except msgspec.ValidationError as e:
@@ -200,6 +232,7 @@ def decode(payload: bytes, key: str = "?") -> Message:
         raise SchemaError(f"{key}: undecodable payload: {e}") from e
     if msg.header.schema != SCHEMA_VERSION:
         raise SchemaError(f"{key}: schema version {msg.header.schema}, this node speaks {SCHEMA_VERSION}")
+    _check_shapes(msg, key)
     return msg
 
 
@@ -215,11 +248,11 @@ def decode_sample(sample, kind: type):
 
 # Request/reply payloads of the queryables (JSON: small, human-typed by outside clients).
 class EpisodeRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    episode: int
-    seed: int
+    episode: Annotated[int, msgspec.Meta(ge=0)]
+    seed: Annotated[int, msgspec.Meta(ge=0, le=2**32 - 1)]  # numpy seeds
     object: Literal["block", "banana"] = "block"
     randomize: bool = False
-    max_actions: int = 90
+    max_actions: Annotated[int, msgspec.Meta(ge=1, le=10000)] = 90
 
 
 class GripperRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):

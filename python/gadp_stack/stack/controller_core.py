@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.core import ActionScheduler, GripperProfile, SchedulerError
+from gadp_stack.core import ActionScheduler, GripperProfile, ProfileError, SchedulerError
 from gadp_stack.stack.limits import clamp_action
 
 ACTION_DIM = 8
@@ -45,7 +45,7 @@ class Output:
 
     key: str
     message: object = None
-    swap: tuple[str, str] | None = None  # (profile_yaml, source) to mount on the arm
+    swap: tuple[str, str, str] | None = None  # (profile_yaml, source, request id) to mount on the arm; yaml "" = read the arm's
 
 
 class ControllerCore:
@@ -61,6 +61,9 @@ class ControllerCore:
         self.robot_recv = -np.inf
         self.pending_swap: tuple[str, str, str] | None = None  # (yaml, source, request id)
         self.swapping = False
+        self.arm_disagrees = False  # the arm reports another gripper (e.g. the sim restarted)
+        self.expected_origin: np.ndarray | None = None
+        self.last_superseded: str | None = None
         self._last_status: tuple | None = None
         self._next_status = -np.inf
         self._next_mounted = -np.inf
@@ -107,7 +110,11 @@ class ControllerCore:
         if state.header.episode != self.episode:
             self.episode = state.header.episode
             self.scheduler = self._new_scheduler()
+            self.expected_origin = None
         self.robot, self.robot_recv = state, mono
+        # A restarted controller continues the arm's command numbering (the arm runs only newer ids).
+        self.cmd_seq = max(self.cmd_seq, state.last_command_seq)
+        self.arm_disagrees = state.header.profile_id != self.profile.id and not self.swapping
         return []
 
     def on_chunk(self, chunk: msg.ActionChunk, mono: float, wall_ns: int) -> list[Output]:
@@ -125,19 +132,36 @@ class ControllerCore:
             pass
         return self._status(mono, wall_ns, force=True)
 
-    def request_swap(self, profile_yaml: str, source: str, request_id: str) -> None:
-        """A validated profile to mount at the next boundary (a newer request replaces it)."""
+    def request_swap(self, profile_yaml: str, source: str, request_id: str) -> str | None:
+        """A validated profile to mount at the next boundary. A newer request replaces a waiting
+        one, whose id is returned (its requester is told)."""
+        superseded = self.pending_swap[2] if self.pending_swap is not None else None
         self.pending_swap = (profile_yaml, source, request_id)
+        return superseded
 
     def swap_done(self, ok: bool, profile_yaml: str, source: str, mono: float, wall_ns: int) -> list[Output]:
         """The arm reports the swap: mount the new profile (clearing the queue) or keep the old one."""
         self.swapping = False
-        if ok:
-            self.profile = GripperProfile.from_yaml(profile_yaml, source)
+        try:
+            profile = GripperProfile.from_yaml(profile_yaml, source) if ok else None
+        except ProfileError:
+            profile = None  # the arm answered with a profile this controller refuses: keep the old one
+        if profile is not None:
+            self.profile = profile
             self.profile_yaml, self.profile_source = profile_yaml, source
             self.scheduler.mount_profile(self.profile.id)
+            self.expected_origin = None  # the TCP moved with the gripper length
+            self.arm_disagrees = False
             return [self.mounted_message(wall_ns), *self._status(mono, wall_ns, force=True)]
         return self._status(mono, wall_ns, force=True)
+
+    def _origin(self) -> np.ndarray:
+        """Where the next action will start: the arm's planning origin once it has run every
+        command sent, else the goal of the last command sent (the arm is still on its way)."""
+        r = self.robot
+        if self.expected_origin is None or (r.idle and r.last_command_seq == self.cmd_seq):
+            return r.planning_origin.numpy()
+        return self.expected_origin
 
     def _at_boundary(self) -> bool:
         r = self.robot
@@ -153,10 +177,12 @@ class ControllerCore:
         if now is None or mono - self.robot_recv > self.settings.robot_state_timeout_s:
             self.state = "no_robot"
             return out + self._status(mono, wall_ns)
-        if self.pending_swap is not None and not self.swapping and self._at_boundary():
-            yaml_text, source, _ = self.pending_swap
-            self.pending_swap, self.swapping = None, True
-            out.append(Output("swap", swap=(yaml_text, source)))
+        if self.arm_disagrees and not self.swapping:
+            self.swapping = True  # nothing runs until the arm's gripper is read back and mounted
+            out.append(Output("swap", swap=("", "", "resync")))
+        elif self.pending_swap is not None and not self.swapping and self._at_boundary():
+            self.pending_swap, self.swapping, swap = None, True, self.pending_swap
+            out.append(Output("swap", swap=swap))
         held_for_swap = self.pending_swap is not None and self.settings.swap_at == "action_boundary"
         if self.swapping or held_for_swap:  # action_boundary: no further action of the old chunk starts
             self.state = "swapping"
@@ -166,10 +192,12 @@ class ControllerCore:
         except SchedulerError:
             c = None
         if c is not None and c.kind == "execute":
-            action, clamped = clamp_action(c.action, self.robot.planning_origin.numpy(),
+            origin = self._origin()
+            action, clamped = clamp_action(c.action, origin,
                                            self.settings.table_z_m + self.settings.eps_safe_m + self.profile.fingertip_below_tcp_m)
             self.clamped += clamped
             if action is not None:
+                self.expected_origin = origin + action[:3]
                 self.cmd_seq += 1
                 self.state = "running"
                 out.append(Output("command", msg.Command(header=self._header(wall_ns), cmd_seq=self.cmd_seq, kind="execute",

@@ -33,7 +33,8 @@ class ControllerNode(Node):
         self.session.declare_subscriber(self.keys.robot_state, lambda s: self._enqueue("state", s.payload.to_bytes()))
         self.session.declare_subscriber(self.keys.chunk, lambda s: self._enqueue("chunk", s.payload.to_bytes()))
         self.gripper_queries = self.session.declare_queryable(self.keys.gripper_set)
-        self.waiting_swaps: list[tuple[object, float]] = []  # operator queries to answer once mounted
+        self.waiting_swaps: dict[str, tuple[object, float]] = {}  # request id -> (operator query, received)
+        self.swap_deadline: float | None = None
         self.journal = RecordWriter(run_dir / JOURNAL_NAME)
         self.journal.write("init", 0.0, 0, msgspec.json.encode({"settings": self.settings.__dict__, "yaml": yaml_text, "source": source}))
         self.overruns = 0
@@ -56,36 +57,48 @@ class ControllerNode(Node):
     def _publish(self, outputs, mono: float, wall_ns: int) -> None:
         for o in outputs:
             if o.swap is not None:
-                yaml_text, source = o.swap
-                self.journal.write("out:swap", mono, wall_ns, yaml_text.encode())
-                self.swap_started = mono
-                request = msg.to_json(msg.GripperRequest(profile_yaml=yaml_text, source=source))
-                self.session.get(self.keys.sim_gripper, payload=request, timeout=SIM_QUERY_TIMEOUT_S,
-                                 handler=lambda reply, y=yaml_text, s=source: self._on_swap_reply(reply, y, s))
+                self.journal.write("out:swap", mono, wall_ns, swap_record(o.swap))
+                self._ask_arm(*o.swap)
+                self.swap_started, self.swap_deadline = mono, mono + SIM_QUERY_TIMEOUT_S + 1.0
                 continue
             payload = self.put(getattr(self.keys, o.key), o.message)
             self.journal.write("out:" + o.key, mono, wall_ns, payload)
 
-    def _on_swap_reply(self, reply, yaml_text: str, source: str) -> None:
-        ok = reply.ok is not None
-        detail = "" if ok else reply.err.payload.to_string()
-        self._enqueue("swap_reply", msgspec.json.encode({"ok": ok, "yaml": yaml_text, "source": source, "error": detail}))
+    def _ask_arm(self, yaml_text: str, source: str, request: str) -> None:
+        """Swaps the arm's gripper (or, with no YAML, reads the mounted one back); the answer comes
+        back as a journaled swap_reply input."""
+        payload = msg.to_json(msg.GripperRequest(profile_yaml=yaml_text, source=source)) if yaml_text else None
+        done = []
+
+        def on_reply(reply) -> None:
+            if done:
+                return
+            done.append(True)
+            if reply.ok is None:
+                answer = {"ok": False, "yaml": yaml_text, "source": source, "error": reply.err.payload.to_string()}
+            else:
+                r = json.loads(reply.ok.payload.to_bytes())
+                answer = {"ok": True, "yaml": r["profile_yaml"], "source": r["source"], "error": ""}
+            self._enqueue("swap_reply", msgspec.json.encode({**answer, "request": request}))
+
+        self.session.get(self.keys.sim_gripper, payload=payload, timeout=SIM_QUERY_TIMEOUT_S, handler=on_reply)
 
     def _handle(self, kind: str, mono: float, wall_ns: int, payload: bytes) -> None:
         self.journal.write(kind, mono, wall_ns, payload)
         outputs = replay_event(self.core, kind, mono, wall_ns, payload)
         if kind == "swap_reply":
             r = json.loads(payload)
-            for query, t0 in self.waiting_swaps:
+            self.swap_deadline = None
+            waiting = self.waiting_swaps.pop(r["request"], None)
+            if waiting is not None:
+                query, t0 = waiting
                 if r["ok"]:
                     query.reply(query.key_expr, msg.to_json({
                         "profile_id": self.core.profile.id, "name": self.core.profile.name, "elapsed_s": mono - t0,
                         "boundary": self.settings.swap_at, "boundary_wait_s": self.swap_started - t0, "swap_s": mono - self.swap_started}))
                 else:
                     query.reply_err(f"the arm refused the gripper: {r['error']}")
-            self.waiting_swaps.clear()
-            if r["ok"]:
-                self.profile_id = self.core.profile.id
+            self.profile_id = self.core.profile.id
         self._publish(outputs, mono, wall_ns)
 
     def _serve_gripper_set(self) -> None:
@@ -98,8 +111,13 @@ class ControllerNode(Node):
                 query.reply_err(str(e))
                 continue
             mono, wall_ns = time.monotonic(), time.time_ns()
+            request = str(wall_ns)
             self._handle("swap_request", mono, wall_ns, payload)
-            self.waiting_swaps.append((query, mono))
+            superseded = self.core.last_superseded
+            if superseded is not None and superseded in self.waiting_swaps:
+                old, _ = self.waiting_swaps.pop(superseded)
+                old.reply_err("superseded by a newer gripper/set before it was applied")
+            self.waiting_swaps[request] = (query, mono)
 
     def run(self) -> None:
         self.announce()
@@ -115,6 +133,12 @@ class ControllerNode(Node):
                 except queue.Empty:
                     break
             self._serve_gripper_set()
+            if self.swap_deadline is not None and time.monotonic() > self.swap_deadline:
+                # The arm never answered (it may be down): count the swap failed; the arm's gripper is read back after.
+                self._enqueue("swap_reply", msgspec.json.encode({"ok": False, "yaml": "", "source": "", "error": "no answer from the arm",
+                                                                 "request": "timeout"}))
+                self.swap_deadline = None
+                continue
             mono, wall_ns = time.monotonic(), time.time_ns()
             self._handle("tick", mono, wall_ns, b"")
             self.journal.flush()
@@ -141,12 +165,17 @@ def replay_event(core: ControllerCore, kind: str, mono: float, wall_ns: int, pay
         return core.on_chunk(m, mono, wall_ns) if isinstance(m, msg.ActionChunk) else []
     if kind == "swap_request":
         req = msg.from_json(payload, msg.GripperRequest)
-        core.request_swap(req.profile_yaml, req.source, str(wall_ns))
+        core.last_superseded = core.request_swap(req.profile_yaml, req.source, str(wall_ns))
         return []
     if kind == "swap_reply":
         r = json.loads(payload)
         return core.swap_done(r["ok"], r["yaml"], r["source"], mono, wall_ns)
     raise ValueError(f"unknown journal record kind {kind!r}")
+
+
+def swap_record(swap: tuple[str, str, str]) -> bytes:
+    """How a swap output is journaled."""
+    return msgspec.json.encode({"yaml": swap[0], "source": swap[1], "request": swap[2]})
 
 
 def _decode(payload: bytes):

@@ -12,7 +12,7 @@ from collections import deque
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.core import GripperMapping, GripperProfile, Projector, SafetyConstraints
+from gadp_stack.core import GripperMapping, GripperProfile, ProfileError, Projector, SafetyConstraints
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.stack.node import Node
 
@@ -91,7 +91,10 @@ class PolicyNode(Node):
         if self.sampler_key != (profile_id, episode):
             from gadp_stack.policy.policy import Sampler
 
-            profile = GripperProfile.from_yaml(m.profile_yaml, m.source)
+            try:
+                profile = GripperProfile.from_yaml(m.profile_yaml, m.source)
+            except ProfileError:
+                return None  # the controller validated it; a corrupted announcement is ignored
             sampler = Sampler(self.policy, profile, seed=max(episode, 0))
             c = self.spec.constraints
             sampler.projector = Projector(profile, SafetyConstraints(table_z=c.table_z_m, eps_safe=c.eps_safe_m), mode=c.mode) if c.enabled else None

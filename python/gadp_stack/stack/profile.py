@@ -116,11 +116,20 @@ class Constraints(_Strict):
 
 
 class SchedulerSettings(_Strict):
-    aggregation: str = "latest_only"
+    aggregation: str = Field(default="latest_only", description="a name of the chunk aggregation registry (gadp_stack.core.aggregation_names())")
     execution_offset_s: float = Field(default=0.25, ge=0.0, le=5.0, description="latency allowance before action 0 runs")
     max_starved_s: float = Field(default=2.0, gt=0.0, le=60.0, description="hold this long without actions, then stop")
     resume_on_fresh_chunk: bool = True
     swap_at: Literal["chunk_boundary", "action_boundary"] = "chunk_boundary"
+
+    @field_validator("aggregation")
+    @classmethod
+    def _registered(cls, name: str) -> str:
+        from gadp_stack.core import aggregation_names
+
+        if name not in aggregation_names():
+            raise ValueError(f"unknown aggregation {name!r}; registered: {', '.join(aggregation_names())}")
+        return name
 
 
 class EpisodeSettings(_Strict):

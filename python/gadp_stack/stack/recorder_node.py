@@ -37,7 +37,9 @@ class RecorderNode(Node):
 
             self.rr = rr
             self.rec = rr.RecordingStream("gadp-stack", recording_id=run_dir.name)
-            self.rec.save(str(run_dir / RERUN_NAME))
+            # A restarted recorder starts a file of its own rather than overwrite the first.
+            name = RERUN_NAME if not self.restarts else RERUN_NAME.replace(".rrd", f"-{self.restarts}.rrd")
+            self.rec.save(str(run_dir / name))
             self._log_table()
         self.session.declare_subscriber(self.keys.all, lambda s: self.samples.put((time.time_ns(), str(s.key_expr), s.payload.to_bytes())))
 

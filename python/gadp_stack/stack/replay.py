@@ -9,7 +9,7 @@ from pathlib import Path
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
-from gadp_stack.stack.controller_node import replay_event
+from gadp_stack.stack.controller_node import replay_event, swap_record
 
 
 @dataclass
@@ -31,27 +31,36 @@ class ReplayReport:
 
 def _encoded(o) -> tuple[str, bytes]:
     if o.swap is not None:
-        return "out:swap", o.swap[0].encode()
+        return "out:swap", swap_record(o.swap)
     return "out:" + o.key, msg.encode(o.message)
 
 
 def replay_journal(path: Path) -> ReplayReport:
+    """Each `init` record (the controller started, or restarted) begins a fresh core. A kill can
+    cut the journal between an input and its outputs: outputs missing only after the very last
+    input are not counted as differences."""
     records = list(read_records(path))
     if not records or records[0][0] != "init":
         raise ValueError(f"{path}: not a controller journal (no init record)")
-    init = json.loads(records[0][3])
-    core = ControllerCore(ControllerSettings(**init["settings"]), init["yaml"], init["source"])
-    recorded = [(k, p) for k, _, _, p in records[1:] if k.startswith("out:")]
-    produced: list[tuple[str, bytes]] = []
+    recorded: list[tuple[str, bytes]] = []
+    produced: list[tuple[str, bytes, int]] = []  # (kind, bytes, index of the input that made it)
     inputs = 0
-    for kind, mono, wall_ns, payload in records[1:]:
-        if kind.startswith("out:"):
-            continue
-        inputs += 1
-        produced.extend(_encoded(o) for o in replay_event(core, kind, mono, wall_ns, payload))
-    n = min(len(recorded), len(produced))
-    mismatches = sum(a != b for a, b in zip(recorded, produced)) + abs(len(recorded) - len(produced))
-    first = next((f"output {i} ({a[0]})" for i, (a, b) in enumerate(zip(recorded, produced)) if a != b), None)
-    if first is None and len(recorded) != len(produced):
+    core = None
+    for kind, mono, wall_ns, payload in records:
+        if kind == "init":
+            init = json.loads(payload)
+            core = ControllerCore(ControllerSettings(**init["settings"]), init["yaml"], init["source"])
+        elif kind.startswith("out:"):
+            recorded.append((kind, payload))
+        else:
+            inputs += 1
+            produced.extend((*_encoded(o), inputs) for o in replay_event(core, kind, mono, wall_ns, payload))
+    pairs = list(zip(recorded, produced))
+    mismatches = sum(r != (p[0], p[1]) for r, p in pairs)
+    extra = produced[len(recorded):]
+    if len(recorded) > len(produced) or any(p[2] != inputs for p in extra):
+        mismatches += abs(len(recorded) - len(produced))
+    first = next((f"output {i} ({r[0]})" for i, (r, p) in enumerate(pairs) if r != (p[0], p[1])), None)
+    if first is None and mismatches:
         first = f"{len(recorded)} recorded vs {len(produced)} replayed outputs"
-    return ReplayReport(inputs, n, sum(k == "out:command" for k, _ in recorded), mismatches, first)
+    return ReplayReport(inputs, len(pairs), sum(k == "out:command" for k, _ in recorded), mismatches, first)

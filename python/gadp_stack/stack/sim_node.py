@@ -170,8 +170,8 @@ class SimNode(Node):
                 profile = GripperProfile.from_yaml(req.profile_yaml, req.source)
                 t0 = time.monotonic()
                 self.sim.swap_gripper(profile)
-            except (msg.SchemaError, ProfileError, ValueError) as e:
-                query.reply_err(str(e))  # refused: the mounted gripper stays as it was
+            except Exception as e:  # any failure to build the cell: refused, the mounted gripper stays
+                query.reply_err(f"{type(e).__name__}: {e}")
                 return
             self.gripper_yaml, self.gripper_source, self.profile_id = req.profile_yaml, req.source, profile.id
             self.pending.clear()

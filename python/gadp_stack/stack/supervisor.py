@@ -31,12 +31,13 @@ STOP_GRACE_S = 5.0
 # Start order: the arm first (the controller asks it for the mounted gripper), the recorder early.
 START_ORDER = ("recorder", "sim", "controller", "perception", "policy")
 PR_SET_PDEATHSIG = 1
+_LIBC = ctypes.CDLL("libc.so.6", use_errno=True)  # loaded here: a forked child must not dlopen
 
 
 def _die_with_parent() -> None:
     """Runs in the child before exec: the kernel sends it SIGTERM if the supervisor dies, so no
     node outlives it, even after a kill -9 of the supervisor."""
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    _LIBC.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 @dataclass
@@ -46,6 +47,7 @@ class Child:
     restarts: int = 0
     next_start: float = 0.0
     failed: bool = False
+    done: bool = False  # exited and, by its policy, stays down
     started_at: float = 0.0
     events: list[str] = field(default_factory=list)
 
@@ -127,15 +129,16 @@ class Supervisor:
         """One pass: restart exited or hung children per their policy."""
         now = time.monotonic()
         for c in self.children.values():
-            if c.failed or c.proc is None:
-                if c.proc is None and not c.failed and now >= c.next_start:
+            if c.failed or c.done or c.proc is None:
+                if c.proc is None and not (c.failed or c.done) and now >= c.next_start:
                     self._start(c)
                     self.note(f"restarted {c.name} (pid {c.proc.pid}, restart {c.restarts})")
                 continue
             code = c.proc.poll()
             beat = self.beats.get(c.name)
-            if code is None and beat is not None and now - beat > HUNG_AFTER_S:
-                self.note(f"{c.name} sent no heartbeat for {now - beat:.1f} s: killing it")
+            silent = now - beat > HUNG_AFTER_S if beat is not None else now - c.started_at > self.spec.startup_timeout_s
+            if code is None and silent:
+                self.note(f"{c.name} sent no heartbeat for {now - (beat or c.started_at):.1f} s: killing it")
                 c.proc.kill()
                 code = c.proc.wait()
             if code is None:
@@ -152,6 +155,8 @@ class Supervisor:
             elif wanted or failure:
                 c.failed = True
                 self.note(f"{c.name} will not be restarted ({c.restarts}/{restart.max_restarts} restarts used)")
+            else:
+                c.done = True
 
     def critical_failure(self) -> str | None:
         for name in ("sim", "controller"):
@@ -209,7 +214,7 @@ class Supervisor:
             self.supervise()
             if (bad := self.critical_failure()) is not None:
                 return {"episode": k, "seed": seed, "success": False, "reason": f"{bad} failed"}
-            if k in self.ends:
+            if k in self.ends and self.ends[k].reason != "superseded":  # superseded: a retried start replaced it
                 end = self.ends[k]
                 return {"episode": k, **json.loads(end.outcome_json), "reason": end.reason, "wall_s": time.monotonic() - started}
             if time.monotonic() - started > ep.timeout_s:
