@@ -210,10 +210,14 @@ class Supervisor:
                 return {"episode": k, "seed": seed, "success": False, "reason": "sim did not start the episode"}
             self.supervise()
             time.sleep(0.5)
+        sim = self.children.get("sim")
+        sim_restarts = sim.restarts if sim else 0
         while not self.stop_requested.is_set():
             self.supervise()
             if (bad := self.critical_failure()) is not None:
                 return {"episode": k, "seed": seed, "success": False, "reason": f"{bad} failed"}
+            if sim is not None and sim.restarts != sim_restarts:  # the cell and its episode are gone
+                return {"episode": k, "seed": seed, "success": False, "reason": "sim restarted", "wall_s": time.monotonic() - started}
             if k in self.ends and self.ends[k].reason != "superseded":  # superseded: a retried start replaced it
                 end = self.ends[k]
                 return {"episode": k, **json.loads(end.outcome_json), "reason": end.reason, "wall_s": time.monotonic() - started}
