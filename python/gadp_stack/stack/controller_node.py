@@ -14,7 +14,7 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
 from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
-from gadp_stack.stack.node import Node
+from gadp_stack.stack.node import Node, drain
 
 SIM_QUERY_TIMEOUT_S = 10.0
 JOURNAL_NAME = "controller.journal"
@@ -127,11 +127,8 @@ class ControllerNode(Node):
             delay = next_tick - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            while True:
-                try:
-                    self._handle(*self.inputs.get_nowait())
-                except queue.Empty:
-                    break
+            for item in drain(self.inputs):
+                self._handle(*item)
             self._serve_gripper_set()
             if self.swap_deadline is not None and time.monotonic() > self.swap_deadline:
                 # The arm never answered (it may be down): count the swap failed; the arm's gripper is read back after.

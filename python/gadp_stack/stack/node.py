@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import queue
 import signal
 import sys
 import threading
@@ -15,6 +16,18 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.bus.keys import Keys
 from gadp_stack.bus.session import open_session
 from gadp_stack.stack.profile import ResolvedProfile, load_profile
+
+
+def drain(q: queue.SimpleQueue, timeout_s: float = 0.0) -> list:
+    """Everything queued by the Zenoh callbacks, waiting up to `timeout_s` for the first item."""
+    items = []
+    try:
+        items.append(q.get(timeout=timeout_s) if timeout_s > 0 else q.get_nowait())
+        while True:
+            items.append(q.get_nowait())
+    except queue.Empty:
+        pass
+    return items
 
 
 class Node:

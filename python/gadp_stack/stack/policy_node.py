@@ -14,7 +14,7 @@ import numpy as np
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperMapping, GripperProfile, ProfileError, Projector, SafetyConstraints
 from gadp_stack.paths import BASE_GRIPPER
-from gadp_stack.stack.node import Node
+from gadp_stack.stack.node import Node, drain
 
 POLL_S = 0.002
 WARMUP_SAMPLES = 3
@@ -165,14 +165,8 @@ class PolicyNode(Node):
         received_at = time.perf_counter()
         while not self.stopping.is_set():
             self.beat()
-            try:
-                received_at, o = self.observations.get(timeout=POLL_S * 10)
+            for received_at, o in drain(self.observations, POLL_S * 10):
                 self._absorb(o)
-                while True:
-                    received_at, o = self.observations.get_nowait()
-                    self._absorb(o)
-            except queue.Empty:
-                pass
             if self.unabsorbed is not None:
                 self._absorb(self.unabsorbed)
             if self._should_plan():

@@ -11,7 +11,7 @@ import numpy as np
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
-from gadp_stack.stack.node import Node
+from gadp_stack.stack.node import Node, drain
 
 BUS_LOG_NAME = "bus.log"
 RERUN_NAME = "recording.rrd"
@@ -77,11 +77,7 @@ class RecorderNode(Node):
         last_flush = time.monotonic()
         while not self.stopping.is_set():
             self.beat()
-            try:
-                stamp, key, payload = self.samples.get(timeout=0.05)
-            except queue.Empty:
-                continue
-            while True:
+            for stamp, key, payload in drain(self.samples, 0.05):
                 if self.bus_log is not None:
                     self.bus_log.write(stamp, key, payload)
                 if self.rr is not None and payload:
@@ -89,10 +85,6 @@ class RecorderNode(Node):
                         self._log(key, msg.decode(payload, key))
                     except msg.SchemaError:
                         pass  # raw bytes are in the bus log; rerun shows schema messages only
-                try:
-                    stamp, key, payload = self.samples.get_nowait()
-                except queue.Empty:
-                    break
             if time.monotonic() - last_flush > 0.5 and self.bus_log is not None:
                 self.bus_log.flush()
                 last_flush = time.monotonic()

@@ -14,7 +14,7 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
-from gadp_stack.stack.node import Node
+from gadp_stack.stack.node import Node, drain
 
 # Behind the wall clock by more than this (a slow render, a swap), the pacing re-anchors instead
 # of running physics fast to catch up.
@@ -106,11 +106,7 @@ class SimNode(Node):
             self.refused += 1
 
     def _take_commands(self) -> None:
-        while True:
-            try:
-                c = self.commands.get_nowait()
-            except queue.Empty:
-                return
+        for c in drain(self.commands):
             fresh = isinstance(c, msg.Command) and c.cmd_seq > self.last_command_seq and all(c.cmd_seq != p.cmd_seq for p in self.pending)
             ours = self.in_episode and c.header.episode == self.episode and c.header.profile_id == self.profile_id
             if fresh and ours and c.kind == "execute":
