@@ -39,6 +39,7 @@ class ControllerNode(Node):
         self.journal.write("init", 0.0, 0, msgspec.json.encode({"settings": self.settings.__dict__, "yaml": yaml_text, "source": source}))
         self.overruns = 0
         self.swap_started = 0.0
+        self.swap_request = ""
 
     def _mounted_on_arm(self) -> tuple[str, str]:
         """Asks the arm which gripper is mounted (it is the authority), waiting for it to come up."""
@@ -59,7 +60,7 @@ class ControllerNode(Node):
             if o.swap is not None:
                 self.journal.write("out:swap", mono, wall_ns, swap_record(o.swap))
                 self._ask_arm(*o.swap)
-                self.swap_started, self.swap_deadline = mono, mono + SIM_QUERY_TIMEOUT_S + 1.0
+                self.swap_started, self.swap_deadline, self.swap_request = mono, mono + SIM_QUERY_TIMEOUT_S + 1.0, o.swap[2]
                 continue
             payload = self.put(getattr(self.keys, o.key), o.message)
             self.journal.write("out:" + o.key, mono, wall_ns, payload)
@@ -133,7 +134,7 @@ class ControllerNode(Node):
             if self.swap_deadline is not None and time.monotonic() > self.swap_deadline:
                 # The arm never answered (it may be down): count the swap failed; the arm's gripper is read back after.
                 self._enqueue("swap_reply", msgspec.json.encode({"ok": False, "yaml": "", "source": "", "error": "no answer from the arm",
-                                                                 "request": "timeout"}))
+                                                                 "request": self.swap_request}))
                 self.swap_deadline = None
                 continue
             mono, wall_ns = time.monotonic(), time.time_ns()
