@@ -48,7 +48,7 @@ def test_type_tag_is_snake_case():
 
 def test_other_schema_version_refused():
     h = msg.Header(node="x", seq=1, stamp_ns=0, profile_id="", episode=0, schema=msg.SCHEMA_VERSION + 1)
-    payload = msg.encode(msg.Heartbeat(header=h, pid=1, uptime_s=0.0, restarts=0))
+    payload = msg.encode(msg.Heartbeat(header=h, pid=1, uptime_s=0.0, restarts=0, counters={}))
     with pytest.raises(msg.SchemaError, match="schema version"):
         msg.decode(payload, "gadp/x/health/x")
 

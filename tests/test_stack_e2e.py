@@ -113,8 +113,16 @@ def test_bad_gripper_refused_and_stack_keeps_working(session_run):
 def test_policy_killed_controller_holds_and_supervisor_restarts(session_run):
     watch, t_kill = session_run["watch"], session_run["t_kill"]
     assert session_run["new_policy_pid"] != session_run["pids"]["policy"]
-    statuses = watch.of(msg.ControllerStatus, t_kill)
-    assert any(s.state in ("holding", "stopped") for s in statuses), "the controller never held while the policy was down"
+    # The policy is down for seconds (restart, torch import, tracing): longer than the queued
+    # actions (at most a chunk, 1.5 s + offset) plus max_starved_s, so the controller must have
+    # stopped, and no action may have started between the queue running dry and the new policy's
+    # first chunk.
+    statuses = [(t, m.state) for t, _, m in watch.messages if isinstance(m, msg.ControllerStatus) and t >= t_kill]
+    assert any(state == "stopped" for _, state in statuses), "the controller never stopped while the policy was down"
+    new_pid = session_run["new_policy_pid"]
+    first_new_chunk = min(t for t, _, m in watch.messages if isinstance(m, msg.ActionChunk) and t > t_kill)
+    gap = [m for t, _, m in watch.messages if isinstance(m, msg.Command) and m.kind == "execute" and t_kill + 2.0 < t < first_new_chunk]
+    assert not gap, f"commands {[c.cmd_seq for c in gap]} ran while the policy (now pid {new_pid}) was down"
     # Every command is finite and within the arm's step limit, also while the policy was down.
     from gadp_stack.stack.limits import MAX_STEP_M
 

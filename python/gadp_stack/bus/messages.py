@@ -170,9 +170,12 @@ class GripperMounted(_Message, frozen=True):
 
 
 class Heartbeat(_Message, frozen=True):
+    """A node is alive; `counters` are its own running totals (inputs refused, frames dropped...)."""
+
     pid: int
     uptime_s: float
     restarts: int
+    counters: dict[str, int]
 
 
 class EpisodeEnd(_Message, frozen=True):

@@ -63,7 +63,6 @@ class ControllerCore:
         self.swapping = False
         self.arm_disagrees = False  # the arm reports another gripper (e.g. the sim restarted)
         self.expected_origin: np.ndarray | None = None
-        self.last_superseded: str | None = None
         self._last_status: tuple | None = None
         self._next_status = -np.inf
         self._next_mounted = -np.inf
@@ -128,16 +127,11 @@ class ControllerCore:
             self.scheduler.submit(chunk.header.seq, chunk.t_obs, chunk.dt, chunk.header.profile_id, chunk.actions.numpy(), now)
         except SchedulerError:
             pass  # counted in the scheduler's stats: foreign profile, stale seq, non-finite...
-        except msg.SchemaError:
-            pass
         return self._status(mono, wall_ns, force=True)
 
-    def request_swap(self, profile_yaml: str, source: str, request_id: str) -> str | None:
-        """A validated profile to mount at the next boundary. A newer request replaces a waiting
-        one, whose id is returned (its requester is told)."""
-        superseded = self.pending_swap[2] if self.pending_swap is not None else None
+    def request_swap(self, profile_yaml: str, source: str, request_id: str) -> None:
+        """A validated profile to mount at the next boundary; a newer request replaces a waiting one."""
         self.pending_swap = (profile_yaml, source, request_id)
-        return superseded
 
     def swap_done(self, ok: bool, profile_yaml: str, source: str, mono: float, wall_ns: int) -> list[Output]:
         """The arm reports the swap: mount the new profile (clearing the queue) or keep the old one."""
@@ -155,18 +149,20 @@ class ControllerCore:
             return [self.mounted_message(wall_ns), *self._status(mono, wall_ns, force=True)]
         return self._status(mono, wall_ns, force=True)
 
+    def _arm_done(self) -> bool:
+        """The arm is idle and has run every command sent."""
+        r = self.robot
+        return r is not None and r.idle and r.last_command_seq == self.cmd_seq
+
     def _origin(self) -> np.ndarray:
         """Where the next action will start: the arm's planning origin once it has run every
         command sent, else the goal of the last command sent (the arm is still on its way)."""
-        r = self.robot
-        if self.expected_origin is None or (r.idle and r.last_command_seq == self.cmd_seq):
-            return r.planning_origin.numpy()
+        if self.expected_origin is None or self._arm_done():
+            return self.robot.planning_origin.numpy()
         return self.expected_origin
 
     def _at_boundary(self) -> bool:
-        r = self.robot
-        robot_done = r is not None and r.idle and r.last_command_seq == self.cmd_seq
-        return robot_done and (self.scheduler.queued == 0 or self.settings.swap_at == "action_boundary")
+        return self._arm_done() and (self.scheduler.queued == 0 or self.settings.swap_at == "action_boundary")
 
     def tick(self, mono: float, wall_ns: int) -> list[Output]:
         now = self.robot_now(mono)

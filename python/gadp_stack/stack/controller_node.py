@@ -37,7 +37,6 @@ class ControllerNode(Node):
         self.swap_deadline: float | None = None
         self.journal = RecordWriter(run_dir / JOURNAL_NAME)
         self.journal.write("init", 0.0, 0, msgspec.json.encode({"settings": self.settings.__dict__, "yaml": yaml_text, "source": source}))
-        self.overruns = 0
         self.swap_started = 0.0
         self.swap_request = ""
 
@@ -112,10 +111,10 @@ class ControllerNode(Node):
                 query.reply_err(str(e))
                 continue
             mono, wall_ns = time.monotonic(), time.time_ns()
-            request = str(wall_ns)
+            request = str(wall_ns)  # the core names the request by its wall stamp, live and in replay
+            superseded = self.core.pending_swap[2] if self.core.pending_swap is not None else None
             self._handle("swap_request", mono, wall_ns, payload)
-            superseded = self.core.last_superseded
-            if superseded is not None and superseded in self.waiting_swaps:
+            if superseded in self.waiting_swaps:
                 old, _ = self.waiting_swaps.pop(superseded)
                 old.reply_err("superseded by a newer gripper/set before it was applied")
             self.waiting_swaps[request] = (query, mono)
@@ -143,7 +142,7 @@ class ControllerNode(Node):
             self.beat()
             next_tick += period
             if mono - next_tick > period:  # far behind (a stall): re-anchor rather than burst
-                self.overruns += 1
+                self.count("tick_overruns")
                 next_tick = mono + period
 
     def close(self) -> None:
@@ -163,7 +162,7 @@ def replay_event(core: ControllerCore, kind: str, mono: float, wall_ns: int, pay
         return core.on_chunk(m, mono, wall_ns) if isinstance(m, msg.ActionChunk) else []
     if kind == "swap_request":
         req = msg.from_json(payload, msg.GripperRequest)
-        core.last_superseded = core.request_swap(req.profile_yaml, req.source, str(wall_ns))
+        core.request_swap(req.profile_yaml, req.source, str(wall_ns))
         return []
     if kind == "swap_reply":
         r = json.loads(payload)

@@ -47,6 +47,7 @@ class Node:
         self.profile_id = ""
         self.episode = -1
         self.restarts = int(os.environ.get("GADP_RESTARTS", "0"))
+        self.counters: dict[str, int] = {}  # reported in every heartbeat
         self.session = open_session(profile.spec.zenoh[host].for_nodes())
         self._publishers: dict[str, object] = {}
         self._next_beat = 0.0
@@ -72,7 +73,11 @@ class Node:
         now = time.monotonic()
         if now >= self._next_beat:
             self._next_beat = now + self._beat_period
-            self.put(self.keys.heartbeat(self.name), msg.Heartbeat(header=self.header(), pid=os.getpid(), uptime_s=now - self.started, restarts=self.restarts))
+            self.put(self.keys.heartbeat(self.name), msg.Heartbeat(header=self.header(), pid=os.getpid(), uptime_s=now - self.started, restarts=self.restarts,
+                                                                  counters=self.counters))
+
+    def count(self, name: str) -> None:
+        self.counters[name] = self.counters.get(name, 0) + 1
 
     def run(self) -> None:
         raise NotImplementedError

@@ -31,13 +31,13 @@ class PerceptionNode(Node):
         self._latest: msg.Frame | None = None
         self._lock = threading.Lock()
         self._wake = threading.Event()
-        self.dropped = 0
         self.session.declare_subscriber(self.keys.frame, self._on_frame)
 
     def _on_frame(self, sample) -> None:
         if (frame := msg.decode_sample(sample, msg.Frame)) is not None:
             with self._lock:
-                self.dropped += self._latest is not None
+                if self._latest is not None:
+                    self.count("frames_dropped")
                 self._latest = frame
             self._wake.set()
 

@@ -39,8 +39,7 @@ class PolicyNode(Node):
         self.sampler = None
         self.sampler_key: tuple[str, int] | None = None
         self.mapping: GripperMapping | None = None
-        self.history: deque = deque(maxlen=self.cfg.n_obs_steps)
-        self.history_key: tuple[str, int] | None = None
+        self.history: deque = deque(maxlen=self.cfg.n_obs_steps)  # of the sampler's (gripper, episode)
         self.last_event = ""
         self.latest: msg.Observation | None = None
         self.unabsorbed: msg.Observation | None = None
@@ -61,13 +60,13 @@ class PolicyNode(Node):
 
         c = self.cfg
         channels = 1 if c.use_gstar else 3
+        inputs = (np.zeros((c.n_obs_steps, c.point_count, 3), np.float32), np.zeros((c.n_obs_steps, 7), np.float32),
+                  np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32))
         sampler = Sampler(self.policy, self.base, seed=0)
-        sampler.optimize(np.zeros((c.n_obs_steps, c.point_count, 3), np.float32), np.zeros((c.n_obs_steps, 7), np.float32),
-                         np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32))
+        sampler.optimize(*inputs)
         self.traced = (sampler._encode, sampler._unet)
         for _ in range(WARMUP_SAMPLES):  # TorchScript optimises a frozen graph on its first runs
-            sampler.sample(np.zeros((c.n_obs_steps, c.point_count, 3), np.float32), np.zeros((c.n_obs_steps, 7), np.float32),
-                           np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32), start_tcp=np.array([0.5, 0.0, 0.3]))
+            sampler.sample(*inputs, start_tcp=np.array([0.5, 0.0, 0.3]))
 
     # -- inputs (Zenoh callback threads: hand over only) --------------------------------------
     def _on_observation(self, sample) -> None:
@@ -112,13 +111,13 @@ class PolicyNode(Node):
         """Keeps the observation history at action boundaries, as in training: an idle frame
         after another idle frame replaces it (the arm did not move)."""
         key = (o.header.profile_id, o.header.episode)
+        other_key = key != self.sampler_key
         if self._sampler_for(*key) is None:
             self.unabsorbed = o  # its gripper's mount message has not arrived yet
             return
         self.unabsorbed = None
-        if key != self.history_key:
+        if other_key:
             self.history.clear()
-            self.history_key = key
         item = self._encode(o)
         if o.event == "idle" and self.last_event == "idle" and self.history:
             self.history[-1] = item
@@ -142,8 +141,7 @@ class PolicyNode(Node):
 
     def _plan(self, received_at: float) -> None:
         started = time.perf_counter()
-        o = self.latest
-        sampler = self._sampler_for(o.header.profile_id, o.header.episode)
+        o, sampler = self.latest, self.sampler  # the latest absorbed observation is the sampler's
         while len(self.history) < self.cfg.n_obs_steps:
             self.history.appendleft(self.history[0])
         points, state, maps = (np.stack(x) for x in zip(*self.history))

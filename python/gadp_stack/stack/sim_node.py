@@ -40,7 +40,6 @@ class SimNode(Node):
         self.max_actions = ep.max_actions
         self.last_command_seq = 0
         self.pending: list[msg.Command] = []
-        self.refused = 0
         self._period_ticks = int(round(self.spec.rates.action_period_s * self.spec.rates.servo_hz))
         self._state_every = max(1, int(round(self.spec.rates.servo_hz / self.spec.rates.state_hz)))
         self._ticks = 0
@@ -100,19 +99,19 @@ class SimNode(Node):
             idle=True, last_command_seq=self.last_command_seq))
 
     def _on_command(self, sample) -> None:
-        try:
-            self.commands.put(msg.decode(sample.payload.to_bytes(), str(sample.key_expr)))
-        except msg.SchemaError:
-            self.refused += 1
+        if (c := msg.decode_sample(sample, msg.Command)) is not None:
+            self.commands.put(c)
+        else:
+            self.count("commands_malformed")
 
     def _take_commands(self) -> None:
         for c in drain(self.commands):
-            fresh = isinstance(c, msg.Command) and c.cmd_seq > self.last_command_seq and all(c.cmd_seq != p.cmd_seq for p in self.pending)
+            fresh = c.cmd_seq > (self.pending[-1].cmd_seq if self.pending else self.last_command_seq)
             ours = self.in_episode and c.header.episode == self.episode and c.header.profile_id == self.profile_id
             if fresh and ours and c.kind == "execute":
                 self.pending.append(c)
             elif fresh and not ours:
-                self.refused += 1
+                self.count("commands_refused")
 
     # -- actions and episodes ----------------------------------------------------------------
     def _execute(self, c: msg.Command) -> None:
@@ -120,7 +119,7 @@ class SimNode(Node):
         try:
             self.sim.step(c.action.numpy(), on_tick=lambda _k: self._after_tick(idle=False))
         except (ValueError, msg.SchemaError, FloatingPointError):
-            self.refused += 1  # non-finite or malformed: never reaches a motor
+            self.count("commands_refused")  # non-finite: never reaches a motor
             return
         self._idle_ticks = 0
         self._publish_frame("action_end")

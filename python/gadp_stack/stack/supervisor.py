@@ -12,7 +12,7 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 from rich.console import Console
@@ -49,7 +49,6 @@ class Child:
     failed: bool = False
     done: bool = False  # exited and, by its policy, stays down
     started_at: float = 0.0
-    events: list[str] = field(default_factory=list)
 
 
 class Supervisor:
@@ -120,11 +119,6 @@ class Supervisor:
             self._start(c)
             self.note(f"started {c.name} (pid {c.proc.pid})")
 
-    def kill(self, name: str, sig: int = signal.SIGKILL) -> None:
-        c = self.children[name]
-        if c.proc is not None and c.proc.poll() is None:
-            os.kill(c.proc.pid, sig)
-
     def supervise(self) -> None:
         """One pass: restart exited or hung children per their policy."""
         now = time.monotonic()
@@ -166,7 +160,7 @@ class Supervisor:
 
     def wait_until_up(self, timeout_s: float) -> bool:
         deadline = time.monotonic() + timeout_s
-        want = set(self.spec.nodes_on(self.host)) if self.host else set()
+        want = set(self.spec.nodes_on(self.host))
         everyone = {n for h in self.spec.hosts() for n in self.spec.nodes_on(h)}
         while time.monotonic() < deadline and not self.stop_requested.is_set():
             self.supervise()
