@@ -2,10 +2,11 @@
 
 * `fin_ray` and `printed_fingertips`: the Franka hand (Menagerie mesh) with its fingers rebuilt
   as boxes from the profile: a beam from the finger joint down to a contact pad whose centre lies
-  at `tcp_length_m` below the flange and whose lower edge is the fingertip. The pads sit
-  `max_width_m / 2 - stroke` off the finger axis, so with the hand's 4 cm stroke per finger the
-  jaw opens to `max_width_m` (and closes to `max_width_m - 0.08` when that is positive, as offset
-  printed fingertips do). Fin-ray pads get soft contact parameters.
+  at `tcp_length_m` below the flange and whose lower edge is the fingertip. Each finger travels
+  `min(0.04, max_width_m / 2)` (the hand's 4 cm stroke, or less when narrow pads meet before it
+  is used up), so the jaw opens to `max_width_m` and closes to `max(0, max_width_m - 0.08)` (offset
+  printed fingertips). Joint position 0 is the closed jaw, so the model's rest pose (`qpos0`, what
+  `mj_resetData` restores) is always a valid one. Fin-ray pads get soft contact parameters.
 * `robotiq_2f85`: Menagerie's 2F-85 on a cylindrical adapter whose length makes the TCP (the
   midpoint of its pads) `tcp_length_m` from the flange.
 
@@ -26,6 +27,9 @@ from gadp_stack.sim.assets import franka_hand_xml, robotiq_2f85_xml
 # Franka hand geometry (Menagerie hand.xml): flange to finger joint, and finger stroke.
 FRANKA_FINGER_JOINT_Z_M = 0.0584
 FRANKA_STROKE_M = 0.04
+# The hand housing (collision mesh `hand_c`) reaches this far below the finger joint: a pad must
+# hang below it, or it would sit inside the hand.
+FRANKA_HOUSING_BELOW_JOINT_M = 0.0076
 # Finger actuator: a position servo on the finger tendon, force-limited so grasps can slip.
 FRANKA_FINGER_KP_N_PER_M = 2000.0
 FRANKA_FINGER_KV = 100.0
@@ -33,6 +37,12 @@ FRANKA_FINGER_KV = 100.0
 # (20 N per finger), a margin below it.
 FRANKA_TENDON_FORCE_LIMIT_N = 40.0
 FRANKA_CLOSE_OVERTRAVEL_M = 0.01
+# Closed-end stop of offset fingertips (max_width_m > 0.08, whose pads never meet): a limit on the
+# finger tendon as stiff as the finger coupling (the equality). The joints' default soft limits
+# let the closing squeeze push them ~1.5 mm per finger past the stop, closing ~3 mm below
+# max_width_m - 0.08. Its upper end lies out of reach: the joints' own limits hold the open jaw.
+FRANKA_CLOSED_STOP_SOLREF = [0.004, 1.0]
+FRANKA_CLOSED_STOP_SOLIMP = [0.95, 0.99, 0.001, 0.5, 2.0]
 # 2F-85: stock actuator maps ctrl 0..255 to the tendon; its force limit is raised from the
 # stock 5 to give a squeeze comparable to the Franka fingers on a 0.1 kg object.
 ROBOTIQ_CTRL_OPEN = 0.0
@@ -50,7 +60,11 @@ FINGER_RGBA = {"fin_ray": [0.95, 0.45, 0.1, 1.0], "printed_fingertips": [0.3, 0.
 
 
 class GripperBuildError(ValueError):
-    """A valid profile that this simulator cannot build (names the profile and field)."""
+    """A valid profile that this simulator cannot build; names the profile, the field and its value."""
+
+    def __init__(self, profile: str, field: str, value: float, reason: str) -> None:
+        self.profile, self.field, self.value, self.reason = profile, field, value, reason
+        super().__init__(f"{profile}: field `{field}` = {value}: {reason}")
 
 
 @dataclass
@@ -76,23 +90,38 @@ def build_gripper(profile: GripperProfile) -> GripperBuild:
 
 def _franka_fingers(profile: GripperProfile) -> GripperBuild:
     finger = json.loads(profile.to_json())["finger"]
-    spec = mujoco.MjSpec.from_file(str(franka_hand_xml()))
-    inner_offset = profile.max_width_m / 2.0 - FRANKA_STROKE_M
-    joint_min = max(0.0, -inner_offset)
     tip_z = finger["length_m"]  # fingertip end, finger frame (z down the finger)
     pad_len = finger["pad_length_m"]
     thick = finger["thickness_m"]
     half_w = finger["pad_width_m"] / 2.0
+    beam_len = tip_z - pad_len
+    if beam_len < FRANKA_HOUSING_BELOW_JOINT_M:
+        # The pad hangs from a beam that must clear the housing first (a zero-length beam would
+        # also be a box MuJoCo refuses).
+        raise GripperBuildError(
+            profile.name, "finger.length_m", tip_z,
+            f"must be at least finger.pad_length_m + {FRANKA_HOUSING_BELOW_JOINT_M} m = "
+            f"{pad_len + FRANKA_HOUSING_BELOW_JOINT_M:.4f} m: a shorter finger puts its pad inside the "
+            "Franka hand's housing",
+        )
+    # Travel of each finger: the hand's stroke, or less when the pads meet before it is used up
+    # (narrow jaws). The joint is re-based so that 0 is the closed jaw and the rest pose (qpos0,
+    # what mj_resetData restores) lies in the joint range. With the stock 0..0.04 coordinate, a
+    # narrow jaw's rest pose sat below the joint range with the pads overlapping by 0.08 -
+    # max_width_m; when that exceeds a pad's thickness the pads start crossed, their contacts push
+    # them further through each other instead of apart, and the jaw stays shut (0 mm).
+    stroke = min(FRANKA_STROKE_M, profile.max_width_m / 2.0)
+    closed_offset = profile.max_width_m / 2.0 - stroke  # inner pad face off the axis, jaw closed
     contact = FIN_RAY_CONTACT if profile.kind == "fin_ray" else PRINTED_CONTACT
     rgba = FINGER_RGBA.get(profile.kind, FINGER_RGBA["printed_fingertips"])
+    spec = mujoco.MjSpec.from_file(str(franka_hand_xml()))
     pads = {}
     for side in ("left", "right"):
         body = spec.body(f"{side}_finger")
         for geom in list(body.geoms):
             spec.delete(geom)
         body.explicitinertial = False
-        y = inner_offset + thick / 2.0
-        beam_len = tip_z - pad_len
+        y = closed_offset + thick / 2.0
         body.add_geom(
             name=f"{side}_beam", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, thick / 2.0, beam_len / 2.0],
             pos=[0.0, y, beam_len / 2.0], rgba=rgba, density=PLA_DENSITY, **contact,
@@ -103,15 +132,21 @@ def _franka_fingers(profile: GripperProfile) -> GripperBuild:
         )
         pads[side] = (f"{side}_pad",)
         joint = body.joints[0]
-        joint.range = [joint_min, FRANKA_STROKE_M]
+        joint.range = [0.0, stroke]
+    if closed_offset > 0.0:
+        tendon = spec.tendons[0]  # `split`: the mean of the two finger joints
+        tendon.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        tendon.range = [0.0, 2.0 * stroke]
+        tendon.solref_limit = FRANKA_CLOSED_STOP_SOLREF
+        tendon.solimp_limit = FRANKA_CLOSED_STOP_SOLIMP
     actuator = spec.actuators[0]
     actuator.gainprm[0] = FRANKA_FINGER_KP_N_PER_M
     actuator.biasprm[0:3] = [0.0, -FRANKA_FINGER_KP_N_PER_M, -FRANKA_FINGER_KV]
-    actuator.ctrlrange = [joint_min - FRANKA_CLOSE_OVERTRAVEL_M, FRANKA_STROKE_M]
+    actuator.ctrlrange = [-FRANKA_CLOSE_OVERTRAVEL_M, stroke]
     actuator.forcerange = [-FRANKA_TENDON_FORCE_LIMIT_N, FRANKA_TENDON_FORCE_LIMIT_N]
     return GripperBuild(
         profile=profile, spec=spec, mount_offset_m=0.0, actuator=actuator.name,
-        ctrl_open=FRANKA_STROKE_M, ctrl_close=joint_min - FRANKA_CLOSE_OVERTRAVEL_M,
+        ctrl_open=stroke, ctrl_close=-FRANKA_CLOSE_OVERTRAVEL_M,
         finger_bodies=("left_finger", "right_finger"), left_pads=pads["left"], right_pads=pads["right"],
     )
 
@@ -123,8 +158,8 @@ def _robotiq(profile: GripperProfile) -> GripperBuild:
     offset = profile.tcp_length_m - ROBOTIQ_TCP_FROM_MOUNT_M
     if offset < 0:
         raise GripperBuildError(
-            f"{profile.name}: field `tcp_length_m` = {profile.tcp_length_m}: shorter than the 2F-85 itself "
-            f"({ROBOTIQ_TCP_FROM_MOUNT_M:.4f} m)"
+            profile.name, "tcp_length_m", profile.tcp_length_m,
+            f"shorter than the 2F-85 itself ({ROBOTIQ_TCP_FROM_MOUNT_M:.4f} m)",
         )
     fingers = tuple(
         f"{side}_{part}" for side in ("left", "right") for part in ("driver", "coupler", "spring_link", "follower", "pad")
