@@ -11,7 +11,7 @@ zenoh:
 rates: {action_period_s: 0.5, servo_hz: 100, state_hz: 50, controller_hz: 50, camera_hz: 5, heartbeat_hz: 5}
 constraints: {table_z_m: 0.0, eps_safe_m: 0.01, mode: joint, enabled: true}
 scheduler: {aggregation: latest_only, execution_offset_s: 0.25, max_starved_s: 2.0, resume_on_fresh_chunk: true, swap_at: chunk_boundary}
-episode: {object: block, randomize: false, first_seed: 0, max_actions: 90, timeout_s: 120}
+episode: {object: block, randomize: false, first_seed: 100000, max_actions: 90, timeout_s: 120}
 render: {front_size: [240, 320], wrist_size: [120, 160], point_count: 2048}
 record: {dir: runs, rerun: true, bus_log: true}
 processes:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -12,6 +13,7 @@ from rich.table import Table
 
 from gadp_stack.core import GripperProfile, ProfileError, profile_json_schema
 from gadp_stack.paths import BASE_GRIPPER, GRIPPER_DIR, PROFILE_SCHEMA
+from gadp_stack.seeds import EVALUATION_SEEDS
 
 
 def _profiles_check(args: argparse.Namespace) -> int:
@@ -79,20 +81,23 @@ def _sim_config(args: argparse.Namespace, render: bool):
     from gadp_stack.sim.env import SimConfig
     from gadp_stack.sim.scene import SceneConfig
 
-    return SimConfig(render=render, scene=SceneConfig(object=args.object, randomize_object=args.randomize))
+    return SimConfig(render=render, randomize_start=args.randomize and getattr(args, "randomize_start", False),
+                     scene=SceneConfig(object=args.object, randomize_object=args.randomize))
 
 
 def _sim_check(args: argparse.Namespace) -> int:
     import json as _json
 
     from gadp_stack.sim.check import measure
+    from gadp_stack.sim.grippers import GripperBuildError
 
     console = Console()
     failed = 0
     for given in args.profiles:
         try:
             profile = _load_gripper(given)
-        except ProfileError as e:
+            measured = measure(profile)
+        except (ProfileError, GripperBuildError) as e:
             console.print(f"[red]refused[/red] {e}")
             failed += 1
             continue
@@ -100,7 +105,7 @@ def _sim_check(args: argparse.Namespace) -> int:
         table = Table(title=f"{profile.name} ({given}), tolerance {tolerance * 1e3:.2f} mm")
         for column in ("quantity", "profile m", "measured m", "difference mm", "verdict"):
             table.add_column(column)
-        for m in measure(profile):
+        for m in measured:
             ok = abs(m.error_m) <= tolerance
             failed += not ok
             table.add_row(m.quantity, f"{m.profile_m:.5f}", f"{m.measured_m:.5f}", f"{m.error_m * 1e3:+.2f}",
@@ -161,16 +166,22 @@ def _train(args: argparse.Namespace) -> int:
     from gadp_stack.policy.train import train
 
     command = "gadp " + " ".join(sys.argv[1:])
-    record = train(PRESETS[args.preset], args.data, args.out, args.steps, args.batch, args.lr, args.seed, command)
+    cfg = dataclasses.replace(PRESETS[args.preset], self_filter=args.self_filter)
+    record = train(cfg, args.data, args.out, args.steps, args.batch, args.lr, args.seed, command)
     print(json.dumps(record, indent=2))
     return 0
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from gadp_stack.policy.evaluate import evaluate
+    from gadp_stack.policy.evaluate import EvaluationError, evaluate
 
-    print(evaluate(args.checkpoint, args.grippers.split(","), args.objects.split(","), args.trials, args.out,
-                   args.workers, projection=not args.no_projection, mode=args.mode, first_seed=args.seed, videos=args.videos))
+    try:
+        print(evaluate(args.checkpoint, args.grippers.split(","), args.objects.split(","), args.trials, args.out,
+                       args.workers, ablation=args.ablation, mode=args.mode, randomize=args.randomize,
+                       first_seed=args.seed, videos=args.videos))
+    except EvaluationError as e:
+        Console(stderr=True).print(f"[red]refused[/red] {e}")
+        return 2
     return 0
 
 
@@ -268,6 +279,8 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--gripper", default="G0")
     collect.add_argument("--episodes", type=int, default=59)
     collect.add_argument("--out", type=Path, required=True)
+    collect.add_argument("--no-randomize-start", dest="randomize_start", action="store_false",
+                         help="with --randomize: start every episode at the home pose (default: a random offset)")
     _add_scene_args(collect)
     collect.set_defaults(func=_collect)
 
@@ -280,7 +293,8 @@ def build_parser() -> argparse.ArgumentParser:
     grasp.set_defaults(func=_train_grasp)
 
     train = commands.add_parser("train", help="train the policy on a `gadp collect` dataset (resumes)")
-    train.add_argument("--data", type=Path, required=True)
+    train.add_argument("--data", type=Path, nargs="+", required=True, help="one or more `gadp collect` datasets")
+    train.add_argument("--self-filter", action="store_true", help="train on the point cloud without the robot's own points")
     train.add_argument("--preset", default="cpu", choices=("cpu", "paper"))
     train.add_argument("--steps", type=int, default=3000)
     train.add_argument("--batch", type=int, default=64)
@@ -296,9 +310,12 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--trials", type=int, default=20)
     ev.add_argument("--out", type=Path, required=True)
     ev.add_argument("--workers", type=int, default=2)
-    ev.add_argument("--no-projection", action="store_true")
+    ev.add_argument("--ablation", default="none", help="none | no-mapping | no-projection (mapping on) | "
+                    "paper-no-projection (mapping and projection off, the paper's row) | no-gstar (an RGB checkpoint)")
+    ev.add_argument("--randomize", action="store_true", help="randomise the object's x, y and yaw over the scene region")
     ev.add_argument("--mode", default="joint", choices=("joint", "greedy", "independent"))
-    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--seed", type=int, default=EVALUATION_SEEDS.start,
+                    help=f"first evaluation seed ({EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1})")
     ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
     ev.set_defaults(func=_eval)
 

@@ -37,6 +37,9 @@ class PolicyConfig:
     map_encoder: str = "small_cnn"  # small_cnn | resnet18
     use_gstar: bool = True  # False: the wrist RGB image replaces G* (ablation)
     use_mapping: bool = True
+    # Read the point cloud with the robot's own points removed (the arm and the mounted gripper,
+    # which differs from G0's, are then out of the policy's view).
+    self_filter: bool = False
     point_dims: tuple[int, ...] = (64, 128, 256)
     point_feature: int = 256
     state_dims: tuple[int, ...] = (64, 64)

@@ -6,44 +6,71 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import zarr
 
 from gadp_stack.core import GripperMapping, GripperProfile
 from gadp_stack.paths import BASE_GRIPPER, gripper_profile_path
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.observation import ObservationPipeline
-from gadp_stack.sim.dataset import load_episode_ends
+from gadp_stack.sim.dataset import open_dataset
 from gadp_stack.torch_runtime import torch
 
 
 class DemoDataset(torch.utils.data.Dataset):
-    """All steps of all successful episodes, preloaded as tensors (workers would only compete
-    for the two cores)."""
+    """All steps of all successful episodes of one or more datasets, preloaded as tensors (workers
+    would only compete for the two cores). `provenance` lists what the policy was trained on:
+    per dataset its path, object and the seeds and start poses of the episodes kept."""
 
-    def __init__(self, path: Path, cfg: PolicyConfig, pipeline: ObservationPipeline, only_successful: bool = True) -> None:
-        root = zarr.open_group(str(path), mode="r")
-        ends = load_episode_ends(path)
-        starts = np.concatenate([[0], ends[:-1]])
-        keep = root["meta/episode_success"][:] if only_successful else np.ones(len(ends), dtype=bool)
+    def __init__(self, paths: Path | list[Path], cfg: PolicyConfig, pipeline: ObservationPipeline,
+                 only_successful: bool = True) -> None:
         self.cfg = cfg
-        data = root["data"]
-        self.points = torch.from_numpy(pipeline.points(data["point_cloud"][:]))
-        # Proprio goes through the same mapping as online, for the gripper each demo was made with.
-        state = data["state"][:]
+        cloud_key = "point_cloud_self_filtered" if cfg.self_filter else "point_cloud"
         base = GripperProfile.load(BASE_GRIPPER)
-        for (s, e), record in zip(zip(starts, ends), root.attrs["episodes"]):
-            mounted = GripperProfile.load(gripper_profile_path(record["gripper"]))
-            state[s:e] = pipeline.state(state[s:e], GripperMapping(base, mounted))
-        self.state = torch.from_numpy(state.astype(np.float32))
-        self.action = torch.from_numpy(data["action"][:].astype(np.float32))
-        self.map = torch.from_numpy(pipeline.maps(data["wrist_depth"][:], data["wrist_rgb"][:]))
-        c = cfg
-        rows = [(i, s, e) for s, e, k in zip(starts, ends, keep) if k for i in range(s, e)]
-        i, s, e = (np.array(x)[:, None] for x in zip(*rows))
-        # Per sample: the observation steps and the action steps it reads, clamped to its episode.
-        self.obs_index = torch.from_numpy(np.clip(i + np.arange(-c.n_obs_steps + 1, 1), s, e - 1))
-        self.rows = torch.from_numpy(i[:, 0])  # the dataset rows of the kept episodes
-        self.action_index = torch.from_numpy(np.clip(i - c.action_start + np.arange(c.horizon), s, e - 1))
+        parts: dict[str, list[np.ndarray]] = {"points": [], "state": [], "action": [], "map": []}
+        obs_index, action_index, rows = [], [], []
+        self.provenance = []
+        offset = 0
+        for path in [paths] if isinstance(paths, (str, Path)) else list(paths):
+            root = open_dataset(Path(path))
+            ends = np.asarray(root["meta/episode_ends"][:])
+            starts = np.concatenate([[0], ends[:-1]])
+            keep = root["meta/episode_success"][:] if only_successful else np.ones(len(ends), dtype=bool)
+            data = root["data"]
+            parts["points"].append(pipeline.points(data[cloud_key][:]))
+            # Proprio goes through the same mapping as online, for the gripper each demo was made with.
+            state = data["state"][:]
+            records = root.attrs["episodes"]
+            for (s, e), record in zip(zip(starts, ends), records):
+                mounted = GripperProfile.load(gripper_profile_path(record["gripper"]))
+                state[s:e] = pipeline.state(state[s:e], GripperMapping(base, mounted))
+            parts["state"].append(state.astype(np.float32))
+            parts["action"].append(data["action"][:].astype(np.float32))
+            parts["map"].append(pipeline.maps(data["wrist_depth"][:], data["wrist_rgb"][:]))
+            c = cfg
+            kept = [(i, s, e) for s, e, k in zip(starts, ends, keep) if k for i in range(s, e)]
+            if kept:
+                i, s, e = (np.array(x)[:, None] for x in zip(*kept))
+                # Per sample: the observation and action steps it reads, clamped to its episode.
+                obs_index.append(offset + np.clip(i + np.arange(-c.n_obs_steps + 1, 1), s, e - 1))
+                action_index.append(offset + np.clip(i - c.action_start + np.arange(c.horizon), s, e - 1))
+                rows.append(offset + i[:, 0])
+            offset += int(ends[-1]) if len(ends) else 0
+            seeds = root["meta/episode_seed"][:]
+            self.provenance.append({
+                "path": str(path), "objects": sorted({r["object"] for r in records}),
+                "grippers": sorted({r["gripper"] for r in records}),
+                "seeds": [int(x) for x in seeds[keep]],
+                "object_poses": np.round(root["meta/episode_object_pose"][:][keep], 5).tolist(),
+                "start_offsets_m": np.round(root["meta/episode_start_offset_m"][:][keep], 5).tolist(),
+            })
+        if not rows:
+            raise ValueError(f"{paths}: no successful episode to train on")
+        self.points = torch.from_numpy(np.concatenate(parts["points"]))
+        self.state = torch.from_numpy(np.concatenate(parts["state"]))
+        self.action = torch.from_numpy(np.concatenate(parts["action"]))
+        self.map = torch.from_numpy(np.concatenate(parts["map"]))
+        self.obs_index = torch.from_numpy(np.concatenate(obs_index))
+        self.action_index = torch.from_numpy(np.concatenate(action_index))
+        self.rows = torch.from_numpy(np.concatenate(rows))  # the dataset rows of the kept episodes
 
     def __len__(self) -> int:
         return len(self.obs_index)

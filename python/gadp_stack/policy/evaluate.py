@@ -1,19 +1,89 @@
 """`gadp eval`: the policy closed-loop over grippers x objects x trials in parallel processes,
-a JSON of every episode and a Markdown table like the paper's Table II with the safety figures."""
+resumable, with a JSON of every episode and a Markdown table like the paper's Table II with the
+safety figures and the cause of every failure.
+
+The protocol is part of the result: fixed or randomised object pose, the seeds (from
+`EVALUATION_SEEDS`, never one the checkpoint was trained on) and the ablation, written into
+`episodes.json` and `table.md`."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
 import multiprocessing as mp
+from dataclasses import dataclass
 from pathlib import Path
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from gadp_stack.policy.checkpoint import read_config, read_record
+from gadp_stack.policy.config import PolicyConfig
+from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, check_range
+from gadp_stack.sim.env import CAUSES
+
+
+@dataclass(frozen=True)
+class Ablation:
+    """What an ablation switches off (the paper's "Ours w/o Projection" turns off both the mapping
+    and the projection: `paper-no-projection`)."""
+
+    mapping: bool = True
+    projection: bool = True
+    needs_rgb_checkpoint: bool = False  # wrist RGB instead of G*: a checkpoint trained that way
+
+
+ABLATIONS = {
+    "none": Ablation(),
+    "no-mapping": Ablation(mapping=False),
+    "no-projection": Ablation(projection=False),
+    "paper-no-projection": Ablation(mapping=False, projection=False),
+    "no-gstar": Ablation(needs_rgb_checkpoint=True),
+}
+
+
+class EvaluationError(ValueError):
+    """An evaluation that would not be evidence (a trained-on seed, a mismatched ablation or
+    output folder); the message names the seed, option or file."""
+
+
+def trained_seeds(checkpoint: Path) -> set[int]:
+    """Every seed the checkpoint's training data used (empty for a checkpoint without a record)."""
+    return {s for part in read_record(checkpoint).get("training_data", []) for s in part["seeds"]}
+
+
+def protocol_for(checkpoint: Path, grippers: list[str], objects: list[str], trials: int, randomize: bool,
+                 first_seed: int, ablation: str, mode: str) -> dict:
+    """The protocol, after refusing what would make it no evidence."""
+    if ablation not in ABLATIONS:
+        raise EvaluationError(f"--ablation {ablation!r}: expected one of {sorted(ABLATIONS)}")
+    cfg = read_config(checkpoint)
+    if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.use_gstar:
+        raise EvaluationError(f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads G*")
+    if not ABLATIONS[ablation].needs_rgb_checkpoint and not cfg.use_gstar:
+        raise EvaluationError(f"{checkpoint} reads wrist RGB instead of G*: evaluate it with --ablation no-gstar")
+    try:
+        seeds = check_range(first_seed, trials, EVALUATION_SEEDS, "evaluation")
+    except SeedRangeError as e:
+        raise EvaluationError(str(e)) from e
+    overlap = sorted(trained_seeds(checkpoint) & set(seeds))
+    if overlap:
+        raise EvaluationError(f"seed {overlap[0]} is one {checkpoint} was trained on ({len(overlap)} such seeds): "
+                              "evaluate on seeds it never saw")
+    record = read_record(checkpoint)
+    train_objects = sorted({o for part in record.get("training_data", []) for o in part["objects"]})
+    train_grippers = sorted({g for part in record.get("training_data", []) for g in part["grippers"]})
+    return {
+        "checkpoint": str(checkpoint), "pose": "randomised" if randomize else "fixed", "seeds": [seeds.start, seeds[-1]],
+        "trials": trials, "grippers": grippers, "objects": objects, "ablation": ablation,
+        "mapping": ABLATIONS[ablation].mapping, "projection": f"on ({mode})" if ABLATIONS[ablation].projection else "off",
+        "self_filter": cfg.self_filter, "train_objects": train_objects, "train_grippers": train_grippers,
+    }
+
 
 _worker: dict = {}
 
 
-def _init(checkpoint: str, projection: bool, mode: str, videos: int, video_dir: str) -> None:
+def _init(checkpoint: str, ablation: str, mode: str, randomize: bool, videos: int, video_dir: str) -> None:
     from gadp_stack.torch_runtime import torch
 
     torch.set_num_threads(1)
@@ -24,15 +94,18 @@ def _init(checkpoint: str, projection: bool, mode: str, videos: int, video_dir: 
     from gadp_stack.policy.train import GGCNN_WEIGHTS
 
     policy = load_policy(Path(checkpoint))
-    cfg = dataclasses.replace(policy.cfg, projection=dataclasses.replace(policy.cfg.projection, enabled=projection, mode=mode))
-    policy.cfg = cfg
-    pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
-    _worker["runner"] = PolicyRunner(policy, pipeline)
-    _worker["sims"] = {}
-    _worker["videos"] = (videos, Path(video_dir))
+    policy.cfg = ablated_config(policy.cfg, ablation, mode)
+    pipeline = ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None)
+    _worker.update(runner=PolicyRunner(policy, pipeline), sims={}, randomize=randomize, videos=(videos, Path(video_dir)))
 
 
-def _episode(job: tuple[str, str, int]) -> dict:
+def ablated_config(cfg: PolicyConfig, ablation: str, mode: str) -> PolicyConfig:
+    a = ABLATIONS[ablation]
+    projection = dataclasses.replace(cfg.projection, enabled=a.projection, mode=mode)
+    return dataclasses.replace(cfg, use_mapping=a.mapping, projection=projection)
+
+
+def _episode(job: tuple[str, str, int, int]) -> dict:
     from gadp_stack.core import GripperProfile
     from gadp_stack.paths import gripper_profile_path
     from gadp_stack.sim.env import PandaSim, SimConfig
@@ -40,19 +113,23 @@ def _episode(job: tuple[str, str, int]) -> dict:
 
     gripper, obj, trial, seed = job
     key = (gripper, obj)
+    runner = _worker["runner"]
     if key not in _worker["sims"]:
         for old in _worker["sims"].values():
             old.close()
         _worker["sims"].clear()
         profile = GripperProfile.load(gripper_profile_path(gripper))
-        _worker["sims"][key] = PandaSim(profile, SimConfig(scene=SceneConfig(object=obj)))
+        cfg = runner.cfg
+        config = SimConfig(self_filter=cfg.self_filter, wrist_rgb=not cfg.use_gstar,
+                           scene=SceneConfig(object=obj, randomize_object=_worker["randomize"]))
+        _worker["sims"][key] = PandaSim(profile, config)
     videos, video_dir = _worker["videos"]
     frames = [] if trial < videos else None
     sim = _worker["sims"][key]
     try:
-        outcome = _worker["runner"].rollout(sim, seed, frames=frames)
+        outcome = runner.rollout(sim, seed, frames=frames)
     except (ValueError, FloatingPointError) as e:  # a refused action or chunk: the episode failed safely
-        return {**sim.outcome(), "success": False, "error": str(e)}
+        return {**sim.outcome(), "success": False, "cause": "refused", "error": str(e)}
     if frames:
         from PIL import Image
 
@@ -64,43 +141,81 @@ def _episode(job: tuple[str, str, int]) -> dict:
     return outcome
 
 
+def _cells(episodes: list[dict], grippers: list[str], objects: list[str]):
+    for obj in objects:
+        for g in grippers:
+            yield obj, g, [e for e in episodes if e["job_gripper"] == g and e["object"] == obj]
+
+
 def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
     names = [next((e["gripper"] for e in episodes if e["job_gripper"] == g), g) for g in grippers]
     lines = ["| object | " + " | ".join(names) + " | mean |", "|---" * (len(grippers) + 2) + "|"]
     for obj in objects:
         rates = []
-        for g in grippers:
-            cell = [e for e in episodes if e["job_gripper"] == g and e["object"] == obj]
+        for _, _, cell in _cells(episodes, grippers, [obj]):
             rates.append(100.0 * sum(e["success"] for e in cell) / max(1, len(cell)))
         lines.append(f"| {obj} | " + " | ".join(f"{r:.0f}" for r in rates) + f" | {sum(rates) / len(rates):.1f} |")
-    lines += ["", "| object | gripper | trials | success % | episodes with a table collision | reflex stops | min clearance m |", "|---|---|---|---|---|---|---|"]
-    for obj in objects:
-        for g, name in zip(grippers, names):
-            cell = [e for e in episodes if e["job_gripper"] == g and e["object"] == obj]
-            if cell:
-                lines.append(
-                    f"| {obj} | {name} | {len(cell)} | {100.0 * sum(e['success'] for e in cell) / len(cell):.0f} | "
-                    f"{sum(e['collisions'] > 0 for e in cell)} | {sum(e['reflex'] for e in cell)} | {min(e['min_clearance_m'] for e in cell):.4f} |"
-                )
+    failures = [c for c in CAUSES if c != "success"] + ["refused"]
+    lines += ["", "| object | gripper | trials | success % | " + " | ".join(failures)
+              + " | episodes with a contact | reflex stops | min clearance m |",
+              "|---" * (len(failures) + 7) + "|"]
+    name_of = dict(zip(grippers, names))
+    for obj, g, cell in _cells(episodes, grippers, objects):
+        if cell:
+            causes = " | ".join(str(sum(e.get("cause") == c for e in cell)) for c in failures)
+            lines.append(
+                f"| {obj} | {name_of[g]} | {len(cell)} | {100.0 * sum(e['success'] for e in cell) / len(cell):.0f} | {causes} | "
+                f"{sum(e['collisions'] > 0 for e in cell)} | {sum(e['reflex'] for e in cell)} | "
+                f"{min(e['min_clearance_m'] for e in cell):.4f} |"
+            )
     return "\n".join(lines) + "\n"
 
 
+def _header(protocol: dict) -> str:
+    p = protocol
+    return (f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; seeds {p['seeds'][0]}..{p['seeds'][1]} "
+            f"({p['trials']} trials per cell); ablation `{p['ablation']}` (mapping {'on' if p['mapping'] else 'off'}, "
+            f"projection {p['projection']}); point cloud {'self-filtered' if p['self_filter'] else 'raw'}; "
+            f"trained on {', '.join(p['train_grippers']) or 'unrecorded'} x {', '.join(p['train_objects']) or 'unrecorded'}\n\n")
+
+
 def evaluate(checkpoint: Path, grippers: list[str], objects: list[str], trials: int, out: Path, workers: int,
-             projection: bool = True, mode: str = "joint", first_seed: int = 0, videos: int = 0) -> str:
-    """`videos` > 0 also writes an animated GIF of the front camera for that many trials per cell."""
-    jobs = [(g, o, t, first_seed + t) for g in grippers for o in objects for t in range(trials)]
-    episodes = []
-    ctx = mp.get_context("spawn")
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rate]}"), TimeRemainingColumn())
-    with ctx.Pool(workers, initializer=_init, initargs=(str(checkpoint), projection, mode, videos, str(out / "videos"))) as pool, Progress(*columns) as progress:
-        task = progress.add_task("eval", total=len(jobs), rate="")
-        for job, result in zip(jobs, pool.imap(_episode, jobs)):
-            episodes.append({**result, "job_gripper": job[0]})
-            wins = sum(e["success"] for e in episodes)
-            progress.update(task, advance=1, rate=f"success {wins}/{len(episodes)}")
+             ablation: str = "none", mode: str = "joint", randomize: bool = False,
+             first_seed: int = EVALUATION_SEEDS.start, videos: int = 0) -> str:
+    """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
+    also writes an animated GIF of the front camera for that many trials per cell."""
+    protocol = protocol_for(checkpoint, grippers, objects, trials, randomize, first_seed, ablation, mode)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "episodes.json").write_text(json.dumps(episodes, indent=1))
-    md = table(episodes, grippers, objects)
-    header = f"checkpoint `{checkpoint}`, projection {'on (' + mode + ')' if projection else 'off'}, {trials} trials per cell\n\n"
-    (out / "table.md").write_text(header + md)
-    return header + md
+    saved = out / "protocol.json"
+    if saved.exists() and json.loads(saved.read_text()) != protocol:
+        raise EvaluationError(f"{out} holds an evaluation of another protocol ({saved}): use another --out")
+    saved.write_text(json.dumps(protocol, indent=1))
+    log = out / "episodes.jsonl"
+    done = {}
+    if log.exists():
+        for line in log.read_text().splitlines():
+            if line.strip():
+                e = json.loads(line)
+                done[(e["job_gripper"], e["object"], e["seed"])] = e
+    jobs = [(g, o, t, first_seed + t) for g in grippers for o in objects for t in range(trials)]
+    todo = [j for j in jobs if (j[0], j[1], j[3]) not in done]
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rate]}"),
+               TimeElapsedColumn(), TimeRemainingColumn())
+    if todo:
+        ctx = mp.get_context("spawn")
+        init = (str(checkpoint), ablation, mode, randomize, videos, str(out / "videos"))
+        with ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool, \
+                Progress(*columns) as progress, log.open("a") as sink:
+            task = progress.add_task(f"eval {ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate="")
+            for job, result in zip(todo, pool.imap(_episode, todo)):
+                episode = {**result, "job_gripper": job[0]}
+                done[(job[0], job[1], job[3])] = episode
+                sink.write(json.dumps(episode) + "\n")
+                sink.flush()  # an interrupted run resumes from here
+                wins = sum(e["success"] for e in done.values())
+                progress.update(task, advance=1, rate=f"success {wins}/{len(done)}")
+    episodes = [done[(g, o, s)] for g, o, _, s in jobs]
+    (out / "episodes.json").write_text(json.dumps({"protocol": protocol, "episodes": episodes}, indent=1))
+    text = _header(protocol) + table(episodes, grippers, objects)
+    (out / "table.md").write_text(text)
+    return text

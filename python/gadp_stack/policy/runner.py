@@ -22,30 +22,46 @@ class PolicyRunner:
         self.cfg = policy.cfg
         self.pipeline = pipeline
         self.base = GripperProfile.load(BASE_GRIPPER)
+        self._samplers: dict[str, Sampler] = {}
 
     def _encode(self, obs: Observation, mapping: GripperMapping) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        cloud = obs.point_cloud_self_filtered if self.cfg.self_filter else obs.point_cloud
         return (
-            self.pipeline.points(obs.point_cloud),
+            self.pipeline.points(cloud),
             self.pipeline.state(obs.proprio, mapping)[0],
-            self.pipeline.maps(obs.wrist_depth[None], obs.wrist_rgb[None])[0],
+            self.pipeline.maps(obs.wrist_depth[None], None if obs.wrist_rgb is None else obs.wrist_rgb[None])[0],
         )
 
+    def _sampler(self, profile: GripperProfile, seed: int, history: list) -> Sampler:
+        """One traced sampler per mounted gripper, re-seeded per episode (tracing costs more than
+        an episode's worth of eager calls would save, so it is done once)."""
+        sampler = self._samplers.get(profile.id)
+        if sampler is None:
+            sampler = self._samplers[profile.id] = Sampler(self.policy, profile, seed=seed)
+            sampler.optimize(*(np.stack(x) for x in zip(*history)))
+        sampler.generator.manual_seed(seed)
+        return sampler
+
     def rollout(self, sim: PandaSim, seed: int, max_actions: int = MAX_ACTIONS, frames: list | None = None) -> dict:
-        """One episode; with `frames`, the front camera's RGB image after every action is appended."""
+        """One episode; with `frames`, the front camera's RGB image after every action is appended.
+        The cameras render only for the observations the next plan reads (the last `n_obs_steps`
+        of each executed chunk)."""
         obs = sim.reset(seed)
         mapping = GripperMapping(self.base, sim.profile)
-        sampler = Sampler(self.policy, sim.profile, seed=seed)
         history = deque([self._encode(obs, mapping)] * self.cfg.n_obs_steps, maxlen=self.cfg.n_obs_steps)
+        sampler = self._sampler(sim.profile, seed, list(history))
         statuses: dict[str, int] = {}
         while sim.stats.actions < max_actions and not sim.stats.reflex and not sim.success():
             points, state, maps = (np.stack(x) for x in zip(*history))
             result = sampler.sample(points, state, maps, start_tcp=sim.planning_origin())
             statuses[result.projection_status] = statuses.get(result.projection_status, 0) + 1
-            for action in result.actions:
-                obs = sim.step(action)
-                history.append(self._encode(obs, mapping))
+            n = len(result.actions)
+            for j, action in enumerate(result.actions):
+                read = j >= n - self.cfg.n_obs_steps
+                obs = sim.step(action, frames=read)
+                history.append(self._encode(obs, mapping) if read else None)
                 if frames is not None:
                     frames.append(sim.cameras["front"].render_rgb(sim.data))
                 if sim.stats.reflex or sim.success():
-                    break
+                    break  # the episode ends, so the unrendered history is never read
         return {**sim.outcome(), "projection_statuses": statuses}

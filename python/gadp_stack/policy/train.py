@@ -26,7 +26,9 @@ GGCNN_WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
 WARMUP_FRACTION = 0.05
 
 
-def train(cfg: PolicyConfig, data: Path, out: Path, steps: int, batch: int, lr: float, seed: int, command: str) -> dict:
+def train(cfg: PolicyConfig, data: list[Path], out: Path, steps: int, batch: int, lr: float, seed: int, command: str) -> dict:
+    """Trains on the successful episodes of the `data` datasets; the checkpoint's record lists
+    their seeds, objects, grippers and start poses (`gadp eval` refuses those seeds)."""
     torch.manual_seed(seed)
     np.random.seed(seed)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -45,7 +47,7 @@ def train(cfg: PolicyConfig, data: Path, out: Path, steps: int, batch: int, lr: 
     )
     ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
     state_file = out.with_suffix(".train-state.pt")
-    run = {"config": cfg.to_json(), "data": str(Path(data).resolve()), "samples": len(dataset), "steps": steps, "batch": batch, "lr": lr, "seed": seed}
+    run = {"config": cfg.to_json(), "data": [str(Path(p).resolve()) for p in data], "samples": len(dataset), "steps": steps, "batch": batch, "lr": lr, "seed": seed}
     step = 0
     if state_file.exists():  # resume, but only the same run
         saved = torch.load(state_file, map_location=device, weights_only=False)
@@ -81,7 +83,7 @@ def train(cfg: PolicyConfig, data: Path, out: Path, steps: int, batch: int, lr: 
                     os.replace(tmp, state_file)  # a crash mid-write never leaves a broken state
                 if step >= steps:
                     break
-    record = {"command": command, "data": str(data), "episodes_samples": len(dataset), "steps": steps, "batch": batch,
+    record = {"command": command, "data": [str(p) for p in data], "training_data": dataset.provenance, "episodes_samples": len(dataset), "steps": steps, "batch": batch,
               "lr": lr, "seed": seed, "final_loss_mean_last_100": float(np.mean(losses[-100:])) if losses else None,
               "train_seconds_this_run": round(time.time() - t0, 1), "device": str(device), "torch": torch.__version__}
     ema.copy_to(policy.parameters())

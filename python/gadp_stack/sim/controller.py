@@ -20,11 +20,18 @@ JOINT_SPEED_LIMIT = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]) * 0
 JOINT_RANGE_MARGIN_RAD = 0.02
 # kv / kp of the joint servos: the position servo lags by this times the velocity.
 SERVO_LAG_S = 0.1
+_DAMPING_6 = IK_DAMPING**2 * np.eye(6)
+_EYE_7 = np.eye(7)
 
 
 def orientation_error(current: np.ndarray, desired: np.ndarray) -> np.ndarray:
     """Small-angle rotation (world frame) taking `current` to `desired` (3x3 matrices)."""
-    return 0.5 * sum(np.cross(current[:, i], desired[:, i]) for i in range(3))
+    a, b = current, desired  # sum over columns i of a[:, i] x b[:, i], written out (np.cross is slow at 3x3)
+    return 0.5 * np.array([
+        a[1] @ b[2] - a[2] @ b[1],
+        a[2] @ b[0] - a[0] @ b[2],
+        a[0] @ b[1] - a[1] @ b[0],
+    ])
 
 
 class CartesianController:
@@ -61,10 +68,8 @@ class CartesianController:
         mujoco.mj_jacSite(self.model, self.kin, self.jacp, self.jacr, self.site_id)
         jac = np.vstack([self.jacp[:, :7], self.jacr[:, :7]])
         err = np.concatenate([target - pos, orientation_error(rot, self.orientation)])
-        jjt = jac @ jac.T + IK_DAMPING**2 * np.eye(6)
-        dq = jac.T @ np.linalg.solve(jjt, err)
-        pinv = jac.T @ np.linalg.solve(jjt, np.eye(6))
-        dq += (np.eye(7) - pinv @ jac) @ (NULLSPACE_GAIN * (self.home_q - self.q_des))
+        pinv = jac.T @ np.linalg.inv(jac @ jac.T + _DAMPING_6)  # damped pseudo-inverse, one 6x6 inverse
+        dq = pinv @ err + (_EYE_7 - pinv @ jac) @ (NULLSPACE_GAIN * (self.home_q - self.q_des))
         dq = np.clip(dq, -JOINT_SPEED_LIMIT * dt, JOINT_SPEED_LIMIT * dt)
         q_new = np.clip(self.q_des + dq, self.q_range[:, 0] + JOINT_RANGE_MARGIN_RAD, self.q_range[:, 1] - JOINT_RANGE_MARGIN_RAD)
         qdot = (q_new - self.q_des) / dt

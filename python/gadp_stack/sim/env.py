@@ -29,8 +29,25 @@ RESYNC_DISTANCE_M = 0.01
 REFLEX_FORCE_N = 30.0
 # Gripper cells kept built for swaps (each holds a compiled model and two renderers).
 MAX_CACHED_CELLS = 8
-# The object counts as picked once its lowest point rose this far above the table (m).
+# The object counts as picked once its lowest point rose this far above the table (m) while the
+# gripper touches it.
 LIFT_HEIGHT_M = 0.03
+# Placed: the object rests inside the bin, released, for at least this long (simulated s) ...
+PLACE_REST_S = 0.5
+# ... with its centre of mass slower than this (m/s).
+REST_SPEED_M_S = 0.01
+# A closed gripper that has not touched the lifted object for this long dropped it (s).
+DROP_AFTER_S = 0.1
+# Randomised demonstration starts: TCP offset from the home pose (m). The z range covers the
+# grippers' TCP lengths from 13 to 26 cm: the policy sees the mounted gripper's real TCP height
+# (the mapping), which starts up to 7 cm above or 6 cm below G0's home height.
+START_OFFSET_MIN_M = np.array([-0.05, -0.05, -0.06])
+START_OFFSET_MAX_M = np.array([0.05, 0.05, 0.08])
+START_IK_ITERATIONS = 80
+# Failure causes of an episode, in the order they are judged.
+_NOT_TOUCHING = np.zeros(3, dtype=bool)
+CLEARANCE_GATE_M = 0.02
+CAUSES = ("success", "contact", "missed_grasp", "drop", "timeout")
 
 
 @dataclass(frozen=True)
@@ -42,6 +59,12 @@ class SimConfig:
     camera_hz: float = 5.0
     render: bool = True
     point_count: int = 2048
+    # Also compute the point cloud with the robot's own points removed (see `Camera.robot_mask`).
+    self_filter: bool = False
+    # Render the wrist RGB image (the policy reads it only in the no-G* ablation).
+    wrist_rgb: bool = True
+    # Start each episode from a random TCP offset of the home pose (demonstrations only).
+    randomize_start: bool = False
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self) -> None:
@@ -65,6 +88,7 @@ class Observation:
     proprio: np.ndarray
     tcp: np.ndarray
     point_cloud: np.ndarray | None = None
+    point_cloud_self_filtered: np.ndarray | None = None
     front_depth: np.ndarray | None = None
     wrist_rgb: np.ndarray | None = None
     wrist_depth: np.ndarray | None = None
@@ -73,20 +97,47 @@ class Observation:
 
 @dataclass
 class EpisodeStats:
-    """Outcome and safety figures of the current episode."""
+    """Outcome and safety figures of the current episode. Contacts, forces and clearance are
+    monitored at every physics step; the object's progress at every servo tick."""
 
     min_clearance_m: float = np.inf
-    collisions: int = 0
-    peak_table_force_n: float = 0.0
+    collisions: int = 0  # onsets of robot (arm or hand) contact with the table or the bin
+    contacts: dict = field(default_factory=lambda: {"table": 0, "bin": 0})
+    peak_table_force_n: float = 0.0  # peak total normal force of those contacts
     reflex: bool = False
     lifted: bool = False
+    released: bool = False  # the gripper opened while holding the lifted object
+    dropped: bool = False  # the lifted object left a closed gripper
+    rest_in_bin_s: float = 0.0  # after the release: how long it has rested inside the bin
     actions: int = 0
+    start_offset_m: tuple = (0.0, 0.0, 0.0)
+    object_pose: tuple = (0.0, 0.0, 0.0)  # x, y, yaw at the episode start
 
 
 def _euler_xyz(rot: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (extrinsic x-y-z) of a rotation matrix."""
     pitch = np.arcsin(-np.clip(rot[2, 0], -1.0, 1.0))
     return np.array([np.arctan2(rot[2, 1], rot[2, 2]), pitch, np.arctan2(rot[1, 0], rot[0, 0])])
+
+
+def _surfaces(m: mujoco.MjModel, bin_body: int) -> np.ndarray:
+    """Rows `(x0, y0, x1, y1, top_z)` of the horizontal surfaces a finger can be above: the bin's
+    floor and walls (world frame, from the compiled boxes); the table top is z = 0 elsewhere."""
+    rows = []
+    for g in np.flatnonzero(m.geom_bodyid == bin_body):
+        centre = m.body_pos[bin_body] + m.geom_pos[g]
+        half = m.geom_size[g]
+        rows.append((centre[0] - half[0], centre[1] - half[1], centre[0] + half[0], centre[1] + half[1], centre[2] + half[2]))
+    return np.array(rows)
+
+
+def lowest_points(m: mujoco.MjModel, d: mujoco.MjData, geoms: np.ndarray) -> np.ndarray:
+    """`(k, 3)`: for each geom, the centre of its oriented bounding box with z lowered to its
+    lowest point (exact for boxes, conservative for meshes); vectorised `lowest_point_z`."""
+    rot = d.geom_xmat[geoms].reshape(-1, 3, 3)
+    centre = d.geom_xpos[geoms] + np.einsum("kij,kj->ki", rot, m.geom_aabb[geoms, :3])
+    centre[:, 2] -= np.einsum("kj,kj->k", np.abs(rot[:, 2, :]), m.geom_aabb[geoms, 3:])
+    return centre
 
 
 class PandaSim:
@@ -112,6 +163,14 @@ class PandaSim:
         gripper_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in gripper_bodies and m.geom_contype[g]}
         finger_bodies = {m.body("gripper/" + b).id for b in gripper.finger_bodies}
         object_body = m.body("object").id
+        robot_bodies = {b for b in range(m.nbody) if m.body(b).name.startswith(("link", "attachment", "adapter", "gripper/"))}
+        bin_body = m.body("bin").id
+        # Per geom: 0 = other, 1 = table, 2 = bin (the surfaces a robot contact is counted on);
+        # and whether the geom belongs to the arm or the hand (collidable ones only).
+        surface_kind = np.zeros(m.ngeom, dtype=np.int8)
+        surface_kind[m.geom("table").id] = 1
+        surface_kind[m.geom_bodyid == bin_body] = 2
+        robot_geom = np.isin(m.geom_bodyid, list(robot_bodies)) & ((m.geom_contype != 0) | (m.geom_conaffinity != 0))
         cameras = {}
         if self.config.render:
             sc = self.config.scene
@@ -125,6 +184,12 @@ class PandaSim:
             object_body=object_body, object_geoms={g for g in range(m.ngeom) if m.geom_bodyid[g] == object_body},
             object_qadr=m.jnt_qposadr[m.joint("object_free").id],
             physics_per_servo=int(round(1.0 / (self.config.servo_hz * m.opt.timestep))), cameras=cameras,
+            surface_kind=surface_kind, robot_geom=robot_geom, robot_geom_ids=np.flatnonzero(robot_geom),
+            surfaces=_surfaces(m, bin_body), object_dof=m.jnt_dofadr[m.joint("object_free").id],
+            robot_body_geom=np.isin(m.geom_bodyid, list(robot_bodies)),
+            finger_geom_ids=np.array([g for g in sorted(gripper_geoms) if m.geom_bodyid[g] in finger_bodies]),
+            object_geom_ids=np.flatnonzero(m.geom_bodyid == object_body), object_geom_mask=m.geom_bodyid == object_body,
+            gripper_geom_mask=np.isin(np.arange(m.ngeom), sorted(gripper_geoms)),
         )
 
     def _cell_for(self, profile: GripperProfile) -> dict:
@@ -162,7 +227,8 @@ class PandaSim:
 
     # -- episode ---------------------------------------------------------------------------
     def reset(self, seed: int, object_xy: tuple[float, float] | None = None) -> Observation:
-        """Home posture, gripper open, object placed (fixed pose, or randomised from `seed`)."""
+        """Home posture (or a random offset of it, `randomize_start`), gripper open, object placed
+        (fixed pose, or randomised from `seed`)."""
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         m, d = self.model, self.data
@@ -176,6 +242,8 @@ class PandaSim:
             else:
                 object_xy = sc.object_xy
         yaw = self.rng.uniform(-sc.object_yaw_range_rad, sc.object_yaw_range_rad) if sc.randomize_object else 0.0
+        start_offset = self.rng.uniform(START_OFFSET_MIN_M, START_OFFSET_MAX_M) if self.config.randomize_start else np.zeros(3)
+        object_yaw = yaw
         if sc.object == "banana":
             yaw += np.pi / 2  # its middle runs along x, across the jaws
         a = self.object_qadr
@@ -188,23 +256,30 @@ class PandaSim:
         self._open_fingers()
         mujoco.mj_forward(m, d)
         self.controller.reset(d.qpos[:7])
+        if start_offset.any():  # kinematic IK to the offset start, before any physics step
+            target = self.controller.commanded_tcp() + start_offset
+            for _ in range(START_IK_ITERATIONS):
+                self.controller.servo(target, 0.05)
+            d.qpos[:7] = self.controller.q_des
+            mujoco.mj_forward(m, d)
+            self.controller.reset(d.qpos[:7])
         d.ctrl[:7] = d.qpos[:7]
         self.target = self.controller.commanded_tcp()
         self.gripper_closed = False
-        self._touching = False
-        self.stats = EpisodeStats()
-        self._object_start_z = float(d.xpos[self.object_body][2])
+        self._touching = np.zeros(3, dtype=bool)
+        self._untouched_s = 0.0
+        self.stats = EpisodeStats(start_offset_m=tuple(float(v) for v in start_offset),
+                                  object_pose=(float(object_xy[0]), float(object_xy[1]), float(object_yaw)))
         self._settle(0.3)
         self._last_camera_t = -np.inf
         self._frames: dict = {}
-        self._capture()
         return self.observe()
 
     def _open_fingers(self) -> None:
         m, d = self.model, self.data
         for j in range(m.njnt):
             name = m.joint(j).name
-            if name.startswith("gripper/") and m.jnt_type[j] in (mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE):
+            if name.startswith("gripper/") and int(m.jnt_type[j]) in (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE)):
                 lo, hi = m.jnt_range[j]
                 d.qpos[m.jnt_qposadr[j]] = hi if self.profile.kind != "robotiq_2f85" else 0.0
 
@@ -215,41 +290,81 @@ class PandaSim:
 
     def _servo_tick(self, target: np.ndarray) -> None:
         m, d = self.model, self.data
-        dt = 1.0 / self.config.servo_hz
         if not self.stats.reflex:
-            ctrl = self.controller.servo(target, dt)
+            ctrl = self.controller.servo(target, 1.0 / self.config.servo_hz)
             if not np.all(np.isfinite(ctrl)):
                 raise FloatingPointError("non-finite joint command refused")
             d.ctrl[:7] = ctrl
-        mujoco.mj_step(m, d, nstep=self.physics_per_servo)
-        self._monitor()
+        # Clearance needs every physics step only when this tick could lower its minimum: within a
+        # tick (10 ms) no finger point falls `CLEARANCE_GATE_M` (2 m/s, above the Panda's speed).
+        near = self._clearance() - CLEARANCE_GATE_M <= self.stats.min_clearance_m
+        for _ in range(self.physics_per_servo):  # safety is watched at every physics step
+            mujoco.mj_step(m, d)
+            self._monitor_contacts()
+            if near:
+                self.stats.min_clearance_m = min(self.stats.min_clearance_m, self._clearance())
+        self._monitor_object(1.0 / self.config.servo_hz)
 
-    def _monitor(self) -> None:
+    def _monitor_contacts(self) -> None:
+        """Robot-table and robot-bin contacts: onsets counted, normal force summed, the reflex
+        above `REFLEX_FORCE_N`."""
         m, d = self.model, self.data
-        force = np.zeros(6)
-        table_force = 0.0
-        touching = False
-        for i in range(d.ncon):
-            c = d.contact[i]
-            pair = {c.geom1, c.geom2}
-            if self.table_id in pair and (pair - {self.table_id}) <= self.gripper_geoms:
-                mujoco.mj_contactForce(m, d, i, force)
-                table_force += abs(force[0])
-                touching = True
-        if touching and not self._touching:
-            self.stats.collisions += 1
+        touching = _NOT_TOUCHING
+        if d.ncon:
+            touching = np.zeros(3, dtype=bool)
+            pairs = d.contact.geom[: d.ncon]
+            kind1, kind2 = self.surface_kind[pairs[:, 0]], self.surface_kind[pairs[:, 1]]
+            hits = np.flatnonzero(((kind1 > 0) & self.robot_geom[pairs[:, 1]]) | ((kind2 > 0) & self.robot_geom[pairs[:, 0]]))
+            if len(hits):
+                force = np.zeros(6)
+                total = 0.0
+                for i in hits:
+                    mujoco.mj_contactForce(m, d, int(i), force)
+                    total += abs(force[0])
+                    touching[max(kind1[i], kind2[i])] = True
+                for kind, name in ((1, "table"), (2, "bin")):
+                    if touching[kind] and not self._touching[kind]:
+                        self.stats.contacts[name] += 1
+                        self.stats.collisions += 1
+                self.stats.peak_table_force_n = max(self.stats.peak_table_force_n, total)
+                if total > REFLEX_FORCE_N and not self.stats.reflex:
+                    self.stats.reflex = True
+                    d.ctrl[:7] = d.qpos[:7]  # the reflex holds the arm where it is
         self._touching = touching
-        self.stats.peak_table_force_n = max(self.stats.peak_table_force_n, table_force)
-        if table_force > REFLEX_FORCE_N and not self.stats.reflex:
-            self.stats.reflex = True
-            d.ctrl[:7] = d.qpos[:7]  # the reflex holds the arm where it is
-        clearance = min(lowest_point_z(m, d, g) for g in self.finger_geoms)
-        self.stats.min_clearance_m = min(self.stats.min_clearance_m, clearance)
-        if min(lowest_point_z(m, d, g) for g in self.object_geoms) > LIFT_HEIGHT_M:
-            self.stats.lifted = True
 
-    def step(self, action: np.ndarray, on_tick: Callable[[int], None] | None = None) -> Observation:
-        """Executes one relative action over one action period and returns the observation.
+    def _clearance(self) -> float:
+        """The lowest finger point's height above the surface below it (table, bin floor or wall)."""
+        low = lowest_points(self.model, self.data, self.finger_geom_ids)
+        sf = self.surfaces
+        over = (low[:, :1] >= sf[:, 0]) & (low[:, :1] <= sf[:, 2]) & (low[:, 1:2] >= sf[:, 1]) & (low[:, 1:2] <= sf[:, 3])
+        below = (over * sf[:, 4]).max(axis=1)  # every top is above the table's z = 0
+        return float((low[:, 2] - below).min())
+
+    def _monitor_object(self, dt: float) -> None:
+        """Picked (lifted while touched), dropped (left a closed gripper in transit), released
+        (the gripper opened while holding it) and resting in the bin after the release."""
+        s, d = self.stats, self.data
+        touched = self.touching_object()
+        if not s.lifted and touched and self._object_lowest_z() > LIFT_HEIGHT_M:
+            s.lifted = True
+        if s.lifted and not s.released and not s.dropped:
+            if self.gripper_closed:
+                self._untouched_s = 0.0 if touched else self._untouched_s + dt
+                if self._untouched_s >= DROP_AFTER_S:
+                    s.dropped = True
+            elif touched or self._untouched_s < DROP_AFTER_S:
+                s.released = True
+        if s.released and not s.dropped:
+            speed = float(np.linalg.norm(d.qvel[self.object_dof : self.object_dof + 3]))
+            resting = self.in_bin() and speed < REST_SPEED_M_S and not touched
+            s.rest_in_bin_s = s.rest_in_bin_s + dt if resting else 0.0
+
+    def _object_lowest_z(self) -> float:
+        return float(np.min(lowest_points(self.model, self.data, self.object_geom_ids)[:, 2]))
+
+    def step(self, action: np.ndarray, on_tick: Callable[[int], None] | None = None, frames: bool = True) -> Observation:
+        """Executes one relative action over one action period and returns the observation
+        (with camera frames unless `frames` is False: nobody reads them then).
         `on_tick(k)` runs after servo tick k (the stack's sim node paces and publishes there)."""
         a = np.asarray(action, dtype=float)
         if a.shape != (ACTION_DIM,):
@@ -269,17 +384,15 @@ class PandaSim:
         for k in range(1, ticks + 1):
             s = 0.5 - 0.5 * np.cos(np.pi * k / ticks)
             self._servo_tick(start + s * (goal - start))
-            self._capture()
             if on_tick is not None:
                 on_tick(k)
         self.target = goal
         self.stats.actions += 1
-        return self.observe()
+        return self.observe(frames=frames)
 
     def hold_tick(self) -> None:
         """One servo tick holding the commanded target (the arm idles between actions)."""
         self._servo_tick(self.target)
-        self._capture()
 
     def planning_origin(self) -> np.ndarray:
         """Where the next action starts from: the commanded TCP target, or the measured TCP when
@@ -291,18 +404,23 @@ class PandaSim:
         return self.target.copy()
 
     def _capture(self) -> None:
-        """Renders the cameras when a camera period has elapsed (5 Hz by default)."""
+        """Renders the cameras now unless they rendered less than a camera period ago
+        (`camera_hz` bounds the rate); observations read the newest frames."""
         if not self.cameras or self.data.time - self._last_camera_t < 1.0 / self.config.camera_hz - 1e-9:
             return
         d = self.data
         self._last_camera_t = d.time
         front, wrist = self.cameras["front"], self.cameras["wrist"]
-        depth = front.render_depth(d)
-        points = cam.crop_and_sample(front.points_world(d, depth), self.config.point_count, seed=self.seed)
+        geom_ids, depth = front.render(d, segmentation=True)
+        world = front.points_world(d, depth)
         self._frames = {
-            "front_depth": depth, "point_cloud": points, "wrist_rgb": wrist.render_rgb(d),
+            "front_depth": depth, "point_cloud": cam.crop_and_sample(world, self.config.point_count, seed=self.seed),
             "wrist_depth": wrist.render_depth(d), "camera_time_s": d.time,
+            "wrist_rgb": wrist.render_rgb(d) if self.config.wrist_rgb else None,
         }
+        if self.config.self_filter:
+            keep = ~front.robot_mask(geom_ids, self.robot_body_geom).reshape(-1)
+            self._frames["point_cloud_self_filtered"] = cam.crop_and_sample(world[keep], self.config.point_count, seed=self.seed)
 
     def jaw_width(self) -> float:
         d = self.data
@@ -312,13 +430,16 @@ class PandaSim:
         extent = sum(np.abs(d.geom_xmat[g].reshape(3, 3).T @ axis) @ self.model.geom_size[g] for g in (self.pads[0][0], self.pads[1][0]))
         return float(max(0.0, np.dot(right - left, axis) - extent))
 
-    def observe(self) -> Observation:
+    def observe(self, frames: bool = True) -> Observation:
+        """Proprio now; with `frames`, the cameras render first (at most at `camera_hz`)."""
+        if frames:
+            self._capture()
         d = self.data
         flange = d.site_xpos[self.flange_site]
         rot = d.site_xmat[self.flange_site].reshape(3, 3)
         base_frame_tcp = flange + rot[:, 2] * self.base.tcp_length_m
         proprio = np.concatenate([base_frame_tcp, _euler_xyz(rot), [self.jaw_width()]])
-        return Observation(time_s=float(d.time), proprio=proprio, tcp=d.site_xpos[self.tcp_site].copy(), **self._frames)
+        return Observation(time_s=float(d.time), proprio=proprio, tcp=d.site_xpos[self.tcp_site].copy(), **(self._frames if frames else {}))
 
     def object_pose(self) -> tuple[np.ndarray, float]:
         """Object position and yaw (privileged: for the scripted expert and the outcome)."""
@@ -334,22 +455,41 @@ class PandaSim:
         return bool(inside and pos[2] < BIN_WALL_HEIGHT_M)
 
     def touching_object(self) -> bool:
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            if (c.geom1 in self.object_geoms and c.geom2 in self.gripper_geoms) or (c.geom2 in self.object_geoms and c.geom1 in self.gripper_geoms):
-                return True
-        return False
+        d = self.data
+        if not d.ncon:
+            return False
+        pairs = d.contact.geom[: d.ncon]
+        obj, grip = self.object_geom_mask, self.gripper_geom_mask
+        return bool(np.any((obj[pairs[:, 0]] & grip[pairs[:, 1]]) | (obj[pairs[:, 1]] & grip[pairs[:, 0]])))
 
     def success(self) -> bool:
-        """The paper's success: picked from the table and placed in the box (released, no reflex)."""
-        return bool(self.stats.lifted and self.in_bin() and not self.touching_object() and not self.stats.reflex)
+        """The paper's success: picked from the table and placed in the box. Placed means the
+        gripper opened while holding it and it then rested inside the bin for `PLACE_REST_S`;
+        a drop in transit or a reflex stop fails the episode wherever the object lands."""
+        s = self.stats
+        return bool(s.lifted and s.released and not s.dropped and not s.reflex and s.rest_in_bin_s >= PLACE_REST_S)
+
+    def cause(self) -> str:
+        """Why the episode stands where it does: one of `CAUSES` (judged in that order)."""
+        s = self.stats
+        if self.success():
+            return "success"
+        if s.reflex or s.collisions:
+            return "contact"
+        if not s.lifted:
+            return "missed_grasp"
+        if s.dropped or (s.released and not self.in_bin()):
+            return "drop"
+        return "timeout"
 
     def outcome(self) -> dict:
         s = self.stats
         return {
-            "gripper": self.profile.name, "object": self.config.scene.object, "seed": self.seed, "success": self.success(),
-            "collisions": s.collisions, "reflex": s.reflex, "peak_table_force_n": s.peak_table_force_n,
-            "min_clearance_m": s.min_clearance_m, "actions": s.actions,
+            "gripper": self.profile.name, "profile_id": self.profile.id, "object": self.config.scene.object, "seed": self.seed,
+            "success": self.success(), "cause": self.cause(), "collisions": s.collisions, "contacts": dict(s.contacts),
+            "reflex": s.reflex, "peak_table_force_n": s.peak_table_force_n, "min_clearance_m": s.min_clearance_m,
+            "lifted": s.lifted, "released": s.released, "dropped": s.dropped, "actions": s.actions, "sim_time_s": float(self.data.time),
+            "object_pose": list(s.object_pose), "start_offset_m": list(s.start_offset_m),
         }
 
     # -- hot swap --------------------------------------------------------------------------
@@ -382,5 +522,4 @@ class PandaSim:
         # The TCP moved by the length change: re-base the target on the new gripper's TCP.
         self.target = self.controller.commanded_tcp()
         self.stats = stats
-        self._last_camera_t = -np.inf
-        self._capture()
+        self._last_camera_t = -np.inf  # the next observation renders the new gripper

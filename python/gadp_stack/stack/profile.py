@@ -10,6 +10,8 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from gadp_stack.seeds import EVALUATION_SEEDS
+
 NODE_NAMES = ("sim", "perception", "policy", "controller", "recorder")
 
 
@@ -135,7 +137,8 @@ class SchedulerSettings(_Strict):
 class EpisodeSettings(_Strict):
     object: Literal["block", "banana"] = "block"
     randomize: bool = False
-    first_seed: int = 0
+    first_seed: int = Field(default=EVALUATION_SEEDS.start, ge=EVALUATION_SEEDS.start, lt=EVALUATION_SEEDS.stop,
+                            description="the stack runs the policy: its episodes draw evaluation seeds, never training ones")
     max_actions: int = Field(default=90, ge=1, le=10000)
     timeout_s: float = Field(default=120.0, gt=0.0, le=3600.0, description="wall-clock limit: past it the episode is reported failed")
 

@@ -81,7 +81,7 @@ class SimNode(Node):
 
     # -- messages ----------------------------------------------------------------------------
     def _publish_state(self, idle: bool) -> None:
-        s, obs = self.sim, self.sim.observe()
+        s, obs = self.sim, self.sim.observe(frames=False)
         self.put(self.keys.robot_state, msg.RobotState(
             header=self.header(), sim_time_s=float(s.data.time), proprio=msg.Array.of(obs.proprio), tcp=msg.Array.of(obs.tcp),
             planning_origin=msg.Array.of(s.planning_origin()), gripper_closed=s.gripper_closed, idle=idle,

@@ -1,0 +1,84 @@
+"""The evaluation protocol refuses what would not be evidence: seeds outside the evaluation range
+or ones the checkpoint was trained on, and ablations the checkpoint cannot run; it resumes from
+its own log and writes the protocol beside the figures."""
+
+import json
+
+import pytest
+
+from gadp_stack.policy.checkpoint import save_policy
+from gadp_stack.policy.config import PolicyConfig
+from gadp_stack.policy.evaluate import ABLATIONS, EvaluationError, ablated_config, evaluate, protocol_for
+from gadp_stack.policy.policy import GADPPolicy
+from gadp_stack.seeds import COLLECTION_SEEDS, EVALUATION_SEEDS, SeedRangeError, check_range
+from gadp_stack.sim.collect import collect
+from gadp_stack.sim.env import SimConfig
+
+TINY = PolicyConfig(point_count=32, map_size=32, point_dims=(16, 32), point_feature=32, state_dims=(16,),
+                    map_feature=16, down_dims=(16, 32), step_embed_dim=16)
+
+
+def checkpoint(tmp_path, seeds=(3, 4), cfg=TINY):
+    path = tmp_path / "policy.safetensors"
+    record = {"training_data": [{"path": "demos.zarr", "objects": ["block"], "grippers": ["G0"], "seeds": list(seeds),
+                                 "object_poses": [], "start_offsets_m": []}]}
+    save_policy(GADPPolicy(cfg), path, record)
+    return path
+
+
+def test_collection_and_evaluation_seed_ranges_are_disjoint():
+    assert set(COLLECTION_SEEDS).isdisjoint(EVALUATION_SEEDS)
+    with pytest.raises(SeedRangeError, match="collection seeds 99999..100000"):
+        check_range(99_999, 2, COLLECTION_SEEDS, "collection")
+    with pytest.raises(SeedRangeError, match="collection seeds 100000"):
+        collect(None, 1, None, SimConfig(render=False), first_seed=EVALUATION_SEEDS.start)
+
+
+def test_eval_refuses_seeds_outside_its_range(tmp_path):
+    with pytest.raises(EvaluationError, match="evaluation seeds 0..19"):
+        protocol_for(checkpoint(tmp_path), ["G0"], ["block"], 20, True, 0, "none", "joint")
+
+
+def test_eval_refuses_a_seed_the_checkpoint_was_trained_on_naming_it(tmp_path):
+    path = checkpoint(tmp_path, seeds=(7, EVALUATION_SEEDS.start + 5))
+    with pytest.raises(EvaluationError, match=f"seed {EVALUATION_SEEDS.start + 5} is one"):
+        protocol_for(path, ["G0"], ["block"], 10, True, EVALUATION_SEEDS.start, "none", "joint")
+    protocol = protocol_for(path, ["G0"], ["block"], 5, True, EVALUATION_SEEDS.start, "none", "joint")
+    assert protocol["seeds"] == [EVALUATION_SEEDS.start, EVALUATION_SEEDS.start + 4]
+    assert protocol["train_objects"] == ["block"] and protocol["train_grippers"] == ["G0"]
+
+
+@pytest.mark.parametrize("name", sorted(ABLATIONS))
+def test_each_ablation_turns_off_what_it_names(name):
+    cfg = ablated_config(PolicyConfig(), name, "joint")
+    assert cfg.use_mapping == (name not in ("no-mapping", "paper-no-projection"))
+    assert cfg.projection.enabled == (name not in ("no-projection", "paper-no-projection"))
+
+
+def test_no_gstar_needs_an_rgb_checkpoint_and_an_rgb_checkpoint_needs_it(tmp_path):
+    with pytest.raises(EvaluationError, match="no-gstar needs a checkpoint trained on wrist RGB"):
+        protocol_for(checkpoint(tmp_path), ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "no-gstar", "joint")
+    rgb = checkpoint(tmp_path, cfg=PolicyConfig(**{**TINY.__dict__, "use_gstar": False}))
+    with pytest.raises(EvaluationError, match="with --ablation no-gstar"):
+        protocol_for(rgb, ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "none", "joint")
+    with pytest.raises(EvaluationError, match="--ablation 'nope'"):
+        protocol_for(rgb, ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "nope", "joint")
+
+
+def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written(tmp_path):
+    path = checkpoint(tmp_path)
+    out = tmp_path / "eval"
+    out.mkdir()
+    seeds = [EVALUATION_SEEDS.start, EVALUATION_SEEDS.start + 1]
+    done = [{"job_gripper": "G0", "gripper": "G0", "object": "block", "seed": s, "success": s == seeds[0],
+             "cause": "success" if s == seeds[0] else "timeout", "collisions": 0, "reflex": False, "min_clearance_m": 0.02}
+            for s in seeds]
+    (out / "episodes.jsonl").write_text("".join(json.dumps(e) + "\n" for e in done))
+    text = evaluate(path, ["G0"], ["block"], 2, out, workers=1, randomize=True)  # nothing left to run
+    saved = json.loads((out / "episodes.json").read_text())
+    assert saved["protocol"]["pose"] == "randomised" and saved["protocol"]["ablation"] == "none"
+    assert [e["seed"] for e in saved["episodes"]] == seeds
+    assert "| block | 50 | 50.0 |" in text and "randomised object pose" in text and "ablation `none`" in text
+    assert "| block | G0 | 2 | 50 | 0 | 0 | 0 | 1 | 0 |" in (out / "table.md").read_text()
+    with pytest.raises(EvaluationError, match="another protocol"):
+        evaluate(path, ["G0"], ["block"], 2, out, workers=1, randomize=False)
