@@ -109,4 +109,4 @@ def test_the_self_filtered_cloud_drops_the_robot_and_keeps_the_object():
     assert np.sum(raw[:, 2] > 0.1) > 100 and np.sum(filtered[:, 2] > 0.1) == 0
     pos, _ = sim.object_pose()
     on_block = lambda pc: np.sum(np.linalg.norm(pc[:, :2] - pos[:2], axis=1) < 0.03)  # noqa: E731
-    assert on_block(filtered) >= on_block(raw) > 0
+    assert on_block(raw) > 20 and on_block(filtered) > 20

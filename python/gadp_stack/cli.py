@@ -172,6 +172,14 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_checkpoint(args: argparse.Namespace) -> int:
+    from gadp_stack.policy.train import export_checkpoint
+
+    record = export_checkpoint(args.state, args.out, "gadp " + " ".join(sys.argv[1:]))
+    print(f"wrote {args.out}: step {record['steps']} of {record['steps_planned']}")
+    return 0
+
+
 def _eval(args: argparse.Namespace) -> int:
     from gadp_stack.policy.evaluate import EvaluationError, evaluate
 
@@ -302,6 +310,11 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--out", type=Path, default=Path("models/policy/cpu.safetensors"))
     train.set_defaults(func=_train)
+
+    export = commands.add_parser("export-checkpoint", help="write the EMA weights of an unfinished run's saved state")
+    export.add_argument("state", type=Path, help="the run's *.train-state.pt")
+    export.add_argument("--out", type=Path, required=True)
+    export.set_defaults(func=_export_checkpoint)
 
     ev = commands.add_parser("eval", help="closed-loop evaluation over grippers x objects x trials")
     ev.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))

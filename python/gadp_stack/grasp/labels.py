@@ -1,31 +1,103 @@
 """Wrist depth images with analytic grasp labels, rendered in the emulator, to train GG-CNN (its
-Cornell weights cannot be downloaded here).
+Cornell weights cannot be downloaded here) and to measure it.
 
-Each sample mounts one of the shipped grippers (so the network sees every gripper's fingers in
-the wrist view and learns to ignore them), places the block or the banana at a random pose,
-teleports the arm (kinematic IK) to a random TCP pose above it (the hand-eye camera's scale
-changes with height) and renders the wrist camera's depth and segmentation. The quality label
-is 1 on the object's surface within `GRASP_RADIUS_M` of its grasp axis (the vertical line through
-its centre) and 0 elsewhere (table, bin, fingers); the angle maps hold cos 2θ, sin 2θ of the jaw
-direction across the object in the image, the width map the object width / `WIDTH_SCALE_M`.
+Training renders (`render_training_set`) mount only the base gripper G0 and show the pink block
+or one of a pool of procedural boxes, cylinders and capsules (`random_shape`): never the banana
+and never another gripper, which the evaluation calls unseen. Evaluation renders
+(`render_eval_set`) mount any gripper on the block or the banana, and draw their reset seeds from
+`EVAL_SEEDS`, a range disjoint from the training renders' `TRAIN_SEEDS`.
+
+Each sample places the object at a random pose, teleports the arm (kinematic IK) to a random TCP
+pose above it (the hand-eye camera's scale changes with height) and renders the wrist camera's
+depth and segmentation. The quality label is 1 on the object's surface within `GRASP_RADIUS_M` of
+its grasp axis (the vertical line through its centre) and 0 elsewhere (table, bin, fingers); the
+angle maps hold cos 2θ, sin 2θ of the jaw direction across the object in the image, the width map
+the object's width across the jaws / `WIDTH_SCALE_M`.
 """
 
 from __future__ import annotations
 
-from dataclasses import replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
 
 from gadp_stack.core import GripperProfile
-from gadp_stack.paths import GRIPPER_DIR
+from gadp_stack.paths import BASE_GRIPPER
+from gadp_stack.seeds import GRASP_LABEL_SEEDS
+from gadp_stack.sim.cameras import Camera
 from gadp_stack.sim.env import PandaSim, SimConfig
-from gadp_stack.sim.scene import SceneConfig
+from gadp_stack.sim.scene import (
+    BLOCK_HALF_M, OBJECTS, PROCEDURAL_OBJECT, SHAPE_KINDS, ProceduralShape, SceneConfig,
+)
 
 GRASP_RADIUS_M = 0.025
 WIDTH_SCALE_M = 0.15
 OBJECT_WIDTH_M = {"block": 0.05, "banana": 0.04}
+OBJECT_HEIGHT_M = {"block": 2 * BLOCK_HALF_M, "banana": 0.04}
 IK_ITERATIONS = 60
+# Reset seeds (they place the object), [start, stop): the label renders' own range (apart from
+# demonstrations and policy evaluations), split so that training and evaluation never share one.
+TRAIN_SEEDS = (GRASP_LABEL_SEEDS.start, GRASP_LABEL_SEEDS.start + len(GRASP_LABEL_SEEDS) // 2)
+EVAL_SEEDS = (TRAIN_SEEDS[1], GRASP_LABEL_SEEDS.stop)
+# Share of training samples on the block; the rest are on procedural shapes.
+BLOCK_FRACTION = 0.3
+# Compiling a scene takes about 2 s, a sample about 0.1 s: each procedural shape is built once
+# and rendered this many times (at new poses) rather than once per sample.
+SAMPLES_PER_SHAPE = 30
+# Procedural shapes a closing 8 cm jaw can take: widths across the jaws, heights, lengths.
+SHAPE_WIDTH_M = (0.02, 0.06)
+SHAPE_HEIGHT_M = (0.02, 0.08)
+SHAPE_LENGTH_MAX_M = 0.12
+SHAPE_YAW_RANGE_RAD = np.pi  # shapes lie at any yaw; the block keeps the scene's range
+# Where the object is placed: clear of the bin's near wall (y = 0.1 m) by the largest shape's half
+# length, since an object placed into the wall is thrown out or left tilted when the scene settles.
+LABEL_OBJECT_REGION = ((0.4, -0.2), (0.62, 0.03))
+# Random TCP targets: this far from the object in x and y, up to this height (m).
+TCP_OFFSET_XY_M = 0.06
+TCP_MAX_Z_M = 0.32
+# The lowest TCP: fingertips this far above the table, or 1 cm below a taller object's top.
+TCP_MIN_TIP_Z_M = 0.04
+TIP_BELOW_TOP_M = 0.01
+# Random-stream ids, so that the training, held-out and evaluation renders draw different poses.
+TRAIN_STREAM, HELD_OUT_STREAM, EVAL_STREAM = 0, 1, 2
+
+
+@dataclass
+class LabelledDepth:
+    """Rendered samples: wrist depth `(N, H, W)` and the label maps, with what made each sample
+    (the mounted gripper's name, the object's name or shape kind, the reset seed)."""
+
+    depth: np.ndarray
+    quality: np.ndarray
+    cos: np.ndarray
+    sin: np.ndarray
+    width: np.ndarray
+    gripper: list[str]
+    object: list[str]
+    reset_seed: np.ndarray
+    shapes: list[ProceduralShape]  # the procedural shapes built, in order
+
+    def __len__(self) -> int:
+        return len(self.depth)
+
+    def maps(self) -> np.ndarray:
+        """`(N, 4, H, W)` targets in the network's head order: quality, cos, sin, width."""
+        return np.stack([self.quality, self.cos, self.sin, self.width], axis=1)
+
+
+def random_shape(rng: np.random.Generator, kind: str) -> ProceduralShape:
+    """A box, cylinder or capsule of random size that a closing 8 cm jaw can take."""
+    width = float(rng.uniform(*SHAPE_WIDTH_M))
+    if kind == "box":
+        length = float(rng.uniform(width, SHAPE_LENGTH_MAX_M))
+        return ProceduralShape.box(width, length, float(rng.uniform(*SHAPE_HEIGHT_M)))
+    if kind == "cylinder":
+        return ProceduralShape.cylinder(width, float(rng.uniform(*SHAPE_HEIGHT_M)))
+    if kind == "capsule":
+        return ProceduralShape.capsule(width, float(rng.uniform(width + 0.01, SHAPE_LENGTH_MAX_M)))
+    raise ValueError(f"shape kind = {kind!r}: expected one of {SHAPE_KINDS}")
 
 
 def _teleport(sim: PandaSim, target: np.ndarray) -> None:
@@ -38,45 +110,115 @@ def _teleport(sim: PandaSim, target: np.ndarray) -> None:
     mujoco.mj_forward(sim.model, sim.data)
 
 
-def render_dataset(count: int, seed: int, scene: SceneConfig = SceneConfig()) -> dict[str, np.ndarray]:
-    """`count` labelled samples: wrist depth (N, H, W) and quality, cos, sin, width maps."""
-    rng = np.random.default_rng(seed)
-    size = scene.wrist_size
-    out = {k: np.zeros((count, *size), dtype=np.float32) for k in ("depth", "quality", "cos", "sin", "width")}
-    profiles = [GripperProfile.load(p) for p in sorted(GRIPPER_DIR.glob("G*.yaml"))]
-    sims = {}
-    for n in range(count):
-        profile = profiles[n % len(profiles)]
-        obj = "block" if rng.random() < 0.6 else "banana"
-        key = (profile.name, obj)
-        if key not in sims:
-            cfg = SimConfig(render=True, scene=replace(scene, object=obj, randomize_object=True, object_region=((0.4, -0.2), (0.62, 0.1))))
-            sims[key] = PandaSim(profile, cfg)
-        sim = sims[key]
-        sim.reset(int(rng.integers(1 << 30)))
+class _LabelCell:
+    """One gripper and one object, compiled once and rendered many times. Only the wrist camera
+    gets a renderer (the sim's own cameras would render the front view at every reset)."""
+
+    def __init__(self, profile: GripperProfile, scene: SceneConfig) -> None:
+        self.profile, self.scene = profile, scene
+        self.sim = PandaSim(profile, SimConfig(render=False, scene=scene))
+        self.wrist = Camera(self.sim.model, "wrist", scene.wrist_size)
+        if scene.object == PROCEDURAL_OBJECT:
+            shape = scene.shape
+            self.name, self.width_m, self.height_m = shape.kind, shape.width_m, shape.height_m
+        else:
+            self.name = scene.object
+            self.width_m, self.height_m = OBJECT_WIDTH_M[scene.object], OBJECT_HEIGHT_M[scene.object]
+        # The block is labelled with the jaws across its body y; the banana (turned by pi/2 in
+        # `PandaSim.reset`) and the procedural shapes have their width along body x.
+        self.jaw_offset_rad = np.pi / 2 if scene.object == "block" else 0.0
+
+    def close(self) -> None:
+        self.wrist.close()
+        self.sim.close()
+
+    def render(self, rng: np.random.Generator, reset_seed: int) -> tuple[np.ndarray, ...]:
+        """Depth, quality, cos, sin and width maps of one sample."""
+        sim, camera = self.sim, self.wrist
+        sim.reset(reset_seed)
         pos, yaw = sim.object_pose()
-        low = profile.fingertip_below_tcp_m + 0.04
-        target = np.array([pos[0] + rng.uniform(-0.06, 0.06), pos[1] + rng.uniform(-0.06, 0.06), rng.uniform(low, 0.32)])
-        _teleport(sim, target)
-        camera = sim.cameras["wrist"]
-        depth = camera.render_depth(sim.data)
-        renderer = camera.renderer
-        renderer.enable_segmentation_rendering()
-        renderer.update_scene(sim.data, camera=camera.cam_id)
-        seg = renderer.render()[..., 0].copy()
-        renderer.disable_segmentation_rendering()
-        world = camera.points_world(sim.data, depth).reshape(*size, 3)
-        m = sim.model
-        body = np.where(seg >= 0, m.geom_bodyid[np.clip(seg, 0, None)], -1)
-        mask = (body == sim.object_body) & (np.linalg.norm(world[..., :2] - pos[:2], axis=-1) < GRASP_RADIUS_M)
+        low = self.profile.fingertip_below_tcp_m + max(TCP_MIN_TIP_Z_M, self.height_m - TIP_BELOW_TOP_M)
+        offset = rng.uniform(-TCP_OFFSET_XY_M, TCP_OFFSET_XY_M, size=2)
+        _teleport(sim, np.array([pos[0] + offset[0], pos[1] + offset[1], rng.uniform(low, TCP_MAX_Z_M)]))
+        # Geom ids and depth from one render pass: the labels cannot come out of register with
+        # the image (two passes read by different code paths once did, flipped).
+        geom, depth = camera.render(sim.data, segmentation=True)
+        body = np.where(geom >= 0, sim.model.geom_bodyid[np.clip(geom, 0, None)], -1)
+        world = camera.points_world(sim.data, depth).reshape(*depth.shape, 3)
+        near_axis = np.linalg.norm(world[..., :2] - pos[:2], axis=-1) < GRASP_RADIUS_M
+        mask = (body == sim.object_body) & near_axis
         cam_rot = sim.data.cam_xmat[camera.cam_id].reshape(3, 3)
-        jaw = yaw + (np.pi / 2 if obj == "block" else 0.0) - np.arctan2(cam_rot[1, 0], cam_rot[0, 0])
-        out["depth"][n] = depth
-        out["quality"][n][mask] = 1.0
-        out["cos"][n][mask] = np.cos(2 * jaw)
-        out["sin"][n][mask] = np.sin(2 * jaw)
-        out["width"][n][mask] = OBJECT_WIDTH_M[obj] / WIDTH_SCALE_M
-    for sim in sims.values():
-        for c in sim.cameras.values():
-            c.close()
-    return out
+        jaw = yaw + self.jaw_offset_rad - np.arctan2(cam_rot[1, 0], cam_rot[0, 0])
+        quality = mask.astype(np.float32)
+        width = quality * (self.width_m / WIDTH_SCALE_M)
+        return depth, quality, quality * np.cos(2 * jaw), quality * np.sin(2 * jaw), width
+
+
+def _render(groups: list[tuple[GripperProfile, SceneConfig, int]], rng: np.random.Generator,
+            seeds: tuple[int, int], on_sample: Callable[[], None] | None) -> LabelledDepth:
+    """Renders `count` samples of each `(gripper, scene, count)` group, one cell built at a time."""
+    total = sum(count for *_, count in groups)
+    h, w = groups[0][1].wrist_size
+    maps = {k: np.zeros((total, h, w), dtype=np.float32) for k in ("depth", "quality", "cos", "sin", "width")}
+    grippers, objects, shapes = [], [], []
+    reset_seeds = rng.integers(*seeds, size=total)
+    n = 0
+    for profile, scene, count in groups:
+        if count == 0:
+            continue
+        cell = _LabelCell(profile, scene)
+        try:
+            for _ in range(count):
+                for key, image in zip(maps, cell.render(rng, int(reset_seeds[n]))):
+                    maps[key][n] = image
+                grippers.append(profile.name)
+                objects.append(cell.name)
+                n += 1
+                if on_sample is not None:
+                    on_sample()
+        finally:
+            cell.close()
+        if scene.shape is not None:
+            shapes.append(scene.shape)
+    return LabelledDepth(**maps, gripper=grippers, object=objects, reset_seed=reset_seeds, shapes=shapes)
+
+
+def render_training_set(count: int, seed: int, scene: SceneConfig = SceneConfig(), held_out: bool = False,
+                        samples_per_shape: int = SAMPLES_PER_SHAPE,
+                        on_sample: Callable[[], None] | None = None) -> LabelledDepth:
+    """`count` samples with G0 mounted: `BLOCK_FRACTION` of them on the block, the rest on a pool
+    of procedural shapes (`samples_per_shape` each, kinds in turn). `held_out` draws the same
+    distribution with evaluation seeds (new shapes, new poses): the in-distribution check."""
+    if count < 1:
+        raise ValueError(f"count = {count}: expected at least 1 sample")
+    if samples_per_shape < 1:
+        raise ValueError(f"samples_per_shape = {samples_per_shape}: expected at least 1")
+    rng = np.random.default_rng([seed, HELD_OUT_STREAM if held_out else TRAIN_STREAM])
+    g0 = GripperProfile.load(BASE_GRIPPER)
+    region = replace(scene, object="block", shape=None, randomize_object=True,
+                     object_region=LABEL_OBJECT_REGION)
+    n_block = int(round(BLOCK_FRACTION * count))
+    groups = [(g0, region, n_block)]
+    n_shape_samples = count - n_block
+    pool = -(-n_shape_samples // samples_per_shape)
+    for i, n in enumerate(np.array_split(np.arange(n_shape_samples), pool) if pool else []):
+        shape = random_shape(rng, SHAPE_KINDS[i % len(SHAPE_KINDS)])
+        shape_scene = replace(region, object=PROCEDURAL_OBJECT, shape=shape,
+                              object_yaw_range_rad=SHAPE_YAW_RANGE_RAD)
+        groups.append((g0, shape_scene, len(n)))
+    return _render(groups, rng, EVAL_SEEDS if held_out else TRAIN_SEEDS, on_sample)
+
+
+def render_eval_set(count: int, seed: int, gripper: GripperProfile, obj: str,
+                    scene: SceneConfig = SceneConfig(),
+                    on_sample: Callable[[], None] | None = None) -> LabelledDepth:
+    """`count` samples with `gripper` mounted on `obj` (the block or the banana), reset seeds
+    from `EVAL_SEEDS`: the transfer to grippers and objects the network never saw."""
+    if obj not in OBJECTS:
+        raise ValueError(f"obj = {obj!r}: expected one of {OBJECTS}")
+    if count < 1:
+        raise ValueError(f"count = {count}: expected at least 1 sample")
+    # One stream per (gripper, object): sets do not repeat each other's poses.
+    stream = [seed, EVAL_STREAM, int.from_bytes(gripper.name.encode(), "little"), OBJECTS.index(obj)]
+    region = replace(scene, object=obj, shape=None, randomize_object=True, object_region=LABEL_OBJECT_REGION)
+    return _render([(gripper, region, count)], np.random.default_rng(stream), EVAL_SEEDS, on_sample)

@@ -15,6 +15,20 @@ from gadp_stack.sim.dataset import open_dataset
 from gadp_stack.torch_runtime import torch
 
 
+def provenance(path: Path, only_successful: bool = True) -> dict:
+    """What a policy trained on `path` saw: the objects, grippers, seeds and start poses of the
+    episodes it keeps (read from the dataset's meta, without its frames)."""
+    root = open_dataset(path)
+    keep = root["meta/episode_success"][:] if only_successful else np.ones(root["meta/episode_seed"].shape, dtype=bool)
+    records = [r for r, k in zip(root.attrs["episodes"], keep) if k]
+    return {
+        "path": str(path), "objects": sorted({r["object"] for r in records}), "grippers": sorted({r["gripper"] for r in records}),
+        "seeds": [int(x) for x in root["meta/episode_seed"][:][keep]],
+        "object_poses": np.round(root["meta/episode_object_pose"][:][keep], 5).tolist(),
+        "start_offsets_m": np.round(root["meta/episode_start_offset_m"][:][keep], 5).tolist(),
+    }
+
+
 class DemoDataset(torch.utils.data.Dataset):
     """All steps of all successful episodes of one or more datasets, preloaded as tensors (workers
     would only compete for the two cores). `provenance` lists what the policy was trained on:
@@ -54,14 +68,7 @@ class DemoDataset(torch.utils.data.Dataset):
                 action_index.append(offset + np.clip(i - c.action_start + np.arange(c.horizon), s, e - 1))
                 rows.append(offset + i[:, 0])
             offset += int(ends[-1]) if len(ends) else 0
-            seeds = root["meta/episode_seed"][:]
-            self.provenance.append({
-                "path": str(path), "objects": sorted({r["object"] for r in records}),
-                "grippers": sorted({r["gripper"] for r in records}),
-                "seeds": [int(x) for x in seeds[keep]],
-                "object_poses": np.round(root["meta/episode_object_pose"][:][keep], 5).tolist(),
-                "start_offsets_m": np.round(root["meta/episode_start_offset_m"][:][keep], 5).tolist(),
-            })
+            self.provenance.append(provenance(Path(path), only_successful))
         if not rows:
             raise ValueError(f"{paths}: no successful episode to train on")
         self.points = torch.from_numpy(np.concatenate(parts["points"]))

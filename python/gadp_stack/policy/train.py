@@ -17,7 +17,7 @@ from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.checkpoint import save_policy
 from gadp_stack.policy.config import PolicyConfig
-from gadp_stack.policy.data import DemoDataset
+from gadp_stack.policy.data import DemoDataset, provenance
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy
 from gadp_stack.torch_runtime import torch
@@ -89,4 +89,22 @@ def train(cfg: PolicyConfig, data: list[Path], out: Path, steps: int, batch: int
     ema.copy_to(policy.parameters())
     save_policy(policy.cpu(), out, record)
     out.with_suffix(".json").write_text(json.dumps({"config": json.loads(cfg.to_json()), "record": record}, indent=2) + "\n")
+    return record
+
+
+def export_checkpoint(state_file: Path, out: Path, command: str) -> dict:
+    """Writes the EMA weights of an unfinished run's last saved state (`*.train-state.pt`, every
+    500 steps) as a checkpoint, recording the step it stopped at."""
+    saved = torch.load(state_file, map_location="cpu", weights_only=False)
+    run = saved["run"]
+    policy = GADPPolicy(PolicyConfig.from_json(run["config"]))
+    policy.load_state_dict(saved["policy"])
+    ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
+    ema.load_state_dict(saved["ema"])
+    ema.copy_to(policy.parameters())
+    record = {"command": command, "data": run["data"], "training_data": [provenance(Path(p)) for p in run["data"]],
+              "episodes_samples": run["samples"], "steps": saved["step"], "steps_planned": run["steps"], "batch": run["batch"],
+              "lr": run["lr"], "seed": run["seed"], "exported_from": str(state_file), "torch": torch.__version__}
+    save_policy(policy, out, record)
+    out.with_suffix(".json").write_text(json.dumps({"config": json.loads(run["config"]), "record": record}, indent=2) + "\n")
     return record

@@ -184,7 +184,9 @@ class PandaSim:
             object_body=object_body, object_geoms={g for g in range(m.ngeom) if m.geom_bodyid[g] == object_body},
             object_qadr=m.jnt_qposadr[m.joint("object_free").id],
             physics_per_servo=int(round(1.0 / (self.config.servo_hz * m.opt.timestep))), cameras=cameras,
-            surface_kind=surface_kind, robot_geom=robot_geom, robot_geom_ids=np.flatnonzero(robot_geom),
+            surface_kind=surface_kind, robot_geom=robot_geom,
+            # The base (link0) stands on the table and never moves: the contact gate ignores it.
+            moving_robot_geom_ids=np.flatnonzero(robot_geom & (m.geom_bodyid != m.body("link0").id)),
             surfaces=_surfaces(m, bin_body), object_dof=m.jnt_dofadr[m.joint("object_free").id],
             robot_body_geom=np.isin(m.geom_bodyid, list(robot_bodies)),
             finger_geom_ids=np.array([g for g in sorted(gripper_geoms) if m.geom_bodyid[g] in finger_bodies]),
@@ -297,10 +299,15 @@ class PandaSim:
             d.ctrl[:7] = ctrl
         # Clearance needs every physics step only when this tick could lower its minimum: within a
         # tick (10 ms) no finger point falls `CLEARANCE_GATE_M` (2 m/s, above the Panda's speed).
+        # Likewise contacts: none can start in this tick while every robot geom is more than that
+        # above the highest surface (the bin's walls).
         near = self._clearance() - CLEARANCE_GATE_M <= self.stats.min_clearance_m
+        robot_low = float(lowest_points(m, d, self.moving_robot_geom_ids)[:, 2].min())
+        touchable = self._touching.any() or robot_low - CLEARANCE_GATE_M <= self.surfaces[:, 4].max()
         for _ in range(self.physics_per_servo):  # safety is watched at every physics step
             mujoco.mj_step(m, d)
-            self._monitor_contacts()
+            if touchable:
+                self._monitor_contacts()
             if near:
                 self.stats.min_clearance_m = min(self.stats.min_clearance_m, self._clearance())
         self._monitor_object(1.0 / self.config.servo_hz)

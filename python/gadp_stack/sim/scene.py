@@ -1,6 +1,6 @@
-"""The pick-and-place cell: table, Panda arm with the mounted gripper, the object (pink block or
-an unseen banana), the bin to place it in, a fixed depth camera (stands for the D455) and a
-wrist RGB-D camera (stands for the Kinect)."""
+"""The pick-and-place cell: table, Panda arm with the mounted gripper, the object (pink block, an
+unseen banana, or a procedural training shape for GG-CNN), the bin to place it in, a fixed depth
+camera (stands for the D455) and a wrist RGB-D camera (stands for the Kinect)."""
 
 from __future__ import annotations
 
@@ -18,6 +18,15 @@ ARM_KP = (4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0)
 ARM_FORCE_LIMIT_NM = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
 ARM_HOME_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853)
 OBJECTS = ("block", "banana")
+# A box, cylinder or capsule described by `SceneConfig.shape`: GG-CNN's training objects, so that
+# the evaluation objects (the banana above all) stay unseen by the grasp network.
+PROCEDURAL_OBJECT = "procedural"
+SHAPE_KINDS = ("box", "cylinder", "capsule")
+# Widths must leave the narrowest shipped jaw (G4, 7.5 cm) room to close on the shape.
+SHAPE_WIDTH_RANGE_M = (0.01, 0.07)
+SHAPE_LENGTH_MAX_M = 0.15
+SHAPE_HEIGHT_RANGE_M = (0.01, 0.1)
+SHAPE_MASS_KG = 0.1
 BLOCK_HALF_M = 0.025
 BLOCK_MASS_KG = 0.1
 BANANA_ARC_RADIUS_M = 0.08
@@ -30,6 +39,55 @@ BIN_WALL_HEIGHT_M = 0.06
 BIN_WALL_THICKNESS_M = 0.01
 TABLE_HALF = (0.7, 0.7, 0.02)
 TABLE_CENTER_XY = (0.45, 0.0)
+
+
+@dataclass(frozen=True)
+class ProceduralShape:
+    """A procedural object, in its body frame: `width_m` along x (across the jaws: the grasp closes
+    along body x), `length_m` along y, `height_m` along z. Per kind:
+    box: width x length x height, width <= length (the jaws close on the narrow side);
+    cylinder: upright and round, so length_m == width_m (the diameter);
+    capsule: lying along y, round section, so height_m == width_m (the diameter) and
+    length_m > width_m (end to end, caps included). Validated at construction."""
+
+    kind: str
+    width_m: float
+    length_m: float
+    height_m: float
+
+    @classmethod
+    def box(cls, width_m: float, length_m: float, height_m: float) -> ProceduralShape:
+        return cls("box", width_m, length_m, height_m)
+
+    @classmethod
+    def cylinder(cls, diameter_m: float, height_m: float) -> ProceduralShape:
+        return cls("cylinder", diameter_m, diameter_m, height_m)
+
+    @classmethod
+    def capsule(cls, diameter_m: float, length_m: float) -> ProceduralShape:
+        return cls("capsule", diameter_m, length_m, diameter_m)
+
+    def __post_init__(self) -> None:
+        if self.kind not in SHAPE_KINDS:
+            raise ValueError(f"shape.kind = {self.kind!r}: expected one of {SHAPE_KINDS}")
+        for name in ("width_m", "length_m", "height_m"):
+            value = getattr(self, name)
+            is_number = isinstance(value, (int, float, np.floating)) and not isinstance(value, bool)
+            if not (is_number and np.isfinite(value)):
+                raise ValueError(f"shape.{name} = {value!r}: expected a finite number of metres")
+        w, length, h = self.width_m, self.length_m, self.height_m
+        if not (SHAPE_WIDTH_RANGE_M[0] <= w <= SHAPE_WIDTH_RANGE_M[1]):
+            raise ValueError(f"shape.width_m = {w}: expected {SHAPE_WIDTH_RANGE_M} m (jaws must close on it)")
+        if not (w <= length <= SHAPE_LENGTH_MAX_M):
+            raise ValueError(f"shape.length_m = {length}: expected width_m ({w})..{SHAPE_LENGTH_MAX_M} m")
+        if not (SHAPE_HEIGHT_RANGE_M[0] <= h <= SHAPE_HEIGHT_RANGE_M[1]):
+            raise ValueError(f"shape.height_m = {h}: expected {SHAPE_HEIGHT_RANGE_M} m")
+        if self.kind == "cylinder" and length != w:
+            raise ValueError(f"shape.length_m = {length}: a cylinder is round, expected width_m ({w})")
+        if self.kind == "capsule" and h != w:
+            raise ValueError(f"shape.height_m = {h}: a capsule's section is round, expected width_m ({w})")
+        if self.kind == "capsule" and length <= w:
+            raise ValueError(f"shape.length_m = {length}: a capsule must be longer than its width_m ({w})")
 
 
 @dataclass(frozen=True)
@@ -48,10 +106,16 @@ class SceneConfig:
     wrist_camera_fovy_deg: float = 70.0
     front_size: tuple[int, int] = (240, 320)
     wrist_size: tuple[int, int] = (120, 160)
+    shape: ProceduralShape | None = None  # only with object = PROCEDURAL_OBJECT
 
     def __post_init__(self) -> None:
-        if self.object not in OBJECTS:
-            raise ValueError(f"scene.object = {self.object!r}: expected one of {OBJECTS}")
+        known = (*OBJECTS, PROCEDURAL_OBJECT)
+        if self.object not in known:
+            raise ValueError(f"scene.object = {self.object!r}: expected one of {known}")
+        if self.object == PROCEDURAL_OBJECT and not isinstance(self.shape, ProceduralShape):
+            raise ValueError(f"scene.shape = {self.shape!r}: object {PROCEDURAL_OBJECT!r} needs a shape")
+        if self.object != PROCEDURAL_OBJECT and self.shape is not None:
+            raise ValueError(f"scene.shape = {self.shape!r}: only object {PROCEDURAL_OBJECT!r} takes a shape")
         (x0, y0), (x1, y1) = self.object_region
         if not (x0 < x1 and y0 < y1):
             raise ValueError(f"scene.object_region = {self.object_region}: min must be below max")
@@ -68,9 +132,25 @@ def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
     return [*right, *up]
 
 
-def _add_object(world: mujoco.MjsBody, kind: str) -> None:
+def _add_shape(body: mujoco.MjsBody, shape: ProceduralShape) -> None:
+    common = dict(name="object_geom", mass=SHAPE_MASS_KG, rgba=[0.3, 0.75, 0.55, 1.0],
+                  friction=[1.0, 0.02, 0.001], condim=4)
+    w, length, h = shape.width_m / 2, shape.length_m / 2, shape.height_m / 2
+    if shape.kind == "box":
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[w, length, h], **common)
+    elif shape.kind == "cylinder":
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[w, h, 0], **common)
+    else:  # capsule, its axis along body y: the cylinder part is the length less the two caps
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, w - length, 0, 0, length - w, 0],
+                      size=[w, 0, 0], **common)
+
+
+def _add_object(world: mujoco.MjsBody, kind: str, shape: ProceduralShape | None = None) -> None:
     body = world.add_body(name="object", pos=[0.5, 0.0, 0.1])
     body.add_freejoint(name="object_free")
+    if kind == PROCEDURAL_OBJECT:
+        _add_shape(body, shape)
+        return
     if kind == "block":
         body.add_geom(
             name="object_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[BLOCK_HALF_M] * 3, mass=BLOCK_MASS_KG,
@@ -142,7 +222,7 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     for body in spec.bodies:
         if body.name.startswith("gripper/"):
             body.gravcomp = 1.0
-    _add_object(world, cfg.object)
+    _add_object(world, cfg.object, cfg.shape)
     _add_bin(world, cfg.bin_xy)
     pos = np.array(cfg.front_camera_pos)
     world.add_camera(name="front", pos=list(pos), xyaxes=_look_at(pos, np.array(cfg.front_camera_target)),
