@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import multiprocessing as mp
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -126,10 +127,12 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
     videos, video_dir = _worker["videos"]
     frames = [] if trial < videos else None
     sim = _worker["sims"][key]
+    t0 = time.perf_counter()
     try:
         outcome = runner.rollout(sim, seed, frames=frames)
     except (ValueError, FloatingPointError) as e:  # a refused action or chunk: the episode failed safely
         return {**sim.outcome(), "success": False, "cause": "refused", "error": str(e)}
+    outcome["wall_s"] = round(time.perf_counter() - t0, 2)
     if frames:
         from PIL import Image
 
@@ -157,8 +160,8 @@ def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
         lines.append(f"| {obj} | " + " | ".join(f"{r:.0f}" for r in rates) + f" | {sum(rates) / len(rates):.1f} |")
     failures = [c for c in CAUSES if c != "success"] + ["refused"]
     lines += ["", "| object | gripper | trials | success % | " + " | ".join(failures)
-              + " | episodes with a contact | reflex stops | min clearance m |",
-              "|---" * (len(failures) + 7) + "|"]
+              + " | episodes with a contact | reflex stops | min clearance m | wall s per episode |",
+              "|---" * (len(failures) + 8) + "|"]
     name_of = dict(zip(grippers, names))
     for obj, g, cell in _cells(episodes, grippers, objects):
         if cell:
@@ -166,9 +169,14 @@ def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
             lines.append(
                 f"| {obj} | {name_of[g]} | {len(cell)} | {100.0 * sum(e['success'] for e in cell) / len(cell):.0f} | {causes} | "
                 f"{sum(e['collisions'] > 0 for e in cell)} | {sum(e['reflex'] for e in cell)} | "
-                f"{min(e['min_clearance_m'] for e in cell):.4f} |"
+                f"{min(e['min_clearance_m'] for e in cell):.4f} | {_mean_wall(cell)} |"
             )
     return "\n".join(lines) + "\n"
+
+
+def _mean_wall(cell: list[dict]) -> str:
+    walls = [e["wall_s"] for e in cell if "wall_s" in e]
+    return f"{sum(walls) / len(walls):.1f}" if walls else "-"
 
 
 def _header(protocol: dict) -> str:

@@ -102,7 +102,10 @@ def export_checkpoint(state_file: Path, out: Path, command: str) -> dict:
     ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
     ema.load_state_dict(saved["ema"])
     ema.copy_to(policy.parameters())
-    record = {"command": command, "data": run["data"], "training_data": [provenance(Path(p)) for p in run["data"]],
+    cfg = json.loads(run["config"])
+    train_command = (f"gadp train --data {' '.join(run['data'])} --steps {run['steps']} --batch {run['batch']} "
+                     f"--lr {run['lr']} --seed {run['seed']}" + (" --self-filter" if cfg.get("self_filter") else ""))
+    record = {"command": command, "train_command": train_command, "data": run["data"], "training_data": [provenance(Path(p)) for p in run["data"]],
               "episodes_samples": run["samples"], "steps": saved["step"], "steps_planned": run["steps"], "batch": run["batch"],
               "lr": run["lr"], "seed": run["seed"], "exported_from": str(state_file), "torch": torch.__version__}
     save_policy(policy, out, record)

@@ -1,0 +1,35 @@
+"""The shipped checkpoint does the task: closed loop in the emulator, randomised object poses from
+evaluation seeds (never trained on), two grippers. Short, but it fails if the policy stops working:
+the two episodes are ones the shipped policy succeeds on in `gadp eval --randomize` (README); its
+success rate over many episodes is the evaluation's figure, not this test's."""
+
+import pytest
+
+from gadp_stack.core import GripperProfile
+from gadp_stack.grasp.ggcnn import GraspPredictor
+from gadp_stack.paths import REPO_ROOT, gripper_profile_path
+from gadp_stack.policy.checkpoint import load_policy
+from gadp_stack.policy.evaluate import trained_seeds
+from gadp_stack.policy.observation import ObservationPipeline
+from gadp_stack.policy.runner import PolicyRunner
+from gadp_stack.policy.train import GGCNN_WEIGHTS
+from gadp_stack.seeds import EVALUATION_SEEDS
+from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.scene import SceneConfig
+
+CHECKPOINT = REPO_ROOT / "models" / "policy" / "cpu.safetensors"
+
+
+@pytest.mark.parametrize("gripper, seed", [("G0", EVALUATION_SEEDS.start), ("G1", EVALUATION_SEEDS.start)])
+def test_the_shipped_policy_picks_and_places_a_randomly_placed_block(gripper, seed):
+    assert seed not in trained_seeds(CHECKPOINT)
+    policy = load_policy(CHECKPOINT)
+    runner = PolicyRunner(policy, ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS)))
+    sim = PandaSim(GripperProfile.load(gripper_profile_path(gripper)),
+                   SimConfig(self_filter=policy.cfg.self_filter, wrist_rgb=False, scene=SceneConfig(randomize_object=True)))
+    try:
+        outcome = runner.rollout(sim, seed)
+    finally:
+        sim.close()
+    assert outcome["success"], outcome
+    assert outcome["collisions"] == 0 and outcome["min_clearance_m"] >= policy.cfg.projection.eps_safe_m - 0.001
