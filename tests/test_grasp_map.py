@@ -22,10 +22,10 @@ def project_to_image(sim, camera, point):
 
 
 # Known defect of the shipped weights: in G0's own view their G* disk centre lies about 10.6 px from
-# the block's top face, whose half width is 7.9 px there (measured). The label renderer changed
-# while they trained (it now passes the register test in test_grasp_training.py); the cause in the
-# weights is not established. Strict: once a retrained network puts the disk on the block this
-# passes, and the marker goes.
+# the block's top face, whose half width is 7.9 px there (measured). They were trained on depth
+# images read upside down relative to their labels (a transient state of `Camera.render`; the
+# register is now tested in test_grasp_training.py). Strict: a network retrained with the current
+# code passes this, and then the marker goes.
 @pytest.mark.xfail(strict=True, reason="shipped GG-CNN's G* disk misses the block by ~10 px; retrain it")
 @pytest.mark.parametrize("offset", [(0.02, -0.01), (-0.015, 0.01)])
 def test_gstar_disk_lies_on_the_block_in_g0s_wrist_view(offset):

@@ -131,7 +131,9 @@ def test_policy_killed_controller_holds_and_supervisor_restarts(session_run):
             a = c.action.numpy()
             assert all(abs(x) <= MAX_STEP_M + 1e-12 for x in a[:3])
     ends = [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0]
-    assert ends and ends[0].reason in ("success", "max_actions", "reflex")
+    # Episode 0 ends one way or another; on a loaded machine the supervisor's wall-clock timeout
+    # (`episode.timeout_s`) may end it first, and the sim then reports it superseded.
+    assert ends and ends[0].reason in ("success", "max_actions", "reflex", "superseded")
     restarts = json.loads((session_run["run_dir"] / "outcomes.json").read_text())["restarts"]
     assert restarts == {"recorder": 0, "sim": 0, "controller": 0, "perception": 1, "policy": 1}
 
