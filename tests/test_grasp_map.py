@@ -21,12 +21,8 @@ def project_to_image(sim, camera, point):
     return np.array([camera.height / 2 - f * p[1] / -p[2] - 0.5, camera.width / 2 + f * p[0] / -p[2] - 0.5])
 
 
-# Known defect of the shipped weights: in G0's own view their G* disk centre lies about 10.6 px from
-# the block's top face, whose half width is 7.9 px there (measured). They were trained on depth
-# images read upside down relative to their labels (a transient state of `Camera.render`; the
-# register is now tested in test_grasp_training.py). Strict: a network retrained with the current
-# code passes this, and then the marker goes.
-@pytest.mark.xfail(strict=True, reason="shipped GG-CNN's G* disk misses the block by ~10 px; retrain it")
+# The register of the shipped weights: in G0's own view (their training conditions) the G* disk
+# lies on the block's top face. An earlier network trained on flipped depth missed it by 10 px.
 @pytest.mark.parametrize("offset", [(0.02, -0.01), (-0.015, 0.01)])
 def test_gstar_disk_lies_on_the_block_in_g0s_wrist_view(offset):
     """In the network's training conditions (G0, the block): the disk's centre falls on the block's
