@@ -10,6 +10,14 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from gadp_stack.core import (
+    EPS_SAFE_DEFAULT_M,
+    ActionScheduler,
+    ProjectionError,
+    SafetyConstraints,
+    SchedulerError,
+    aggregation_names,
+)
 from gadp_stack.seeds import EVALUATION_SEEDS
 
 NODE_NAMES = ("sim", "perception", "policy", "controller", "recorder")
@@ -111,15 +119,26 @@ class Rates(_Strict):
 
 
 class Constraints(_Strict):
-    table_z_m: float = Field(default=0.0, ge=-1.0, le=2.0)
-    eps_safe_m: float = Field(default=0.01, ge=0.0, le=0.2)
+    """The core owns the limits: the block is validated by building the Rust `SafetyConstraints`
+    it describes, so a profile the policy node could not build is refused here."""
+
+    table_z_m: float = 0.0
+    eps_safe_m: float = EPS_SAFE_DEFAULT_M
     mode: Literal["joint", "greedy", "independent"] = "joint"
     enabled: bool = True
+
+    @model_validator(mode="after")
+    def _core_accepts(self) -> "Constraints":
+        try:
+            SafetyConstraints(table_z=self.table_z_m, eps_safe=self.eps_safe_m)
+        except ProjectionError as e:
+            raise ValueError(str(e)) from None
+        return self
 
 
 class SchedulerSettings(_Strict):
     aggregation: str = Field(default="latest_only", description="a name of the chunk aggregation registry (gadp_stack.core.aggregation_names())")
-    execution_offset_s: float = Field(default=0.25, ge=0.0, le=5.0, description="latency allowance before action 0 runs")
+    execution_offset_s: float = Field(default=0.25, ge=0.0, description="latency allowance before action 0 runs (the core bounds it)")
     max_starved_s: float = Field(default=2.0, gt=0.0, le=60.0, description="hold this long without actions, then stop")
     resume_on_fresh_chunk: bool = True
     swap_at: Literal["chunk_boundary", "action_boundary"] = "chunk_boundary"
@@ -127,11 +146,18 @@ class SchedulerSettings(_Strict):
     @field_validator("aggregation")
     @classmethod
     def _registered(cls, name: str) -> str:
-        from gadp_stack.core import aggregation_names
-
         if name not in aggregation_names():
             raise ValueError(f"unknown aggregation {name!r}; registered: {', '.join(aggregation_names())}")
         return name
+
+    @model_validator(mode="after")
+    def _core_accepts(self) -> "SchedulerSettings":
+        """The offset's bound is the Rust scheduler's: it validates a scheduler built from it."""
+        try:
+            ActionScheduler("validation", execution_offset_s=self.execution_offset_s, aggregation=self.aggregation)
+        except SchedulerError as e:
+            raise ValueError(str(e)) from None
+        return self
 
 
 class EpisodeSettings(_Strict):
