@@ -34,6 +34,26 @@ def test_every_shipped_profile_builds_and_measures_within_its_tolerance(path):
         assert abs(m.error_m) <= 1e-3, f"{profile.name} {m.quantity}: profile {m.profile_m}, measured {m.measured_m}"
 
 
+def test_the_fingertip_reach_is_the_deepest_over_the_stroke(tmp_path):
+    """The 2F-85's linkage swings its tips lower part-way closed than open: a profile giving the
+    open hand's reach underestimates what the projection must keep above the table."""
+    from gadp_stack.sim.check import calibration_sim, mismatches, stroke_reach
+
+    g5 = GripperProfile.load(GRIPPER_DIR / "G5.yaml")
+    sim = calibration_sim(g5)
+    tcp_z = float(np.mean([sim.data.geom_xpos[g][2] for side in sim.pads for g in side]))
+    rows = stroke_reach(sim, tcp_z)
+    open_reach, deepest = rows[0][2], max(r for _, _, r in rows)
+    assert rows[0][1] > rows[-1][1] + 0.05, "the sweep must close the jaw"
+    assert deepest > open_reach + 0.005
+    open_hand = tmp_path / "G5-open-hand.yaml"
+    text = (GRIPPER_DIR / "G5.yaml").read_text()
+    open_hand.write_text(text.replace(f"fingertip_below_tcp_m: {g5.fingertip_below_tcp_m}", f"fingertip_below_tcp_m: {open_reach:.4f}"))
+    underestimated = GripperProfile.load(open_hand)
+    assert underestimated.fingertip_below_tcp_m < g5.fingertip_below_tcp_m
+    assert [m.quantity for m in mismatches(underestimated, measure(underestimated))] == ["fingertip_below_tcp_m"]
+
+
 def test_sim_check_command_passes_shipped_and_flags_an_inconsistent_profile():
     run = lambda *a: subprocess.run([sys.executable, "-m", "gadp_stack.cli", "sim", "check", *a],
                                     capture_output=True, text=True, cwd=REPO_ROOT, timeout=300, env={"COLUMNS": "200", "PATH": ""})

@@ -6,7 +6,7 @@ description: "Robotiq 2F-85 on an adapter flange."
 tcp_length_m: 0.16
 max_width_m: 0.085
 min_width_m: 0.0
-fingertip_below_tcp_m: 0.0188  # measured by `gadp sim check` (bounding boxes of the finger links: conservative)
+fingertip_below_tcp_m: 0.032  # deepest over the stroke, `gadp sim check`: 18.8 mm open, 32.0 mm at 7/8 closed (the linkage swings the tips down)
 finger:
   length_m: 0.065
   thickness_m: 0.01

@@ -19,6 +19,11 @@ from gadp_stack.sim.scene import SceneConfig
 CALIBRATION_SCENE = SceneConfig(object_xy=(0.45, -0.55), bin_xy=(0.45, 0.55))
 # Closing time for the closed-jaw measurement: two action periods, the jaw settles in one.
 CLOSE_ACTIONS = 2
+# Openings at which the fingertip reach is measured, as fractions of the stroke from open (0) to
+# closed (1): a linkage such as the 2F-85's swings its tips lowest part-way through.
+STROKE_FRACTIONS = tuple(k / 8 for k in range(9))
+# Settling time per stroke sample, in servo ticks (0.3 s; the jaw crosses its whole stroke in 1 s).
+STROKE_SETTLE_TICKS = 30
 
 
 @dataclass(frozen=True)
@@ -40,21 +45,37 @@ def calibration_sim(profile: GripperProfile) -> PandaSim:
 
 
 def measure(profile: GripperProfile) -> list[Measurement]:
-    """TCP length (flange to the midpoint of the pad centres, along the tool axis), jaw opening
-    (between the pads' inner faces, fully open) and fingertip clearance (TCP to the lowest finger
-    point), with the arm at home and the gripper open and settled."""
+    """TCP length (flange to the midpoint of the pad centres, along the tool axis) and jaw opening
+    (between the pads' inner faces), with the arm at home and the gripper open and settled; and
+    the fingertip reach below that TCP, the deepest over the whole stroke (`stroke_reach`)."""
     sim = calibration_sim(profile)
     m, d = sim.model, sim.data
     flange = d.site_xpos[sim.flange_site]
     axis = d.site_xmat[sim.flange_site].reshape(3, 3)[:, 2]
     pads = [g for side in sim.pads for g in side]
     tcp = np.mean([d.geom_xpos[g] for g in pads], axis=0)
-    lowest = min(lowest_point_z(m, d, g) for g in sim.finger_geoms)
+    width = sim.jaw_width()
+    reach = max(r for _, _, r in stroke_reach(sim, tcp[2]))
     return [
         Measurement("tcp_length_m", profile.tcp_length_m, float(np.dot(tcp - flange, axis))),
-        Measurement("max_width_m", profile.max_width_m, sim.jaw_width()),
-        Measurement("fingertip_below_tcp_m", profile.fingertip_below_tcp_m, float(tcp[2] - lowest)),
+        Measurement("max_width_m", profile.max_width_m, width),
+        Measurement("fingertip_below_tcp_m", profile.fingertip_below_tcp_m, reach),
     ]
+
+
+def stroke_reach(sim: PandaSim, tcp_z: float) -> list[tuple[float, float, float]]:
+    """`(stroke fraction, jaw width, reach)` over the stroke, open to closed, in free space: the
+    reach is how far the lowest finger point lies below the open hand's TCP. The profile's
+    `fingertip_below_tcp_m` is the deepest of them, the point the projection keeps above the table."""
+    m, d = sim.model, sim.data
+    rows = []
+    for fraction in STROKE_FRACTIONS:
+        d.ctrl[sim.actuator_id] = sim.gripper.ctrl_open + fraction * (sim.gripper.ctrl_close - sim.gripper.ctrl_open)
+        for _ in range(STROKE_SETTLE_TICKS):
+            sim.hold_tick()
+        lowest = min(lowest_point_z(m, d, g) for g in sim.finger_geoms)
+        rows.append((fraction, sim.jaw_width(), float(tcp_z - lowest)))
+    return rows
 
 
 def measure_closed(profile: GripperProfile) -> Measurement:
