@@ -158,7 +158,7 @@ def _train(args: argparse.Namespace) -> int:
     import os
 
     # glibc returns large activation buffers to the OS every step and re-faults them; keeping them
-    # made training 1.8-2.7x faster here (FACTS.md). The allocator reads these only at start-up.
+    # made training 1.8-2.7x faster on this project's cpu preset (measured on a 2-core host). The allocator reads these only at start-up.
     if os.environ.get("MALLOC_MMAP_MAX_") is None:
         env = {**os.environ, "MALLOC_MMAP_MAX_": "0", "MALLOC_TRIM_THRESHOLD_": str(1 << 40)}
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)

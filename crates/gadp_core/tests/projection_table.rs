@@ -11,7 +11,7 @@ fn table() -> SafetyConstraints {
     SafetyConstraints::default()
 }
 
-/// FACTS.md: eps 0.01, dz = [-0.02, -0.02] from a start 0.01 m above the safe height.
+/// The reference code's worked example: eps 0.01, dz = [-0.02, -0.02] from a start 0.01 m above the safe height.
 fn facts_example() -> (gadp_core::GripperProfile, Vector3<f64>, Vec<Vector3<f64>>) {
     let g0 = profile("G0");
     let start = Vector3::new(0.5, 0.0, 0.01 + 0.01 + g0.fingertip_below_tcp_m);
