@@ -55,6 +55,17 @@ def test_each_ablation_turns_off_what_it_names(name):
     assert cfg.projection.enabled == (name not in ("no-projection", "paper-no-projection"))
 
 
+def test_the_projection_steps_default_to_the_checkpoints_and_are_recorded(tmp_path):
+    path = checkpoint(tmp_path)
+    default = protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
+    assert default["projection"] == f"on (joint, last {TINY.projection.last_k_steps} DDIM steps)"
+    two = protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", projection_steps=2)
+    assert two["projection"] == "on (joint, last 2 DDIM steps)"
+    assert ablated_config(TINY, "none", "joint", 3).projection.last_k_steps == 3
+    with pytest.raises(EvaluationError, match="--projection-steps 0"):
+        protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", projection_steps=0)
+
+
 def test_no_gstar_needs_an_rgb_checkpoint_and_an_rgb_checkpoint_needs_it(tmp_path):
     with pytest.raises(EvaluationError, match="no-gstar needs a checkpoint trained on wrist RGB"):
         protocol_for(checkpoint(tmp_path), ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "no-gstar", "joint")

@@ -186,7 +186,7 @@ def _eval(args: argparse.Namespace) -> int:
     try:
         print(evaluate(args.checkpoint, args.grippers.split(","), args.objects.split(","), args.trials, args.out,
                        args.workers, ablation=args.ablation, mode=args.mode, randomize=args.randomize,
-                       first_seed=args.seed, videos=args.videos))
+                       first_seed=args.seed, videos=args.videos, projection_steps=args.projection_steps))
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")
         return 2
@@ -330,6 +330,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=EVALUATION_SEEDS.start,
                     help=f"first evaluation seed ({EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1})")
     ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
+    ev.add_argument("--projection-steps", type=int, default=None,
+                    help="project after each of the last K DDIM steps (default: the checkpoint's)")
     ev.set_defaults(func=_eval)
 
     run = commands.add_parser("run", help="start the stack from a launch profile and run episodes")

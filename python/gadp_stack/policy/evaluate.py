@@ -53,11 +53,16 @@ def trained_seeds(checkpoint: Path) -> set[int]:
 
 
 def protocol_for(checkpoint: Path, grippers: list[str], objects: list[str], trials: int, randomize: bool,
-                 first_seed: int, ablation: str, mode: str) -> dict:
-    """The protocol, after refusing what would make it no evidence."""
+                 first_seed: int, ablation: str, mode: str, projection_steps: int | None = None) -> dict:
+    """The protocol, after refusing what would make it no evidence. `projection_steps` (the
+    last K denoising steps that project) defaults to the checkpoint's."""
     if ablation not in ABLATIONS:
         raise EvaluationError(f"--ablation {ablation!r}: expected one of {sorted(ABLATIONS)}")
     cfg = read_config(checkpoint)
+    try:
+        cfg = ablated_config(cfg, ablation, mode, projection_steps)
+    except ValueError as e:
+        raise EvaluationError(f"--projection-steps {projection_steps}: {e}") from e
     if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.use_gstar:
         raise EvaluationError(f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads G*")
     if not ABLATIONS[ablation].needs_rgb_checkpoint and not cfg.use_gstar:
@@ -76,7 +81,8 @@ def protocol_for(checkpoint: Path, grippers: list[str], objects: list[str], tria
     return {
         "checkpoint": str(checkpoint), "pose": "randomised" if randomize else "fixed", "seeds": [seeds.start, seeds[-1]],
         "trials": trials, "grippers": grippers, "objects": objects, "ablation": ablation,
-        "mapping": ABLATIONS[ablation].mapping, "projection": f"on ({mode})" if ABLATIONS[ablation].projection else "off",
+        "mapping": ABLATIONS[ablation].mapping,
+        "projection": f"on ({mode}, last {cfg.projection.last_k_steps} DDIM steps)" if ABLATIONS[ablation].projection else "off",
         "self_filter": cfg.self_filter, "train_objects": train_objects, "train_grippers": train_grippers,
     }
 
@@ -84,7 +90,8 @@ def protocol_for(checkpoint: Path, grippers: list[str], objects: list[str], tria
 _worker: dict = {}
 
 
-def _init(checkpoint: str, ablation: str, mode: str, randomize: bool, videos: int, video_dir: str) -> None:
+def _init(checkpoint: str, ablation: str, mode: str, projection_steps: int | None, randomize: bool, videos: int,
+          video_dir: str) -> None:
     from gadp_stack.torch_runtime import torch
 
     torch.set_num_threads(1)
@@ -95,14 +102,15 @@ def _init(checkpoint: str, ablation: str, mode: str, randomize: bool, videos: in
     from gadp_stack.policy.train import GGCNN_WEIGHTS
 
     policy = load_policy(Path(checkpoint))
-    policy.cfg = ablated_config(policy.cfg, ablation, mode)
+    policy.cfg = ablated_config(policy.cfg, ablation, mode, projection_steps)
     pipeline = ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None)
     _worker.update(runner=PolicyRunner(policy, pipeline), sims={}, randomize=randomize, videos=(videos, Path(video_dir)))
 
 
-def ablated_config(cfg: PolicyConfig, ablation: str, mode: str) -> PolicyConfig:
+def ablated_config(cfg: PolicyConfig, ablation: str, mode: str, projection_steps: int | None = None) -> PolicyConfig:
     a = ABLATIONS[ablation]
-    projection = dataclasses.replace(cfg.projection, enabled=a.projection, mode=mode)
+    steps = cfg.projection.last_k_steps if projection_steps is None else projection_steps
+    projection = dataclasses.replace(cfg.projection, enabled=a.projection, mode=mode, last_k_steps=steps)
     return dataclasses.replace(cfg, use_mapping=a.mapping, projection=projection)
 
 
@@ -189,10 +197,10 @@ def _header(protocol: dict) -> str:
 
 def evaluate(checkpoint: Path, grippers: list[str], objects: list[str], trials: int, out: Path, workers: int,
              ablation: str = "none", mode: str = "joint", randomize: bool = False,
-             first_seed: int = EVALUATION_SEEDS.start, videos: int = 0) -> str:
+             first_seed: int = EVALUATION_SEEDS.start, videos: int = 0, projection_steps: int | None = None) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell."""
-    protocol = protocol_for(checkpoint, grippers, objects, trials, randomize, first_seed, ablation, mode)
+    protocol = protocol_for(checkpoint, grippers, objects, trials, randomize, first_seed, ablation, mode, projection_steps)
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
     if saved.exists() and json.loads(saved.read_text()) != protocol:
@@ -211,7 +219,7 @@ def evaluate(checkpoint: Path, grippers: list[str], objects: list[str], trials: 
                TimeElapsedColumn(), TimeRemainingColumn())
     if todo:
         ctx = mp.get_context("spawn")
-        init = (str(checkpoint), ablation, mode, randomize, videos, str(out / "videos"))
+        init = (str(checkpoint), ablation, mode, projection_steps, randomize, videos, str(out / "videos"))
         with ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool, \
                 Progress(*columns) as progress, log.open("a") as sink:
             task = progress.add_task(f"eval {ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate="")
