@@ -73,8 +73,14 @@ def new_namespace(tag: str) -> str:
 
 
 def start_run(namespace: str, run_dir: Path, *extra: str, profile: Path = SIM_PROFILE) -> subprocess.Popen:
-    return subprocess.Popen([*GADP, "run", str(profile), "--namespace", namespace, "--run-dir", str(run_dir), *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO_ROOT, start_new_session=True)
+    return subprocess.Popen(
+        [*GADP, "run", str(profile), "--namespace", namespace, "--run-dir", str(run_dir), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        cwd=REPO_ROOT,
+        start_new_session=True,
+    )
 
 
 def stop_run(proc: subprocess.Popen, timeout_s: float = 20.0) -> str:
@@ -86,7 +92,7 @@ def stop_run(proc: subprocess.Popen, timeout_s: float = 20.0) -> str:
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         out, _ = proc.communicate()
-        raise AssertionError(f"gadp run did not stop within {timeout_s} s of Ctrl-C:\n{out}")
+        raise AssertionError(f"gadp run did not stop within {timeout_s} s of Ctrl-C:\n{out}") from None
     return out
 
 

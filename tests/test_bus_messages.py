@@ -29,20 +29,43 @@ def test_big_endian_arrays_travel_little_endian():
 
 
 @settings(max_examples=50)
-@given(st.integers(0, 2**40), st.integers(-1, 1000), st.text(max_size=20),
-       hnp.arrays(np.float64, (3, 8), elements=st.floats(-1, 1)))
+@given(
+    st.integers(0, 2**40),
+    st.integers(-1, 1000),
+    st.text(max_size=20),
+    hnp.arrays(np.float64, (3, 8), elements=st.floats(-1, 1)),
+)
 def test_every_message_round_trips(seq, episode, profile_id, actions):
     h = msg.header("policy", seq, profile_id, episode)
     a = msg.Array.of(actions)
-    chunk = msg.ActionChunk(header=h, obs_seq=1, obs_stamp_ns=2, t_obs=0.5, dt=0.5, start_tcp=msg.Array.of(np.zeros(3)), actions=a,
-                            denoised=a, projection_status="solved", compute_s=0.01, wait_s=0.0)
+    chunk = msg.ActionChunk(
+        header=h,
+        obs_seq=1,
+        obs_stamp_ns=2,
+        t_obs=0.5,
+        dt=0.5,
+        start_tcp=msg.Array.of(np.zeros(3)),
+        actions=a,
+        denoised=a,
+        projection_status="solved",
+        compute_s=0.01,
+        wait_s=0.0,
+    )
     back = msg.decode(msg.encode(chunk))
     assert back == chunk
     assert type(back) is msg.ActionChunk
 
 
 def test_type_tag_is_snake_case():
-    cmd = msg.Command(header=msg.header("controller", 1, "G0@x", 0), cmd_seq=1, kind="hold", action=None, chunk_seq=0, due=0.0, robot_time_s=0.0)
+    cmd = msg.Command(
+        header=msg.header("controller", 1, "G0@x", 0),
+        cmd_seq=1,
+        kind="hold",
+        action=None,
+        chunk_seq=0,
+        due=0.0,
+        robot_time_s=0.0,
+    )
     assert b"\xa4type\xa7command" in msg.encode(cmd)
 
 
@@ -66,7 +89,9 @@ def test_array_with_wrong_byte_count_refused():
 
 def test_unknown_request_fields_refused():
     with pytest.raises(msg.SchemaError, match="EpisodeRequest"):
-        msg.from_json(b'{"episode": 0, "seed": 1, "sneaky": true}', msg.EpisodeRequest, "gadp/x/sim/episode/start")
+        msg.from_json(
+            b'{"episode": 0, "seed": 1, "sneaky": true}', msg.EpisodeRequest, "gadp/x/sim/episode/start"
+        )
 
 
 def test_record_file_ignores_a_truncated_tail(tmp_path):
@@ -82,25 +107,39 @@ def test_record_file_ignores_a_truncated_tail(tmp_path):
     assert records[3] == ["tick", 3.0, 3, b"\x03\x03\x03"]
 
 
-@pytest.mark.parametrize("array, reason", [
-    (msg.Array("foo", (1,), b"\x00" * 8), "not a numpy dtype"),
-    (msg.Array("|O8", (1,), b"\x00" * 8), "not numeric"),
-    (msg.Array("<f8", (3,), b"\x00" * 7), "whole number"),
-])
+@pytest.mark.parametrize(
+    "array, reason",
+    [
+        (msg.Array("foo", (1,), b"\x00" * 8), "not a numpy dtype"),
+        (msg.Array("|O8", (1,), b"\x00" * 8), "not numeric"),
+        (msg.Array("<f8", (3,), b"\x00" * 7), "whole number"),
+    ],
+)
 def test_bad_array_dtypes_are_schema_errors(array, reason):
     with pytest.raises(msg.SchemaError, match=reason):
         array.numpy()
 
 
 def _command(action):
-    return msg.Command(header=msg.header("x", 1, "G0@x", 0), cmd_seq=1, kind="execute", action=action, chunk_seq=0, due=0.0, robot_time_s=0.0)
+    return msg.Command(
+        header=msg.header("x", 1, "G0@x", 0),
+        cmd_seq=1,
+        kind="execute",
+        action=action,
+        chunk_seq=0,
+        due=0.0,
+        robot_time_s=0.0,
+    )
 
 
-@pytest.mark.parametrize("action, reason", [
-    (None, "without an action"),
-    (msg.Array.of(np.zeros(3)), "shape"),
-    (msg.Array("|O8", (8,), b"\x00" * 64), "not numeric"),
-])
+@pytest.mark.parametrize(
+    "action, reason",
+    [
+        (None, "without an action"),
+        (msg.Array.of(np.zeros(3)), "shape"),
+        (msg.Array("|O8", (8,), b"\x00" * 64), "not numeric"),
+    ],
+)
 def test_malformed_commands_are_refused_at_decoding(action, reason):
     with pytest.raises(msg.SchemaError, match=reason):
         msg.decode(msg.encode(_command(action)))
@@ -108,8 +147,19 @@ def test_malformed_commands_are_refused_at_decoding(action, reason):
 
 def test_chunk_with_wrong_action_width_refused():
     a = msg.Array.of(np.zeros((3, 7)))
-    chunk = msg.ActionChunk(header=msg.header("p", 1, "G0@x", 0), obs_seq=1, obs_stamp_ns=0, t_obs=0.0, dt=0.5,
-                            start_tcp=msg.Array.of(np.zeros(3)), actions=a, denoised=a, projection_status="x", compute_s=0.0, wait_s=0.0)
+    chunk = msg.ActionChunk(
+        header=msg.header("p", 1, "G0@x", 0),
+        obs_seq=1,
+        obs_stamp_ns=0,
+        t_obs=0.0,
+        dt=0.5,
+        start_tcp=msg.Array.of(np.zeros(3)),
+        actions=a,
+        denoised=a,
+        projection_status="x",
+        compute_s=0.0,
+        wait_s=0.0,
+    )
     with pytest.raises(msg.SchemaError, match="ActionChunk.actions has shape"):
         msg.decode(msg.encode(chunk))
 

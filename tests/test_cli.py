@@ -4,15 +4,18 @@ import json
 import subprocess
 import sys
 
-from gadp_stack.paths import PROFILE_SCHEMA, REPO_ROOT
-
 from conftest import FIXTURES
+from gadp_stack.paths import PROFILE_SCHEMA, REPO_ROOT
 
 
 def gadp(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "gadp_stack.cli", *args],
-        capture_output=True, text=True, cwd=REPO_ROOT, env={"COLUMNS": "250", "PATH": ""}, timeout=300,
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        env={"COLUMNS": "250", "PATH": ""},
+        timeout=300,
     )
 
 
@@ -23,7 +26,9 @@ def test_profiles_check_passes_on_the_shipped_profiles():
 
 
 def test_profiles_check_fails_on_a_bad_profile_and_still_lists_the_good_ones():
-    r = gadp("profiles", "check", str(REPO_ROOT / "configs/grippers/G1.yaml"), str(FIXTURES / "invalid-nan.yaml"))
+    r = gadp(
+        "profiles", "check", str(REPO_ROOT / "configs/grippers/G1.yaml"), str(FIXTURES / "invalid-nan.yaml")
+    )
     assert r.returncode == 1
     assert "1 valid, 1 refused" in r.stdout
     assert "tcp_length_m" in r.stdout
@@ -47,6 +52,8 @@ def test_bench_projection_writes_its_figures(tmp_path):
     r = gadp("bench", "projection", "--calls", "20", "--reference-calls", "3", "--json", str(out))
     assert r.returncode == 0, r.stderr
     figures = json.loads(out.read_text())
-    assert {"reference_over_joint_T4", "joint_over_greedy_T16_all", "greedy_vs_reference_max_abs_m"} <= set(figures)
+    assert {"reference_over_joint_T4", "joint_over_greedy_T16_all", "greedy_vs_reference_max_abs_m"} <= set(
+        figures
+    )
     methods = {(t["method"], t["horizon"]) for t in figures["timings"]}
     assert {("joint", 4), ("greedy", 16), ("reference-ipopt", 4), ("joint-clarabel", 64)} <= methods

@@ -19,8 +19,17 @@ from gadp_stack.stack.controller_node import JOURNAL_NAME, replay_event, swap_re
 from gadp_stack.stack.replay import replay_journal
 
 PERIOD = 0.02
-SETTINGS = ControllerSettings(tick_period_s=PERIOD, execution_offset_s=0.1, max_starved_ticks=10, aggregation="latest_only",
-                              resume_on_fresh_chunk=True, swap_at="chunk_boundary", robot_state_timeout_s=0.5, table_z_m=0.0, eps_safe_m=0.01)
+SETTINGS = ControllerSettings(
+    tick_period_s=PERIOD,
+    execution_offset_s=0.1,
+    max_starved_ticks=10,
+    aggregation="latest_only",
+    resume_on_fresh_chunk=True,
+    swap_at="chunk_boundary",
+    robot_state_timeout_s=0.5,
+    table_z_m=0.0,
+    eps_safe_m=0.01,
+)
 G0_YAML = (GRIPPER_DIR / "G0.yaml").read_text()
 G3_YAML = (GRIPPER_DIR / "G3.yaml").read_text()
 ORIGIN = np.array([0.5, 0.0, 0.2])
@@ -45,7 +54,12 @@ class Rig:
             import msgspec
 
             self.journal = RecordWriter(tmp_path / JOURNAL_NAME)
-            self.journal.write("init", 0.0, 0, msgspec.json.encode({"settings": settings.__dict__, "yaml": G0_YAML, "source": "G0.yaml"}))
+            self.journal.write(
+                "init",
+                0.0,
+                0,
+                msgspec.json.encode({"settings": settings.__dict__, "yaml": G0_YAML, "source": "G0.yaml"}),
+            )
 
     def event(self, kind: str, payload: bytes = b"") -> list:
         wall = int(self.mono * 1e9)
@@ -54,7 +68,13 @@ class Rig:
         out = replay_event(self.core, kind, self.mono, wall, payload)
         for o in out:
             if self.journal:
-                self.journal.write(*(("out:swap", self.mono, wall, swap_record(o.swap)) if o.swap else ("out:" + o.key, self.mono, wall, msg.encode(o.message))))
+                self.journal.write(
+                    *(
+                        ("out:swap", self.mono, wall, swap_record(o.swap))
+                        if o.swap
+                        else ("out:" + o.key, self.mono, wall, msg.encode(o.message))
+                    )
+                )
             if o.key == "command":
                 self.commands.append(o.message)
                 if o.message.kind == "execute":
@@ -64,17 +84,38 @@ class Rig:
 
     def state(self, profile_id: str | None = None) -> None:
         pid = profile_id or self.arm_profile or self.core.profile.id
-        s = msg.RobotState(header=msg.header("sim", 1, pid, self.episode), sim_time_s=self.sim_time, proprio=msg.Array.of(np.zeros(7)),
-                           tcp=msg.Array.of(self.origin), planning_origin=msg.Array.of(self.origin), gripper_closed=False, idle=self.idle,
-                           last_command_seq=self.last_cmd, reflex=False)
+        s = msg.RobotState(
+            header=msg.header("sim", 1, pid, self.episode),
+            sim_time_s=self.sim_time,
+            proprio=msg.Array.of(np.zeros(7)),
+            tcp=msg.Array.of(self.origin),
+            planning_origin=msg.Array.of(self.origin),
+            gripper_closed=False,
+            idle=self.idle,
+            last_command_seq=self.last_cmd,
+            reflex=False,
+        )
         self.event("state", msg.encode(s))
 
-    def chunk(self, seq: int, actions: np.ndarray, profile_id: str | None = None, t_obs: float | None = None) -> None:
+    def chunk(
+        self, seq: int, actions: np.ndarray, profile_id: str | None = None, t_obs: float | None = None
+    ) -> None:
         pid = profile_id or self.core.profile.id
         h = msg.Header(node="policy", seq=seq, stamp_ns=0, profile_id=pid, episode=self.episode)
         a = msg.Array.of(np.asarray(actions, dtype=np.float64))
-        c = msg.ActionChunk(header=h, obs_seq=1, obs_stamp_ns=0, t_obs=self.sim_time if t_obs is None else t_obs, dt=0.5,
-                            start_tcp=msg.Array.of(ORIGIN), actions=a, denoised=a, projection_status="unchanged", compute_s=0.0, wait_s=0.0)
+        c = msg.ActionChunk(
+            header=h,
+            obs_seq=1,
+            obs_stamp_ns=0,
+            t_obs=self.sim_time if t_obs is None else t_obs,
+            dt=0.5,
+            start_tcp=msg.Array.of(ORIGIN),
+            actions=a,
+            denoised=a,
+            projection_status="unchanged",
+            compute_s=0.0,
+            wait_s=0.0,
+        )
         self.event("chunk", msg.encode(c))
 
     def run(self, seconds: float) -> None:
@@ -163,7 +204,10 @@ def test_swap_waits_for_the_chunk_boundary_and_old_chunks_are_refused():
     rig.chunk(2, np.stack([step()]), profile_id=old_id)  # in flight during the swap: refused
     import json
 
-    rig.event("swap_reply", json.dumps({"ok": True, "yaml": G3_YAML, "source": "G3.yaml", "error": "", "request": "r"}).encode())
+    rig.event(
+        "swap_reply",
+        json.dumps({"ok": True, "yaml": G3_YAML, "source": "G3.yaml", "error": "", "request": "r"}).encode(),
+    )
     g3 = GripperProfile.from_yaml(G3_YAML, "G3.yaml").id
     assert rig.core.profile.id == g3
     assert any(isinstance(o.message, msg.GripperMounted) and o.message.name == "G3" for o in rig.outputs)
@@ -202,7 +246,12 @@ def test_failed_swap_keeps_the_mounted_gripper():
     before = rig.core.profile.id
     rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
     rig.run(0.05)
-    rig.event("swap_reply", json.dumps({"ok": False, "yaml": G3_YAML, "source": "G3.yaml", "error": "mujoco said no", "request": "r"}).encode())
+    rig.event(
+        "swap_reply",
+        json.dumps(
+            {"ok": False, "yaml": G3_YAML, "source": "G3.yaml", "error": "mujoco said no", "request": "r"}
+        ).encode(),
+    )
     assert rig.core.profile.id == before and not rig.core.swapping
     rig.chunk(1, np.stack([step()]))
     rig.run(0.3)
@@ -210,7 +259,9 @@ def test_failed_swap_keeps_the_mounted_gripper():
 
 
 finite = st.floats(-10, 10, allow_nan=False)
-wild = st.one_of(finite, st.just(float("nan")), st.just(float("inf")), st.just(-float("inf")), st.floats(-1e6, 1e6))
+wild = st.one_of(
+    finite, st.just(float("nan")), st.just(float("inf")), st.just(-float("inf")), st.floats(-1e6, 1e6)
+)
 
 
 @settings(max_examples=300)
@@ -226,7 +277,11 @@ def test_clamp_never_lets_a_bad_action_through(action, origin):
     goal = origin + out[:3]
     assert np.all(goal >= np.maximum(limits.WORKSPACE_MIN_M, [-np.inf, -np.inf, floor]) - 1e-12)
     assert np.all(goal <= limits.WORKSPACE_MAX_M + 1e-12)
-    inside = np.all(origin >= limits.WORKSPACE_MIN_M) and np.all(origin <= limits.WORKSPACE_MAX_M) and origin[2] >= floor
+    inside = (
+        np.all(origin >= limits.WORKSPACE_MIN_M)
+        and np.all(origin <= limits.WORKSPACE_MAX_M)
+        and origin[2] >= floor
+    )
     if inside:
         assert np.all(np.abs(out[:3]) <= limits.MAX_STEP_M + 1e-12)
 
@@ -277,8 +332,14 @@ def test_journal_replays_byte_identical_and_detects_tampering(tmp_path):
     records = list(read_records(tmp_path / JOURNAL_NAME))
     i = next(k for k, r in enumerate(records) if r[0] == "chunk")
     chunk = msg.decode(records[i][3])
-    bumped = msg.encode(msg.ActionChunk(**{**{f: getattr(chunk, f) for f in chunk.__struct_fields__},
-                                           "actions": msg.Array.of(chunk.actions.numpy() * 0.5)}))
+    bumped = msg.encode(
+        msg.ActionChunk(
+            **{
+                **{f: getattr(chunk, f) for f in chunk.__struct_fields__},
+                "actions": msg.Array.of(chunk.actions.numpy() * 0.5),
+            }
+        )
+    )
     tampered = tmp_path / "tampered" / JOURNAL_NAME
     w = RecordWriter(tampered)
     for r in records:
@@ -325,7 +386,12 @@ def test_an_arm_reporting_another_gripper_is_read_back_before_anything_runs():
     rig.chunk(1, np.stack([step()]))
     rig.run(0.3)
     assert not rig.executed()
-    rig.event("swap_reply", json.dumps({"ok": True, "yaml": G3_YAML, "source": "G3.yaml", "error": "", "request": "resync"}).encode())
+    rig.event(
+        "swap_reply",
+        json.dumps(
+            {"ok": True, "yaml": G3_YAML, "source": "G3.yaml", "error": "", "request": "resync"}
+        ).encode(),
+    )
     assert rig.core.profile.id == g3
     rig.chunk(2, np.stack([step()]))
     rig.run(0.3)
@@ -346,7 +412,9 @@ def test_replay_of_a_restarted_controller_and_a_cut_tail(tmp_path):
     second.journal.close()
     report = replay_journal(tmp_path / JOURNAL_NAME)
     assert report.identical, report.summary()
-    assert report.commands == len(first.executed()) + len(second.executed()) + sum(c.kind != "execute" for c in first.commands + second.commands)
+    assert report.commands == len(first.executed()) + len(second.executed()) + sum(
+        c.kind != "execute" for c in first.commands + second.commands
+    )
 
     from gadp_stack.bus.recordlog import read_records
 

@@ -27,7 +27,13 @@ def test_a_placed_object_succeeds_only_after_resting_in_the_bin(sim):
             rest_when_released = sim.stats.rest_in_bin_s
             assert not sim.success(), "success before the object came to rest"
     out = sim.outcome()
-    assert out["success"] and out["cause"] == "success" and out["lifted"] and out["released"] and not out["dropped"]
+    assert (
+        out["success"]
+        and out["cause"] == "success"
+        and out["lifted"]
+        and out["released"]
+        and not out["dropped"]
+    )
     assert sim.stats.rest_in_bin_s >= PLACE_REST_S and rest_when_released < PLACE_REST_S
 
 
@@ -68,7 +74,11 @@ def test_clearance_is_measured_above_the_bin_floor_when_the_fingers_are_over_it(
     target_z = BIN_WALL_THICKNESS_M + 0.03 + sim.profile.fingertip_below_tcp_m
     for _ in range(30):
         tcp = sim.planning_origin()
-        sim.step(np.r_[np.clip([bin_x - tcp[0], bin_y - tcp[1], target_z - tcp[2]], -0.05, 0.05), 0, 0, 0, 1.0, 0.0])
+        sim.step(
+            np.r_[
+                np.clip([bin_x - tcp[0], bin_y - tcp[1], target_z - tcp[2]], -0.05, 0.05), 0, 0, 0, 1.0, 0.0
+            ]
+        )
     low = sim._clearance()
     assert abs(low - 0.03) < 0.006, low
     assert sim.stats.min_clearance_m <= low + 1e-9
@@ -86,7 +96,9 @@ def test_a_table_contact_is_counted_and_a_hard_one_fires_the_reflex(sim):
 
 
 def test_randomised_starts_depend_on_the_seed_and_stay_in_their_box():
-    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False, randomize_start=True))
+    sim = PandaSim(
+        GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False, randomize_start=True)
+    )
     home = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False)).reset(0).tcp
     starts = []
     for seed in (5, 6, 5):
@@ -101,8 +113,10 @@ def test_randomised_starts_depend_on_the_seed_and_stay_in_their_box():
 
 
 def test_the_self_filtered_cloud_drops_the_robot_and_keeps_the_object():
-    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G1.yaml"),
-                   SimConfig(self_filter=True, scene=SceneConfig(front_size=(120, 160), wrist_size=(60, 80))))
+    sim = PandaSim(
+        GripperProfile.load(GRIPPER_DIR / "G1.yaml"),
+        SimConfig(self_filter=True, scene=SceneConfig(front_size=(120, 160), wrist_size=(60, 80))),
+    )
     obs = sim.reset(seed=0)
     raw, filtered = obs.point_cloud, obs.point_cloud_self_filtered
     # Above the bin's 6 cm walls and the 5 cm block, only the arm and the hand are in the cell.

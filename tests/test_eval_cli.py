@@ -11,15 +11,41 @@ from gadp_stack.paths import REPO_ROOT
 def test_eval_writes_episodes_table_and_video(tmp_path):
     out = tmp_path / "eval"
     r = subprocess.run(
-        [sys.executable, "-m", "gadp_stack.cli", "eval", "--grippers", "G1", "--objects", "block", "--trials", "1",
-         "--workers", "1", "--videos", "1", "--out", str(out)],
-        capture_output=True, text=True, cwd=REPO_ROOT, timeout=600, env={"COLUMNS": "200", "PATH": ""},
+        [
+            sys.executable,
+            "-m",
+            "gadp_stack.cli",
+            "eval",
+            "--grippers",
+            "G1",
+            "--objects",
+            "block",
+            "--trials",
+            "1",
+            "--workers",
+            "1",
+            "--videos",
+            "1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        timeout=600,
+        env={"COLUMNS": "200", "PATH": ""},
     )
     assert r.returncode == 0, r.stdout + r.stderr
     saved = json.loads((out / "episodes.json").read_text())
     assert saved["protocol"]["seeds"] == [100000, 100000] and saved["protocol"]["ablation"] == "none"
     episodes = saved["episodes"]
-    assert len(episodes) == 1 and episodes[0]["cause"] in ("success", "contact", "missed_grasp", "drop", "timeout")
+    assert len(episodes) == 1 and episodes[0]["cause"] in (
+        "success",
+        "contact",
+        "missed_grasp",
+        "drop",
+        "timeout",
+    )
     assert {"gripper", "object", "seed", "success", "collisions", "min_clearance_m"} <= set(episodes[0])
     assert episodes[0]["gripper"] == "G1" and episodes[0]["object"] == "block"
     table = (out / "table.md").read_text()
@@ -29,8 +55,26 @@ def test_eval_writes_episodes_table_and_video(tmp_path):
 
 def test_eval_refuses_a_training_seed_with_exit_2(tmp_path):
     r = subprocess.run(
-        [sys.executable, "-m", "gadp_stack.cli", "eval", "--grippers", "G1", "--objects", "block", "--trials", "1",
-         "--seed", "3", "--out", str(tmp_path / "eval")],
-        capture_output=True, text=True, cwd=REPO_ROOT, timeout=120, env={"COLUMNS": "200", "PATH": ""},
+        [
+            sys.executable,
+            "-m",
+            "gadp_stack.cli",
+            "eval",
+            "--grippers",
+            "G1",
+            "--objects",
+            "block",
+            "--trials",
+            "1",
+            "--seed",
+            "3",
+            "--out",
+            str(tmp_path / "eval"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        timeout=120,
+        env={"COLUMNS": "200", "PATH": ""},
     )
     assert r.returncode == 2 and "evaluation seeds 3..3 lie outside its range" in r.stderr

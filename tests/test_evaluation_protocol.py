@@ -14,14 +14,32 @@ from gadp_stack.seeds import COLLECTION_SEEDS, EVALUATION_SEEDS, SeedRangeError,
 from gadp_stack.sim.collect import collect
 from gadp_stack.sim.env import SimConfig
 
-TINY = PolicyConfig(point_count=32, map_size=32, point_dims=(16, 32), point_feature=32, state_dims=(16,),
-                    map_feature=16, down_dims=(16, 32), step_embed_dim=16)
+TINY = PolicyConfig(
+    point_count=32,
+    map_size=32,
+    point_dims=(16, 32),
+    point_feature=32,
+    state_dims=(16,),
+    map_feature=16,
+    down_dims=(16, 32),
+    step_embed_dim=16,
+)
 
 
 def checkpoint(tmp_path, seeds=(3, 4), cfg=TINY):
     path = tmp_path / "policy.safetensors"
-    record = {"training_data": [{"path": "demos.zarr", "objects": ["block"], "grippers": ["G0"], "seeds": list(seeds),
-                                 "object_poses": [], "start_offsets_m": []}]}
+    record = {
+        "training_data": [
+            {
+                "path": "demos.zarr",
+                "objects": ["block"],
+                "grippers": ["G0"],
+                "seeds": list(seeds),
+                "object_poses": [],
+                "start_offsets_m": [],
+            }
+        ]
+    }
     save_policy(GADPPolicy(cfg), path, record)
     return path
 
@@ -59,16 +77,22 @@ def test_the_projection_steps_default_to_the_checkpoints_and_are_recorded(tmp_pa
     path = checkpoint(tmp_path)
     default = protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
     assert default["projection"] == f"on (joint, last {TINY.projection.last_k_steps} DDIM steps)"
-    two = protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", projection_steps=2)
+    two = protocol_for(
+        path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", projection_steps=2
+    )
     assert two["projection"] == "on (joint, last 2 DDIM steps)"
     assert ablated_config(TINY, "none", "joint", 3).projection.last_k_steps == 3
     with pytest.raises(EvaluationError, match="--projection-steps 0"):
-        protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", projection_steps=0)
+        protocol_for(
+            path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", projection_steps=0
+        )
 
 
 def test_no_gstar_needs_an_rgb_checkpoint_and_an_rgb_checkpoint_needs_it(tmp_path):
     with pytest.raises(EvaluationError, match="no-gstar needs a checkpoint trained on wrist RGB"):
-        protocol_for(checkpoint(tmp_path), ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "no-gstar", "joint")
+        protocol_for(
+            checkpoint(tmp_path), ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "no-gstar", "joint"
+        )
     rgb = checkpoint(tmp_path, cfg=PolicyConfig(**{**TINY.__dict__, "use_gstar": False}))
     with pytest.raises(EvaluationError, match="with --ablation no-gstar"):
         protocol_for(rgb, ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "none", "joint")
@@ -81,9 +105,20 @@ def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written
     out = tmp_path / "eval"
     out.mkdir()
     seeds = [EVALUATION_SEEDS.start, EVALUATION_SEEDS.start + 1]
-    done = [{"job_gripper": "G0", "gripper": "G0", "object": "block", "seed": s, "success": s == seeds[0],
-             "cause": "success" if s == seeds[0] else "timeout", "collisions": 0, "reflex": False, "min_clearance_m": 0.02}
-            for s in seeds]
+    done = [
+        {
+            "job_gripper": "G0",
+            "gripper": "G0",
+            "object": "block",
+            "seed": s,
+            "success": s == seeds[0],
+            "cause": "success" if s == seeds[0] else "timeout",
+            "collisions": 0,
+            "reflex": False,
+            "min_clearance_m": 0.02,
+        }
+        for s in seeds
+    ]
     (out / "episodes.jsonl").write_text("".join(json.dumps(e) + "\n" for e in done))
     text = evaluate(path, ["G0"], ["block"], 2, out, workers=1, randomize=True)  # nothing left to run
     saved = json.loads((out / "episodes.json").read_text())

@@ -37,8 +37,10 @@ def test_gstar_disk_lies_on_the_block_in_g0s_wrist_view(offset):
     centre = np.argwhere(g > 0).mean(axis=0)
     top = pos + np.array([0.0, 0.0, BLOCK_HALF_M])
     expected = project_to_image(sim, wrist, top)
-    half_face_px = min(np.linalg.norm(project_to_image(sim, wrist, top + d) - expected)
-                       for d in ([BLOCK_HALF_M, 0, 0], [0, BLOCK_HALF_M, 0]))
+    half_face_px = min(
+        np.linalg.norm(project_to_image(sim, wrist, top + d) - expected)
+        for d in ([BLOCK_HALF_M, 0, 0], [0, BLOCK_HALF_M, 0])
+    )
     assert np.linalg.norm(centre - expected) < half_face_px, (centre, expected, half_face_px)
     sim.close()
 

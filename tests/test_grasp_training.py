@@ -11,7 +11,11 @@ import pytest
 from gadp_stack.core import GripperProfile
 from gadp_stack.grasp import labels
 from gadp_stack.grasp.labels import (
-    EVAL_SEEDS, TRAIN_SEEDS, WIDTH_SCALE_M, render_eval_set, render_training_set,
+    EVAL_SEEDS,
+    TRAIN_SEEDS,
+    WIDTH_SCALE_M,
+    render_eval_set,
+    render_training_set,
 )
 from gadp_stack.grasp.train import train
 from gadp_stack.paths import BASE_GRIPPER, GRIPPER_DIR, REPO_ROOT
@@ -124,19 +128,22 @@ def test_block_and_banana_are_built_as_before():
     assert block.geom("object_geom").type == mujoco.mjtGeom.mjGEOM_BOX
 
 
-@pytest.mark.parametrize("make, field", [
-    (lambda: ProceduralShape("cone", 0.03, 0.03, 0.05), "shape.kind"),
-    (lambda: ProceduralShape.box(0.2, 0.2, 0.05), "shape.width_m"),
-    (lambda: ProceduralShape.box(float("nan"), 0.05, 0.05), "shape.width_m"),
-    (lambda: ProceduralShape.box(0.04, 0.03, 0.05), "shape.length_m"),
-    (lambda: ProceduralShape.box(0.03, 0.05, 0.5), "shape.height_m"),
-    (lambda: ProceduralShape("cylinder", 0.03, 0.05, 0.05), "shape.length_m"),
-    (lambda: ProceduralShape("capsule", 0.03, 0.08, 0.05), "shape.height_m"),
-    (lambda: ProceduralShape.capsule(0.03, 0.03), "shape.length_m"),
-    (lambda: SceneConfig(object="procedural"), "scene.shape"),
-    (lambda: SceneConfig(object="block", shape=ProceduralShape.box(0.03, 0.05, 0.05)), "scene.shape"),
-    (lambda: SceneConfig(object="sphere"), "scene.object"),
-])
+@pytest.mark.parametrize(
+    "make, field",
+    [
+        (lambda: ProceduralShape("cone", 0.03, 0.03, 0.05), "shape.kind"),
+        (lambda: ProceduralShape.box(0.2, 0.2, 0.05), "shape.width_m"),
+        (lambda: ProceduralShape.box(float("nan"), 0.05, 0.05), "shape.width_m"),
+        (lambda: ProceduralShape.box(0.04, 0.03, 0.05), "shape.length_m"),
+        (lambda: ProceduralShape.box(0.03, 0.05, 0.5), "shape.height_m"),
+        (lambda: ProceduralShape("cylinder", 0.03, 0.05, 0.05), "shape.length_m"),
+        (lambda: ProceduralShape("capsule", 0.03, 0.08, 0.05), "shape.height_m"),
+        (lambda: ProceduralShape.capsule(0.03, 0.03), "shape.length_m"),
+        (lambda: SceneConfig(object="procedural"), "scene.shape"),
+        (lambda: SceneConfig(object="block", shape=ProceduralShape.box(0.03, 0.05, 0.05)), "scene.shape"),
+        (lambda: SceneConfig(object="sphere"), "scene.object"),
+    ],
+)
 def test_bad_shape_parameters_are_refused_naming_the_field(make, field):
     with pytest.raises(ValueError, match=field.replace(".", r"\.")):
         make()

@@ -15,8 +15,14 @@ from gadp_stack.sim.grippers import FRANKA_FINGER_JOINT_Z_M, GripperBuildError, 
 EXTRA = sorted(FIXTURES.glob("extra-*.yaml"))
 
 
-def printed_profile(tcp: float, max_width: float, thickness: float, pad_length: float, pad_width: float,
-                    below_fraction: float = 0.5) -> GripperProfile:
+def printed_profile(
+    tcp: float,
+    max_width: float,
+    thickness: float,
+    pad_length: float,
+    pad_width: float,
+    below_fraction: float = 0.5,
+) -> GripperProfile:
     """A printed-fingertips profile laid out as configs/grippers/G*.yaml are: the fingertip reaches
     `below_fraction` of the pad below the TCP, finger.length_m follows from the TCP, and min_width_m
     is what the Franka hand's 4 cm stroke per finger can close to."""
@@ -35,8 +41,9 @@ finger: {{length_m: {tcp - FRANKA_FINGER_JOINT_Z_M + below!r}, thickness_m: {thi
 
 
 def describe(measurements) -> str:
-    return ", ".join(f"{m.quantity}: profile {m.profile_m}, measured {m.measured_m:.5f}"
-                     for m in measurements)
+    return ", ".join(
+        f"{m.quantity}: profile {m.profile_m}, measured {m.measured_m:.5f}" for m in measurements
+    )
 
 
 def test_fixtures_span_the_intended_designs():
@@ -112,7 +119,12 @@ def test_a_2f85_shorter_than_itself_is_refused_naming_the_field():
     below_fraction=st.sampled_from([0.5, 0.0, 1.0]),
 )
 def test_every_accepted_printed_profile_opens_to_its_max_width_or_is_refused(
-    tcp, max_width, thickness, pad_length, pad_width, below_fraction,
+    tcp,
+    max_width,
+    thickness,
+    pad_length,
+    pad_width,
+    below_fraction,
 ):
     try:
         profile = printed_profile(tcp, max_width, thickness, pad_length, pad_width, below_fraction)

@@ -50,7 +50,7 @@ def test_the_disk_is_centred_on_the_passing_pixels(size, cv, cu):
     out = gstar(blob(size, (cv, cu), max(3, size // 8)))
     if out.sum():
         v, u = np.nonzero(out)
-        inside = (v >= 0)
+        inside = v >= 0
         assert abs(v[inside].mean() - cv) < 2.5 + size * 0.1 and abs(u.mean() - cu) < 2.5 + size * 0.1
 
 

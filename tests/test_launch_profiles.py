@@ -26,9 +26,15 @@ SCHEMA = json.loads(LAUNCH_SCHEMA.read_text())
 # Invalid fixtures the JSON schema alone refuses; the others break rules only load_profile checks
 # (files on disk, cross-field rules) and so conform to the schema.
 SCHEMA_VIOLATIONS = {
-    "invalid-unknown-top-level-key.yaml", "invalid-unknown-nested-key.yaml", "invalid-unknown-zenoh-key.yaml",
-    "invalid-wrong-type.yaml", "invalid-out-of-range.yaml", "invalid-bad-enum.yaml",
-    "invalid-missing-checkpoint-key.yaml", "invalid-version.yaml", "invalid-namespace-slash.yaml",
+    "invalid-unknown-top-level-key.yaml",
+    "invalid-unknown-nested-key.yaml",
+    "invalid-unknown-zenoh-key.yaml",
+    "invalid-wrong-type.yaml",
+    "invalid-out-of-range.yaml",
+    "invalid-bad-enum.yaml",
+    "invalid-missing-checkpoint-key.yaml",
+    "invalid-version.yaml",
+    "invalid-namespace-slash.yaml",
     "invalid-not-a-mapping.yaml",
 }
 
@@ -54,7 +60,11 @@ def expected_key(path: Path) -> str:
 def test_valid_profiles_load(path):
     resolved = load_profile(path)
     assert resolved.source == path.resolve()
-    assert resolved.gripper_path.is_file() and resolved.checkpoint_path.is_file() and resolved.ggcnn_path.is_file()
+    assert (
+        resolved.gripper_path.is_file()
+        and resolved.checkpoint_path.is_file()
+        and resolved.ggcnn_path.is_file()
+    )
     assert resolved.spec.hosts() and all(h in resolved.spec.zenoh for h in resolved.spec.hosts())
 
 
@@ -69,10 +79,13 @@ def test_the_fixtures_cover_what_they_claim():
     assert not full.node("recorder").enabled and full.zenoh["local"].auth is not None
     g3 = load_profile(FIXTURES / "valid-g3-path-always.yaml")
     assert g3.gripper_path == GRIPPER_DIR / "G3.yaml"
-    assert {g3.spec.node(n).restart.policy for n in ("sim", "perception", "policy", "controller", "recorder")} == {"always"}
+    assert {
+        g3.spec.node(n).restart.policy for n in ("sim", "perception", "policy", "controller", "recorder")
+    } == {"always"}
     minimal = load_profile(FIXTURES / "valid-minimal.yaml").spec
     assert minimal.model_dump(exclude={"name", "gripper", "checkpoint", "ggcnn"}) == LaunchProfile(
-        name="x", gripper="x", checkpoint="x", ggcnn="x").model_dump(exclude={"name", "gripper", "checkpoint", "ggcnn"})
+        name="x", gripper="x", checkpoint="x", ggcnn="x"
+    ).model_dump(exclude={"name", "gripper", "checkpoint", "ggcnn"})
 
 
 @pytest.mark.parametrize("path", INVALID, ids=lambda p: p.name)
@@ -93,8 +106,18 @@ def test_invalid_fixtures_raise_launch_profile_error_naming_the_key(path):
 def test_one_invalid_fixture_per_rule():
     keys = [expected_key(p) for p in INVALID]
     assert len(INVALID) >= 15
-    assert {"checkpoint", "gripper", "rates", "version", "namespace", "<root>", "processes.policy.restrat",
-            "rates.controller_hz", "scheduler.execution_offset_s", "processes.sim.restart.policy"} <= set(keys)
+    assert {
+        "checkpoint",
+        "gripper",
+        "rates",
+        "version",
+        "namespace",
+        "<root>",
+        "processes.policy.restrat",
+        "rates.controller_hz",
+        "scheduler.execution_offset_s",
+        "processes.sim.restart.policy",
+    } <= set(keys)
     assert SCHEMA_VIOLATIONS <= {p.name for p in INVALID}
 
 
@@ -169,7 +192,9 @@ def _levels(model: type[BaseModel], data: dict, path: tuple = ()) -> list[tuple[
                 out += _levels(cls, value if isinstance(value, dict) else {}, path + (name, host))
         elif isinstance(given, dict):
             out += _levels(cls, given, path + (name,))
-        elif given is None and kind == "model" and not any(f.is_required() for f in cls.model_fields.values()):
+        elif (
+            given is None and kind == "model" and not any(f.is_required() for f in cls.model_fields.values())
+        ):
             out += _levels(cls, {}, path + (name,))
     return out
 
@@ -177,7 +202,14 @@ def _levels(model: type[BaseModel], data: dict, path: tuple = ()) -> list[tuple[
 BASES = {p.name: yaml.safe_load(p.read_text()) for p in SHIPPED + VALID}
 LEVELS = {name: _levels(LaunchProfile, data) for name, data in BASES.items()}
 
-values = st.none() | st.booleans() | st.integers() | st.floats(allow_nan=False) | st.text("abcxyz019 _-", max_size=8) | st.lists(st.integers(), max_size=3)
+values = (
+    st.none()
+    | st.booleans()
+    | st.integers()
+    | st.floats(allow_nan=False)
+    | st.text("abcxyz019 _-", max_size=8)
+    | st.lists(st.integers(), max_size=3)
+)
 key_names = st.text(st.characters(exclude_categories=("Cc", "Cs", "Zl", "Zp")), min_size=1, max_size=24)
 
 

@@ -38,8 +38,10 @@ def test_wrong_proprio_width_is_refused(profiles):
         m.map_proprio(np.zeros((3, 6)))
 
 
-@given(arrays(np.float64, st.tuples(st.integers(1, 8), st.just(7)), elements=st.floats(-2, 2)),
-       st.sampled_from(["G1", "G2", "G3", "G4", "G5"]))
+@given(
+    arrays(np.float64, st.tuples(st.integers(1, 8), st.just(7)), elements=st.floats(-2, 2)),
+    st.sampled_from(["G1", "G2", "G3", "G4", "G5"]),
+)
 def test_unmap_inverts_map(profiles, rows, name):
     m = GripperMapping(profiles["G0"], profiles[name])
     np.testing.assert_allclose(m.unmap_proprio(m.map_proprio(rows)), rows, atol=1e-12)

@@ -34,8 +34,15 @@ class Host:
 
     def __init__(self, ns: str, args: list[str], env: dict) -> None:
         self.lines: list[str] = []
-        self.proc = subprocess.Popen(["ip", "netns", "exec", ns, sys.executable, "-m", "gadp_stack.cli", *args], cwd=REPO_ROOT, env=env,
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        self.proc = subprocess.Popen(
+            ["ip", "netns", "exec", ns, sys.executable, "-m", "gadp_stack.cli", *args],
+            cwd=REPO_ROOT,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+        )
         threading.Thread(target=lambda: self.lines.extend(self.proc.stdout), daemon=True).start()
 
     def wait_line(self, text: str, timeout_s: float) -> None:
@@ -65,25 +72,98 @@ def two_hosts(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("multihost")
     users = tmp / "users.txt"
     users.write_text("robot:robot-secret\npolicy:policy-secret\noperator:operator-secret\n")
-    env = {**os.environ, "GADP_ZENOH_USERS": str(users), "GADP_ROBOT_PASSWORD": "robot-secret", "GADP_POLICY_PASSWORD": "policy-secret",
-           "GADP_OPERATOR_PASSWORD": "operator-secret"}
+    env = {
+        **os.environ,
+        "GADP_ZENOH_USERS": str(users),
+        "GADP_ROBOT_PASSWORD": "robot-secret",
+        "GADP_POLICY_PASSWORD": "policy-secret",
+        "GADP_OPERATOR_PASSWORD": "operator-secret",
+    }
     namespace = "mh-" + uuid.uuid4().hex[:6]
     robot_dir = tmp / "robot"
     hosts = []
     facts: dict = {"robot_dir": robot_dir}
     try:
-        robot = Host(prefix + "b", ["run", str(PROFILE), "--host", "robot", "--episodes", "1", "--namespace", namespace, "--run-dir", str(robot_dir)], env)
-        compute = Host(prefix + "a", ["run", str(PROFILE), "--host", "compute", "--namespace", namespace, "--run-dir", str(tmp / "compute"), "--duration", "150"], env)
+        robot = Host(
+            prefix + "b",
+            [
+                "run",
+                str(PROFILE),
+                "--host",
+                "robot",
+                "--episodes",
+                "1",
+                "--namespace",
+                namespace,
+                "--run-dir",
+                str(robot_dir),
+            ],
+            env,
+        )
+        compute = Host(
+            prefix + "a",
+            [
+                "run",
+                str(PROFILE),
+                "--host",
+                "compute",
+                "--namespace",
+                namespace,
+                "--run-dir",
+                str(tmp / "compute"),
+                "--duration",
+                "150",
+            ],
+            env,
+        )
         hosts = [robot, compute]
         robot.wait_line("all nodes up", 90)
         time.sleep(4.0)  # the episode is running
-        intruder = subprocess.run(["ip", "netns", "exec", prefix + "a", sys.executable, str(REPO_ROOT / "tests" / "netns_intruder.py"),
-                                   ROBOT_ENDPOINT, namespace, "policy-secret"], capture_output=True, text=True, timeout=60, env=env, cwd=REPO_ROOT)
+        intruder = subprocess.run(
+            [
+                "ip",
+                "netns",
+                "exec",
+                prefix + "a",
+                sys.executable,
+                str(REPO_ROOT / "tests" / "netns_intruder.py"),
+                ROBOT_ENDPOINT,
+                namespace,
+                "policy-secret",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env=env,
+            cwd=REPO_ROOT,
+        )
         assert intruder.returncode == 0, intruder.stderr
         facts["intruder"] = json.loads(intruder.stdout.strip().splitlines()[-1])
-        facts["operator"] = subprocess.run(["ip", "netns", "exec", prefix + "a", sys.executable, "-m", "gadp_stack.cli", "gripper", "set", "G3",
-                                            "--profile", str(PROFILE), "--host", "operator", "--namespace", namespace],
-                                           capture_output=True, text=True, timeout=60, env=env, cwd=REPO_ROOT)
+        facts["operator"] = subprocess.run(
+            [
+                "ip",
+                "netns",
+                "exec",
+                prefix + "a",
+                sys.executable,
+                "-m",
+                "gadp_stack.cli",
+                "gripper",
+                "set",
+                "G3",
+                "--profile",
+                str(PROFILE),
+                "--host",
+                "operator",
+                "--namespace",
+                namespace,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env=env,
+            cwd=REPO_ROOT,
+        )
         time.sleep(2.0)
         facts["cut_ns"] = time.time_ns()
         subprocess.run([*NETNS, "cut", prefix], check=True)
@@ -100,7 +180,7 @@ def two_hosts(tmp_path_factory):
 
 
 def _bus(run_dir):
-    for stamp, key, payload in read_records(run_dir / "bus.log"):
+    for stamp, _key, payload in read_records(run_dir / "bus.log"):
         try:
             yield stamp, msg.decode(payload)
         except msg.SchemaError:
@@ -109,7 +189,9 @@ def _bus(run_dir):
 
 def test_episode_runs_across_hosts(two_hosts):
     outcomes = json.loads((two_hosts["robot_dir"] / "outcomes.json").read_text())["outcomes"]
-    assert len(outcomes) == 1 and outcomes[0]["reason"] in ("success", "max_actions", "reflex"), two_hosts["robot_output"]
+    assert len(outcomes) == 1 and outcomes[0]["reason"] in ("success", "max_actions", "reflex"), two_hosts[
+        "robot_output"
+    ]
     chunks = [m for _, m in _bus(two_hosts["robot_dir"]) if isinstance(m, msg.ActionChunk)]
     assert len(chunks) > 5 and {c.header.node for c in chunks} == {"policy"}
 
@@ -135,7 +217,9 @@ def test_cut_link_holds_and_healing_resumes(two_hosts):
     events = list(_bus(two_hosts["robot_dir"]))
     # The queue may hold the rest of a chunk (3 actions of 0.5 s) when the link goes.
     settle = cut + int(2.0e9)
-    during = [m for t, m in events if settle < t < heal and isinstance(m, msg.Command) and m.kind == "execute"]
+    during = [
+        m for t, m in events if settle < t < heal and isinstance(m, msg.Command) and m.kind == "execute"
+    ]
     assert not during, f"commands ran while the policy was unreachable: {[c.cmd_seq for c in during]}"
     states = {m.state for t, m in events if settle < t < heal and isinstance(m, msg.ControllerStatus)}
     assert states and states <= {"holding", "stopped"}

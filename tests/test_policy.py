@@ -15,8 +15,15 @@ from gadp_stack.policy.policy import GADPPolicy, Sampler
 from gadp_stack.torch_runtime import torch
 
 TINY = PolicyConfig(
-    point_count=32, map_size=16, use_gstar=False, point_dims=(16, 32), point_feature=32, state_dims=(16, 16),
-    map_feature=16, down_dims=(16, 32), step_embed_dim=16,
+    point_count=32,
+    map_size=16,
+    use_gstar=False,
+    point_dims=(16, 32),
+    point_feature=32,
+    state_dims=(16, 16),
+    map_feature=16,
+    down_dims=(16, 32),
+    step_embed_dim=16,
 )
 
 
@@ -43,7 +50,7 @@ def test_the_policy_overfits_a_tiny_dataset():
     policy, data = fitted()
     opt = torch.optim.AdamW(policy.parameters(), lr=3e-3)
     first = None
-    for step in range(300):
+    for _ in range(300):
         loss = policy.loss(data)
         first = first if first is not None else loss.item()
         opt.zero_grad()
@@ -53,8 +60,9 @@ def test_the_policy_overfits_a_tiny_dataset():
     profile = GripperProfile.load(GRIPPER_DIR / "G0.yaml")
     cfg = dataclasses.replace(TINY, projection=ProjectionConfig(enabled=False))
     policy.cfg = cfg
-    out = Sampler(policy, profile, seed=0).sample(data["points"][0].numpy(), data["state"][0].numpy(),
-                                                  data["map"][0].numpy(), np.array([0.5, 0.0, 0.3]))
+    out = Sampler(policy, profile, seed=0).sample(
+        data["points"][0].numpy(), data["state"][0].numpy(), data["map"][0].numpy(), np.array([0.5, 0.0, 0.3])
+    )
     target = data["action"][0, cfg.action_start : cfg.action_start + cfg.n_action_steps].numpy()
     assert np.abs(out.actions - target).max() < 0.01
 
@@ -62,7 +70,12 @@ def test_the_policy_overfits_a_tiny_dataset():
 def test_sampling_shapes_and_determinism_under_a_seed():
     policy, data = fitted()
     profile = GripperProfile.load(GRIPPER_DIR / "G1.yaml")
-    obs = (data["points"][0].numpy(), data["state"][0].numpy(), data["map"][0].numpy(), np.array([0.5, 0.0, 0.2]))
+    obs = (
+        data["points"][0].numpy(),
+        data["state"][0].numpy(),
+        data["map"][0].numpy(),
+        np.array([0.5, 0.0, 0.2]),
+    )
     a = Sampler(policy, profile, seed=4).sample(*obs)
     b = Sampler(policy, profile, seed=4).sample(*obs)
     c = Sampler(policy, profile, seed=5).sample(*obs)
@@ -80,8 +93,9 @@ def test_the_projection_hook_keeps_every_chunk_safe_for_the_mounted_gripper(name
     safe = 0.01 + profile.fingertip_below_tcp_m
     for seed in range(10):
         start = np.array([0.5, 0.0, safe + 0.005])
-        out = Sampler(policy, profile, seed=seed).sample(data["points"][0].numpy(), data["state"][0].numpy(),
-                                                         data["map"][0].numpy(), start)
+        out = Sampler(policy, profile, seed=seed).sample(
+            data["points"][0].numpy(), data["state"][0].numpy(), data["map"][0].numpy(), start
+        )
         path = start[2] + np.cumsum(out.actions[:, 2])
         assert np.all(path - profile.fingertip_below_tcp_m >= 0.01 - 1e-9), (seed, path)
         assert out.projection_status in ("unchanged", "solved")
@@ -106,7 +120,7 @@ def test_a_checkpoint_with_another_config_is_refused(tmp_path):
     with pytest.raises(CheckpointError, match="down_dims"):
         load_policy(path, expect=other)
     (tmp_path / "bad.safetensors").write_bytes(b"not a checkpoint")
-    with pytest.raises(Exception):
+    with pytest.raises(CheckpointError, match="bad.safetensors: not a readable safetensors file"):
         load_policy(tmp_path / "bad.safetensors")
 
 

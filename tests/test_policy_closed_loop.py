@@ -25,11 +25,17 @@ def test_the_shipped_policy_picks_and_places_a_randomly_placed_block(gripper, se
     assert seed not in trained_seeds(CHECKPOINT)
     policy = load_policy(CHECKPOINT)
     runner = PolicyRunner(policy, ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS)))
-    sim = PandaSim(GripperProfile.load(gripper_profile_path(gripper)),
-                   SimConfig(self_filter=policy.cfg.self_filter, wrist_rgb=False, scene=SceneConfig(randomize_object=True)))
+    sim = PandaSim(
+        GripperProfile.load(gripper_profile_path(gripper)),
+        SimConfig(
+            self_filter=policy.cfg.self_filter, wrist_rgb=False, scene=SceneConfig(randomize_object=True)
+        ),
+    )
     try:
         outcome = runner.rollout(sim, seed)
     finally:
         sim.close()
     assert outcome["success"], outcome
-    assert outcome["collisions"] == 0 and outcome["min_clearance_m"] >= policy.cfg.projection.eps_safe_m - 0.001
+    assert (
+        outcome["collisions"] == 0 and outcome["min_clearance_m"] >= policy.cfg.projection.eps_safe_m - 0.001
+    )

@@ -109,7 +109,12 @@ chunks = arrays(np.float64, st.tuples(st.integers(1, 16), st.just(3)), elements=
 
 
 @settings(max_examples=200, deadline=None)
-@given(chunks, st.floats(0.0, 0.3), st.sampled_from(["G0", "G1", "G4", "G5"]), st.sampled_from(["joint", "greedy", "independent"]))
+@given(
+    chunks,
+    st.floats(0.0, 0.3),
+    st.sampled_from(["G0", "G1", "G4", "G5"]),
+    st.sampled_from(["joint", "greedy", "independent"]),
+)
 def test_every_output_keeps_the_fingertips_above_the_table(profiles, deltas, height, name, mode):
     g = profiles[name]
     start = np.array([0.1, -0.1, safe_height(g) + height])

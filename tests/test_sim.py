@@ -31,7 +31,9 @@ def g0_sim():
 def test_every_shipped_profile_builds_and_measures_within_its_tolerance(path):
     profile = GripperProfile.load(path)
     for m in measure(profile):
-        assert abs(m.error_m) <= 1e-3, f"{profile.name} {m.quantity}: profile {m.profile_m}, measured {m.measured_m}"
+        assert abs(m.error_m) <= 1e-3, (
+            f"{profile.name} {m.quantity}: profile {m.profile_m}, measured {m.measured_m}"
+        )
 
 
 def test_the_fingertip_reach_is_the_deepest_over_the_stroke(tmp_path):
@@ -48,15 +50,29 @@ def test_the_fingertip_reach_is_the_deepest_over_the_stroke(tmp_path):
     assert deepest > open_reach + 0.005
     open_hand = tmp_path / "G5-open-hand.yaml"
     text = (GRIPPER_DIR / "G5.yaml").read_text()
-    open_hand.write_text(text.replace(f"fingertip_below_tcp_m: {g5.fingertip_below_tcp_m}", f"fingertip_below_tcp_m: {open_reach:.4f}"))
+    open_hand.write_text(
+        text.replace(
+            f"fingertip_below_tcp_m: {g5.fingertip_below_tcp_m}", f"fingertip_below_tcp_m: {open_reach:.4f}"
+        )
+    )
     underestimated = GripperProfile.load(open_hand)
     assert underestimated.fingertip_below_tcp_m < g5.fingertip_below_tcp_m
-    assert [m.quantity for m in mismatches(underestimated, measure(underestimated))] == ["fingertip_below_tcp_m"]
+    assert [m.quantity for m in mismatches(underestimated, measure(underestimated))] == [
+        "fingertip_below_tcp_m"
+    ]
 
 
 def test_sim_check_command_passes_shipped_and_flags_an_inconsistent_profile():
-    run = lambda *a: subprocess.run([sys.executable, "-m", "gadp_stack.cli", "sim", "check", *a],
-                                    capture_output=True, text=True, cwd=REPO_ROOT, timeout=300, env={"COLUMNS": "200", "PATH": ""})
+    def run(*a):
+        return subprocess.run(
+            [sys.executable, "-m", "gadp_stack.cli", "sim", "check", *a],
+            capture_output=True,
+            text=True,
+            cwd=REPO_ROOT,
+            timeout=300,
+            env={"COLUMNS": "200", "PATH": ""},
+        )
+
     ok = run("G0", "G5")
     assert ok.returncode == 0, ok.stdout + ok.stderr
     # valid-minimal's finger length does not give its stated TCP length: a calibration error.
@@ -71,7 +87,9 @@ def test_swap_keeps_the_arm_and_object_state_and_the_episode_goes_on(g0_sim):
     sim.reset(seed=3)
     for _ in range(4):
         sim.step(np.array([0.0, 0.0, -0.02, 0, 0, 0, 1, 0]))
-    mujoco.mj_forward(sim.model, sim.data)  # positions of the current state (mj_step leaves them one step behind)
+    mujoco.mj_forward(
+        sim.model, sim.data
+    )  # positions of the current state (mj_step leaves them one step behind)
     arm, t = sim.data.qpos[:7].copy(), sim.data.time
     obj, _ = sim.object_pose()
     flange = sim.data.site_xpos[sim.flange_site].copy()

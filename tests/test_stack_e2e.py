@@ -33,43 +33,100 @@ def session_run(tmp_path_factory):
     proc = start_run(ns, run_dir, "--episodes", "2")
     facts: dict = {"run_dir": run_dir, "watch": watch}
     try:
-        watch.wait_for(lambda: {"sim", "controller", "perception", "policy", "recorder"} <= watch.alive, STARTUP_S, "all nodes alive")
-        pids = {n: watch.wait_for(lambda n=n: [b.pid for b in watch.of(msg.Heartbeat) if b.header.node == n], 10, f"{n} heartbeat")[-1]
-                for n in ("sim", "controller", "perception", "policy", "recorder")}
+        watch.wait_for(
+            lambda: {"sim", "controller", "perception", "policy", "recorder"} <= watch.alive,
+            STARTUP_S,
+            "all nodes alive",
+        )
+        pids = {
+            n: watch.wait_for(
+                lambda n=n: [b.pid for b in watch.of(msg.Heartbeat) if b.header.node == n],
+                10,
+                f"{n} heartbeat",
+            )[-1]
+            for n in ("sim", "controller", "perception", "policy", "recorder")
+        }
         facts["pids"] = pids
         # Episode 0 starts; swap to G3 once the first chunk ran (before the grasp).
-        watch.wait_for(lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 0], 60, "first command")
+        watch.wait_for(
+            lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 0],
+            60,
+            "first command",
+        )
         t_swap = time.monotonic()
-        swap = subprocess.run([*GADP, "gripper", "set", str(G3), "--namespace", ns], capture_output=True, text=True, timeout=30, cwd=REPO_ROOT)
+        swap = subprocess.run(
+            [*GADP, "gripper", "set", str(G3), "--namespace", ns],
+            capture_output=True,
+            text=True,
+            timeout=30,
+            cwd=REPO_ROOT,
+        )
         facts["swap"], facts["t_swap"] = swap, t_swap
-        facts["bad"] = subprocess.run([*GADP, "gripper", "set", str(BAD_GRIPPER), "--namespace", ns], capture_output=True, text=True,
-                                      timeout=30, cwd=REPO_ROOT)
+        facts["bad"] = subprocess.run(
+            [*GADP, "gripper", "set", str(BAD_GRIPPER), "--namespace", ns],
+            capture_output=True,
+            text=True,
+            timeout=30,
+            cwd=REPO_ROOT,
+        )
         # The same bad profile sent straight to the controller's queryable, as an outside client would.
         raw = msg.to_json(msg.GripperRequest(profile_yaml=BAD_GRIPPER.read_text(), source=str(BAD_GRIPPER)))
-        facts["bad_raw"] = [r.err.payload.to_string() if r.ok is None else "accepted"
-                            for r in watch.session.get(watch.keys.gripper_set, payload=raw, timeout=10.0)]
-        facts["mounted_after_bad"] = watch.wait_for(lambda: [m for m in watch.of(msg.GripperMounted, time.monotonic() - 0.5)], 5, "mounted")[-1].name
+        facts["bad_raw"] = [
+            r.err.payload.to_string() if r.ok is None else "accepted"
+            for r in watch.session.get(watch.keys.gripper_set, payload=raw, timeout=10.0)
+        ]
+        facts["mounted_after_bad"] = watch.wait_for(
+            lambda: [m for m in watch.of(msg.GripperMounted, time.monotonic() - 0.5)], 5, "mounted"
+        )[-1].name
         # kill -9 of the policy mid-episode.
         time.sleep(1.0)
         t_kill = time.monotonic()
         os.kill(pids["policy"], signal.SIGKILL)
         facts["t_kill"] = t_kill
         facts["new_policy_pid"] = watch.wait_for(
-            lambda: [b.pid for b in watch.of(msg.Heartbeat, t_kill) if b.header.node == "policy" and b.pid != pids["policy"]], 60, "policy restarted")[-1]
+            lambda: [
+                b.pid
+                for b in watch.of(msg.Heartbeat, t_kill)
+                if b.header.node == "policy" and b.pid != pids["policy"]
+            ],
+            60,
+            "policy restarted",
+        )[-1]
         # The restarted policy plans again; then kill -9 of perception: same story.
-        watch.wait_for(lambda: [c for c in watch.of(msg.ActionChunk, t_kill) if c.header.node == "policy"], 60, "a chunk from the new policy")
+        watch.wait_for(
+            lambda: [c for c in watch.of(msg.ActionChunk, t_kill) if c.header.node == "policy"],
+            60,
+            "a chunk from the new policy",
+        )
         t_kill_perception = time.monotonic()
         os.kill(pids["perception"], signal.SIGKILL)
         facts["t_kill_perception"] = t_kill_perception
         facts["new_perception_pid"] = watch.wait_for(
-            lambda: [b.pid for b in watch.of(msg.Heartbeat, t_kill_perception) if b.header.node == "perception" and b.pid != pids["perception"]],
-            60, "perception restarted")[-1]
+            lambda: [
+                b.pid
+                for b in watch.of(msg.Heartbeat, t_kill_perception)
+                if b.header.node == "perception" and b.pid != pids["perception"]
+            ],
+            60,
+            "perception restarted",
+        )[-1]
         facts["resumed_after_perception"] = watch.wait_for(
-            lambda: [c for c in watch.of(msg.ActionChunk, t_kill_perception + 0.5) if c.header.episode == 0]
-            or [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0], 60, "planning after the perception restart")
-        watch.wait_for(lambda: [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0], 150, "end of episode 0")
+            lambda: (
+                [c for c in watch.of(msg.ActionChunk, t_kill_perception + 0.5) if c.header.episode == 0]
+                or [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0]
+            ),
+            60,
+            "planning after the perception restart",
+        )
+        watch.wait_for(
+            lambda: [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0], 150, "end of episode 0"
+        )
         # Ctrl-C during episode 1.
-        watch.wait_for(lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 1], 60, "episode 1 running")
+        watch.wait_for(
+            lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 1],
+            60,
+            "episode 1 running",
+        )
         t_int = time.monotonic()
         facts["output"] = stop_run(proc)
         facts["stop_s"] = time.monotonic() - t_int
@@ -91,7 +148,14 @@ def test_swap_accepted_and_applied(session_run):
     g3 = mounted[0].header.profile_id
     # After the mount, every command the controller sent is for G3 and every chunk it got for G0 was refused.
     first_g3 = min(t for t, _, m in watch.messages if isinstance(m, msg.GripperMounted) and m.name == "G3")
-    later = [m for t, _, m in watch.messages if isinstance(m, msg.Command) and m.kind == "execute" and t > first_g3 + 0.05 and m.header.episode == 0]
+    later = [
+        m
+        for t, _, m in watch.messages
+        if isinstance(m, msg.Command)
+        and m.kind == "execute"
+        and t > first_g3 + 0.05
+        and m.header.episode == 0
+    ]
     assert later and all(c.header.profile_id == g3 for c in later)
     end = [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0][0]
     assert json.loads(end.outcome_json)["gripper"] == "G3"
@@ -101,7 +165,9 @@ def test_bad_gripper_refused_and_stack_keeps_working(session_run):
     bad = session_run["bad"]
     assert bad.returncode == 2
     assert "invalid-nan.yaml" in bad.stderr and "refused" in bad.stderr
-    assert len(session_run["bad_raw"]) == 1 and "invalid-nan.yaml" in session_run["bad_raw"][0], session_run["bad_raw"]
+    assert len(session_run["bad_raw"]) == 1 and "invalid-nan.yaml" in session_run["bad_raw"][0], session_run[
+        "bad_raw"
+    ]
     assert session_run["mounted_after_bad"] == "G3"
     watch = session_run["watch"]
     names = {m.name for m in watch.of(msg.GripperMounted)}
@@ -117,11 +183,19 @@ def test_policy_killed_controller_holds_and_supervisor_restarts(session_run):
     # actions (at most a chunk, 1.5 s + offset) plus max_starved_s, so the controller must have
     # stopped, and no action may have started between the queue running dry and the new policy's
     # first chunk.
-    statuses = [(t, m.state) for t, _, m in watch.messages if isinstance(m, msg.ControllerStatus) and t >= t_kill]
-    assert any(state == "stopped" for _, state in statuses), "the controller never stopped while the policy was down"
+    statuses = [
+        (t, m.state) for t, _, m in watch.messages if isinstance(m, msg.ControllerStatus) and t >= t_kill
+    ]
+    assert any(state == "stopped" for _, state in statuses), (
+        "the controller never stopped while the policy was down"
+    )
     new_pid = session_run["new_policy_pid"]
     first_new_chunk = min(t for t, _, m in watch.messages if isinstance(m, msg.ActionChunk) and t > t_kill)
-    gap = [m for t, _, m in watch.messages if isinstance(m, msg.Command) and m.kind == "execute" and t_kill + 2.0 < t < first_new_chunk]
+    gap = [
+        m
+        for t, _, m in watch.messages
+        if isinstance(m, msg.Command) and m.kind == "execute" and t_kill + 2.0 < t < first_new_chunk
+    ]
     assert not gap, f"commands {[c.cmd_seq for c in gap]} ran while the policy (now pid {new_pid}) was down"
     # Every command is finite and within the arm's step limit, also while the policy was down.
     from gadp_stack.stack.limits import MAX_STEP_M
@@ -146,7 +220,11 @@ def test_perception_killed_is_restarted_and_planning_resumes(session_run):
 def test_ctrl_c_stops_everything(session_run):
     assert session_run["code"] == 130, session_run["output"]
     assert session_run["stop_s"] < 15
-    for name, pid in {**session_run["pids"], "policy": session_run["new_policy_pid"], "perception": session_run["new_perception_pid"]}.items():
+    for name, pid in {
+        **session_run["pids"],
+        "policy": session_run["new_policy_pid"],
+        "perception": session_run["new_perception_pid"],
+    }.items():
         assert not pid_exists(pid), f"{name} (pid {pid}) outlived the launcher"
     outcomes = json.loads((session_run["run_dir"] / "outcomes.json").read_text())["outcomes"]
     assert [o["episode"] for o in outcomes][:1] == [0]
@@ -162,7 +240,7 @@ def test_commands_executed_once_each_and_replay_identical(session_run):
     # Commands arriving after their episode ended are refused by the arm by design, and those
     # queued when it ended are listed in its EpisodeEnd: every other one must have run.
     cmds, done, ended = [], set(), {}
-    for stamp, key, payload in read_records(run_dir / "bus.log"):
+    for stamp, _key, payload in read_records(run_dir / "bus.log"):
         try:
             m = msg.decode(payload)
         except msg.SchemaError:
@@ -189,10 +267,20 @@ def test_recording_written_and_readable_by_rerun(session_run):
     run_dir = session_run["run_dir"]
     rrd = run_dir / "recording.rrd"
     rerun = Path(sys.executable).parent / "rerun"
-    verify = subprocess.run([str(rerun), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120)
+    verify = subprocess.run(
+        [str(rerun), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
+    )
     assert verify.returncode == 0, verify.stdout + verify.stderr
-    printed = subprocess.run([str(rerun), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=120).stdout
-    for entity in ("/world/point_cloud", "/perception/gstar", "/world/chunk/denoised", "/world/chunk/projected", "/world/table"):
+    printed = subprocess.run(
+        [str(rerun), "rrd", "print", str(rrd)], capture_output=True, text=True, timeout=120
+    ).stdout
+    for entity in (
+        "/world/point_cloud",
+        "/perception/gstar",
+        "/world/chunk/denoised",
+        "/world/chunk/projected",
+        "/world/table",
+    ):
         assert entity in printed, f"{entity} missing from the recording"
     logs = {p.name for p in (run_dir / "logs").iterdir()}
     assert {"sim.log", "policy.log", "controller.log", "perception.log", "recorder.log"} <= logs
@@ -200,7 +288,17 @@ def test_recording_written_and_readable_by_rerun(session_run):
 
 def test_invalid_launch_profile_refused(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text((REPO_ROOT / "configs" / "profiles" / "sim.yaml").read_text().replace("controller_hz: 50", "controller_hz: fast"))
-    r = subprocess.run([*GADP, "run", str(bad), "--run-dir", str(tmp_path / "run")], capture_output=True, text=True, timeout=60, cwd=REPO_ROOT)
+    bad.write_text(
+        (REPO_ROOT / "configs" / "profiles" / "sim.yaml")
+        .read_text()
+        .replace("controller_hz: 50", "controller_hz: fast")
+    )
+    r = subprocess.run(
+        [*GADP, "run", str(bad), "--run-dir", str(tmp_path / "run")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=REPO_ROOT,
+    )
     assert r.returncode == 2
     assert "bad.yaml" in r.stderr and "rates.controller_hz" in r.stderr

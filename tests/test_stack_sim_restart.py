@@ -21,14 +21,34 @@ def test_sim_killed_after_a_swap(tmp_path):
     watch = BusWatch(ns)
     proc = start_run(ns, tmp_path, "--episodes", "2")
     try:
-        watch.wait_for(lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 0], 120, "episode 0 running")
-        swap = subprocess.run([*GADP, "gripper", "set", "G3", "--namespace", ns], capture_output=True, text=True, timeout=30, cwd=REPO_ROOT)
+        watch.wait_for(
+            lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 0],
+            120,
+            "episode 0 running",
+        )
+        swap = subprocess.run(
+            [*GADP, "gripper", "set", "G3", "--namespace", ns],
+            capture_output=True,
+            text=True,
+            timeout=30,
+            cwd=REPO_ROOT,
+        )
         assert swap.returncode == 0, swap.stderr
         sim_pid = [b.pid for b in watch.of(msg.Heartbeat) if b.header.node == "sim"][-1]
         t_kill = time.monotonic()
         os.kill(sim_pid, signal.SIGKILL)
-        watch.wait_for(lambda: [m for m in watch.of(msg.GripperMounted, t_kill) if m.name == "G0"], 90, "the controller re-mounting G0")
-        watch.wait_for(lambda: [c for c in watch.of(msg.Command, t_kill) if c.kind == "execute" and c.header.episode == 1], 120, "episode 1 running")
+        watch.wait_for(
+            lambda: [m for m in watch.of(msg.GripperMounted, t_kill) if m.name == "G0"],
+            90,
+            "the controller re-mounting G0",
+        )
+        watch.wait_for(
+            lambda: [
+                c for c in watch.of(msg.Command, t_kill) if c.kind == "execute" and c.header.episode == 1
+            ],
+            120,
+            "episode 1 running",
+        )
         # No command went out between the kill and the re-mount for the wrong gripper.
         g0_id = [m for m in watch.of(msg.GripperMounted, t_kill) if m.name == "G0"][0].header.profile_id
         after = [c for c in watch.of(msg.Command, t_kill) if c.kind == "execute"]

@@ -6,9 +6,9 @@ from __future__ import annotations
 import json
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 from rich.console import Console
@@ -52,7 +52,9 @@ def _chunks(rng: np.random.Generator, horizon: int, count: int) -> np.ndarray:
     return np.concatenate([xy, z], axis=2)
 
 
-def run(profile_path: Path, calls: int, reference_calls: int, seed: int, json_out: Path | None) -> list[Timing]:
+def run(
+    profile_path: Path, calls: int, reference_calls: int, seed: int, json_out: Path | None
+) -> list[Timing]:
     console = Console()
     profile = GripperProfile.load(profile_path)
     table_only = SafetyConstraints()
@@ -77,10 +79,10 @@ def run(profile_path: Path, calls: int, reference_calls: int, seed: int, json_ou
             ("joint-clarabel", "all"): Projector(profile, every_family, solver="clarabel"),
         }
         for (method, family), projector in projectors.items():
-            median, p99 = _time_calls(lambda i, p=projector: p.project(start, chunks[i]), calls)
+            median, p99 = _time_calls(lambda i, p=projector, c=chunks: p.project(start, c[i]), calls)
             timings.append(Timing(method, horizon, family, median, p99, calls))
         n_ref = reference_calls if horizon <= 16 else max(3, reference_calls // 10)
-        median, p99 = _time_calls(lambda i: reference_project_z(start[2], chunks[i, :, 2], floor), n_ref)
+        median, p99 = _time_calls(lambda i, c=chunks: reference_project_z(start[2], c[i, :, 2], floor), n_ref)
         timings.append(Timing("reference-ipopt", horizon, "table", median, p99, n_ref))
         for i in range(min(n_ref, 20)):
             greedy, _ = projectors[("greedy", "table")].project(start, chunks[i])
@@ -88,7 +90,9 @@ def run(profile_path: Path, calls: int, reference_calls: int, seed: int, json_ou
             agreement = max(agreement, float(np.max(np.abs(greedy[:, 2] - ref))))
 
     def lookup(method: str, horizon: int, family: str) -> float:
-        return next(t.median_us for t in timings if (t.method, t.horizon, t.constraints) == (method, horizon, family))
+        return next(
+            t.median_us for t in timings if (t.method, t.horizon, t.constraints) == (method, horizon, family)
+        )
 
     table = Table(title=f"Projection per call ({profile.name}, {calls} calls per cell, Python API)")
     for column in ("method", "T", "constraints", "median us", "p99 us"):
@@ -99,8 +103,14 @@ def run(profile_path: Path, calls: int, reference_calls: int, seed: int, json_ou
 
     speedup = lookup("reference-ipopt", 4, "table") / lookup("joint", 4, "table")
     greedy_ratio = lookup("joint", 16, "all") / lookup("greedy", 16, "all")
-    console.print(f"reference IPOPT / Rust joint at T=4 (table): {speedup:.0f}x (target >= {REFERENCE_SPEEDUP_TARGET:.0f}x)")
-    console.print(f"Rust joint / Rust greedy at T=16 (every family): {greedy_ratio:.2f}x (target <= {GREEDY_RATIO_TARGET:.0f}x)")
+    console.print(
+        f"reference IPOPT / Rust joint at T=4 (table): {speedup:.0f}x "
+        f"(target >= {REFERENCE_SPEEDUP_TARGET:.0f}x)"
+    )
+    console.print(
+        f"Rust joint / Rust greedy at T=16 (every family): {greedy_ratio:.2f}x "
+        f"(target <= {GREEDY_RATIO_TARGET:.0f}x)"
+    )
     console.print(f"largest |Rust greedy - reference IPOPT| on the same chunks: {agreement:.2e} m")
     console.print("Python-API times include the binding's call overhead; `cargo bench` times the Rust alone.")
     if json_out is not None:

@@ -37,7 +37,13 @@ def _profiles_check(args: argparse.Namespace) -> int:
             table.add_row(str(path), "[red]refused[/red]", "", "", "", "", str(e))
             continue
         table.add_row(
-            str(path), p.name, p.kind, f"{p.tcp_length_m:.4f}", f"{p.max_width_m:.4f}", f"{p.fingertip_below_tcp_m:.4f}", p.id
+            str(path),
+            p.name,
+            p.kind,
+            f"{p.tcp_length_m:.4f}",
+            f"{p.max_width_m:.4f}",
+            f"{p.fingertip_below_tcp_m:.4f}",
+            p.id,
         )
     console.print(table)
     console.print(f"{len(paths) - failures} valid, {failures} refused")
@@ -81,8 +87,11 @@ def _sim_config(args: argparse.Namespace, render: bool):
     from gadp_stack.sim.env import SimConfig
     from gadp_stack.sim.scene import SceneConfig
 
-    return SimConfig(render=render, randomize_start=args.randomize and getattr(args, "randomize_start", False),
-                     scene=SceneConfig(object=args.object, randomize_object=args.randomize))
+    return SimConfig(
+        render=render,
+        randomize_start=args.randomize and getattr(args, "randomize_start", False),
+        scene=SceneConfig(object=args.object, randomize_object=args.randomize),
+    )
 
 
 def _sim_check(args: argparse.Namespace) -> int:
@@ -108,8 +117,13 @@ def _sim_check(args: argparse.Namespace) -> int:
         for m in measured:
             ok = abs(m.error_m) <= tolerance
             failed += not ok
-            table.add_row(m.quantity, f"{m.profile_m:.5f}", f"{m.measured_m:.5f}", f"{m.error_m * 1e3:+.2f}",
-                          "ok" if ok else "[red]MISMATCH[/red]")
+            table.add_row(
+                m.quantity,
+                f"{m.profile_m:.5f}",
+                f"{m.measured_m:.5f}",
+                f"{m.error_m * 1e3:+.2f}",
+                "ok" if ok else "[red]MISMATCH[/red]",
+            )
         console.print(table)
     return 1 if failed else 0
 
@@ -124,7 +138,10 @@ def _sim_expert(args: argparse.Namespace) -> int:
     outcomes = [run_episode(sim, args.seed + i) for i in range(args.episodes)]
     wins = sum(o["success"] for o in outcomes)
     pose = "randomised" if args.randomize else "fixed"
-    print(f"expert with {sim.profile.name} on the {args.object} ({pose} pose): {wins}/{len(outcomes)} = {100 * wins / len(outcomes):.1f}% success")
+    print(
+        f"expert with {sim.profile.name} on the {args.object} ({pose} pose): "
+        f"{wins}/{len(outcomes)} = {100 * wins / len(outcomes):.1f}% success"
+    )
     if args.json:
         args.json.write_text(_json.dumps(outcomes, indent=1))
     return 0
@@ -133,7 +150,9 @@ def _sim_expert(args: argparse.Namespace) -> int:
 def _collect(args: argparse.Namespace) -> int:
     from gadp_stack.sim.collect import collect
 
-    outcomes = collect(_load_gripper(args.gripper), args.episodes, args.out, _sim_config(args, render=True), args.seed)
+    outcomes = collect(
+        _load_gripper(args.gripper), args.episodes, args.out, _sim_config(args, render=True), args.seed
+    )
     wins = sum(o["success"] for o in outcomes)
     print(f"wrote {len(outcomes)} episodes ({wins} successful) to {args.out}")
     return 0
@@ -158,7 +177,8 @@ def _train(args: argparse.Namespace) -> int:
     import os
 
     # glibc returns large activation buffers to the OS every step and re-faults them; keeping them
-    # made training 1.8-2.7x faster on this project's cpu preset (measured on a 2-core host). The allocator reads these only at start-up.
+    # made training 1.8-2.7x faster on this project's cpu preset (measured on a 2-core host). The
+    # allocator reads these only at start-up.
     if os.environ.get("MALLOC_MMAP_MAX_") is None:
         env = {**os.environ, "MALLOC_MMAP_MAX_": "0", "MALLOC_TRIM_THRESHOLD_": str(1 << 40)}
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
@@ -184,9 +204,22 @@ def _eval(args: argparse.Namespace) -> int:
     from gadp_stack.policy.evaluate import EvaluationError, evaluate
 
     try:
-        print(evaluate(args.checkpoint, args.grippers.split(","), args.objects.split(","), args.trials, args.out,
-                       args.workers, ablation=args.ablation, mode=args.mode, randomize=args.randomize,
-                       first_seed=args.seed, videos=args.videos, projection_steps=args.projection_steps))
+        print(
+            evaluate(
+                args.checkpoint,
+                args.grippers.split(","),
+                args.objects.split(","),
+                args.trials,
+                args.out,
+                args.workers,
+                ablation=args.ablation,
+                mode=args.mode,
+                randomize=args.randomize,
+                first_seed=args.seed,
+                videos=args.videos,
+                projection_steps=args.projection_steps,
+            )
+        )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")
         return 2
@@ -211,7 +244,9 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     host = args.host or profile.spec.hosts()[0]
     if host not in profile.spec.zenoh:
-        Console(stderr=True).print(f"[red]refused[/red] --host {host}: the profile defines hosts {sorted(profile.spec.zenoh)}")
+        Console(stderr=True).print(
+            f"[red]refused[/red] --host {host}: the profile defines hosts {sorted(profile.spec.zenoh)}"
+        )
         return 2
     run_dir = args.run_dir or launch.default_run_dir(profile)
     return launch.run(profile, host, args.episodes, run_dir, duration_s=args.duration)
@@ -235,7 +270,9 @@ def _launch_schema(args: argparse.Namespace) -> int:
     from gadp_stack.paths import LAUNCH_SCHEMA
     from gadp_stack.stack.profile import json_schema
 
-    return _write_or_print(json.dumps(json_schema(), indent=2, sort_keys=True) + "\n", LAUNCH_SCHEMA, args.write)
+    return _write_or_print(
+        json.dumps(json_schema(), indent=2, sort_keys=True) + "\n", LAUNCH_SCHEMA, args.write
+    )
 
 
 def _bench_stack(args: argparse.Namespace) -> int:
@@ -257,7 +294,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     profiles = commands.add_parser("profiles", help="gripper profile tools")
     profiles_commands = profiles.add_subparsers(dest="profiles_command", required=True)
-    check = profiles_commands.add_parser("check", help="validate profile files or folders (default: configs/grippers)")
+    check = profiles_commands.add_parser(
+        "check", help="validate profile files or folders (default: configs/grippers)"
+    )
     check.add_argument("paths", nargs="*")
     check.set_defaults(func=_profiles_check)
 
@@ -265,7 +304,9 @@ def build_parser() -> argparse.ArgumentParser:
     schema.add_argument("--write", action="store_true", help=f"write it to {PROFILE_SCHEMA}")
     schema.set_defaults(func=_schema)
     launch_schema = commands.add_parser("launch-schema", help="print the launch profile JSON schema")
-    launch_schema.add_argument("--write", action="store_true", help="write it to configs/schema/launch-profile.schema.json")
+    launch_schema.add_argument(
+        "--write", action="store_true", help="write it to configs/schema/launch-profile.schema.json"
+    )
     launch_schema.set_defaults(func=_launch_schema)
 
     demo = commands.add_parser("demo", help="gripper mapping and safety projection on every shipped gripper")
@@ -273,7 +314,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = commands.add_parser("sim", help="the MuJoCo emulator")
     sim_commands = sim.add_subparsers(dest="sim_command", required=True)
-    sim_check = sim_commands.add_parser("check", help="measure grippers built from profiles against the profiles")
+    sim_check = sim_commands.add_parser(
+        "check", help="measure grippers built from profiles against the profiles"
+    )
     sim_check.add_argument("profiles", nargs="+", help="gripper names (G3) or profile paths")
     sim_check.set_defaults(func=_sim_check)
     sim_expert = sim_commands.add_parser("expert", help="success rate of the scripted expert")
@@ -287,12 +330,18 @@ def build_parser() -> argparse.ArgumentParser:
     collect.add_argument("--gripper", default="G0")
     collect.add_argument("--episodes", type=int, default=59)
     collect.add_argument("--out", type=Path, required=True)
-    collect.add_argument("--no-randomize-start", dest="randomize_start", action="store_false",
-                         help="with --randomize: start every episode at the home pose (default: a random offset)")
+    collect.add_argument(
+        "--no-randomize-start",
+        dest="randomize_start",
+        action="store_false",
+        help="with --randomize: start every episode at the home pose (default: a random offset)",
+    )
     _add_scene_args(collect)
     collect.set_defaults(func=_collect)
 
-    grasp = commands.add_parser("train-grasp", help="train GG-CNN on rendered depth with analytic grasp labels")
+    grasp = commands.add_parser(
+        "train-grasp", help="train GG-CNN on rendered depth with analytic grasp labels"
+    )
     grasp.add_argument("--samples", type=int, default=2000)
     grasp.add_argument("--epochs", type=int, default=12)
     grasp.add_argument("--batch", type=int, default=16)
@@ -301,8 +350,12 @@ def build_parser() -> argparse.ArgumentParser:
     grasp.set_defaults(func=_train_grasp)
 
     train = commands.add_parser("train", help="train the policy on a `gadp collect` dataset (resumes)")
-    train.add_argument("--data", type=Path, nargs="+", required=True, help="one or more `gadp collect` datasets")
-    train.add_argument("--self-filter", action="store_true", help="train on the point cloud without the robot's own points")
+    train.add_argument(
+        "--data", type=Path, nargs="+", required=True, help="one or more `gadp collect` datasets"
+    )
+    train.add_argument(
+        "--self-filter", action="store_true", help="train on the point cloud without the robot's own points"
+    )
     train.add_argument("--preset", default="cpu", choices=("cpu", "paper"))
     train.add_argument("--steps", type=int, default=3000)
     train.add_argument("--batch", type=int, default=64)
@@ -311,7 +364,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", type=Path, default=Path("models/policy/cpu.safetensors"))
     train.set_defaults(func=_train)
 
-    export = commands.add_parser("export-checkpoint", help="write the EMA weights of an unfinished run's saved state")
+    export = commands.add_parser(
+        "export-checkpoint", help="write the EMA weights of an unfinished run's saved state"
+    )
     export.add_argument("state", type=Path, help="the run's *.train-state.pt")
     export.add_argument("--out", type=Path, required=True)
     export.set_defaults(func=_export_checkpoint)
@@ -323,15 +378,29 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--trials", type=int, default=20)
     ev.add_argument("--out", type=Path, required=True)
     ev.add_argument("--workers", type=int, default=2)
-    ev.add_argument("--ablation", default="none", help="none | no-mapping | no-projection (mapping on) | "
-                    "paper-no-projection (mapping and projection off, the paper's row) | no-gstar (an RGB checkpoint)")
-    ev.add_argument("--randomize", action="store_true", help="randomise the object's x, y and yaw over the scene region")
+    ev.add_argument(
+        "--ablation",
+        default="none",
+        help="none | no-mapping | no-projection (mapping on) | "
+        "paper-no-projection (mapping and projection off, the paper's row) | no-gstar (an RGB checkpoint)",
+    )
+    ev.add_argument(
+        "--randomize", action="store_true", help="randomise the object's x, y and yaw over the scene region"
+    )
     ev.add_argument("--mode", default="joint", choices=("joint", "greedy", "independent"))
-    ev.add_argument("--seed", type=int, default=EVALUATION_SEEDS.start,
-                    help=f"first evaluation seed ({EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1})")
+    ev.add_argument(
+        "--seed",
+        type=int,
+        default=EVALUATION_SEEDS.start,
+        help=f"first evaluation seed ({EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1})",
+    )
     ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
-    ev.add_argument("--projection-steps", type=int, default=None,
-                    help="project after each of the last K DDIM steps (default: the checkpoint's)")
+    ev.add_argument(
+        "--projection-steps",
+        type=int,
+        default=None,
+        help="project after each of the last K DDIM steps (default: the checkpoint's)",
+    )
     ev.set_defaults(func=_eval)
 
     run = commands.add_parser("run", help="start the stack from a launch profile and run episodes")
@@ -341,37 +410,56 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--host", default=None, help="which host of the profile this is (default: its first)")
     run.add_argument("--namespace", default=None, help="overrides the profile's key namespace")
     run.add_argument("--run-dir", type=Path, default=None)
-    run.add_argument("--duration", type=float, default=None, help="hosts without the sim: stop after this many seconds")
+    run.add_argument(
+        "--duration", type=float, default=None, help="hosts without the sim: stop after this many seconds"
+    )
     run.set_defaults(func=_run)
 
     gripper = commands.add_parser("gripper", help="gripper operations on a running stack")
     gripper_commands = gripper.add_subparsers(dest="gripper_command", required=True)
-    gset = gripper_commands.add_parser("set", help="hot-swap the mounted gripper (validated first; applied at the next chunk boundary)")
+    gset = gripper_commands.add_parser(
+        "set", help="hot-swap the mounted gripper (validated first; applied at the next chunk boundary)"
+    )
     gset.add_argument("gripper", help="gripper name (G3) or profile path")
-    gset.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"), help="launch profile of the running stack")
+    gset.add_argument(
+        "--profile",
+        type=Path,
+        default=Path("configs/profiles/sim.yaml"),
+        help="launch profile of the running stack",
+    )
     gset.add_argument("--host", default=None)
     gset.add_argument("--namespace", default=None)
     gset.add_argument("--timeout", type=float, default=10.0)
     gset.set_defaults(func=_gripper_set)
 
-    rp = commands.add_parser("replay", help="replay a controller journal; exit 1 unless the commands are byte-identical")
+    rp = commands.add_parser(
+        "replay", help="replay a controller journal; exit 1 unless the commands are byte-identical"
+    )
     rp.add_argument("journal", type=Path, help="a run folder or its controller.journal")
     rp.set_defaults(func=_replay)
 
     bench = commands.add_parser("bench", help="benchmarks")
     bench_commands = bench.add_subparsers(dest="bench_command", required=True)
-    projection = bench_commands.add_parser("projection", help="Rust projection vs reference IPOPT and greedy clamp")
+    projection = bench_commands.add_parser(
+        "projection", help="Rust projection vs reference IPOPT and greedy clamp"
+    )
     projection.add_argument("--gripper", default=str(BASE_GRIPPER), help="profile file (default G0)")
     projection.add_argument("--calls", type=int, default=2000, help="timed calls per Rust cell")
-    projection.add_argument("--reference-calls", type=int, default=50, help="timed calls of the IPOPT reference")
+    projection.add_argument(
+        "--reference-calls", type=int, default=50, help="timed calls of the IPOPT reference"
+    )
     projection.add_argument("--seed", type=int, default=0)
     projection.add_argument("--json", type=Path, default=None, help="also write the figures as JSON")
     projection.set_defaults(func=_bench_projection)
-    bench_sim = bench_commands.add_parser("sim", help="emulator real-time factor with cameras, gripper swap time")
+    bench_sim = bench_commands.add_parser(
+        "sim", help="emulator real-time factor with cameras, gripper swap time"
+    )
     bench_sim.add_argument("--episodes", type=int, default=3)
     bench_sim.add_argument("--swaps", type=int, default=12)
     bench_sim.set_defaults(func=_bench_sim)
-    bench_stack = bench_commands.add_parser("stack", help="stack messaging latency vs raw Zenoh ping, controller tick jitter")
+    bench_stack = bench_commands.add_parser(
+        "stack", help="stack messaging latency vs raw Zenoh ping, controller tick jitter"
+    )
     bench_stack.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"))
     bench_stack.add_argument("--episodes", type=int, default=2)
     bench_stack.add_argument("--json", type=Path, default=None)

@@ -89,7 +89,11 @@ class ProjectionResult:
 
 class Projector:
     def __init__(
-        self, profile: GripperProfile, constraints: SafetyConstraints, mode: str = "joint", solver: str = "auto"
+        self,
+        profile: GripperProfile,
+        constraints: SafetyConstraints,
+        mode: str = "joint",
+        solver: str = "auto",
     ) -> None: ...
     @property
     def mode(self) -> str: ...

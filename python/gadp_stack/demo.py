@@ -26,11 +26,20 @@ def run() -> None:
     base = GripperProfile.load(BASE_GRIPPER)
     constraints = SafetyConstraints()
     table = Table(
-        title=f"A G0 descent plan on every gripper (table z = {constraints.table_z} m, eps_safe = {constraints.eps_safe} m)"
+        title=f"A G0 descent plan on every gripper (table z = {constraints.table_z} m, "
+        f"eps_safe = {constraints.eps_safe} m)"
     )
     for column in (
-        "gripper", "dh m", "alpha", "policy sees z' m", "lowest fingertip, plan m",
-        "lowest fingertip, projected m", "status", "cost joint", "cost greedy", "cost independent",
+        "gripper",
+        "dh m",
+        "alpha",
+        "policy sees z' m",
+        "lowest fingertip, plan m",
+        "lowest fingertip, projected m",
+        "status",
+        "cost joint",
+        "cost greedy",
+        "cost independent",
     ):
         table.add_column(column, justify="right")
     for path in sorted(GRIPPER_DIR.glob("*.yaml")):
@@ -39,10 +48,12 @@ def run() -> None:
         # The arm reports G0's TCP frame; the mounted gripper's real TCP is at the mapped height.
         start = np.array([0.5, 0.0, mapping.map_height(BASE_TCP_START_Z_M)])
 
-        def lowest_fingertip(deltas: np.ndarray) -> float:
+        def lowest_fingertip(deltas: np.ndarray, start=start, profile=profile) -> float:
             return float(start[2] + np.cumsum(deltas[:, 2]).min() - profile.fingertip_below_tcp_m)
 
-        results = {mode: Projector(profile, constraints, mode=mode).project(start, DESCENT_CHUNK) for mode in MODES}
+        results = {
+            mode: Projector(profile, constraints, mode=mode).project(start, DESCENT_CHUNK) for mode in MODES
+        }
         corrected, joint = results["joint"]
         table.add_row(
             profile.name,

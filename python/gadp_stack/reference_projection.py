@@ -22,7 +22,9 @@ def reference_project_z(start_z: float, dz: np.ndarray, floor_z: float) -> np.nd
     z = float(start_z)
     for t, step in enumerate(np.asarray(dz, dtype=float)):
         x = casadi.SX.sym("dz")
-        solver = casadi.nlpsol("projection", "ipopt", {"x": x, "f": (x - step) ** 2, "g": z + x}, _IPOPT_OPTIONS)
+        solver = casadi.nlpsol(
+            "projection", "ipopt", {"x": x, "f": (x - step) ** 2, "g": z + x}, _IPOPT_OPTIONS
+        )
         solution = solver(x0=step, lbg=floor_z, ubg=casadi.inf)
         corrected[t] = float(solution["x"])
         z += corrected[t]

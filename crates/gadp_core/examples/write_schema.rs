@@ -1,4 +1,5 @@
-//! Prints the gripper profile JSON schema (`cargo run --example write_schema > configs/schema/gripper-profile.schema.json`).
+//! Prints the gripper profile JSON schema:
+//! `cargo run --example write_schema > configs/schema/gripper-profile.schema.json`.
 fn main() {
     print!("{}", gadp_core::profile_json_schema());
 }

@@ -89,7 +89,11 @@ fn check_coordinates(field: &str, v: &[f64]) -> Result<(), ProjectionError> {
         return Err(invalid(field, v, "must be finite"));
     }
     if v.iter().any(|c| c.abs() > COORDINATE_LIMIT_M) {
-        return Err(invalid(field, v, "must lie within the cell (|coordinate| <= 10 m)"));
+        return Err(invalid(
+            field,
+            v,
+            "must lie within the cell (|coordinate| <= 10 m)",
+        ));
     }
     Ok(())
 }
@@ -109,12 +113,23 @@ impl SafetyConstraints {
         }
         if let (Some(min), Some(max)) = (&self.workspace_min, &self.workspace_max) {
             if (0..3).any(|a| min[a] >= max[a]) {
-                return Err(invalid("workspace_max", max, "must exceed workspace_min on every axis"));
+                return Err(invalid(
+                    "workspace_max",
+                    max,
+                    "must exceed workspace_min on every axis",
+                ));
             }
         }
         if let Some(step) = &self.max_step_m {
-            if step.iter().any(|s| !(s.is_finite() && *s > 0.0 && *s <= COORDINATE_LIMIT_M)) {
-                return Err(invalid("max_step_m", step, "must be positive and finite on every axis"));
+            if step
+                .iter()
+                .any(|s| !(s.is_finite() && *s > 0.0 && *s <= COORDINATE_LIMIT_M))
+            {
+                return Err(invalid(
+                    "max_step_m",
+                    step,
+                    "must be positive and finite on every axis",
+                ));
             }
         }
         for (i, b) in self.keepout_boxes.iter().enumerate() {
@@ -132,7 +147,11 @@ impl SafetyConstraints {
             check_coordinates(&format!("planes[{i}].offset"), &[p.offset])?;
             let n = Vector3::from(p.normal);
             if !n.iter().all(|c| c.is_finite()) || n.norm() < 1e-9 {
-                return Err(invalid(format!("planes[{i}].normal"), p.normal, "must be a finite non-zero vector"));
+                return Err(invalid(
+                    format!("planes[{i}].normal"),
+                    p.normal,
+                    "must be a finite non-zero vector",
+                ));
             }
         }
         Ok(())

@@ -116,7 +116,9 @@ pub enum SchedulerError {
         registered: String,
     },
     /// The chunk was computed for another gripper profile than the mounted one.
-    #[error("chunk {seq} was computed for gripper profile `{chunk_profile}` but `{mounted}` is mounted")]
+    #[error(
+        "chunk {seq} was computed for gripper profile `{chunk_profile}` but `{mounted}` is mounted"
+    )]
     ForeignProfile {
         /// Sequence id of the refused chunk.
         seq: u64,

@@ -52,7 +52,10 @@ impl GripperMapping {
 
     /// The identity mapping (base gripper mounted).
     pub fn identity() -> Self {
-        GripperMapping { height_offset_m: 0.0, width_scale: 1.0 }
+        GripperMapping {
+            height_offset_m: 0.0,
+            width_scale: 1.0,
+        }
     }
 
     /// `z' = z + dh`: base-frame height reading to the height the policy sees.
@@ -109,14 +112,20 @@ mod tests {
     use proptest::prelude::*;
 
     fn mapping(dh: f64, alpha: f64) -> GripperMapping {
-        GripperMapping { height_offset_m: dh, width_scale: alpha }
+        GripperMapping {
+            height_offset_m: dh,
+            width_scale: alpha,
+        }
     }
 
     #[test]
     fn rows_must_be_whole() {
         let mut buf = vec![0.0; PROPRIO_DIM + 1];
         assert_eq!(mapping(0.1, 2.0).map_proprio_rows(&mut buf), None);
-        assert!(buf.iter().all(|&v| v == 0.0), "a refused buffer is left untouched");
+        assert!(
+            buf.iter().all(|&v| v == 0.0),
+            "a refused buffer is left untouched"
+        );
     }
 
     #[test]

@@ -74,7 +74,10 @@ impl Calibration {
 
 impl Default for Calibration {
     fn default() -> Self {
-        Calibration { source: Self::default_source(), tolerance_m: Self::default_tolerance() }
+        Calibration {
+            source: Self::default_source(),
+            tolerance_m: Self::default_tolerance(),
+        }
     }
 }
 
@@ -121,8 +124,10 @@ impl GripperProfile {
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ProfileError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ProfileError::Io { file: file.clone(), reason: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ProfileError::Io {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
         Self::from_yaml_str(&text, &file)
     }
 
@@ -148,14 +153,49 @@ impl GripperProfile {
     pub fn validate(&self) -> Result<(), RuleViolation> {
         check_name(&self.name)?;
         let lengths: [(&'static str, f64, f64, f64); 9] = [
-            ("tcp_length_m", self.tcp_length_m, TCP_LENGTH_MIN_M, TCP_LENGTH_MAX_M),
-            ("max_width_m", self.max_width_m, JAW_WIDTH_MAX_MIN_M, JAW_WIDTH_MAX_MAX_M),
+            (
+                "tcp_length_m",
+                self.tcp_length_m,
+                TCP_LENGTH_MIN_M,
+                TCP_LENGTH_MAX_M,
+            ),
+            (
+                "max_width_m",
+                self.max_width_m,
+                JAW_WIDTH_MAX_MIN_M,
+                JAW_WIDTH_MAX_MAX_M,
+            ),
             ("min_width_m", self.min_width_m, 0.0, JAW_WIDTH_MAX_MAX_M),
-            ("fingertip_below_tcp_m", self.fingertip_below_tcp_m, 0.0, FINGERTIP_BELOW_TCP_MAX_M),
-            ("finger.length_m", self.finger.length_m, FINGER_DIMENSION_MIN_M, TCP_LENGTH_MAX_M),
-            ("finger.thickness_m", self.finger.thickness_m, FINGER_DIMENSION_MIN_M, FINGER_DIMENSION_MAX_M),
-            ("finger.pad_length_m", self.finger.pad_length_m, FINGER_DIMENSION_MIN_M, FINGER_DIMENSION_MAX_M),
-            ("finger.pad_width_m", self.finger.pad_width_m, FINGER_DIMENSION_MIN_M, FINGER_DIMENSION_MAX_M),
+            (
+                "fingertip_below_tcp_m",
+                self.fingertip_below_tcp_m,
+                0.0,
+                FINGERTIP_BELOW_TCP_MAX_M,
+            ),
+            (
+                "finger.length_m",
+                self.finger.length_m,
+                FINGER_DIMENSION_MIN_M,
+                TCP_LENGTH_MAX_M,
+            ),
+            (
+                "finger.thickness_m",
+                self.finger.thickness_m,
+                FINGER_DIMENSION_MIN_M,
+                FINGER_DIMENSION_MAX_M,
+            ),
+            (
+                "finger.pad_length_m",
+                self.finger.pad_length_m,
+                FINGER_DIMENSION_MIN_M,
+                FINGER_DIMENSION_MAX_M,
+            ),
+            (
+                "finger.pad_width_m",
+                self.finger.pad_width_m,
+                FINGER_DIMENSION_MIN_M,
+                FINGER_DIMENSION_MAX_M,
+            ),
             (
                 "calibration.tolerance_m",
                 self.calibration.tolerance_m,
@@ -177,7 +217,10 @@ impl GripperProfile {
             return Err(RuleViolation::new(
                 "finger.length_m",
                 self.finger.length_m,
-                format!("a finger must be shorter than tcp_length_m = {}", self.tcp_length_m),
+                format!(
+                    "a finger must be shorter than tcp_length_m = {}",
+                    self.tcp_length_m
+                ),
             ));
         }
         if self.fingertip_below_tcp_m > self.finger.pad_length_m {
@@ -216,16 +259,28 @@ pub struct RuleViolation {
 
 impl RuleViolation {
     fn new(field: &'static str, value: impl std::fmt::Display, reason: String) -> Self {
-        RuleViolation { field, value: value.to_string(), reason }
+        RuleViolation {
+            field,
+            value: value.to_string(),
+            reason,
+        }
     }
 }
 
 fn check_range(field: &'static str, value: f64, min: f64, max: f64) -> Result<(), RuleViolation> {
     if !value.is_finite() {
-        return Err(RuleViolation::new(field, value, "must be a finite number".into()));
+        return Err(RuleViolation::new(
+            field,
+            value,
+            "must be a finite number".into(),
+        ));
     }
     if value < min || value > max {
-        return Err(RuleViolation::new(field, value, format!("must lie in [{min}, {max}] m")));
+        return Err(RuleViolation::new(
+            field,
+            value,
+            format!("must lie in [{min}, {max}] m"),
+        ));
     }
     Ok(())
 }
@@ -236,7 +291,9 @@ fn check_name(name: &str) -> Result<(), RuleViolation> {
         return Err(RuleViolation::new(
             "name",
             format!("{name:?}"),
-            format!("must be 1-{PROFILE_NAME_MAX_LEN} characters of letters, digits, '_', '-', '.'"),
+            format!(
+                "must be 1-{PROFILE_NAME_MAX_LEN} characters of letters, digits, '_', '-', '.'"
+            ),
         ));
     }
     Ok(())

@@ -4,7 +4,10 @@
 //! `file`, `field` and `value` attributes), `ProjectionError` and `SchedulerError`.
 
 use nalgebra::Vector3;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -22,12 +25,35 @@ mod exceptions {
     use pyo3::create_exception;
     use pyo3::exceptions::PyValueError;
 
-    create_exception!(core, GadpError, PyValueError, "Base class of every gadp_stack.core error.");
-    create_exception!(core, ProfileError, GadpError, "A gripper profile was refused.");
-    create_exception!(core, ProjectionError, GadpError, "A projection request was refused.");
-    create_exception!(core, SchedulerError, GadpError, "The scheduler refused a config, chunk or clock reading.");
+    create_exception!(
+        core,
+        GadpError,
+        PyValueError,
+        "Base class of every gadp_stack.core error."
+    );
+    create_exception!(
+        core,
+        ProfileError,
+        GadpError,
+        "A gripper profile was refused."
+    );
+    create_exception!(
+        core,
+        ProjectionError,
+        GadpError,
+        "A projection request was refused."
+    );
+    create_exception!(
+        core,
+        SchedulerError,
+        GadpError,
+        "The scheduler refused a config, chunk or clock reading."
+    );
 }
-use exceptions::{GadpError, ProfileError as PyProfileError, ProjectionError as PyProjectionError, SchedulerError as PySchedulerError};
+use exceptions::{
+    GadpError, ProfileError as PyProfileError, ProjectionError as PyProjectionError,
+    SchedulerError as PySchedulerError,
+};
 
 fn profile_err(py: Python<'_>, e: ProfileError) -> PyErr {
     let err = PyProfileError::new_err(e.to_string());
@@ -35,7 +61,9 @@ fn profile_err(py: Python<'_>, e: ProfileError) -> PyErr {
     let (file, field, bad) = match &e {
         ProfileError::Io { file, .. } => (file.clone(), None, None),
         ProfileError::Format { file, field, .. } => (file.clone(), Some(field.clone()), None),
-        ProfileError::Invalid { file, field, value, .. } => (file.clone(), Some(field.clone()), Some(value.clone())),
+        ProfileError::Invalid {
+            file, field, value, ..
+        } => (file.clone(), Some(field.clone()), Some(value.clone())),
     };
     // Attribute setting on a fresh exception instance cannot fail in practice; ignore if it does.
     let _ = value.setattr("file", file);
@@ -64,14 +92,18 @@ impl PyGripperProfile {
     /// Reads and validates a profile file; raises `ProfileError` naming file, field and value.
     #[staticmethod]
     fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
-        GripperProfile::load(&path).map(|inner| Self { inner }).map_err(|e| profile_err(py, e))
+        GripperProfile::load(&path)
+            .map(|inner| Self { inner })
+            .map_err(|e| profile_err(py, e))
     }
 
     /// Parses and validates profile YAML; `source` names it in errors.
     #[staticmethod]
     #[pyo3(signature = (text, source = "<string>"))]
     fn from_yaml(py: Python<'_>, text: &str, source: &str) -> PyResult<Self> {
-        GripperProfile::from_yaml_str(text, source).map(|inner| Self { inner }).map_err(|e| profile_err(py, e))
+        GripperProfile::from_yaml_str(text, source)
+            .map(|inner| Self { inner })
+            .map_err(|e| profile_err(py, e))
     }
 
     #[getter]
@@ -80,7 +112,10 @@ impl PyGripperProfile {
     }
     #[getter]
     fn kind(&self) -> String {
-        serde_json::to_value(self.inner.kind).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+        serde_json::to_value(self.inner.kind)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default()
     }
     #[getter]
     fn description(&self) -> &str {
@@ -114,7 +149,10 @@ impl PyGripperProfile {
     fn __repr__(&self) -> String {
         format!(
             "GripperProfile(name={:?}, tcp_length_m={}, max_width_m={}, fingertip_below_tcp_m={})",
-            self.inner.name, self.inner.tcp_length_m, self.inner.max_width_m, self.inner.fingertip_below_tcp_m
+            self.inner.name,
+            self.inner.tcp_length_m,
+            self.inner.max_width_m,
+            self.inner.fingertip_below_tcp_m
         )
     }
     fn __eq__(&self, other: &Self) -> bool {
@@ -122,10 +160,16 @@ impl PyGripperProfile {
     }
 }
 
-fn as_f64_matrix(what: &str, a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>, cols: usize) -> PyResult<Vec<f64>> {
+fn as_f64_matrix(
+    what: &str,
+    a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+    cols: usize,
+) -> PyResult<Vec<f64>> {
     let shape = a.shape();
     if shape.len() != 2 || shape[1] != cols {
-        return Err(PyProjectionError::new_err(format!("`{what}` must have shape (N, {cols}), got {shape:?}")));
+        return Err(PyProjectionError::new_err(format!(
+            "`{what}` must have shape (N, {cols}), got {shape:?}"
+        )));
     }
     Ok(a.as_array().iter().copied().collect())
 }
@@ -133,7 +177,9 @@ fn as_f64_matrix(what: &str, a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>, cols:
 fn as_vec3(what: &str, a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> PyResult<Vector3<f64>> {
     let shape = a.shape();
     if shape != [3] {
-        return Err(PyProjectionError::new_err(format!("`{what}` must have shape (3,), got {shape:?}")));
+        return Err(PyProjectionError::new_err(format!(
+            "`{what}` must have shape (3,), got {shape:?}"
+        )));
     }
     let v = a.as_array();
     Ok(Vector3::new(v[[0]], v[[1]], v[[2]]))
@@ -153,9 +199,14 @@ impl PyGripperMapping {
         proprio: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         inverse: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let mut rows = as_f64_matrix("proprio", &proprio, PROPRIO_DIM).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let mut rows = as_f64_matrix("proprio", &proprio, PROPRIO_DIM)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let n = rows.len() / PROPRIO_DIM;
-        let done = if inverse { self.inner.unmap_proprio_rows(&mut rows) } else { self.inner.map_proprio_rows(&mut rows) };
+        let done = if inverse {
+            self.inner.unmap_proprio_rows(&mut rows)
+        } else {
+            self.inner.map_proprio_rows(&mut rows)
+        };
         done.expect("shape checked above");
         rows.into_pyarray(py).reshape([n, PROPRIO_DIM])
     }
@@ -165,7 +216,9 @@ impl PyGripperMapping {
 impl PyGripperMapping {
     #[new]
     fn new(base: &PyGripperProfile, mounted: &PyGripperProfile) -> Self {
-        Self { inner: GripperMapping::new(&base.inner, &mounted.inner) }
+        Self {
+            inner: GripperMapping::new(&base.inner, &mounted.inner),
+        }
     }
     /// `dh = tcp_length(base) - tcp_length(mounted)`, metres.
     #[getter]
@@ -190,15 +243,26 @@ impl PyGripperMapping {
         self.inner.unmap_width(g)
     }
     /// Maps proprio rows `(N, 7)` = `(x, y, z, roll, pitch, yaw, width)`; returns a new array.
-    fn map_proprio<'py>(&self, py: Python<'py>, proprio: PyArrayLikeDyn<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn map_proprio<'py>(
+        &self,
+        py: Python<'py>,
+        proprio: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.rows(py, proprio, false)
     }
     /// Inverse of `map_proprio`.
-    fn unmap_proprio<'py>(&self, py: Python<'py>, proprio: PyArrayLikeDyn<'py, f64, AllowTypeChange>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn unmap_proprio<'py>(
+        &self,
+        py: Python<'py>,
+        proprio: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.rows(py, proprio, true)
     }
     fn __repr__(&self) -> String {
-        format!("GripperMapping(height_offset_m={}, width_scale={})", self.inner.height_offset_m, self.inner.width_scale)
+        format!(
+            "GripperMapping(height_offset_m={}, width_scale={})",
+            self.inner.height_offset_m, self.inner.width_scale
+        )
     }
 }
 
@@ -227,8 +291,10 @@ fn step_bound(obj: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PySafetyConstraints {
     #[new]
-    #[pyo3(signature = (table_z = 0.0, eps_safe = crate::limits::EPS_SAFE_DEFAULT_M, workspace_min = None,
-                        workspace_max = None, max_step_m = None, keepout_boxes = Vec::new(), planes = Vec::new()))]
+    #[pyo3(signature = (
+        table_z = 0.0, eps_safe = crate::limits::EPS_SAFE_DEFAULT_M, workspace_min = None,
+        workspace_max = None, max_step_m = None, keepout_boxes = Vec::new(), planes = Vec::new()
+    ))]
     fn new(
         table_z: f64,
         eps_safe: f64,
@@ -244,8 +310,14 @@ impl PySafetyConstraints {
             workspace_min,
             workspace_max,
             max_step_m: max_step_m.map(|o| step_bound(&o)).transpose()?,
-            keepout_boxes: keepout_boxes.into_iter().map(|(min, max)| KeepOutBox { min, max }).collect(),
-            planes: planes.into_iter().map(|(normal, offset)| HalfSpace { normal, offset }).collect(),
+            keepout_boxes: keepout_boxes
+                .into_iter()
+                .map(|(min, max)| KeepOutBox { min, max })
+                .collect(),
+            planes: planes
+                .into_iter()
+                .map(|(normal, offset)| HalfSpace { normal, offset })
+                .collect(),
         };
         inner.validate().map_err(projection_err)?;
         Ok(Self { inner })
@@ -254,8 +326,8 @@ impl PySafetyConstraints {
     /// Parses a constraint set from JSON (the launch profiles' `constraints` block).
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        let inner: SafetyConstraints =
-            serde_json::from_str(text).map_err(|e| PyProjectionError::new_err(format!("constraints: {e}")))?;
+        let inner: SafetyConstraints = serde_json::from_str(text)
+            .map_err(|e| PyProjectionError::new_err(format!("constraints: {e}")))?;
         inner.validate().map_err(projection_err)?;
         Ok(Self { inner })
     }
@@ -282,11 +354,19 @@ impl PySafetyConstraints {
     }
     #[getter]
     fn keepout_boxes(&self) -> Vec<(Triple, Triple)> {
-        self.inner.keepout_boxes.iter().map(|b| (triple(b.min), triple(b.max))).collect()
+        self.inner
+            .keepout_boxes
+            .iter()
+            .map(|b| (triple(b.min), triple(b.max)))
+            .collect()
     }
     #[getter]
     fn planes(&self) -> Vec<(Triple, f64)> {
-        self.inner.planes.iter().map(|p| (triple(p.normal), p.offset)).collect()
+        self.inner
+            .planes
+            .iter()
+            .map(|p| (triple(p.normal), p.offset))
+            .collect()
     }
     fn to_json(&self) -> String {
         serde_json::to_string(&self.inner).expect("constraints always serialise")
@@ -323,12 +403,18 @@ impl PyProjectionResult {
     }
 }
 
-fn rows_to_array<'py>(py: Python<'py>, rows: &[Vector3<f64>]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn rows_to_array<'py>(
+    py: Python<'py>,
+    rows: &[Vector3<f64>],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = rows.iter().flat_map(|r| [r.x, r.y, r.z]).collect();
     flat.into_pyarray(py).reshape([rows.len(), 3])
 }
 
-fn outcome_to_py<'py>(py: Python<'py>, o: ProjectionOutcome) -> PyResult<(Bound<'py, PyArray2<f64>>, PyProjectionResult)> {
+fn outcome_to_py<'py>(
+    py: Python<'py>,
+    o: ProjectionOutcome,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, PyProjectionResult)> {
     let corrected = rows_to_array(py, &o.corrected)?;
     let result = PyProjectionResult {
         status: o.status.name(),
@@ -347,7 +433,12 @@ fn parse_chunk_input(
 ) -> PyResult<(Vector3<f64>, Vec<Vector3<f64>>)> {
     let start = as_vec3("start_tcp", start_tcp)?;
     let flat = as_f64_matrix("deltas", deltas, 3)?;
-    Ok((start, flat.chunks_exact(3).map(|r| Vector3::new(r[0], r[1], r[2])).collect()))
+    Ok((
+        start,
+        flat.chunks_exact(3)
+            .map(|r| Vector3::new(r[0], r[1], r[2]))
+            .collect(),
+    ))
 }
 
 /// A reusable projector for one mounted gripper and constraint set (the denoising hot path).
@@ -360,10 +451,16 @@ pub struct PyProjector {
 impl PyProjector {
     #[new]
     #[pyo3(signature = (profile, constraints, mode = "joint", solver = "auto"))]
-    fn new(profile: &PyGripperProfile, constraints: &PySafetyConstraints, mode: &str, solver: &str) -> PyResult<Self> {
+    fn new(
+        profile: &PyGripperProfile,
+        constraints: &PySafetyConstraints,
+        mode: &str,
+        solver: &str,
+    ) -> PyResult<Self> {
         let mode: Mode = mode.parse().map_err(projection_err)?;
         let solver: SolverChoice = solver.parse().map_err(projection_err)?;
-        let inner = Projector::new(&profile.inner, constraints.inner.clone(), mode, solver).map_err(projection_err)?;
+        let inner = Projector::new(&profile.inner, constraints.inner.clone(), mode, solver)
+            .map_err(projection_err)?;
         Ok(Self { inner })
     }
 
@@ -421,7 +518,10 @@ pub struct PySchedulerCommand {
 #[pymethods]
 impl PySchedulerCommand {
     fn __repr__(&self) -> String {
-        format!("SchedulerCommand(kind={:?}, due={:?}, seq={:?}, starved_ticks={})", self.kind, self.due, self.seq, self.starved_ticks)
+        format!(
+            "SchedulerCommand(kind={:?}, due={:?}, seq={:?}, starved_ticks={})",
+            self.kind, self.due, self.seq, self.starved_ticks
+        )
     }
 }
 
@@ -434,11 +534,26 @@ pub struct PyActionScheduler {
 #[pymethods]
 impl PyActionScheduler {
     #[new]
-    #[pyo3(signature = (profile_id, action_dim = 7, execution_offset_s = 0.0,
-                        max_starved_ticks = crate::limits::STARVED_TICKS_DEFAULT, aggregation = "latest_only"))]
-    fn new(profile_id: &str, action_dim: usize, execution_offset_s: f64, max_starved_ticks: u32, aggregation: &str) -> PyResult<Self> {
-        let config = SchedulerConfig { action_dim, execution_offset_s, max_starved_ticks, aggregation: aggregation.into() };
-        Scheduler::new(config, profile_id).map(|inner| Self { inner }).map_err(scheduler_err)
+    #[pyo3(signature = (
+        profile_id, action_dim = 7, execution_offset_s = 0.0,
+        max_starved_ticks = crate::limits::STARVED_TICKS_DEFAULT, aggregation = "latest_only"
+    ))]
+    fn new(
+        profile_id: &str,
+        action_dim: usize,
+        execution_offset_s: f64,
+        max_starved_ticks: u32,
+        aggregation: &str,
+    ) -> PyResult<Self> {
+        let config = SchedulerConfig {
+            action_dim,
+            execution_offset_s,
+            max_starved_ticks,
+            aggregation: aggregation.into(),
+        };
+        Scheduler::new(config, profile_id)
+            .map(|inner| Self { inner })
+            .map_err(scheduler_err)
     }
 
     /// Queues a chunk `actions` (N x action_dim) that arrives at `now`; returns a report dict.
@@ -455,8 +570,15 @@ impl PyActionScheduler {
         now: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let dim = self.inner.config().action_dim;
-        let flat = as_f64_matrix("actions", &actions, dim).map_err(|e| PySchedulerError::new_err(e.to_string()))?;
-        let chunk = Chunk { seq, t_obs, dt, profile_id, actions: flat };
+        let flat = as_f64_matrix("actions", &actions, dim)
+            .map_err(|e| PySchedulerError::new_err(e.to_string()))?;
+        let chunk = Chunk {
+            seq,
+            t_obs,
+            dt,
+            profile_id,
+            actions: flat,
+        };
         let r = self.inner.submit(&chunk, now).map_err(scheduler_err)?;
         let d = PyDict::new(py);
         d.set_item("queued", r.queued)?;
@@ -468,9 +590,21 @@ impl PyActionScheduler {
 
     /// The command for the tick at `now`.
     fn tick(&mut self, py: Python<'_>, now: f64) -> PyResult<PySchedulerCommand> {
-        let none = |kind, starved_ticks| PySchedulerCommand { kind, action: None, due: None, late_s: None, seq: None, starved_ticks };
+        let none = |kind, starved_ticks| PySchedulerCommand {
+            kind,
+            action: None,
+            due: None,
+            late_s: None,
+            seq: None,
+            starved_ticks,
+        };
         Ok(match self.inner.tick(now).map_err(scheduler_err)? {
-            Command::Execute { action, due, late_s, seq } => PySchedulerCommand {
+            Command::Execute {
+                action,
+                due,
+                late_s,
+                seq,
+            } => PySchedulerCommand {
                 kind: "execute",
                 action: Some(action.into_pyarray(py).unbind()),
                 due: Some(due),
@@ -523,7 +657,11 @@ impl PyActionScheduler {
 /// Names of the built-in chunk aggregation functions.
 #[pyfunction]
 fn aggregation_names() -> Vec<String> {
-    AggregationRegistry::default().names().into_iter().map(String::from).collect()
+    AggregationRegistry::default()
+        .names()
+        .into_iter()
+        .map(String::from)
+        .collect()
 }
 
 /// The JSON schema of the gripper profile format.

@@ -26,7 +26,10 @@ fn yaml_files(dir: &Path, prefix: &str) -> Vec<PathBuf> {
 fn expected_field(path: &Path) -> String {
     let text = std::fs::read_to_string(path).unwrap();
     let first = text.lines().next().unwrap();
-    first.strip_prefix("# expect-field: ").unwrap_or_else(|| panic!("{path:?} lacks a header")).to_string()
+    first
+        .strip_prefix("# expect-field: ")
+        .unwrap_or_else(|| panic!("{path:?} lacks a header"))
+        .to_string()
 }
 
 #[test]
@@ -42,7 +45,14 @@ fn shipped_profiles_load_and_match_their_file_names() {
 #[test]
 fn shipped_profiles_match_the_paper_table() {
     // (name, TCP length cm, max jaw width cm) from the paper's gripper figure.
-    let table = [("G0", 20.0, 8.0), ("G1", 23.5, 11.5), ("G2", 17.5, 8.5), ("G3", 18.0, 10.0), ("G4", 16.0, 7.5), ("G5", 16.0, 8.5)];
+    let table = [
+        ("G0", 20.0, 8.0),
+        ("G1", 23.5, 11.5),
+        ("G2", 17.5, 8.5),
+        ("G3", 18.0, 10.0),
+        ("G4", 16.0, 7.5),
+        ("G5", 16.0, 8.5),
+    ];
     for (name, tcp_cm, width_cm) in table {
         let p = GripperProfile::load(repo().join(format!("configs/grippers/{name}.yaml"))).unwrap();
         assert!((p.tcp_length_m * 100.0 - tcp_cm).abs() < 1e-9, "{name}");
@@ -52,7 +62,8 @@ fn shipped_profiles_match_the_paper_table() {
 
 #[test]
 fn mapping_worked_examples() {
-    let load = |n: &str| GripperProfile::load(repo().join(format!("configs/grippers/{n}.yaml"))).unwrap();
+    let load =
+        |n: &str| GripperProfile::load(repo().join(format!("configs/grippers/{n}.yaml"))).unwrap();
     let g0 = load("G0");
     let g1 = GripperMapping::new(&g0, &load("G1"));
     let g4 = GripperMapping::new(&g0, &load("G4"));
@@ -81,8 +92,14 @@ fn invalid_fixtures_are_refused_naming_file_and_field() {
         let field = expected_field(&path);
         let err = GripperProfile::load(&path).expect_err(&format!("{path:?} must be refused"));
         let message = err.to_string();
-        assert!(message.starts_with(&path.display().to_string()), "{message}");
-        assert!(message.contains(&field), "{path:?}: `{message}` does not name `{field}`");
+        assert!(
+            message.starts_with(&path.display().to_string()),
+            "{message}"
+        );
+        assert!(
+            message.contains(&field),
+            "{path:?}: `{message}` does not name `{field}`"
+        );
     }
 }
 
@@ -95,9 +112,17 @@ fn missing_file_is_an_io_error_naming_it() {
 
 #[test]
 fn committed_schema_is_current() {
-    let committed = std::fs::read_to_string(repo().join("configs/schema/gripper-profile.schema.json"))
-        .expect("configs/schema/gripper-profile.schema.json is committed (regenerate: gadp schema --write)");
-    assert_eq!(committed, profile_json_schema(), "regenerate with `gadp schema --write`");
+    let committed = std::fs::read_to_string(
+        repo().join("configs/schema/gripper-profile.schema.json"),
+    )
+    .expect(
+        "configs/schema/gripper-profile.schema.json is committed (regenerate: gadp schema --write)",
+    );
+    assert_eq!(
+        committed,
+        profile_json_schema(),
+        "regenerate with `gadp schema --write`"
+    );
 }
 
 #[test]

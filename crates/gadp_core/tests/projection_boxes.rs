@@ -20,9 +20,11 @@ fn constraints(step: f64, boxes: Vec<KeepOutBox>) -> SafetyConstraints {
 
 fn keepout() -> impl Strategy<Value = Vec<KeepOutBox>> {
     prop::collection::vec(
-        (vec3(-0.2..0.2, 0.0..0.05), vec3(0.02..0.1, 0.02..0.1)).prop_map(|(lo, size)| KeepOutBox {
-            min: [lo.x, lo.y, lo.z],
-            max: [lo.x + size.x, lo.y + size.y, lo.z + size.z],
+        (vec3(-0.2..0.2, 0.0..0.05), vec3(0.02..0.1, 0.02..0.1)).prop_map(|(lo, size)| {
+            KeepOutBox {
+                min: [lo.x, lo.y, lo.z],
+                max: [lo.x + size.x, lo.y + size.y, lo.z + size.z],
+            }
         }),
         0..=2,
     )
@@ -32,14 +34,23 @@ fn keepout() -> impl Strategy<Value = Vec<KeepOutBox>> {
 fn a_keepout_box_is_passed_over_its_top() {
     let g = profile("G0");
     // The nominal path descends onto a box; it is above it, so the top face is chosen.
-    let b = KeepOutBox { min: [-0.05, -0.05, 0.0], max: [0.05, 0.05, 0.06] };
+    let b = KeepOutBox {
+        min: [-0.05, -0.05, 0.0],
+        max: [0.05, 0.05, 0.06],
+    };
     let c = constraints(0.05, vec![b]);
     let start = Vector3::new(0.0, 0.0, 0.2);
     let deltas = vec![Vector3::new(0.0, 0.0, -0.05); 3];
     let out = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
     assert_eq!(out.status, Status::Solved);
-    let lowest = path(&start, &out.corrected).iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
-    assert!((lowest - (0.06 + c.eps_safe + g.fingertip_below_tcp_m)).abs() < 1e-12, "{lowest}");
+    let lowest = path(&start, &out.corrected)
+        .iter()
+        .map(|p| p.z)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        (lowest - (0.06 + c.eps_safe + g.fingertip_below_tcp_m)).abs() < 1e-12,
+        "{lowest}"
+    );
 }
 
 #[test]
@@ -47,13 +58,20 @@ fn an_unreachable_floor_returns_the_hold_fallback() {
     let g = profile("G0");
     // Start 5 cm under the safe height with steps of at most 1 cm: no chunk of 2 steps is safe.
     let c = constraints(0.01, vec![]);
-    let start = Vector3::new(0.0, 0.0, c.table_z + c.eps_safe + g.fingertip_below_tcp_m - 0.05);
+    let start = Vector3::new(
+        0.0,
+        0.0,
+        c.table_z + c.eps_safe + g.fingertip_below_tcp_m - 0.05,
+    );
     let deltas = vec![Vector3::new(0.0, 0.0, -0.01); 2];
     for solver in [SolverChoice::Chain, SolverChoice::Clarabel] {
         let out = project(&g, &c, Mode::Joint, solver, &start, &deltas);
         assert_eq!(out.status, Status::Infeasible, "{solver}");
         assert!(out.status.is_hold());
-        assert!(out.corrected.iter().all(|d| *d == Vector3::zeros()), "hold: zero displacement");
+        assert!(
+            out.corrected.iter().all(|d| *d == Vector3::zeros()),
+            "hold: zero displacement"
+        );
     }
 }
 
@@ -64,17 +82,30 @@ fn greedy_can_trap_itself_where_the_joint_optimum_exists() {
     // the joint optimum starts climbing a step earlier.
     let g = profile("G0");
     let safe = SafetyConstraints::default().eps_safe + g.fingertip_below_tcp_m;
-    let b = KeepOutBox { min: [0.015, -0.1, 0.0], max: [0.3, 0.1, 0.04] };
-    let c = SafetyConstraints { max_step_m: Some([0.12, 0.12, 0.02]), ..constraints(0.02, vec![b]) };
+    let b = KeepOutBox {
+        min: [0.015, -0.1, 0.0],
+        max: [0.3, 0.1, 0.04],
+    };
+    let c = SafetyConstraints {
+        max_step_m: Some([0.12, 0.12, 0.02]),
+        ..constraints(0.02, vec![b])
+    };
     let start = Vector3::new(-0.03, 0.0, safe + 0.02);
-    let deltas = vec![Vector3::new(0.0, 0.0, -0.02), Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.1, 0.0, 0.0)];
+    let deltas = vec![
+        Vector3::new(0.0, 0.0, -0.02),
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(0.1, 0.0, 0.0),
+    ];
     let greedy = project(&g, &c, Mode::Greedy, SolverChoice::Auto, &start, &deltas);
     let joint = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
     assert_eq!(joint.status, Status::Solved);
     assert_eq!(greedy.status, Status::Infeasible);
     assert!(violation(&g, &c, &start, &joint.corrected) <= TOL);
     let top = path(&start, &joint.corrected)[2].z - g.fingertip_below_tcp_m;
-    assert!((top - (0.04 + c.eps_safe)).abs() < 1e-12, "passes the box top with eps_safe: {top}");
+    assert!(
+        (top - (0.04 + c.eps_safe)).abs() < 1e-12,
+        "passes the box top with eps_safe: {top}"
+    );
 }
 
 proptest! {
@@ -90,11 +121,15 @@ proptest! {
         let c = constraints(step, boxes);
         let chain = project(&g, &c, Mode::Joint, SolverChoice::Chain, &start, &deltas);
         let qp = project(&g, &c, Mode::Joint, SolverChoice::Clarabel, &start, &deltas);
-        prop_assert_eq!(chain.status.is_hold(), qp.status.is_hold(), "chain {:?} vs clarabel {:?}", chain, qp);
+        prop_assert_eq!(
+            chain.status.is_hold(), qp.status.is_hold(), "chain {:?} vs clarabel {:?}", chain, qp
+        );
         if !chain.status.is_hold() {
             prop_assert!(violation(&g, &c, &start, &chain.corrected) <= TOL);
             // The chain result is feasible and no costlier than clarabel's: it is the optimum.
-            prop_assert!(chain.cost <= qp.cost + 1e-9, "chain {} vs clarabel {}", chain.cost, qp.cost);
+            prop_assert!(
+                chain.cost <= qp.cost + 1e-9, "chain {} vs clarabel {}", chain.cost, qp.cost
+            );
             for (a, b) in chain.corrected.iter().zip(&qp.corrected) {
                 prop_assert!((a - b).amax() < 1e-5, "{} vs {}", a, b);
             }
@@ -159,11 +194,22 @@ fn a_keepout_box_flush_with_a_workspace_wall_stays_feasible() {
         workspace_min: Some([wall, -1.0, -1.0]),
         workspace_max: Some([2.0, 1.0, 1.0]),
         max_step_m: Some([0.02; 3]),
-        keepout_boxes: vec![KeepOutBox { min: [wall + 0.01, -0.5, -0.5], max: [1.0, 0.5, 0.5] }],
+        keepout_boxes: vec![KeepOutBox {
+            min: [wall + 0.01, -0.5, -0.5],
+            max: [1.0, 0.5, 0.5],
+        }],
         ..SafetyConstraints::default()
     };
-    let start = Vector3::new(0.344_638_991_967_221_75, 0.087_214_830_857_799_6, 0.234_500_419_935_440_52);
-    let deltas = vec![Vector3::new(0.003_077_624_551_696_503, -0.002_585_331_882_013_131, -0.000_709_902_206_313_847_2)];
+    let start = Vector3::new(
+        0.344_638_991_967_221_75,
+        0.087_214_830_857_799_6,
+        0.234_500_419_935_440_52,
+    );
+    let deltas = vec![Vector3::new(
+        0.003_077_624_551_696_503,
+        -0.002_585_331_882_013_131,
+        -0.000_709_902_206_313_847_2,
+    )];
     let chain = project(&g, &c, Mode::Joint, SolverChoice::Chain, &start, &deltas);
     let qp = project(&g, &c, Mode::Joint, SolverChoice::Clarabel, &start, &deltas);
     assert_eq!((chain.status, qp.status), (Status::Solved, Status::Solved));

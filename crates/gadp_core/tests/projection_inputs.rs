@@ -3,7 +3,9 @@
 mod common;
 
 use common::*;
-use gadp_core::{project_chunk, KeepOutBox, Mode, ProjectionError, SafetyConstraints, SolverChoice};
+use gadp_core::{
+    project_chunk, KeepOutBox, Mode, ProjectionError, SafetyConstraints, SolverChoice,
+};
 use nalgebra::Vector3;
 use std::str::FromStr;
 
@@ -15,9 +17,22 @@ fn nan_and_inf_are_refused_naming_the_element() {
     let mut bad = good.clone();
     bad[1].y = f64::NAN;
     let err = project_chunk(&Vector3::new(0.0, 0.0, 0.2), &bad, &g, &c, Mode::Joint).unwrap_err();
-    assert!(matches!(&err, ProjectionError::InvalidInput { what, .. } if what == "deltas[1][1]"), "{err}");
-    let err = project_chunk(&Vector3::new(0.0, f64::INFINITY, 0.2), &good, &g, &c, Mode::Joint).unwrap_err();
-    assert!(matches!(&err, ProjectionError::InvalidInput { what, .. } if what == "start_tcp[1]"), "{err}");
+    assert!(
+        matches!(&err, ProjectionError::InvalidInput { what, .. } if what == "deltas[1][1]"),
+        "{err}"
+    );
+    let err = project_chunk(
+        &Vector3::new(0.0, f64::INFINITY, 0.2),
+        &good,
+        &g,
+        &c,
+        Mode::Joint,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, ProjectionError::InvalidInput { what, .. } if what == "start_tcp[1]"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -25,8 +40,18 @@ fn displacements_beyond_the_cell_are_refused() {
     // Found by review: 1e308 steps overflowed to an infinite "solved" chunk.
     let g = profile("G0");
     let huge = vec![Vector3::new(0.0, 0.0, -1e308); 2];
-    let err = project_chunk(&Vector3::new(0.0, 0.0, 0.3), &huge, &g, &SafetyConstraints::default(), Mode::Joint).unwrap_err();
-    assert!(matches!(&err, ProjectionError::InvalidInput { what, .. } if what == "deltas[0][2]"), "{err}");
+    let err = project_chunk(
+        &Vector3::new(0.0, 0.0, 0.3),
+        &huge,
+        &g,
+        &SafetyConstraints::default(),
+        Mode::Joint,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, ProjectionError::InvalidInput { what, .. } if what == "deltas[0][2]"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -43,25 +68,67 @@ fn empty_and_overlong_chunks_are_refused() {
 fn invalid_constraint_sets_are_refused_naming_the_field() {
     let g = profile("G0");
     let cases: Vec<(SafetyConstraints, &str)> = vec![
-        (SafetyConstraints { eps_safe: -0.01, ..Default::default() }, "eps_safe"),
-        (SafetyConstraints { eps_safe: f64::NAN, ..Default::default() }, "eps_safe"),
-        (SafetyConstraints { table_z: f64::INFINITY, ..Default::default() }, "table_z"),
         (
-            SafetyConstraints { workspace_min: Some([0.0, 0.0, 0.5]), workspace_max: Some([1.0, 1.0, 0.4]), ..Default::default() },
+            SafetyConstraints {
+                eps_safe: -0.01,
+                ..Default::default()
+            },
+            "eps_safe",
+        ),
+        (
+            SafetyConstraints {
+                eps_safe: f64::NAN,
+                ..Default::default()
+            },
+            "eps_safe",
+        ),
+        (
+            SafetyConstraints {
+                table_z: f64::INFINITY,
+                ..Default::default()
+            },
+            "table_z",
+        ),
+        (
+            SafetyConstraints {
+                workspace_min: Some([0.0, 0.0, 0.5]),
+                workspace_max: Some([1.0, 1.0, 0.4]),
+                ..Default::default()
+            },
             "workspace_max",
         ),
-        (SafetyConstraints { max_step_m: Some([0.01, 0.0, 0.01]), ..Default::default() }, "max_step_m"),
         (
-            SafetyConstraints { keepout_boxes: vec![KeepOutBox { min: [0.0; 3], max: [0.1, -0.1, 0.1] }], ..Default::default() },
+            SafetyConstraints {
+                max_step_m: Some([0.01, 0.0, 0.01]),
+                ..Default::default()
+            },
+            "max_step_m",
+        ),
+        (
+            SafetyConstraints {
+                keepout_boxes: vec![KeepOutBox {
+                    min: [0.0; 3],
+                    max: [0.1, -0.1, 0.1],
+                }],
+                ..Default::default()
+            },
             "keepout_boxes[0].max",
         ),
         (
-            SafetyConstraints { planes: vec![gadp_core::HalfSpace { normal: [0.0; 3], offset: 0.0 }], ..Default::default() },
+            SafetyConstraints {
+                planes: vec![gadp_core::HalfSpace {
+                    normal: [0.0; 3],
+                    offset: 0.0,
+                }],
+                ..Default::default()
+            },
             "planes[0].normal",
         ),
     ];
     for (c, field) in cases {
-        let err = gadp_core::Projector::new(&g, c, Mode::Joint, SolverChoice::Auto).err().expect("refused");
+        let err = gadp_core::Projector::new(&g, c, Mode::Joint, SolverChoice::Auto)
+            .err()
+            .expect("refused");
         assert!(
             matches!(&err, ProjectionError::InvalidConstraints { field: f, .. } if f == field),
             "{field}: {err}"
@@ -72,6 +139,9 @@ fn invalid_constraint_sets_are_refused_naming_the_field() {
 #[test]
 fn unknown_mode_names_are_refused_listing_the_known_ones() {
     let err = Mode::from_str("fastest").unwrap_err();
-    assert!(err.to_string().contains("joint, greedy, independent"), "{err}");
+    assert!(
+        err.to_string().contains("joint, greedy, independent"),
+        "{err}"
+    );
     assert_eq!(Mode::from_str("greedy").unwrap(), Mode::Greedy);
 }

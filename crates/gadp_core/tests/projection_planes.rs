@@ -11,7 +11,10 @@ fn tilted(angle: f64) -> SafetyConstraints {
     // A plane through the table origin tilted about x; the table itself pushed far below.
     SafetyConstraints {
         table_z: -1.0,
-        planes: vec![HalfSpace { normal: [0.0, -angle.sin(), angle.cos()], offset: 0.0 }],
+        planes: vec![HalfSpace {
+            normal: [0.0, -angle.sin(), angle.cos()],
+            offset: 0.0,
+        }],
         ..SafetyConstraints::default()
     }
 }
@@ -23,11 +26,21 @@ fn a_level_plane_is_the_table() {
     let deltas = vec![Vector3::new(0.01, 0.0, -0.03); 4];
     let plane = SafetyConstraints {
         table_z: -1.0,
-        planes: vec![HalfSpace { normal: [0.0, 0.0, 2.0], offset: 0.0 }],
+        planes: vec![HalfSpace {
+            normal: [0.0, 0.0, 2.0],
+            offset: 0.0,
+        }],
         ..SafetyConstraints::default()
     };
     let a = project(&g, &plane, Mode::Joint, SolverChoice::Auto, &start, &deltas);
-    let b = project(&g, &SafetyConstraints::default(), Mode::Joint, SolverChoice::Chain, &start, &deltas);
+    let b = project(
+        &g,
+        &SafetyConstraints::default(),
+        Mode::Joint,
+        SolverChoice::Chain,
+        &start,
+        &deltas,
+    );
     assert_eq!(a.status, Status::Solved);
     for (x, y) in a.corrected.iter().zip(&b.corrected) {
         assert!((x - y).amax() < 1e-6, "{x} vs {y}");
@@ -37,8 +50,14 @@ fn a_level_plane_is_the_table() {
 #[test]
 fn planes_need_the_joint_mode() {
     let g = profile("G0");
-    for (mode, solver) in [(Mode::Greedy, SolverChoice::Auto), (Mode::Independent, SolverChoice::Auto), (Mode::Joint, SolverChoice::Chain)] {
-        let err = Projector::new(&g, tilted(0.2), mode, solver).err().expect("refused");
+    for (mode, solver) in [
+        (Mode::Greedy, SolverChoice::Auto),
+        (Mode::Independent, SolverChoice::Auto),
+        (Mode::Joint, SolverChoice::Chain),
+    ] {
+        let err = Projector::new(&g, tilted(0.2), mode, solver)
+            .err()
+            .expect("refused");
         assert!(err.to_string().contains("planes"), "{err}");
     }
 }
@@ -65,8 +84,11 @@ proptest! {
         let again = projector.project(&start, &deltas).unwrap();
         prop_assert_eq!(&out.corrected, &again.corrected);
         // Minimal: moving the answer towards the input breaks a constraint or costs more.
-        let shrunk: Vec<Vector3<f64>> = out.corrected.iter().zip(&deltas).map(|(c, d)| d + 0.99 * (c - d)).collect();
-        let unsafe_after = path(&start, &shrunk).iter().any(|p| n.dot(&(p - Vector3::new(0.0, 0.0, g.fingertip_below_tcp_m))) < c.eps_safe - TOL);
+        let shrunk: Vec<Vector3<f64>> =
+            out.corrected.iter().zip(&deltas).map(|(c, d)| d + 0.99 * (c - d)).collect();
+        let tip = Vector3::new(0.0, 0.0, g.fingertip_below_tcp_m);
+        let unsafe_after =
+            path(&start, &shrunk).iter().any(|p| n.dot(&(p - tip)) < c.eps_safe - TOL);
         prop_assert!(out.status == Status::Unchanged || unsafe_after);
     }
 }

@@ -11,7 +11,8 @@ fn table() -> SafetyConstraints {
     SafetyConstraints::default()
 }
 
-/// The reference code's worked example: eps 0.01, dz = [-0.02, -0.02] from a start 0.01 m above the safe height.
+/// The reference code's worked example: eps 0.01, dz = [-0.02, -0.02] from a start 0.01 m above
+/// the safe height.
 fn facts_example() -> (gadp_core::GripperProfile, Vector3<f64>, Vec<Vector3<f64>>) {
     let g0 = profile("G0");
     let start = Vector3::new(0.5, 0.0, 0.01 + 0.01 + g0.fingertip_below_tcp_m);
@@ -21,11 +22,34 @@ fn facts_example() -> (gadp_core::GripperProfile, Vector3<f64>, Vec<Vector3<f64>
 #[test]
 fn greedy_costs_more_than_the_joint_optimum_on_the_facts_example() {
     let (g0, start, deltas) = facts_example();
-    let joint = project(&g0, &table(), Mode::Joint, SolverChoice::Auto, &start, &deltas);
-    let greedy = project(&g0, &table(), Mode::Greedy, SolverChoice::Auto, &start, &deltas);
-    assert_eq!((joint.status, greedy.status), (Status::Solved, Status::Solved));
-    assert!((greedy.correction[0].z - 0.01).abs() < 1e-12 && (greedy.correction[1].z - 0.02).abs() < 1e-12);
-    assert!((joint.correction[0].z - 0.015).abs() < 1e-12 && (joint.correction[1].z - 0.015).abs() < 1e-12);
+    let joint = project(
+        &g0,
+        &table(),
+        Mode::Joint,
+        SolverChoice::Auto,
+        &start,
+        &deltas,
+    );
+    let greedy = project(
+        &g0,
+        &table(),
+        Mode::Greedy,
+        SolverChoice::Auto,
+        &start,
+        &deltas,
+    );
+    assert_eq!(
+        (joint.status, greedy.status),
+        (Status::Solved, Status::Solved)
+    );
+    assert!(
+        (greedy.correction[0].z - 0.01).abs() < 1e-12
+            && (greedy.correction[1].z - 0.02).abs() < 1e-12
+    );
+    assert!(
+        (joint.correction[0].z - 0.015).abs() < 1e-12
+            && (joint.correction[1].z - 0.015).abs() < 1e-12
+    );
     assert!((greedy.cost - 5e-4).abs() < 1e-12, "{}", greedy.cost);
     assert!((joint.cost - 4.5e-4).abs() < 1e-12, "{}", joint.cost);
 }
@@ -34,17 +58,36 @@ fn greedy_costs_more_than_the_joint_optimum_on_the_facts_example() {
 fn independent_form_over_corrects_the_facts_example() {
     // eq. 7 literally: nu_j = max(0, bound - nominal_j) = (0.01, 0.03); executed, they add up.
     let (g0, start, deltas) = facts_example();
-    let out = project(&g0, &table(), Mode::Independent, SolverChoice::Auto, &start, &deltas);
+    let out = project(
+        &g0,
+        &table(),
+        Mode::Independent,
+        SolverChoice::Auto,
+        &start,
+        &deltas,
+    );
     assert_eq!(out.status, Status::Solved);
-    assert!((out.correction[0].z - 0.01).abs() < 1e-12 && (out.correction[1].z - 0.03).abs() < 1e-12);
+    assert!(
+        (out.correction[0].z - 0.01).abs() < 1e-12 && (out.correction[1].z - 0.03).abs() < 1e-12
+    );
     let end = path(&start, &out.corrected)[1].z;
-    assert!(end - start.z > 0.0, "the literal form ends above where the joint optimum ends");
+    assert!(
+        end - start.z > 0.0,
+        "the literal form ends above where the joint optimum ends"
+    );
 }
 
 #[test]
 fn clarabel_agrees_with_the_chain_solver_on_the_facts_example() {
     let (g0, start, deltas) = facts_example();
-    let qp = project(&g0, &table(), Mode::Joint, SolverChoice::Clarabel, &start, &deltas);
+    let qp = project(
+        &g0,
+        &table(),
+        Mode::Joint,
+        SolverChoice::Clarabel,
+        &start,
+        &deltas,
+    );
     assert_eq!(qp.status, Status::Solved);
     assert!(qp.iterations > 0);
     assert!((qp.cost - 4.5e-4).abs() < 1e-9, "{}", qp.cost);
@@ -107,7 +150,10 @@ proptest! {
             let slack = p[j].z - floor;
             prop_assert!(slack >= -TOL, "primal feasibility");
             prop_assert!(pi >= -1e-12, "dual feasibility at {j}: {pi}");
-            prop_assert!(slack <= 1e-12 || pi.abs() <= 1e-12, "complementarity at {j}: slack {slack}, pi {pi}");
+            prop_assert!(
+                slack <= 1e-12 || pi.abs() <= 1e-12,
+                "complementarity at {j}: slack {slack}, pi {pi}"
+            );
             prop_assert!(out.correction[j].x == 0.0 && out.correction[j].y == 0.0);
         }
     }
@@ -115,7 +161,8 @@ proptest! {
     #[test]
     fn the_same_input_gives_bit_identical_output((start, deltas) in start_and_chunk(16)) {
         let g = profile("G3");
-        let mut reused = gadp_core::Projector::new(&g, table(), Mode::Joint, SolverChoice::Auto).unwrap();
+        let mut reused =
+            gadp_core::Projector::new(&g, table(), Mode::Joint, SolverChoice::Auto).unwrap();
         let first = reused.project(&start, &deltas).unwrap();
         let second = reused.project(&start, &deltas).unwrap();
         let fresh = project(&g, &table(), Mode::Joint, SolverChoice::Auto, &start, &deltas);

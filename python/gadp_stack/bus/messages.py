@@ -9,7 +9,7 @@ sequence number, wall-clock send time, gripper profile id, episode). Arrays trav
 from __future__ import annotations
 
 import time
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 import msgspec
 import numpy as np
@@ -30,7 +30,7 @@ class Array(msgspec.Struct, array_like=True, frozen=True):
     data: bytes
 
     @classmethod
-    def of(cls, a: np.ndarray) -> "Array":
+    def of(cls, a: np.ndarray) -> Array:
         a = np.asarray(a)
         if a.dtype.byteorder == ">":
             a = a.astype(a.dtype.newbyteorder("<"))
@@ -187,7 +187,17 @@ class EpisodeEnd(_Message, frozen=True):
     unexecuted_commands: list[int]
 
 
-Message = Union[RobotState, Frame, Observation, ActionChunk, Command, ControllerStatus, GripperMounted, Heartbeat, EpisodeEnd]
+Message = (
+    RobotState
+    | Frame
+    | Observation
+    | ActionChunk
+    | Command
+    | ControllerStatus
+    | GripperMounted
+    | Heartbeat
+    | EpisodeEnd
+)
 MESSAGE_TYPES: tuple[type, ...] = Message.__args__  # type: ignore[attr-defined]
 
 _encoder = msgspec.msgpack.Encoder()
@@ -195,7 +205,13 @@ _decoder = msgspec.msgpack.Decoder(Message)
 
 
 def header(node: str, seq: int, profile_id: str, episode: int, stamp_ns: int | None = None) -> Header:
-    return Header(node=node, seq=seq, stamp_ns=time.time_ns() if stamp_ns is None else stamp_ns, profile_id=profile_id, episode=episode)
+    return Header(
+        node=node,
+        seq=seq,
+        stamp_ns=time.time_ns() if stamp_ns is None else stamp_ns,
+        profile_id=profile_id,
+        episode=episode,
+    )
 
 
 def encode(message: Message) -> bytes:
@@ -206,7 +222,12 @@ def encode(message: Message) -> bytes:
 _SHAPES: dict[type, dict[str, tuple]] = {
     RobotState: {"proprio": (7,), "tcp": (3,), "planning_origin": (3,)},
     Frame: {"proprio": (7,), "planning_origin": (3,), "point_cloud": (None, 3), "wrist_depth": (None, None)},
-    Observation: {"points": (None, 3), "grasp_map": (None, None, None), "proprio": (7,), "planning_origin": (3,)},
+    Observation: {
+        "points": (None, 3),
+        "grasp_map": (None, None, None),
+        "proprio": (7,),
+        "planning_origin": (3,),
+    },
     ActionChunk: {"start_tcp": (3,), "actions": (None, 8), "denoised": (None, 8)},
     Command: {"action": (8,)},
 }
@@ -220,7 +241,7 @@ def _check_shapes(m, key: str) -> None:
                 raise SchemaError(f"{key}: an execute command without an action")
             continue
         shape = a.numpy().shape
-        if len(shape) != len(want) or any(w is not None and w != n for w, n in zip(want, shape)):
+        if len(shape) != len(want) or any(w is not None and w != n for w, n in zip(want, shape, strict=True)):
             raise SchemaError(f"{key}: {type(m).__name__}.{field} has shape {shape}, expected {want}")
 
 

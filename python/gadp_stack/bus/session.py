@@ -30,19 +30,31 @@ def zenoh_config_dict(z: ZenohSettings) -> dict:
         conf["listen"] = {"endpoints": list(z.listen)}
     if z.connect:
         # Keep retrying a lost or not-yet-started peer instead of failing: links come back.
-        conf["connect"] = {"endpoints": list(z.connect), "timeout_ms": -1, "exit_on_failure": False,
-                           "retry": {"period_init_ms": RETRY_FIRST_MS, "period_max_ms": RETRY_MAX_MS, "period_increase_factor": 2}}
+        conf["connect"] = {
+            "endpoints": list(z.connect),
+            "timeout_ms": -1,
+            "exit_on_failure": False,
+            "retry": {
+                "period_init_ms": RETRY_FIRST_MS,
+                "period_max_ms": RETRY_MAX_MS,
+                "period_increase_factor": 2,
+            },
+        }
     if z.auth is not None:
         usrpwd: dict = {}
         if z.auth.user is not None:
             password = os.environ.get(z.auth.password_env)
             if password is None:
-                raise BusConfigError(f"zenoh auth.password_env: environment variable {z.auth.password_env} is not set")
+                raise BusConfigError(
+                    f"zenoh auth.password_env: environment variable {z.auth.password_env} is not set"
+                )
             usrpwd.update(user=z.auth.user, password=password)
         if z.auth.dictionary_file:
             dictionary = os.path.expandvars(z.auth.dictionary_file)
             if not os.path.isfile(dictionary):
-                raise BusConfigError(f"zenoh auth.dictionary_file: {z.auth.dictionary_file} -> {dictionary} is not a file")
+                raise BusConfigError(
+                    f"zenoh auth.dictionary_file: {z.auth.dictionary_file} -> {dictionary} is not a file"
+                )
             usrpwd["dictionary_file"] = dictionary
         conf["transport"]["auth"] = {"usrpwd": usrpwd}
     if z.access_control is not None:

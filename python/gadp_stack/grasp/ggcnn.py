@@ -6,11 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
-from gadp_stack.torch_runtime import torch
 from safetensors.torch import load_file, save_file
 from torch import nn
 from torch.nn import functional as F
+
+from gadp_stack.torch_runtime import torch
 
 # Filter sizes, channels and strides of the published network (about 62 k parameters).
 FILTERS = (9, 5, 3, 3, 5, 9)
@@ -27,14 +27,20 @@ class GGCNN(nn.Module):
         super().__init__()
         f, c, s = FILTERS, CHANNELS, STRIDES
         self.encoder = nn.Sequential(
-            nn.Conv2d(1, c[0], f[0], stride=s[0], padding=f[0] // 2), nn.ReLU(),
-            nn.Conv2d(c[0], c[1], f[1], stride=s[1], padding=f[1] // 2), nn.ReLU(),
-            nn.Conv2d(c[1], c[2], f[2], stride=s[2], padding=f[2] // 2), nn.ReLU(),
+            nn.Conv2d(1, c[0], f[0], stride=s[0], padding=f[0] // 2),
+            nn.ReLU(),
+            nn.Conv2d(c[0], c[1], f[1], stride=s[1], padding=f[1] // 2),
+            nn.ReLU(),
+            nn.Conv2d(c[1], c[2], f[2], stride=s[2], padding=f[2] // 2),
+            nn.ReLU(),
         )
         self.decoder = nn.Sequential(
-            nn.ConvTranspose2d(c[2], c[3], f[3], stride=s[3], padding=1, output_padding=1), nn.ReLU(),
-            nn.ConvTranspose2d(c[3], c[4], f[4], stride=s[4], padding=2, output_padding=1), nn.ReLU(),
-            nn.ConvTranspose2d(c[4], c[5], f[5], stride=s[5], padding=3, output_padding=0), nn.ReLU(),
+            nn.ConvTranspose2d(c[2], c[3], f[3], stride=s[3], padding=1, output_padding=1),
+            nn.ReLU(),
+            nn.ConvTranspose2d(c[3], c[4], f[4], stride=s[4], padding=2, output_padding=1),
+            nn.ReLU(),
+            nn.ConvTranspose2d(c[4], c[5], f[5], stride=s[5], padding=3, output_padding=0),
+            nn.ReLU(),
         )
         self.heads = nn.Conv2d(c[5], 4, kernel_size=2)
 
@@ -72,7 +78,9 @@ class GraspPredictor:
         images = np.asarray(depth)[None] if single else np.asarray(depth)
         x = torch.from_numpy(normalise_depth(images))[:, None]
         # In slices: full-resolution activations of thousands of images do not fit in memory.
-        q = torch.cat([self.net(x[i : i + INFERENCE_BATCH])[:, 0] for i in range(0, len(x), INFERENCE_BATCH)]).numpy()
+        q = torch.cat(
+            [self.net(x[i : i + INFERENCE_BATCH])[:, 0] for i in range(0, len(x), INFERENCE_BATCH)]
+        ).numpy()
         return q[0] if single else q
 
 

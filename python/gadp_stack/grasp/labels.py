@@ -29,7 +29,12 @@ from gadp_stack.seeds import GRASP_LABEL_SEEDS
 from gadp_stack.sim.cameras import Camera
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import (
-    BLOCK_HALF_M, OBJECTS, PROCEDURAL_OBJECT, SHAPE_KINDS, ProceduralShape, SceneConfig,
+    BLOCK_HALF_M,
+    OBJECTS,
+    PROCEDURAL_OBJECT,
+    SHAPE_KINDS,
+    ProceduralShape,
+    SceneConfig,
 )
 
 GRASP_RADIUS_M = 0.025
@@ -154,8 +159,12 @@ class _LabelCell:
         return depth, quality, quality * np.cos(2 * jaw), quality * np.sin(2 * jaw), width
 
 
-def _render(groups: list[tuple[GripperProfile, SceneConfig, int]], rng: np.random.Generator,
-            seeds: tuple[int, int], on_sample: Callable[[], None] | None) -> LabelledDepth:
+def _render(
+    groups: list[tuple[GripperProfile, SceneConfig, int]],
+    rng: np.random.Generator,
+    seeds: tuple[int, int],
+    on_sample: Callable[[], None] | None,
+) -> LabelledDepth:
     """Renders `count` samples of each `(gripper, scene, count)` group, one cell built at a time."""
     total = sum(count for *_, count in groups)
     h, w = groups[0][1].wrist_size
@@ -169,7 +178,7 @@ def _render(groups: list[tuple[GripperProfile, SceneConfig, int]], rng: np.rando
         cell = _LabelCell(profile, scene)
         try:
             for _ in range(count):
-                for key, image in zip(maps, cell.render(rng, int(reset_seeds[n]))):
+                for key, image in zip(maps, cell.render(rng, int(reset_seeds[n])), strict=True):
                     maps[key][n] = image
                 grippers.append(profile.name)
                 objects.append(cell.name)
@@ -183,9 +192,14 @@ def _render(groups: list[tuple[GripperProfile, SceneConfig, int]], rng: np.rando
     return LabelledDepth(**maps, gripper=grippers, object=objects, reset_seed=reset_seeds, shapes=shapes)
 
 
-def render_training_set(count: int, seed: int, scene: SceneConfig = SceneConfig(), held_out: bool = False,
-                        samples_per_shape: int = SAMPLES_PER_SHAPE,
-                        on_sample: Callable[[], None] | None = None) -> LabelledDepth:
+def render_training_set(
+    count: int,
+    seed: int,
+    scene: SceneConfig = SceneConfig(),
+    held_out: bool = False,
+    samples_per_shape: int = SAMPLES_PER_SHAPE,
+    on_sample: Callable[[], None] | None = None,
+) -> LabelledDepth:
     """`count` samples with G0 mounted: `BLOCK_FRACTION` of them on the block, the rest on a pool
     of procedural shapes (`samples_per_shape` each, kinds in turn). `held_out` draws the same
     distribution with evaluation seeds (new shapes, new poses): the in-distribution check."""
@@ -195,23 +209,30 @@ def render_training_set(count: int, seed: int, scene: SceneConfig = SceneConfig(
         raise ValueError(f"samples_per_shape = {samples_per_shape}: expected at least 1")
     rng = np.random.default_rng([seed, HELD_OUT_STREAM if held_out else TRAIN_STREAM])
     g0 = GripperProfile.load(BASE_GRIPPER)
-    region = replace(scene, object="block", shape=None, randomize_object=True,
-                     object_region=LABEL_OBJECT_REGION)
+    region = replace(
+        scene, object="block", shape=None, randomize_object=True, object_region=LABEL_OBJECT_REGION
+    )
     n_block = int(round(BLOCK_FRACTION * count))
     groups = [(g0, region, n_block)]
     n_shape_samples = count - n_block
     pool = -(-n_shape_samples // samples_per_shape)
     for i, n in enumerate(np.array_split(np.arange(n_shape_samples), pool) if pool else []):
         shape = random_shape(rng, SHAPE_KINDS[i % len(SHAPE_KINDS)])
-        shape_scene = replace(region, object=PROCEDURAL_OBJECT, shape=shape,
-                              object_yaw_range_rad=SHAPE_YAW_RANGE_RAD)
+        shape_scene = replace(
+            region, object=PROCEDURAL_OBJECT, shape=shape, object_yaw_range_rad=SHAPE_YAW_RANGE_RAD
+        )
         groups.append((g0, shape_scene, len(n)))
     return _render(groups, rng, EVAL_SEEDS if held_out else TRAIN_SEEDS, on_sample)
 
 
-def render_eval_set(count: int, seed: int, gripper: GripperProfile, obj: str,
-                    scene: SceneConfig = SceneConfig(),
-                    on_sample: Callable[[], None] | None = None) -> LabelledDepth:
+def render_eval_set(
+    count: int,
+    seed: int,
+    gripper: GripperProfile,
+    obj: str,
+    scene: SceneConfig = SceneConfig(),
+    on_sample: Callable[[], None] | None = None,
+) -> LabelledDepth:
     """`count` samples with `gripper` mounted on `obj` (the block or the banana), reset seeds
     from `EVAL_SEEDS`: the transfer to grippers and objects the network never saw."""
     if obj not in OBJECTS:

@@ -12,16 +12,20 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from gadp_stack.torch_runtime import torch
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from gadp_stack.core import GripperProfile
 from gadp_stack.grasp.ggcnn import GGCNN, INFERENCE_BATCH, normalise_depth, save_weights
 from gadp_stack.grasp.labels import (
-    EVAL_SEEDS, TRAIN_SEEDS, LabelledDepth, render_eval_set, render_training_set,
+    EVAL_SEEDS,
+    TRAIN_SEEDS,
+    LabelledDepth,
+    render_eval_set,
+    render_training_set,
 )
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.sim.scene import OBJECTS
+from gadp_stack.torch_runtime import torch
 
 # Held-out in-distribution renders (G0, block and new shapes), as a share of `samples`.
 HELD_OUT_FRACTION = 0.1
@@ -51,10 +55,13 @@ def score(net: GGCNN, data: LabelledDepth) -> dict:
     truth = y[:, 0] > 0.5
     hit = pred[:, 0] >= QUALITY_THRESHOLD
     return {
-        "samples": len(data), "mse": float(torch.nn.functional.mse_loss(pred, y)),
+        "samples": len(data),
+        "mse": float(torch.nn.functional.mse_loss(pred, y)),
         "precision_q07": float((hit & truth).sum() / max(1, int(hit.sum()))),
         "recall_q07": float((hit & truth).sum() / max(1, int(truth.sum()))),
-        "hits": int(hit.sum()), "true": int(truth.sum()), "true_hits": int((hit & truth).sum()),
+        "hits": int(hit.sum()),
+        "true": int(truth.sum()),
+        "true_hits": int((hit & truth).sum()),
     }
 
 
@@ -63,8 +70,15 @@ def _pooled(scores: list[dict]) -> dict:
     return {"precision_q07": both / max(1, hits), "recall_q07": both / max(1, true)}
 
 
-def train(samples: int, epochs: int, batch: int, seed: int, out: Path,
-          eval_samples: int = EVAL_SAMPLES_PER_SET, eval_grippers: Sequence[str] | None = None) -> dict:
+def train(
+    samples: int,
+    epochs: int,
+    batch: int,
+    seed: int,
+    out: Path,
+    eval_samples: int = EVAL_SAMPLES_PER_SET,
+    eval_grippers: Sequence[str] | None = None,
+) -> dict:
     """Trains on `samples` G0 renders, checks on held-out renders of the same distribution and
     on `eval_samples` renders per shipped gripper (or `eval_grippers`) x object; writes `out`
     and its `.json` record."""
@@ -73,8 +87,13 @@ def train(samples: int, epochs: int, batch: int, seed: int, out: Path,
         eval_grippers = sorted(p.stem for p in GRIPPER_DIR.glob("G*.yaml"))
     profiles = [GripperProfile.load(GRIPPER_DIR / f"{name}.yaml") for name in eval_grippers]
     n_held_out = max(1, int(HELD_OUT_FRACTION * samples))
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-               TextColumn("{task.fields[loss]}"), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[loss]}"),
+        TimeRemainingColumn(),
+    )
     with Progress(*columns) as progress:
         t0 = time.time()
         task = progress.add_task("render training set", total=samples, loss="")
@@ -107,33 +126,44 @@ def train(samples: int, epochs: int, batch: int, seed: int, out: Path,
 
         held_out = score(net, render_training_set(n_held_out, seed, held_out=True, on_sample=advance))
         transfer = {
-            obj: {p.name: score(net, render_eval_set(eval_samples, seed, p, obj, on_sample=advance))
-                  for p in profiles}
+            obj: {
+                p.name: score(net, render_eval_set(eval_samples, seed, p, obj, on_sample=advance))
+                for p in profiles
+            }
             for obj in OBJECTS
         }
     pooled = _pooled([s for per_gripper in transfer.values() for s in per_gripper.values()])
-    command = (f"gadp train-grasp --samples {samples} --epochs {epochs} --batch {batch} --seed {seed}"
-               f" --out {out}")
+    command = (
+        f"gadp train-grasp --samples {samples} --epochs {epochs} --batch {batch} --seed {seed} --out {out}"
+    )
     record = {
         "command": command,
-        "samples": samples, "epochs": epochs, "batch": batch, "seed": seed,
+        "samples": samples,
+        "epochs": epochs,
+        "batch": batch,
+        "seed": seed,
         "train_grippers": sorted(set(data.gripper)),
         "train_objects": list(dict.fromkeys(data.object)),  # first-seen order: block, then the shape kinds
         "train_shapes": len(data.shapes),
-        "train_reset_seed_range": list(TRAIN_SEEDS), "eval_reset_seed_range": list(EVAL_SEEDS),  # [lo, hi)
+        "train_reset_seed_range": list(TRAIN_SEEDS),
+        "eval_reset_seed_range": list(EVAL_SEEDS),  # [lo, hi)
         "held_out": "G0, block and procedural shapes not trained on, evaluation seeds",
-        "held_out_samples": held_out["samples"], "held_out_mse": held_out["mse"],
-        "held_out_precision_q07": held_out["precision_q07"], "held_out_recall_q07": held_out["recall_q07"],
+        "held_out_samples": held_out["samples"],
+        "held_out_mse": held_out["mse"],
+        "held_out_precision_q07": held_out["precision_q07"],
+        "held_out_recall_q07": held_out["recall_q07"],
         "transfer_samples_per_set": eval_samples,
         # Per object, per mounted gripper: precision and recall at quality 0.7 (pixels pooled).
         "transfer": {
-            obj: {g: {k: s[k] for k in ("precision_q07", "recall_q07", "mse")}
-                  for g, s in per_gripper.items()}
+            obj: {
+                g: {k: s[k] for k in ("precision_q07", "recall_q07", "mse")} for g, s in per_gripper.items()
+            }
             for obj, per_gripper in transfer.items()
         },
         "transfer_pooled_precision_q07": pooled["precision_q07"],
         "transfer_pooled_recall_q07": pooled["recall_q07"],
-        "render_seconds": round(render_seconds, 1), "train_seconds": round(train_seconds, 1),
+        "render_seconds": round(render_seconds, 1),
+        "train_seconds": round(train_seconds, 1),
         "torch": torch.__version__,
     }
     save_weights(net, out)

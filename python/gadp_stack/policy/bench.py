@@ -47,10 +47,12 @@ def run(checkpoint: Path, calls: int, threads: int) -> dict:
     rng = np.random.default_rng(0)
     channels = 1 if cfg.use_gstar else 3
     obs = [
-        (rng.uniform(0, 0.5, (cfg.n_obs_steps, cfg.point_count, 3)).astype(np.float32),
-         rng.uniform(0, 0.5, (cfg.n_obs_steps, 7)).astype(np.float32),
-         (rng.random((cfg.n_obs_steps, channels, cfg.map_size, cfg.map_size)) > 0.9).astype(np.float32),
-         np.array([0.5, 0.0, 0.03]))
+        (
+            rng.uniform(0, 0.5, (cfg.n_obs_steps, cfg.point_count, 3)).astype(np.float32),
+            rng.uniform(0, 0.5, (cfg.n_obs_steps, 7)).astype(np.float32),
+            (rng.random((cfg.n_obs_steps, channels, cfg.map_size, cfg.map_size)) > 0.9).astype(np.float32),
+            np.array([0.5, 0.0, 0.03]),
+        )
         for _ in range(16)
     ]
     variants = {"eager + Rust projection": Sampler(policy, profile)}
@@ -72,11 +74,21 @@ def run(checkpoint: Path, calls: int, threads: int) -> dict:
         p50, p99 = _percentiles(total)
         share = statistics.median(proj) / p50
         rows.append((name, n, p50, p99, statistics.median(proj), share))
-        figures[name] = {"p50_ms": 1e3 * p50, "p99_ms": 1e3 * p99, "projection_ms": 1e3 * statistics.median(proj), "projection_share": share}
-    table = Table(title=f"Observation -> safe chunk, {cfg.inference_steps} DDIM steps, {threads} CPU threads ({checkpoint.name})")
+        figures[name] = {
+            "p50_ms": 1e3 * p50,
+            "p99_ms": 1e3 * p99,
+            "projection_ms": 1e3 * statistics.median(proj),
+            "projection_share": share,
+        }
+    table = Table(
+        title=f"Observation -> safe chunk, {cfg.inference_steps} DDIM steps, {threads} CPU threads "
+        f"({checkpoint.name})"
+    )
     for column in ("variant", "calls", "p50 ms", "p99 ms", "projection ms", "projection share"):
         table.add_column(column, justify="left" if column == "variant" else "right")
     for name, n, p50, p99, pr, share in rows:
-        table.add_row(name, str(n), f"{1e3 * p50:.1f}", f"{1e3 * p99:.1f}", f"{1e3 * pr:.3f}", f"{100 * share:.2f} %")
+        table.add_row(
+            name, str(n), f"{1e3 * p50:.1f}", f"{1e3 * p99:.1f}", f"{1e3 * pr:.3f}", f"{100 * share:.2f} %"
+        )
     Console().print(table)
     return figures

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from safetensors import safe_open
+from safetensors import SafetensorError, safe_open
 from safetensors.torch import save_file
 
 from gadp_stack.policy.config import PolicyConfig
@@ -31,14 +31,20 @@ def save_policy(policy: GADPPolicy, path: Path, record: dict) -> None:
     save_file(tensors, str(path), metadata={"config": policy.cfg.to_json(), "record": json.dumps(record)})
 
 
+def _metadata(path: Path) -> dict:
+    try:
+        with safe_open(str(path), framework="pt") as f:
+            return f.metadata() or {}
+    except (SafetensorError, OSError) as e:
+        raise CheckpointError(f"{path}: not a readable safetensors file ({e})") from None
+
+
 def read_record(path: Path) -> dict:
-    with safe_open(str(path), framework="pt") as f:
-        return json.loads((f.metadata() or {}).get("record", "{}"))
+    return json.loads(_metadata(path).get("record", "{}"))
 
 
 def read_config(path: Path) -> PolicyConfig:
-    with safe_open(str(path), framework="pt") as f:
-        meta = f.metadata() or {}
+    meta = _metadata(path)
     if "config" not in meta:
         raise CheckpointError(f"{path}: no policy config in its metadata: not a gadp policy checkpoint")
     return PolicyConfig.from_json(meta["config"])

@@ -75,7 +75,7 @@ class PolicyConfig:
         return json.dumps(dataclasses.asdict(self), sort_keys=True)
 
     @classmethod
-    def from_json(cls, text: str) -> "PolicyConfig":
+    def from_json(cls, text: str) -> PolicyConfig:
         raw = json.loads(text)
         raw["projection"] = ProjectionConfig(**raw.get("projection", {}))
         for key in ("point_dims", "state_dims", "down_dims"):

@@ -19,10 +19,16 @@ def provenance(path: Path, only_successful: bool = True) -> dict:
     """What a policy trained on `path` saw: the objects, grippers, seeds and start poses of the
     episodes it keeps (read from the dataset's meta, without its frames)."""
     root = open_dataset(path)
-    keep = root["meta/episode_success"][:] if only_successful else np.ones(root["meta/episode_seed"].shape, dtype=bool)
-    records = [r for r, k in zip(root.attrs["episodes"], keep) if k]
+    keep = (
+        root["meta/episode_success"][:]
+        if only_successful
+        else np.ones(root["meta/episode_seed"].shape, dtype=bool)
+    )
+    records = [r for r, k in zip(root.attrs["episodes"], keep, strict=True) if k]
     return {
-        "path": str(path), "objects": sorted({r["object"] for r in records}), "grippers": sorted({r["gripper"] for r in records}),
+        "path": str(path),
+        "objects": sorted({r["object"] for r in records}),
+        "grippers": sorted({r["gripper"] for r in records}),
         "seeds": [int(x) for x in root["meta/episode_seed"][:][keep]],
         "object_poses": np.round(root["meta/episode_object_pose"][:][keep], 5).tolist(),
         "start_offsets_m": np.round(root["meta/episode_start_offset_m"][:][keep], 5).tolist(),
@@ -34,8 +40,13 @@ class DemoDataset(torch.utils.data.Dataset):
     would only compete for the two cores). `provenance` lists what the policy was trained on:
     per dataset its path, object and the seeds and start poses of the episodes kept."""
 
-    def __init__(self, paths: Path | list[Path], cfg: PolicyConfig, pipeline: ObservationPipeline,
-                 only_successful: bool = True) -> None:
+    def __init__(
+        self,
+        paths: Path | list[Path],
+        cfg: PolicyConfig,
+        pipeline: ObservationPipeline,
+        only_successful: bool = True,
+    ) -> None:
         self.cfg = cfg
         cloud_key = "point_cloud_self_filtered" if cfg.self_filter else "point_cloud"
         base = GripperProfile.load(BASE_GRIPPER)
@@ -53,16 +64,16 @@ class DemoDataset(torch.utils.data.Dataset):
             # Proprio goes through the same mapping as online, for the gripper each demo was made with.
             state = data["state"][:]
             records = root.attrs["episodes"]
-            for (s, e), record in zip(zip(starts, ends), records):
+            for (s, e), record in zip(zip(starts, ends, strict=True), records, strict=True):
                 mounted = GripperProfile.load(gripper_profile_path(record["gripper"]))
                 state[s:e] = pipeline.state(state[s:e], GripperMapping(base, mounted))
             parts["state"].append(state.astype(np.float32))
             parts["action"].append(data["action"][:].astype(np.float32))
             parts["map"].append(pipeline.maps(data["wrist_depth"][:], data["wrist_rgb"][:]))
             c = cfg
-            kept = [(i, s, e) for s, e, k in zip(starts, ends, keep) if k for i in range(s, e)]
+            kept = [(i, s, e) for s, e, k in zip(starts, ends, keep, strict=True) if k for i in range(s, e)]
             if kept:
-                i, s, e = (np.array(x)[:, None] for x in zip(*kept))
+                i, s, e = (np.array(x)[:, None] for x in zip(*kept, strict=True))
                 # Per sample: the observation and action steps it reads, clamped to its episode.
                 obs_index.append(offset + np.clip(i + np.arange(-c.n_obs_steps + 1, 1), s, e - 1))
                 action_index.append(offset + np.clip(i - c.action_start + np.arange(c.horizon), s, e - 1))
@@ -84,7 +95,12 @@ class DemoDataset(torch.utils.data.Dataset):
 
     def batch(self, samples: torch.Tensor) -> dict[str, torch.Tensor]:
         obs, act = self.obs_index[samples], self.action_index[samples]
-        return {"points": self.points[obs], "state": self.state[obs], "map": self.map[obs], "action": self.action[act]}
+        return {
+            "points": self.points[obs],
+            "state": self.state[obs],
+            "map": self.map[obs],
+            "action": self.action[act],
+        }
 
     def __getitem__(self, k: int) -> dict[str, torch.Tensor]:
         return {key: v[0] for key, v in self.batch(torch.tensor([k])).items()}

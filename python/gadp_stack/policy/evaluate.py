@@ -15,7 +15,14 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
 from gadp_stack.policy.checkpoint import read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
@@ -52,8 +59,17 @@ def trained_seeds(checkpoint: Path) -> set[int]:
     return {s for part in read_record(checkpoint).get("training_data", []) for s in part["seeds"]}
 
 
-def protocol_for(checkpoint: Path, grippers: list[str], objects: list[str], trials: int, randomize: bool,
-                 first_seed: int, ablation: str, mode: str, projection_steps: int | None = None) -> dict:
+def protocol_for(
+    checkpoint: Path,
+    grippers: list[str],
+    objects: list[str],
+    trials: int,
+    randomize: bool,
+    first_seed: int,
+    ablation: str,
+    mode: str,
+    projection_steps: int | None = None,
+) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
     last K denoising steps that project) defaults to the checkpoint's."""
     if ablation not in ABLATIONS:
@@ -64,34 +80,56 @@ def protocol_for(checkpoint: Path, grippers: list[str], objects: list[str], tria
     except ValueError as e:
         raise EvaluationError(f"--projection-steps {projection_steps}: {e}") from e
     if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.use_gstar:
-        raise EvaluationError(f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads G*")
+        raise EvaluationError(
+            f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads G*"
+        )
     if not ABLATIONS[ablation].needs_rgb_checkpoint and not cfg.use_gstar:
-        raise EvaluationError(f"{checkpoint} reads wrist RGB instead of G*: evaluate it with --ablation no-gstar")
+        raise EvaluationError(
+            f"{checkpoint} reads wrist RGB instead of G*: evaluate it with --ablation no-gstar"
+        )
     try:
         seeds = check_range(first_seed, trials, EVALUATION_SEEDS, "evaluation")
     except SeedRangeError as e:
         raise EvaluationError(str(e)) from e
     overlap = sorted(trained_seeds(checkpoint) & set(seeds))
     if overlap:
-        raise EvaluationError(f"seed {overlap[0]} is one {checkpoint} was trained on ({len(overlap)} such seeds): "
-                              "evaluate on seeds it never saw")
+        raise EvaluationError(
+            f"seed {overlap[0]} is one {checkpoint} was trained on ({len(overlap)} such seeds): "
+            "evaluate on seeds it never saw"
+        )
     record = read_record(checkpoint)
     train_objects = sorted({o for part in record.get("training_data", []) for o in part["objects"]})
     train_grippers = sorted({g for part in record.get("training_data", []) for g in part["grippers"]})
     return {
-        "checkpoint": str(checkpoint), "pose": "randomised" if randomize else "fixed", "seeds": [seeds.start, seeds[-1]],
-        "trials": trials, "grippers": grippers, "objects": objects, "ablation": ablation,
+        "checkpoint": str(checkpoint),
+        "pose": "randomised" if randomize else "fixed",
+        "seeds": [seeds.start, seeds[-1]],
+        "trials": trials,
+        "grippers": grippers,
+        "objects": objects,
+        "ablation": ablation,
         "mapping": ABLATIONS[ablation].mapping,
-        "projection": f"on ({mode}, last {cfg.projection.last_k_steps} DDIM steps)" if ABLATIONS[ablation].projection else "off",
-        "self_filter": cfg.self_filter, "train_objects": train_objects, "train_grippers": train_grippers,
+        "projection": f"on ({mode}, last {cfg.projection.last_k_steps} DDIM steps)"
+        if ABLATIONS[ablation].projection
+        else "off",
+        "self_filter": cfg.self_filter,
+        "train_objects": train_objects,
+        "train_grippers": train_grippers,
     }
 
 
 _worker: dict = {}
 
 
-def _init(checkpoint: str, ablation: str, mode: str, projection_steps: int | None, randomize: bool, videos: int,
-          video_dir: str) -> None:
+def _init(
+    checkpoint: str,
+    ablation: str,
+    mode: str,
+    projection_steps: int | None,
+    randomize: bool,
+    videos: int,
+    video_dir: str,
+) -> None:
     from gadp_stack.torch_runtime import torch
 
     torch.set_num_threads(1)
@@ -103,11 +141,17 @@ def _init(checkpoint: str, ablation: str, mode: str, projection_steps: int | Non
 
     policy = load_policy(Path(checkpoint))
     policy.cfg = ablated_config(policy.cfg, ablation, mode, projection_steps)
-    pipeline = ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None)
-    _worker.update(runner=PolicyRunner(policy, pipeline), sims={}, randomize=randomize, videos=(videos, Path(video_dir)))
+    pipeline = ObservationPipeline(
+        policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
+    )
+    _worker.update(
+        runner=PolicyRunner(policy, pipeline), sims={}, randomize=randomize, videos=(videos, Path(video_dir))
+    )
 
 
-def ablated_config(cfg: PolicyConfig, ablation: str, mode: str, projection_steps: int | None = None) -> PolicyConfig:
+def ablated_config(
+    cfg: PolicyConfig, ablation: str, mode: str, projection_steps: int | None = None
+) -> PolicyConfig:
     a = ABLATIONS[ablation]
     steps = cfg.projection.last_k_steps if projection_steps is None else projection_steps
     projection = dataclasses.replace(cfg.projection, enabled=a.projection, mode=mode, last_k_steps=steps)
@@ -129,8 +173,11 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
         _worker["sims"].clear()
         profile = GripperProfile.load(gripper_profile_path(gripper))
         cfg = runner.cfg
-        config = SimConfig(self_filter=cfg.self_filter, wrist_rgb=not cfg.use_gstar,
-                           scene=SceneConfig(object=obj, randomize_object=_worker["randomize"]))
+        config = SimConfig(
+            self_filter=cfg.self_filter,
+            wrist_rgb=not cfg.use_gstar,
+            scene=SceneConfig(object=obj, randomize_object=_worker["randomize"]),
+        )
         _worker["sims"][key] = PandaSim(profile, config)
     videos, video_dir = _worker["videos"]
     frames = [] if trial < videos else None
@@ -165,17 +212,24 @@ def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
         rates = []
         for _, _, cell in _cells(episodes, grippers, [obj]):
             rates.append(100.0 * sum(e["success"] for e in cell) / max(1, len(cell)))
-        lines.append(f"| {obj} | " + " | ".join(f"{r:.0f}" for r in rates) + f" | {sum(rates) / len(rates):.1f} |")
+        lines.append(
+            f"| {obj} | " + " | ".join(f"{r:.0f}" for r in rates) + f" | {sum(rates) / len(rates):.1f} |"
+        )
     failures = [c for c in CAUSES if c != "success"] + ["refused"]
-    lines += ["", "| object | gripper | trials | success % | " + " | ".join(failures)
-              + " | episodes with a contact | reflex stops | min clearance m | wall s per episode |",
-              "|---" * (len(failures) + 8) + "|"]
-    name_of = dict(zip(grippers, names))
+    lines += [
+        "",
+        "| object | gripper | trials | success % | "
+        + " | ".join(failures)
+        + " | episodes with a contact | reflex stops | min clearance m | wall s per episode |",
+        "|---" * (len(failures) + 8) + "|",
+    ]
+    name_of = dict(zip(grippers, names, strict=True))
     for obj, g, cell in _cells(episodes, grippers, objects):
         if cell:
             causes = " | ".join(str(sum(e.get("cause") == c for e in cell)) for c in failures)
+            rate = 100.0 * sum(e["success"] for e in cell) / len(cell)
             lines.append(
-                f"| {obj} | {name_of[g]} | {len(cell)} | {100.0 * sum(e['success'] for e in cell) / len(cell):.0f} | {causes} | "
+                f"| {obj} | {name_of[g]} | {len(cell)} | {rate:.0f} | {causes} | "
                 f"{sum(e['collisions'] > 0 for e in cell)} | {sum(e['reflex'] for e in cell)} | "
                 f"{min(e['min_clearance_m'] for e in cell):.4f} | {_mean_wall(cell)} |"
             )
@@ -189,18 +243,38 @@ def _mean_wall(cell: list[dict]) -> str:
 
 def _header(protocol: dict) -> str:
     p = protocol
-    return (f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; seeds {p['seeds'][0]}..{p['seeds'][1]} "
-            f"({p['trials']} trials per cell); ablation `{p['ablation']}` (mapping {'on' if p['mapping'] else 'off'}, "
-            f"projection {p['projection']}); point cloud {'self-filtered' if p['self_filter'] else 'raw'}; "
-            f"trained on {', '.join(p['train_grippers']) or 'unrecorded'} x {', '.join(p['train_objects']) or 'unrecorded'}\n\n")
+    mapping = "on" if p["mapping"] else "off"
+    cloud = "self-filtered" if p["self_filter"] else "raw"
+    grippers, objects = (
+        ", ".join(p["train_grippers"]) or "unrecorded",
+        ", ".join(p["train_objects"]) or "unrecorded",
+    )
+    return (
+        f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; seeds {p['seeds'][0]}..{p['seeds'][1]} "
+        f"({p['trials']} trials per cell); ablation `{p['ablation']}` (mapping {mapping}, "
+        f"projection {p['projection']}); point cloud {cloud}; trained on {grippers} x {objects}\n\n"
+    )
 
 
-def evaluate(checkpoint: Path, grippers: list[str], objects: list[str], trials: int, out: Path, workers: int,
-             ablation: str = "none", mode: str = "joint", randomize: bool = False,
-             first_seed: int = EVALUATION_SEEDS.start, videos: int = 0, projection_steps: int | None = None) -> str:
+def evaluate(
+    checkpoint: Path,
+    grippers: list[str],
+    objects: list[str],
+    trials: int,
+    out: Path,
+    workers: int,
+    ablation: str = "none",
+    mode: str = "joint",
+    randomize: bool = False,
+    first_seed: int = EVALUATION_SEEDS.start,
+    videos: int = 0,
+    projection_steps: int | None = None,
+) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell."""
-    protocol = protocol_for(checkpoint, grippers, objects, trials, randomize, first_seed, ablation, mode, projection_steps)
+    protocol = protocol_for(
+        checkpoint, grippers, objects, trials, randomize, first_seed, ablation, mode, projection_steps
+    )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
     if saved.exists() and json.loads(saved.read_text()) != protocol:
@@ -215,15 +289,26 @@ def evaluate(checkpoint: Path, grippers: list[str], objects: list[str], trials: 
                 done[(e["job_gripper"], e["object"], e["seed"])] = e
     jobs = [(g, o, t, first_seed + t) for g in grippers for o in objects for t in range(trials)]
     todo = [j for j in jobs if (j[0], j[1], j[3]) not in done]
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rate]}"),
-               TimeElapsedColumn(), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
     if todo:
         ctx = mp.get_context("spawn")
         init = (str(checkpoint), ablation, mode, projection_steps, randomize, videos, str(out / "videos"))
-        with ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool, \
-                Progress(*columns) as progress, log.open("a") as sink:
-            task = progress.add_task(f"eval {ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate="")
-            for job, result in zip(todo, pool.imap(_episode, todo)):
+        with (
+            ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool,
+            Progress(*columns) as progress,
+            log.open("a") as sink,
+        ):
+            task = progress.add_task(
+                f"eval {ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate=""
+            )
+            for job, result in zip(todo, pool.imap(_episode, todo), strict=True):
                 episode = {**result, "job_gripper": job[0]}
                 done[(job[0], job[1], job[3])] = episode
                 sink.write(json.dumps(episode) + "\n")

@@ -3,6 +3,7 @@ grasp-map encoder and the 1-D conditional UNet with FiLM (Diffusion Policy's Con
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import torchvision
@@ -39,7 +40,9 @@ def mlp(dims: tuple[int, ...], inp: int) -> nn.Sequential:
 def map_encoder(kind: str, channels: int, out: int) -> nn.Module:
     if kind == "resnet18":
         # ResNet-18 from scratch with GroupNorm instead of BatchNorm (the reference's choice).
-        net = torchvision.models.resnet18(weights=None, num_classes=out, norm_layer=lambda c: nn.GroupNorm(c // 16, c))
+        net = torchvision.models.resnet18(
+            weights=None, num_classes=out, norm_layer=lambda c: nn.GroupNorm(c // 16, c)
+        )
         net.conv1 = nn.Conv2d(channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
         return net
     layers, prev = [], channels
@@ -63,7 +66,9 @@ class SinusoidalPosEmb(nn.Module):
 
 class Conv1dBlock(nn.Sequential):
     def __init__(self, inp: int, out: int, kernel: int, groups: int) -> None:
-        super().__init__(nn.Conv1d(inp, out, kernel, padding=kernel // 2), nn.GroupNorm(groups, out), nn.Mish())
+        super().__init__(
+            nn.Conv1d(inp, out, kernel, padding=kernel // 2), nn.GroupNorm(groups, out), nn.Mish()
+        )
 
 
 class ConditionalResidualBlock1D(nn.Module):
@@ -87,29 +92,48 @@ class ConditionalUnet1D(nn.Module):
     def __init__(self, action_dim: int, cond_dim: int, cfg: PolicyConfig) -> None:
         super().__init__()
         k, g, e = cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim
-        self.step_encoder = nn.Sequential(SinusoidalPosEmb(e), nn.Linear(e, 4 * e), nn.Mish(), nn.Linear(4 * e, e))
+        self.step_encoder = nn.Sequential(
+            SinusoidalPosEmb(e), nn.Linear(e, 4 * e), nn.Mish(), nn.Linear(4 * e, e)
+        )
         cond = e + cond_dim
         dims = (action_dim, *cfg.down_dims)
         self.down = nn.ModuleList()
-        for i, (a, b) in enumerate(zip(dims[:-1], dims[1:])):
+        for i, (a, b) in enumerate(itertools.pairwise(dims)):
             last = i == len(dims) - 2
-            self.down.append(nn.ModuleList([
-                ConditionalResidualBlock1D(a, b, cond, k, g), ConditionalResidualBlock1D(b, b, cond, k, g),
-                nn.Conv1d(b, b, 3, stride=2, padding=1) if not last else nn.Identity(),
-            ]))
+            self.down.append(
+                nn.ModuleList(
+                    [
+                        ConditionalResidualBlock1D(a, b, cond, k, g),
+                        ConditionalResidualBlock1D(b, b, cond, k, g),
+                        nn.Conv1d(b, b, 3, stride=2, padding=1) if not last else nn.Identity(),
+                    ]
+                )
+            )
         mid = cfg.down_dims[-1]
-        self.mid = nn.ModuleList([ConditionalResidualBlock1D(mid, mid, cond, k, g), ConditionalResidualBlock1D(mid, mid, cond, k, g)])
+        self.mid = nn.ModuleList(
+            [
+                ConditionalResidualBlock1D(mid, mid, cond, k, g),
+                ConditionalResidualBlock1D(mid, mid, cond, k, g),
+            ]
+        )
         self.up = nn.ModuleList()
         rev = list(reversed(cfg.down_dims))
-        for i, (a, b) in enumerate(zip(rev[:-1], rev[1:])):
-            self.up.append(nn.ModuleList([
-                ConditionalResidualBlock1D(2 * a, b, cond, k, g), ConditionalResidualBlock1D(b, b, cond, k, g),
-                nn.ConvTranspose1d(b, b, 4, stride=2, padding=1),
-            ]))
+        for a, b in itertools.pairwise(rev):
+            self.up.append(
+                nn.ModuleList(
+                    [
+                        ConditionalResidualBlock1D(2 * a, b, cond, k, g),
+                        ConditionalResidualBlock1D(b, b, cond, k, g),
+                        nn.ConvTranspose1d(b, b, 4, stride=2, padding=1),
+                    ]
+                )
+            )
         first = cfg.down_dims[0]
         self.final = nn.Sequential(Conv1dBlock(first, first, k, g), nn.Conv1d(first, action_dim, 1))
 
-    def forward(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
+    ) -> torch.Tensor:
         """`sample (B, T, action_dim)`, `timestep (B,)`, `global_cond (B, cond_dim)` -> like sample."""
         x = sample.transpose(1, 2)
         cond = torch.cat([self.step_encoder(timestep), global_cond], dim=-1)

@@ -17,7 +17,7 @@ class LimitsNormalizer(torch.nn.Module):
         self.register_buffer("scale", torch.ones(dim))
         self.register_buffer("offset", torch.zeros(dim))
 
-    def fit(self, data: np.ndarray) -> "LimitsNormalizer":
+    def fit(self, data: np.ndarray) -> LimitsNormalizer:
         lo, hi = data.min(axis=0), data.max(axis=0)
         span = hi - lo
         flat = span < RANGE_EPS

@@ -24,7 +24,9 @@ class ObservationPipeline:
         """`(..., P, 3)` farthest-point-sampled clouds -> their first `point_count` points (an FPS
         prefix is itself a farthest-point sample)."""
         if clouds.shape[-2] < self.cfg.point_count:
-            raise ValueError(f"clouds have {clouds.shape[-2]} points, the policy needs {self.cfg.point_count}")
+            raise ValueError(
+                f"clouds have {clouds.shape[-2]} points, the policy needs {self.cfg.point_count}"
+            )
         return np.ascontiguousarray(clouds[..., : self.cfg.point_count, :], dtype=np.float32)
 
     def state(self, proprio: np.ndarray, mapping: GripperMapping) -> np.ndarray:

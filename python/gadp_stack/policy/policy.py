@@ -21,8 +21,12 @@ TRANSLATION = slice(0, 3)
 
 def make_scheduler(cfg: PolicyConfig) -> DDIMScheduler:
     return DDIMScheduler(
-        num_train_timesteps=cfg.train_timesteps, beta_schedule="squaredcos_cap_v2", clip_sample=True,
-        set_alpha_to_one=True, steps_offset=0, prediction_type="sample",
+        num_train_timesteps=cfg.train_timesteps,
+        beta_schedule="squaredcos_cap_v2",
+        clip_sample=True,
+        set_alpha_to_one=True,
+        steps_offset=0,
+        prediction_type="sample",
     )
 
 
@@ -91,7 +95,11 @@ class Sampler:
         self._encode = None  # traced replacements, see optimize()
         self._unet = None
         p = self.cfg.projection
-        self.projector = Projector(profile, SafetyConstraints(table_z=p.table_z_m, eps_safe=p.eps_safe_m), mode=p.mode) if p.enabled else None
+        self.projector = (
+            Projector(profile, SafetyConstraints(table_z=p.table_z_m, eps_safe=p.eps_safe_m), mode=p.mode)
+            if p.enabled
+            else None
+        )
 
     def _project(self, sample: torch.Tensor, start_tcp: np.ndarray) -> tuple[torch.Tensor, np.ndarray, str]:
         """Projects the executed steps of a normalised chunk; returns it renormalised, the raw
@@ -107,20 +115,32 @@ class Sampler:
         """Traces and freezes the encoders and the UNet for this observation shape (the hot path
         then skips Python module dispatch); the results stay numerically equivalent."""
         with torch.inference_mode():
-            args = (torch.from_numpy(points).float()[None], torch.from_numpy(state).float()[None], torch.from_numpy(grasp_map).float()[None])
+            args = (
+                torch.from_numpy(points).float()[None],
+                torch.from_numpy(state).float()[None],
+                torch.from_numpy(grasp_map).float()[None],
+            )
             encoder = torch.jit.freeze(torch.jit.trace(_Encoder(self.policy).eval(), args))
             cond = encoder(*args)
             x = torch.zeros((1, self.cfg.horizon, self.cfg.action_dim))
-            unet = torch.jit.freeze(torch.jit.trace(self.policy.unet.eval(), (x, torch.zeros(1, dtype=torch.long), cond)))
+            unet = torch.jit.freeze(
+                torch.jit.trace(self.policy.unet.eval(), (x, torch.zeros(1, dtype=torch.long), cond))
+            )
         self._encode, self._unet = encoder, unet
 
     @torch.inference_mode()
-    def sample(self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray, start_tcp: np.ndarray) -> SampleResult:
+    def sample(
+        self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray, start_tcp: np.ndarray
+    ) -> SampleResult:
         """One chunk from an observation history (`To` steps each) and the mounted gripper's
         real TCP position `start_tcp` (world frame)."""
         encode = self._encode or self.policy.encode
         unet = self._unet or self.policy.unet
-        cond = encode(torch.from_numpy(points).float()[None], torch.from_numpy(state).float()[None], torch.from_numpy(grasp_map).float()[None])
+        cond = encode(
+            torch.from_numpy(points).float()[None],
+            torch.from_numpy(state).float()[None],
+            torch.from_numpy(grasp_map).float()[None],
+        )
         x = torch.randn((1, self.cfg.horizon, self.cfg.action_dim), generator=self.generator)
         steps = self.scheduler.timesteps
         status, spent = "off", 0.0
@@ -136,4 +156,6 @@ class Sampler:
                 spent += time.perf_counter() - t0
         if executed is None:  # projection off
             executed = denoised = self.policy.action_norm.unnormalize(x[0]).double().numpy()[s:e]
-        return SampleResult(actions=executed, denoised=denoised, projection_status=status, projection_seconds=spent)
+        return SampleResult(
+            actions=executed, denoised=denoised, projection_status=status, projection_seconds=spent
+        )

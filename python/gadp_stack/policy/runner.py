@@ -29,7 +29,9 @@ class PolicyRunner:
         return (
             self.pipeline.points(cloud),
             self.pipeline.state(obs.proprio, mapping)[0],
-            self.pipeline.maps(obs.wrist_depth[None], None if obs.wrist_rgb is None else obs.wrist_rgb[None])[0],
+            self.pipeline.maps(obs.wrist_depth[None], None if obs.wrist_rgb is None else obs.wrist_rgb[None])[
+                0
+            ],
         )
 
     def _sampler(self, profile: GripperProfile, seed: int, history: list) -> Sampler:
@@ -38,11 +40,13 @@ class PolicyRunner:
         sampler = self._samplers.get(profile.id)
         if sampler is None:
             sampler = self._samplers[profile.id] = Sampler(self.policy, profile, seed=seed)
-            sampler.optimize(*(np.stack(x) for x in zip(*history)))
+            sampler.optimize(*(np.stack(x) for x in zip(*history, strict=True)))
         sampler.generator.manual_seed(seed)
         return sampler
 
-    def rollout(self, sim: PandaSim, seed: int, max_actions: int = MAX_ACTIONS, frames: list | None = None) -> dict:
+    def rollout(
+        self, sim: PandaSim, seed: int, max_actions: int = MAX_ACTIONS, frames: list | None = None
+    ) -> dict:
         """One episode; with `frames`, the front camera's RGB image after every action is appended.
         The cameras render only for the observations the next plan reads (the last `n_obs_steps`
         of each executed chunk)."""
@@ -52,7 +56,7 @@ class PolicyRunner:
         sampler = self._sampler(sim.profile, seed, list(history))
         statuses: dict[str, int] = {}
         while sim.stats.actions < max_actions and not sim.stats.reflex and not sim.success():
-            points, state, maps = (np.stack(x) for x in zip(*history))
+            points, state, maps = (np.stack(x) for x in zip(*history, strict=True))
             result = sampler.sample(points, state, maps, start_tcp=sim.planning_origin())
             statuses[result.projection_status] = statuses.get(result.projection_status, 0) + 1
             n = len(result.actions)

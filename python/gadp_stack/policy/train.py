@@ -26,7 +26,9 @@ GGCNN_WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
 WARMUP_FRACTION = 0.05
 
 
-def train(cfg: PolicyConfig, data: list[Path], out: Path, steps: int, batch: int, lr: float, seed: int, command: str) -> dict:
+def train(
+    cfg: PolicyConfig, data: list[Path], out: Path, steps: int, batch: int, lr: float, seed: int, command: str
+) -> dict:
     """Trains on the successful episodes of the `data` datasets; the checkpoint's record lists
     their seeds, objects, grippers and start poses (`gadp eval` refuses those seeds)."""
     torch.manual_seed(seed)
@@ -47,19 +49,36 @@ def train(cfg: PolicyConfig, data: list[Path], out: Path, steps: int, batch: int
     )
     ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
     state_file = out.with_suffix(".train-state.pt")
-    run = {"config": cfg.to_json(), "data": [str(Path(p).resolve()) for p in data], "samples": len(dataset), "steps": steps, "batch": batch, "lr": lr, "seed": seed}
+    run = {
+        "config": cfg.to_json(),
+        "data": [str(Path(p).resolve()) for p in data],
+        "samples": len(dataset),
+        "steps": steps,
+        "batch": batch,
+        "lr": lr,
+        "seed": seed,
+    }
     step = 0
     if state_file.exists():  # resume, but only the same run
         saved = torch.load(state_file, map_location=device, weights_only=False)
         if saved.get("run") != run:
-            raise ValueError(f"{state_file} belongs to another run (config, data, steps, batch, lr or seed differ); delete it to start afresh")
+            raise ValueError(
+                f"{state_file} belongs to another run (config, data, steps, batch, lr or seed differ); "
+                "delete it to start afresh"
+            )
         policy.load_state_dict(saved["policy"])
         opt.load_state_dict(saved["opt"])
         sched.load_state_dict(saved["sched"])
         ema.load_state_dict(saved["ema"])
         step = saved["step"]
     loader_gen = torch.Generator().manual_seed(seed + step)
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[loss]}"), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[loss]}"),
+        TimeRemainingColumn(),
+    )
     t0, losses = time.time(), []
     with Progress(*columns) as progress:
         task = progress.add_task("train policy", total=steps, completed=step, loss="")
@@ -78,17 +97,39 @@ def train(cfg: PolicyConfig, data: list[Path], out: Path, steps: int, batch: int
                 progress.update(task, completed=step, loss=f"loss {np.mean(losses[-50:]):.4f}")
                 if step % 500 == 0 or step == steps:
                     tmp = state_file.with_suffix(".tmp")
-                    torch.save({"policy": policy.state_dict(), "opt": opt.state_dict(), "sched": sched.state_dict(),
-                                "ema": ema.state_dict(), "step": step, "run": run}, tmp)
+                    torch.save(
+                        {
+                            "policy": policy.state_dict(),
+                            "opt": opt.state_dict(),
+                            "sched": sched.state_dict(),
+                            "ema": ema.state_dict(),
+                            "step": step,
+                            "run": run,
+                        },
+                        tmp,
+                    )
                     os.replace(tmp, state_file)  # a crash mid-write never leaves a broken state
                 if step >= steps:
                     break
-    record = {"command": command, "data": [str(p) for p in data], "training_data": dataset.provenance, "episodes_samples": len(dataset), "steps": steps, "batch": batch,
-              "lr": lr, "seed": seed, "final_loss_mean_last_100": float(np.mean(losses[-100:])) if losses else None,
-              "train_seconds_this_run": round(time.time() - t0, 1), "device": str(device), "torch": torch.__version__}
+    record = {
+        "command": command,
+        "data": [str(p) for p in data],
+        "training_data": dataset.provenance,
+        "episodes_samples": len(dataset),
+        "steps": steps,
+        "batch": batch,
+        "lr": lr,
+        "seed": seed,
+        "final_loss_mean_last_100": float(np.mean(losses[-100:])) if losses else None,
+        "train_seconds_this_run": round(time.time() - t0, 1),
+        "device": str(device),
+        "torch": torch.__version__,
+    }
     ema.copy_to(policy.parameters())
     save_policy(policy.cpu(), out, record)
-    out.with_suffix(".json").write_text(json.dumps({"config": json.loads(cfg.to_json()), "record": record}, indent=2) + "\n")
+    out.with_suffix(".json").write_text(
+        json.dumps({"config": json.loads(cfg.to_json()), "record": record}, indent=2) + "\n"
+    )
     return record
 
 
@@ -103,11 +144,26 @@ def export_checkpoint(state_file: Path, out: Path, command: str) -> dict:
     ema.load_state_dict(saved["ema"])
     ema.copy_to(policy.parameters())
     cfg = json.loads(run["config"])
-    train_command = (f"gadp train --data {' '.join(run['data'])} --steps {run['steps']} --batch {run['batch']} "
-                     f"--lr {run['lr']} --seed {run['seed']}" + (" --self-filter" if cfg.get("self_filter") else ""))
-    record = {"command": command, "train_command": train_command, "data": run["data"], "training_data": [provenance(Path(p)) for p in run["data"]],
-              "episodes_samples": run["samples"], "steps": saved["step"], "steps_planned": run["steps"], "batch": run["batch"],
-              "lr": run["lr"], "seed": run["seed"], "exported_from": str(state_file), "torch": torch.__version__}
+    train_command = (
+        f"gadp train --data {' '.join(run['data'])} --steps {run['steps']} --batch {run['batch']} "
+        f"--lr {run['lr']} --seed {run['seed']}" + (" --self-filter" if cfg.get("self_filter") else "")
+    )
+    record = {
+        "command": command,
+        "train_command": train_command,
+        "data": run["data"],
+        "training_data": [provenance(Path(p)) for p in run["data"]],
+        "episodes_samples": run["samples"],
+        "steps": saved["step"],
+        "steps_planned": run["steps"],
+        "batch": run["batch"],
+        "lr": run["lr"],
+        "seed": run["seed"],
+        "exported_from": str(state_file),
+        "torch": torch.__version__,
+    }
     save_policy(policy, out, record)
-    out.with_suffix(".json").write_text(json.dumps({"config": json.loads(run["config"]), "record": record}, indent=2) + "\n")
+    out.with_suffix(".json").write_text(
+        json.dumps({"config": json.loads(run["config"]), "record": record}, indent=2) + "\n"
+    )
     return record

@@ -42,7 +42,14 @@ def run(episodes: int, swaps: int) -> dict:
     table.add_column("value", justify="right")
     table.add_row("real-time factor, front depth + wrist RGB-D at 5 Hz, point cloud", f"{rtf_cameras:.1f}x")
     table.add_row("real-time factor, no cameras", f"{rtf_plain:.1f}x")
-    table.add_row(f"gripper swap with cameras (median of {swaps})", f"{1e3 * statistics.median(swap_s):.0f} ms")
+    table.add_row(
+        f"gripper swap with cameras (median of {swaps})", f"{1e3 * statistics.median(swap_s):.0f} ms"
+    )
     table.add_row("gripper swap, slowest", f"{1e3 * max(swap_s):.0f} ms")
     console.print(table)
-    return {"rtf_cameras": rtf_cameras, "rtf_no_cameras": rtf_plain, "swap_median_s": statistics.median(swap_s), "swap_max_s": max(swap_s)}
+    return {
+        "rtf_cameras": rtf_cameras,
+        "rtf_no_cameras": rtf_plain,
+        "swap_median_s": statistics.median(swap_s),
+        "swap_max_s": max(swap_s),
+    }

@@ -23,10 +23,20 @@ class Camera:
         # Camera-frame direction of each pixel per metre of depth (f = H / (2 tan(fovy / 2))).
         f = 0.5 * self.height / np.tan(np.deg2rad(self.fovy) / 2.0)
         v, u = np.indices(size, dtype=np.float32)
-        self._rays = np.stack([(u + 0.5 - self.width / 2.0) / f, -(v + 0.5 - self.height / 2.0) / f,
-                               -np.ones(size, dtype=np.float32)], axis=-1).reshape(-1, 3)
+        self._rays = np.stack(
+            [
+                (u + 0.5 - self.width / 2.0) / f,
+                -(v + 0.5 - self.height / 2.0) / f,
+                -np.ones(size, dtype=np.float32),
+            ],
+            axis=-1,
+        ).reshape(-1, 3)
         flags = self.renderer.scene.flags
-        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION, mujoco.mjtRndFlag.mjRND_SKYBOX):
+        for flag in (
+            mujoco.mjtRndFlag.mjRND_SHADOW,
+            mujoco.mjtRndFlag.mjRND_REFLECTION,
+            mujoco.mjtRndFlag.mjRND_SKYBOX,
+        ):
             flags[flag] = False
 
     def render_depth(self, data: mujoco.MjData) -> np.ndarray:
@@ -36,7 +46,9 @@ class Camera:
         self.renderer.update_scene(data, camera=self.cam_id)
         return self.renderer.render()
 
-    def render(self, data: mujoco.MjData, color: bool = True, segmentation: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def render(
+        self, data: mujoco.MjData, color: bool = True, segmentation: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
         """One render pass read twice: `(H, W, 3)` RGB (or, with `segmentation`, `(H, W)` the id of
         the geom each pixel sees, -1 for none) and `(H, W)` float32 depth along the optical axis.
         Reading colour and depth from the same pass halves the software rasteriser's work."""
@@ -61,7 +73,11 @@ class Camera:
         depth = self._metric_depth(zbuffer)
         if not segmentation:
             return rgb, depth
-        segment = rgb[..., 0].astype(np.int64) | (rgb[..., 1].astype(np.int64) << 8) | (rgb[..., 2].astype(np.int64) << 16)
+        segment = (
+            rgb[..., 0].astype(np.int64)
+            | (rgb[..., 1].astype(np.int64) << 8)
+            | (rgb[..., 2].astype(np.int64) << 16)
+        )
         scene = r.scene
         geom_of_segment = np.full(scene.ngeom + 1, -1, dtype=np.int64)  # segment 0 is the background
         for i in range(scene.ngeom):

@@ -49,7 +49,7 @@ def measure(profile: GripperProfile) -> list[Measurement]:
     (between the pads' inner faces), with the arm at home and the gripper open and settled; and
     the fingertip reach below that TCP, the deepest over the whole stroke (`stroke_reach`)."""
     sim = calibration_sim(profile)
-    m, d = sim.model, sim.data
+    d = sim.data
     flange = d.site_xpos[sim.flange_site]
     axis = d.site_xmat[sim.flange_site].reshape(3, 3)[:, 2]
     pads = [g for side in sim.pads for g in side]
@@ -70,7 +70,9 @@ def stroke_reach(sim: PandaSim, tcp_z: float) -> list[tuple[float, float, float]
     m, d = sim.model, sim.data
     rows = []
     for fraction in STROKE_FRACTIONS:
-        d.ctrl[sim.actuator_id] = sim.gripper.ctrl_open + fraction * (sim.gripper.ctrl_close - sim.gripper.ctrl_open)
+        d.ctrl[sim.actuator_id] = sim.gripper.ctrl_open + fraction * (
+            sim.gripper.ctrl_close - sim.gripper.ctrl_open
+        )
         for _ in range(STROKE_SETTLE_TICKS):
             sim.hold_tick()
         lowest = min(lowest_point_z(m, d, g) for g in sim.finger_geoms)

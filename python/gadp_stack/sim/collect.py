@@ -17,23 +17,39 @@ from gadp_stack.sim.expert import run_episode
 
 def step_record(obs: Observation, action: np.ndarray) -> dict:
     return {
-        "point_cloud": obs.point_cloud, "point_cloud_self_filtered": obs.point_cloud_self_filtered, "wrist_rgb": obs.wrist_rgb, "wrist_depth": obs.wrist_depth,
-        "state": obs.proprio, "action": action, "timestamp": obs.time_s, "camera_timestamp": obs.camera_time_s,
+        "point_cloud": obs.point_cloud,
+        "point_cloud_self_filtered": obs.point_cloud_self_filtered,
+        "wrist_rgb": obs.wrist_rgb,
+        "wrist_depth": obs.wrist_depth,
+        "state": obs.proprio,
+        "action": action,
+        "timestamp": obs.time_s,
+        "camera_timestamp": obs.camera_time_s,
     }
 
 
-def collect(profile: GripperProfile, episodes: int, out: Path, config: SimConfig, first_seed: int = 0) -> list[dict]:
+def collect(
+    profile: GripperProfile, episodes: int, out: Path, config: SimConfig, first_seed: int = 0
+) -> list[dict]:
     """Records with both point clouds (raw and self-filtered), seeds from `COLLECTION_SEEDS`."""
     check_range(first_seed, episodes, COLLECTION_SEEDS, "collection")
     sim = PandaSim(profile, replace(config, self_filter=True))
     writer = DemoWriter(out, config.point_count, config.scene.wrist_size)
     outcomes = []
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rate]}"), TimeRemainingColumn())
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeRemainingColumn(),
+    )
     with Progress(*columns) as progress:
         task = progress.add_task(f"collect {profile.name} {config.scene.object}", total=episodes, rate="")
         for i in range(episodes):
             steps: list[dict] = []
-            outcome = run_episode(sim, first_seed + i, on_step=lambda o, a: steps.append(step_record(o, a)))
+            outcome = run_episode(
+                sim, first_seed + i, on_step=lambda o, a, steps=steps: steps.append(step_record(o, a))
+            )
             writer.add_episode(steps, outcome, profile.id)
             outcomes.append(outcome)
             wins = sum(o["success"] for o in outcomes)

@@ -27,11 +27,13 @@ _EYE_7 = np.eye(7)
 def orientation_error(current: np.ndarray, desired: np.ndarray) -> np.ndarray:
     """Small-angle rotation (world frame) taking `current` to `desired` (3x3 matrices)."""
     a, b = current, desired  # sum over columns i of a[:, i] x b[:, i], written out (np.cross is slow at 3x3)
-    return 0.5 * np.array([
-        a[1] @ b[2] - a[2] @ b[1],
-        a[2] @ b[0] - a[0] @ b[2],
-        a[0] @ b[1] - a[1] @ b[0],
-    ])
+    return 0.5 * np.array(
+        [
+            a[1] @ b[2] - a[2] @ b[1],
+            a[2] @ b[0] - a[0] @ b[2],
+            a[0] @ b[1] - a[1] @ b[0],
+        ]
+    )
 
 
 class CartesianController:
@@ -71,7 +73,11 @@ class CartesianController:
         pinv = jac.T @ np.linalg.inv(jac @ jac.T + _DAMPING_6)  # damped pseudo-inverse, one 6x6 inverse
         dq = pinv @ err + (_EYE_7 - pinv @ jac) @ (NULLSPACE_GAIN * (self.home_q - self.q_des))
         dq = np.clip(dq, -JOINT_SPEED_LIMIT * dt, JOINT_SPEED_LIMIT * dt)
-        q_new = np.clip(self.q_des + dq, self.q_range[:, 0] + JOINT_RANGE_MARGIN_RAD, self.q_range[:, 1] - JOINT_RANGE_MARGIN_RAD)
+        q_new = np.clip(
+            self.q_des + dq,
+            self.q_range[:, 0] + JOINT_RANGE_MARGIN_RAD,
+            self.q_range[:, 1] - JOINT_RANGE_MARGIN_RAD,
+        )
         qdot = (q_new - self.q_des) / dt
         self.q_des = q_new
         return q_new + SERVO_LAG_S * qdot

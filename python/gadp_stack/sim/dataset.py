@@ -48,10 +48,20 @@ class DemoWriter:
             "timestamp": ((), "float64"),
             "camera_timestamp": ((), "float64"),
         }
-        self.data = {k: data.create_array(k, shape=(0, *s), chunks=(STEP_CHUNK, *s), dtype=t) for k, (s, t) in specs.items()}
-        meta_specs = {"episode_ends": "int64", "episode_seed": "int64", "episode_success": "bool",
-                      "episode_collisions": "int64", "episode_min_clearance_m": "float64"}
-        self.meta = {k: meta.create_array(k, shape=(0,), chunks=(1024,), dtype=t) for k, t in meta_specs.items()}
+        self.data = {
+            k: data.create_array(k, shape=(0, *s), chunks=(STEP_CHUNK, *s), dtype=t)
+            for k, (s, t) in specs.items()
+        }
+        meta_specs = {
+            "episode_ends": "int64",
+            "episode_seed": "int64",
+            "episode_success": "bool",
+            "episode_collisions": "int64",
+            "episode_min_clearance_m": "float64",
+        }
+        self.meta = {
+            k: meta.create_array(k, shape=(0,), chunks=(1024,), dtype=t) for k, t in meta_specs.items()
+        }
         for k in ("episode_object_pose", "episode_start_offset_m"):
             self.meta[k] = meta.create_array(k, shape=(0, 3), chunks=(1024, 3), dtype="float64")
         self.records: list[dict] = []
@@ -64,9 +74,15 @@ class DemoWriter:
         for key, array in self.data.items():
             array.append(np.stack([s[key] for s in steps]).astype(array.dtype))
         self.steps += len(steps)
-        values = {"episode_ends": self.steps, "episode_seed": outcome["seed"], "episode_success": outcome["success"],
-                  "episode_collisions": outcome["collisions"], "episode_min_clearance_m": outcome["min_clearance_m"],
-                  "episode_object_pose": outcome["object_pose"], "episode_start_offset_m": outcome["start_offset_m"]}
+        values = {
+            "episode_ends": self.steps,
+            "episode_seed": outcome["seed"],
+            "episode_success": outcome["success"],
+            "episode_collisions": outcome["collisions"],
+            "episode_min_clearance_m": outcome["min_clearance_m"],
+            "episode_object_pose": outcome["object_pose"],
+            "episode_start_offset_m": outcome["start_offset_m"],
+        }
         for key, value in values.items():
             self.meta[key].append(np.array([value], dtype=self.meta[key].dtype))
         self.records.append({**outcome, "profile_id": profile_id, "steps": len(steps)})
@@ -79,7 +95,10 @@ def open_dataset(path: Path) -> zarr.Group:
     if root.attrs.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} dataset (attrs.format = {root.attrs.get('format')!r})")
     if root.attrs.get("version") != VERSION:
-        raise ValueError(f"{path}: attrs.version = {root.attrs.get('version')!r}, this code reads version {VERSION}: re-collect it")
+        raise ValueError(
+            f"{path}: attrs.version = {root.attrs.get('version')!r}, this code reads version {VERSION}: "
+            "re-collect it"
+        )
     return root
 
 

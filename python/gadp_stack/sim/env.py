@@ -72,7 +72,9 @@ class SimConfig:
         if not (0.05 <= self.action_period_s <= 5.0):
             raise ValueError(f"sim.action_period_s = {self.action_period_s}: expected 0.05..5 s")
         if not (self.servo_hz >= 100.0 and abs(steps - round(steps)) < 1e-9):
-            raise ValueError(f"sim.servo_hz = {self.servo_hz}: at least 100 Hz, a whole number of ticks per action")
+            raise ValueError(
+                f"sim.servo_hz = {self.servo_hz}: at least 100 Hz, a whole number of ticks per action"
+            )
         if not (0.5 <= self.camera_hz <= 30.0):
             raise ValueError(f"sim.camera_hz = {self.camera_hz}: expected 0.5..30 Hz")
         if not (16 <= self.point_count <= 16384):
@@ -127,7 +129,15 @@ def _surfaces(m: mujoco.MjModel, bin_body: int) -> np.ndarray:
     for g in np.flatnonzero(m.geom_bodyid == bin_body):
         centre = m.body_pos[bin_body] + m.geom_pos[g]
         half = m.geom_size[g]
-        rows.append((centre[0] - half[0], centre[1] - half[1], centre[0] + half[0], centre[1] + half[1], centre[2] + half[2]))
+        rows.append(
+            (
+                centre[0] - half[0],
+                centre[1] - half[1],
+                centre[0] + half[0],
+                centre[1] + half[1],
+                centre[2] + half[2],
+            )
+        )
     return np.array(rows)
 
 
@@ -159,38 +169,67 @@ class PandaSim:
         renderers. Builds without touching the current cell, so a failure changes nothing."""
         spec = build_scene(gripper, self.config.scene)
         m = spec.compile()
-        gripper_bodies = {m.body(i).id for i in range(m.nbody) if m.body(i).name.startswith(("gripper/", "adapter"))}
-        gripper_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in gripper_bodies and m.geom_contype[g]}
+        gripper_bodies = {
+            m.body(i).id for i in range(m.nbody) if m.body(i).name.startswith(("gripper/", "adapter"))
+        }
+        gripper_geoms = {
+            g for g in range(m.ngeom) if m.geom_bodyid[g] in gripper_bodies and m.geom_contype[g]
+        }
         finger_bodies = {m.body("gripper/" + b).id for b in gripper.finger_bodies}
         object_body = m.body("object").id
-        robot_bodies = {b for b in range(m.nbody) if m.body(b).name.startswith(("link", "attachment", "adapter", "gripper/"))}
+        robot_bodies = {
+            b
+            for b in range(m.nbody)
+            if m.body(b).name.startswith(("link", "attachment", "adapter", "gripper/"))
+        }
         bin_body = m.body("bin").id
         # Per geom: 0 = other, 1 = table, 2 = bin (the surfaces a robot contact is counted on);
         # and whether the geom belongs to the arm or the hand (collidable ones only).
         surface_kind = np.zeros(m.ngeom, dtype=np.int8)
         surface_kind[m.geom("table").id] = 1
         surface_kind[m.geom_bodyid == bin_body] = 2
-        robot_geom = np.isin(m.geom_bodyid, list(robot_bodies)) & ((m.geom_contype != 0) | (m.geom_conaffinity != 0))
+        robot_geom = np.isin(m.geom_bodyid, list(robot_bodies)) & (
+            (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+        )
         cameras = {}
         if self.config.render:
             sc = self.config.scene
-            cameras = {"front": cam.Camera(m, "front", sc.front_size), "wrist": cam.Camera(m, "wrist", sc.wrist_size)}
+            cameras = {
+                "front": cam.Camera(m, "front", sc.front_size),
+                "wrist": cam.Camera(m, "wrist", sc.wrist_size),
+            }
         return dict(
-            gripper=gripper, spec=spec, model=m, data=mujoco.MjData(m), mapping=GripperMapping(self.base, gripper.profile),
-            controller=CartesianController(m, "tcp", np.array(ARM_HOME_Q)), flange_site=m.site("attachment_site").id,
-            tcp_site=m.site("tcp").id, actuator_id=m.actuator("gripper/" + gripper.actuator).id, table_id=m.geom("table").id,
-            gripper_geoms=gripper_geoms, finger_geoms=[g for g in gripper_geoms if m.geom_bodyid[g] in finger_bodies],
-            pads=([m.geom("gripper/" + n).id for n in gripper.left_pads], [m.geom("gripper/" + n).id for n in gripper.right_pads]),
-            object_body=object_body, object_geoms={g for g in range(m.ngeom) if m.geom_bodyid[g] == object_body},
+            gripper=gripper,
+            spec=spec,
+            model=m,
+            data=mujoco.MjData(m),
+            mapping=GripperMapping(self.base, gripper.profile),
+            controller=CartesianController(m, "tcp", np.array(ARM_HOME_Q)),
+            flange_site=m.site("attachment_site").id,
+            tcp_site=m.site("tcp").id,
+            actuator_id=m.actuator("gripper/" + gripper.actuator).id,
+            table_id=m.geom("table").id,
+            gripper_geoms=gripper_geoms,
+            finger_geoms=[g for g in gripper_geoms if m.geom_bodyid[g] in finger_bodies],
+            pads=(
+                [m.geom("gripper/" + n).id for n in gripper.left_pads],
+                [m.geom("gripper/" + n).id for n in gripper.right_pads],
+            ),
+            object_body=object_body,
+            object_geoms={g for g in range(m.ngeom) if m.geom_bodyid[g] == object_body},
             object_qadr=m.jnt_qposadr[m.joint("object_free").id],
-            physics_per_servo=int(round(1.0 / (self.config.servo_hz * m.opt.timestep))), cameras=cameras,
-            surface_kind=surface_kind, robot_geom=robot_geom,
+            physics_per_servo=int(round(1.0 / (self.config.servo_hz * m.opt.timestep))),
+            cameras=cameras,
+            surface_kind=surface_kind,
+            robot_geom=robot_geom,
             # The base (link0) stands on the table and never moves: the contact gate ignores it.
             moving_robot_geom_ids=np.flatnonzero(robot_geom & (m.geom_bodyid != m.body("link0").id)),
-            surfaces=_surfaces(m, bin_body), object_dof=m.jnt_dofadr[m.joint("object_free").id],
+            surfaces=_surfaces(m, bin_body),
+            object_dof=m.jnt_dofadr[m.joint("object_free").id],
             robot_body_geom=np.isin(m.geom_bodyid, list(robot_bodies)),
             finger_geom_ids=np.array([g for g in sorted(gripper_geoms) if m.geom_bodyid[g] in finger_bodies]),
-            object_geom_ids=np.flatnonzero(m.geom_bodyid == object_body), object_geom_mask=m.geom_bodyid == object_body,
+            object_geom_ids=np.flatnonzero(m.geom_bodyid == object_body),
+            object_geom_mask=m.geom_bodyid == object_body,
             gripper_geom_mask=np.isin(np.arange(m.ngeom), sorted(gripper_geoms)),
         )
 
@@ -243,8 +282,16 @@ class PandaSim:
                 object_xy = (self.rng.uniform(x0, x1), self.rng.uniform(y0, y1))
             else:
                 object_xy = sc.object_xy
-        yaw = self.rng.uniform(-sc.object_yaw_range_rad, sc.object_yaw_range_rad) if sc.randomize_object else 0.0
-        start_offset = self.rng.uniform(START_OFFSET_MIN_M, START_OFFSET_MAX_M) if self.config.randomize_start else np.zeros(3)
+        yaw = (
+            self.rng.uniform(-sc.object_yaw_range_rad, sc.object_yaw_range_rad)
+            if sc.randomize_object
+            else 0.0
+        )
+        start_offset = (
+            self.rng.uniform(START_OFFSET_MIN_M, START_OFFSET_MAX_M)
+            if self.config.randomize_start
+            else np.zeros(3)
+        )
         object_yaw = yaw
         if sc.object == "banana":
             yaw += np.pi / 2  # its middle runs along x, across the jaws
@@ -270,8 +317,10 @@ class PandaSim:
         self.gripper_closed = False
         self._touching = np.zeros(3, dtype=bool)
         self._untouched_s = 0.0
-        self.stats = EpisodeStats(start_offset_m=tuple(float(v) for v in start_offset),
-                                  object_pose=(float(object_xy[0]), float(object_xy[1]), float(object_yaw)))
+        self.stats = EpisodeStats(
+            start_offset_m=tuple(float(v) for v in start_offset),
+            object_pose=(float(object_xy[0]), float(object_xy[1]), float(object_yaw)),
+        )
         self._settle(0.3)
         self._last_camera_t = -np.inf
         self._frames: dict = {}
@@ -281,7 +330,10 @@ class PandaSim:
         m, d = self.model, self.data
         for j in range(m.njnt):
             name = m.joint(j).name
-            if name.startswith("gripper/") and int(m.jnt_type[j]) in (int(mujoco.mjtJoint.mjJNT_SLIDE), int(mujoco.mjtJoint.mjJNT_HINGE)):
+            if name.startswith("gripper/") and int(m.jnt_type[j]) in (
+                int(mujoco.mjtJoint.mjJNT_SLIDE),
+                int(mujoco.mjtJoint.mjJNT_HINGE),
+            ):
                 lo, hi = m.jnt_range[j]
                 d.qpos[m.jnt_qposadr[j]] = hi if self.profile.kind != "robotiq_2f85" else 0.0
 
@@ -321,7 +373,9 @@ class PandaSim:
             touching = np.zeros(3, dtype=bool)
             pairs = d.contact.geom[: d.ncon]
             kind1, kind2 = self.surface_kind[pairs[:, 0]], self.surface_kind[pairs[:, 1]]
-            hits = np.flatnonzero(((kind1 > 0) & self.robot_geom[pairs[:, 1]]) | ((kind2 > 0) & self.robot_geom[pairs[:, 0]]))
+            hits = np.flatnonzero(
+                ((kind1 > 0) & self.robot_geom[pairs[:, 1]]) | ((kind2 > 0) & self.robot_geom[pairs[:, 0]])
+            )
             if len(hits):
                 force = np.zeros(6)
                 total = 0.0
@@ -343,7 +397,12 @@ class PandaSim:
         """The lowest finger point's height above the surface below it (table, bin floor or wall)."""
         low = lowest_points(self.model, self.data, self.finger_geom_ids)
         sf = self.surfaces
-        over = (low[:, :1] >= sf[:, 0]) & (low[:, :1] <= sf[:, 2]) & (low[:, 1:2] >= sf[:, 1]) & (low[:, 1:2] <= sf[:, 3])
+        over = (
+            (low[:, :1] >= sf[:, 0])
+            & (low[:, :1] <= sf[:, 2])
+            & (low[:, 1:2] >= sf[:, 1])
+            & (low[:, 1:2] <= sf[:, 3])
+        )
         below = (over * sf[:, 4]).max(axis=1)  # every top is above the table's z = 0
         return float((low[:, 2] - below).min())
 
@@ -369,7 +428,9 @@ class PandaSim:
     def _object_lowest_z(self) -> float:
         return float(np.min(lowest_points(self.model, self.data, self.object_geom_ids)[:, 2]))
 
-    def step(self, action: np.ndarray, on_tick: Callable[[int], None] | None = None, frames: bool = True) -> Observation:
+    def step(
+        self, action: np.ndarray, on_tick: Callable[[int], None] | None = None, frames: bool = True
+    ) -> Observation:
         """Executes one relative action over one action period and returns the observation
         (with camera frames unless `frames` is False: nobody reads them then).
         `on_tick(k)` runs after servo tick k (the stack's sim node paces and publishes there)."""
@@ -421,20 +482,27 @@ class PandaSim:
         geom_ids, depth = front.render(d, segmentation=True)
         world = front.points_world(d, depth)
         self._frames = {
-            "front_depth": depth, "point_cloud": cam.crop_and_sample(world, self.config.point_count, seed=self.seed),
-            "wrist_depth": wrist.render_depth(d), "camera_time_s": d.time,
+            "front_depth": depth,
+            "point_cloud": cam.crop_and_sample(world, self.config.point_count, seed=self.seed),
+            "wrist_depth": wrist.render_depth(d),
+            "camera_time_s": d.time,
             "wrist_rgb": wrist.render_rgb(d) if self.config.wrist_rgb else None,
         }
         if self.config.self_filter:
             keep = ~front.robot_mask(geom_ids, self.robot_body_geom).reshape(-1)
-            self._frames["point_cloud_self_filtered"] = cam.crop_and_sample(world[keep], self.config.point_count, seed=self.seed)
+            self._frames["point_cloud_self_filtered"] = cam.crop_and_sample(
+                world[keep], self.config.point_count, seed=self.seed
+            )
 
     def jaw_width(self) -> float:
         d = self.data
         left = np.mean([d.geom_xpos[g] for g in self.pads[0]], axis=0)
         right = np.mean([d.geom_xpos[g] for g in self.pads[1]], axis=0)
         axis = (right - left) / max(np.linalg.norm(right - left), 1e-9)
-        extent = sum(np.abs(d.geom_xmat[g].reshape(3, 3).T @ axis) @ self.model.geom_size[g] for g in (self.pads[0][0], self.pads[1][0]))
+        extent = sum(
+            np.abs(d.geom_xmat[g].reshape(3, 3).T @ axis) @ self.model.geom_size[g]
+            for g in (self.pads[0][0], self.pads[1][0])
+        )
         return float(max(0.0, np.dot(right - left, axis) - extent))
 
     def observe(self, frames: bool = True) -> Observation:
@@ -446,7 +514,12 @@ class PandaSim:
         rot = d.site_xmat[self.flange_site].reshape(3, 3)
         base_frame_tcp = flange + rot[:, 2] * self.base.tcp_length_m
         proprio = np.concatenate([base_frame_tcp, _euler_xyz(rot), [self.jaw_width()]])
-        return Observation(time_s=float(d.time), proprio=proprio, tcp=d.site_xpos[self.tcp_site].copy(), **(self._frames if frames else {}))
+        return Observation(
+            time_s=float(d.time),
+            proprio=proprio,
+            tcp=d.site_xpos[self.tcp_site].copy(),
+            **(self._frames if frames else {}),
+        )
 
     def object_pose(self) -> tuple[np.ndarray, float]:
         """Object position and yaw (privileged: for the scripted expert and the outcome)."""
@@ -474,7 +547,9 @@ class PandaSim:
         gripper opened while holding it and it then rested inside the bin for `PLACE_REST_S`;
         a drop in transit or a reflex stop fails the episode wherever the object lands."""
         s = self.stats
-        return bool(s.lifted and s.released and not s.dropped and not s.reflex and s.rest_in_bin_s >= PLACE_REST_S)
+        return bool(
+            s.lifted and s.released and not s.dropped and not s.reflex and s.rest_in_bin_s >= PLACE_REST_S
+        )
 
     def cause(self) -> str:
         """Why the episode stands where it does: one of `CAUSES` (judged in that order)."""
@@ -492,11 +567,24 @@ class PandaSim:
     def outcome(self) -> dict:
         s = self.stats
         return {
-            "gripper": self.profile.name, "profile_id": self.profile.id, "object": self.config.scene.object, "seed": self.seed,
-            "success": self.success(), "cause": self.cause(), "collisions": s.collisions, "contacts": dict(s.contacts),
-            "reflex": s.reflex, "peak_table_force_n": s.peak_table_force_n, "min_clearance_m": s.min_clearance_m,
-            "lifted": s.lifted, "released": s.released, "dropped": s.dropped, "actions": s.actions, "sim_time_s": float(self.data.time),
-            "object_pose": list(s.object_pose), "start_offset_m": list(s.start_offset_m),
+            "gripper": self.profile.name,
+            "profile_id": self.profile.id,
+            "object": self.config.scene.object,
+            "seed": self.seed,
+            "success": self.success(),
+            "cause": self.cause(),
+            "collisions": s.collisions,
+            "contacts": dict(s.contacts),
+            "reflex": s.reflex,
+            "peak_table_force_n": s.peak_table_force_n,
+            "min_clearance_m": s.min_clearance_m,
+            "lifted": s.lifted,
+            "released": s.released,
+            "dropped": s.dropped,
+            "actions": s.actions,
+            "sim_time_s": float(self.data.time),
+            "object_pose": list(s.object_pose),
+            "start_offset_m": list(s.start_offset_m),
         }
 
     # -- hot swap --------------------------------------------------------------------------
@@ -508,7 +596,12 @@ class PandaSim:
         a = self.object_qadr
         obj_q = self.data.qpos[a : a + 7].copy()
         obj_v = self.data.qvel[self.model.jnt_dofadr[self.model.joint("object_free").id] :][:6].copy()
-        t, q_des, stats, closed = self.data.time, self.controller.q_des.copy(), self.stats, self.gripper_closed
+        t, q_des, stats, closed = (
+            self.data.time,
+            self.controller.q_des.copy(),
+            self.stats,
+            self.gripper_closed,
+        )
         self.__dict__.update(cell)
         build = self.gripper
         mujoco.mj_resetData(self.model, self.data)  # a cached cell's data holds its last use

@@ -54,8 +54,16 @@ ROBOTIQ_TCP_FROM_MOUNT_M = 0.14173
 ADAPTER_RADIUS_M = 0.035
 PLA_DENSITY = 1240.0
 
-PRINTED_CONTACT = {"solref": [0.004, 1.0], "solimp": [0.95, 0.99, 0.001, 0.5, 2.0], "friction": [0.9, 0.02, 0.001]}
-FIN_RAY_CONTACT = {"solref": [0.012, 1.0], "solimp": [0.9, 0.97, 0.002, 0.5, 2.0], "friction": [1.1, 0.02, 0.001]}
+PRINTED_CONTACT = {
+    "solref": [0.004, 1.0],
+    "solimp": [0.95, 0.99, 0.001, 0.5, 2.0],
+    "friction": [0.9, 0.02, 0.001],
+}
+FIN_RAY_CONTACT = {
+    "solref": [0.012, 1.0],
+    "solimp": [0.9, 0.97, 0.002, 0.5, 2.0],
+    "friction": [1.1, 0.02, 0.001],
+}
 FINGER_RGBA = {"fin_ray": [0.95, 0.45, 0.1, 1.0], "printed_fingertips": [0.3, 0.3, 0.32, 1.0]}
 
 
@@ -99,7 +107,9 @@ def _franka_fingers(profile: GripperProfile) -> GripperBuild:
         # The pad hangs from a beam that must clear the housing first (a zero-length beam would
         # also be a box MuJoCo refuses).
         raise GripperBuildError(
-            profile.name, "finger.length_m", tip_z,
+            profile.name,
+            "finger.length_m",
+            tip_z,
             f"must be at least finger.pad_length_m + {FRANKA_HOUSING_BELOW_JOINT_M} m = "
             f"{pad_len + FRANKA_HOUSING_BELOW_JOINT_M:.4f} m: a shorter finger puts its pad inside the "
             "Franka hand's housing",
@@ -123,12 +133,23 @@ def _franka_fingers(profile: GripperProfile) -> GripperBuild:
         body.explicitinertial = False
         y = closed_offset + thick / 2.0
         body.add_geom(
-            name=f"{side}_beam", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, thick / 2.0, beam_len / 2.0],
-            pos=[0.0, y, beam_len / 2.0], rgba=rgba, density=PLA_DENSITY, **contact,
+            name=f"{side}_beam",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[half_w, thick / 2.0, beam_len / 2.0],
+            pos=[0.0, y, beam_len / 2.0],
+            rgba=rgba,
+            density=PLA_DENSITY,
+            **contact,
         )
         body.add_geom(
-            name=f"{side}_pad", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_w, thick / 2.0, pad_len / 2.0],
-            pos=[0.0, y, tip_z - pad_len / 2.0], rgba=rgba, density=PLA_DENSITY, condim=4, **contact,
+            name=f"{side}_pad",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[half_w, thick / 2.0, pad_len / 2.0],
+            pos=[0.0, y, tip_z - pad_len / 2.0],
+            rgba=rgba,
+            density=PLA_DENSITY,
+            condim=4,
+            **contact,
         )
         pads[side] = (f"{side}_pad",)
         joint = body.joints[0]
@@ -145,9 +166,15 @@ def _franka_fingers(profile: GripperProfile) -> GripperBuild:
     actuator.ctrlrange = [-FRANKA_CLOSE_OVERTRAVEL_M, stroke]
     actuator.forcerange = [-FRANKA_TENDON_FORCE_LIMIT_N, FRANKA_TENDON_FORCE_LIMIT_N]
     return GripperBuild(
-        profile=profile, spec=spec, mount_offset_m=0.0, actuator=actuator.name,
-        ctrl_open=stroke, ctrl_close=-FRANKA_CLOSE_OVERTRAVEL_M,
-        finger_bodies=("left_finger", "right_finger"), left_pads=pads["left"], right_pads=pads["right"],
+        profile=profile,
+        spec=spec,
+        mount_offset_m=0.0,
+        actuator=actuator.name,
+        ctrl_open=stroke,
+        ctrl_close=-FRANKA_CLOSE_OVERTRAVEL_M,
+        finger_bodies=("left_finger", "right_finger"),
+        left_pads=pads["left"],
+        right_pads=pads["right"],
     )
 
 
@@ -158,16 +185,26 @@ def _robotiq(profile: GripperProfile) -> GripperBuild:
     offset = profile.tcp_length_m - ROBOTIQ_TCP_FROM_MOUNT_M
     if offset < 0:
         raise GripperBuildError(
-            profile.name, "tcp_length_m", profile.tcp_length_m,
+            profile.name,
+            "tcp_length_m",
+            profile.tcp_length_m,
             f"shorter than the 2F-85 itself ({ROBOTIQ_TCP_FROM_MOUNT_M:.4f} m)",
         )
     fingers = tuple(
-        f"{side}_{part}" for side in ("left", "right") for part in ("driver", "coupler", "spring_link", "follower", "pad")
+        f"{side}_{part}"
+        for side in ("left", "right")
+        for part in ("driver", "coupler", "spring_link", "follower", "pad")
     )
     return GripperBuild(
-        profile=profile, spec=spec, mount_offset_m=offset, actuator=actuator.name,
-        ctrl_open=ROBOTIQ_CTRL_OPEN, ctrl_close=ROBOTIQ_CTRL_CLOSED, finger_bodies=fingers,
-        left_pads=("left_pad1", "left_pad2"), right_pads=("right_pad1", "right_pad2"),
+        profile=profile,
+        spec=spec,
+        mount_offset_m=offset,
+        actuator=actuator.name,
+        ctrl_open=ROBOTIQ_CTRL_OPEN,
+        ctrl_close=ROBOTIQ_CTRL_CLOSED,
+        finger_bodies=fingers,
+        left_pads=("left_pad1", "left_pad2"),
+        right_pads=("right_pad1", "right_pad2"),
     )
 
 

@@ -133,16 +133,25 @@ def _look_at(pos: np.ndarray, target: np.ndarray) -> list[float]:
 
 
 def _add_shape(body: mujoco.MjsBody, shape: ProceduralShape) -> None:
-    common = dict(name="object_geom", mass=SHAPE_MASS_KG, rgba=[0.3, 0.75, 0.55, 1.0],
-                  friction=[1.0, 0.02, 0.001], condim=4)
+    common = dict(
+        name="object_geom",
+        mass=SHAPE_MASS_KG,
+        rgba=[0.3, 0.75, 0.55, 1.0],
+        friction=[1.0, 0.02, 0.001],
+        condim=4,
+    )
     w, length, h = shape.width_m / 2, shape.length_m / 2, shape.height_m / 2
     if shape.kind == "box":
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[w, length, h], **common)
     elif shape.kind == "cylinder":
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[w, h, 0], **common)
     else:  # capsule, its axis along body y: the cylinder part is the length less the two caps
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, w - length, 0, 0, length - w, 0],
-                      size=[w, 0, 0], **common)
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[0, w - length, 0, 0, length - w, 0],
+            size=[w, 0, 0],
+            **common,
+        )
 
 
 def _add_object(world: mujoco.MjsBody, kind: str, shape: ProceduralShape | None = None) -> None:
@@ -153,21 +162,33 @@ def _add_object(world: mujoco.MjsBody, kind: str, shape: ProceduralShape | None 
         return
     if kind == "block":
         body.add_geom(
-            name="object_geom", type=mujoco.mjtGeom.mjGEOM_BOX, size=[BLOCK_HALF_M] * 3, mass=BLOCK_MASS_KG,
-            rgba=[1.0, 0.45, 0.7, 1.0], friction=[1.0, 0.02, 0.001], condim=4,
+            name="object_geom",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[BLOCK_HALF_M] * 3,
+            mass=BLOCK_MASS_KG,
+            rgba=[1.0, 0.45, 0.7, 1.0],
+            friction=[1.0, 0.02, 0.001],
+            condim=4,
         )
         return
     # The banana: a curved chain of capsules along an arc in the horizontal plane.
     angles = np.linspace(-BANANA_ARC_RAD / 2, BANANA_ARC_RAD / 2, BANANA_SEGMENTS + 1)
-    points = np.stack([BANANA_ARC_RADIUS_M * (np.cos(angles) - 1.0), BANANA_ARC_RADIUS_M * np.sin(angles)], axis=1)
+    points = np.stack(
+        [BANANA_ARC_RADIUS_M * (np.cos(angles) - 1.0), BANANA_ARC_RADIUS_M * np.sin(angles)], axis=1
+    )
     points[:, 0] -= points[:, 0].mean()  # centre the arc on the body origin
     for i in range(BANANA_SEGMENTS):
         a, b = points[i], points[i + 1]
         taper = 1.0 - 0.25 * abs(i - (BANANA_SEGMENTS - 1) / 2) / ((BANANA_SEGMENTS - 1) / 2)
         body.add_geom(
-            name=f"object_geom{i}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[a[0], a[1], 0.0, b[0], b[1], 0.0],
-            size=[BANANA_SEGMENT_RADIUS_M * taper, 0, 0], mass=BANANA_MASS_KG / BANANA_SEGMENTS,
-            rgba=[0.95, 0.85, 0.2, 1.0], friction=[1.0, 0.02, 0.001], condim=4,
+            name=f"object_geom{i}",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[a[0], a[1], 0.0, b[0], b[1], 0.0],
+            size=[BANANA_SEGMENT_RADIUS_M * taper, 0, 0],
+            mass=BANANA_MASS_KG / BANANA_SEGMENTS,
+            rgba=[0.95, 0.85, 0.2, 1.0],
+            friction=[1.0, 0.02, 0.001],
+            condim=4,
         )
 
 
@@ -175,9 +196,28 @@ def _add_bin(world: mujoco.MjsBody, xy: tuple[float, float]) -> None:
     body = world.add_body(name="bin", pos=[xy[0], xy[1], 0.0])
     h, t, r = BIN_WALL_HEIGHT_M, BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
     rgba = [0.2, 0.4, 0.85, 1.0]
-    body.add_geom(name="bin_floor", type=mujoco.mjtGeom.mjGEOM_BOX, size=[r + t, r + t, t / 2], pos=[0, 0, t / 2], rgba=rgba)
-    for i, (px, py, sx, sy) in enumerate(((r + t / 2, 0, t / 2, r + t), (-r - t / 2, 0, t / 2, r + t), (0, r + t / 2, r, t / 2), (0, -r - t / 2, r, t / 2))):
-        body.add_geom(name=f"bin_wall{i}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[sx, sy, h / 2], pos=[px, py, h / 2], rgba=rgba)
+    body.add_geom(
+        name="bin_floor",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[r + t, r + t, t / 2],
+        pos=[0, 0, t / 2],
+        rgba=rgba,
+    )
+    for i, (px, py, sx, sy) in enumerate(
+        (
+            (r + t / 2, 0, t / 2, r + t),
+            (-r - t / 2, 0, t / 2, r + t),
+            (0, r + t / 2, r, t / 2),
+            (0, -r - t / 2, r, t / 2),
+        )
+    ):
+        body.add_geom(
+            name=f"bin_wall{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[sx, sy, h / 2],
+            pos=[px, py, h / 2],
+            rgba=rgba,
+        )
 
 
 def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
@@ -190,32 +230,57 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     spec.visual.global_.offheight = max(cfg.front_size[0], cfg.wrist_size[0], 480)
     spec.visual.quality.shadowsize = 0
     world = spec.worldbody
-    world.add_light(name="sun", pos=[0.5, 0.0, 2.0], dir=[0.0, 0.0, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-                    diffuse=[0.6, 0.6, 0.6], castshadow=False)
-    world.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(TABLE_HALF),
-                   pos=[TABLE_CENTER_XY[0], TABLE_CENTER_XY[1], -TABLE_HALF[2]], rgba=[0.55, 0.45, 0.35, 1.0])
-    for i, (kp, limit) in enumerate(zip(ARM_KP, ARM_FORCE_LIMIT_NM), start=1):
+    world.add_light(
+        name="sun",
+        pos=[0.5, 0.0, 2.0],
+        dir=[0.0, 0.0, -1.0],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.6, 0.6, 0.6],
+        castshadow=False,
+    )
+    world.add_geom(
+        name="table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=list(TABLE_HALF),
+        pos=[TABLE_CENTER_XY[0], TABLE_CENTER_XY[1], -TABLE_HALF[2]],
+        rgba=[0.55, 0.45, 0.35, 1.0],
+    )
+    for i, (kp, limit) in enumerate(zip(ARM_KP, ARM_FORCE_LIMIT_NM, strict=True), start=1):
         joint = spec.joint(f"joint{i}")
         joint.actgravcomp = True
         spec.add_actuator(
-            name=f"actuator{i}", target=f"joint{i}", trntype=mujoco.mjtTrn.mjTRN_JOINT,
-            gaintype=mujoco.mjtGain.mjGAIN_FIXED, biastype=mujoco.mjtBias.mjBIAS_AFFINE,
-            gainprm=[kp] + [0.0] * 9, biasprm=[0.0, -kp, -kp / 10.0] + [0.0] * 7,
-            ctrlrange=list(joint.range), forcerange=[-limit, limit],
+            name=f"actuator{i}",
+            target=f"joint{i}",
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            gainprm=[kp] + [0.0] * 9,
+            biasprm=[0.0, -kp, -kp / 10.0] + [0.0] * 7,
+            ctrlrange=list(joint.range),
+            forcerange=[-limit, limit],
         )
     for body in spec.bodies:
         if body.name.startswith("link") or body.name == "attachment":
             body.gravcomp = 1.0
     mount = spec.body("attachment")
     mount.add_site(name="tcp", pos=[0.0, 0.0, gripper.profile.tcp_length_m], size=[0.004, 0, 0], group=4)
-    mount.add_camera(name="wrist", pos=[0.075, 0.0, 0.03], quat=[0.0, 1.0, 0.0, 0.0], fovy=cfg.wrist_camera_fovy_deg)
+    mount.add_camera(
+        name="wrist", pos=[0.075, 0.0, 0.03], quat=[0.0, 1.0, 0.0, 0.0], fovy=cfg.wrist_camera_fovy_deg
+    )
     if gripper.mount_offset_m > 0:
         adapter = mount.add_body(name="adapter")
-        adapter.add_geom(name="adapter_geom", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                         fromto=[0, 0, 0, 0, 0, gripper.mount_offset_m], size=[ADAPTER_RADIUS_M, 0, 0],
-                         rgba=[0.15, 0.15, 0.15, 1.0], mass=0.05)
+        adapter.add_geom(
+            name="adapter_geom",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            fromto=[0, 0, 0, 0, 0, gripper.mount_offset_m],
+            size=[ADAPTER_RADIUS_M, 0, 0],
+            rgba=[0.15, 0.15, 0.15, 1.0],
+            mass=0.05,
+        )
         adapter.gravcomp = 1.0
-        site = adapter.add_site(name="gripper_mount", pos=[0.0, 0.0, gripper.mount_offset_m], quat=[0.7071068, 0, 0, 0.7071068])
+        site = adapter.add_site(
+            name="gripper_mount", pos=[0.0, 0.0, gripper.mount_offset_m], quat=[0.7071068, 0, 0, 0.7071068]
+        )
     else:
         site = spec.site("attachment_site")
     spec.attach(gripper.spec, prefix="gripper/", site=site)
@@ -225,6 +290,10 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     _add_object(world, cfg.object, cfg.shape)
     _add_bin(world, cfg.bin_xy)
     pos = np.array(cfg.front_camera_pos)
-    world.add_camera(name="front", pos=list(pos), xyaxes=_look_at(pos, np.array(cfg.front_camera_target)),
-                     fovy=cfg.front_camera_fovy_deg)
+    world.add_camera(
+        name="front",
+        pos=list(pos),
+        xyaxes=_look_at(pos, np.array(cfg.front_camera_target)),
+        fovy=cfg.front_camera_fovy_deg,
+    )
     return spec

@@ -17,7 +17,6 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
 import zenoh
 from rich.console import Console
 from rich.table import Table
@@ -42,7 +41,9 @@ def pong(namespace: str) -> None:
     s = zenoh.open(zenoh.Config())
     back = s.declare_publisher(f"bench/{namespace}/pong")
     reply = bytes(CHUNK_BYTES)
-    s.declare_subscriber(f"bench/{namespace}/ping", lambda sample: back.put(sample.payload.to_bytes()[:8] + reply))
+    s.declare_subscriber(
+        f"bench/{namespace}/ping", lambda sample: back.put(sample.payload.to_bytes()[:8] + reply)
+    )
     while True:
         time.sleep(1.0)
 
@@ -50,7 +51,12 @@ def pong(namespace: str) -> None:
 def ping(namespace: str, stop: threading.Event, rtts: list[float]) -> None:
     s = zenoh.open(zenoh.Config())
     got: dict[int, float] = {}
-    s.declare_subscriber(f"bench/{namespace}/pong", lambda sample: got.__setitem__(int.from_bytes(sample.payload.to_bytes()[:8], "little"), time.perf_counter()))
+    s.declare_subscriber(
+        f"bench/{namespace}/pong",
+        lambda sample: got.__setitem__(
+            int.from_bytes(sample.payload.to_bytes()[:8], "little"), time.perf_counter()
+        ),
+    )
     out = s.declare_publisher(f"bench/{namespace}/ping")
     body = bytes(OBS_BYTES - 8)
     sent: dict[int, float] = {}
@@ -90,8 +96,21 @@ def run(profile_path: Path, episodes: int, out_json: Path | None) -> None:
     run_dir = Path("runs") / namespace
     period = 1.0 / load_profile(profile_path).spec.rates.controller_hz
     ponger = subprocess.Popen([sys.executable, "-m", "gadp_stack.stack.bench", namespace], cwd=REPO_ROOT)
-    stack = subprocess.Popen([sys.executable, "-m", "gadp_stack.cli", "run", str(profile_path), "--episodes", str(episodes),
-                              "--namespace", namespace, "--run-dir", str(run_dir)])
+    stack = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "gadp_stack.cli",
+            "run",
+            str(profile_path),
+            "--episodes",
+            str(episodes),
+            "--namespace",
+            namespace,
+            "--run-dir",
+            str(run_dir),
+        ]
+    )
     stop, rtts = threading.Event(), []
     pinger = threading.Thread(target=ping, args=(namespace, stop, rtts))
     pinger.start()
@@ -102,9 +121,13 @@ def run(profile_path: Path, episodes: int, out_json: Path | None) -> None:
         pinger.join()
         ponger.kill()
     f = stack_figures(run_dir, period)
-    rows = {"stack obs -> chunk, minus compute": f["overhead_s"], "raw Zenoh ping-pong (34 kB out, 0.6 kB back)": rtts,
-            "controller tick jitter": f["jitter_s"], "policy compute (for reference)": f["compute_s"],
-            "observation wait in the policy (for reference)": f["wait_s"]}
+    rows = {
+        "stack obs -> chunk, minus compute": f["overhead_s"],
+        "raw Zenoh ping-pong (34 kB out, 0.6 kB back)": rtts,
+        "controller tick jitter": f["jitter_s"],
+        "policy compute (for reference)": f["compute_s"],
+        "observation wait in the policy (for reference)": f["wait_s"],
+    }
     table = Table(title=f"Stack messaging vs raw Zenoh, same run, {episodes} episode(s)")
     for col in ("path", "samples", "p50 ms", "p99 ms"):
         table.add_column(col)

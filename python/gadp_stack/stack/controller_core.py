@@ -31,12 +31,20 @@ class ControllerSettings:
     eps_safe_m: float
 
     @classmethod
-    def from_profile(cls, spec) -> "ControllerSettings":
+    def from_profile(cls, spec) -> ControllerSettings:
         period = 1.0 / spec.rates.controller_hz
         s = spec.scheduler
-        return cls(period, s.execution_offset_s, max(1, int(round(s.max_starved_s / period))), s.aggregation,
-                   s.resume_on_fresh_chunk, s.swap_at, spec.processes.controller.inputs.robot_state_timeout_s,
-                   spec.constraints.table_z_m, spec.constraints.eps_safe_m)
+        return cls(
+            period,
+            s.execution_offset_s,
+            max(1, int(round(s.max_starved_s / period))),
+            s.aggregation,
+            s.resume_on_fresh_chunk,
+            s.swap_at,
+            spec.processes.controller.inputs.robot_state_timeout_s,
+            spec.constraints.table_z_m,
+            spec.constraints.eps_safe_m,
+        )
 
 
 @dataclass
@@ -45,7 +53,9 @@ class Output:
 
     key: str
     message: object = None
-    swap: tuple[str, str, str] | None = None  # (profile_yaml, source, request id) to mount on the arm; yaml "" = read the arm's
+    swap: tuple[str, str, str] | None = (
+        None  # (profile_yaml, source, request id) to mount on the arm; yaml "" = read the arm's
+    )
 
 
 class ControllerCore:
@@ -76,7 +86,9 @@ class ControllerCore:
 
     def _new_scheduler(self) -> ActionScheduler:
         s = self.settings
-        return ActionScheduler(self.profile.id, ACTION_DIM, s.execution_offset_s, s.max_starved_ticks, s.aggregation)
+        return ActionScheduler(
+            self.profile.id, ACTION_DIM, s.execution_offset_s, s.max_starved_ticks, s.aggregation
+        )
 
     def _header(self, wall_ns: int) -> msg.Header:
         self.seq += 1
@@ -89,20 +101,51 @@ class ControllerCore:
         return self.robot.sim_time_s + (mono - self.robot_recv)
 
     def mounted_message(self, wall_ns: int) -> Output:
-        return Output("gripper_mounted", msg.GripperMounted(header=self._header(wall_ns), name=self.profile.name,
-                                                            profile_yaml=self.profile_yaml, source=self.profile_source))
+        return Output(
+            "gripper_mounted",
+            msg.GripperMounted(
+                header=self._header(wall_ns),
+                name=self.profile.name,
+                profile_yaml=self.profile_yaml,
+                source=self.profile_source,
+            ),
+        )
 
     def _status(self, mono: float, wall_ns: int, force: bool = False) -> list[Output]:
         st = self.scheduler.stats()
-        snapshot = (self.state, self.scheduler.queued, self.last_chunk_seq, self.cmd_seq, st["chunks_accepted"],
-                    st["chunks_refused"], st["actions_executed"], st["actions_stale"], self.clamped, self.episode, self.profile.id)
+        snapshot = (
+            self.state,
+            self.scheduler.queued,
+            self.last_chunk_seq,
+            self.cmd_seq,
+            st["chunks_accepted"],
+            st["chunks_refused"],
+            st["actions_executed"],
+            st["actions_stale"],
+            self.clamped,
+            self.episode,
+            self.profile.id,
+        )
         if not force and snapshot == self._last_status and mono < self._next_status:
             return []
         self._last_status, self._next_status = snapshot, mono + STATUS_PERIOD_S
-        return [Output("controller_status", msg.ControllerStatus(
-            header=self._header(wall_ns), state=self.state, queued=self.scheduler.queued, last_chunk_seq=self.last_chunk_seq,
-            last_command_seq=self.cmd_seq, chunks_accepted=st["chunks_accepted"], chunks_refused=st["chunks_refused"],
-            actions_executed=st["actions_executed"], actions_stale=st["actions_stale"], clamped=self.clamped))]
+        return [
+            Output(
+                "controller_status",
+                msg.ControllerStatus(
+                    header=self._header(wall_ns),
+                    state=self.state,
+                    queued=self.scheduler.queued,
+                    last_chunk_seq=self.last_chunk_seq,
+                    last_command_seq=self.cmd_seq,
+                    chunks_accepted=st["chunks_accepted"],
+                    chunks_refused=st["chunks_refused"],
+                    actions_executed=st["actions_executed"],
+                    actions_stale=st["actions_stale"],
+                    clamped=self.clamped,
+                ),
+            )
+        ]
 
     # -- events ------------------------------------------------------------------------------
     def on_state(self, state: msg.RobotState, mono: float, wall_ns: int) -> list[Output]:
@@ -122,9 +165,15 @@ class ControllerCore:
         if self.swapping or now is None or chunk.header.episode != self.episode:
             return self._status(mono, wall_ns, force=True)  # seen (its seq counts) but not accepted
         try:
-            if self.scheduler.is_stopped and self.settings.resume_on_fresh_chunk and chunk.header.profile_id == self.profile.id:
+            if (
+                self.scheduler.is_stopped
+                and self.settings.resume_on_fresh_chunk
+                and chunk.header.profile_id == self.profile.id
+            ):
                 self.scheduler.resume(now)
-            self.scheduler.submit(chunk.header.seq, chunk.t_obs, chunk.dt, chunk.header.profile_id, chunk.actions.numpy(), now)
+            self.scheduler.submit(
+                chunk.header.seq, chunk.t_obs, chunk.dt, chunk.header.profile_id, chunk.actions.numpy(), now
+            )
         except SchedulerError:
             pass  # counted in the scheduler's stats: foreign profile, stale seq, non-finite...
         return self._status(mono, wall_ns, force=True)
@@ -189,19 +238,50 @@ class ControllerCore:
             c = None
         if c is not None and c.kind == "execute":
             origin = self._origin()
-            action, clamped = clamp_action(c.action, origin,
-                                           self.settings.table_z_m + self.settings.eps_safe_m + self.profile.fingertip_below_tcp_m)
+            action, clamped = clamp_action(
+                c.action,
+                origin,
+                self.settings.table_z_m + self.settings.eps_safe_m + self.profile.fingertip_below_tcp_m,
+            )
             self.clamped += clamped
             if action is not None:
                 self.expected_origin = origin + action[:3]
                 self.cmd_seq += 1
                 self.state = "running"
-                out.append(Output("command", msg.Command(header=self._header(wall_ns), cmd_seq=self.cmd_seq, kind="execute",
-                                                         action=msg.Array.of(action), chunk_seq=int(c.seq), due=float(c.due), robot_time_s=now)))
+                out.append(
+                    Output(
+                        "command",
+                        msg.Command(
+                            header=self._header(wall_ns),
+                            cmd_seq=self.cmd_seq,
+                            kind="execute",
+                            action=msg.Array.of(action),
+                            chunk_seq=int(c.seq),
+                            due=float(c.due),
+                            robot_time_s=now,
+                        ),
+                    )
+                )
         elif c is not None and c.kind in ("hold", "stopped"):
-            state = "stopped" if c.kind == "stopped" else ("holding" if self.scheduler.stats()["actions_executed"] else "waiting")
+            state = (
+                "stopped"
+                if c.kind == "stopped"
+                else ("holding" if self.scheduler.stats()["actions_executed"] else "waiting")
+            )
             if state != self.state:
-                out.append(Output("command", msg.Command(header=self._header(wall_ns), cmd_seq=self.cmd_seq, kind=c.kind, action=None,
-                                                         chunk_seq=self.last_chunk_seq, due=now, robot_time_s=now)))
+                out.append(
+                    Output(
+                        "command",
+                        msg.Command(
+                            header=self._header(wall_ns),
+                            cmd_seq=self.cmd_seq,
+                            kind=c.kind,
+                            action=None,
+                            chunk_seq=self.last_chunk_seq,
+                            due=now,
+                            robot_time_s=now,
+                        ),
+                    )
+                )
             self.state = state
         return out + self._status(mono, wall_ns)

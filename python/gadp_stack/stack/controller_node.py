@@ -30,13 +30,22 @@ class ControllerNode(Node):
         self.core = ControllerCore(self.settings, yaml_text, source)
         self.profile_id = self.core.profile.id
         self.inputs: queue.SimpleQueue = queue.SimpleQueue()
-        self.session.declare_subscriber(self.keys.robot_state, lambda s: self._enqueue("state", s.payload.to_bytes()))
-        self.session.declare_subscriber(self.keys.chunk, lambda s: self._enqueue("chunk", s.payload.to_bytes()))
+        self.session.declare_subscriber(
+            self.keys.robot_state, lambda s: self._enqueue("state", s.payload.to_bytes())
+        )
+        self.session.declare_subscriber(
+            self.keys.chunk, lambda s: self._enqueue("chunk", s.payload.to_bytes())
+        )
         self.gripper_queries = self.session.declare_queryable(self.keys.gripper_set)
         self.waiting_swaps: dict[str, tuple[object, float]] = {}  # request id -> (operator query, received)
         self.swap_deadline: float | None = None
         self.journal = RecordWriter(run_dir / JOURNAL_NAME)
-        self.journal.write("init", 0.0, 0, msgspec.json.encode({"settings": self.settings.__dict__, "yaml": yaml_text, "source": source}))
+        self.journal.write(
+            "init",
+            0.0,
+            0,
+            msgspec.json.encode({"settings": self.settings.__dict__, "yaml": yaml_text, "source": source}),
+        )
         self.swap_started = 0.0
         self.swap_request = ""
 
@@ -49,7 +58,9 @@ class ControllerNode(Node):
                     r = json.loads(reply.ok.payload.to_bytes())
                     return r["profile_yaml"], r["source"]
             time.sleep(0.2)
-        raise TimeoutError(f"no arm answered on {self.keys.sim_gripper} within {self.spec.startup_timeout_s} s")
+        raise TimeoutError(
+            f"no arm answered on {self.keys.sim_gripper} within {self.spec.startup_timeout_s} s"
+        )
 
     def _enqueue(self, kind: str, payload: bytes) -> None:
         self.inputs.put((kind, time.monotonic(), time.time_ns(), payload))
@@ -59,7 +70,11 @@ class ControllerNode(Node):
             if o.swap is not None:
                 self.journal.write("out:swap", mono, wall_ns, swap_record(o.swap))
                 self._ask_arm(*o.swap)
-                self.swap_started, self.swap_deadline, self.swap_request = mono, mono + SIM_QUERY_TIMEOUT_S + 1.0, o.swap[2]
+                self.swap_started, self.swap_deadline, self.swap_request = (
+                    mono,
+                    mono + SIM_QUERY_TIMEOUT_S + 1.0,
+                    o.swap[2],
+                )
                 continue
             payload = self.put(getattr(self.keys, o.key), o.message)
             self.journal.write("out:" + o.key, mono, wall_ns, payload)
@@ -67,7 +82,9 @@ class ControllerNode(Node):
     def _ask_arm(self, yaml_text: str, source: str, request: str) -> None:
         """Swaps the arm's gripper (or, with no YAML, reads the mounted one back); the answer comes
         back as a journaled swap_reply input."""
-        payload = msg.to_json(msg.GripperRequest(profile_yaml=yaml_text, source=source)) if yaml_text else None
+        payload = (
+            msg.to_json(msg.GripperRequest(profile_yaml=yaml_text, source=source)) if yaml_text else None
+        )
         done = []
 
         def on_reply(reply) -> None:
@@ -75,13 +92,20 @@ class ControllerNode(Node):
                 return
             done.append(True)
             if reply.ok is None:
-                answer = {"ok": False, "yaml": yaml_text, "source": source, "error": reply.err.payload.to_string()}
+                answer = {
+                    "ok": False,
+                    "yaml": yaml_text,
+                    "source": source,
+                    "error": reply.err.payload.to_string(),
+                }
             else:
                 r = json.loads(reply.ok.payload.to_bytes())
                 answer = {"ok": True, "yaml": r["profile_yaml"], "source": r["source"], "error": ""}
             self._enqueue("swap_reply", msgspec.json.encode({**answer, "request": request}))
 
-        self.session.get(self.keys.sim_gripper, payload=payload, timeout=SIM_QUERY_TIMEOUT_S, handler=on_reply)
+        self.session.get(
+            self.keys.sim_gripper, payload=payload, timeout=SIM_QUERY_TIMEOUT_S, handler=on_reply
+        )
 
     def _handle(self, kind: str, mono: float, wall_ns: int, payload: bytes) -> None:
         self.journal.write(kind, mono, wall_ns, payload)
@@ -93,9 +117,19 @@ class ControllerNode(Node):
             if waiting is not None:
                 query, t0 = waiting
                 if r["ok"]:
-                    query.reply(query.key_expr, msg.to_json({
-                        "profile_id": self.core.profile.id, "name": self.core.profile.name, "elapsed_s": mono - t0,
-                        "boundary": self.settings.swap_at, "boundary_wait_s": self.swap_started - t0, "swap_s": mono - self.swap_started}))
+                    query.reply(
+                        query.key_expr,
+                        msg.to_json(
+                            {
+                                "profile_id": self.core.profile.id,
+                                "name": self.core.profile.name,
+                                "elapsed_s": mono - t0,
+                                "boundary": self.settings.swap_at,
+                                "boundary_wait_s": self.swap_started - t0,
+                                "swap_s": mono - self.swap_started,
+                            }
+                        ),
+                    )
                 else:
                     query.reply_err(f"the arm refused the gripper: {r['error']}")
             self.profile_id = self.core.profile.id
@@ -131,9 +165,20 @@ class ControllerNode(Node):
                 self._handle(*item)
             self._serve_gripper_set()
             if self.swap_deadline is not None and time.monotonic() > self.swap_deadline:
-                # The arm never answered (it may be down): count the swap failed; the arm's gripper is read back after.
-                self._enqueue("swap_reply", msgspec.json.encode({"ok": False, "yaml": "", "source": "", "error": "no answer from the arm",
-                                                                 "request": self.swap_request}))
+                # The arm never answered (it may be down): count the swap failed; the arm's gripper is
+                # read back after.
+                self._enqueue(
+                    "swap_reply",
+                    msgspec.json.encode(
+                        {
+                            "ok": False,
+                            "yaml": "",
+                            "source": "",
+                            "error": "no answer from the arm",
+                            "request": self.swap_request,
+                        }
+                    ),
+                )
                 self.swap_deadline = None
                 continue
             mono, wall_ns = time.monotonic(), time.time_ns()

@@ -20,15 +20,26 @@ def default_run_dir(profile: ResolvedProfile) -> Path:
     return Path(profile.spec.record.dir) / f"{time.strftime('%Y%m%d-%H%M%S')}-{profile.spec.name}"
 
 
-def run(profile: ResolvedProfile, host: str, episodes: int, run_dir: Path, console: Console | None = None,
-        duration_s: float | None = None) -> int:
+def run(
+    profile: ResolvedProfile,
+    host: str,
+    episodes: int,
+    run_dir: Path,
+    console: Console | None = None,
+    duration_s: float | None = None,
+) -> int:
     console = console or Console()
     sup = Supervisor(profile, host, run_dir, console)
-    previous = {s: signal.signal(s, lambda *_: sup.stop_requested.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {
+        s: signal.signal(s, lambda *_: sup.stop_requested.set()) for s in (signal.SIGINT, signal.SIGTERM)
+    }
     outcomes: list[dict] = []
     code = 0
     try:
-        console.print(f"run folder {run_dir}; namespace gadp/{profile.spec.namespace}; host {host}; gripper {profile.gripper_path.name}")
+        console.print(
+            f"run folder {run_dir}; namespace gadp/{profile.spec.namespace}; host {host}; "
+            f"gripper {profile.gripper_path.name}"
+        )
         sup.start_all()
         if not sup.wait_until_up(profile.spec.startup_timeout_s):
             return 1 if not sup.stop_requested.is_set() else 130
@@ -40,13 +51,23 @@ def run(profile: ResolvedProfile, host: str, episodes: int, run_dir: Path, conso
                 time.sleep(0.1)
             return 130 if sup.stop_requested.is_set() else 0
         ep = profile.spec.episode
-        with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-                      TimeElapsedColumn(), console=console, transient=True) as bar:
+        with Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total}"),
+            TimeElapsedColumn(),
+            console=console,
+            transient=True,
+        ) as bar:
             task = bar.add_task("episodes", total=episodes)
 
             def progress(s: Supervisor) -> None:
                 st = s.status
-                detail = f" | controller {st.state}, {st.actions_executed} actions, {st.chunks_accepted} chunks" if st else ""
+                detail = (
+                    f" | controller {st.state}, {st.actions_executed} actions, {st.chunks_accepted} chunks"
+                    if st
+                    else ""
+                )
                 bar.update(task, description=f"episode {len(outcomes) + 1}/{episodes}{detail}")
 
             for k in range(episodes):
@@ -69,6 +90,8 @@ def run(profile: ResolvedProfile, host: str, episodes: int, run_dir: Path, conso
         for s, h in previous.items():
             signal.signal(s, h)
         restarts = {c.name: c.restarts for c in sup.children.values()}
-        (run_dir / "outcomes.json").write_text(json.dumps({"outcomes": outcomes, "restarts": restarts}, indent=1))
+        (run_dir / "outcomes.json").write_text(
+            json.dumps({"outcomes": outcomes, "restarts": restarts}, indent=1)
+        )
         (run_dir / "supervisor.log").write_text("\n".join(sup.log) + "\n")
         console.print(f"stopped; wrote {run_dir}")

@@ -19,7 +19,9 @@ GRIPPER_CHANNEL_MIN = -0.5
 GRIPPER_CHANNEL_MAX = 1.5
 
 
-def clamp_action(action: np.ndarray, origin: np.ndarray, tcp_floor_z: float) -> tuple[np.ndarray | None, bool]:
+def clamp_action(
+    action: np.ndarray, origin: np.ndarray, tcp_floor_z: float
+) -> tuple[np.ndarray | None, bool]:
     """The action the arm may run from `origin`, and whether any limit changed it; None when it
     is not finite (it is then never sent)."""
     a = np.asarray(action, dtype=np.float64).copy()

@@ -73,8 +73,16 @@ class Node:
         now = time.monotonic()
         if now >= self._next_beat:
             self._next_beat = now + self._beat_period
-            self.put(self.keys.heartbeat(self.name), msg.Heartbeat(header=self.header(), pid=os.getpid(), uptime_s=now - self.started, restarts=self.restarts,
-                                                                  counters=self.counters))
+            self.put(
+                self.keys.heartbeat(self.name),
+                msg.Heartbeat(
+                    header=self.header(),
+                    pid=os.getpid(),
+                    uptime_s=now - self.started,
+                    restarts=self.restarts,
+                    counters=self.counters,
+                ),
+            )
 
     def count(self, name: str) -> None:
         self.counters[name] = self.counters.get(name, 0) + 1

@@ -16,7 +16,9 @@ from gadp_stack.paths import gripper_profile_path
 from gadp_stack.stack.profile import LaunchProfileError, load_profile
 
 
-def set_gripper(name_or_path: str, profile_path: Path, host: str | None, namespace: str | None, timeout_s: float) -> int:
+def set_gripper(
+    name_or_path: str, profile_path: Path, host: str | None, namespace: str | None, timeout_s: float
+) -> int:
     """`gadp gripper set`: validates locally, asks the controller, then waits for the first chunk
     planned for the new gripper. Exit 0 swapped, 2 refused, 1 no answer."""
     err = Console(stderr=True)
@@ -53,9 +55,16 @@ def set_gripper(name_or_path: str, profile_path: Path, host: str | None, namespa
         deadline = time.monotonic() + timeout_s
         while not first_chunk and time.monotonic() < deadline:
             time.sleep(0.005)
-        chunk = f", first chunk for it after {first_chunk[0] - t0:.3f} s" if first_chunk else ", no chunk for it yet"
-        print(f"mounted {answer['name']} ({answer['profile_id']}) after {mounted_s:.3f} s (waited {answer['boundary_wait_s']:.3f} s "
-              f"for the {answer['boundary'].replace('_', ' ')}, swap {answer['swap_s']:.3f} s){chunk}")
+        chunk = (
+            f", first chunk for it after {first_chunk[0] - t0:.3f} s"
+            if first_chunk
+            else ", no chunk for it yet"
+        )
+        print(
+            f"mounted {answer['name']} ({answer['profile_id']}) after {mounted_s:.3f} s "
+            f"(waited {answer['boundary_wait_s']:.3f} s "
+            f"for the {answer['boundary'].replace('_', ' ')}, swap {answer['swap_s']:.3f} s){chunk}"
+        )
         return 0
     finally:
         session.close()

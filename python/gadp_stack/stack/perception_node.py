@@ -26,7 +26,9 @@ class PerceptionNode(Node):
         from gadp_stack.policy.observation import ObservationPipeline
 
         cfg = read_config(profile.checkpoint_path)
-        self.pipeline = ObservationPipeline(cfg, GraspPredictor(profile.ggcnn_path) if cfg.use_gstar else None)
+        self.pipeline = ObservationPipeline(
+            cfg, GraspPredictor(profile.ggcnn_path) if cfg.use_gstar else None
+        )
         self.use_gstar = cfg.use_gstar
         self._latest: msg.Frame | None = None
         self._lock = threading.Lock()
@@ -50,9 +52,19 @@ class PerceptionNode(Node):
         grasp_map = self.pipeline.maps(depth, np.zeros((*depth.shape, 3), np.uint8))[0]
         self.profile_id, self.episode = f.header.profile_id, f.header.episode
         return msg.Observation(
-            header=self.header(), frame_seq=f.header.seq, frame_stamp_ns=f.header.stamp_ns, event=f.event, sim_time_s=f.sim_time_s,
-            points=msg.Array.of(points), grasp_map=msg.Array.of(grasp_map.astype(np.float32)), proprio=f.proprio,
-            planning_origin=f.planning_origin, idle=f.idle, last_command_seq=f.last_command_seq, perception_s=time.perf_counter() - t0)
+            header=self.header(),
+            frame_seq=f.header.seq,
+            frame_stamp_ns=f.header.stamp_ns,
+            event=f.event,
+            sim_time_s=f.sim_time_s,
+            points=msg.Array.of(points),
+            grasp_map=msg.Array.of(grasp_map.astype(np.float32)),
+            proprio=f.proprio,
+            planning_origin=f.planning_origin,
+            idle=f.idle,
+            last_command_seq=f.last_command_seq,
+            perception_s=time.perf_counter() - t0,
+        )
 
     def run(self) -> None:
         self.announce()

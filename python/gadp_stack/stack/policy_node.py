@@ -60,8 +60,11 @@ class PolicyNode(Node):
 
         c = self.cfg
         channels = 1 if c.use_gstar else 3
-        inputs = (np.zeros((c.n_obs_steps, c.point_count, 3), np.float32), np.zeros((c.n_obs_steps, 7), np.float32),
-                  np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32))
+        inputs = (
+            np.zeros((c.n_obs_steps, c.point_count, 3), np.float32),
+            np.zeros((c.n_obs_steps, 7), np.float32),
+            np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32),
+        )
         sampler = Sampler(self.policy, self.base, seed=0)
         sampler.optimize(*inputs)
         self.traced = (sampler._encode, sampler._unet)
@@ -96,7 +99,11 @@ class PolicyNode(Node):
                 return None  # the controller validated it; a corrupted announcement is ignored
             sampler = Sampler(self.policy, profile, seed=max(episode, 0))
             c = self.spec.constraints
-            sampler.projector = Projector(profile, SafetyConstraints(table_z=c.table_z_m, eps_safe=c.eps_safe_m), mode=c.mode) if c.enabled else None
+            sampler.projector = (
+                Projector(profile, SafetyConstraints(table_z=c.table_z_m, eps_safe=c.eps_safe_m), mode=c.mode)
+                if c.enabled
+                else None
+            )
             sampler._encode, sampler._unet = self.traced
             self.sampler, self.sampler_key = sampler, (profile_id, episode)
             self.mapping = GripperMapping(self.base, profile)
@@ -130,7 +137,11 @@ class PolicyNode(Node):
         o, st = self.latest, self.status
         if o is None or st is None or o.header.seq == self.used_obs_seq or not o.idle or st.queued != 0:
             return False
-        if st.state in ("swapping", "no_robot") or st.header.profile_id != o.header.profile_id or st.header.episode != o.header.episode:
+        if (
+            st.state in ("swapping", "no_robot")
+            or st.header.profile_id != o.header.profile_id
+            or st.header.episode != o.header.episode
+        ):
             return False
         if o.header.episode < 0:
             return False
@@ -144,16 +155,26 @@ class PolicyNode(Node):
         o, sampler = self.latest, self.sampler  # the latest absorbed observation is the sampler's
         while len(self.history) < self.cfg.n_obs_steps:
             self.history.appendleft(self.history[0])
-        points, state, maps = (np.stack(x) for x in zip(*self.history))
+        points, state, maps = (np.stack(x) for x in zip(*self.history, strict=True))
         result = sampler.sample(points, state, maps, start_tcp=o.planning_origin.numpy())
         seq = max(self.status.last_chunk_seq, self.last_sent_seq or 0) + 1
         self.profile_id, self.episode = o.header.profile_id, o.header.episode
         h = self.header()
         chunk = msg.ActionChunk(
-            header=msg.Header(node=h.node, seq=seq, stamp_ns=h.stamp_ns, profile_id=h.profile_id, episode=h.episode),
-            obs_seq=o.header.seq, obs_stamp_ns=o.header.stamp_ns, t_obs=o.sim_time_s, dt=self.spec.rates.action_period_s,
-            start_tcp=o.planning_origin, actions=msg.Array.of(result.actions), denoised=msg.Array.of(result.denoised),
-            projection_status=result.projection_status, compute_s=time.perf_counter() - started, wait_s=started - received_at)
+            header=msg.Header(
+                node=h.node, seq=seq, stamp_ns=h.stamp_ns, profile_id=h.profile_id, episode=h.episode
+            ),
+            obs_seq=o.header.seq,
+            obs_stamp_ns=o.header.stamp_ns,
+            t_obs=o.sim_time_s,
+            dt=self.spec.rates.action_period_s,
+            start_tcp=o.planning_origin,
+            actions=msg.Array.of(result.actions),
+            denoised=msg.Array.of(result.denoised),
+            projection_status=result.projection_status,
+            compute_s=time.perf_counter() - started,
+            wait_s=started - received_at,
+        )
         self.put(self.keys.chunk, chunk)
         self.used_obs_seq, self.last_sent_seq, self.last_sent_at = o.header.seq, seq, time.monotonic()
         self.sent_episode = o.header.episode
@@ -163,7 +184,7 @@ class PolicyNode(Node):
         received_at = time.perf_counter()
         while not self.stopping.is_set():
             self.beat()
-            for received_at, o in drain(self.observations, POLL_S * 10):
+            for _received_at, o in drain(self.observations, POLL_S * 10):
                 self._absorb(o)
             if self.unabsorbed is not None:
                 self._absorb(self.unabsorbed)

@@ -41,11 +41,15 @@ class ZenohAuth(_Strict):
     (`user:password` lines; `$VARS` expanded) to demand them from connecting sessions."""
 
     user: str | None = Field(default=None, min_length=1)
-    password_env: str | None = Field(default=None, min_length=1, description="environment variable holding the password")
-    dictionary_file: str | None = Field(default=None, description="accepted credentials, for a listening host")
+    password_env: str | None = Field(
+        default=None, min_length=1, description="environment variable holding the password"
+    )
+    dictionary_file: str | None = Field(
+        default=None, description="accepted credentials, for a listening host"
+    )
 
     @model_validator(mode="after")
-    def _complete(self) -> "ZenohAuth":
+    def _complete(self) -> ZenohAuth:
         if (self.user is None) != (self.password_env is None):
             raise ValueError("user and password_env go together")
         if self.user is None and self.dictionary_file is None:
@@ -64,16 +68,26 @@ class ZenohSettings(_Strict):
     listen: list[str] = Field(default_factory=list)
     connect: list[str] = Field(default_factory=list)
     multicast_scouting: bool = True
-    lease_ms: int = Field(default=3000, ge=200, le=60000, description="link lease: a silent peer is dropped after this")
+    lease_ms: int = Field(
+        default=3000, ge=200, le=60000, description="link lease: a silent peer is dropped after this"
+    )
     auth: ZenohAuth | None = None
     access_control: dict | None = Field(default=None, description="Zenoh access_control block, passed as is")
-    node_connect: list[str] = Field(default_factory=list, description="nodes connect as clients to these endpoints")
+    node_connect: list[str] = Field(
+        default_factory=list, description="nodes connect as clients to these endpoints"
+    )
     node_auth: ZenohAuth | None = None
 
-    def for_nodes(self) -> "ZenohSettings":
+    def for_nodes(self) -> ZenohSettings:
         if not self.node_connect:
             return self
-        return ZenohSettings(mode="client", connect=self.node_connect, multicast_scouting=False, lease_ms=self.lease_ms, auth=self.node_auth)
+        return ZenohSettings(
+            mode="client",
+            connect=self.node_connect,
+            multicast_scouting=False,
+            lease_ms=self.lease_ms,
+            auth=self.node_auth,
+        )
 
 
 class RestartPolicy(_Strict):
@@ -88,7 +102,9 @@ class Inputs(_Strict):
     input were gone (the controller holds the arm)."""
 
     robot_state_timeout_s: float = Field(default=0.5, gt=0.0, le=60.0)
-    chunk_timeout_s: float = Field(default=2.0, gt=0.0, le=60.0, description="policy: re-plan when a sent chunk is not seen by then")
+    chunk_timeout_s: float = Field(
+        default=2.0, gt=0.0, le=60.0, description="policy: re-plan when a sent chunk is not seen by then"
+    )
 
 
 class NodeSpec(_Strict):
@@ -128,7 +144,7 @@ class Constraints(_Strict):
     enabled: bool = True
 
     @model_validator(mode="after")
-    def _core_accepts(self) -> "Constraints":
+    def _core_accepts(self) -> Constraints:
         try:
             SafetyConstraints(table_z=self.table_z_m, eps_safe=self.eps_safe_m)
         except ProjectionError as e:
@@ -137,9 +153,16 @@ class Constraints(_Strict):
 
 
 class SchedulerSettings(_Strict):
-    aggregation: str = Field(default="latest_only", description="a name of the chunk aggregation registry (gadp_stack.core.aggregation_names())")
-    execution_offset_s: float = Field(default=0.25, ge=0.0, description="latency allowance before action 0 runs (the core bounds it)")
-    max_starved_s: float = Field(default=2.0, gt=0.0, le=60.0, description="hold this long without actions, then stop")
+    aggregation: str = Field(
+        default="latest_only",
+        description="a name of the chunk aggregation registry (gadp_stack.core.aggregation_names())",
+    )
+    execution_offset_s: float = Field(
+        default=0.25, ge=0.0, description="latency allowance before action 0 runs (the core bounds it)"
+    )
+    max_starved_s: float = Field(
+        default=2.0, gt=0.0, le=60.0, description="hold this long without actions, then stop"
+    )
     resume_on_fresh_chunk: bool = True
     swap_at: Literal["chunk_boundary", "action_boundary"] = "chunk_boundary"
 
@@ -151,10 +174,12 @@ class SchedulerSettings(_Strict):
         return name
 
     @model_validator(mode="after")
-    def _core_accepts(self) -> "SchedulerSettings":
+    def _core_accepts(self) -> SchedulerSettings:
         """The offset's bound is the Rust scheduler's: it validates a scheduler built from it."""
         try:
-            ActionScheduler("validation", execution_offset_s=self.execution_offset_s, aggregation=self.aggregation)
+            ActionScheduler(
+                "validation", execution_offset_s=self.execution_offset_s, aggregation=self.aggregation
+            )
         except SchedulerError as e:
             raise ValueError(str(e)) from None
         return self
@@ -163,15 +188,28 @@ class SchedulerSettings(_Strict):
 class EpisodeSettings(_Strict):
     object: Literal["block", "banana"] = "block"
     randomize: bool = False
-    first_seed: int = Field(default=EVALUATION_SEEDS.start, ge=EVALUATION_SEEDS.start, lt=EVALUATION_SEEDS.stop,
-                            description="the stack runs the policy: its episodes draw evaluation seeds, never training ones")
+    first_seed: int = Field(
+        default=EVALUATION_SEEDS.start,
+        ge=EVALUATION_SEEDS.start,
+        lt=EVALUATION_SEEDS.stop,
+        description="the stack runs the policy: its episodes draw evaluation seeds, never training ones",
+    )
     max_actions: int = Field(default=90, ge=1, le=10000)
-    timeout_s: float = Field(default=120.0, gt=0.0, le=3600.0, description="wall-clock limit: past it the episode is reported failed")
+    timeout_s: float = Field(
+        default=120.0,
+        gt=0.0,
+        le=3600.0,
+        description="wall-clock limit: past it the episode is reported failed",
+    )
 
 
 class Render(_Strict):
-    front_size: tuple[int, int] = Field(default=(240, 320), description="(height, width) px; the policy was trained on 240x320")
-    wrist_size: tuple[int, int] = Field(default=(120, 160), description="(height, width) px; GG-CNN was trained on 120x160")
+    front_size: tuple[int, int] = Field(
+        default=(240, 320), description="(height, width) px; the policy was trained on 240x320"
+    )
+    wrist_size: tuple[int, int] = Field(
+        default=(120, 160), description="(height, width) px; GG-CNN was trained on 120x160"
+    )
     point_count: int = Field(default=2048, ge=16, le=16384)
 
 
@@ -190,7 +228,9 @@ class LaunchProfile(_Strict):
     gripper: str = Field(description="gripper name (G3) or profile path, relative to this file")
     checkpoint: str = Field(description="policy checkpoint, relative to this file")
     ggcnn: str = Field(description="GG-CNN weights, relative to this file")
-    zenoh: dict[str, ZenohSettings] = Field(default_factory=lambda: {"local": ZenohSettings()}, description="Zenoh session per host")
+    zenoh: dict[str, ZenohSettings] = Field(
+        default_factory=lambda: {"local": ZenohSettings()}, description="Zenoh session per host"
+    )
     rates: Rates = Field(default_factory=Rates)
     constraints: Constraints = Field(default_factory=Constraints)
     scheduler: SchedulerSettings = Field(default_factory=SchedulerSettings)
@@ -209,21 +249,29 @@ class LaunchProfile(_Strict):
         return r
 
     @model_validator(mode="after")
-    def _hosts_known(self) -> "LaunchProfile":
+    def _hosts_known(self) -> LaunchProfile:
         for name in NODE_NAMES:
             spec: NodeSpec = getattr(self.processes, name)
             if spec.enabled and spec.host not in self.zenoh:
-                raise ValueError(f"processes.{name}.host = {spec.host!r}: no zenoh.{spec.host} session is defined")
+                raise ValueError(
+                    f"processes.{name}.host = {spec.host!r}: no zenoh.{spec.host} session is defined"
+                )
         for name in ("sim", "controller"):
             if not getattr(self.processes, name).enabled:
                 raise ValueError(f"processes.{name}.enabled = false: the stack cannot run without it")
         return self
 
     def hosts(self) -> list[str]:
-        return sorted({getattr(self.processes, n).host for n in NODE_NAMES if getattr(self.processes, n).enabled})
+        return sorted(
+            {getattr(self.processes, n).host for n in NODE_NAMES if getattr(self.processes, n).enabled}
+        )
 
     def nodes_on(self, host: str) -> list[str]:
-        return [n for n in NODE_NAMES if getattr(self.processes, n).enabled and getattr(self.processes, n).host == host]
+        return [
+            n
+            for n in NODE_NAMES
+            if getattr(self.processes, n).enabled and getattr(self.processes, n).host == host
+        ]
 
     def node(self, name: str) -> NodeSpec:
         return getattr(self.processes, name)
@@ -245,7 +293,9 @@ def _key(loc: tuple) -> str:
     return ".".join(str(p) for p in loc) or "<root>"
 
 
-def load_profile(path: str | Path, gripper_override: str | None = None, namespace: str | None = None) -> ResolvedProfile:
+def load_profile(
+    path: str | Path, gripper_override: str | None = None, namespace: str | None = None
+) -> ResolvedProfile:
     """Reads, validates and resolves a launch profile; raises LaunchProfileError. `namespace`
     replaces the profile's (to run two stacks side by side)."""
     from gadp_stack.core import GripperProfile, ProfileError
@@ -282,14 +332,22 @@ def load_profile(path: str | Path, gripper_override: str | None = None, namespac
         return p
 
     gripper_key = "gripper" if gripper_override is None else "--gripper"
-    gripper = resolve(gripper_key, gripper_override or spec.gripper, named=True, base=path.parent if gripper_override is None else Path.cwd())
+    gripper = resolve(
+        gripper_key,
+        gripper_override or spec.gripper,
+        named=True,
+        base=path.parent if gripper_override is None else Path.cwd(),
+    )
     try:
         GripperProfile.load(gripper)
     except ProfileError as e:
         raise LaunchProfileError(str(path), gripper_key, f"refused gripper profile: {e}", str(gripper)) from e
     return ResolvedProfile(
-        source=path.resolve(), spec=spec, gripper_path=gripper,
-        checkpoint_path=resolve("checkpoint", spec.checkpoint), ggcnn_path=resolve("ggcnn", spec.ggcnn),
+        source=path.resolve(),
+        spec=spec,
+        gripper_path=gripper,
+        checkpoint_path=resolve("checkpoint", spec.checkpoint),
+        ggcnn_path=resolve("ggcnn", spec.ggcnn),
     )
 
 

@@ -41,16 +41,29 @@ class RecorderNode(Node):
             name = RERUN_NAME if not self.restarts else RERUN_NAME.replace(".rrd", f"-{self.restarts}.rrd")
             self.rec.save(str(run_dir / name))
             self._log_table()
-        self.session.declare_subscriber(self.keys.all, lambda s: self.samples.put((time.time_ns(), str(s.key_expr), s.payload.to_bytes())))
+        self.session.declare_subscriber(
+            self.keys.all, lambda s: self.samples.put((time.time_ns(), str(s.key_expr), s.payload.to_bytes()))
+        )
 
     def _log_table(self) -> None:
         rr, c = self.rr, self.spec.constraints
         hx, hy = TABLE_HALF_SIZE_M
-        self.rec.log("world/table", rr.Boxes3D(centers=[[0.5, 0.0, c.table_z_m - 0.005]], half_sizes=[[hx, hy, 0.005]],
-                                               colors=[[120, 100, 80]], fill_mode="solid"), static=True)
+        self.rec.log(
+            "world/table",
+            rr.Boxes3D(
+                centers=[[0.5, 0.0, c.table_z_m - 0.005]],
+                half_sizes=[[hx, hy, 0.005]],
+                colors=[[120, 100, 80]],
+                fill_mode="solid",
+            ),
+            static=True,
+        )
         floor = c.table_z_m + c.eps_safe_m
-        self.rec.log("world/safety_floor", rr.Boxes3D(centers=[[0.5, 0.0, floor]], half_sizes=[[hx, hy, 0.0]],
-                                                      colors=[[255, 60, 60, 80]]), static=True)
+        self.rec.log(
+            "world/safety_floor",
+            rr.Boxes3D(centers=[[0.5, 0.0, floor]], half_sizes=[[hx, hy, 0.0]], colors=[[255, 60, 60, 80]]),
+            static=True,
+        )
 
     def _log(self, key: str, m) -> None:
         rr, rec = self.rr, self.rec
@@ -64,8 +77,14 @@ class RecorderNode(Node):
         elif isinstance(m, msg.ActionChunk):
             rec.set_time("robot_time", duration=m.t_obs)
             start = m.start_tcp.numpy()
-            rec.log("world/chunk/denoised", rr.LineStrips3D([chunk_path(start, m.denoised.numpy())], colors=[[250, 160, 0]], radii=0.002))
-            rec.log("world/chunk/projected", rr.LineStrips3D([chunk_path(start, m.actions.numpy())], colors=[[0, 140, 255]], radii=0.002))
+            rec.log(
+                "world/chunk/denoised",
+                rr.LineStrips3D([chunk_path(start, m.denoised.numpy())], colors=[[250, 160, 0]], radii=0.002),
+            )
+            rec.log(
+                "world/chunk/projected",
+                rr.LineStrips3D([chunk_path(start, m.actions.numpy())], colors=[[0, 140, 255]], radii=0.002),
+            )
             rec.log("policy/projection_status", rr.TextLog(m.projection_status))
         elif isinstance(m, msg.EpisodeEnd):
             rec.log("episodes", rr.TextLog(f"episode {m.header.episode}: {m.reason} {m.outcome_json}"))

@@ -25,7 +25,11 @@ class ReplayReport:
         return self.mismatches == 0 and self.outputs > 0
 
     def summary(self) -> str:
-        verdict = "byte-identical" if self.identical else f"{self.mismatches} mismatches (first: {self.first_mismatch})"
+        verdict = (
+            "byte-identical"
+            if self.identical
+            else f"{self.mismatches} mismatches (first: {self.first_mismatch})"
+        )
         return f"replayed {self.inputs} inputs: {self.outputs} outputs ({self.commands} commands) {verdict}"
 
 
@@ -55,9 +59,9 @@ def replay_journal(path: Path) -> ReplayReport:
         else:
             inputs += 1
             produced.extend((*_encoded(o), inputs) for o in replay_event(core, kind, mono, wall_ns, payload))
-    pairs = list(zip(recorded, produced))
+    pairs = list(zip(recorded, produced, strict=False))  # unequal lengths count as mismatches below
     mismatches = sum(r != (p[0], p[1]) for r, p in pairs)
-    extra = produced[len(recorded):]
+    extra = produced[len(recorded) :]
     if len(recorded) > len(produced) or any(p[2] != inputs for p in extra):
         mismatches += abs(len(recorded) - len(produced))
     first = next((f"output {i} ({r[0]})" for i, (r, p) in enumerate(pairs) if r != (p[0], p[1])), None)

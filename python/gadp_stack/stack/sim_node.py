@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.core import GripperProfile, ProfileError
+from gadp_stack.core import GripperProfile
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.stack.node import Node, drain
@@ -55,9 +55,20 @@ class SimNode(Node):
 
     def _config(self, obj: str, randomize: bool) -> SimConfig:
         r, rates = self.spec.render, self.spec.rates
-        scene = SceneConfig(object=obj, randomize_object=randomize, front_size=tuple(r.front_size), wrist_size=tuple(r.wrist_size))
-        return SimConfig(action_period_s=rates.action_period_s, servo_hz=rates.servo_hz, camera_hz=rates.camera_hz,
-                         render=True, point_count=r.point_count, scene=scene)
+        scene = SceneConfig(
+            object=obj,
+            randomize_object=randomize,
+            front_size=tuple(r.front_size),
+            wrist_size=tuple(r.wrist_size),
+        )
+        return SimConfig(
+            action_period_s=rates.action_period_s,
+            servo_hz=rates.servo_hz,
+            camera_hz=rates.camera_hz,
+            render=True,
+            point_count=r.point_count,
+            scene=scene,
+        )
 
     # -- pacing ------------------------------------------------------------------------------
     def _anchor(self) -> None:
@@ -82,21 +93,41 @@ class SimNode(Node):
     # -- messages ----------------------------------------------------------------------------
     def _publish_state(self, idle: bool) -> None:
         s, obs = self.sim, self.sim.observe(frames=False)
-        self.put(self.keys.robot_state, msg.RobotState(
-            header=self.header(), sim_time_s=float(s.data.time), proprio=msg.Array.of(obs.proprio), tcp=msg.Array.of(obs.tcp),
-            planning_origin=msg.Array.of(s.planning_origin()), gripper_closed=s.gripper_closed, idle=idle,
-            last_command_seq=self.last_command_seq, reflex=s.stats.reflex))
+        self.put(
+            self.keys.robot_state,
+            msg.RobotState(
+                header=self.header(),
+                sim_time_s=float(s.data.time),
+                proprio=msg.Array.of(obs.proprio),
+                tcp=msg.Array.of(obs.tcp),
+                planning_origin=msg.Array.of(s.planning_origin()),
+                gripper_closed=s.gripper_closed,
+                idle=idle,
+                last_command_seq=self.last_command_seq,
+                reflex=s.stats.reflex,
+            ),
+        )
 
     def _publish_frame(self, event: str) -> None:
         obs = self.sim.observe()
         if obs.point_cloud is None:
             return
         self._publish_state(idle=True)  # the state the frame's observer can plan from comes first
-        self.put(self.keys.frame, msg.Frame(
-            header=self.header(), event=event, sim_time_s=float(obs.time_s), camera_time_s=float(obs.camera_time_s),
-            proprio=msg.Array.of(obs.proprio), planning_origin=msg.Array.of(self.sim.planning_origin()),
-            point_cloud=msg.Array.of(obs.point_cloud.astype(np.float32)), wrist_depth=msg.Array.of(obs.wrist_depth.astype(np.float32)),
-            idle=True, last_command_seq=self.last_command_seq))
+        self.put(
+            self.keys.frame,
+            msg.Frame(
+                header=self.header(),
+                event=event,
+                sim_time_s=float(obs.time_s),
+                camera_time_s=float(obs.camera_time_s),
+                proprio=msg.Array.of(obs.proprio),
+                planning_origin=msg.Array.of(self.sim.planning_origin()),
+                point_cloud=msg.Array.of(obs.point_cloud.astype(np.float32)),
+                wrist_depth=msg.Array.of(obs.wrist_depth.astype(np.float32)),
+                idle=True,
+                last_command_seq=self.last_command_seq,
+            ),
+        )
 
     def _on_command(self, sample) -> None:
         if (c := msg.decode_sample(sample, msg.Command)) is not None:
@@ -107,7 +138,11 @@ class SimNode(Node):
     def _take_commands(self) -> None:
         for c in drain(self.commands):
             fresh = c.cmd_seq > (self.pending[-1].cmd_seq if self.pending else self.last_command_seq)
-            ours = self.in_episode and c.header.episode == self.episode and c.header.profile_id == self.profile_id
+            ours = (
+                self.in_episode
+                and c.header.episode == self.episode
+                and c.header.profile_id == self.profile_id
+            )
             if fresh and ours and c.kind == "execute":
                 self.pending.append(c)
             elif fresh and not ours:
@@ -124,7 +159,15 @@ class SimNode(Node):
         self._idle_ticks = 0
         self._publish_frame("action_end")
         s = self.sim
-        reason = "success" if s.success() else "reflex" if s.stats.reflex else "max_actions" if s.stats.actions >= self.max_actions else None
+        reason = (
+            "success"
+            if s.success()
+            else "reflex"
+            if s.stats.reflex
+            else "max_actions"
+            if s.stats.actions >= self.max_actions
+            else None
+        )
         if reason:
             self._end_episode(reason)
 
@@ -133,12 +176,21 @@ class SimNode(Node):
         unexecuted = [c.cmd_seq for c in self.pending]
         self.in_episode = False
         self.pending.clear()
-        self.put(self.keys.episode_end, msg.EpisodeEnd(header=self.header(), reason=reason, outcome_json=msg.to_json(self.sim.outcome()).decode(),
-                                                       unexecuted_commands=unexecuted))
+        self.put(
+            self.keys.episode_end,
+            msg.EpisodeEnd(
+                header=self.header(),
+                reason=reason,
+                outcome_json=msg.to_json(self.sim.outcome()).decode(),
+                unexecuted_commands=unexecuted,
+            ),
+        )
 
     def _serve_episode(self, query) -> None:
         try:
-            req = msg.from_json(query.payload.to_bytes() if query.payload else b"", msg.EpisodeRequest, str(query.key_expr))
+            req = msg.from_json(
+                query.payload.to_bytes() if query.payload else b"", msg.EpisodeRequest, str(query.key_expr)
+            )
         except msg.SchemaError as e:
             query.reply_err(str(e))
             return
@@ -155,7 +207,16 @@ class SimNode(Node):
         self.pending.clear()
         self._anchor()
         self._publish_frame("idle")
-        query.reply(query.key_expr, msg.to_json({"episode": req.episode, "profile_id": self.profile_id, "sim_time_s": float(self.sim.data.time)}))
+        query.reply(
+            query.key_expr,
+            msg.to_json(
+                {
+                    "episode": req.episode,
+                    "profile_id": self.profile_id,
+                    "sim_time_s": float(self.sim.data.time),
+                }
+            ),
+        )
 
     def _serve_gripper(self, query) -> None:
         payload = query.payload.to_bytes() if query.payload else b""
@@ -174,13 +235,26 @@ class SimNode(Node):
             swap_s = time.monotonic() - t0
         else:
             swap_s = 0.0
-        query.reply(query.key_expr, msg.to_json({"profile_id": self.profile_id, "name": self.sim.profile.name,
-                                                 "profile_yaml": self.gripper_yaml, "source": self.gripper_source, "swap_s": swap_s}))
+        query.reply(
+            query.key_expr,
+            msg.to_json(
+                {
+                    "profile_id": self.profile_id,
+                    "name": self.sim.profile.name,
+                    "profile_yaml": self.gripper_yaml,
+                    "source": self.gripper_source,
+                    "swap_s": swap_s,
+                }
+            ),
+        )
         if payload:
             self._publish_frame("idle")
 
     def _serve_queries(self) -> None:
-        for q, serve in ((self.episode_queries, self._serve_episode), (self.gripper_queries, self._serve_gripper)):
+        for q, serve in (
+            (self.episode_queries, self._serve_episode),
+            (self.gripper_queries, self._serve_gripper),
+        ):
             while (query := q.try_recv()) is not None:
                 serve(query)
 

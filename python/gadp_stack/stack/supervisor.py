@@ -52,7 +52,9 @@ class Child:
 
 
 class Supervisor:
-    def __init__(self, profile: ResolvedProfile, host: str, run_dir: Path, console: Console | None = None) -> None:
+    def __init__(
+        self, profile: ResolvedProfile, host: str, run_dir: Path, console: Console | None = None
+    ) -> None:
         self.profile = profile
         self.spec = profile.spec
         self.host = host
@@ -103,13 +105,40 @@ class Supervisor:
 
     def _start(self, c: Child) -> None:
         spec = self.spec.node(c.name)
-        env = {**os.environ, **spec.env, "GADP_RESTARTS": str(c.restarts), "OMP_NUM_THREADS": str(spec.threads),
-               "PYTHONUNBUFFERED": "1"}
-        cmd = [sys.executable, "-m", "gadp_stack.stack.node", c.name, "--profile", str(self.profile.source), "--host", self.host,
-               "--run-dir", str(self.run_dir), "--gripper", str(self.profile.gripper_path), "--namespace", self.spec.namespace, *spec.args]
+        env = {
+            **os.environ,
+            **spec.env,
+            "GADP_RESTARTS": str(c.restarts),
+            "OMP_NUM_THREADS": str(spec.threads),
+            "PYTHONUNBUFFERED": "1",
+        }
+        cmd = [
+            sys.executable,
+            "-m",
+            "gadp_stack.stack.node",
+            c.name,
+            "--profile",
+            str(self.profile.source),
+            "--host",
+            self.host,
+            "--run-dir",
+            str(self.run_dir),
+            "--gripper",
+            str(self.profile.gripper_path),
+            "--namespace",
+            self.spec.namespace,
+            *spec.args,
+        ]
         log = open(self.run_dir / "logs" / f"{c.name}.log", "ab")
-        c.proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                  preexec_fn=_die_with_parent, start_new_session=True)
+        c.proc = subprocess.Popen(
+            cmd,
+            env=env,  # the profile's env, the thread count and the restart count reach the node
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            preexec_fn=_die_with_parent,
+            start_new_session=True,
+        )
         log.close()
         c.started_at = time.monotonic()
         self.beats.pop(c.name, None)
@@ -130,7 +159,11 @@ class Supervisor:
                 continue
             code = c.proc.poll()
             beat = self.beats.get(c.name)
-            silent = now - beat > HUNG_AFTER_S if beat is not None else now - c.started_at > self.spec.startup_timeout_s
+            silent = (
+                now - beat > HUNG_AFTER_S
+                if beat is not None
+                else now - c.started_at > self.spec.startup_timeout_s
+            )
             if code is None and silent:
                 self.note(f"{c.name} sent no heartbeat for {now - (beat or c.started_at):.1f} s: killing it")
                 c.proc.kill()
@@ -148,7 +181,9 @@ class Supervisor:
                 c.next_start = now + delay
             elif wanted or failure:
                 c.failed = True
-                self.note(f"{c.name} will not be restarted ({c.restarts}/{restart.max_restarts} restarts used)")
+                self.note(
+                    f"{c.name} will not be restarted ({c.restarts}/{restart.max_restarts} restarts used)"
+                )
             else:
                 c.done = True
 
@@ -194,14 +229,21 @@ class Supervisor:
     # -- episodes ----------------------------------------------------------------------------
     def run_episode(self, k: int, seed: int, on_progress=None) -> dict:
         ep = self.spec.episode
-        req = msg.EpisodeRequest(episode=k, seed=seed, object=ep.object, randomize=ep.randomize, max_actions=ep.max_actions)
+        req = msg.EpisodeRequest(
+            episode=k, seed=seed, object=ep.object, randomize=ep.randomize, max_actions=ep.max_actions
+        )
         started = time.monotonic()
         while True:
             replies = list(self.session.get(self.keys.episode_start, payload=msg.to_json(req), timeout=10.0))
             if any(r.ok is not None for r in replies):
                 break
             if self.stop_requested.is_set() or time.monotonic() - started > ep.timeout_s:
-                return {"episode": k, "seed": seed, "success": False, "reason": "sim did not start the episode"}
+                return {
+                    "episode": k,
+                    "seed": seed,
+                    "success": False,
+                    "reason": "sim did not start the episode",
+                }
             self.supervise()
             time.sleep(0.5)
         sim = self.children.get("sim")
@@ -211,12 +253,31 @@ class Supervisor:
             if (bad := self.critical_failure()) is not None:
                 return {"episode": k, "seed": seed, "success": False, "reason": f"{bad} failed"}
             if sim is not None and sim.restarts != sim_restarts:  # the cell and its episode are gone
-                return {"episode": k, "seed": seed, "success": False, "reason": "sim restarted", "wall_s": time.monotonic() - started}
-            if k in self.ends and self.ends[k].reason != "superseded":  # superseded: a retried start replaced it
+                return {
+                    "episode": k,
+                    "seed": seed,
+                    "success": False,
+                    "reason": "sim restarted",
+                    "wall_s": time.monotonic() - started,
+                }
+            if (
+                k in self.ends and self.ends[k].reason != "superseded"
+            ):  # superseded: a retried start replaced it
                 end = self.ends[k]
-                return {"episode": k, **json.loads(end.outcome_json), "reason": end.reason, "wall_s": time.monotonic() - started}
+                return {
+                    "episode": k,
+                    **json.loads(end.outcome_json),
+                    "reason": end.reason,
+                    "wall_s": time.monotonic() - started,
+                }
             if time.monotonic() - started > ep.timeout_s:
-                return {"episode": k, "seed": seed, "success": False, "reason": "timeout", "wall_s": time.monotonic() - started}
+                return {
+                    "episode": k,
+                    "seed": seed,
+                    "success": False,
+                    "reason": "timeout",
+                    "wall_s": time.monotonic() - started,
+                }
             if on_progress:
                 on_progress(self)
             time.sleep(0.05)
@@ -225,11 +286,29 @@ class Supervisor:
 
 def outcome_table(outcomes: list[dict]) -> Table:
     t = Table(title="Episodes")
-    for col in ("episode", "gripper", "object", "success", "reason", "actions", "collisions", "min clearance mm", "wall s"):
+    for col in (
+        "episode",
+        "gripper",
+        "object",
+        "success",
+        "reason",
+        "actions",
+        "collisions",
+        "min clearance mm",
+        "wall s",
+    ):
         t.add_column(col)
     for o in outcomes:
         clearance = o.get("min_clearance_m")
-        t.add_row(str(o["episode"]), str(o.get("gripper", "")), str(o.get("object", "")), "yes" if o.get("success") else "[red]no[/red]",
-                  o.get("reason", ""), str(o.get("actions", "")), str(o.get("collisions", "")),
-                  f"{clearance * 1e3:.1f}" if isinstance(clearance, float) else "", f"{o.get('wall_s', 0):.1f}")
+        t.add_row(
+            str(o["episode"]),
+            str(o.get("gripper", "")),
+            str(o.get("object", "")),
+            "yes" if o.get("success") else "[red]no[/red]",
+            o.get("reason", ""),
+            str(o.get("actions", "")),
+            str(o.get("collisions", "")),
+            f"{clearance * 1e3:.1f}" if isinstance(clearance, float) else "",
+            f"{o.get('wall_s', 0):.1f}",
+        )
     return t

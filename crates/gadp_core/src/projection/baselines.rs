@@ -7,6 +7,8 @@ use super::bounds::AxisBounds;
 /// each step is corrected as little as possible given the *already corrected* path before it,
 /// with no look-ahead. Returns the first infeasible step when a step's bounds cannot be met
 /// from where the greedy path stands.
+// Axis-major bounds written into step-major rows: the two indices read clearer than zips.
+#[allow(clippy::needless_range_loop)]
 pub(crate) fn greedy(b: &AxisBounds, start: &[f64; 3], out: &mut [[f64; 3]]) -> Result<(), usize> {
     for a in 0..3 {
         let mut x = start[a];
@@ -28,6 +30,7 @@ pub(crate) fn greedy(b: &AxisBounds, start: &[f64; 3], out: &mut [[f64; 3]]) -> 
 /// cumulative path, ignoring the corrections before it, and step bounds are not part of it.
 /// Corrections then accumulate when executed, so the real path over-corrects; the caller's
 /// verification reports what that breaks.
+#[allow(clippy::needless_range_loop)] // as `greedy`
 pub(crate) fn independent(b: &AxisBounds, out: &mut [[f64; 3]]) -> Result<(), usize> {
     for a in 0..3 {
         for j in 0..b.len() {

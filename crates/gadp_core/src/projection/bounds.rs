@@ -48,7 +48,12 @@ impl AxisBounds {
     ) {
         let n = deltas.len();
         for a in 0..3 {
-            for v in [&mut self.d[a], &mut self.nominal[a], &mut self.lo[a], &mut self.hi[a]] {
+            for v in [
+                &mut self.d[a],
+                &mut self.nominal[a],
+                &mut self.lo[a],
+                &mut self.hi[a],
+            ] {
                 v.clear();
                 v.reserve(n);
             }
@@ -80,7 +85,11 @@ impl AxisBounds {
                     for (upper, bound, clearance) in
                         [(true, below, below - p[a]), (false, above, p[a] - above)]
                     {
-                        let compatible = if upper { bound >= lo[a] } else { bound <= hi[a] };
+                        let compatible = if upper {
+                            bound >= lo[a]
+                        } else {
+                            bound <= hi[a]
+                        };
                         let better = best.is_none_or(|(cl, _, _, _)| clearance > cl);
                         if compatible && better {
                             best = Some((clearance, a, upper, bound));

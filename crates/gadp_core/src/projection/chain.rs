@@ -65,7 +65,11 @@ pub(crate) struct AxisProblem<'a> {
 
 impl ChainWorkspace {
     /// Solves one axis; writes the corrected steps `s` into `out`.
-    pub(crate) fn solve(&mut self, p: &AxisProblem<'_>, out: &mut [f64]) -> Result<(), InfeasibleAt> {
+    pub(crate) fn solve(
+        &mut self,
+        p: &AxisProblem<'_>,
+        out: &mut [f64],
+    ) -> Result<(), InfeasibleAt> {
         let n = p.d.len();
         self.events.clear();
         self.left_a = p.x0;
@@ -120,7 +124,11 @@ impl ChainWorkspace {
     /// Restricts `X` to `x >= lo`. Returns the largest slope at which the bound is active
     /// (`-inf` if it never is), or `None` if no position reaches `lo`.
     fn clamp_lower(&mut self, lo: f64) -> Option<f64> {
-        let lowest = if self.left_s > 0.0 { f64::NEG_INFINITY } else { self.left_a };
+        let lowest = if self.left_s > 0.0 {
+            f64::NEG_INFINITY
+        } else {
+            self.left_a
+        };
         if lo == f64::NEG_INFINITY || lowest >= lo {
             return Some(f64::NEG_INFINITY);
         }
@@ -174,7 +182,11 @@ impl ChainWorkspace {
     /// Restricts `X` to `x <= hi`. Returns the smallest slope at which the bound is active
     /// (`+inf` if it never is), or `None` if no position reaches `hi`.
     fn clamp_upper(&mut self, hi: f64) -> Option<f64> {
-        let highest = if self.right_s > 0.0 { f64::INFINITY } else { self.right_a };
+        let highest = if self.right_s > 0.0 {
+            f64::INFINITY
+        } else {
+            self.right_a
+        };
         if hi == f64::INFINITY || highest <= hi {
             return Some(f64::INFINITY);
         }
@@ -225,26 +237,55 @@ impl ChainWorkspace {
 mod tests {
     use super::*;
 
-    fn solve(x0: f64, d: &[f64], lo: &[f64], hi: &[f64], step: f64) -> Result<Vec<f64>, InfeasibleAt> {
+    fn solve(
+        x0: f64,
+        d: &[f64],
+        lo: &[f64],
+        hi: &[f64],
+        step: f64,
+    ) -> Result<Vec<f64>, InfeasibleAt> {
         let mut ws = ChainWorkspace::default();
         let mut out = vec![0.0; d.len()];
-        let p = AxisProblem { x0, d, lo, hi, step_lo: -step, step_hi: step };
+        let p = AxisProblem {
+            x0,
+            d,
+            lo,
+            hi,
+            step_lo: -step,
+            step_hi: step,
+        };
         ws.solve(&p, &mut out).map(|_| out)
     }
 
     #[test]
     fn facts_example_spreads_the_correction() {
         // eps 0.01, floor 0.01 below the start, dz = [-0.02, -0.02]: optimum nu = (0.015, 0.015).
-        let s = solve(0.0, &[-0.02, -0.02], &[-0.01, -0.01], &[f64::INFINITY; 2], f64::INFINITY).unwrap();
-        assert!((s[0] - (-0.005)).abs() < 1e-15 && (s[1] - (-0.005)).abs() < 1e-15, "{s:?}");
+        let s = solve(
+            0.0,
+            &[-0.02, -0.02],
+            &[-0.01, -0.01],
+            &[f64::INFINITY; 2],
+            f64::INFINITY,
+        )
+        .unwrap();
+        assert!(
+            (s[0] - (-0.005)).abs() < 1e-15 && (s[1] - (-0.005)).abs() < 1e-15,
+            "{s:?}"
+        );
     }
 
     #[test]
     fn step_bound_moves_the_correction_forward() {
         // |s| <= 0.03 forbids fixing the deep second step alone: the first step must rise.
         let s = solve(0.0, &[0.0, -0.1], &[-1.0, -0.03], &[1.0, 1.0], 0.05).unwrap();
-        assert!(s[1] >= -0.05 - 1e-15 && s[0] + s[1] >= -0.03 - 1e-15, "{s:?}");
-        assert!((s[0] - 0.02).abs() < 1e-12 && (s[1] + 0.05).abs() < 1e-12, "{s:?}");
+        assert!(
+            s[1] >= -0.05 - 1e-15 && s[0] + s[1] >= -0.03 - 1e-15,
+            "{s:?}"
+        );
+        assert!(
+            (s[0] - 0.02).abs() < 1e-12 && (s[1] + 0.05).abs() < 1e-12,
+            "{s:?}"
+        );
     }
 
     #[test]
@@ -259,10 +300,27 @@ mod tests {
         // Found by review: the floor rises exactly one capped step; rounding used to make it
         // look unreachable.
         let (x0, step) = (0.31196202441202114, 0.005105495857279019);
-        let s = solve(x0, &[-0.016234713866787615], &[x0 + step], &[f64::INFINITY], step).unwrap();
+        let s = solve(
+            x0,
+            &[-0.016234713866787615],
+            &[x0 + step],
+            &[f64::INFINITY],
+            step,
+        )
+        .unwrap();
         assert!((s[0] - step).abs() < 1e-15, "{s:?}");
-        let s = solve(0.0, &[0.01, 0.01], &[0.005, 0.02], &[0.005, 0.02], f64::INFINITY).unwrap();
-        assert!((s[0] - 0.005).abs() < 1e-15 && (s[1] - 0.015).abs() < 1e-15, "{s:?}");
+        let s = solve(
+            0.0,
+            &[0.01, 0.01],
+            &[0.005, 0.02],
+            &[0.005, 0.02],
+            f64::INFINITY,
+        )
+        .unwrap();
+        assert!(
+            (s[0] - 0.005).abs() < 1e-15 && (s[1] - 0.015).abs() < 1e-15,
+            "{s:?}"
+        );
     }
 
     #[test]

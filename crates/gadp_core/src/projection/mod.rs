@@ -79,7 +79,10 @@ pub enum Status {
 impl Status {
     /// True when the returned chunk is the hold fallback.
     pub fn is_hold(self) -> bool {
-        matches!(self, Status::Infeasible | Status::SolverFailed | Status::Violated)
+        matches!(
+            self,
+            Status::Infeasible | Status::SolverFailed | Status::Violated
+        )
     }
 }
 
@@ -167,7 +170,9 @@ impl Projector {
         let aligned = constraints.is_axis_aligned();
         let unsupported = |who: String| ProjectionError::Unsupported {
             mode: who,
-            reason: "general half-space `planes`; use mode `joint` with solver `auto` or `clarabel`".into(),
+            reason:
+                "general half-space `planes`; use mode `joint` with solver `auto` or `clarabel`"
+                    .into(),
         };
         if !aligned && mode != Mode::Joint {
             return Err(unsupported(mode.name().into()));
@@ -214,9 +219,16 @@ impl Projector {
     ) -> Result<ProjectionOutcome, ProjectionError> {
         check_input(start, deltas)?;
         let t = deltas.len();
-        self.bounds.compute(start, deltas, self.fingertip_below_tcp, &self.constraints);
+        self.bounds
+            .compute(start, deltas, self.fingertip_below_tcp, &self.constraints);
         let violation = |s: &Self, steps: &[Vector3<f64>]| {
-            path_violation(start, steps, s.fingertip_below_tcp, &s.constraints, &s.planes)
+            path_violation(
+                start,
+                steps,
+                s.fingertip_below_tcp,
+                &s.constraints,
+                &s.planes,
+            )
         };
         let input_violation = violation(self, deltas);
         if input_violation <= FEASIBILITY_TOLERANCE_M {
@@ -236,11 +248,17 @@ impl Projector {
             Mode::Joint => self.solve_qp()?,
             Mode::Greedy => {
                 let from = [start.x, start.y, start.z];
-                (baselines::greedy(&self.bounds, &from, &mut self.answer).map_err(|_| Status::Infeasible), 1)
+                (
+                    baselines::greedy(&self.bounds, &from, &mut self.answer)
+                        .map_err(|_| Status::Infeasible),
+                    1,
+                )
             }
-            Mode::Independent => {
-                (baselines::independent(&self.bounds, &mut self.answer).map_err(|_| Status::Infeasible), 1)
-            }
+            Mode::Independent => (
+                baselines::independent(&self.bounds, &mut self.answer)
+                    .map_err(|_| Status::Infeasible),
+                1,
+            ),
         };
         let hold = |status: Status, max_violation_m: f64| ProjectionOutcome {
             corrected: vec![Vector3::zeros(); t],
@@ -255,11 +273,11 @@ impl Projector {
         }
         let corrected: Vec<Vector3<f64>> = self.answer.iter().map(|s| Vector3::from(*s)).collect();
         let max_violation_m = violation(self, &corrected);
-        // `!(x <= tol)` also refuses NaN.
-        if !(max_violation_m <= VERIFY_TOLERANCE_M) {
+        if max_violation_m.is_nan() || max_violation_m > VERIFY_TOLERANCE_M {
             return Ok(hold(Status::Violated, max_violation_m));
         }
-        let correction: Vec<Vector3<f64>> = corrected.iter().zip(deltas).map(|(c, d)| c - d).collect();
+        let correction: Vec<Vector3<f64>> =
+            corrected.iter().zip(deltas).map(|(c, d)| c - d).collect();
         Ok(ProjectionOutcome {
             cost: correction.iter().map(|c| c.norm_squared()).sum(),
             corrected,
@@ -309,12 +327,17 @@ impl Projector {
             self.qp = Some(QpCache::new(&self.bounds, &self.planes));
         }
         let qp = self.qp.as_mut().expect("set up above");
-        let outcome = qp.solve(&self.bounds, &self.planes, &self.fingertip_offset, &mut self.answer)?;
+        let outcome = qp.solve(
+            &self.bounds,
+            &self.planes,
+            &self.fingertip_offset,
+            &mut self.answer,
+        )?;
         Ok(match outcome {
             QpOutcome::Solved { iterations } => {
                 for (j, row) in self.answer.iter_mut().enumerate() {
-                    for a in 0..3 {
-                        row[a] += self.bounds.d[a][j];
+                    for (x, d) in row.iter_mut().zip(&self.bounds.d) {
+                        *x += d[j];
                     }
                 }
                 (Ok(()), iterations)
@@ -326,15 +349,24 @@ impl Projector {
 }
 
 fn check_input(start: &Vector3<f64>, deltas: &[Vector3<f64>]) -> Result<(), ProjectionError> {
-    let invalid = |what: String, reason: &str| ProjectionError::InvalidInput { what, reason: reason.into() };
+    let invalid = |what: String, reason: &str| ProjectionError::InvalidInput {
+        what,
+        reason: reason.into(),
+    };
     if let Some(a) = (0..3).find(|&a| !start[a].is_finite()) {
         return Err(invalid(format!("start_tcp[{a}]"), "must be finite"));
     }
     if let Some(a) = (0..3).find(|&a| start[a].abs() > COORDINATE_LIMIT_M) {
-        return Err(invalid(format!("start_tcp[{a}]"), "must lie within the cell (|coordinate| <= 10 m)"));
+        return Err(invalid(
+            format!("start_tcp[{a}]"),
+            "must lie within the cell (|coordinate| <= 10 m)",
+        ));
     }
     if deltas.is_empty() || deltas.len() > MAX_HORIZON {
-        return Err(invalid("deltas".into(), "must hold 1 to 1024 displacements"));
+        return Err(invalid(
+            "deltas".into(),
+            "must hold 1 to 1024 displacements",
+        ));
     }
     for (j, d) in deltas.iter().enumerate() {
         if let Some(a) = (0..3).find(|&a| !d[a].is_finite()) {

@@ -22,7 +22,8 @@
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
+    SolverStatus,
 };
 use nalgebra::Vector3;
 
@@ -114,7 +115,14 @@ impl QpCache {
         }
         let a_mat = CscMatrix::new(m, n, colptr, rowval, nzval);
         let p_mat = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), vec![2.0; n]);
-        QpCache { horizon: t, p_mat, a_mat, q: vec![0.0; n], b: vec![0.0; m], has_steps }
+        QpCache {
+            horizon: t,
+            p_mat,
+            a_mat,
+            q: vec![0.0; n],
+            b: vec![0.0; m],
+            has_steps,
+        }
     }
 
     /// Solves for the current data, writing the corrections `nu` on success.
@@ -127,8 +135,15 @@ impl QpCache {
     ) -> Result<QpOutcome, ProjectionError> {
         fill_b(&mut self.b, b, planes, fingertip_offset, self.has_steps);
         let cones = [NonnegativeConeT(self.b.len())];
-        let mut solver = DefaultSolver::new(&self.p_mat, &self.q, &self.a_mat, &self.b, &cones, settings())
-            .map_err(|e| ProjectionError::Solver(e.to_string()))?;
+        let mut solver = DefaultSolver::new(
+            &self.p_mat,
+            &self.q,
+            &self.a_mat,
+            &self.b,
+            &cones,
+            settings(),
+        )
+        .map_err(|e| ProjectionError::Solver(e.to_string()))?;
         solver.solve();
         let sol = &solver.solution;
         let iterations = sol.iterations;
@@ -171,7 +186,8 @@ fn fill_b(
     let base = if has_steps { 4 * n } else { 2 * n };
     for (p, (normal, offset)) in planes.iter().enumerate() {
         for j in 0..t {
-            let q = Vector3::new(b.nominal[0][j], b.nominal[1][j], b.nominal[2][j]) + fingertip_offset;
+            let q =
+                Vector3::new(b.nominal[0][j], b.nominal[1][j], b.nominal[2][j]) + fingertip_offset;
             rhs[base + p * t + j] = normal.dot(&q) - offset;
         }
     }

@@ -47,7 +47,9 @@ impl Default for AggregationRegistry {
             ("average", average),
             ("conservative", conservative),
         ];
-        AggregationRegistry { entries: builtin.iter().map(|(n, f)| (n.to_string(), *f)).collect() }
+        AggregationRegistry {
+            entries: builtin.iter().map(|(n, f)| (n.to_string(), *f)).collect(),
+        }
     }
 }
 
@@ -67,9 +69,14 @@ impl AggregationRegistry {
 
     /// Looks a function up by name.
     pub fn get(&self, name: &str) -> Result<AggregateFn, SchedulerError> {
-        self.entries.iter().find(|(n, _)| n == name).map(|(_, f)| *f).ok_or_else(|| {
-            SchedulerError::UnknownAggregation { name: name.into(), registered: self.names().join(", ") }
-        })
+        self.entries
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, f)| *f)
+            .ok_or_else(|| SchedulerError::UnknownAggregation {
+                name: name.into(),
+                registered: self.names().join(", "),
+            })
     }
 
     /// Registered names, in registration order.
@@ -86,7 +93,11 @@ mod tests {
     #[test]
     fn unknown_names_list_the_registered_ones() {
         let err = AggregationRegistry::default().get("median").unwrap_err();
-        assert!(err.to_string().contains("latest_only, weighted_average, average, conservative"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("latest_only, weighted_average, average, conservative"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -100,7 +111,10 @@ mod tests {
     proptest! {
         /// Every built-in is a convex combination: the result lies between old and new.
         #[test]
-        fn builtins_stay_between_old_and_new(old in prop::collection::vec(-1.0f64..1.0, 1..8), shift in -1.0f64..1.0) {
+        fn builtins_stay_between_old_and_new(
+            old in prop::collection::vec(-1.0f64..1.0, 1..8),
+            shift in -1.0f64..1.0,
+        ) {
             let new: Vec<f64> = old.iter().map(|o| o + shift).collect();
             let r = AggregationRegistry::default();
             for name in r.names() {

@@ -14,8 +14,9 @@
 //!   stale at the next tick; chunks from observations in the future are refused.
 //! * When the last action's period has elapsed and nothing is queued, each tick returns
 //!   [`Command::Hold`] and counts as starved (once an action has run since start, mount or
-//!   resume: waiting for the first chunk is not starvation); after `max_starved_ticks` consecutive starved ticks
-//!   the scheduler stops and returns [`Command::Stopped`] until [`Scheduler::resume`].
+//!   resume: waiting for the first chunk is not starvation); after `max_starved_ticks`
+//!   consecutive starved ticks the scheduler stops and returns [`Command::Stopped`] until
+//!   [`Scheduler::resume`].
 //! * NaN/Inf never pass: chunks with non-finite numbers are refused whole.
 
 pub mod aggregation;
@@ -59,10 +60,20 @@ impl SchedulerConfig {
             reason: reason.into(),
         };
         if self.action_dim == 0 || self.action_dim > SCHEDULER_MAX_ACTION_DIM {
-            return Err(bad("action_dim", self.action_dim.to_string(), "must lie in [1, 64]"));
+            return Err(bad(
+                "action_dim",
+                self.action_dim.to_string(),
+                "must lie in [1, 64]",
+            ));
         }
-        if !(self.execution_offset_s.is_finite() && self.execution_offset_s.abs() <= EXECUTION_OFFSET_MAX_S) {
-            return Err(bad("execution_offset_s", self.execution_offset_s.to_string(), "must lie in [-5, 5] s"));
+        if !(self.execution_offset_s.is_finite()
+            && self.execution_offset_s.abs() <= EXECUTION_OFFSET_MAX_S)
+        {
+            return Err(bad(
+                "execution_offset_s",
+                self.execution_offset_s.to_string(),
+                "must lie in [-5, 5] s",
+            ));
         }
         if self.max_starved_ticks == 0 {
             return Err(bad("max_starved_ticks", "0".into(), "must be at least 1"));
@@ -224,7 +235,10 @@ impl Scheduler {
 
     fn advance_clock(&mut self, now: f64) -> Result<(), SchedulerError> {
         if !now.is_finite() {
-            return Err(SchedulerError::InvalidClock { now, reason: "must be finite".into() });
+            return Err(SchedulerError::InvalidClock {
+                now,
+                reason: "must be finite".into(),
+            });
         }
         if now < self.last_now {
             return Err(SchedulerError::InvalidClock {
@@ -275,14 +289,19 @@ impl Scheduler {
         }
         if let Some(last) = self.last_seq {
             if c.seq <= last {
-                return Err(invalid(format!("sequence id not after the last accepted ({last})")));
+                return Err(invalid(format!(
+                    "sequence id not after the last accepted ({last})"
+                )));
             }
         }
         if !c.t_obs.is_finite() {
             return Err(invalid(format!("t_obs = {} is not finite", c.t_obs)));
         }
         if c.t_obs > self.last_now + OBSERVATION_FUTURE_TOLERANCE_S {
-            return Err(invalid(format!("t_obs = {} lies in the future (now = {})", c.t_obs, self.last_now)));
+            return Err(invalid(format!(
+                "t_obs = {} lies in the future (now = {})",
+                c.t_obs, self.last_now
+            )));
         }
         if !(c.dt.is_finite() && (ACTION_PERIOD_MIN_S..=ACTION_PERIOD_MAX_S).contains(&c.dt)) {
             return Err(invalid(format!("dt = {} outside [0.001, 10] s", c.dt)));
@@ -296,7 +315,11 @@ impl Scheduler {
             )));
         }
         if let Some(k) = c.actions.iter().position(|v| !v.is_finite()) {
-            return Err(invalid(format!("action {} element {} is not finite", k / dim, k % dim)));
+            return Err(invalid(format!(
+                "action {} element {} is not finite",
+                k / dim,
+                k % dim
+            )));
         }
         Ok(())
     }
@@ -323,11 +346,20 @@ impl Scheduler {
         let mut fresh: Vec<Slot> = chunk.actions[first * dim..]
             .chunks_exact(dim)
             .enumerate()
-            .map(|(k, a)| Slot { due: due_of(first + k), dt: chunk.dt, seq: chunk.seq, action: a.to_vec() })
+            .map(|(k, a)| Slot {
+                due: due_of(first + k),
+                dt: chunk.dt,
+                seq: chunk.seq,
+                action: a.to_vec(),
+            })
             .collect();
         // Queued slots from half a period before the first fresh one on overlap the chunk.
         let overlap_from = fresh[0].due - 0.5 * chunk.dt;
-        let keep = self.queue.iter().position(|s| s.due >= overlap_from).unwrap_or(self.queue.len());
+        let keep = self
+            .queue
+            .iter()
+            .position(|s| s.due >= overlap_from)
+            .unwrap_or(self.queue.len());
         let mut merged_action = vec![0.0; dim];
         let mut merged = vec![false; fresh.len()];
         for old in self.queue.drain(keep..) {
@@ -367,7 +399,12 @@ impl Scheduler {
             self.armed = true;
             self.busy_until = now.max(slot.due) + slot.dt;
             self.stats.actions_executed += 1;
-            return Ok(Command::Execute { late_s: now - slot.due, due: slot.due, seq: slot.seq, action: slot.action });
+            return Ok(Command::Execute {
+                late_s: now - slot.due,
+                due: slot.due,
+                seq: slot.seq,
+                action: slot.action,
+            });
         }
         if !self.queue.is_empty() || now < self.busy_until {
             self.starved = 0;
@@ -384,6 +421,8 @@ impl Scheduler {
             self.stats.stops += 1;
             return Ok(Command::Stopped);
         }
-        Ok(Command::Hold { starved_ticks: self.starved })
+        Ok(Command::Hold {
+            starved_ticks: self.starved,
+        })
     }
 }

@@ -3,7 +3,9 @@
 
 use std::path::Path;
 
-use gadp_core::{GripperProfile, Mode, ProjectionOutcome, Projector, SafetyConstraints, SolverChoice};
+use gadp_core::{
+    GripperProfile, Mode, ProjectionOutcome, Projector, SafetyConstraints, SolverChoice,
+};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
@@ -11,7 +13,8 @@ use proptest::prelude::*;
 pub const TOL: f64 = 1e-9;
 
 pub fn profile(name: &str) -> GripperProfile {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/grippers/{name}.yaml"));
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/grippers/{name}.yaml"));
     GripperProfile::load(path).unwrap()
 }
 
@@ -23,7 +26,10 @@ pub fn project(
     start: &Vector3<f64>,
     deltas: &[Vector3<f64>],
 ) -> ProjectionOutcome {
-    Projector::new(profile, c.clone(), mode, solver).unwrap().project(start, deltas).unwrap()
+    Projector::new(profile, c.clone(), mode, solver)
+        .unwrap()
+        .project(start, deltas)
+        .unwrap()
 }
 
 /// Path waypoints `start + cumsum(steps)`.
@@ -39,7 +45,12 @@ pub fn path(start: &Vector3<f64>, steps: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
 
 /// Largest violation of table, workspace and step constraints, computed independently of the
 /// crate's own check.
-pub fn violation(profile: &GripperProfile, c: &SafetyConstraints, start: &Vector3<f64>, steps: &[Vector3<f64>]) -> f64 {
+pub fn violation(
+    profile: &GripperProfile,
+    c: &SafetyConstraints,
+    start: &Vector3<f64>,
+    steps: &[Vector3<f64>],
+) -> f64 {
     let mut worst: f64 = 0.0;
     for (p, s) in path(start, steps).iter().zip(steps) {
         worst = worst.max(c.table_z + c.eps_safe - (p.z - profile.fingertip_below_tcp_m));
@@ -65,11 +76,17 @@ pub fn violation(profile: &GripperProfile, c: &SafetyConstraints, start: &Vector
     worst
 }
 
-pub fn vec3(range: std::ops::Range<f64>, z: std::ops::Range<f64>) -> impl Strategy<Value = Vector3<f64>> {
+pub fn vec3(
+    range: std::ops::Range<f64>,
+    z: std::ops::Range<f64>,
+) -> impl Strategy<Value = Vector3<f64>> {
     (range.clone(), range, z).prop_map(|(x, y, z)| Vector3::new(x, y, z))
 }
 
 /// A start above the table and a chunk that tends downwards, as a policy near a grasp emits.
 pub fn start_and_chunk(max_len: usize) -> impl Strategy<Value = (Vector3<f64>, Vec<Vector3<f64>>)> {
-    (vec3(-0.3..0.3, 0.02..0.35), prop::collection::vec(vec3(-0.04..0.04, -0.08..0.03), 1..=max_len))
+    (
+        vec3(-0.3..0.3, 0.02..0.35),
+        prop::collection::vec(vec3(-0.04..0.04, -0.08..0.03), 1..=max_len),
+    )
 }
