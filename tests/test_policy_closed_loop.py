@@ -20,8 +20,19 @@ from gadp_stack.sim.scene import SceneConfig
 CHECKPOINT = REPO_ROOT / "models" / "policy" / "cpu.safetensors"
 
 
+@pytest.fixture
+def one_torch_thread():
+    """As in `gadp eval`'s workers: the episode is then the one the evaluation logged."""
+    from gadp_stack.torch_runtime import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
 @pytest.mark.parametrize("gripper, seed", [("G0", EVALUATION_SEEDS.start), ("G1", EVALUATION_SEEDS.start)])
-def test_the_shipped_policy_picks_and_places_a_randomly_placed_block(gripper, seed):
+def test_the_shipped_policy_picks_and_places_a_randomly_placed_block(gripper, seed, one_torch_thread):
     assert seed not in trained_seeds(CHECKPOINT)
     policy = load_policy(CHECKPOINT)
     runner = PolicyRunner(policy, ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS)))
