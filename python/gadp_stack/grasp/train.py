@@ -12,7 +12,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.progress import Progress
 
 from gadp_stack.core import GripperProfile
 from gadp_stack.grasp.ggcnn import GGCNN, INFERENCE_BATCH, normalise_depth, save_weights
@@ -24,6 +24,7 @@ from gadp_stack.grasp.labels import (
     render_training_set,
 )
 from gadp_stack.paths import GRIPPER_DIR
+from gadp_stack.progress import training_columns
 from gadp_stack.sim.scene import OBJECTS
 from gadp_stack.torch_runtime import torch
 
@@ -87,13 +88,7 @@ def train(
         eval_grippers = sorted(p.stem for p in GRIPPER_DIR.glob("G*.yaml"))
     profiles = [GripperProfile.load(GRIPPER_DIR / f"{name}.yaml") for name in eval_grippers]
     n_held_out = max(1, int(HELD_OUT_FRACTION * samples))
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[loss]}"),
-        TimeRemainingColumn(),
-    )
+    columns = training_columns()
     with Progress(*columns) as progress:
         t0 = time.time()
         task = progress.add_task("render training set", total=samples, loss="")

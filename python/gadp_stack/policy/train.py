@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 from diffusers.training_utils import EMAModel
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.progress import Progress
 
 from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import REPO_ROOT
@@ -20,6 +20,7 @@ from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.data import DemoDataset, provenance
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy
+from gadp_stack.progress import training_columns
 from gadp_stack.torch_runtime import torch
 
 GGCNN_WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
@@ -72,13 +73,7 @@ def train(
         ema.load_state_dict(saved["ema"])
         step = saved["step"]
     loader_gen = torch.Generator().manual_seed(seed + step)
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[loss]}"),
-        TimeRemainingColumn(),
-    )
+    columns = training_columns()
     t0, losses = time.time(), []
     with Progress(*columns) as progress:
         task = progress.add_task("train policy", total=steps, completed=step, loss="")
