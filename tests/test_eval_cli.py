@@ -49,7 +49,8 @@ def test_eval_writes_episodes_table_and_video(tmp_path):
     assert {"gripper", "object", "seed", "success", "collisions", "min_clearance_m"} <= set(episodes[0])
     assert episodes[0]["gripper"] == "G1" and episodes[0]["object"] == "block"
     table = (out / "table.md").read_text()
-    assert "| block |" in table and "projection on (joint)" in table and "fixed object pose" in table
+    assert "| block |" in table and "fixed object pose" in table
+    assert "projection on (joint, last 1 DDIM steps)" in table
     assert (out / "videos" / "G1_block_seed100000.gif").stat().st_size > 1000
 
 
