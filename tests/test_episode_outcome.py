@@ -2,9 +2,12 @@
 bin), drops in transit, contacts and clearance watched at every physics step above whatever
 surface lies below the fingers, randomised demonstration starts, and the self-filtered cloud."""
 
+import json
+
 import numpy as np
 import pytest
 
+from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.sim.env import PLACE_REST_S, START_OFFSET_MAX_M, START_OFFSET_MIN_M, PandaSim, SimConfig
@@ -93,6 +96,8 @@ def test_a_table_contact_is_counted_and_a_hard_one_fires_the_reflex(sim):
     out = sim.outcome()
     assert out["contacts"]["table"] >= 1 and out["collisions"] >= 1 and out["reflex"]
     assert out["cause"] == "contact" and out["min_clearance_m"] <= 0.0
+    # The stack's sim node sends it as JSON in EpisodeEnd: plain Python numbers only.
+    assert json.loads(msg.to_json(out)) == out and out["peak_table_force_n"] > 0
 
 
 def test_randomised_starts_depend_on_the_seed_and_stay_in_their_box():

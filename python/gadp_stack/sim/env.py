@@ -381,7 +381,7 @@ class PandaSim:
                 total = 0.0
                 for i in hits:
                     mujoco.mj_contactForce(m, d, int(i), force)
-                    total += abs(force[0])
+                    total += abs(float(force[0]))
                     touching[max(kind1[i], kind2[i])] = True
                 for kind, name in ((1, "table"), (2, "bin")):
                     if touching[kind] and not self._touching[kind]:
@@ -576,8 +576,8 @@ class PandaSim:
             "collisions": s.collisions,
             "contacts": dict(s.contacts),
             "reflex": s.reflex,
-            "peak_table_force_n": s.peak_table_force_n,
-            "min_clearance_m": s.min_clearance_m,
+            "peak_table_force_n": float(s.peak_table_force_n),
+            "min_clearance_m": float(s.min_clearance_m),
             "lifted": s.lifted,
             "released": s.released,
             "dropped": s.dropped,
