@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gadp_stack.core import GripperMapping, GripperProfile
+from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.policy.checkpoint import CheckpointError, load_policy, save_policy
 from gadp_stack.policy.config import PolicyConfig, ProjectionConfig
@@ -109,6 +109,29 @@ def test_mapping_is_applied_to_the_state_the_policy_sees():
     off = ObservationPipeline(dataclasses.replace(TINY, use_mapping=False), None).state(proprio, mapping)
     assert on[0, 2] == pytest.approx(0.07 - 0.035) and on[0, 6] == pytest.approx(0.08)
     assert off[0, 2] == pytest.approx(0.07) and off[0, 6] == pytest.approx(0.115)
+
+
+def test_a_jaw_width_outside_the_demonstrated_range_reads_as_its_nearest_bound():
+    policy, data = fitted()
+    widths = data["state"][..., PROPRIO_WIDTH_COLUMN]
+    lo, hi = float(widths.min()), float(widths.max())
+    state = data["state"][:1].clone()
+    points, grasp_map = data["points"][:1], data["map"][:1]
+
+    def encoded(width):
+        s = state.clone()
+        s[..., PROPRIO_WIDTH_COLUMN] = width
+        return policy.encode(points, s, grasp_map)
+
+    with torch.no_grad():
+        assert torch.equal(encoded(lo - 0.01), encoded(lo - 1.0))
+        assert torch.allclose(encoded(lo - 0.01), encoded(lo), atol=1e-5)
+        assert torch.allclose(encoded(hi + 0.01), encoded(hi), atol=1e-5)
+        assert not torch.allclose(encoded(lo), encoded(hi))  # inside the range the width still counts
+        other = state.clone()
+        other[..., 0] += 5.0  # the other state columns are not held to the range
+        moved = policy.encode(points, other, grasp_map)
+        assert not torch.allclose(moved, policy.encode(points, state, grasp_map))
 
 
 def test_a_checkpoint_with_another_config_is_refused(tmp_path):

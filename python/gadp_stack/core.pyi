@@ -8,6 +8,7 @@ import numpy.typing as npt
 
 EPS_SAFE_DEFAULT_M: float
 MAX_HORIZON: int
+PROPRIO_WIDTH_COLUMN: int
 
 class GadpError(ValueError): ...
 

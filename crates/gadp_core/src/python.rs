@@ -691,5 +691,6 @@ fn python_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(profile_json_schema, m)?)?;
     m.add("EPS_SAFE_DEFAULT_M", crate::limits::EPS_SAFE_DEFAULT_M)?;
     m.add("MAX_HORIZON", crate::limits::MAX_HORIZON)?;
+    m.add("PROPRIO_WIDTH_COLUMN", crate::mapping::PROPRIO_WIDTH_COLUMN)?;
     Ok(())
 }

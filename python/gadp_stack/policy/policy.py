@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from diffusers import DDIMScheduler
 
-from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
+from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperProfile, Projector, SafetyConstraints
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.networks import ConditionalUnet1D, PointEncoder, map_encoder, mlp
 from gadp_stack.policy.normalizer import LimitsNormalizer
@@ -48,10 +48,19 @@ class GADPPolicy(torch.nn.Module):
         b, to = state.shape[:2]
         feats = [
             self.points(points.flatten(0, 1)),
-            self.state(self.state_norm.normalize(state).flatten(0, 1)),
+            self.state(self._normalized_state(state).flatten(0, 1)),
             self.map(grasp_map.flatten(0, 1)),
         ]
         return torch.cat(feats, dim=-1).reshape(b, -1)
+
+    def _normalized_state(self, state: torch.Tensor) -> torch.Tensor:
+        """The normalised state with the jaw width held to the range the demonstrations spanned: the
+        width closed on an object is that object's width, so an object narrower than the one in the
+        demonstrations would otherwise show a state the policy never saw (the banana: 4 cm against
+        the block's 5 cm made G1 drop it). Identity on the training data."""
+        x = self.state_norm.normalize(state)
+        w = PROPRIO_WIDTH_COLUMN
+        return torch.cat([x[..., :w], x[..., w : w + 1].clamp(-1.0, 1.0), x[..., w + 1 :]], dim=-1)
 
     def loss(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
         cond = self.encode(batch["points"], batch["state"], batch["map"])
