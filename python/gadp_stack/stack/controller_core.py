@@ -41,7 +41,7 @@ class ControllerSettings:
             s.aggregation,
             s.resume_on_fresh_chunk,
             s.swap_at,
-            spec.processes.controller.inputs.robot_state_timeout_s,
+            spec.node("controller").inputs.robot_state_timeout_s,
             spec.constraints.table_z_m,
             spec.constraints.eps_safe_m,
         )

@@ -1,13 +1,10 @@
-"""What every node process shares: its Zenoh session, liveliness token, heartbeats, clean stop on
-SIGTERM/SIGINT, and the command line `python -m gadp_stack.stack.node ROLE ...`."""
+"""What every node process shares: its Zenoh session, liveliness token, heartbeats and clean stop.
+The nodes are listed in `registry.py` and started by `python -m gadp_stack.stack NODE ...`."""
 
 from __future__ import annotations
 
-import argparse
 import os
 import queue
-import signal
-import sys
 import threading
 import time
 from pathlib import Path
@@ -15,7 +12,7 @@ from pathlib import Path
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.keys import Keys
 from gadp_stack.bus.session import open_session
-from gadp_stack.stack.profile import ResolvedProfile, load_profile
+from gadp_stack.stack.profile import ResolvedProfile
 
 
 def drain(q: queue.SimpleQueue, timeout_s: float = 0.0) -> list:
@@ -31,7 +28,20 @@ def drain(q: queue.SimpleQueue, timeout_s: float = 0.0) -> list:
 
 
 class Node:
-    """Base of the node processes. Subclasses implement `run()` and poll `self.stopping`."""
+    """Base of the node processes; one process runs one node, through three stages:
+
+    - set-up, `__init__(profile, host, run_dir)`: opens the Zenoh session; a subclass then loads
+      what it needs (models, the sim) and declares its subscribers and queryables. Nothing is
+      announced yet, so the supervisor does not count a node that is still loading as up.
+    - run, `run()`: calls `announce()` first (the liveliness token: from then on the node is up),
+      then loops until `self.stopping` is set, calling `beat()` every pass (a node silent for
+      6 s is killed and restarted as hung) and publishing with `put()`.
+    - stop, `close()`: SIGTERM or SIGINT sets `self.stopping`, `run()` returns, and `close()`
+      runs even when `run()` raised; a subclass flushes its files there, then calls this one,
+      which closes the session (the token goes with it).
+
+    `name` must be the node's name in the registry: it names the keys and the profile section.
+    """
 
     name = "node"
 
@@ -88,6 +98,7 @@ class Node:
         self.counters[name] = self.counters.get(name, 0) + 1
 
     def run(self) -> None:
+        """The node's loop: announce, then work and beat until `self.stopping` is set."""
         raise NotImplementedError
 
     def close(self) -> None:
@@ -95,47 +106,3 @@ class Node:
             self.session.close()
         except Exception:
             pass
-
-
-def _role(name: str):
-    if name == "sim":
-        from gadp_stack.stack.sim_node import SimNode as cls
-    elif name == "perception":
-        from gadp_stack.stack.perception_node import PerceptionNode as cls
-    elif name == "policy":
-        from gadp_stack.stack.policy_node import PolicyNode as cls
-    elif name == "controller":
-        from gadp_stack.stack.controller_node import ControllerNode as cls
-    elif name == "recorder":
-        from gadp_stack.stack.recorder_node import RecorderNode as cls
-    else:
-        raise SystemExit(f"unknown node role {name!r}")
-    return cls
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="gadp-node")
-    p.add_argument("role")
-    p.add_argument("--profile", type=Path, required=True)
-    p.add_argument("--host", default="local")
-    p.add_argument("--run-dir", type=Path, required=True)
-    p.add_argument("--gripper", default=None)
-    p.add_argument("--namespace", default=None)
-    args, _extra = p.parse_known_args(argv)
-    profile = load_profile(args.profile, args.gripper, args.namespace)
-    node = _role(args.role)(profile, args.host, args.run_dir)
-
-    def stop(*_):
-        node.stopping.set()
-
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
-    try:
-        node.run()
-    finally:
-        node.close()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -8,7 +8,15 @@ from pathlib import Path
 from typing import Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    create_model,
+    field_validator,
+    model_validator,
+)
 
 from gadp_stack.core import (
     EPS_SAFE_DEFAULT_M,
@@ -19,8 +27,7 @@ from gadp_stack.core import (
     aggregation_names,
 )
 from gadp_stack.seeds import EVALUATION_SEEDS
-
-NODE_NAMES = ("sim", "perception", "policy", "controller", "recorder")
+from gadp_stack.stack.registry import CRITICAL, NODE_NAMES
 
 
 class LaunchProfileError(ValueError):
@@ -117,12 +124,13 @@ class NodeSpec(_Strict):
     env: dict[str, str] = Field(default_factory=dict)
 
 
-class Processes(_Strict):
-    sim: NodeSpec = Field(default_factory=NodeSpec)
-    perception: NodeSpec = Field(default_factory=NodeSpec)
-    policy: NodeSpec = Field(default_factory=NodeSpec)
-    controller: NodeSpec = Field(default_factory=NodeSpec)
-    recorder: NodeSpec = Field(default_factory=NodeSpec)
+# One `NodeSpec` field per registered node, so a new node needs no line here.
+Processes = create_model(
+    "Processes",
+    __base__=_Strict,
+    __module__=__name__,
+    **{n: (NodeSpec, Field(default_factory=NodeSpec)) for n in NODE_NAMES},
+)
 
 
 class Rates(_Strict):
@@ -251,27 +259,21 @@ class LaunchProfile(_Strict):
     @model_validator(mode="after")
     def _hosts_known(self) -> LaunchProfile:
         for name in NODE_NAMES:
-            spec: NodeSpec = getattr(self.processes, name)
+            spec = self.node(name)
             if spec.enabled and spec.host not in self.zenoh:
                 raise ValueError(
                     f"processes.{name}.host = {spec.host!r}: no zenoh.{spec.host} session is defined"
                 )
-        for name in ("sim", "controller"):
-            if not getattr(self.processes, name).enabled:
+        for name in CRITICAL:
+            if not self.node(name).enabled:
                 raise ValueError(f"processes.{name}.enabled = false: the stack cannot run without it")
         return self
 
     def hosts(self) -> list[str]:
-        return sorted(
-            {getattr(self.processes, n).host for n in NODE_NAMES if getattr(self.processes, n).enabled}
-        )
+        return sorted({self.node(n).host for n in NODE_NAMES if self.node(n).enabled})
 
     def nodes_on(self, host: str) -> list[str]:
-        return [
-            n
-            for n in NODE_NAMES
-            if getattr(self.processes, n).enabled and getattr(self.processes, n).host == host
-        ]
+        return [n for n in NODE_NAMES if self.node(n).enabled and self.node(n).host == host]
 
     def node(self, name: str) -> NodeSpec:
         return getattr(self.processes, name)

@@ -22,14 +22,13 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.bus.keys import Keys
 from gadp_stack.bus.session import open_session
 from gadp_stack.stack.profile import ResolvedProfile
+from gadp_stack.stack.registry import CRITICAL
 
 # A node that announced itself and then sent no heartbeat for this long is hung: it is killed
 # and restarted like a crashed one.
 HUNG_AFTER_S = 6.0
 # Children get SIGTERM first, SIGKILL after this.
 STOP_GRACE_S = 5.0
-# Start order: the arm first (the controller asks it for the mounted gripper), the recorder early.
-START_ORDER = ("recorder", "sim", "controller", "perception", "policy")
 PR_SET_PDEATHSIG = 1
 _LIBC = ctypes.CDLL("libc.so.6", use_errno=True)  # loaded here: a forked child must not dlopen
 
@@ -61,7 +60,8 @@ class Supervisor:
         self.run_dir = run_dir
         self.console = console or Console()
         self.keys = Keys(self.spec.namespace)
-        self.children = {n: Child(n) for n in START_ORDER if n in self.spec.nodes_on(host)}
+        # nodes_on keeps the registry's order, which is the start order
+        self.children = {n: Child(n) for n in self.spec.nodes_on(host)}
         self.stop_requested = threading.Event()
         self.alive: set[str] = set()
         self.beats: dict[str, float] = {}
@@ -115,7 +115,7 @@ class Supervisor:
         cmd = [
             sys.executable,
             "-m",
-            "gadp_stack.stack.node",
+            "gadp_stack.stack",
             c.name,
             "--profile",
             str(self.profile.source),
@@ -188,7 +188,7 @@ class Supervisor:
                 c.done = True
 
     def critical_failure(self) -> str | None:
-        for name in ("sim", "controller"):
+        for name in CRITICAL:
             if name in self.children and self.children[name].failed:
                 return name
         return None
