@@ -128,3 +128,13 @@ def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written
     assert "| block | G0 | 2 | 50 | 0 | 0 | 0 | 1 | 0 |" in (out / "table.md").read_text()
     with pytest.raises(EvaluationError, match="another protocol"):
         evaluate(path, ["G0"], ["block"], 2, out, workers=1, randomize=False)
+
+
+def test_a_calibration_error_is_bounded_and_recorded(tmp_path):
+    path = checkpoint(tmp_path)
+    with pytest.raises(EvaluationError, match="--calibration-error-mm 30: expected within"):
+        protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", None, 0.03)
+    protocol = protocol_for(
+        path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", None, -0.002
+    )
+    assert protocol["tcp_length_error_m"] == -0.002

@@ -145,6 +145,26 @@ def test_the_g0_plan_closes_on_air_with_a_short_gripper_and_strikes_the_table_wi
     assert outcome["min_clearance_m"] <= 0.0
 
 
+def test_a_calibration_error_moves_the_controlled_tcp_and_leaves_the_hand_as_built():
+    profile = GripperProfile.load(GRIPPER_DIR / "G1.yaml")
+    error = 0.005
+    sims = [
+        PandaSim(profile, SimConfig(render=False, scene=SceneConfig(tcp_length_error_m=e)))
+        for e in (0.0, error)
+    ]
+    for sim in sims:  # the same joint configuration in both
+        sim.data.qpos[:] = sims[0].data.qpos
+        mujoco.mj_forward(sim.model, sim.data)
+    nominal, perturbed = sims
+    tcp = [s.data.site_xpos[s.tcp_site] for s in sims]
+    # The gripper is truly `error` longer than the TCP the arm controls and reports.
+    assert tcp[1] - tcp[0] == pytest.approx([0.0, 0.0, error], abs=1e-9)
+    fingers = [s.data.geom_xpos[s.finger_geom_ids] for s in sims]
+    np.testing.assert_allclose(fingers[0], fingers[1], atol=1e-12)
+    with pytest.raises(ValueError, match="tcp_length_error_m"):
+        SceneConfig(tcp_length_error_m=0.05)
+
+
 def test_randomised_poses_depend_only_on_the_seed():
     cfg = SimConfig(render=False, scene=SceneConfig(randomize_object=True))
     sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), cfg)

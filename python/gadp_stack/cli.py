@@ -218,6 +218,7 @@ def _eval(args: argparse.Namespace) -> int:
                 first_seed=args.seed,
                 videos=args.videos,
                 projection_steps=args.projection_steps,
+                tcp_length_error_m=args.calibration_error_mm / 1e3,
             )
         )
     except EvaluationError as e:
@@ -395,6 +396,13 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"first evaluation seed ({EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1})",
     )
     ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
+    ev.add_argument(
+        "--calibration-error-mm",
+        type=float,
+        default=0.0,
+        help="build every gripper this much longer than its profile says (policy and projection "
+        "keep the profile)",
+    )
     ev.add_argument(
         "--projection-steps",
         type=int,

@@ -28,6 +28,7 @@ from gadp_stack.policy.checkpoint import read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, check_range
 from gadp_stack.sim.env import CAUSES
+from gadp_stack.sim.scene import TCP_LENGTH_ERROR_MAX_M, SceneConfig
 
 
 @dataclass(frozen=True)
@@ -69,9 +70,15 @@ def protocol_for(
     ablation: str,
     mode: str,
     projection_steps: int | None = None,
+    tcp_length_error_m: float = 0.0,
 ) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
     last K denoising steps that project) defaults to the checkpoint's."""
+    if not abs(tcp_length_error_m) <= TCP_LENGTH_ERROR_MAX_M:
+        raise EvaluationError(
+            f"--calibration-error-mm {1e3 * tcp_length_error_m:g}: expected within "
+            f"+-{1e3 * TCP_LENGTH_ERROR_MAX_M:g} mm"
+        )
     if ablation not in ABLATIONS:
         raise EvaluationError(f"--ablation {ablation!r}: expected one of {sorted(ABLATIONS)}")
     cfg = read_config(checkpoint)
@@ -113,6 +120,7 @@ def protocol_for(
         if ABLATIONS[ablation].projection
         else "off",
         "self_filter": cfg.self_filter,
+        "tcp_length_error_m": tcp_length_error_m,
         "train_objects": train_objects,
         "train_grippers": train_grippers,
     }
@@ -127,6 +135,7 @@ def _init(
     mode: str,
     projection_steps: int | None,
     randomize: bool,
+    tcp_length_error_m: float,
     videos: int,
     video_dir: str,
 ) -> None:
@@ -145,7 +154,10 @@ def _init(
         policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
     )
     _worker.update(
-        runner=PolicyRunner(policy, pipeline), sims={}, randomize=randomize, videos=(videos, Path(video_dir))
+        runner=PolicyRunner(policy, pipeline),
+        sims={},
+        scene=SceneConfig(randomize_object=randomize, tcp_length_error_m=tcp_length_error_m),
+        videos=(videos, Path(video_dir)),
     )
 
 
@@ -162,7 +174,6 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
     from gadp_stack.core import GripperProfile
     from gadp_stack.paths import gripper_profile_path
     from gadp_stack.sim.env import PandaSim, SimConfig
-    from gadp_stack.sim.scene import SceneConfig
 
     gripper, obj, trial, seed = job
     key = (gripper, obj)
@@ -176,7 +187,7 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
         config = SimConfig(
             self_filter=cfg.self_filter,
             wrist_rgb=not cfg.use_gstar,
-            scene=SceneConfig(object=obj, randomize_object=_worker["randomize"]),
+            scene=dataclasses.replace(_worker["scene"], object=obj),
         )
         _worker["sims"][key] = PandaSim(profile, config)
     videos, video_dir = _worker["videos"]
@@ -245,6 +256,8 @@ def _header(protocol: dict) -> str:
     p = protocol
     mapping = "on" if p["mapping"] else "off"
     cloud = "self-filtered" if p["self_filter"] else "raw"
+    error_mm = 1e3 * p["tcp_length_error_m"]
+    calibration = f"; grippers built {error_mm:+g} mm longer than their profiles" if error_mm else ""
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",
@@ -252,7 +265,8 @@ def _header(protocol: dict) -> str:
     return (
         f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; seeds {p['seeds'][0]}..{p['seeds'][1]} "
         f"({p['trials']} trials per cell); ablation `{p['ablation']}` (mapping {mapping}, "
-        f"projection {p['projection']}); point cloud {cloud}; trained on {grippers} x {objects}\n\n"
+        f"projection {p['projection']}); point cloud {cloud}; trained on {grippers} x {objects}"
+        f"{calibration}\n\n"
     )
 
 
@@ -269,11 +283,23 @@ def evaluate(
     first_seed: int = EVALUATION_SEEDS.start,
     videos: int = 0,
     projection_steps: int | None = None,
+    tcp_length_error_m: float = 0.0,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
-    also writes an animated GIF of the front camera for that many trials per cell."""
+    also writes an animated GIF of the front camera for that many trials per cell.
+    `tcp_length_error_m` builds every gripper that much longer than its profile says (a calibration
+    error the policy and the projection do not know about)."""
     protocol = protocol_for(
-        checkpoint, grippers, objects, trials, randomize, first_seed, ablation, mode, projection_steps
+        checkpoint,
+        grippers,
+        objects,
+        trials,
+        randomize,
+        first_seed,
+        ablation,
+        mode,
+        projection_steps,
+        tcp_length_error_m,
     )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
@@ -299,7 +325,16 @@ def evaluate(
     )
     if todo:
         ctx = mp.get_context("spawn")
-        init = (str(checkpoint), ablation, mode, projection_steps, randomize, videos, str(out / "videos"))
+        init = (
+            str(checkpoint),
+            ablation,
+            mode,
+            projection_steps,
+            randomize,
+            tcp_length_error_m,
+            videos,
+            str(out / "videos"),
+        )
         with (
             ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool,
             Progress(*columns) as progress,

@@ -55,10 +55,14 @@ class PolicyRunner:
         history = deque([self._encode(obs, mapping)] * self.cfg.n_obs_steps, maxlen=self.cfg.n_obs_steps)
         sampler = self._sampler(sim.profile, seed, list(history))
         statuses: dict[str, int] = {}
+        corrections, projection_s = [], []
         while sim.stats.actions < max_actions and not sim.stats.reflex and not sim.success():
             points, state, maps = (np.stack(x) for x in zip(*history, strict=True))
             result = sampler.sample(points, state, maps, start_tcp=sim.planning_origin())
             statuses[result.projection_status] = statuses.get(result.projection_status, 0) + 1
+            # How far the last projection moved the chunk's translations (the steps executed).
+            corrections.append(float(np.linalg.norm(result.actions[:, :3] - result.denoised[:, :3])))
+            projection_s.append(result.projection_seconds)
             n = len(result.actions)
             for j, action in enumerate(result.actions):
                 read = j >= n - self.cfg.n_obs_steps
@@ -68,4 +72,9 @@ class PolicyRunner:
                     frames.append(sim.cameras["front"].render_rgb(sim.data))
                 if sim.stats.reflex or sim.success():
                     break  # the episode ends, so the unrendered history is never read
-        return {**sim.outcome(), "projection_statuses": statuses}
+        return {
+            **sim.outcome(),
+            "projection_statuses": statuses,
+            "mean_correction_m": float(np.mean(corrections)) if corrections else 0.0,
+            "mean_projection_ms": 1e3 * float(np.mean(projection_s)) if projection_s else 0.0,
+        }

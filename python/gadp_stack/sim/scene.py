@@ -39,6 +39,8 @@ BIN_WALL_HEIGHT_M = 0.06
 BIN_WALL_THICKNESS_M = 0.01
 TABLE_HALF = (0.7, 0.7, 0.02)
 TABLE_CENTER_XY = (0.45, 0.0)
+# Largest calibration error of a gripper's TCP length the emulator models (2 cm: a wrong adapter).
+TCP_LENGTH_ERROR_MAX_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,10 @@ class SceneConfig:
     front_size: tuple[int, int] = (240, 320)
     wrist_size: tuple[int, int] = (120, 160)
     shape: ProceduralShape | None = None  # only with object = PROCEDURAL_OBJECT
+    # Calibration error: how much longer the mounted gripper truly is than its profile says. The
+    # arm controls and reports the TCP its profile states, so with an error e the real fingertips
+    # hang e lower than the policy and the projection believe (a real profile is a few mm off).
+    tcp_length_error_m: float = 0.0
 
     def __post_init__(self) -> None:
         known = (*OBJECTS, PROCEDURAL_OBJECT)
@@ -119,6 +125,11 @@ class SceneConfig:
         (x0, y0), (x1, y1) = self.object_region
         if not (x0 < x1 and y0 < y1):
             raise ValueError(f"scene.object_region = {self.object_region}: min must be below max")
+        if not (abs(self.tcp_length_error_m) <= TCP_LENGTH_ERROR_MAX_M):
+            raise ValueError(
+                f"scene.tcp_length_error_m = {self.tcp_length_error_m}: expected within "
+                f"+-{TCP_LENGTH_ERROR_MAX_M} m"
+            )
         for name, (h, w) in (("front_size", self.front_size), ("wrist_size", self.wrist_size)):
             if not (16 <= h <= 1080 and 16 <= w <= 1920):
                 raise ValueError(f"scene.{name} = {(h, w)}: expected 16..1080 x 16..1920 pixels")
@@ -263,7 +274,10 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
         if body.name.startswith("link") or body.name == "attachment":
             body.gravcomp = 1.0
     mount = spec.body("attachment")
-    mount.add_site(name="tcp", pos=[0.0, 0.0, gripper.profile.tcp_length_m], size=[0.004, 0, 0], group=4)
+    # The hand is built to the profile (the truth); the TCP the arm controls sits the calibration
+    # error above the true one.
+    believed_tcp_m = gripper.profile.tcp_length_m - cfg.tcp_length_error_m
+    mount.add_site(name="tcp", pos=[0.0, 0.0, believed_tcp_m], size=[0.004, 0, 0], group=4)
     mount.add_camera(
         name="wrist", pos=[0.075, 0.0, 0.03], quat=[0.0, 1.0, 0.0, 0.0], fovy=cfg.wrist_camera_fovy_deg
     )
