@@ -5,7 +5,10 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::error::ProjectionError;
-use crate::limits::{COORDINATE_LIMIT_M, EPS_SAFE_DEFAULT_M, EPS_SAFE_MAX_M};
+use crate::limits::{
+    controller_step_limit_m, controller_workspace_m, COORDINATE_LIMIT_M, EPS_SAFE_DEFAULT_M,
+    EPS_SAFE_MAX_M, PROJECTION_INSIDE_CONTROLLER_M,
+};
 
 /// An axis-aligned box the fingertips must stay out of (world frame, metres); the projection
 /// also keeps `eps_safe` of clearance from it.
@@ -155,6 +158,29 @@ impl SafetyConstraints {
             }
         }
         Ok(())
+    }
+
+    /// The set the arm executes as certified: the table, `eps_safe` and `keepout_boxes` with the
+    /// controller's target box and step bound, each [`PROJECTION_INSIDE_CONTROLLER_M`] inside,
+    /// so that no clamp after the projection changes a certified chunk. Validated.
+    pub fn for_arm(
+        table_z: f64,
+        eps_safe: f64,
+        keepout_boxes: Vec<KeepOutBox>,
+    ) -> Result<Self, ProjectionError> {
+        let inside = PROJECTION_INSIDE_CONTROLLER_M;
+        let (min, max) = controller_workspace_m();
+        let set = SafetyConstraints {
+            table_z,
+            eps_safe,
+            workspace_min: Some(min.map(|v| v + inside)),
+            workspace_max: Some(max.map(|v| v - inside)),
+            max_step_m: Some([controller_step_limit_m() - inside; 3]),
+            keepout_boxes,
+            planes: Vec::new(),
+        };
+        set.validate()?;
+        Ok(set)
     }
 
     /// True when every constraint is axis-aligned, so the exact per-axis chain solver applies.

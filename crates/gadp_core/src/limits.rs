@@ -61,3 +61,34 @@ pub const STARVED_TICKS_DEFAULT: u32 = 10;
 pub const OBSERVATION_FUTURE_TOLERANCE_S: f64 = 0.01;
 /// Largest latency offset accepted between observation time and execution, in seconds.
 pub const EXECUTION_OFFSET_MAX_S: f64 = 5.0;
+
+/// The arm's own clamp on one action's TCP displacement per axis, in metres (the emulated
+/// Panda cell clamps every larger step; a real cell sets its own).
+pub const ARM_STEP_LIMIT_M: f64 = 0.05;
+/// Lower corner of the box the arm keeps its commanded TCP target in, in metres (world frame of
+/// the emulated cell: the Panda's base at the origin, the table top at z = 0).
+pub const ARM_TARGET_MIN_M: [f64; 3] = [0.2, -0.45, 0.0];
+/// Upper corner of that box, in metres.
+pub const ARM_TARGET_MAX_M: [f64; 3] = [0.8, 0.45, 0.6];
+/// Fraction of [`ARM_STEP_LIMIT_M`] the controller's final check allows (10 % margin).
+pub const CONTROLLER_STEP_MARGIN: f64 = 0.9;
+/// How far inside the arm's target box the controller's final check keeps the target, in metres.
+pub const CONTROLLER_WORKSPACE_MARGIN_M: f64 = 0.01;
+/// How far inside the controller's bounds the projection keeps a chunk, in metres: a certified
+/// chunk then passes the controller's check unchanged despite solver round-off
+/// ([`VERIFY_TOLERANCE_M`] is a thousand times smaller).
+pub const PROJECTION_INSIDE_CONTROLLER_M: f64 = 1e-6;
+
+/// The controller's largest step per axis, in metres.
+pub fn controller_step_limit_m() -> f64 {
+    ARM_STEP_LIMIT_M * CONTROLLER_STEP_MARGIN
+}
+
+/// The controller's target box `(min, max)`, in metres.
+pub fn controller_workspace_m() -> ([f64; 3], [f64; 3]) {
+    let m = CONTROLLER_WORKSPACE_MARGIN_M;
+    (
+        ARM_TARGET_MIN_M.map(|v| v + m),
+        ARM_TARGET_MAX_M.map(|v| v - m),
+    )
+}

@@ -1,0 +1,54 @@
+//! Problem class: the arm's constraint set (`SafetyConstraints::for_arm`): every chunk it
+//! certifies stays inside the controller's final bounds, so no later clamp changes it.
+
+mod common;
+
+use common::*;
+use gadp_core::limits::{controller_step_limit_m, controller_workspace_m, EPS_SAFE_MAX_M};
+use gadp_core::{KeepOutBox, Mode, SafetyConstraints, SolverChoice};
+use nalgebra::Vector3;
+use proptest::prelude::*;
+
+#[test]
+fn the_arm_set_lies_inside_the_controller_bounds() {
+    let c = SafetyConstraints::for_arm(0.0, 0.01, vec![]).unwrap();
+    let (min, max) = controller_workspace_m();
+    for a in 0..3 {
+        assert!(c.workspace_min.unwrap()[a] > min[a]);
+        assert!(c.workspace_max.unwrap()[a] < max[a]);
+        assert!(c.max_step_m.unwrap()[a] < controller_step_limit_m());
+    }
+}
+
+#[test]
+fn the_arm_set_refuses_what_the_core_refuses() {
+    let err = SafetyConstraints::for_arm(0.0, EPS_SAFE_MAX_M * 1.5, vec![]).unwrap_err();
+    assert!(err.to_string().contains("eps_safe"), "{err}");
+    let inverted = KeepOutBox {
+        min: [0.5, 0.1, 0.0],
+        max: [0.4, 0.2, 0.06],
+    };
+    let err = SafetyConstraints::for_arm(0.0, 0.01, vec![inverted]).unwrap_err();
+    assert!(err.to_string().contains("keepout_boxes[0].max"), "{err}");
+}
+
+proptest! {
+    #[test]
+    fn a_certified_chunk_passes_the_controller_bounds(
+        start in vec3(0.25..0.75, 0.05..0.5).prop_map(|v| v + Vector3::new(0.0, -0.2, 0.0)),
+        deltas in prop::collection::vec(vec3(-0.12..0.12, -0.12..0.12), 1..6),
+    ) {
+        let g = profile("G1");
+        let c = SafetyConstraints::for_arm(0.0, 0.01, vec![]).unwrap();
+        let out = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+        prop_assume!(!out.status.is_hold());
+        let (min, max) = controller_workspace_m();
+        let step = controller_step_limit_m();
+        for (p, d) in path(&start, &out.corrected).iter().zip(&out.corrected) {
+            for a in 0..3 {
+                prop_assert!(d[a].abs() <= step, "step {d:?}");
+                prop_assert!(p[a] >= min[a] && p[a] <= max[a], "waypoint {p:?}");
+            }
+        }
+    }
+}
