@@ -120,6 +120,12 @@ pub struct GripperProfile {
 pub const IN_MEMORY_SOURCE: &str = "<string>";
 
 impl GripperProfile {
+    /// Radius of the open hand's footprint around the TCP seen from above, in metres: half the
+    /// widest jaw plus a finger's thickness across the jaw, half a pad's width along it.
+    pub fn footprint_radius_m(&self) -> f64 {
+        (self.max_width_m / 2.0 + self.finger.thickness_m).hypot(self.finger.pad_width_m / 2.0)
+    }
+
     /// Reads, parses and validates a profile file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ProfileError> {
         let path = path.as_ref();

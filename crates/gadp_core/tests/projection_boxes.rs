@@ -194,8 +194,9 @@ fn a_keepout_box_flush_with_a_workspace_wall_stays_feasible() {
         workspace_min: Some([wall, -1.0, -1.0]),
         workspace_max: Some([2.0, 1.0, 1.0]),
         max_step_m: Some([0.02; 3]),
+        // The projector grows the box by the hand's footprint: its face then lies at wall + 0.01.
         keepout_boxes: vec![KeepOutBox {
-            min: [wall + 0.01, -0.5, -0.5],
+            min: [wall + 0.01 + g.footprint_radius_m(), -0.5, -0.5],
             max: [1.0, 0.5, 0.5],
         }],
         ..SafetyConstraints::default()
@@ -214,4 +215,28 @@ fn a_keepout_box_flush_with_a_workspace_wall_stays_feasible() {
     let qp = project(&g, &c, Mode::Joint, SolverChoice::Clarabel, &start, &deltas);
     assert_eq!((chain.status, qp.status), (Status::Solved, Status::Solved));
     assert!((chain.cost - qp.cost).abs() < 1e-9);
+}
+
+#[test]
+fn the_fingers_stay_out_of_a_box_beside_the_tcp() {
+    // The TCP descends beside a box: the fingertip point misses it, a finger would not.
+    let g = profile("G0");
+    let b = KeepOutBox {
+        min: [0.0, -0.05, 0.0],
+        max: [0.1, 0.05, 0.06],
+    };
+    let c = constraints(0.05, vec![b]);
+    let beside = b.min[0] - g.footprint_radius_m() / 2.0;
+    let start = Vector3::new(beside, 0.0, 0.2);
+    let deltas = vec![Vector3::new(0.0, 0.0, -0.05); 3];
+    let out = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+    assert_eq!(out.status, Status::Solved);
+    for p in path(&start, &out.corrected) {
+        let fingertip_z = p.z - g.fingertip_below_tcp_m;
+        let clear_side = p.x + g.footprint_radius_m() + c.eps_safe <= b.min[0] + 1e-9;
+        assert!(
+            clear_side || fingertip_z >= b.max[2] + c.eps_safe - 1e-9,
+            "{p:?}"
+        );
+    }
 }

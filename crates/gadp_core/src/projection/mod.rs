@@ -156,6 +156,19 @@ pub struct Projector {
     qp: Option<QpCache>,
 }
 
+/// Keep-out boxes grown horizontally by the radius of the open hand's footprint, so that
+/// protecting the one fingertip point keeps both fingers out of a box at any yaw.
+fn with_hand_footprint(mut c: SafetyConstraints, profile: &GripperProfile) -> SafetyConstraints {
+    let radius = profile.footprint_radius_m();
+    for b in &mut c.keepout_boxes {
+        for a in 0..2 {
+            b.min[a] -= radius;
+            b.max[a] += radius;
+        }
+    }
+    c
+}
+
 impl Projector {
     /// A projector for `profile` under `constraints`. Refuses invalid constraints and mode /
     /// solver combinations that cannot handle the set (greedy, independent and the chain solver
@@ -186,6 +199,7 @@ impl Projector {
             SolverChoice::Clarabel => false,
         };
         let below = profile.fingertip_below_tcp_m;
+        let constraints = with_hand_footprint(constraints, profile);
         Ok(Projector {
             fingertip_offset: Vector3::new(0.0, 0.0, -below),
             fingertip_below_tcp: below,
@@ -201,7 +215,7 @@ impl Projector {
         })
     }
 
-    /// The constraint set in use.
+    /// The constraint set in use (keep-out boxes grown by the hand's footprint).
     pub fn constraints(&self) -> &SafetyConstraints {
         &self.constraints
     }
