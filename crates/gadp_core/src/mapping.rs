@@ -30,6 +30,9 @@ pub const PROPRIO_Z_COLUMN: usize = 2;
 pub const PROPRIO_WIDTH_COLUMN: usize = 6;
 /// Width of a proprio row.
 pub const PROPRIO_DIM: usize = 7;
+/// Width of an action row `(dx, dy, dz, droll, dpitch, dyaw, open, close)`: a relative TCP
+/// motion and the gripper's open and close scores.
+pub const ACTION_DIM: usize = 8;
 
 /// The calibrated mapping from a mounted gripper to the base gripper's observation basis.
 #[derive(Debug, Clone, Copy, PartialEq)]

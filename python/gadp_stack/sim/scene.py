@@ -203,9 +203,23 @@ def _add_object(world: mujoco.MjsBody, kind: str, shape: ProceduralShape | None 
         )
 
 
+def bin_wall_boxes(bin_xy: tuple[float, float]) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+    """World-frame `(min, max)` corners of the bin's four walls: what the scene builds, and the
+    keep-out boxes of the cell's safety constraints."""
+    h, t, r = BIN_WALL_HEIGHT_M, BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
+    walls = (  # centre offset and half sizes in the bin's frame: the x walls span the y walls' ends
+        (r + t / 2, 0, t / 2, r + t),
+        (-r - t / 2, 0, t / 2, r + t),
+        (0, r + t / 2, r, t / 2),
+        (0, -r - t / 2, r, t / 2),
+    )
+    x, y = bin_xy
+    return [((x + px - sx, y + py - sy, 0.0), (x + px + sx, y + py + sy, h)) for px, py, sx, sy in walls]
+
+
 def _add_bin(world: mujoco.MjsBody, xy: tuple[float, float]) -> None:
     body = world.add_body(name="bin", pos=[xy[0], xy[1], 0.0])
-    h, t, r = BIN_WALL_HEIGHT_M, BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
+    t, r = BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
     rgba = [0.2, 0.4, 0.85, 1.0]
     body.add_geom(
         name="bin_floor",
@@ -214,19 +228,12 @@ def _add_bin(world: mujoco.MjsBody, xy: tuple[float, float]) -> None:
         pos=[0, 0, t / 2],
         rgba=rgba,
     )
-    for i, (px, py, sx, sy) in enumerate(
-        (
-            (r + t / 2, 0, t / 2, r + t),
-            (-r - t / 2, 0, t / 2, r + t),
-            (0, r + t / 2, r, t / 2),
-            (0, -r - t / 2, r, t / 2),
-        )
-    ):
+    for i, (lo, hi) in enumerate(bin_wall_boxes(xy)):
         body.add_geom(
             name=f"bin_wall{i}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[sx, sy, h / 2],
-            pos=[px, py, h / 2],
+            size=[(b - a) / 2 for a, b in zip(lo, hi, strict=True)],
+            pos=[(a + b) / 2 - o for a, b, o in zip(lo, hi, (*xy, 0.0), strict=True)],
             rgba=rgba,
         )
 

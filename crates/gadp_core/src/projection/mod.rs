@@ -89,6 +89,9 @@ impl Status {
 macro_rules! named_enum {
     ($ty:ident, $kind:literal, { $($variant:ident => $name:literal),+ $(,)? }) => {
         impl $ty {
+            /// Every name, in declaration order.
+            pub const NAMES: &'static [&'static str] = &[$($name),+];
+
             /// The name used in configs and the Python API.
             pub fn name(self) -> &'static str {
                 match self { $($ty::$variant => $name),+ }

@@ -25,6 +25,7 @@ use std::collections::VecDeque;
 
 use crate::error::SchedulerError;
 use crate::limits::*;
+use crate::mapping::ACTION_DIM;
 use aggregation::{AggregateFn, AggregationRegistry, DEFAULT_AGGREGATION};
 
 /// Scheduler settings, validated at construction.
@@ -43,7 +44,7 @@ pub struct SchedulerConfig {
 impl Default for SchedulerConfig {
     fn default() -> Self {
         SchedulerConfig {
-            action_dim: 7,
+            action_dim: ACTION_DIM,
             execution_offset_s: 0.0,
             max_starved_ticks: STARVED_TICKS_DEFAULT,
             aggregation: DEFAULT_AGGREGATION.into(),
