@@ -1,0 +1,96 @@
+//! `GripperMapping`: the observation mapping from the base gripper to the mounted one.
+
+use numpy::{AllowTypeChange, IntoPyArray, PyArray2, PyArrayLikeDyn, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+use super::arrays::as_f64_matrix;
+use super::profile::PyGripperProfile;
+use crate::mapping::{GripperMapping, PROPRIO_DIM, PROPRIO_WIDTH_COLUMN};
+
+/// The gripper mapping of paper eq. 5 from `base` (G0) to `mounted`:
+/// `z' = z + height_offset_m`, `g' = width_scale * g`.
+#[pyclass(name = "GripperMapping", module = "gadp_stack.core", frozen)]
+pub struct PyGripperMapping {
+    inner: GripperMapping,
+}
+
+impl PyGripperMapping {
+    fn rows<'py>(
+        &self,
+        py: Python<'py>,
+        proprio: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        inverse: bool,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut rows = as_f64_matrix("proprio", &proprio, PROPRIO_DIM)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let n = rows.len() / PROPRIO_DIM;
+        let done = if inverse {
+            self.inner.unmap_proprio_rows(&mut rows)
+        } else {
+            self.inner.map_proprio_rows(&mut rows)
+        };
+        done.expect("shape checked above");
+        rows.into_pyarray(py).reshape([n, PROPRIO_DIM])
+    }
+}
+
+#[pymethods]
+impl PyGripperMapping {
+    #[new]
+    fn new(base: &PyGripperProfile, mounted: &PyGripperProfile) -> Self {
+        Self {
+            inner: GripperMapping::new(&base.inner, &mounted.inner),
+        }
+    }
+    /// `dh = tcp_length(base) - tcp_length(mounted)`, metres.
+    #[getter]
+    fn height_offset_m(&self) -> f64 {
+        self.inner.height_offset_m
+    }
+    /// `alpha = max_width(base) / max_width(mounted)`.
+    #[getter]
+    fn width_scale(&self) -> f64 {
+        self.inner.width_scale
+    }
+    fn map_height(&self, z: f64) -> f64 {
+        self.inner.map_height(z)
+    }
+    fn unmap_height(&self, z: f64) -> f64 {
+        self.inner.unmap_height(z)
+    }
+    fn map_width(&self, g: f64) -> f64 {
+        self.inner.map_width(g)
+    }
+    fn unmap_width(&self, g: f64) -> f64 {
+        self.inner.unmap_width(g)
+    }
+    /// Maps proprio rows `(N, 7)` = `(x, y, z, roll, pitch, yaw, width)`; returns a new array.
+    fn map_proprio<'py>(
+        &self,
+        py: Python<'py>,
+        proprio: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.rows(py, proprio, false)
+    }
+    /// Inverse of `map_proprio`.
+    fn unmap_proprio<'py>(
+        &self,
+        py: Python<'py>,
+        proprio: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.rows(py, proprio, true)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "GripperMapping(height_offset_m={}, width_scale={})",
+            self.inner.height_offset_m, self.inner.width_scale
+        )
+    }
+}
+
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyGripperMapping>()?;
+    m.add("PROPRIO_WIDTH_COLUMN", PROPRIO_WIDTH_COLUMN)?;
+    Ok(())
+}

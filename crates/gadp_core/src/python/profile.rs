@@ -1,0 +1,98 @@
+//! `GripperProfile` and the profile format's JSON schema.
+
+use pyo3::prelude::*;
+
+use super::errors::profile_err;
+use crate::profile::GripperProfile;
+
+/// A validated two-finger gripper profile (see `configs/schema/gripper-profile.schema.json`).
+#[pyclass(name = "GripperProfile", module = "gadp_stack.core", frozen)]
+#[derive(Clone)]
+pub struct PyGripperProfile {
+    pub(super) inner: GripperProfile,
+}
+
+#[pymethods]
+impl PyGripperProfile {
+    /// Reads and validates a profile file; raises `ProfileError` naming file, field and value.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
+        GripperProfile::load(&path)
+            .map(|inner| Self { inner })
+            .map_err(|e| profile_err(py, e))
+    }
+
+    /// Parses and validates profile YAML; `source` names it in errors.
+    #[staticmethod]
+    #[pyo3(signature = (text, source = "<string>"))]
+    fn from_yaml(py: Python<'_>, text: &str, source: &str) -> PyResult<Self> {
+        GripperProfile::from_yaml_str(text, source)
+            .map(|inner| Self { inner })
+            .map_err(|e| profile_err(py, e))
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        &self.inner.name
+    }
+    #[getter]
+    fn kind(&self) -> String {
+        serde_json::to_value(self.inner.kind)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default()
+    }
+    #[getter]
+    fn description(&self) -> &str {
+        &self.inner.description
+    }
+    #[getter]
+    fn tcp_length_m(&self) -> f64 {
+        self.inner.tcp_length_m
+    }
+    #[getter]
+    fn max_width_m(&self) -> f64 {
+        self.inner.max_width_m
+    }
+    #[getter]
+    fn min_width_m(&self) -> f64 {
+        self.inner.min_width_m
+    }
+    #[getter]
+    fn fingertip_below_tcp_m(&self) -> f64 {
+        self.inner.fingertip_below_tcp_m
+    }
+    /// Content id `name@hash`: chunks carry it, and the scheduler refuses chunks for another.
+    #[getter]
+    fn id(&self) -> String {
+        self.inner.id()
+    }
+    /// The whole profile as JSON (every field, defaults filled in).
+    fn to_json(&self) -> String {
+        serde_json::to_string(&self.inner).expect("a validated profile always serialises")
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "GripperProfile(name={:?}, tcp_length_m={}, max_width_m={}, fingertip_below_tcp_m={})",
+            self.inner.name,
+            self.inner.tcp_length_m,
+            self.inner.max_width_m,
+            self.inner.fingertip_below_tcp_m
+        )
+    }
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+}
+
+/// The JSON schema of the gripper profile format.
+#[pyfunction]
+fn profile_json_schema() -> String {
+    crate::profile::profile_json_schema()
+}
+
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyGripperProfile>()?;
+    m.add_function(wrap_pyfunction!(profile_json_schema, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,184 @@
+//! `ActionScheduler`, the `SchedulerCommand` its ticks return, and the aggregation names.
+
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLikeDyn};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::arrays::as_f64_matrix;
+use super::errors::{scheduler_err, PySchedulerError};
+use crate::limits::STARVED_TICKS_DEFAULT;
+use crate::scheduler::aggregation::AggregationRegistry;
+use crate::scheduler::{Chunk, Command, Scheduler, SchedulerConfig};
+
+/// One scheduler tick's command: `kind` is `execute`, `wait`, `hold` or `stopped`.
+#[pyclass(name = "SchedulerCommand", module = "gadp_stack.core", frozen)]
+pub struct PySchedulerCommand {
+    #[pyo3(get)]
+    kind: &'static str,
+    #[pyo3(get)]
+    action: Option<Py<PyArray1<f64>>>,
+    #[pyo3(get)]
+    due: Option<f64>,
+    #[pyo3(get)]
+    late_s: Option<f64>,
+    #[pyo3(get)]
+    seq: Option<u64>,
+    #[pyo3(get)]
+    starved_ticks: u32,
+}
+
+#[pymethods]
+impl PySchedulerCommand {
+    fn __repr__(&self) -> String {
+        format!(
+            "SchedulerCommand(kind={:?}, due={:?}, seq={:?}, starved_ticks={})",
+            self.kind, self.due, self.seq, self.starved_ticks
+        )
+    }
+}
+
+/// The action-chunk scheduler with an injected clock: pass `now` (seconds) to every call.
+#[pyclass(name = "ActionScheduler", module = "gadp_stack.core")]
+pub struct PyActionScheduler {
+    inner: Scheduler,
+}
+
+#[pymethods]
+impl PyActionScheduler {
+    #[new]
+    #[pyo3(signature = (
+        profile_id, action_dim = 7, execution_offset_s = 0.0,
+        max_starved_ticks = STARVED_TICKS_DEFAULT, aggregation = "latest_only"
+    ))]
+    fn new(
+        profile_id: &str,
+        action_dim: usize,
+        execution_offset_s: f64,
+        max_starved_ticks: u32,
+        aggregation: &str,
+    ) -> PyResult<Self> {
+        let config = SchedulerConfig {
+            action_dim,
+            execution_offset_s,
+            max_starved_ticks,
+            aggregation: aggregation.into(),
+        };
+        Scheduler::new(config, profile_id)
+            .map(|inner| Self { inner })
+            .map_err(scheduler_err)
+    }
+
+    /// Queues a chunk `actions` (N x action_dim) that arrives at `now`; returns a report dict.
+    #[allow(clippy::too_many_arguments)] // mirrors the Python signature
+    #[pyo3(signature = (seq, t_obs, dt, profile_id, actions, now))]
+    fn submit<'py>(
+        &mut self,
+        py: Python<'py>,
+        seq: u64,
+        t_obs: f64,
+        dt: f64,
+        profile_id: String,
+        actions: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+        now: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let dim = self.inner.config().action_dim;
+        let flat = as_f64_matrix("actions", &actions, dim)
+            .map_err(|e| PySchedulerError::new_err(e.to_string()))?;
+        let chunk = Chunk {
+            seq,
+            t_obs,
+            dt,
+            profile_id,
+            actions: flat,
+        };
+        let r = self.inner.submit(&chunk, now).map_err(scheduler_err)?;
+        let d = PyDict::new(py);
+        d.set_item("queued", r.queued)?;
+        d.set_item("stale", r.stale)?;
+        d.set_item("merged", r.merged)?;
+        d.set_item("superseded", r.superseded)?;
+        Ok(d)
+    }
+
+    /// The command for the tick at `now`.
+    fn tick(&mut self, py: Python<'_>, now: f64) -> PyResult<PySchedulerCommand> {
+        let none = |kind, starved_ticks| PySchedulerCommand {
+            kind,
+            action: None,
+            due: None,
+            late_s: None,
+            seq: None,
+            starved_ticks,
+        };
+        Ok(match self.inner.tick(now).map_err(scheduler_err)? {
+            Command::Execute {
+                action,
+                due,
+                late_s,
+                seq,
+            } => PySchedulerCommand {
+                kind: "execute",
+                action: Some(action.into_pyarray(py).unbind()),
+                due: Some(due),
+                late_s: Some(late_s),
+                seq: Some(seq),
+                starved_ticks: 0,
+            },
+            Command::Wait => none("wait", 0),
+            Command::Hold { starved_ticks } => none("hold", starved_ticks),
+            Command::Stopped => none("stopped", 0),
+        })
+    }
+
+    /// Mounts another profile id; returns how many queued actions were dropped.
+    fn mount_profile(&mut self, profile_id: &str) -> usize {
+        self.inner.mount_profile(profile_id)
+    }
+
+    /// Leaves the stopped state; returns how many queued actions went stale meanwhile.
+    fn resume(&mut self, now: f64) -> PyResult<usize> {
+        self.inner.resume(now).map_err(scheduler_err)
+    }
+
+    #[getter]
+    fn mounted_profile(&self) -> &str {
+        self.inner.mounted_profile()
+    }
+    #[getter]
+    fn queued(&self) -> usize {
+        self.inner.queued()
+    }
+    #[getter]
+    fn is_stopped(&self) -> bool {
+        self.inner.is_stopped()
+    }
+    /// Running totals as a dict.
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.inner.stats();
+        let d = PyDict::new(py);
+        d.set_item("chunks_accepted", s.chunks_accepted)?;
+        d.set_item("chunks_refused", s.chunks_refused)?;
+        d.set_item("actions_stale", s.actions_stale)?;
+        d.set_item("actions_executed", s.actions_executed)?;
+        d.set_item("starved_ticks_total", s.starved_ticks_total)?;
+        d.set_item("stops", s.stops)?;
+        Ok(d)
+    }
+}
+
+/// Names of the built-in chunk aggregation functions.
+#[pyfunction]
+fn aggregation_names() -> Vec<String> {
+    AggregationRegistry::default()
+        .names()
+        .into_iter()
+        .map(String::from)
+        .collect()
+}
+
+pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySchedulerCommand>()?;
+    m.add_class::<PyActionScheduler>()?;
+    m.add_function(wrap_pyfunction!(aggregation_names, m)?)?;
+    Ok(())
+}
