@@ -2,15 +2,18 @@
 max_width_m (measured in the compiled model, as `gadp sim check` does), or is refused with a typed
 GripperBuildError naming the field. Fixtures: tests/fixtures/grippers/extra-*.yaml."""
 
+import json
+from types import SimpleNamespace
+
 import mujoco
 import pytest
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from conftest import FIXTURES
-from gadp_stack.core import GripperProfile, ProfileError
+from gadp_stack.core import GripperProfile, ProfileError, profile_json_schema
 from gadp_stack.sim.check import measure, measure_closed, mismatches, tolerance_m
-from gadp_stack.sim.grippers import FRANKA_FINGER_JOINT_Z_M, GripperBuildError, build_gripper
+from gadp_stack.sim.grippers import BUILDERS, FRANKA_FINGER_JOINT_Z_M, GripperBuildError, build_gripper
 
 EXTRA = sorted(FIXTURES.glob("extra-*.yaml"))
 
@@ -101,6 +104,19 @@ def test_a_2f85_shorter_than_itself_is_refused_naming_the_field():
     with pytest.raises(GripperBuildError) as info:
         build_gripper(GripperProfile.from_yaml(text, source="short-2f85.yaml"))
     assert (info.value.field, info.value.value) == ("tcp_length_m", 0.12)
+
+
+def test_every_kind_the_core_accepts_has_a_builder():
+    kinds = json.loads(profile_json_schema())["$defs"]["GripperKind"]["oneOf"]
+    assert set(BUILDERS) == {k["const"] for k in kinds}
+
+
+def test_a_kind_without_a_builder_is_refused_naming_the_field():
+    # The core refuses unknown kinds, so a stand-in profile plays a kind the simulator lacks.
+    with pytest.raises(GripperBuildError) as info:
+        build_gripper(SimpleNamespace(name="probe", kind="suction"))
+    assert (info.value.profile, info.value.field, info.value.value) == ("probe", "kind", "suction")
+    assert "robotiq_2f85" in str(info.value)
 
 
 # Corners of the validator's ranges, the bug case first; hypothesis adds drawn cases on top.

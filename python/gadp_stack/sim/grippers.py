@@ -1,4 +1,4 @@
-"""Grippers built from their YAML profiles with MjSpec.
+"""Grippers built from their YAML profiles with MjSpec, one builder per profile `kind` in `BUILDERS`:
 
 * `fin_ray` and `printed_fingertips`: the Franka hand (Menagerie mesh) with its fingers rebuilt
   as boxes from the profile: a beam from the finger joint down to a contact pad whose centre lies
@@ -16,6 +16,7 @@ A new profile file makes a new gripper without code; `gadp sim check` measures t
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -64,13 +65,14 @@ FIN_RAY_CONTACT = {
     "solimp": [0.9, 0.97, 0.002, 0.5, 2.0],
     "friction": [1.1, 0.02, 0.001],
 }
-FINGER_RGBA = {"fin_ray": [0.95, 0.45, 0.1, 1.0], "printed_fingertips": [0.3, 0.3, 0.32, 1.0]}
+PRINTED_RGBA = [0.3, 0.3, 0.32, 1.0]
+FIN_RAY_RGBA = [0.95, 0.45, 0.1, 1.0]
 
 
 class GripperBuildError(ValueError):
     """A valid profile that this simulator cannot build; names the profile, the field and its value."""
 
-    def __init__(self, profile: str, field: str, value: float, reason: str) -> None:
+    def __init__(self, profile: str, field: str, value: float | str, reason: str) -> None:
         self.profile, self.field, self.value, self.reason = profile, field, value, reason
         super().__init__(f"{profile}: field `{field}` = {value}: {reason}")
 
@@ -91,12 +93,23 @@ class GripperBuild:
 
 
 def build_gripper(profile: GripperProfile) -> GripperBuild:
-    if profile.kind == "robotiq_2f85":
-        return _robotiq(profile)
-    return _franka_fingers(profile)
+    builder = BUILDERS.get(profile.kind)
+    if builder is None:
+        raise GripperBuildError(
+            profile.name, "kind", profile.kind, f"this simulator builds the kinds {sorted(BUILDERS)}"
+        )
+    return builder(profile)
 
 
-def _franka_fingers(profile: GripperProfile) -> GripperBuild:
+def _fin_ray(profile: GripperProfile) -> GripperBuild:
+    return _franka_fingers(profile, FIN_RAY_CONTACT, FIN_RAY_RGBA)
+
+
+def _printed_fingertips(profile: GripperProfile) -> GripperBuild:
+    return _franka_fingers(profile, PRINTED_CONTACT, PRINTED_RGBA)
+
+
+def _franka_fingers(profile: GripperProfile, contact: dict, rgba: list[float]) -> GripperBuild:
     finger = json.loads(profile.to_json())["finger"]
     tip_z = finger["length_m"]  # fingertip end, finger frame (z down the finger)
     pad_len = finger["pad_length_m"]
@@ -122,8 +135,6 @@ def _franka_fingers(profile: GripperProfile) -> GripperBuild:
     # them further through each other instead of apart, and the jaw stays shut (0 mm).
     stroke = min(FRANKA_STROKE_M, profile.max_width_m / 2.0)
     closed_offset = profile.max_width_m / 2.0 - stroke  # inner pad face off the axis, jaw closed
-    contact = FIN_RAY_CONTACT if profile.kind == "fin_ray" else PRINTED_CONTACT
-    rgba = FINGER_RGBA.get(profile.kind, FINGER_RGBA["printed_fingertips"])
     spec = mujoco.MjSpec.from_file(str(franka_hand_xml()))
     pads = {}
     for side in ("left", "right"):
@@ -206,6 +217,15 @@ def _robotiq(profile: GripperProfile) -> GripperBuild:
         left_pads=("left_pad1", "left_pad2"),
         right_pads=("right_pad1", "right_pad2"),
     )
+
+
+# Keyed by `GripperProfile.kind` (the core's `GripperKind` names): a new kind is a variant there, a
+# builder and one line here.
+BUILDERS: dict[str, Callable[[GripperProfile], GripperBuild]] = {
+    "fin_ray": _fin_ray,
+    "printed_fingertips": _printed_fingertips,
+    "robotiq_2f85": _robotiq,
+}
 
 
 def lowest_point_z(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int) -> float:
