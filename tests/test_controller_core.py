@@ -11,7 +11,7 @@ from hypothesis.extra import numpy as hnp
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
-from gadp_stack.core import GripperProfile
+from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.stack import limits
 from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
@@ -291,6 +291,30 @@ def test_clamp_leaves_a_safe_action_alone(action):
     action[6:8] = [0.0, 1.0]
     out, changed = limits.clamp_action(action, ORIGIN, 0.02)
     assert not changed and np.array_equal(out, action)
+
+
+BIN_WALLS = [((0.57, 0.1, 0.0), (0.58, 0.3, 0.06)), ((0.38, 0.1, 0.0), (0.39, 0.3, 0.06))]
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.sampled_from(["G0", "G1", "G4", "G5"]),
+    hnp.arrays(np.float64, 3, elements=st.floats(0, 1)),
+    hnp.arrays(np.float64, (4, 3), elements=st.floats(-0.12, 0.12)),
+)
+def test_a_chunk_the_projection_certified_passes_the_final_check_unchanged(name, where, deltas):
+    profile = GripperProfile.load(GRIPPER_DIR / f"{name}.yaml")
+    constraints = SafetyConstraints.for_arm(0.0, 0.01, BIN_WALLS)
+    floor = constraints.table_z + constraints.eps_safe + profile.fingertip_below_tcp_m
+    lo = np.maximum(limits.WORKSPACE_MIN_M, [-np.inf, -np.inf, floor + 0.06])  # above the walls
+    origin = lo + where * (limits.WORKSPACE_MAX_M - lo)
+    safe, result = Projector(profile, constraints).project(origin, deltas)
+    assert result.status in ("unchanged", "solved")
+    for step in safe:
+        action = np.concatenate([step, np.zeros(3), [0.0, 1.0]])
+        out, changed = limits.clamp_action(action, origin, floor)
+        assert not changed, (step, origin)
+        origin = origin + out[:3]
 
 
 def test_commands_stay_in_limits_for_a_wild_chunk():

@@ -165,6 +165,19 @@ def test_a_calibration_error_moves_the_controlled_tcp_and_leaves_the_hand_as_bui
         SceneConfig(tcp_length_error_m=0.05)
 
 
+def test_the_keepout_boxes_are_the_walls_the_scene_builds(g0_sim):
+    m = g0_sim.model
+    built = []
+    for i in range(4):
+        g = m.geom(f"bin_wall{i}").id
+        centre = m.body_pos[m.geom_bodyid[g]] + m.geom_pos[g]
+        built.append((centre - m.geom_size[g], centre + m.geom_size[g]))
+    assert len(g0_sim.keepout_boxes) == 4
+    for (lo, hi), (blo, bhi) in zip(g0_sim.keepout_boxes, built, strict=True):
+        np.testing.assert_allclose(lo, blo, atol=1e-12)
+        np.testing.assert_allclose(hi, bhi, atol=1e-12)
+
+
 def test_randomised_poses_depend_only_on_the_seed():
     cfg = SimConfig(render=False, scene=SceneConfig(randomize_object=True))
     sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), cfg)

@@ -6,8 +6,16 @@ from os import PathLike
 import numpy as np
 import numpy.typing as npt
 
+ACTION_DIM: int
+ARM_STEP_LIMIT_M: float
+ARM_TARGET_MAX_M: tuple[float, float, float]
+ARM_TARGET_MIN_M: tuple[float, float, float]
+CONTROLLER_STEP_LIMIT_M: float
+CONTROLLER_WORKSPACE_MAX_M: tuple[float, float, float]
+CONTROLLER_WORKSPACE_MIN_M: tuple[float, float, float]
 EPS_SAFE_DEFAULT_M: float
 MAX_HORIZON: int
+PROJECTION_MODES: list[str]
 PROPRIO_WIDTH_COLUMN: int
 
 class GadpError(ValueError): ...
@@ -70,6 +78,10 @@ class SafetyConstraints:
         planes: Sequence[tuple[_Vec3, float]] = (),
     ) -> None: ...
     @staticmethod
+    def for_arm(
+        table_z: float, eps_safe: float, keepout_boxes: Sequence[tuple[_Vec3, _Vec3]] = ()
+    ) -> SafetyConstraints: ...
+    @staticmethod
     def from_json(text: str) -> SafetyConstraints: ...
     table_z: float
     eps_safe: float
@@ -123,7 +135,7 @@ class ActionScheduler:
     def __init__(
         self,
         profile_id: str,
-        action_dim: int = 7,
+        action_dim: int = 8,
         execution_offset_s: float = 0.0,
         max_starved_ticks: int = 10,
         aggregation: str = "latest_only",

@@ -12,13 +12,12 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from gadp_stack.core import GripperMapping, GripperProfile, Projector, SafetyConstraints
+from gadp_stack.core import PROJECTION_MODES, GripperMapping, GripperProfile, Projector, SafetyConstraints
 from gadp_stack.paths import BASE_GRIPPER, GRIPPER_DIR
 
 GRASP_Z_M = 0.02
 BASE_TCP_START_Z_M = GRASP_Z_M + 0.05
 DESCENT_CHUNK = np.array([[0.0, 0.0, -0.0125]] * 4)
-MODES = ("joint", "greedy", "independent")
 
 
 def run() -> None:
@@ -52,7 +51,8 @@ def run() -> None:
             return float(start[2] + np.cumsum(deltas[:, 2]).min() - profile.fingertip_below_tcp_m)
 
         results = {
-            mode: Projector(profile, constraints, mode=mode).project(start, DESCENT_CHUNK) for mode in MODES
+            mode: Projector(profile, constraints, mode=mode).project(start, DESCENT_CHUNK)
+            for mode in PROJECTION_MODES
         }
         corrected, joint = results["joint"]
         table.add_row(
@@ -63,7 +63,7 @@ def run() -> None:
             f"{lowest_fingertip(DESCENT_CHUNK):+.4f}",
             f"{lowest_fingertip(corrected):+.4f}",
             joint.status,
-            *(f"{results[m][1].cost:.2e}" for m in MODES),
+            *(f"{results[m][1].cost:.2e}" for m in PROJECTION_MODES),
         )
     console.print(table)
     console.print(

@@ -14,6 +14,8 @@ from typing import Annotated, Literal
 import msgspec
 import numpy as np
 
+from gadp_stack.core import ACTION_DIM
+
 SCHEMA_VERSION = 1
 NUMERIC_KINDS = "biuf"  # bool, int, unsigned, float: never objects or strings
 
@@ -118,7 +120,7 @@ class Observation(_Message, frozen=True):
 
 
 class ActionChunk(_Message, frozen=True):
-    """Actions `(n, 8)` for the mounted gripper, action `i` due at `t_obs + i * dt` (+ the
+    """Actions `(n, ACTION_DIM)` for the mounted gripper, action `i` due at `t_obs + i * dt` (+ the
     controller's execution offset). `denoised` is the chunk before the safety projection;
     `wait_s` is how long the observation waited in the policy before planning began (for the arm
     to finish its chunk, or for the controller's status), `compute_s` the planning itself."""
@@ -228,8 +230,8 @@ _SHAPES: dict[type, dict[str, tuple]] = {
         "proprio": (7,),
         "planning_origin": (3,),
     },
-    ActionChunk: {"start_tcp": (3,), "actions": (None, 8), "denoised": (None, 8)},
-    Command: {"action": (8,)},
+    ActionChunk: {"start_tcp": (3,), "actions": (None, ACTION_DIM), "denoised": (None, ACTION_DIM)},
+    Command: {"action": (ACTION_DIM,)},
 }
 
 

@@ -7,7 +7,7 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 
-PROJECTION_MODES = ("joint", "greedy", "independent")
+from gadp_stack.core import ACTION_DIM, PROJECTION_MODES
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,7 @@ class PolicyConfig:
     horizon: int = 4
     n_obs_steps: int = 2
     n_action_steps: int = 3
-    action_dim: int = 8
+    action_dim: int = ACTION_DIM
     state_dim: int = 7
     point_count: int = 512
     map_size: int = 84

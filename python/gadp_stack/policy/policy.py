@@ -4,14 +4,16 @@ safety projection after each of the last K steps (paper eq. 6, Algorithm 1)."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from diffusers import DDIMScheduler
 
 from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperProfile, Projector, SafetyConstraints
-from gadp_stack.policy.config import PolicyConfig
+from gadp_stack.policy.config import PolicyConfig, ProjectionConfig
 from gadp_stack.policy.networks import ConditionalUnet1D, PointEncoder, map_encoder, mlp
 from gadp_stack.policy.normalizer import LimitsNormalizer
 from gadp_stack.torch_runtime import torch
@@ -95,9 +97,21 @@ class _Encoder(torch.nn.Module):
 class Sampler:
     """DDIM sampling with the safety projection inside the loop, for one mounted gripper."""
 
-    def __init__(self, policy: GADPPolicy, profile: GripperProfile, seed: int = 0) -> None:
+    def __init__(
+        self,
+        policy: GADPPolicy,
+        profile: GripperProfile,
+        seed: int = 0,
+        keepout_boxes: Sequence[tuple[Sequence[float], Sequence[float]]] = (),
+        projection: ProjectionConfig | None = None,
+    ) -> None:
+        """`keepout_boxes` are the cell's (the bin's walls); `projection` replaces the checkpoint's
+        settings (a launch profile's). The projection keeps every chunk inside the arm's own
+        limits too (`SafetyConstraints.for_arm`), so the arm executes it as certified."""
         self.policy = policy.eval()
-        self.cfg = policy.cfg
+        self.cfg = (
+            policy.cfg if projection is None else dataclasses.replace(policy.cfg, projection=projection)
+        )
         self.scheduler = make_scheduler(self.cfg)
         self.scheduler.set_timesteps(self.cfg.inference_steps)
         self.generator = torch.Generator().manual_seed(seed)
@@ -105,7 +119,9 @@ class Sampler:
         self._unet = None
         p = self.cfg.projection
         self.projector = (
-            Projector(profile, SafetyConstraints(table_z=p.table_z_m, eps_safe=p.eps_safe_m), mode=p.mode)
+            Projector(
+                profile, SafetyConstraints.for_arm(p.table_z_m, p.eps_safe_m, list(keepout_boxes)), p.mode
+            )
             if p.enabled
             else None
         )
@@ -136,6 +152,11 @@ class Sampler:
                 torch.jit.trace(self.policy.unet.eval(), (x, torch.zeros(1, dtype=torch.long), cond))
             )
         self._encode, self._unet = encoder, unet
+
+    def share_traced(self, other: Sampler) -> None:
+        """Uses `other`'s traced networks (same policy and observation shapes): tracing costs more
+        than a sampler's lifetime of eager calls would save."""
+        self._encode, self._unet = other._encode, other._unet
 
     @torch.inference_mode()
     def sample(

@@ -34,12 +34,13 @@ class PolicyRunner:
             ],
         )
 
-    def _sampler(self, profile: GripperProfile, seed: int, history: list) -> Sampler:
+    def _sampler(self, profile: GripperProfile, seed: int, history: list, keepout_boxes: list) -> Sampler:
         """One traced sampler per mounted gripper, re-seeded per episode (tracing costs more than
         an episode's worth of eager calls would save, so it is done once)."""
         sampler = self._samplers.get(profile.id)
         if sampler is None:
-            sampler = self._samplers[profile.id] = Sampler(self.policy, profile, seed=seed)
+            sampler = Sampler(self.policy, profile, seed=seed, keepout_boxes=keepout_boxes)
+            self._samplers[profile.id] = sampler
             sampler.optimize(*(np.stack(x) for x in zip(*history, strict=True)))
         sampler.generator.manual_seed(seed)
         return sampler
@@ -53,7 +54,7 @@ class PolicyRunner:
         obs = sim.reset(seed)
         mapping = GripperMapping(self.base, sim.profile)
         history = deque([self._encode(obs, mapping)] * self.cfg.n_obs_steps, maxlen=self.cfg.n_obs_steps)
-        sampler = self._sampler(sim.profile, seed, list(history))
+        sampler = self._sampler(sim.profile, seed, list(history), sim.keepout_boxes)
         statuses: dict[str, int] = {}
         corrections, projection_s = [], []
         while sim.stats.actions < max_actions and not sim.stats.reflex and not sim.success():

@@ -9,19 +9,30 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from gadp_stack.core import GripperMapping, GripperProfile
+from gadp_stack.core import (
+    ACTION_DIM,
+    ARM_STEP_LIMIT_M,
+    ARM_TARGET_MAX_M,
+    ARM_TARGET_MIN_M,
+    GripperMapping,
+    GripperProfile,
+)
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.sim import cameras as cam
 from gadp_stack.sim.controller import CartesianController
 from gadp_stack.sim.grippers import GripperBuild, build_gripper, lowest_point_z
-from gadp_stack.sim.scene import ARM_HOME_Q, BIN_INNER_HALF_M, BIN_WALL_HEIGHT_M, SceneConfig, build_scene
+from gadp_stack.sim.scene import (
+    ARM_HOME_Q,
+    BIN_INNER_HALF_M,
+    BIN_WALL_HEIGHT_M,
+    SceneConfig,
+    bin_wall_boxes,
+    build_scene,
+)
 
-ACTION_DIM = 8  # dx, dy, dz, droll, dpitch, dyaw, open, close
-# Largest TCP displacement one action may command per axis (m); larger ones are clamped.
-MAX_ACTION_STEP_M = 0.05
-# The commanded TCP target stays in this box (m).
-TARGET_MIN = np.array([0.2, -0.45, 0.0])
-TARGET_MAX = np.array([0.8, 0.45, 0.6])
+# The arm's own clamps (the core owns them): per-axis step, and the box the target stays in (m).
+TARGET_MIN = np.array(ARM_TARGET_MIN_M)
+TARGET_MAX = np.array(ARM_TARGET_MAX_M)
 # Re-base the commanded target on the measured TCP when they drift this far apart (m).
 RESYNC_DISTANCE_M = 0.01
 # Collision reflex: total normal force between gripper and table above which the arm stops,
@@ -439,7 +450,7 @@ class PandaSim:
             raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action {a.tolist()} is not finite: refused before it reaches a motor")
-        delta = np.clip(a[:3], -MAX_ACTION_STEP_M, MAX_ACTION_STEP_M)
+        delta = np.clip(a[:3], -ARM_STEP_LIMIT_M, ARM_STEP_LIMIT_M)
         # Rotations (a[3:6]) are accepted but held: the tool keeps its downward orientation, as
         # in the reference implementation.
         self.gripper_closed = bool(a[7] > a[6])
@@ -461,6 +472,11 @@ class PandaSim:
     def hold_tick(self) -> None:
         """One servo tick holding the commanded target (the arm idles between actions)."""
         self._servo_tick(self.target)
+
+    @property
+    def keepout_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+        """The scene's keep-out boxes for the safety projection: the bin's walls."""
+        return bin_wall_boxes(self.config.scene.bin_xy)
 
     def planning_origin(self) -> np.ndarray:
         """Where the next action starts from: the commanded TCP target, or the measured TCP when

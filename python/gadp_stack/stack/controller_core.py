@@ -10,10 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.core import ActionScheduler, GripperProfile, ProfileError, SchedulerError
+from gadp_stack.core import ACTION_DIM, ActionScheduler, GripperProfile, ProfileError, SchedulerError
 from gadp_stack.stack.limits import clamp_action
 
-ACTION_DIM = 8
 STATUS_PERIOD_S = 0.1  # status is also sent on every change
 MOUNTED_PERIOD_S = 1.0  # late joiners (a restarted policy) learn the gripper within this
 

@@ -1,17 +1,22 @@
 """The controller's final limits on every command, each with its margin (libfranka style). They
-act after the safety projection, so they bite only on a chunk that should not have got this far."""
+act after the safety projection, which keeps every chunk inside them (the core's
+`SafetyConstraints.for_arm`), so they bite only on a chunk that should not have got this far.
+The core owns the numbers: the arm's own clamps and the controller's margins inside them."""
 
 import numpy as np
 
-from gadp_stack.sim import env as sim_env
+from gadp_stack.core import (
+    ACTION_DIM,
+    CONTROLLER_STEP_LIMIT_M,
+    CONTROLLER_WORKSPACE_MAX_M,
+    CONTROLLER_WORKSPACE_MIN_M,
+)
 
-# Largest translation one action may command per axis: the arm's own clamp, less 10% margin.
-MAX_STEP_MARGIN = 0.9
-MAX_STEP_M = sim_env.MAX_ACTION_STEP_M * MAX_STEP_MARGIN
-# The commanded TCP target stays this far inside the arm's reachable target box.
-WORKSPACE_MARGIN_M = 0.01
-WORKSPACE_MIN_M = sim_env.TARGET_MIN + WORKSPACE_MARGIN_M
-WORKSPACE_MAX_M = sim_env.TARGET_MAX - WORKSPACE_MARGIN_M
+# Largest translation one action may command per axis.
+MAX_STEP_M = CONTROLLER_STEP_LIMIT_M
+# The box the commanded TCP target stays in.
+WORKSPACE_MIN_M = np.array(CONTROLLER_WORKSPACE_MIN_M)
+WORKSPACE_MAX_M = np.array(CONTROLLER_WORKSPACE_MAX_M)
 # Rotation increments are bounded too (the emulator holds the tool orientation, a real arm may not).
 MAX_ROTATION_STEP_RAD = 0.3
 # Gripper channels (open, close scores) are bounded to the range the policy was trained on, with margin.
@@ -25,7 +30,7 @@ def clamp_action(
     """The action the arm may run from `origin`, and whether any limit changed it; None when it
     is not finite (it is then never sent)."""
     a = np.asarray(action, dtype=np.float64).copy()
-    if a.shape != (8,) or not np.all(np.isfinite(a)) or not np.all(np.isfinite(origin)):
+    if a.shape != (ACTION_DIM,) or not np.all(np.isfinite(a)) or not np.all(np.isfinite(origin)):
         return None, True
     before = a.copy()
     a[:3] = np.clip(a[:3], -MAX_STEP_M, MAX_STEP_M)

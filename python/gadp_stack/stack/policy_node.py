@@ -5,6 +5,7 @@ controller reports mounted, and re-plans when a chunk it sent is not seen within
 
 from __future__ import annotations
 
+import dataclasses
 import queue
 import time
 from collections import deque
@@ -12,7 +13,7 @@ from collections import deque
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.core import GripperMapping, GripperProfile, ProfileError, Projector, SafetyConstraints
+from gadp_stack.core import GripperMapping, GripperProfile, ProfileError
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.stack.node import Node, drain
 
@@ -67,7 +68,7 @@ class PolicyNode(Node):
         )
         sampler = Sampler(self.policy, self.base, seed=0)
         sampler.optimize(*inputs)
-        self.traced = (sampler._encode, sampler._unet)
+        self.traced_sampler = sampler
         for _ in range(WARMUP_SAMPLES):  # TorchScript optimises a frozen graph on its first runs
             sampler.sample(*inputs, start_tcp=np.array([0.5, 0.0, 0.3]))
 
@@ -97,14 +98,22 @@ class PolicyNode(Node):
                 profile = GripperProfile.from_yaml(m.profile_yaml, m.source)
             except ProfileError:
                 return None  # the controller validated it; a corrupted announcement is ignored
-            sampler = Sampler(self.policy, profile, seed=max(episode, 0))
             c = self.spec.constraints
-            sampler.projector = (
-                Projector(profile, SafetyConstraints(table_z=c.table_z_m, eps_safe=c.eps_safe_m), mode=c.mode)
-                if c.enabled
-                else None
+            projection = dataclasses.replace(
+                self.cfg.projection,
+                enabled=c.enabled,
+                mode=c.mode,
+                eps_safe_m=c.eps_safe_m,
+                table_z_m=c.table_z_m,
             )
-            sampler._encode, sampler._unet = self.traced
+            sampler = Sampler(
+                self.policy,
+                profile,
+                max(episode, 0),
+                keepout_boxes=c.keepout_boxes_m(),
+                projection=projection,
+            )
+            sampler.share_traced(self.traced_sampler)
             self.sampler, self.sampler_key = sampler, (profile_id, episode)
             self.mapping = GripperMapping(self.base, profile)
         return self.sampler

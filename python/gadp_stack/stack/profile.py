@@ -20,6 +20,7 @@ from pydantic import (
 
 from gadp_stack.core import (
     EPS_SAFE_DEFAULT_M,
+    PROJECTION_MODES,
     ActionScheduler,
     ProjectionError,
     SafetyConstraints,
@@ -142,19 +143,33 @@ class Rates(_Strict):
     heartbeat_hz: float = Field(default=5.0, ge=0.5, le=100.0)
 
 
+class KeepOutBox(_Strict):
+    """An axis-aligned box the fingers stay out of (world frame): one of the bin's walls."""
+
+    min_m: tuple[float, float, float]
+    max_m: tuple[float, float, float]
+
+
 class Constraints(_Strict):
-    """The core owns the limits: the block is validated by building the Rust `SafetyConstraints`
-    it describes, so a profile the policy node could not build is refused here."""
+    """The cell's safety constraints, one set from the profile to the motor: the policy's
+    projection keeps every chunk inside it and inside the arm's own limits, which the
+    controller's final check and the arm then apply unchanged. The core owns the limits: the
+    block is validated by building the Rust `SafetyConstraints.for_arm` it describes, so a
+    profile the policy node could not build is refused here."""
 
     table_z_m: float = 0.0
     eps_safe_m: float = EPS_SAFE_DEFAULT_M
-    mode: Literal["joint", "greedy", "independent"] = "joint"
+    keepout_boxes: list[KeepOutBox] = Field(default_factory=list)
+    mode: Literal[tuple(PROJECTION_MODES)] = "joint"
     enabled: bool = True
+
+    def keepout_boxes_m(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+        return [(b.min_m, b.max_m) for b in self.keepout_boxes]
 
     @model_validator(mode="after")
     def _core_accepts(self) -> Constraints:
         try:
-            SafetyConstraints(table_z=self.table_z_m, eps_safe=self.eps_safe_m)
+            SafetyConstraints.for_arm(self.table_z_m, self.eps_safe_m, self.keepout_boxes_m())
         except ProjectionError as e:
             raise ValueError(str(e)) from None
         return self

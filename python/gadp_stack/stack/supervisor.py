@@ -227,6 +227,11 @@ class Supervisor:
             pass
 
     # -- episodes ----------------------------------------------------------------------------
+    def _clamped(self) -> int:
+        """Commands the controller's final check has changed so far: a chunk the projection
+        certified that the arm would not have executed as certified (0 when all is well)."""
+        return self.status.clamped if self.status is not None else 0
+
     def run_episode(self, k: int, seed: int, on_progress=None) -> dict:
         ep = self.spec.episode
         req = msg.EpisodeRequest(
@@ -248,6 +253,7 @@ class Supervisor:
             time.sleep(0.5)
         sim = self.children.get("sim")
         sim_restarts = sim.restarts if sim else 0
+        clamped_before = self._clamped()
         while not self.stop_requested.is_set():
             self.supervise()
             if (bad := self.critical_failure()) is not None:
@@ -268,6 +274,7 @@ class Supervisor:
                     "episode": k,
                     **json.loads(end.outcome_json),
                     "reason": end.reason,
+                    "changed_after_projection": self._clamped() - clamped_before,
                     "wall_s": time.monotonic() - started,
                 }
             if time.monotonic() - started > ep.timeout_s:
@@ -294,6 +301,7 @@ def outcome_table(outcomes: list[dict]) -> Table:
         "reason",
         "actions",
         "collisions",
+        "changed after projection",
         "min clearance mm",
         "wall s",
     ):
@@ -308,6 +316,7 @@ def outcome_table(outcomes: list[dict]) -> Table:
             o.get("reason", ""),
             str(o.get("actions", "")),
             str(o.get("collisions", "")),
+            str(o.get("changed_after_projection", "")),
             f"{clearance * 1e3:.1f}" if isinstance(clearance, float) else "",
             f"{o.get('wall_s', 0):.1f}",
         )

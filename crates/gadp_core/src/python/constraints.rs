@@ -4,7 +4,10 @@ use pyo3::prelude::*;
 
 use super::errors::{projection_err, PyProjectionError};
 use crate::constraints::{HalfSpace, KeepOutBox, SafetyConstraints};
-use crate::limits::EPS_SAFE_DEFAULT_M;
+use crate::limits::{
+    controller_step_limit_m, controller_workspace_m, ARM_STEP_LIMIT_M, ARM_TARGET_MAX_M,
+    ARM_TARGET_MIN_M, EPS_SAFE_DEFAULT_M,
+};
 
 /// A safety constraint set; validated at construction (raises `ProjectionError`).
 #[pyclass(name = "SafetyConstraints", module = "gadp_stack.core", frozen)]
@@ -60,6 +63,23 @@ impl PySafetyConstraints {
                 .collect(),
         };
         inner.validate().map_err(projection_err)?;
+        Ok(Self { inner })
+    }
+
+    /// The set the arm executes as certified: the table, `eps_safe` and `keepout_boxes`
+    /// (`(min, max)` corners) with the controller's target box and step bound.
+    #[staticmethod]
+    #[pyo3(signature = (table_z, eps_safe, keepout_boxes = Vec::new()))]
+    fn for_arm(
+        table_z: f64,
+        eps_safe: f64,
+        keepout_boxes: Vec<([f64; 3], [f64; 3])>,
+    ) -> PyResult<Self> {
+        let boxes = keepout_boxes
+            .into_iter()
+            .map(|(min, max)| KeepOutBox { min, max })
+            .collect();
+        let inner = SafetyConstraints::for_arm(table_z, eps_safe, boxes).map_err(projection_err)?;
         Ok(Self { inner })
     }
 
@@ -119,5 +139,12 @@ impl PySafetyConstraints {
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySafetyConstraints>()?;
     m.add("EPS_SAFE_DEFAULT_M", EPS_SAFE_DEFAULT_M)?;
+    m.add("ARM_STEP_LIMIT_M", ARM_STEP_LIMIT_M)?;
+    m.add("ARM_TARGET_MIN_M", triple(ARM_TARGET_MIN_M))?;
+    m.add("ARM_TARGET_MAX_M", triple(ARM_TARGET_MAX_M))?;
+    let (min, max) = controller_workspace_m();
+    m.add("CONTROLLER_STEP_LIMIT_M", controller_step_limit_m())?;
+    m.add("CONTROLLER_WORKSPACE_MIN_M", triple(min))?;
+    m.add("CONTROLLER_WORKSPACE_MAX_M", triple(max))?;
     Ok(())
 }

@@ -130,5 +130,6 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyProjector>()?;
     m.add_function(wrap_pyfunction!(project_chunk, m)?)?;
     m.add("MAX_HORIZON", MAX_HORIZON)?;
+    m.add("PROJECTION_MODES", Mode::NAMES.to_vec())?;
     Ok(())
 }

@@ -7,6 +7,7 @@ use pyo3::types::PyDict;
 use super::arrays::as_f64_matrix;
 use super::errors::{scheduler_err, PySchedulerError};
 use crate::limits::STARVED_TICKS_DEFAULT;
+use crate::mapping::ACTION_DIM;
 use crate::scheduler::aggregation::AggregationRegistry;
 use crate::scheduler::{Chunk, Command, Scheduler, SchedulerConfig};
 
@@ -47,7 +48,7 @@ pub struct PyActionScheduler {
 impl PyActionScheduler {
     #[new]
     #[pyo3(signature = (
-        profile_id, action_dim = 7, execution_offset_s = 0.0,
+        profile_id, action_dim = ACTION_DIM, execution_offset_s = 0.0,
         max_starved_ticks = STARVED_TICKS_DEFAULT, aggregation = "latest_only"
     ))]
     fn new(
