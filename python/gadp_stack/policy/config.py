@@ -14,7 +14,10 @@ from gadp_stack.core import ACTION_DIM, PROJECTION_MODES
 class ProjectionConfig:
     enabled: bool = True
     mode: str = "joint"
-    last_k_steps: int = 1  # the MM policy projects after the last denoising step; the paper allows k <= 2
+    # Project after each of the last K denoising steps: the paper projects in the final ones
+    # (k <= 2), so that a denoising step follows a projection; K = 1, 2 and 3 gave the same
+    # success (README), K = 2 costs half a millisecond more per chunk.
+    last_k_steps: int = 2
     eps_safe_m: float = 0.01
     table_z_m: float = 0.0
 
