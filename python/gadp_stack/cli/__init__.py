@@ -1,0 +1,54 @@
+"""The `gadp` command line."""
+
+from __future__ import annotations
+
+import argparse
+
+from gadp_stack.cli import (
+    bench,
+    collect,
+    demo,
+    evaluate,
+    export_checkpoint,
+    gripper,
+    launch_schema,
+    profiles,
+    replay,
+    run,
+    schema,
+    sim,
+    train,
+    train_grasp,
+)
+
+# One module per command, in `gadp --help` order: its `register(subparsers)` adds the command's
+# parser and returns it, its `run(args)` handles it and returns the exit code.
+COMMANDS = (
+    profiles,
+    schema,
+    launch_schema,
+    demo,
+    sim,
+    collect,
+    train_grasp,
+    train,
+    export_checkpoint,
+    evaluate,
+    run,
+    gripper,
+    replay,
+    bench,
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="gadp", description=__doc__)
+    subparsers = parser.add_subparsers(dest="command", required=True)
+    for command in COMMANDS:
+        command.register(subparsers).set_defaults(func=command.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.func(args)

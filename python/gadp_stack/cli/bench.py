@@ -1,0 +1,68 @@
+"""`gadp bench projection|sim|stack|policy`: the benchmarks."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from gadp_stack.paths import BASE_GRIPPER
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    bench = subparsers.add_parser("bench", help="benchmarks")
+    commands = bench.add_subparsers(dest="bench_command", required=True)
+    projection = commands.add_parser("projection", help="Rust projection vs reference IPOPT and greedy clamp")
+    projection.add_argument("--gripper", default=str(BASE_GRIPPER), help="profile file (default G0)")
+    projection.add_argument("--calls", type=int, default=2000, help="timed calls per Rust cell")
+    projection.add_argument(
+        "--reference-calls", type=int, default=50, help="timed calls of the IPOPT reference"
+    )
+    projection.add_argument("--seed", type=int, default=0)
+    projection.add_argument("--json", type=Path, default=None, help="also write the figures as JSON")
+    sim = commands.add_parser("sim", help="emulator real-time factor with cameras, gripper swap time")
+    sim.add_argument("--episodes", type=int, default=3)
+    sim.add_argument("--swaps", type=int, default=12)
+    stack = commands.add_parser(
+        "stack", help="stack messaging latency vs raw Zenoh ping, controller tick jitter"
+    )
+    stack.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"))
+    stack.add_argument("--episodes", type=int, default=2)
+    stack.add_argument("--json", type=Path, default=None)
+    policy = commands.add_parser("policy", help="observation -> safe chunk latency")
+    policy.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
+    policy.add_argument("--calls", type=int, default=200)
+    policy.add_argument("--threads", type=int, default=2)
+    return bench
+
+
+def _projection(args: argparse.Namespace) -> int:
+    from gadp_stack import bench_projection
+
+    bench_projection.run(Path(args.gripper), args.calls, args.reference_calls, args.seed, args.json)
+    return 0
+
+
+def _sim(args: argparse.Namespace) -> int:
+    from gadp_stack.sim import bench
+
+    bench.run(args.episodes, args.swaps)
+    return 0
+
+
+def _stack(args: argparse.Namespace) -> int:
+    from gadp_stack.stack import bench
+
+    bench.run(args.profile, args.episodes, args.json)
+    return 0
+
+
+def _policy(args: argparse.Namespace) -> int:
+    from gadp_stack.policy import bench
+
+    bench.run(args.checkpoint, args.calls, args.threads)
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    handlers = {"projection": _projection, "sim": _sim, "stack": _stack, "policy": _policy}
+    return handlers[args.bench_command](args)

@@ -1,0 +1,41 @@
+"""What several commands share: writing a generated file, loading a gripper, the scene options."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from gadp_stack.core import GripperProfile
+
+
+def write_or_print(text: str, path: Path, write: bool) -> int:
+    if write:
+        path.write_text(text)
+        print(f"wrote {path}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def load_gripper(name_or_path: str) -> GripperProfile:
+    from gadp_stack.paths import gripper_profile_path
+
+    return GripperProfile.load(gripper_profile_path(name_or_path))
+
+
+def add_scene_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--object", default="block", choices=("block", "banana"))
+    p.add_argument("--randomize", action="store_true", help="randomise the object pose from the seed")
+    p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
+
+
+def sim_config(args: argparse.Namespace, render: bool):
+    from gadp_stack.sim.env import SimConfig
+    from gadp_stack.sim.scene import SceneConfig
+
+    return SimConfig(
+        render=render,
+        randomize_start=args.randomize and getattr(args, "randomize_start", False),
+        scene=SceneConfig(object=args.object, randomize_object=args.randomize),
+    )

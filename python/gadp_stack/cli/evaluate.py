@@ -1,0 +1,78 @@
+"""`gadp eval`: closed-loop evaluation over grippers x objects x trials."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+
+from gadp_stack.seeds import EVALUATION_SEEDS
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    ev = subparsers.add_parser("eval", help="closed-loop evaluation over grippers x objects x trials")
+    ev.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
+    ev.add_argument("--grippers", default="G0,G1,G2,G3,G4,G5", help="names or profile paths, comma-separated")
+    ev.add_argument("--objects", default="block,banana")
+    ev.add_argument("--trials", type=int, default=20)
+    ev.add_argument("--out", type=Path, required=True)
+    ev.add_argument("--workers", type=int, default=2)
+    ev.add_argument(
+        "--ablation",
+        default="none",
+        help="none | no-mapping | no-projection (mapping on) | "
+        "paper-no-projection (mapping and projection off, the paper's row) | no-gstar (an RGB checkpoint)",
+    )
+    ev.add_argument(
+        "--randomize", action="store_true", help="randomise the object's x, y and yaw over the scene region"
+    )
+    ev.add_argument("--mode", default="joint", choices=("joint", "greedy", "independent"))
+    ev.add_argument(
+        "--seed",
+        type=int,
+        default=EVALUATION_SEEDS.start,
+        help=f"first evaluation seed ({EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1})",
+    )
+    ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
+    ev.add_argument(
+        "--calibration-error-mm",
+        type=float,
+        default=0.0,
+        help="build every gripper this much longer than its profile says (policy and projection "
+        "keep the profile)",
+    )
+    ev.add_argument(
+        "--projection-steps",
+        type=int,
+        default=None,
+        help="project after each of the last K DDIM steps (default: the checkpoint's)",
+    )
+    return ev
+
+
+def run(args: argparse.Namespace) -> int:
+    from gadp_stack.policy.evaluate import EvaluationError, evaluate
+
+    try:
+        print(
+            evaluate(
+                args.checkpoint,
+                args.grippers.split(","),
+                args.objects.split(","),
+                args.trials,
+                args.out,
+                args.workers,
+                ablation=args.ablation,
+                mode=args.mode,
+                randomize=args.randomize,
+                first_seed=args.seed,
+                videos=args.videos,
+                projection_steps=args.projection_steps,
+                tcp_length_error_m=args.calibration_error_mm / 1e3,
+            )
+        )
+    except EvaluationError as e:
+        Console(stderr=True).print(f"[red]refused[/red] {e}")
+        return 2
+    return 0

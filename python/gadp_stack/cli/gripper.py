@@ -1,0 +1,31 @@
+"""`gadp gripper set`: hot-swap the gripper of a running stack."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    gripper = subparsers.add_parser("gripper", help="gripper operations on a running stack")
+    commands = gripper.add_subparsers(dest="gripper_command", required=True)
+    gset = commands.add_parser(
+        "set", help="hot-swap the mounted gripper (validated first; applied at the next chunk boundary)"
+    )
+    gset.add_argument("gripper", help="gripper name (G3) or profile path")
+    gset.add_argument(
+        "--profile",
+        type=Path,
+        default=Path("configs/profiles/sim.yaml"),
+        help="launch profile of the running stack",
+    )
+    gset.add_argument("--host", default=None)
+    gset.add_argument("--namespace", default=None)
+    gset.add_argument("--timeout", type=float, default=10.0)
+    return gripper
+
+
+def run(args: argparse.Namespace) -> int:
+    from gadp_stack.stack.operator import set_gripper
+
+    return set_gripper(args.gripper, args.profile, args.host, args.namespace, args.timeout)

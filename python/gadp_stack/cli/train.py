@@ -1,0 +1,44 @@
+"""`gadp train`: train the policy on `gadp collect` datasets (resumes)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    train = subparsers.add_parser("train", help="train the policy on a `gadp collect` dataset (resumes)")
+    train.add_argument(
+        "--data", type=Path, nargs="+", required=True, help="one or more `gadp collect` datasets"
+    )
+    train.add_argument(
+        "--self-filter", action="store_true", help="train on the point cloud without the robot's own points"
+    )
+    train.add_argument("--preset", default="cpu", choices=("cpu", "paper"))
+    train.add_argument("--steps", type=int, default=3000)
+    train.add_argument("--batch", type=int, default=64)
+    train.add_argument("--lr", type=float, default=3e-4)
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--out", type=Path, default=Path("models/policy/cpu.safetensors"))
+    return train
+
+
+def run(args: argparse.Namespace) -> int:
+    # glibc returns large activation buffers to the OS every step and re-faults them; keeping them
+    # made training 1.8-2.7x faster on this project's cpu preset (measured on a 2-core host). The
+    # allocator reads these only at start-up.
+    if os.environ.get("MALLOC_MMAP_MAX_") is None:
+        env = {**os.environ, "MALLOC_MMAP_MAX_": "0", "MALLOC_TRIM_THRESHOLD_": str(1 << 40)}
+        os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
+    from gadp_stack.policy.config import PRESETS
+    from gadp_stack.policy.train import train
+
+    command = "gadp " + " ".join(sys.argv[1:])
+    cfg = dataclasses.replace(PRESETS[args.preset], self_filter=args.self_filter)
+    record = train(cfg, args.data, args.out, args.steps, args.batch, args.lr, args.seed, command)
+    print(json.dumps(record, indent=2))
+    return 0
