@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use crate::error::{ProfileError, ProjectionError, SchedulerError};
 
 /// Python exception classes (their own module so that their names match the Rust enums').
-pub(super) mod exceptions {
+mod exceptions {
     use pyo3::create_exception;
     use pyo3::exceptions::PyValueError;
 
