@@ -240,3 +240,27 @@ fn the_fingers_stay_out_of_a_box_beside_the_tcp() {
         );
     }
 }
+
+#[test]
+fn a_box_face_out_of_reach_within_the_step_bound_is_not_chosen() {
+    // Found by the controller's property test: starting on top of one bin wall, a step towards
+    // the other wall put the nominal point beyond the first wall's far face, which a 4.5 cm step
+    // cannot reach; the top face can be kept instead.
+    let g = profile("G0");
+    let wall = |x0: f64, x1: f64| KeepOutBox {
+        min: [x0, 0.1, 0.0],
+        max: [x1, 0.3, 0.06],
+    };
+    let c = SafetyConstraints {
+        max_step_m: Some([0.045; 3]),
+        keepout_boxes: vec![wall(0.57, 0.58), wall(0.38, 0.39)],
+        ..SafetyConstraints::default()
+    };
+    let start = Vector3::new(0.39125, 0.22, 0.08);
+    let mut deltas = vec![Vector3::zeros(); 4];
+    deltas[0].x = 0.09375;
+    for solver in [SolverChoice::Chain, SolverChoice::Clarabel] {
+        let out = project(&g, &c, Mode::Joint, solver, &start, &deltas);
+        assert_eq!(out.status, Status::Solved, "{solver}");
+    }
+}

@@ -3,8 +3,9 @@
 //!
 //! Keep-out boxes are not convex; they are convexified per step by choosing one face: the face
 //! the *nominal* fingertip point is furthest outside of (largest signed clearance), among the
-//! faces whose half-space leaves that step's other bounds satisfiable. A nominal point inside a
-//! box therefore leaves through its nearest face. The chosen face becomes one more axis bound,
+//! faces whose half-space leaves that step's other bounds satisfiable and is reachable from the
+//! start within the per-step bounds. A nominal point inside a box therefore leaves through its
+//! nearest reachable face. The chosen face becomes one more axis bound,
 //! so boxes keep the problem axis-aligned. Constraints hold at the chunk's waypoints; a straight
 //! segment between two waypoints on different faces of a box may cut its corner.
 
@@ -63,8 +64,12 @@ impl AxisBounds {
         }
         let floor = c.table_z + c.eps_safe + fingertip_below_tcp;
         let mut p = *start;
-        for delta in deltas {
+        for (j, delta) in deltas.iter().enumerate() {
             p += delta;
+            // Where the TCP can be after j + 1 steps at most, per axis.
+            let travel = |a: usize| (j + 1) as f64 * self.step_hi[a];
+            let reach_lo = |a: usize| start[a] - travel(a);
+            let reach_hi = |a: usize| start[a] + travel(a);
             let mut lo = [f64::NEG_INFINITY; 3];
             let mut hi = [f64::INFINITY; 3];
             lo[2] = floor;
@@ -86,9 +91,9 @@ impl AxisBounds {
                         [(true, below, below - p[a]), (false, above, p[a] - above)]
                     {
                         let compatible = if upper {
-                            bound >= lo[a]
+                            bound >= lo[a].max(reach_lo(a))
                         } else {
-                            bound <= hi[a]
+                            bound <= hi[a].min(reach_hi(a))
                         };
                         let better = best.is_none_or(|(cl, _, _, _)| clearance > cl);
                         if compatible && better {
