@@ -14,7 +14,7 @@ from gadp_stack.bus.recordlog import RecordWriter
 from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.stack import limits
-from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
+from gadp_stack.stack.controller_core import RESYNC, ControllerCore, ControllerSettings
 from gadp_stack.stack.controller_node import JOURNAL_NAME, replay_event, swap_record
 from gadp_stack.stack.replay import replay_journal
 
@@ -406,7 +406,7 @@ def test_an_arm_reporting_another_gripper_is_read_back_before_anything_runs():
     rig.arm_profile = g3  # e.g. the sim restarted with another gripper than the controller had
     rig.run(0.05)
     resync = [o for o in rig.outputs if o.swap]
-    assert len(resync) == 1 and resync[0].swap == ("", "", "resync")
+    assert len(resync) == 1 and resync[0].swap == RESYNC
     rig.chunk(1, np.stack([step()]))
     rig.run(0.3)
     assert not rig.executed()

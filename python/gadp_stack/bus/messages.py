@@ -288,6 +288,35 @@ class GripperRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     source: str = "<query>"
 
 
+class EpisodeStarted(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """The sim's reply to `episode/start`."""
+
+    episode: int
+    profile_id: str
+    sim_time_s: float
+
+
+class GripperOnArm(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """The sim's reply to `sim/gripper`: the gripper now mounted (after a swap, or as read back)."""
+
+    profile_id: str
+    name: str
+    profile_yaml: str
+    source: str
+    swap_s: float  # time the arm took to mount it (0 when only read back)
+
+
+class GripperSwapped(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """The controller's reply to `gripper/set` once the arm has mounted the gripper."""
+
+    profile_id: str
+    name: str
+    elapsed_s: float  # from the request to the mount
+    boundary: str  # what the swap waited for: the chunk or the action boundary
+    boundary_wait_s: float
+    swap_s: float  # from the order to the arm's answer
+
+
 def to_json(obj) -> bytes:
     return msgspec.json.encode(obj)
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import msgspec
 import numpy as np
 
 from gadp_stack.bus import messages as msg
@@ -46,15 +47,35 @@ class ControllerSettings:
         )
 
 
+class SwapOrder(msgspec.Struct, frozen=True):
+    """Mount `yaml` on the arm for `request` (journaled as the controller's output); with no
+    YAML, read the mounted gripper back instead."""
+
+    yaml: str
+    source: str
+    request: str
+
+
+RESYNC = SwapOrder(yaml="", source="", request="resync")
+
+
+class SwapReply(msgspec.Struct, frozen=True):
+    """The arm's answer to a `SwapOrder` (journaled as the controller's input)."""
+
+    ok: bool
+    yaml: str
+    source: str
+    error: str
+    request: str
+
+
 @dataclass
 class Output:
-    """A message to publish (`key` is a Keys attribute name) or an action for the node (`swap`)."""
+    """A message to publish (`key` is a Keys attribute name) or an order for the arm (`swap`)."""
 
     key: str
     message: object = None
-    swap: tuple[str, str, str] | None = (
-        None  # (profile_yaml, source, request id) to mount on the arm; yaml "" = read the arm's
-    )
+    swap: SwapOrder | None = None
 
 
 class ControllerCore:
@@ -68,7 +89,7 @@ class ControllerCore:
         self.state = "no_robot"
         self.robot: msg.RobotState | None = None
         self.robot_recv = -np.inf
-        self.pending_swap: tuple[str, str, str] | None = None  # (yaml, source, request id)
+        self.pending_swap: SwapOrder | None = None
         self.swapping = False
         self.arm_disagrees = False  # the arm reports another gripper (e.g. the sim restarted)
         self.expected_origin: np.ndarray | None = None
@@ -179,7 +200,7 @@ class ControllerCore:
 
     def request_swap(self, profile_yaml: str, source: str, request_id: str) -> None:
         """A validated profile to mount at the next boundary; a newer request replaces a waiting one."""
-        self.pending_swap = (profile_yaml, source, request_id)
+        self.pending_swap = SwapOrder(profile_yaml, source, request_id)
 
     def swap_done(self, ok: bool, profile_yaml: str, source: str, mono: float, wall_ns: int) -> list[Output]:
         """The arm reports the swap: mount the new profile (clearing the queue) or keep the old one."""
@@ -223,7 +244,7 @@ class ControllerCore:
             return out + self._status(mono, wall_ns)
         if self.arm_disagrees and not self.swapping:
             self.swapping = True  # nothing runs until the arm's gripper is read back and mounted
-            out.append(Output("swap", swap=("", "", "resync")))
+            out.append(Output("swap", swap=RESYNC))
         elif self.pending_swap is not None and not self.swapping and self._at_boundary():
             self.pending_swap, self.swapping, swap = None, True, self.pending_swap
             out.append(Output("swap", swap=swap))

@@ -4,7 +4,6 @@ journals every input with its clock readings for replay."""
 
 from __future__ import annotations
 
-import json
 import queue
 import time
 
@@ -13,7 +12,7 @@ import msgspec
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
 from gadp_stack.core import GripperProfile, ProfileError
-from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
+from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings, SwapOrder, SwapReply
 from gadp_stack.stack.node import Node, drain
 
 SIM_QUERY_TIMEOUT_S = 10.0
@@ -55,8 +54,13 @@ class ControllerNode(Node):
         while time.monotonic() < deadline and not self.stopping.is_set():
             for reply in self.session.get(self.keys.sim_gripper, timeout=2.0):
                 if reply.ok is not None:
-                    r = json.loads(reply.ok.payload.to_bytes())
-                    return r["profile_yaml"], r["source"]
+                    try:
+                        arm = msg.from_json(
+                            reply.ok.payload.to_bytes(), msg.GripperOnArm, self.keys.sim_gripper
+                        )
+                    except msg.SchemaError:
+                        continue  # not an answer this controller can read: ask again
+                    return arm.profile_yaml, arm.source
             time.sleep(0.2)
         raise TimeoutError(
             f"no arm answered on {self.keys.sim_gripper} within {self.spec.startup_timeout_s} s"
@@ -69,21 +73,23 @@ class ControllerNode(Node):
         for o in outputs:
             if o.swap is not None:
                 self.journal.write("out:swap", mono, wall_ns, swap_record(o.swap))
-                self._ask_arm(*o.swap)
+                self._ask_arm(o.swap)
                 self.swap_started, self.swap_deadline, self.swap_request = (
                     mono,
                     mono + SIM_QUERY_TIMEOUT_S + 1.0,
-                    o.swap[2],
+                    o.swap.request,
                 )
                 continue
             payload = self.put(getattr(self.keys, o.key), o.message)
             self.journal.write("out:" + o.key, mono, wall_ns, payload)
 
-    def _ask_arm(self, yaml_text: str, source: str, request: str) -> None:
+    def _ask_arm(self, order: SwapOrder) -> None:
         """Swaps the arm's gripper (or, with no YAML, reads the mounted one back); the answer comes
         back as a journaled swap_reply input."""
         payload = (
-            msg.to_json(msg.GripperRequest(profile_yaml=yaml_text, source=source)) if yaml_text else None
+            msg.to_json(msg.GripperRequest(profile_yaml=order.yaml, source=order.source))
+            if order.yaml
+            else None
         )
         done = []
 
@@ -92,16 +98,16 @@ class ControllerNode(Node):
                 return
             done.append(True)
             if reply.ok is None:
-                answer = {
-                    "ok": False,
-                    "yaml": yaml_text,
-                    "source": source,
-                    "error": reply.err.payload.to_string(),
-                }
+                answer = SwapReply(
+                    False, order.yaml, order.source, reply.err.payload.to_string(), order.request
+                )
             else:
-                r = json.loads(reply.ok.payload.to_bytes())
-                answer = {"ok": True, "yaml": r["profile_yaml"], "source": r["source"], "error": ""}
-            self._enqueue("swap_reply", msgspec.json.encode({**answer, "request": request}))
+                try:
+                    arm = msg.from_json(reply.ok.payload.to_bytes(), msg.GripperOnArm, str(reply.ok.key_expr))
+                    answer = SwapReply(True, arm.profile_yaml, arm.source, "", order.request)
+                except msg.SchemaError as e:  # an answer this controller cannot read: the swap failed
+                    answer = SwapReply(False, order.yaml, order.source, str(e), order.request)
+            self._enqueue("swap_reply", msgspec.json.encode(answer))
 
         self.session.get(
             self.keys.sim_gripper, payload=payload, timeout=SIM_QUERY_TIMEOUT_S, handler=on_reply
@@ -111,27 +117,23 @@ class ControllerNode(Node):
         self.journal.write(kind, mono, wall_ns, payload)
         outputs = replay_event(self.core, kind, mono, wall_ns, payload)
         if kind == "swap_reply":
-            r = json.loads(payload)
+            r = msgspec.json.decode(payload, type=SwapReply)
             self.swap_deadline = None
-            waiting = self.waiting_swaps.pop(r["request"], None)
+            waiting = self.waiting_swaps.pop(r.request, None)
             if waiting is not None:
                 query, t0 = waiting
-                if r["ok"]:
-                    query.reply(
-                        query.key_expr,
-                        msg.to_json(
-                            {
-                                "profile_id": self.core.profile.id,
-                                "name": self.core.profile.name,
-                                "elapsed_s": mono - t0,
-                                "boundary": self.settings.swap_at,
-                                "boundary_wait_s": self.swap_started - t0,
-                                "swap_s": mono - self.swap_started,
-                            }
-                        ),
+                if r.ok:
+                    swapped = msg.GripperSwapped(
+                        profile_id=self.core.profile.id,
+                        name=self.core.profile.name,
+                        elapsed_s=mono - t0,
+                        boundary=self.settings.swap_at,
+                        boundary_wait_s=self.swap_started - t0,
+                        swap_s=mono - self.swap_started,
                     )
+                    query.reply(query.key_expr, msg.to_json(swapped))
                 else:
-                    query.reply_err(f"the arm refused the gripper: {r['error']}")
+                    query.reply_err(f"the arm refused the gripper: {r.error}")
             self.profile_id = self.core.profile.id
         self._publish(outputs, mono, wall_ns)
 
@@ -146,7 +148,7 @@ class ControllerNode(Node):
                 continue
             mono, wall_ns = time.monotonic(), time.time_ns()
             request = str(wall_ns)  # the core names the request by its wall stamp, live and in replay
-            superseded = self.core.pending_swap[2] if self.core.pending_swap is not None else None
+            superseded = self.core.pending_swap.request if self.core.pending_swap is not None else None
             self._handle("swap_request", mono, wall_ns, payload)
             if superseded in self.waiting_swaps:
                 old, _ = self.waiting_swaps.pop(superseded)
@@ -167,18 +169,8 @@ class ControllerNode(Node):
             if self.swap_deadline is not None and time.monotonic() > self.swap_deadline:
                 # The arm never answered (it may be down): count the swap failed; the arm's gripper is
                 # read back after.
-                self._enqueue(
-                    "swap_reply",
-                    msgspec.json.encode(
-                        {
-                            "ok": False,
-                            "yaml": "",
-                            "source": "",
-                            "error": "no answer from the arm",
-                            "request": self.swap_request,
-                        }
-                    ),
-                )
+                answer = SwapReply(False, "", "", "no answer from the arm", self.swap_request)
+                self._enqueue("swap_reply", msgspec.json.encode(answer))
                 self.swap_deadline = None
                 continue
             mono, wall_ns = time.monotonic(), time.time_ns()
@@ -210,14 +202,14 @@ def replay_event(core: ControllerCore, kind: str, mono: float, wall_ns: int, pay
         core.request_swap(req.profile_yaml, req.source, str(wall_ns))
         return []
     if kind == "swap_reply":
-        r = json.loads(payload)
-        return core.swap_done(r["ok"], r["yaml"], r["source"], mono, wall_ns)
+        r = msgspec.json.decode(payload, type=SwapReply)
+        return core.swap_done(r.ok, r.yaml, r.source, mono, wall_ns)
     raise ValueError(f"unknown journal record kind {kind!r}")
 
 
-def swap_record(swap: tuple[str, str, str]) -> bytes:
+def swap_record(order: SwapOrder) -> bytes:
     """How a swap output is journaled."""
-    return msgspec.json.encode({"yaml": swap[0], "source": swap[1], "request": swap[2]})
+    return msgspec.json.encode(order)
 
 
 def _decode(payload: bytes):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -50,7 +49,7 @@ def set_gripper(
         if r.ok is None:
             err.print(f"[red]refused[/red] {r.err.payload.to_string()}")
             return 2
-        answer = json.loads(r.ok.payload.to_bytes())
+        answer = msg.from_json(r.ok.payload.to_bytes(), msg.GripperSwapped, keys.gripper_set)
         mounted_s = time.monotonic() - t0
         deadline = time.monotonic() + timeout_s
         while not first_chunk and time.monotonic() < deadline:
@@ -61,9 +60,9 @@ def set_gripper(
             else ", no chunk for it yet"
         )
         print(
-            f"mounted {answer['name']} ({answer['profile_id']}) after {mounted_s:.3f} s "
-            f"(waited {answer['boundary_wait_s']:.3f} s "
-            f"for the {answer['boundary'].replace('_', ' ')}, swap {answer['swap_s']:.3f} s){chunk}"
+            f"mounted {answer.name} ({answer.profile_id}) after {mounted_s:.3f} s "
+            f"(waited {answer.boundary_wait_s:.3f} s "
+            f"for the {answer.boundary.replace('_', ' ')}, swap {answer.swap_s:.3f} s){chunk}"
         )
         return 0
     finally:

@@ -210,11 +210,9 @@ class SimNode(Node):
         query.reply(
             query.key_expr,
             msg.to_json(
-                {
-                    "episode": req.episode,
-                    "profile_id": self.profile_id,
-                    "sim_time_s": float(self.sim.data.time),
-                }
+                msg.EpisodeStarted(
+                    episode=req.episode, profile_id=self.profile_id, sim_time_s=float(self.sim.data.time)
+                )
             ),
         )
 
@@ -238,13 +236,13 @@ class SimNode(Node):
         query.reply(
             query.key_expr,
             msg.to_json(
-                {
-                    "profile_id": self.profile_id,
-                    "name": self.sim.profile.name,
-                    "profile_yaml": self.gripper_yaml,
-                    "source": self.gripper_source,
-                    "swap_s": swap_s,
-                }
+                msg.GripperOnArm(
+                    profile_id=self.profile_id,
+                    name=self.sim.profile.name,
+                    profile_yaml=self.gripper_yaml,
+                    source=self.gripper_source,
+                    swap_s=swap_s,
+                )
             ),
         )
         if payload:
