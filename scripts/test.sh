@@ -7,6 +7,7 @@ bash scripts/setup.sh
 echo "== lints (rustfmt, clippy, ruff: line length 100 in Rust, 110 in Python)"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --workspace --all-targets --features gadp_core/python -- -D warnings  # the bindings too
 .venv/bin/ruff check python tests
 .venv/bin/ruff format --check python tests
 echo "== cargo test"
