@@ -346,7 +346,7 @@ class PandaSim:
                 int(mujoco.mjtJoint.mjJNT_HINGE),
             ):
                 lo, hi = m.jnt_range[j]
-                d.qpos[m.jnt_qposadr[j]] = hi if self.profile.kind != "robotiq_2f85" else 0.0
+                d.qpos[m.jnt_qposadr[j]] = hi if self.gripper.open_at_joint_upper else 0.0
 
     def _settle(self, seconds: float) -> None:
         ticks = int(round(seconds * self.config.servo_hz))

@@ -90,6 +90,9 @@ class GripperBuild:
     finger_bodies: tuple[str, ...]
     left_pads: tuple[str, ...]
     right_pads: tuple[str, ...]
+    # Where the finger joints stand when the jaw is open: at their upper limit (Franka hand
+    # slides) or at 0 (the 2F-85's linkage rests open).
+    open_at_joint_upper: bool
 
 
 def build_gripper(profile: GripperProfile) -> GripperBuild:
@@ -186,6 +189,7 @@ def _franka_fingers(profile: GripperProfile, contact: dict, rgba: list[float]) -
         finger_bodies=("left_finger", "right_finger"),
         left_pads=pads["left"],
         right_pads=pads["right"],
+        open_at_joint_upper=True,
     )
 
 
@@ -216,6 +220,7 @@ def _robotiq(profile: GripperProfile) -> GripperBuild:
         finger_bodies=fingers,
         left_pads=("left_pad1", "left_pad2"),
         right_pads=("right_pad1", "right_pad2"),
+        open_at_joint_upper=False,
     )
 
 
