@@ -7,6 +7,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from gadp_stack.core import PROJECTION_MODES
 from gadp_stack.seeds import EVALUATION_SEEDS
 
 
@@ -27,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     ev.add_argument(
         "--randomize", action="store_true", help="randomise the object's x, y and yaw over the scene region"
     )
-    ev.add_argument("--mode", default="joint", choices=("joint", "greedy", "independent"))
+    ev.add_argument("--mode", default="joint", choices=PROJECTION_MODES)
     ev.add_argument(
         "--seed",
         type=int,
