@@ -15,8 +15,8 @@ class ProjectionConfig:
     enabled: bool = True
     mode: str = "joint"
     # Project after each of the last K denoising steps: the paper projects in the final ones
-    # (k <= 2), so that a denoising step follows a projection; K = 1, 2 and 3 gave the same
-    # success (README), K = 2 costs half a millisecond more per chunk.
+    # (k <= 2), so that a denoising step follows a projection; each projection costs about half
+    # a millisecond per chunk here.
     last_k_steps: int = 2
     eps_safe_m: float = 0.01
     table_z_m: float = 0.0
