@@ -233,22 +233,29 @@ class Supervisor:
         return self.status.clamped if self.status is not None else 0
 
     def run_episode(self, k: int, seed: int, on_progress=None) -> dict:
+        """Starts episode `k` and waits for its end: the sim's outcome, or a failure with its reason
+        (the sim never started it, a critical node failed, the sim restarted, the timeout)."""
         ep = self.spec.episode
         req = msg.EpisodeRequest(
             episode=k, seed=seed, object=ep.object, randomize=ep.randomize, max_actions=ep.max_actions
         )
         started = time.monotonic()
+
+        def failed(reason: str) -> dict:
+            return {
+                "episode": k,
+                "seed": seed,
+                "success": False,
+                "reason": reason,
+                "wall_s": time.monotonic() - started,
+            }
+
         while True:
             replies = list(self.session.get(self.keys.episode_start, payload=msg.to_json(req), timeout=10.0))
             if any(r.ok is not None for r in replies):
                 break
             if self.stop_requested.is_set() or time.monotonic() - started > ep.timeout_s:
-                return {
-                    "episode": k,
-                    "seed": seed,
-                    "success": False,
-                    "reason": "sim did not start the episode",
-                }
+                return failed("sim did not start the episode")
             self.supervise()
             time.sleep(0.5)
         sim = self.children.get("sim")
@@ -257,15 +264,9 @@ class Supervisor:
         while not self.stop_requested.is_set():
             self.supervise()
             if (bad := self.critical_failure()) is not None:
-                return {"episode": k, "seed": seed, "success": False, "reason": f"{bad} failed"}
+                return failed(f"{bad} failed")
             if sim is not None and sim.restarts != sim_restarts:  # the cell and its episode are gone
-                return {
-                    "episode": k,
-                    "seed": seed,
-                    "success": False,
-                    "reason": "sim restarted",
-                    "wall_s": time.monotonic() - started,
-                }
+                return failed("sim restarted")
             if (
                 k in self.ends and self.ends[k].reason != "superseded"
             ):  # superseded: a retried start replaced it
@@ -278,17 +279,11 @@ class Supervisor:
                     "wall_s": time.monotonic() - started,
                 }
             if time.monotonic() - started > ep.timeout_s:
-                return {
-                    "episode": k,
-                    "seed": seed,
-                    "success": False,
-                    "reason": "timeout",
-                    "wall_s": time.monotonic() - started,
-                }
+                return failed("timeout")
             if on_progress:
                 on_progress(self)
             time.sleep(0.05)
-        return {"episode": k, "seed": seed, "success": False, "reason": "interrupted"}
+        return failed("interrupted")
 
 
 def outcome_table(outcomes: list[dict]) -> Table:
