@@ -170,7 +170,7 @@ def test_chunk_for_another_gripper_is_refused():
     rig.chunk(1, np.stack([step()]), profile_id="G9@deadbeef")
     rig.run(1.0)
     assert not rig.executed()
-    assert rig.core.scheduler.stats()["chunks_refused"] == 1
+    assert rig.core.scheduler.stats().chunks_refused == 1
 
 
 def test_no_robot_state_means_no_command():

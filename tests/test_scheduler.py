@@ -56,7 +56,7 @@ def test_starvation_stops_until_resume(profiles):
     assert s.is_stopped and s.tick(1.02).kind == "stopped"
     s.resume(1.03)
     assert not s.is_stopped
-    assert s.stats()["stops"] == 1
+    assert s.stats().stops == 1
 
 
 def test_wrong_action_width_is_refused(profiles):

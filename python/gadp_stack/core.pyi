@@ -131,6 +131,14 @@ class SchedulerCommand:
     seq: int | None
     starved_ticks: int
 
+class SchedulerStats:
+    chunks_accepted: int
+    chunks_refused: int
+    actions_stale: int
+    actions_executed: int
+    starved_ticks_total: int
+    stops: int
+
 class ActionScheduler:
     def __init__(
         self,
@@ -152,7 +160,7 @@ class ActionScheduler:
     def queued(self) -> int: ...
     @property
     def is_stopped(self) -> bool: ...
-    def stats(self) -> dict[str, int]: ...
+    def stats(self) -> SchedulerStats: ...
 
 def aggregation_names() -> list[str]: ...
 def profile_json_schema() -> str: ...

@@ -138,10 +138,10 @@ class ControllerCore:
             self.scheduler.queued,
             self.last_chunk_seq,
             self.cmd_seq,
-            st["chunks_accepted"],
-            st["chunks_refused"],
-            st["actions_executed"],
-            st["actions_stale"],
+            st.chunks_accepted,
+            st.chunks_refused,
+            st.actions_executed,
+            st.actions_stale,
             self.clamped,
             self.episode,
             self.profile.id,
@@ -158,10 +158,10 @@ class ControllerCore:
                     queued=self.scheduler.queued,
                     last_chunk_seq=self.last_chunk_seq,
                     last_command_seq=self.cmd_seq,
-                    chunks_accepted=st["chunks_accepted"],
-                    chunks_refused=st["chunks_refused"],
-                    actions_executed=st["actions_executed"],
-                    actions_stale=st["actions_stale"],
+                    chunks_accepted=st.chunks_accepted,
+                    chunks_refused=st.chunks_refused,
+                    actions_executed=st.actions_executed,
+                    actions_stale=st.actions_stale,
                     clamped=self.clamped,
                 ),
             )
@@ -286,7 +286,7 @@ class ControllerCore:
             state = (
                 "stopped"
                 if c.kind == "stopped"
-                else ("holding" if self.scheduler.stats()["actions_executed"] else "waiting")
+                else ("holding" if self.scheduler.stats().actions_executed else "waiting")
             )
             if state != self.state:
                 out.append(

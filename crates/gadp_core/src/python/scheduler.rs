@@ -38,6 +38,23 @@ impl PySchedulerCommand {
     }
 }
 
+/// The scheduler's running totals, for monitoring.
+#[pyclass(name = "SchedulerStats", module = "gadp_stack.core", frozen, get_all)]
+pub struct PySchedulerStats {
+    /// Chunks accepted.
+    chunks_accepted: u64,
+    /// Chunks refused (any reason).
+    chunks_refused: u64,
+    /// Actions dropped as stale.
+    actions_stale: u64,
+    /// Actions emitted.
+    actions_executed: u64,
+    /// Starved ticks in total.
+    starved_ticks_total: u64,
+    /// Times the scheduler stopped on starvation.
+    stops: u64,
+}
+
 /// The action-chunk scheduler with an injected clock: pass `now` (seconds) to every call.
 #[pyclass(name = "ActionScheduler", module = "gadp_stack.core")]
 pub struct PyActionScheduler {
@@ -153,17 +170,17 @@ impl PyActionScheduler {
     fn is_stopped(&self) -> bool {
         self.inner.is_stopped()
     }
-    /// Running totals as a dict.
-    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    /// Running totals.
+    fn stats(&self) -> PySchedulerStats {
         let s = self.inner.stats();
-        let d = PyDict::new(py);
-        d.set_item("chunks_accepted", s.chunks_accepted)?;
-        d.set_item("chunks_refused", s.chunks_refused)?;
-        d.set_item("actions_stale", s.actions_stale)?;
-        d.set_item("actions_executed", s.actions_executed)?;
-        d.set_item("starved_ticks_total", s.starved_ticks_total)?;
-        d.set_item("stops", s.stops)?;
-        Ok(d)
+        PySchedulerStats {
+            chunks_accepted: s.chunks_accepted,
+            chunks_refused: s.chunks_refused,
+            actions_stale: s.actions_stale,
+            actions_executed: s.actions_executed,
+            starved_ticks_total: s.starved_ticks_total,
+            stops: s.stops,
+        }
     }
 }
 
@@ -179,6 +196,7 @@ fn aggregation_names() -> Vec<String> {
 
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySchedulerCommand>()?;
+    m.add_class::<PySchedulerStats>()?;
     m.add_class::<PyActionScheduler>()?;
     m.add_function(wrap_pyfunction!(aggregation_names, m)?)?;
     Ok(())
