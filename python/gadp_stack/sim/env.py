@@ -161,6 +161,41 @@ def lowest_points(m: mujoco.MjModel, d: mujoco.MjData, geoms: np.ndarray) -> np.
     return centre
 
 
+@dataclass
+class GripperCell:
+    """Everything that depends on the mounted gripper: the compiled scene, its data, the ids the
+    emulator reads and the renderers. One per gripper; swaps change which one is mounted."""
+
+    gripper: GripperBuild
+    spec: mujoco.MjSpec
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    mapping: GripperMapping
+    controller: CartesianController
+    flange_site: int
+    tcp_site: int
+    actuator_id: int
+    table_id: int
+    gripper_geoms: set[int]
+    finger_geoms: list[int]
+    pads: tuple[list[int], list[int]]  # left, right
+    object_body: int
+    object_geoms: set[int]
+    object_qadr: int
+    physics_per_servo: int
+    cameras: dict[str, cam.Camera]
+    surface_kind: np.ndarray  # per geom: 0 other, 1 table, 2 bin
+    robot_geom: np.ndarray  # per geom: a collidable arm or hand geom
+    moving_robot_geom_ids: np.ndarray
+    surfaces: np.ndarray  # rows (x0, y0, x1, y1, top_z) of the bin's surfaces
+    object_dof: int
+    robot_body_geom: np.ndarray
+    finger_geom_ids: np.ndarray
+    object_geom_ids: np.ndarray
+    object_geom_mask: np.ndarray
+    gripper_geom_mask: np.ndarray
+
+
 class PandaSim:
     """The emulated cell. Not thread-safe; one per process."""
 
@@ -168,14 +203,70 @@ class PandaSim:
         self.config = config or SimConfig()
         self.base = GripperProfile.load(BASE_GRIPPER)
         self.rng = np.random.default_rng(0)
-        self.cameras: dict[str, cam.Camera] = {}
         self.seed = 0
-        self._cells: dict[str, dict] = {}
-        self.__dict__.update(self._cell_for(profile))
+        self._cells: dict[str, GripperCell] = {}
+        self.cell = self._cell_for(profile)
         self.reset(seed=0)
 
+    # -- the mounted cell's parts, read by the stack, the tools and the tests ---------------
+    @property
+    def gripper(self) -> GripperBuild:
+        return self.cell.gripper
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        return self.cell.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        return self.cell.data
+
+    @property
+    def controller(self) -> CartesianController:
+        return self.cell.controller
+
+    @property
+    def cameras(self) -> dict[str, cam.Camera]:
+        return self.cell.cameras
+
+    @property
+    def flange_site(self) -> int:
+        return self.cell.flange_site
+
+    @property
+    def tcp_site(self) -> int:
+        return self.cell.tcp_site
+
+    @property
+    def actuator_id(self) -> int:
+        return self.cell.actuator_id
+
+    @property
+    def pads(self) -> tuple[list[int], list[int]]:
+        return self.cell.pads
+
+    @property
+    def object_body(self) -> int:
+        return self.cell.object_body
+
+    @property
+    def object_geoms(self) -> set[int]:
+        return self.cell.object_geoms
+
+    @property
+    def object_qadr(self) -> int:
+        return self.cell.object_qadr
+
+    @property
+    def finger_geoms(self) -> list[int]:
+        return self.cell.finger_geoms
+
+    @property
+    def finger_geom_ids(self) -> np.ndarray:
+        return self.cell.finger_geom_ids
+
     # -- model -----------------------------------------------------------------------------
-    def _build_cell(self, gripper: GripperBuild) -> dict:
+    def _build_cell(self, gripper: GripperBuild) -> GripperCell:
         """Everything that depends on the mounted gripper: the compiled scene, its data, ids and
         renderers. Builds without touching the current cell, so a failure changes nothing."""
         spec = build_scene(gripper, self.config.scene)
@@ -209,7 +300,7 @@ class PandaSim:
                 "front": cam.Camera(m, "front", sc.front_size),
                 "wrist": cam.Camera(m, "wrist", sc.wrist_size),
             }
-        return dict(
+        return GripperCell(
             gripper=gripper,
             spec=spec,
             model=m,
@@ -244,7 +335,7 @@ class PandaSim:
             gripper_geom_mask=np.isin(np.arange(m.ngeom), sorted(gripper_geoms)),
         )
 
-    def _cell_for(self, profile: GripperProfile) -> dict:
+    def _cell_for(self, profile: GripperProfile) -> GripperCell:
         """The cell of a profile: cached (a swap back is then a state copy), or built now."""
         cell = self._cells.pop(profile.id, None) or self._build_cell(build_gripper(profile))
         self._cells[profile.id] = cell  # most recently used last
@@ -252,17 +343,17 @@ class PandaSim:
             old_id = next(iter(self._cells))
             if old_id == profile.id:
                 break
-            for c in self._cells.pop(old_id)["cameras"].values():
+            for c in self._cells.pop(old_id).cameras.values():
                 c.close()
         return cell
 
     def close(self) -> None:
         """Releases the renderers of every cell."""
         for cell in self._cells.values():
-            for c in cell["cameras"].values():
+            for c in cell.cameras.values():
                 c.close()
         self._cells.clear()
-        self.cameras = {}
+        self.cell.cameras = {}
 
     def prepare(self, profiles: list[GripperProfile]) -> None:
         """Builds the cells of grippers that may be swapped in later, so that those swaps skip
@@ -365,9 +456,9 @@ class PandaSim:
         # Likewise contacts: none can start in this tick while every robot geom is more than that
         # above the highest surface (the bin's walls).
         near = self._clearance() - CLEARANCE_GATE_M <= self.stats.min_clearance_m
-        robot_low = float(lowest_points(m, d, self.moving_robot_geom_ids)[:, 2].min())
-        touchable = self._touching.any() or robot_low - CLEARANCE_GATE_M <= self.surfaces[:, 4].max()
-        for _ in range(self.physics_per_servo):  # safety is watched at every physics step
+        robot_low = float(lowest_points(m, d, self.cell.moving_robot_geom_ids)[:, 2].min())
+        touchable = self._touching.any() or robot_low - CLEARANCE_GATE_M <= self.cell.surfaces[:, 4].max()
+        for _ in range(self.cell.physics_per_servo):  # safety is watched at every physics step
             mujoco.mj_step(m, d)
             if touchable:
                 self._monitor_contacts()
@@ -383,10 +474,9 @@ class PandaSim:
         if d.ncon:
             touching = np.zeros(3, dtype=bool)
             pairs = d.contact.geom[: d.ncon]
-            kind1, kind2 = self.surface_kind[pairs[:, 0]], self.surface_kind[pairs[:, 1]]
-            hits = np.flatnonzero(
-                ((kind1 > 0) & self.robot_geom[pairs[:, 1]]) | ((kind2 > 0) & self.robot_geom[pairs[:, 0]])
-            )
+            kind, robot = self.cell.surface_kind, self.cell.robot_geom
+            kind1, kind2 = kind[pairs[:, 0]], kind[pairs[:, 1]]
+            hits = np.flatnonzero(((kind1 > 0) & robot[pairs[:, 1]]) | ((kind2 > 0) & robot[pairs[:, 0]]))
             if len(hits):
                 force = np.zeros(6)
                 total = 0.0
@@ -407,7 +497,7 @@ class PandaSim:
     def _clearance(self) -> float:
         """The lowest finger point's height above the surface below it (table, bin floor or wall)."""
         low = lowest_points(self.model, self.data, self.finger_geom_ids)
-        sf = self.surfaces
+        sf = self.cell.surfaces
         over = (
             (low[:, :1] >= sf[:, 0])
             & (low[:, :1] <= sf[:, 2])
@@ -432,12 +522,12 @@ class PandaSim:
             elif touched or self._untouched_s < DROP_AFTER_S:
                 s.released = True
         if s.released and not s.dropped:
-            speed = float(np.linalg.norm(d.qvel[self.object_dof : self.object_dof + 3]))
+            speed = float(np.linalg.norm(d.qvel[self.cell.object_dof : self.cell.object_dof + 3]))
             resting = self.in_bin() and speed < REST_SPEED_M_S and not touched
             s.rest_in_bin_s = s.rest_in_bin_s + dt if resting else 0.0
 
     def _object_lowest_z(self) -> float:
-        return float(np.min(lowest_points(self.model, self.data, self.object_geom_ids)[:, 2]))
+        return float(np.min(lowest_points(self.model, self.data, self.cell.object_geom_ids)[:, 2]))
 
     def step(
         self, action: np.ndarray, on_tick: Callable[[int], None] | None = None, frames: bool = True
@@ -505,7 +595,7 @@ class PandaSim:
             "wrist_rgb": wrist.render_rgb(d) if self.config.wrist_rgb else None,
         }
         if self.config.self_filter:
-            keep = ~front.robot_mask(geom_ids, self.robot_body_geom).reshape(-1)
+            keep = ~front.robot_mask(geom_ids, self.cell.robot_body_geom).reshape(-1)
             self._frames["point_cloud_self_filtered"] = cam.crop_and_sample(
                 world[keep], self.config.point_count, seed=self.seed
             )
@@ -555,7 +645,7 @@ class PandaSim:
         if not d.ncon:
             return False
         pairs = d.contact.geom[: d.ncon]
-        obj, grip = self.object_geom_mask, self.gripper_geom_mask
+        obj, grip = self.cell.object_geom_mask, self.cell.gripper_geom_mask
         return bool(np.any((obj[pairs[:, 0]] & grip[pairs[:, 1]]) | (obj[pairs[:, 1]] & grip[pairs[:, 0]])))
 
     def success(self) -> bool:
@@ -618,7 +708,7 @@ class PandaSim:
             self.stats,
             self.gripper_closed,
         )
-        self.__dict__.update(cell)
+        self.cell = cell
         build = self.gripper
         mujoco.mj_resetData(self.model, self.data)  # a cached cell's data holds its last use
         m, d = self.model, self.data
