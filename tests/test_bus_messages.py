@@ -167,3 +167,31 @@ def test_chunk_with_wrong_action_width_refused():
 def test_negative_seed_refused():
     with pytest.raises(msg.SchemaError):
         msg.from_json(b'{"episode": 0, "seed": -1}', msg.EpisodeRequest)
+
+
+@settings(max_examples=60)
+@given(
+    st.sampled_from([float("nan"), float("inf"), -float("inf")]),
+    st.integers(0, 7),
+    st.sampled_from([np.float32, np.float64]),
+)
+def test_non_finite_arrays_are_refused_at_decoding(bad, index, dtype):
+    action = np.zeros(8, dtype)
+    action[index] = bad
+    with pytest.raises(msg.SchemaError, match="Command.action has non-finite values"):
+        msg.decode(msg.encode(_command(msg.Array.of(action))))
+    proprio = np.zeros(7, dtype)
+    proprio[index % 7] = bad
+    state = msg.RobotState(
+        header=msg.header("sim", 1, "G0@x", 0),
+        sim_time_s=0.0,
+        proprio=msg.Array.of(proprio),
+        tcp=msg.Array.of(np.zeros(3)),
+        planning_origin=msg.Array.of(np.zeros(3)),
+        gripper_closed=False,
+        idle=True,
+        last_command_seq=0,
+        reflex=False,
+    )
+    with pytest.raises(msg.SchemaError, match="RobotState.proprio has non-finite values"):
+        msg.decode(msg.encode(state))

@@ -235,21 +235,26 @@ _SHAPES: dict[type, dict[str, tuple]] = {
 }
 
 
-def _check_shapes(m, key: str) -> None:
+def _check_arrays(m, key: str) -> None:
+    """Shapes as the schema says, and every value finite: NaN or Inf in a pose, a cloud, a depth
+    image or an action is refused at the bus, before any node computes with it."""
     for field, want in _SHAPES.get(type(m), {}).items():
         a = getattr(m, field)
         if a is None:
             if isinstance(m, Command) and m.kind == "execute":
                 raise SchemaError(f"{key}: an execute command without an action")
             continue
-        shape = a.numpy().shape
+        values = a.numpy()
+        shape = values.shape
         if len(shape) != len(want) or any(w is not None and w != n for w, n in zip(want, shape, strict=True)):
             raise SchemaError(f"{key}: {type(m).__name__}.{field} has shape {shape}, expected {want}")
+        if values.dtype.kind == "f" and not np.all(np.isfinite(values)):
+            raise SchemaError(f"{key}: {type(m).__name__}.{field} has non-finite values")
 
 
 def decode(payload: bytes, key: str = "?") -> Message:
     """Decodes a bus payload; a payload of another schema version, or with an array of the wrong
-    dtype or shape, raises SchemaError."""
+    dtype or shape or with non-finite values, raises SchemaError."""
     try:
         msg = _decoder.decode(payload)
     except msgspec.ValidationError as e:
@@ -258,7 +263,7 @@ def decode(payload: bytes, key: str = "?") -> Message:
         raise SchemaError(f"{key}: undecodable payload: {e}") from e
     if msg.header.schema != SCHEMA_VERSION:
         raise SchemaError(f"{key}: schema version {msg.header.schema}, this node speaks {SCHEMA_VERSION}")
-    _check_shapes(msg, key)
+    _check_arrays(msg, key)
     return msg
 
 

@@ -13,7 +13,7 @@ from collections import deque
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.core import GripperMapping, GripperProfile, ProfileError
+from gadp_stack.core import GripperMapping, GripperProfile, ProfileError, ProjectionError
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.stack.node import Node, drain
 
@@ -165,7 +165,12 @@ class PolicyNode(Node):
         while len(self.history) < self.cfg.n_obs_steps:
             self.history.appendleft(self.history[0])
         points, state, maps = (np.stack(x) for x in zip(*self.history, strict=True))
-        result = sampler.sample(points, state, maps, start_tcp=o.planning_origin.numpy())
+        try:
+            result = sampler.sample(points, state, maps, start_tcp=o.planning_origin.numpy())
+        except ProjectionError:  # a non-finite chunk: nothing is sent, the next observation re-plans
+            self.count("chunks_refused_by_projection")
+            self.used_obs_seq = o.header.seq
+            return
         seq = max(self.status.last_chunk_seq, self.last_sent_seq or 0) + 1
         self.profile_id, self.episode = o.header.profile_id, o.header.episode
         h = self.header()
