@@ -3,6 +3,8 @@ final limit clamp, gripper swaps at chunk boundaries, and journal replay."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -14,7 +16,14 @@ from gadp_stack.bus.recordlog import RecordWriter
 from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.stack import limits
-from gadp_stack.stack.controller_core import RESYNC, ControllerCore, ControllerSettings
+from gadp_stack.stack.controller_core import (
+    RESYNC,
+    ControllerCore,
+    ControllerSettings,
+    JournalStart,
+    Publish,
+    SwapOrder,
+)
 from gadp_stack.stack.controller_node import JOURNAL_NAME, replay_event, swap_record
 from gadp_stack.stack.replay import replay_journal
 
@@ -58,7 +67,7 @@ class Rig:
                 "init",
                 0.0,
                 0,
-                msgspec.json.encode({"settings": settings.__dict__, "yaml": G0_YAML, "source": "G0.yaml"}),
+                msgspec.json.encode(JournalStart(dataclasses.asdict(settings), G0_YAML, "G0.yaml")),
             )
 
     def event(self, kind: str, payload: bytes = b"") -> list:
@@ -70,12 +79,12 @@ class Rig:
             if self.journal:
                 self.journal.write(
                     *(
-                        ("out:swap", self.mono, wall, swap_record(o.swap))
-                        if o.swap
+                        ("out:swap", self.mono, wall, swap_record(o))
+                        if isinstance(o, SwapOrder)
                         else ("out:" + o.key, self.mono, wall, msg.encode(o.message))
                     )
                 )
-            if o.key == "command":
+            if isinstance(o, Publish) and o.key == "command":
                 self.commands.append(o.message)
                 if o.message.kind == "execute":
                     self.last_cmd = o.message.cmd_seq
@@ -193,11 +202,11 @@ def test_swap_waits_for_the_chunk_boundary_and_old_chunks_are_refused():
     rig.idle = False
     rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
     rig.run(0.8)
-    assert not any(o.swap for o in rig.outputs), "swapped in the middle of a chunk"
+    assert not any(isinstance(o, SwapOrder) for o in rig.outputs), "swapped in the middle of a chunk"
     rig.run(0.6)
     rig.idle = True  # the arm finished the chunk's last action
     rig.run(0.1)
-    swaps = [o for o in rig.outputs if o.swap]
+    swaps = [o for o in rig.outputs if isinstance(o, SwapOrder)]
     assert len(swaps) == 1 and len(rig.executed()) == 3
     assert rig.core.state == "swapping"
     old_id = rig.core.profile.id
@@ -210,7 +219,10 @@ def test_swap_waits_for_the_chunk_boundary_and_old_chunks_are_refused():
     )
     g3 = GripperProfile.from_yaml(G3_YAML, "G3.yaml").id
     assert rig.core.profile.id == g3
-    assert any(isinstance(o.message, msg.GripperMounted) and o.message.name == "G3" for o in rig.outputs)
+    assert any(
+        isinstance(o, Publish) and isinstance(o.message, msg.GripperMounted) and o.message.name == "G3"
+        for o in rig.outputs
+    )
     rig.chunk(3, np.stack([step()]), profile_id=old_id)
     rig.run(0.7)
     assert len(rig.executed()) == 3, "a chunk planned for the old gripper ran"
@@ -231,10 +243,10 @@ def test_action_boundary_swap_goes_after_the_running_action():
     rig.idle = False
     rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
     rig.run(0.4)  # the action is still running
-    assert not any(o.swap for o in rig.outputs)
+    assert not any(isinstance(o, SwapOrder) for o in rig.outputs)
     rig.idle = True
     rig.run(0.6)
-    assert len([o for o in rig.outputs if o.swap]) == 1
+    assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
     assert len(rig.executed()) == 1, "an action of the old gripper's chunk started after the swap request"
 
 
@@ -405,8 +417,8 @@ def test_an_arm_reporting_another_gripper_is_read_back_before_anything_runs():
     g3 = GripperProfile.from_yaml(G3_YAML, "G3.yaml").id
     rig.arm_profile = g3  # e.g. the sim restarted with another gripper than the controller had
     rig.run(0.05)
-    resync = [o for o in rig.outputs if o.swap]
-    assert len(resync) == 1 and resync[0].swap == RESYNC
+    resync = [o for o in rig.outputs if isinstance(o, SwapOrder)]
+    assert len(resync) == 1 and resync[0] == RESYNC
     rig.chunk(1, np.stack([step()]))
     rig.run(0.3)
     assert not rig.executed()

@@ -17,7 +17,7 @@ def test_stale_actions_are_dropped_and_the_rest_run_in_order(profiles):
     s = ActionScheduler(pid, action_dim=3)
     actions = np.arange(12, dtype=float).reshape(4, 3)
     report = s.submit(seq=1, t_obs=0.0, dt=0.5, profile_id=pid, actions=actions, now=0.3)
-    assert report == {"queued": 3, "stale": 1, "merged": 0, "superseded": 0}
+    assert (report.queued, report.stale, report.merged, report.superseded) == (3, 1, 0, 0)
     assert s.tick(0.4).kind == "wait"
     cmd = s.tick(0.5)
     assert cmd.kind == "execute" and cmd.due == 0.5 and cmd.seq == 1
@@ -30,7 +30,7 @@ def test_chunks_for_another_gripper_are_refused(profiles):
     with pytest.raises(SchedulerError, match="G3@"):
         s.submit(1, 0.0, 0.5, profiles["G3"].id, np.zeros((2, 3)), 0.1)
     s.mount_profile(profiles["G3"].id)
-    assert s.submit(2, 0.0, 0.5, profiles["G3"].id, np.zeros((2, 3)), 0.1)["queued"] == 1
+    assert s.submit(2, 0.0, 0.5, profiles["G3"].id, np.zeros((2, 3)), 0.1).queued == 1
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])

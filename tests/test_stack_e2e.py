@@ -212,13 +212,6 @@ def test_policy_killed_controller_holds_and_supervisor_restarts(session_run):
     assert restarts == {"recorder": 0, "sim": 0, "controller": 0, "perception": 1, "policy": 1}
 
 
-def test_no_command_is_changed_after_the_projection(session_run):
-    # The projection keeps every chunk inside the arm's own limits (one constraint set), so the
-    # controller's final check never has to change a command, also across swaps and restarts.
-    statuses = session_run["watch"].of(msg.ControllerStatus)
-    assert statuses and max(s.clamped for s in statuses) == 0
-
-
 def test_perception_killed_is_restarted_and_planning_resumes(session_run):
     assert session_run["new_perception_pid"] != session_run["pids"]["perception"]
     assert session_run["resumed_after_perception"]

@@ -139,6 +139,12 @@ class SchedulerStats:
     starved_ticks_total: int
     stops: int
 
+class SubmitReport:
+    queued: int
+    stale: int
+    merged: int
+    superseded: int
+
 class ActionScheduler:
     def __init__(
         self,
@@ -150,7 +156,7 @@ class ActionScheduler:
     ) -> None: ...
     def submit(
         self, seq: int, t_obs: float, dt: float, profile_id: str, actions: npt.ArrayLike, now: float
-    ) -> dict[str, int]: ...
+    ) -> SubmitReport: ...
     def tick(self, now: float) -> SchedulerCommand: ...
     def mount_profile(self, profile_id: str) -> int: ...
     def resume(self, now: float) -> int: ...

@@ -59,6 +59,15 @@ class SwapOrder(msgspec.Struct, frozen=True):
 RESYNC = SwapOrder(yaml="", source="", request="resync")
 
 
+class JournalStart(msgspec.Struct, frozen=True):
+    """The journal's `init` record: what a fresh core is built from (the controller started or
+    restarted)."""
+
+    settings: dict
+    yaml: str
+    source: str
+
+
 class SwapReply(msgspec.Struct, frozen=True):
     """The arm's answer to a `SwapOrder` (journaled as the controller's input)."""
 
@@ -69,13 +78,16 @@ class SwapReply(msgspec.Struct, frozen=True):
     request: str
 
 
-@dataclass
-class Output:
-    """A message to publish (`key` is a Keys attribute name) or an order for the arm (`swap`)."""
+@dataclass(frozen=True)
+class Publish:
+    """A message to publish on `key` (a `Keys` attribute name)."""
 
     key: str
-    message: object = None
-    swap: SwapOrder | None = None
+    message: object
+
+
+# What the core emits: messages to publish, and orders for the arm.
+Output = Publish | SwapOrder
 
 
 class ControllerCore:
@@ -120,8 +132,8 @@ class ControllerCore:
             return None
         return self.robot.sim_time_s + (mono - self.robot_recv)
 
-    def mounted_message(self, wall_ns: int) -> Output:
-        return Output(
+    def mounted_message(self, wall_ns: int) -> Publish:
+        return Publish(
             "gripper_mounted",
             msg.GripperMounted(
                 header=self._header(wall_ns),
@@ -150,7 +162,7 @@ class ControllerCore:
             return []
         self._last_status, self._next_status = snapshot, mono + STATUS_PERIOD_S
         return [
-            Output(
+            Publish(
                 "controller_status",
                 msg.ControllerStatus(
                     header=self._header(wall_ns),
@@ -244,10 +256,10 @@ class ControllerCore:
             return out + self._status(mono, wall_ns)
         if self.arm_disagrees and not self.swapping:
             self.swapping = True  # nothing runs until the arm's gripper is read back and mounted
-            out.append(Output("swap", swap=RESYNC))
+            out.append(RESYNC)
         elif self.pending_swap is not None and not self.swapping and self._at_boundary():
             self.pending_swap, self.swapping, swap = None, True, self.pending_swap
-            out.append(Output("swap", swap=swap))
+            out.append(swap)
         held_for_swap = self.pending_swap is not None and self.settings.swap_at == "action_boundary"
         if self.swapping or held_for_swap:  # action_boundary: no further action of the old chunk starts
             self.state = "swapping"
@@ -269,7 +281,7 @@ class ControllerCore:
                 self.cmd_seq += 1
                 self.state = "running"
                 out.append(
-                    Output(
+                    Publish(
                         "command",
                         msg.Command(
                             header=self._header(wall_ns),
@@ -290,7 +302,7 @@ class ControllerCore:
             )
             if state != self.state:
                 out.append(
-                    Output(
+                    Publish(
                         "command",
                         msg.Command(
                             header=self._header(wall_ns),

@@ -4,6 +4,7 @@ journals every input with its clock readings for replay."""
 
 from __future__ import annotations
 
+import dataclasses
 import queue
 import time
 
@@ -12,7 +13,13 @@ import msgspec
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
 from gadp_stack.core import GripperProfile, ProfileError
-from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings, SwapOrder, SwapReply
+from gadp_stack.stack.controller_core import (
+    ControllerCore,
+    ControllerSettings,
+    JournalStart,
+    SwapOrder,
+    SwapReply,
+)
 from gadp_stack.stack.node import Node, drain
 
 SIM_QUERY_TIMEOUT_S = 10.0
@@ -43,7 +50,7 @@ class ControllerNode(Node):
             "init",
             0.0,
             0,
-            msgspec.json.encode({"settings": self.settings.__dict__, "yaml": yaml_text, "source": source}),
+            msgspec.json.encode(JournalStart(dataclasses.asdict(self.settings), yaml_text, source)),
         )
         self.swap_started = 0.0
         self.swap_request = ""
@@ -71,13 +78,13 @@ class ControllerNode(Node):
 
     def _publish(self, outputs, mono: float, wall_ns: int) -> None:
         for o in outputs:
-            if o.swap is not None:
-                self.journal.write("out:swap", mono, wall_ns, swap_record(o.swap))
-                self._ask_arm(o.swap)
+            if isinstance(o, SwapOrder):
+                self.journal.write("out:swap", mono, wall_ns, swap_record(o))
+                self._ask_arm(o)
                 self.swap_started, self.swap_deadline, self.swap_request = (
                     mono,
                     mono + SIM_QUERY_TIMEOUT_S + 1.0,
-                    o.swap.request,
+                    o.request,
                 )
                 continue
             payload = self.put(getattr(self.keys, o.key), o.message)

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import msgspec
+
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
-from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings
+from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings, JournalStart, SwapOrder
 from gadp_stack.stack.controller_node import replay_event, swap_record
 
 
@@ -34,8 +35,8 @@ class ReplayReport:
 
 
 def _encoded(o) -> tuple[str, bytes]:
-    if o.swap is not None:
-        return "out:swap", swap_record(o.swap)
+    if isinstance(o, SwapOrder):
+        return "out:swap", swap_record(o)
     return "out:" + o.key, msg.encode(o.message)
 
 
@@ -52,8 +53,8 @@ def replay_journal(path: Path) -> ReplayReport:
     core = None
     for kind, mono, wall_ns, payload in records:
         if kind == "init":
-            init = json.loads(payload)
-            core = ControllerCore(ControllerSettings(**init["settings"]), init["yaml"], init["source"])
+            init = msgspec.json.decode(payload, type=JournalStart)
+            core = ControllerCore(ControllerSettings(**init.settings), init.yaml, init.source)
         elif kind.startswith("out:"):
             recorded.append((kind, payload))
         else:

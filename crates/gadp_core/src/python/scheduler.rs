@@ -2,7 +2,6 @@
 
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLikeDyn};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 
 use super::arrays::as_f64_matrix;
 use super::errors::{scheduler_err, PySchedulerError};
@@ -55,6 +54,19 @@ pub struct PySchedulerStats {
     stops: u64,
 }
 
+/// What became of a submitted chunk.
+#[pyclass(name = "SubmitReport", module = "gadp_stack.core", frozen, get_all)]
+pub struct PySubmitReport {
+    /// Actions of the chunk now queued.
+    queued: usize,
+    /// Actions dropped as already due.
+    stale: usize,
+    /// Queued actions the aggregation merged with the chunk's.
+    merged: usize,
+    /// Queued actions from older chunks dropped (past this chunk's end).
+    superseded: usize,
+}
+
 /// The action-chunk scheduler with an injected clock: pass `now` (seconds) to every call.
 #[pyclass(name = "ActionScheduler", module = "gadp_stack.core")]
 pub struct PyActionScheduler {
@@ -86,19 +98,18 @@ impl PyActionScheduler {
             .map_err(scheduler_err)
     }
 
-    /// Queues a chunk `actions` (N x action_dim) that arrives at `now`; returns a report dict.
+    /// Queues a chunk `actions` (N x action_dim) that arrives at `now`; returns what became of it.
     #[allow(clippy::too_many_arguments)] // mirrors the Python signature
     #[pyo3(signature = (seq, t_obs, dt, profile_id, actions, now))]
     fn submit<'py>(
         &mut self,
-        py: Python<'py>,
         seq: u64,
         t_obs: f64,
         dt: f64,
         profile_id: String,
         actions: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
         now: f64,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> PyResult<PySubmitReport> {
         let dim = self.inner.config().action_dim;
         let flat = as_f64_matrix("actions", &actions, dim)
             .map_err(|e| PySchedulerError::new_err(e.to_string()))?;
@@ -110,12 +121,12 @@ impl PyActionScheduler {
             actions: flat,
         };
         let r = self.inner.submit(&chunk, now).map_err(scheduler_err)?;
-        let d = PyDict::new(py);
-        d.set_item("queued", r.queued)?;
-        d.set_item("stale", r.stale)?;
-        d.set_item("merged", r.merged)?;
-        d.set_item("superseded", r.superseded)?;
-        Ok(d)
+        Ok(PySubmitReport {
+            queued: r.queued,
+            stale: r.stale,
+            merged: r.merged,
+            superseded: r.superseded,
+        })
     }
 
     /// The command for the tick at `now`.
@@ -197,6 +208,7 @@ fn aggregation_names() -> Vec<String> {
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySchedulerCommand>()?;
     m.add_class::<PySchedulerStats>()?;
+    m.add_class::<PySubmitReport>()?;
     m.add_class::<PyActionScheduler>()?;
     m.add_function(wrap_pyfunction!(aggregation_names, m)?)?;
     Ok(())
