@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 from gadp_stack.paths import REPO_ROOT
+from gadp_stack.policy.checkpoint import read_config
 
 
 def test_eval_writes_episodes_table_and_video(tmp_path):
@@ -50,7 +51,8 @@ def test_eval_writes_episodes_table_and_video(tmp_path):
     assert episodes[0]["gripper"] == "G1" and episodes[0]["object"] == "block"
     table = (out / "table.md").read_text()
     assert "| block |" in table and "fixed object pose" in table
-    assert "projection on (joint, last 1 DDIM steps)" in table
+    steps = read_config(REPO_ROOT / "models/policy/cpu.safetensors").projection.last_k_steps
+    assert f"projection on (joint, last {steps} DDIM steps)" in table
     assert (out / "videos" / "G1_block_seed100000.gif").stat().st_size > 1000
 
 

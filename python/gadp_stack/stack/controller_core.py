@@ -235,6 +235,20 @@ class ControllerCore:
         r = self.robot
         return r is not None and r.idle and r.last_command_seq == self.cmd_seq
 
+    def _command(
+        self, wall_ns: int, kind: str, action: msg.Array | None, chunk_seq: int, due: float, now: float
+    ) -> Publish:
+        command = msg.Command(
+            header=self._header(wall_ns),
+            cmd_seq=self.cmd_seq,
+            kind=kind,
+            action=action,
+            chunk_seq=chunk_seq,
+            due=due,
+            robot_time_s=now,
+        )
+        return Publish("command", command)
+
     def _origin(self) -> np.ndarray:
         """Where the next action will start: the arm's planning origin once it has run every
         command sent, else the goal of the last command sent (the arm is still on its way)."""
@@ -280,20 +294,8 @@ class ControllerCore:
                 self.expected_origin = origin + action[:3]
                 self.cmd_seq += 1
                 self.state = "running"
-                out.append(
-                    Publish(
-                        "command",
-                        msg.Command(
-                            header=self._header(wall_ns),
-                            cmd_seq=self.cmd_seq,
-                            kind="execute",
-                            action=msg.Array.of(action),
-                            chunk_seq=int(c.seq),
-                            due=float(c.due),
-                            robot_time_s=now,
-                        ),
-                    )
-                )
+                step = msg.Array.of(action)
+                out.append(self._command(wall_ns, "execute", step, int(c.seq), float(c.due), now))
         elif c is not None and c.kind in ("hold", "stopped"):
             state = (
                 "stopped"
@@ -301,19 +303,6 @@ class ControllerCore:
                 else ("holding" if self.scheduler.stats().actions_executed else "waiting")
             )
             if state != self.state:
-                out.append(
-                    Publish(
-                        "command",
-                        msg.Command(
-                            header=self._header(wall_ns),
-                            cmd_seq=self.cmd_seq,
-                            kind=c.kind,
-                            action=None,
-                            chunk_seq=self.last_chunk_seq,
-                            due=now,
-                            robot_time_s=now,
-                        ),
-                    )
-                )
+                out.append(self._command(wall_ns, c.kind, None, self.last_chunk_seq, now, now))
             self.state = state
         return out + self._status(mono, wall_ns)
