@@ -213,6 +213,47 @@ def test_collect_writes_a_replay_buffer(tmp_path):
     assert np.all(np.diff(root["data/timestamp"][: ends[0]]) > 0)
     assert list(root["meta/episode_success"][:]) == [o["success"] for o in outcomes]
     assert [e["gripper"] for e in root.attrs["episodes"]] == ["G0", "G0"]
+    # Diffusion Policy's ReplayBuffer (zarr 2.x) opens zarr format 2 stores: a `.zgroup` root with
+    # `data/` and `meta/` groups, `meta/episode_ends`, every array of `data/` as long as its last
+    # end. Read the way it reads one episode: `data[key][start:end]` between consecutive ends.
+    assert (out / ".zgroup").is_file() and (out / "data" / ".zgroup").is_file()
+    assert (out / "meta" / "episode_ends" / ".zarray").is_file()
+    assert not (out / "zarr.json").exists(), "a zarr format 3 store, which zarr 2.x cannot open"
+    buffer = zarr.open(str(out), mode="r", zarr_format=2)
+    starts = np.concatenate([[0], ends[:-1]])
+    for key in ("point_cloud", "state", "action", "wrist_rgb", "wrist_depth"):
+        assert buffer["data"][key].shape[0] == n
+        for s, e in zip(starts, ends, strict=True):
+            assert buffer["data"][key][s:e].shape[0] == e - s > 0
+
+
+def test_procedural_demonstrations_build_each_episodes_own_shape(tmp_path):
+    """`gadp collect --object procedural`: each seed draws its shape (kinds in turn), the expert
+    picks it with the narrow side across the jaws, and the record names the kind and sizes."""
+    from dataclasses import asdict
+
+    from gadp_stack.sim.collect import demo_shape
+    from gadp_stack.sim.scene import PROCEDURAL_OBJECT, SHAPE_KINDS, ProceduralShape
+
+    assert [demo_shape(s).kind for s in range(6)] == [*SHAPE_KINDS, *SHAPE_KINDS]
+    assert demo_shape(7) == demo_shape(7) and demo_shape(7) != demo_shape(10)
+    cfg = SimConfig(
+        render=True,
+        point_count=128,
+        scene=SceneConfig(
+            object=PROCEDURAL_OBJECT,
+            randomize_object=True,
+            shape=ProceduralShape.box(0.04, 0.04, 0.04),
+            front_size=(60, 80),
+            wrist_size=(24, 32),
+        ),
+    )
+    out = tmp_path / "shapes.zarr"
+    outcomes = collect(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), 3, out, cfg, first_seed=3)
+    records = zarr.open_group(str(out), mode="r").attrs["episodes"]
+    assert [r["object"] for r in records] == list(SHAPE_KINDS)
+    assert [r["shape"] for r in records] == [asdict(demo_shape(s)) for s in (3, 4, 5)]
+    assert all(o["success"] for o in outcomes), [o["cause"] for o in outcomes]
 
 
 def test_a_swap_that_fails_while_mounting_leaves_the_old_cell_whole(monkeypatch):

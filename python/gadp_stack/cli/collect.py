@@ -9,7 +9,11 @@ from gadp_stack.cli.common import add_scene_args, load_gripper, sim_config
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    collect = subparsers.add_parser("collect", help="record expert demonstrations to a zarr dataset")
+    collect = subparsers.add_parser(
+        "collect",
+        help="record expert demonstrations to a zarr dataset (`--object procedural`: a box, cylinder or "
+        "capsule drawn from each episode's seed)",
+    )
     collect.add_argument("--gripper", default="G0")
     collect.add_argument("--episodes", type=int, default=59)
     collect.add_argument("--out", type=Path, required=True)
@@ -19,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         action="store_false",
         help="with --randomize: start every episode at the home pose (default: a random offset)",
     )
-    add_scene_args(collect)
+    add_scene_args(collect, objects=("block", "banana", "procedural"))
     return collect
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +13,28 @@ from gadp_stack.seeds import COLLECTION_SEEDS, check_range
 from gadp_stack.sim.dataset import DemoWriter
 from gadp_stack.sim.env import Observation, PandaSim, SimConfig
 from gadp_stack.sim.expert import run_episode
+from gadp_stack.sim.scene import PROCEDURAL_OBJECT, SHAPE_KINDS, ProceduralShape
+
+# Demonstration shapes (`--object procedural`): sizes the base gripper's 8 cm jaw takes, at least
+# 3 cm tall so that the grasp (at the shape's centre height, never below 2 cm: G0's fingertips
+# reach 1 cm below its TCP and keep eps_safe = 1 cm) closes on it.
+DEMO_SHAPE_WIDTH_M = (0.03, 0.06)
+DEMO_SHAPE_LENGTH_MAX_M = 0.12
+DEMO_SHAPE_HEIGHT_M = (0.03, 0.07)
+
+
+def demo_shape(seed: int) -> ProceduralShape:
+    """The box, cylinder or capsule of a procedural demonstration, from its seed alone (the kind
+    cycles with the seed, so every kind is equally represented)."""
+    rng = np.random.default_rng([seed, 0x5A4E])
+    kind = SHAPE_KINDS[seed % len(SHAPE_KINDS)]
+    width = float(rng.uniform(*DEMO_SHAPE_WIDTH_M))
+    if kind == "box":
+        length = float(rng.uniform(width, DEMO_SHAPE_LENGTH_MAX_M))
+        return ProceduralShape.box(width, length, float(rng.uniform(*DEMO_SHAPE_HEIGHT_M)))
+    if kind == "cylinder":
+        return ProceduralShape.cylinder(width, float(rng.uniform(*DEMO_SHAPE_HEIGHT_M)))
+    return ProceduralShape.capsule(width, float(rng.uniform(width + 0.02, DEMO_SHAPE_LENGTH_MAX_M)))
 
 
 def step_record(obs: Observation, action: np.ndarray) -> dict:
@@ -31,9 +53,13 @@ def step_record(obs: Observation, action: np.ndarray) -> dict:
 def collect(
     profile: GripperProfile, episodes: int, out: Path, config: SimConfig, first_seed: int = 0
 ) -> list[dict]:
-    """Records with both point clouds (raw and self-filtered), seeds from `COLLECTION_SEEDS`."""
+    """Records with both point clouds (raw and self-filtered), seeds from `COLLECTION_SEEDS`. With
+    the object `procedural`, every episode builds the cell for its own `demo_shape` and records
+    the shape's kind as its object (and its sizes)."""
     check_range(first_seed, episodes, COLLECTION_SEEDS, "collection")
-    sim = PandaSim(profile, replace(config, self_filter=True))
+    config = replace(config, self_filter=True)
+    procedural = config.scene.object == PROCEDURAL_OBJECT
+    sim = None if procedural else PandaSim(profile, config)
     writer = DemoWriter(out, config.point_count, config.scene.wrist_size)
     outcomes = []
     columns = (
@@ -46,10 +72,18 @@ def collect(
     with Progress(*columns) as progress:
         task = progress.add_task(f"collect {profile.name} {config.scene.object}", total=episodes, rate="")
         for i in range(episodes):
+            seed = first_seed + i
+            shape = demo_shape(seed) if procedural else None
+            if procedural:
+                if sim is not None:
+                    sim.close()
+                sim = PandaSim(profile, replace(config, scene=replace(config.scene, shape=shape)))
             steps: list[dict] = []
             outcome = run_episode(
-                sim, first_seed + i, on_step=lambda o, a, steps=steps: steps.append(step_record(o, a))
+                sim, seed, on_step=lambda o, a, steps=steps: steps.append(step_record(o, a))
             )
+            if shape is not None:
+                outcome = {**outcome, "object": shape.kind, "shape": asdict(shape)}
             writer.add_episode(steps, outcome, profile.id)
             outcomes.append(outcome)
             wins = sum(o["success"] for o in outcomes)

@@ -34,7 +34,8 @@ class DemoWriter:
     """Appends whole episodes; a partly recorded episode is never written."""
 
     def __init__(self, path: Path, point_count: int, wrist_size: tuple[int, int]) -> None:
-        self.root = zarr.open_group(str(path), mode="w")
+        # Zarr format 2: the format Diffusion Policy's ReplayBuffer (zarr 2.x) opens.
+        self.root = zarr.open_group(str(path), mode="w", zarr_format=2)
         h, w = wrist_size
         data = self.root.create_group("data")
         meta = self.root.create_group("meta")

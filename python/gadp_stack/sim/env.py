@@ -25,6 +25,7 @@ from gadp_stack.sim.scene import (
     ARM_HOME_Q,
     BIN_INNER_HALF_M,
     BIN_WALL_HEIGHT_M,
+    PROCEDURAL_OBJECT,
     SceneConfig,
     bin_wall_boxes,
     build_scene,
@@ -395,8 +396,10 @@ class PandaSim:
             else np.zeros(3)
         )
         object_yaw = yaw
-        if sc.object == "banana":
-            yaw += np.pi / 2  # its middle runs along x, across the jaws
+        if sc.object in ("banana", PROCEDURAL_OBJECT):
+            # The jaws close along world y: the banana's middle and a shape's width (body x) lie
+            # across them.
+            yaw += np.pi / 2
         a = self.object_qadr
         d.qpos[a : a + 3] = [object_xy[0], object_xy[1], 0.1]
         d.qpos[a + 3 : a + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
