@@ -6,13 +6,15 @@ import argparse
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    return subparsers.add_parser(
+    demo = subparsers.add_parser(
         "demo", help="gripper mapping and safety projection on every shipped gripper"
     )
+    demo.add_argument("--json", action="store_true", help="print the figures as JSON instead of the tables")
+    return demo
 
 
-def run(_: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     from gadp_stack import demo
 
-    demo.run()
+    demo.run(as_json=args.json)
     return 0

@@ -3,13 +3,38 @@
 from __future__ import annotations
 
 import argparse
+import os
+from dataclasses import dataclass
 from pathlib import Path
 
-from rich.console import Console
 from rich.table import Table
 
+from gadp_stack import terminal
 from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.paths import GRIPPER_DIR
+
+
+@dataclass(frozen=True)
+class ValidProfile:
+    file: str
+    name: str
+    kind: str
+    tcp_length_m: float
+    max_width_m: float
+    fingertip_below_tcp_m: float
+    id: str
+
+
+@dataclass(frozen=True)
+class RefusedProfile:
+    file: str
+    error: str
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    valid: list[ValidProfile]
+    refused: list[RefusedProfile]
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -17,11 +42,60 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     commands = profiles.add_subparsers(dest="profiles_command", required=True)
     check = commands.add_parser("check", help="validate profile files or folders (default: configs/grippers)")
     check.add_argument("paths", nargs="*")
+    check.add_argument("--json", action="store_true", help="print the results as JSON instead of the table")
     return profiles
 
 
+def _shown(path: Path) -> str:
+    """Relative to the working folder when inside it: absolute paths would fill the column."""
+    relative = os.path.relpath(path)
+    return str(path) if relative.startswith("..") else relative
+
+
+def check(paths: list[Path]) -> CheckReport:
+    valid, refused = [], []
+    for path in paths:
+        try:
+            p = GripperProfile.load(path)
+        except ProfileError as e:
+            refused.append(RefusedProfile(_shown(path), str(e)))
+            continue
+        valid.append(
+            ValidProfile(
+                _shown(path), p.name, p.kind, p.tcp_length_m, p.max_width_m, p.fingertip_below_tcp_m, p.id
+            )
+        )
+    return CheckReport(valid, refused)
+
+
+def report_table(report: CheckReport) -> Table:
+    """Files relative to the folder they share, named in the title: full paths would take the row."""
+    folder = os.path.commonpath([Path(p.file).parent for p in report.valid]) if report.valid else "."
+    table = terminal.table(
+        f"Gripper profiles in {folder} (tip: the fingertip's reach below the TCP)",
+        [
+            "file",
+            "kind",
+            terminal.number("TCP mm"),
+            terminal.number("jaw mm"),
+            terminal.number("tip mm"),
+            "id",
+        ],
+    )
+    for p in report.valid:
+        table.add_row(
+            os.path.relpath(p.file, folder),
+            p.kind,
+            f"{1e3 * p.tcp_length_m:.1f}",
+            f"{1e3 * p.max_width_m:.1f}",
+            f"{1e3 * p.fingertip_below_tcp_m:.1f}",
+            p.id,
+        )
+    return table
+
+
 def run(args: argparse.Namespace) -> int:
-    console = Console()
+    console = terminal.console()
     paths: list[Path] = []
     for given in args.paths or [GRIPPER_DIR]:
         given = Path(given)
@@ -29,26 +103,12 @@ def run(args: argparse.Namespace) -> int:
     if not paths:
         console.print("[red]no profile files found[/red]")
         return 1
-    table = Table(title="Gripper profiles")
-    for column in ("file", "name", "kind", "TCP m", "jaw m", "fingertip below TCP m", "id"):
-        table.add_column(column)
-    failures = 0
-    for path in paths:
-        try:
-            p = GripperProfile.load(path)
-        except ProfileError as e:
-            failures += 1
-            table.add_row(str(path), "[red]refused[/red]", "", "", "", "", str(e))
-            continue
-        table.add_row(
-            str(path),
-            p.name,
-            p.kind,
-            f"{p.tcp_length_m:.4f}",
-            f"{p.max_width_m:.4f}",
-            f"{p.fingertip_below_tcp_m:.4f}",
-            p.id,
-        )
-    console.print(table)
-    console.print(f"{len(paths) - failures} valid, {failures} refused")
-    return 1 if failures else 0
+    report = check(paths)
+    if args.json:
+        terminal.print_json(report)
+    else:
+        console.print(report_table(report))
+        for r in report.refused:
+            console.print(f"[red]refused[/red] {r.error}", highlight=False)  # the error names the file
+        console.print(f"{len(report.valid)} valid, {len(report.refused)} refused")
+    return 1 if report.refused else 0

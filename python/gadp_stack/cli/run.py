@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from rich.console import Console
+
+from gadp_stack import terminal
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -18,6 +21,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     run.add_argument("--run-dir", type=Path, default=None)
     run.add_argument(
         "--duration", type=float, default=None, help="hosts without the sim: stop after this many seconds"
+    )
+    run.add_argument(
+        "--json",
+        action="store_true",
+        help="print outcomes.json instead of the episode table (progress and notes go to stderr)",
     )
     return run
 
@@ -38,4 +46,15 @@ def run(args: argparse.Namespace) -> int:
         )
         return 2
     run_dir = args.run_dir or launch.default_run_dir(profile)
-    return launch.run(profile, host, args.episodes, run_dir, duration_s=args.duration)
+    code = launch.run(
+        profile,
+        host,
+        args.episodes,
+        run_dir,
+        console=terminal.console(stderr=args.json),
+        duration_s=args.duration,
+        show_table=not args.json,
+    )
+    if args.json:
+        terminal.print_json(json.loads((run_dir / "outcomes.json").read_text()))
+    return code

@@ -4,13 +4,34 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
-from rich.console import Console
 from rich.table import Table
 
+from gadp_stack import terminal
 from gadp_stack.cli.common import add_scene_args, load_gripper, sim_config
 from gadp_stack.core import ProfileError
+
+
+@dataclass(frozen=True)
+class CheckedQuantity:
+    quantity: str
+    profile_m: float
+    measured_m: float
+    error_m: float
+    ok: bool
+
+
+@dataclass(frozen=True)
+class GripperCheck:
+    """A gripper built from its profile, measured in the emulator; `error` when it was refused."""
+
+    given: str
+    gripper: str | None
+    tolerance_m: float | None
+    quantities: list[CheckedQuantity]
+    error: str | None = None
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -18,6 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     commands = sim.add_subparsers(dest="sim_command", required=True)
     check = commands.add_parser("check", help="measure grippers built from profiles against the profiles")
     check.add_argument("profiles", nargs="+", help="gripper names (G3) or profile paths")
+    check.add_argument("--json", action="store_true", help="print the measurements as JSON instead of tables")
     expert = commands.add_parser("expert", help="success rate of the scripted expert")
     expert.add_argument("--gripper", default="G0")
     expert.add_argument("--episodes", type=int, default=50)
@@ -26,36 +48,54 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return sim
 
 
-def _check(args: argparse.Namespace) -> int:
+def check_gripper(given: str) -> GripperCheck:
     from gadp_stack.sim.check import measure
     from gadp_stack.sim.grippers import GripperBuildError
 
-    console = Console()
-    failed = 0
-    for given in args.profiles:
-        try:
-            profile = load_gripper(given)
-            measured = measure(profile)
-        except (ProfileError, GripperBuildError) as e:
-            console.print(f"[red]refused[/red] {e}")
-            failed += 1
-            continue
-        tolerance = json.loads(profile.to_json())["calibration"]["tolerance_m"]
-        table = Table(title=f"{profile.name} ({given}), tolerance {tolerance * 1e3:.2f} mm")
-        for column in ("quantity", "profile m", "measured m", "difference mm", "verdict"):
-            table.add_column(column)
-        for m in measured:
-            ok = abs(m.error_m) <= tolerance
-            failed += not ok
-            table.add_row(
-                m.quantity,
-                f"{m.profile_m:.5f}",
-                f"{m.measured_m:.5f}",
-                f"{m.error_m * 1e3:+.2f}",
-                "ok" if ok else "[red]MISMATCH[/red]",
-            )
-        console.print(table)
-    return 1 if failed else 0
+    try:
+        profile = load_gripper(given)
+        measured = measure(profile)
+    except (ProfileError, GripperBuildError) as e:
+        return GripperCheck(given, None, None, [], error=str(e))
+    tolerance = json.loads(profile.to_json())["calibration"]["tolerance_m"]
+    quantities = [
+        CheckedQuantity(m.quantity, m.profile_m, m.measured_m, m.error_m, abs(m.error_m) <= tolerance)
+        for m in measured
+    ]
+    return GripperCheck(given, profile.name, tolerance, quantities)
+
+
+def check_table(check: GripperCheck) -> Table:
+    table = terminal.table(
+        f"{check.gripper} ({check.given}), tolerance {check.tolerance_m * 1e3:.2f} mm",
+        [
+            "quantity",
+            terminal.number("profile mm"),
+            terminal.number("measured mm"),
+            terminal.number("error mm"),
+            "verdict",
+        ],
+    )
+    for q in check.quantities:
+        table.add_row(
+            q.quantity,
+            f"{q.profile_m * 1e3:.2f}",
+            f"{q.measured_m * 1e3:.2f}",
+            f"{q.error_m * 1e3:+.2f}",
+            "ok" if q.ok else "[red]MISMATCH[/red]",
+        )
+    return table
+
+
+def _check(args: argparse.Namespace) -> int:
+    checks = [check_gripper(given) for given in args.profiles]
+    if args.json:
+        terminal.print_json(checks)
+    else:
+        console = terminal.console()
+        for c in checks:
+            console.print(f"[red]refused[/red] {c.error}" if c.error else check_table(c))
+    return 1 if any(c.error or not all(q.ok for q in c.quantities) for c in checks) else 0
 
 
 def _expert(args: argparse.Namespace) -> int:

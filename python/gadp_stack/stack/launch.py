@@ -12,6 +12,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+from gadp_stack import terminal
 from gadp_stack.stack.profile import ResolvedProfile
 from gadp_stack.stack.supervisor import Supervisor, outcome_table
 
@@ -27,8 +28,10 @@ def run(
     run_dir: Path,
     console: Console | None = None,
     duration_s: float | None = None,
+    show_table: bool = True,
 ) -> int:
-    console = console or Console()
+    """`show_table` False leaves the episode table out (`gadp run --json` prints outcomes.json)."""
+    console = console or terminal.console()
     sup = Supervisor(profile, host, run_dir, console)
     previous = {
         s: signal.signal(s, lambda *_: sup.stop_requested.set()) for s in (signal.SIGINT, signal.SIGTERM)
@@ -77,7 +80,8 @@ def run(
                 outcomes.append(o)
                 sup.note(f"episode {k}: {'success' if o.get('success') else 'failure'} ({o.get('reason')})")
                 bar.advance(task)
-        console.print(outcome_table(outcomes))
+        if show_table:
+            console.print(outcome_table(outcomes))
         wins = sum(bool(o.get("success")) for o in outcomes)
         console.print(f"{wins}/{len(outcomes)} successful")
         if sup.stop_requested.is_set():

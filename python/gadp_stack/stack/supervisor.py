@@ -18,6 +18,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from gadp_stack import terminal
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.keys import Keys
 from gadp_stack.bus.session import open_session
@@ -287,28 +288,29 @@ class Supervisor:
 
 
 def outcome_table(outcomes: list[dict]) -> Table:
-    t = Table(title="Episodes")
-    for col in (
-        "episode",
-        "gripper",
-        "object",
-        "success",
-        "reason",
-        "actions",
-        "collisions",
-        "changed after projection",
-        "min clearance mm",
-        "wall s",
-    ):
-        t.add_column(col)
+    t = terminal.table(
+        "Episodes (contacts: collisions counted by the sim; changed: actions the projection changed; "
+        "gap: the closest a fingertip came to the table)",
+        [
+            terminal.number("ep"),
+            "gripper",
+            "object",
+            "outcome",
+            terminal.number("actions"),
+            terminal.number("contacts"),
+            terminal.number("changed"),
+            terminal.number("gap mm"),
+            terminal.number("wall s"),
+        ],
+    )
     for o in outcomes:
         clearance = o.get("min_clearance_m")
+        reason = o.get("reason", "")
         t.add_row(
             str(o["episode"]),
             str(o.get("gripper", "")),
             str(o.get("object", "")),
-            "yes" if o.get("success") else "[red]no[/red]",
-            o.get("reason", ""),
+            reason if o.get("success") else f"[red]{reason or 'failed'}[/red]",
             str(o.get("actions", "")),
             str(o.get("collisions", "")),
             str(o.get("changed_after_projection", "")),
