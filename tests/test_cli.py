@@ -47,13 +47,16 @@ def test_demo_shows_every_gripper_safe():
         assert name in r.stdout
 
 
-def test_bench_projection_writes_its_figures(tmp_path):
-    out = tmp_path / "bench.json"
-    r = gadp("bench", "projection", "--calls", "20", "--reference-calls", "3", "--json", str(out))
+def test_bench_projection_prints_json_and_writes_its_figures_and_cdf(tmp_path):
+    out = tmp_path / "bench"
+    r = gadp("bench", "projection", "--calls", "20", "--reference-calls", "3", "--json", "--out", str(out))
     assert r.returncode == 0, r.stderr
-    figures = json.loads(out.read_text())
+    printed = json.loads(r.stdout)  # nothing but the document on stdout
+    figures = json.loads((out / "figures.json").read_text())
+    assert figures == printed
     assert {"reference_over_joint_T4", "joint_over_greedy_T16_all", "greedy_vs_reference_max_abs_m"} <= set(
         figures
     )
     methods = {(t["method"], t["horizon"]) for t in figures["timings"]}
     assert {("joint", 4), ("greedy", 16), ("reference-ipopt", 4), ("joint-clarabel", 64)} <= methods
+    assert (out / "latency_cdf.png").read_bytes().startswith(b"\x89PNG")

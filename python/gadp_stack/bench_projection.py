@@ -3,17 +3,16 @@ and against the greedy clamp, timed in one run on the same inputs."""
 
 from __future__ import annotations
 
-import json
 import statistics
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from rich.console import Console
 from rich.table import Table
 
+from gadp_stack import terminal
 from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
 from gadp_stack.reference_projection import reference_project_z
 
@@ -35,14 +34,30 @@ class Timing:
     calls: int
 
 
-def _time_calls(fn: Callable[[int], object], calls: int) -> tuple[float, float]:
+@dataclass(frozen=True)
+class ProjectionBench:
+    """The figures of one run, as `--json` prints them (the per-call samples are drawn, not printed)."""
+
+    gripper: str
+    timings: list[Timing]
+    reference_over_joint_T4: float
+    joint_over_greedy_T16_all: float
+    greedy_vs_reference_max_abs_m: float
+
+
+def _time_calls(fn: Callable[[int], object], calls: int) -> list[float]:
+    """Every call's time in microseconds, sorted."""
     samples = []
     for i in range(calls):
         t0 = time.perf_counter_ns()
         fn(i)
         samples.append((time.perf_counter_ns() - t0) / 1e3)
-    samples.sort()
-    return statistics.median(samples), samples[min(len(samples) - 1, int(0.99 * len(samples)))]
+    return sorted(samples)
+
+
+def _timing(method: str, horizon: int, constraints: str, samples: list[float]) -> Timing:
+    p99 = samples[min(len(samples) - 1, int(0.99 * len(samples)))]
+    return Timing(method, horizon, constraints, statistics.median(samples), p99, len(samples))
 
 
 def _chunks(rng: np.random.Generator, horizon: int, count: int) -> np.ndarray:
@@ -52,10 +67,10 @@ def _chunks(rng: np.random.Generator, horizon: int, count: int) -> np.ndarray:
     return np.concatenate([xy, z], axis=2)
 
 
-def run(
-    profile_path: Path, calls: int, reference_calls: int, seed: int, json_out: Path | None
-) -> list[Timing]:
-    console = Console()
+def measure(
+    profile_path: Path, calls: int, reference_calls: int, seed: int
+) -> tuple[ProjectionBench, dict[str, dict[str, list[float]]]]:
+    """The figures, and every call's time in microseconds by horizon, then method and constraints."""
     profile = GripperProfile.load(profile_path)
     table_only = SafetyConstraints()
     every_family = SafetyConstraints(
@@ -68,6 +83,7 @@ def run(
     rng = np.random.default_rng(seed)
     start = np.array([0.0, 0.0, floor + 0.03])
     timings: list[Timing] = []
+    samples_us: dict[str, dict[str, list[float]]] = {}
     agreement = 0.0
     for horizon in HORIZONS:
         chunks = _chunks(rng, horizon, calls)
@@ -78,12 +94,15 @@ def run(
             ("greedy", "all"): Projector(profile, every_family, mode="greedy"),
             ("joint-clarabel", "all"): Projector(profile, every_family, solver="clarabel"),
         }
+        panel = samples_us[f"T = {horizon}"] = {}
         for (method, family), projector in projectors.items():
-            median, p99 = _time_calls(lambda i, p=projector, c=chunks: p.project(start, c[i]), calls)
-            timings.append(Timing(method, horizon, family, median, p99, calls))
+            samples = _time_calls(lambda i, p=projector, c=chunks: p.project(start, c[i]), calls)
+            timings.append(_timing(method, horizon, family, samples))
+            panel[f"{method}, {family}"] = samples
         n_ref = reference_calls if horizon <= 16 else max(3, reference_calls // 10)
-        median, p99 = _time_calls(lambda i, c=chunks: reference_project_z(start[2], c[i, :, 2], floor), n_ref)
-        timings.append(Timing("reference-ipopt", horizon, "table", median, p99, n_ref))
+        samples = _time_calls(lambda i, c=chunks: reference_project_z(start[2], c[i, :, 2], floor), n_ref)
+        timings.append(_timing("reference-ipopt", horizon, "table", samples))
+        panel["reference-ipopt, table"] = samples
         for i in range(min(n_ref, 20)):
             greedy, _ = projectors[("greedy", "table")].project(start, chunks[i])
             ref = reference_project_z(start[2], chunks[i, :, 2], floor)
@@ -94,31 +113,60 @@ def run(
             t.median_us for t in timings if (t.method, t.horizon, t.constraints) == (method, horizon, family)
         )
 
-    table = Table(title=f"Projection per call ({profile.name}, {calls} calls per cell, Python API)")
-    for column in ("method", "T", "constraints", "median us", "p99 us"):
-        table.add_column(column, justify="right" if column.endswith("us") or column == "T" else "left")
-    for t in timings:
-        table.add_row(t.method, str(t.horizon), t.constraints, f"{t.median_us:.1f}", f"{t.p99_us:.1f}")
-    console.print(table)
+    bench = ProjectionBench(
+        gripper=profile.name,
+        timings=timings,
+        reference_over_joint_T4=lookup("reference-ipopt", 4, "table") / lookup("joint", 4, "table"),
+        joint_over_greedy_T16_all=lookup("joint", 16, "all") / lookup("greedy", 16, "all"),
+        greedy_vs_reference_max_abs_m=agreement,
+    )
+    return bench, samples_us
 
-    speedup = lookup("reference-ipopt", 4, "table") / lookup("joint", 4, "table")
-    greedy_ratio = lookup("joint", 16, "all") / lookup("greedy", 16, "all")
-    console.print(
-        f"reference IPOPT / Rust joint at T=4 (table): {speedup:.0f}x "
-        f"(target >= {REFERENCE_SPEEDUP_TARGET:.0f}x)"
+
+def report_table(bench: ProjectionBench) -> Table:
+    calls = max(t.calls for t in bench.timings)
+    table = terminal.table(
+        f"Projection per call ({bench.gripper}, up to {calls} calls per cell, Python API)",
+        [
+            "method",
+            terminal.number("T"),
+            "constraints",
+            terminal.number("median us"),
+            terminal.number("p99 us"),
+        ],
     )
-    console.print(
-        f"Rust joint / Rust greedy at T=16 (every family): {greedy_ratio:.2f}x "
-        f"(target <= {GREEDY_RATIO_TARGET:.0f}x)"
-    )
-    console.print(f"largest |Rust greedy - reference IPOPT| on the same chunks: {agreement:.2e} m")
-    console.print("Python-API times include the binding's call overhead; `cargo bench` times the Rust alone.")
-    if json_out is not None:
-        summary = {
-            "timings": [asdict(t) for t in timings],
-            "reference_over_joint_T4": speedup,
-            "joint_over_greedy_T16_all": greedy_ratio,
-            "greedy_vs_reference_max_abs_m": agreement,
-        }
-        json_out.write_text(json.dumps(summary, indent=2))
-    return timings
+    for t in bench.timings:
+        table.add_row(t.method, str(t.horizon), t.constraints, f"{t.median_us:.1f}", f"{t.p99_us:.1f}")
+    return table
+
+
+def summary_lines(bench: ProjectionBench) -> list[str]:
+    return [
+        f"reference IPOPT / Rust joint at T=4 (table): {bench.reference_over_joint_T4:.0f}x "
+        f"(target >= {REFERENCE_SPEEDUP_TARGET:.0f}x)",
+        f"Rust joint / Rust greedy at T=16 (every family): {bench.joint_over_greedy_T16_all:.2f}x "
+        f"(target <= {GREEDY_RATIO_TARGET:.0f}x)",
+        "largest |Rust greedy - reference IPOPT| on the same chunks: "
+        f"{bench.greedy_vs_reference_max_abs_m:.2e} m",
+        "Python-API times include the binding's call overhead; `cargo bench` times the Rust alone.",
+    ]
+
+
+def run(
+    profile_path: Path, calls: int, reference_calls: int, seed: int, as_json: bool, out: Path | None
+) -> ProjectionBench:
+    """Prints the table (or, `as_json`, the figures); `out` also gets figures.json and latency_cdf.png."""
+    bench, samples_us = measure(profile_path, calls, reference_calls, seed)
+    if as_json:
+        terminal.print_json(bench)
+    else:
+        console = terminal.console()
+        console.print(report_table(bench))
+        for line in summary_lines(bench):
+            console.print(line, highlight=False)
+    if out is not None:
+        from gadp_stack.plots import write_bench_figures
+
+        written = write_bench_figures(out, bench, samples_us, "us per call")
+        terminal.console(stderr=True).print(f"wrote {', '.join(map(str, written))}", highlight=False)
+    return bench

@@ -1,11 +1,21 @@
-"""`gadp bench projection|sim|stack|policy`: the benchmarks."""
+"""`gadp bench projection|sim|stack|policy`: the benchmarks. Each prints a table, or with `--json`
+its figures as one JSON document; `--out DIR` also writes figures.json and latency CDF PNGs."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
+from gadp_stack import terminal
 from gadp_stack.paths import BASE_GRIPPER
+
+
+def _add_output_args(p: argparse.ArgumentParser, plots: bool = True) -> None:
+    p.add_argument("--json", action="store_true", help="print the figures as JSON instead of the table")
+    if plots:
+        p.add_argument(
+            "--out", type=Path, default=None, help="also write figures.json and latency CDF PNGs here"
+        )
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -18,48 +28,54 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--reference-calls", type=int, default=50, help="timed calls of the IPOPT reference"
     )
     projection.add_argument("--seed", type=int, default=0)
-    projection.add_argument("--json", type=Path, default=None, help="also write the figures as JSON")
+    _add_output_args(projection)
     sim = commands.add_parser("sim", help="emulator real-time factor with cameras, gripper swap time")
     sim.add_argument("--episodes", type=int, default=3)
     sim.add_argument("--swaps", type=int, default=12)
+    _add_output_args(sim, plots=False)  # no latency samples: its module keeps only the summary
     stack = commands.add_parser(
         "stack", help="stack messaging latency vs raw Zenoh ping, controller tick jitter"
     )
     stack.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"))
     stack.add_argument("--episodes", type=int, default=2)
-    stack.add_argument("--json", type=Path, default=None)
+    _add_output_args(stack)
     policy = commands.add_parser("policy", help="observation -> safe chunk latency")
     policy.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
     policy.add_argument("--calls", type=int, default=200)
     policy.add_argument("--threads", type=int, default=2)
+    _add_output_args(policy)
     return bench
 
 
 def _projection(args: argparse.Namespace) -> int:
     from gadp_stack import bench_projection
 
-    bench_projection.run(Path(args.gripper), args.calls, args.reference_calls, args.seed, args.json)
+    bench_projection.run(Path(args.gripper), args.calls, args.reference_calls, args.seed, args.json, args.out)
     return 0
 
 
 def _sim(args: argparse.Namespace) -> int:
     from gadp_stack.sim import bench
 
-    bench.run(args.episodes, args.swaps)
+    # The emulator's bench prints its own table: under --json it goes to stderr.
+    with terminal.stdout_to_stderr(args.json):
+        figures = bench.run(args.episodes, args.swaps)
+    if args.json:
+        terminal.print_json(figures)
     return 0
 
 
 def _stack(args: argparse.Namespace) -> int:
     from gadp_stack.stack import bench
 
-    bench.run(args.profile, args.episodes, args.json)
+    bench.run(args.profile, args.episodes, args.json, args.out)
     return 0
 
 
 def _policy(args: argparse.Namespace) -> int:
     from gadp_stack.policy import bench
 
-    bench.run(args.checkpoint, args.calls, args.threads)
+    bench.run(args.checkpoint, args.calls, args.threads, args.json, args.out)
     return 0
 
 

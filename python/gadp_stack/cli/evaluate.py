@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from rich.console import Console
 
+from gadp_stack import terminal
 from gadp_stack.core import PROJECTION_MODES
 from gadp_stack.seeds import EVALUATION_SEEDS
 
@@ -49,18 +51,26 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default=None,
         help="project after each of the last K DDIM steps (default: the checkpoint's)",
     )
+    ev.add_argument(
+        "--json",
+        action="store_true",
+        help="print the figures per cell as JSON instead of the tables (progress goes to stderr)",
+    )
     return ev
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.policy.evaluate import EvaluationError, evaluate
+    from gadp_stack.plots import eval_plots
+    from gadp_stack.policy.eval_report import cell_table, success_table, summarize
+    from gadp_stack.policy.evaluate import EvaluationError, _header, evaluate
 
+    grippers, objects = args.grippers.split(","), args.objects.split(",")
     try:
-        print(
+        with terminal.stdout_to_stderr(args.json):
             evaluate(
                 args.checkpoint,
-                args.grippers.split(","),
-                args.objects.split(","),
+                grippers,
+                objects,
                 args.trials,
                 args.out,
                 args.workers,
@@ -72,8 +82,19 @@ def run(args: argparse.Namespace) -> int:
                 projection_steps=args.projection_steps,
                 tcp_length_error_m=args.calibration_error_mm / 1e3,
             )
-        )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")
         return 2
+    saved = json.loads((args.out / "episodes.json").read_text())
+    plots = eval_plots(saved["episodes"], args.out)
+    files = [str(args.out / name) for name in ("table.md", "episodes.json")] + [str(p) for p in plots]
+    report = summarize(saved["protocol"], saved["episodes"], grippers, objects, files)
+    if args.json:
+        terminal.print_json(report)
+        return 0
+    console = terminal.console()
+    console.print(_header(saved["protocol"]).strip(), highlight=False)
+    console.print(success_table(report))
+    console.print(cell_table(report))
+    console.print(f"wrote {', '.join(files)}", highlight=False)
     return 0

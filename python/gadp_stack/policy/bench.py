@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import statistics
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
-from rich.console import Console
 from rich.table import Table
 
+from gadp_stack import terminal
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.policy.checkpoint import load_policy
@@ -34,12 +35,31 @@ class ReferenceProjector:
         return out, SimpleNamespace(status="reference")
 
 
+@dataclass(frozen=True)
+class VariantLatency:
+    variant: str
+    calls: int
+    p50_ms: float
+    p99_ms: float
+    projection_ms: float  # median
+    projection_share: float  # of the median call
+
+
+@dataclass(frozen=True)
+class PolicyBench:
+    checkpoint: str
+    inference_steps: int
+    threads: int
+    variants: list[VariantLatency]
+
+
 def _percentiles(samples: list[float]) -> tuple[float, float]:
     s = sorted(samples)
     return statistics.median(s), s[min(len(s) - 1, int(0.99 * len(s)))]
 
 
-def run(checkpoint: Path, calls: int, threads: int) -> dict:
+def measure(checkpoint: Path, calls: int, threads: int) -> tuple[PolicyBench, dict[str, list[float]]]:
+    """The figures, and every call's time in milliseconds by variant."""
     torch.set_num_threads(threads)
     policy = load_policy(checkpoint)
     cfg = policy.cfg
@@ -62,7 +82,7 @@ def run(checkpoint: Path, calls: int, threads: int) -> dict:
     reference = Sampler(policy, profile)
     reference.projector = ReferenceProjector(profile)
     variants["eager + reference IPOPT projection"] = reference
-    rows, figures = [], {}
+    results, samples_ms = [], {}
     for name, sampler in variants.items():
         n = calls if "IPOPT" not in name else max(5, calls // 5)
         total, proj = [], []
@@ -72,23 +92,47 @@ def run(checkpoint: Path, calls: int, threads: int) -> dict:
             total.append(time.perf_counter() - t0)
             proj.append(result.projection_seconds)
         p50, p99 = _percentiles(total)
-        share = statistics.median(proj) / p50
-        rows.append((name, n, p50, p99, statistics.median(proj), share))
-        figures[name] = {
-            "p50_ms": 1e3 * p50,
-            "p99_ms": 1e3 * p99,
-            "projection_ms": 1e3 * statistics.median(proj),
-            "projection_share": share,
-        }
-    table = Table(
-        title=f"Observation -> safe chunk, {cfg.inference_steps} DDIM steps, {threads} CPU threads "
-        f"({checkpoint.name})"
+        projection = statistics.median(proj)
+        results.append(VariantLatency(name, n, 1e3 * p50, 1e3 * p99, 1e3 * projection, projection / p50))
+        samples_ms[name] = [1e3 * t for t in total]
+    return PolicyBench(checkpoint.name, cfg.inference_steps, threads, results), samples_ms
+
+
+def report_table(bench: PolicyBench) -> Table:
+    table = terminal.table(
+        f"Observation -> safe chunk, {bench.inference_steps} DDIM steps, {bench.threads} CPU threads "
+        f"({bench.checkpoint})",
+        [
+            "variant",
+            terminal.number("calls"),
+            terminal.number("p50 ms"),
+            terminal.number("p99 ms"),
+            terminal.number("projection ms"),
+            terminal.number("projection share %"),
+        ],
     )
-    for column in ("variant", "calls", "p50 ms", "p99 ms", "projection ms", "projection share"):
-        table.add_column(column, justify="left" if column == "variant" else "right")
-    for name, n, p50, p99, pr, share in rows:
+    for v in bench.variants:
         table.add_row(
-            name, str(n), f"{1e3 * p50:.1f}", f"{1e3 * p99:.1f}", f"{1e3 * pr:.3f}", f"{100 * share:.2f} %"
+            v.variant,
+            str(v.calls),
+            f"{v.p50_ms:.1f}",
+            f"{v.p99_ms:.1f}",
+            f"{v.projection_ms:.3f}",
+            f"{100 * v.projection_share:.2f}",
         )
-    Console().print(table)
-    return figures
+    return table
+
+
+def run(checkpoint: Path, calls: int, threads: int, as_json: bool, out: Path | None) -> PolicyBench:
+    """Prints the table (or, `as_json`, the figures); `out` also gets figures.json and latency_cdf.png."""
+    bench, samples_ms = measure(checkpoint, calls, threads)
+    if as_json:
+        terminal.print_json(bench)
+    else:
+        terminal.console().print(report_table(bench))
+    if out is not None:
+        from gadp_stack.plots import write_bench_figures
+
+        written = write_bench_figures(out, bench, {"observation -> safe chunk": samples_ms}, "ms per call")
+        terminal.console(stderr=True).print(f"wrote {', '.join(map(str, written))}", highlight=False)
+    return bench

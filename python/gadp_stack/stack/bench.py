@@ -9,18 +9,18 @@ processes sends payloads the size of an observation out and a chunk back. Report
 
 from __future__ import annotations
 
-import json
 import statistics
 import subprocess
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import zenoh
-from rich.console import Console
 from rich.table import Table
 
+from gadp_stack import terminal
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.paths import REPO_ROOT
@@ -29,6 +29,23 @@ from gadp_stack.stack.controller_node import JOURNAL_NAME
 OBS_BYTES = 34_000  # points (512 x 3 float32) + G* (84 x 84 float32) + header
 CHUNK_BYTES = 600
 PING_HZ = 20.0
+STACK_PATH = "stack obs -> chunk, minus compute"
+RAW_PATH = "raw Zenoh ping-pong (34 kB out, 0.6 kB back)"
+
+
+@dataclass(frozen=True)
+class PathLatency:
+    path: str
+    samples: int
+    p50_ms: float | None  # None: no samples
+    p99_ms: float | None
+
+
+@dataclass(frozen=True)
+class StackBench:
+    episodes: int
+    paths: list[PathLatency]
+    p99_ratio: float | None  # stack overhead p99 / raw Zenoh p99; None without both
 
 
 def _pct(xs: list[float]) -> tuple[float, float]:
@@ -88,14 +105,39 @@ def stack_figures(run_dir: Path, tick_period_s: float) -> dict:
     return {"overhead_s": overhead, "jitter_s": jitter, "compute_s": compute, "wait_s": wait}
 
 
-def run(profile_path: Path, episodes: int, out_json: Path | None) -> None:
+def summarize(episodes: int, samples_s: dict[str, list[float]]) -> StackBench:
+    paths = []
+    for name, xs in samples_s.items():
+        p50, p99 = _pct(xs) if xs else (None, None)
+        paths.append(
+            PathLatency(name, len(xs), None if p50 is None else p50 * 1e3, None if p99 is None else p99 * 1e3)
+        )
+    by_path = {p.path: p for p in paths}
+    stack, raw = by_path.get(STACK_PATH), by_path.get(RAW_PATH)
+    ratio = stack.p99_ms / raw.p99_ms if stack and raw and stack.samples and raw.samples else None
+    return StackBench(episodes, paths, ratio)
+
+
+def report_table(bench: StackBench) -> Table:
+    table = terminal.table(
+        f"Stack messaging vs raw Zenoh, same run, {bench.episodes} episode(s)",
+        ["path", terminal.number("samples"), terminal.number("p50 ms"), terminal.number("p99 ms")],
+    )
+    for p in bench.paths:
+        shown = ("-", "-") if p.p50_ms is None else (f"{p.p50_ms:.2f}", f"{p.p99_ms:.2f}")
+        table.add_row(p.path, str(p.samples), *shown)
+    return table
+
+
+def run(profile_path: Path, episodes: int, as_json: bool, out: Path | None) -> StackBench:
+    """Prints the table (or, `as_json`, the figures); `out` also gets figures.json and latency_cdf.png."""
     from gadp_stack.stack.profile import load_profile
 
-    console = Console()
     namespace = f"bench-{int(time.time())}"
     run_dir = Path("runs") / namespace
     period = 1.0 / load_profile(profile_path).spec.rates.controller_hz
     ponger = subprocess.Popen([sys.executable, "-m", "gadp_stack.stack.bench", namespace], cwd=REPO_ROOT)
+    # The run's own progress and table go to stderr: stdout holds the bench's result.
     stack = subprocess.Popen(
         [
             sys.executable,
@@ -109,7 +151,8 @@ def run(profile_path: Path, episodes: int, out_json: Path | None) -> None:
             namespace,
             "--run-dir",
             str(run_dir),
-        ]
+        ],
+        stdout=sys.stderr,
     )
     stop, rtts = threading.Event(), []
     pinger = threading.Thread(target=ping, args=(namespace, stop, rtts))
@@ -121,32 +164,30 @@ def run(profile_path: Path, episodes: int, out_json: Path | None) -> None:
         pinger.join()
         ponger.kill()
     f = stack_figures(run_dir, period)
-    rows = {
-        "stack obs -> chunk, minus compute": f["overhead_s"],
-        "raw Zenoh ping-pong (34 kB out, 0.6 kB back)": rtts,
+    samples_s = {
+        STACK_PATH: f["overhead_s"],
+        RAW_PATH: rtts,
         "controller tick jitter": f["jitter_s"],
         "policy compute (for reference)": f["compute_s"],
         "observation wait in the policy (for reference)": f["wait_s"],
     }
-    table = Table(title=f"Stack messaging vs raw Zenoh, same run, {episodes} episode(s)")
-    for col in ("path", "samples", "p50 ms", "p99 ms"):
-        table.add_column(col)
-    figures = {}
-    for name, xs in rows.items():
-        if not xs:
-            table.add_row(name, "0", "-", "-")
-            continue
-        p50, p99 = _pct(xs)
-        figures[name] = {"samples": len(xs), "p50_ms": p50 * 1e3, "p99_ms": p99 * 1e3}
-        table.add_row(name, str(len(xs)), f"{p50 * 1e3:.2f}", f"{p99 * 1e3:.2f}")
-    console.print(table)
-    s, r = figures.get(list(rows)[0]), figures.get(list(rows)[1])
-    if s and r:
-        ratio = s["p99_ms"] / r["p99_ms"]
-        console.print(f"stack overhead p99 / raw Zenoh p99 = {ratio:.2f} (target <= 3)")
-        figures["p99_ratio"] = ratio
-    if out_json:
-        out_json.write_text(json.dumps(figures, indent=1))
+    bench = summarize(episodes, samples_s)
+    if as_json:
+        terminal.print_json(bench)
+    else:
+        console = terminal.console()
+        console.print(report_table(bench))
+        if bench.p99_ratio is not None:
+            console.print(f"stack overhead p99 / raw Zenoh p99 = {bench.p99_ratio:.2f} (target <= 3)")
+    if out is not None:
+        from gadp_stack.plots import write_bench_figures
+
+        messaging = {name: [1e3 * x for x in samples_s[name]] for name in (STACK_PATH, RAW_PATH)}
+        others = {name: [1e3 * x for x in xs] for name, xs in samples_s.items() if name not in messaging}
+        panels = {"messaging": messaging, "controller and policy": others}
+        written = write_bench_figures(out, bench, panels, "ms")
+        terminal.console(stderr=True).print(f"wrote {', '.join(map(str, written))}", highlight=False)
+    return bench
 
 
 if __name__ == "__main__":

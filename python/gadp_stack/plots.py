@@ -1,0 +1,125 @@
+"""PNG plots of `gadp eval` (from its episodes alone, so they can be redrawn from episodes.json)
+and `gadp bench` (latency CDFs). matplotlib is imported inside the functions, with the Agg
+backend: no display is needed and commands that draw nothing do not pay for the import."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+DPI = 80
+FIGSIZE = (6.4, 4.0)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    _pyplot().close(fig)
+    return path
+
+
+def _in_order(values: Sequence[str]) -> list[str]:
+    return list(dict.fromkeys(values))
+
+
+def success_by_gripper(episodes: list[dict], path: Path) -> Path:
+    """Success rate per gripper, one bar per object."""
+    plt = _pyplot()
+    grippers = _in_order([e["gripper"] for e in episodes])
+    objects = _in_order([e["object"] for e in episodes])
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    width = 0.8 / max(1, len(objects))
+    for k, obj in enumerate(objects):
+        rates = []
+        for g in grippers:
+            cell = [e for e in episodes if e["gripper"] == g and e["object"] == obj]
+            rates.append(100.0 * sum(bool(e["success"]) for e in cell) / len(cell) if cell else 0.0)
+        offset = (k - (len(objects) - 1) / 2) * width  # the objects' bars side by side per gripper
+        ax.bar([i + offset for i in range(len(grippers))], rates, width, label=obj)
+    ax.set_xticks(range(len(grippers)), grippers)
+    ax.set_ylim(0, 100)
+    ax.set_ylabel("success %")
+    ax.set_title(f"Success per gripper ({len(episodes)} episodes)")
+    ax.legend()
+    return _save(fig, path)
+
+
+def clearance_histogram(episodes: list[dict], path: Path) -> Path:
+    """Minimum fingertip clearance above the table over the episodes, in mm."""
+    plt = _pyplot()
+    clearances = [1e3 * e["min_clearance_m"] for e in episodes if "min_clearance_m" in e]
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    ax.hist(clearances, bins=min(30, max(1, len(clearances))))
+    ax.set_xlabel("min fingertip clearance mm")
+    ax.set_ylabel("episodes")
+    ax.set_title("Closest fingertip approach to the table per episode")
+    return _save(fig, path)
+
+
+def wall_time_per_episode(episodes: list[dict], path: Path) -> Path:
+    """Wall time of every timed episode in job order, one colour per gripper."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    timed = [(i, e) for i, e in enumerate(episodes) if "wall_s" in e]
+    for g in _in_order([e["gripper"] for _, e in timed]):
+        points = [(i, e["wall_s"]) for i, e in timed if e["gripper"] == g]
+        ax.plot(*zip(*points, strict=True), "o", markersize=3, label=g)
+    ax.set_xlabel("episode")
+    ax.set_ylabel("wall s")
+    ax.set_title("Wall time per episode")
+    if timed:
+        ax.legend()
+    return _save(fig, path)
+
+
+def eval_plots(episodes: list[dict], out: Path) -> list[Path]:
+    """The three plots of an evaluation, written into `out` beside its table.md."""
+    return [
+        success_by_gripper(episodes, out / "success.png"),
+        clearance_histogram(episodes, out / "clearance.png"),
+        wall_time_per_episode(episodes, out / "wall_time.png"),
+    ]
+
+
+def latency_cdf(panels: Mapping[str, Mapping[str, Sequence[float]]], path: Path, unit: str) -> Path:
+    """Empirical CDFs of latency samples: one panel per key of `panels`, one line per series; the
+    time axis is logarithmic where the samples are positive and span more than 20x."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(panels), figsize=(FIGSIZE[0] * max(1, len(panels)) / 1.5, FIGSIZE[1]))
+    for ax, (title, series) in zip(axes if len(panels) > 1 else [axes], panels.items(), strict=True):
+        for label, samples in series.items():
+            if samples:
+                xs = sorted(samples)
+                ax.step(xs, [(k + 1) / len(xs) for k in range(len(xs))], where="post", label=label)
+        every = [x for samples in series.values() for x in samples]
+        if every and min(every) > 0 and min(every) * 20 < max(every):
+            ax.set_xscale("log")
+        ax.set_xlabel(unit)
+        ax.set_ylabel("fraction of calls")
+        ax.set_title(title)
+        ax.grid(True, which="both", alpha=0.3)
+        if every:
+            ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def write_bench_figures(
+    out: Path, figures: object, panels: Mapping[str, Mapping[str, Sequence[float]]], unit: str
+) -> list[Path]:
+    """A bench's figures.json (the document its `--json` prints) and its latency_cdf.png, in `out`."""
+    import msgspec
+
+    out.mkdir(parents=True, exist_ok=True)
+    document = out / "figures.json"
+    document.write_bytes(msgspec.json.format(msgspec.json.encode(figures), indent=1))
+    return [document, latency_cdf(panels, out / "latency_cdf.png", unit)]
