@@ -20,6 +20,9 @@ from gadp_stack.paths import REPO_ROOT
 
 SIM_PROFILE = REPO_ROOT / "configs" / "profiles" / "sim.yaml"
 GADP = [sys.executable, "-m", "gadp_stack.cli"]
+# The nodes' default input limit (launch profile `inputs.max_message_bytes`): the watch refuses
+# what they refuse, so a fuzzed oversized message never counts as traffic.
+MAX_MESSAGE_BYTES = 4 * 2**20
 
 
 class BusWatch:
@@ -36,7 +39,7 @@ class BusWatch:
 
     def _on(self, sample) -> None:
         try:
-            m = msg.decode(sample.payload.to_bytes())
+            m = msg.decode(sample.payload.to_bytes(), max_bytes=MAX_MESSAGE_BYTES)
         except msg.SchemaError:
             return
         with self.lock:

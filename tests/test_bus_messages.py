@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
+from bus_fuzz import Templates, hostile_payload, oversized_payload
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter, read_records
 
@@ -195,3 +196,101 @@ def test_non_finite_arrays_are_refused_at_decoding(bad, index, dtype):
     )
     with pytest.raises(msg.SchemaError, match="RobotState.proprio has non-finite values"):
         msg.decode(msg.encode(state))
+
+
+def _templates() -> list[bytes]:
+    """One real message of each kind a node subscribes to, as the stack encodes them."""
+    h = msg.header("fuzz", 1, "p0", 0)
+    arr = msg.Array.of
+    action = np.array([0.01, 0, -0.01, 0, 0, 0, 1, 0])
+    return [
+        msg.encode(m)
+        for m in (
+            msg.Command(
+                header=h,
+                cmd_seq=1,
+                kind="execute",
+                action=arr(action),
+                chunk_seq=1,
+                due=0.5,
+                robot_time_s=0.5,
+            ),
+            msg.RobotState(
+                header=h,
+                sim_time_s=1.0,
+                proprio=arr(np.zeros(7)),
+                tcp=arr(np.zeros(3)),
+                planning_origin=arr(np.zeros(3)),
+                gripper_closed=False,
+                idle=True,
+                last_command_seq=0,
+                reflex=False,
+            ),
+            msg.ActionChunk(
+                header=h,
+                obs_seq=1,
+                obs_stamp_ns=2,
+                t_obs=0.5,
+                dt=0.5,
+                start_tcp=arr(np.zeros(3)),
+                actions=arr(np.tile(action, (3, 1))),
+                denoised=arr(np.tile(action, (3, 1))),
+                projection_status="solved",
+                compute_s=0.01,
+                wait_s=0.0,
+            ),
+            msg.GripperMounted(header=h, name="G0", profile_yaml="name: G0", source="x"),
+        )
+    ]
+
+
+TEMPLATES = Templates(_templates())
+
+
+@settings(max_examples=400)
+@given(hostile_payload(TEMPLATES))
+def test_hostile_payloads_are_schema_errors_never_crashes(payload):
+    """Random bytes, truncations, wrong fields, tags and schema versions, bad arrays, NaN, huge
+    shapes: each is a SchemaError (the strategy itself lets any other exception through)."""
+    with pytest.raises(msg.SchemaError):
+        msg.decode(payload, "fuzz")
+
+
+def test_an_oversized_payload_is_refused_before_decoding():
+    limit = 2**16
+    payload = oversized_payload(TEMPLATES[0], limit)
+    assert len(payload) > limit
+    assert isinstance(msg.decode(payload), msg.Command), (
+        "without a limit it decodes: only its size refuses it"
+    )
+    with pytest.raises(msg.SchemaError, match=f"above the {limit}-byte input limit"):
+        msg.decode(payload, "k", max_bytes=limit)
+    # Garbage over the limit gets the same answer: the size is checked before any decoding.
+    with pytest.raises(msg.SchemaError, match="input limit"):
+        msg.decode(b"\xc1" * (limit + 1), "k", max_bytes=limit)
+    with pytest.raises(msg.SchemaError, match="input limit"):
+        msg.from_json(b" " * (limit + 1), msg.GripperRequest, "k", max_bytes=limit)
+
+
+@pytest.mark.parametrize("shape", [(-1, 3), (2**31, 2**31, 3), (2**32, 2**32)])
+def test_arrays_claiming_impossible_shapes_are_schema_errors(shape):
+    with pytest.raises(msg.SchemaError, match="shape"):
+        msg.Array("<f4", shape, b"\0" * 12).numpy()
+
+
+def test_a_full_inbox_drops_its_oldest_input_and_counts_it():
+    from gadp_stack.stack.node import Inbox
+
+    class Counts:
+        counted: list[str] = []
+
+        def count(self, name: str) -> None:
+            self.counted.append(name)
+
+    node = Counts()
+    inbox = Inbox(node, "commands", depth=3)
+    for i in range(5):
+        inbox.put(i)
+    assert inbox.drain() == [2, 3, 4]
+    assert node.counted == ["commands_dropped", "commands_dropped"]
+    assert inbox.drain(timeout_s=0.01) == []

@@ -31,6 +31,7 @@ SCHEMA_VIOLATIONS = {
     "invalid-unknown-zenoh-key.yaml",
     "invalid-wrong-type.yaml",
     "invalid-out-of-range.yaml",
+    "invalid-tiny-message-limit.yaml",
     "invalid-bad-enum.yaml",
     "invalid-missing-checkpoint-key.yaml",
     "invalid-version.yaml",

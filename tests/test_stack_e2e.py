@@ -12,16 +12,74 @@ import subprocess
 import time
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
+from bus_fuzz import Templates, hostile_payload, oversized_payload
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.stack.replay import replay_journal
-from stack_harness import GADP, BusWatch, new_namespace, pid_exists, start_run, stop_run
+from stack_harness import GADP, MAX_MESSAGE_BYTES, BusWatch, new_namespace, pid_exists, start_run, stop_run
 
 STARTUP_S = 90.0
+# Hostile messages published during the run (GADP_FUZZ_CASES=10000 for the issue's measurement).
+FUZZ_CASES = int(os.environ.get("GADP_FUZZ_CASES", "1500"))
+FUZZ_QUERIES = 30  # per queryable
 G3 = REPO_ROOT / "configs" / "grippers" / "G3.yaml"
 BAD_GRIPPER = REPO_ROOT / "tests" / "fixtures" / "grippers" / "invalid-nan.yaml"
+
+
+def fuzz_bus(watch: BusWatch) -> dict[str, int]:
+    """Publishes `FUZZ_CASES` hostile payloads (hypothesis, from the run's own messages) over the
+    keys the nodes subscribe to, a few oversized ones on each, and garbage requests to every
+    queryable. Returns the cases sent per key."""
+    k = watch.keys
+    topics = [k.robot_state, k.frame, k.observation, k.chunk, k.command, k.controller_status]
+    topics += [k.gripper_mounted, k.episode_end, k.heartbeat("policy")]
+    with watch.lock:
+        templates = [msg.encode(m) for _, _, m in watch.messages[-400:]]
+    templates = Templates({type(msg.decode(t)): t for t in templates}.values())
+    sent: dict[str, int] = {}
+    publishers = {t: watch.session.declare_publisher(t) for t in topics}
+
+    @settings(
+        max_examples=FUZZ_CASES,
+        database=None,
+        deadline=None,
+        suppress_health_check=list(HealthCheck),
+    )
+    @given(st.sampled_from(topics), hostile_payload(templates))
+    def publish(topic, payload):
+        publishers[topic].put(payload)
+        sent[topic] = sent.get(topic, 0) + 1
+
+    publish()
+    harmless = msg.encode(
+        msg.GripperMounted(header=msg.header("fuzz", 0, "", -1), name="x", profile_yaml="", source="")
+    )
+    for topic in topics:
+        publishers[topic].put(oversized_payload(harmless, MAX_MESSAGE_BYTES))
+    garbage = [b"\xff\x00", b"{}", b'{"episode": -1}', b"[1, 2]", b'{"profile_yaml": 3}']
+    for key in (k.episode_start, k.sim_gripper, k.gripper_set):
+        bodies = [garbage[i % len(garbage)] for i in range(FUZZ_QUERIES - 1)] + [
+            b"x" * (MAX_MESSAGE_BYTES + 1)
+        ]
+        for body in bodies:
+            assert refused_request(body)
+            watch.session.get(key, payload=body, timeout=2.0)
+            sent[key] = sent.get(key, 0) + 1
+    return sent
+
+
+def refused_request(body: bytes) -> bool:
+    for kind in (msg.EpisodeRequest, msg.GripperRequest):
+        try:
+            msg.from_json(body, kind, max_bytes=MAX_MESSAGE_BYTES)
+            return False
+        except msg.SchemaError:
+            pass
+    return True
 
 
 @pytest.fixture(scope="module")
@@ -121,12 +179,38 @@ def session_run(tmp_path_factory):
         watch.wait_for(
             lambda: [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0], 150, "end of episode 0"
         )
-        # Ctrl-C during episode 1.
         watch.wait_for(
             lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 1],
             60,
             "episode 1 running",
         )
+        # Hostile traffic on every key a node reads and every queryable, during episode 1.
+        pids_before_fuzz = {
+            n: watch.pid_of(n) for n in ("sim", "controller", "perception", "policy", "recorder")
+        }
+        t_fuzz = time.monotonic()
+        facts["fuzz_cases"] = fuzz_bus(watch)
+        facts["fuzz_s"] = time.monotonic() - t_fuzz
+        facts["after_fuzz"] = watch.wait_for(
+            lambda: (
+                [
+                    c
+                    for c in watch.of(msg.Command, time.monotonic() - 0.2)
+                    if c.kind == "execute" and c.header.episode == 1
+                ]
+                or [e for e in watch.of(msg.EpisodeEnd, t_fuzz) if e.header.episode == 1]
+            ),
+            60,
+            "episode 1 going on after the fuzzing",
+        )
+        time.sleep(1.5)  # the next heartbeats carry the refusal counts
+        facts["pids_before_fuzz"] = pids_before_fuzz
+        facts["pids_after_fuzz"] = {n: watch.pid_of(n) for n in pids_before_fuzz}
+        facts["counters_after_fuzz"] = {
+            n: [b for b in watch.of(msg.Heartbeat) if b.header.node == n][-1].counters
+            for n in pids_before_fuzz
+        }
+        # Ctrl-C during episode 1.
         t_int = time.monotonic()
         facts["output"] = stop_run(proc)
         facts["stop_s"] = time.monotonic() - t_int
@@ -302,3 +386,19 @@ def test_invalid_launch_profile_refused(tmp_path):
     )
     assert r.returncode == 2
     assert "bad.yaml" in r.stderr and "rates.controller_hz" in r.stderr
+
+
+def test_fuzzed_bus_traffic_is_refused_and_every_node_stays_up(session_run):
+    """Hostile payloads on every key a node reads and garbage queries to every queryable: no
+    node exits or restarts, each counts what it refused, and the episode goes on."""
+    cases = session_run["fuzz_cases"]
+    assert sum(cases.values()) >= FUZZ_CASES
+    assert session_run["pids_after_fuzz"] == session_run["pids_before_fuzz"], "a node restarted"
+    counters = session_run["counters_after_fuzz"]
+    refusals = {n: sum(v for c, v in cs.items() if c.startswith("refused:")) for n, cs in counters.items()}
+    print(f"fuzz: {sum(cases.values())} cases in {session_run['fuzz_s']:.1f} s; refusals counted {refusals}")
+    for node in ("sim", "controller", "perception", "policy"):
+        assert refusals[node] > 0, f"{node} counted no refusal: {counters[node]}"
+    assert counters["sim"].get("refused:sim/episode/start", 0) >= 1
+    assert counters["controller"].get("refused:gripper/set", 0) >= 1
+    assert session_run["after_fuzz"]

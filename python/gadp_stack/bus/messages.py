@@ -8,6 +8,7 @@ sequence number, wall-clock send time, gripper profile id, episode). Arrays trav
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Annotated, Literal
 
@@ -47,8 +48,10 @@ class Array(msgspec.Struct, array_like=True, frozen=True):
             raise SchemaError(f"array dtype {self.dtype!r} is not numeric")
         if len(self.data) % dtype.itemsize:
             raise SchemaError(f"array of {len(self.data)} bytes is not a whole number of {self.dtype}")
+        if any(n < 0 for n in self.shape):
+            raise SchemaError(f"array shape {self.shape} has a negative dimension")
         out = np.frombuffer(self.data, dtype=dtype)
-        expected = int(np.prod(self.shape)) if self.shape else 1
+        expected = math.prod(self.shape)  # Python integers: a huge claimed shape cannot overflow
         if out.size != expected:
             raise SchemaError(f"array of shape {self.shape} carries {out.size} {self.dtype} values")
         return out.reshape(self.shape)
@@ -252,9 +255,12 @@ def _check_arrays(m, key: str) -> None:
             raise SchemaError(f"{key}: {type(m).__name__}.{field} has non-finite values")
 
 
-def decode(payload: bytes, key: str = "?") -> Message:
-    """Decodes a bus payload; a payload of another schema version, or with an array of the wrong
-    dtype or shape or with non-finite values, raises SchemaError."""
+def decode(payload: bytes, key: str = "?", max_bytes: int | None = None) -> Message:
+    """Decodes a bus payload; a payload above `max_bytes` (refused before any decoding), of
+    another schema version, or with an array of the wrong dtype or shape or with non-finite
+    values, raises SchemaError."""
+    if max_bytes is not None and len(payload) > max_bytes:
+        raise SchemaError(f"{key}: {len(payload)} bytes, above the {max_bytes}-byte input limit")
     try:
         msg = _decoder.decode(payload)
     except msgspec.ValidationError as e:
@@ -326,7 +332,9 @@ def to_json(obj) -> bytes:
     return msgspec.json.encode(obj)
 
 
-def from_json(payload: bytes, kind: type, key: str = "?"):
+def from_json(payload: bytes, kind: type, key: str = "?", max_bytes: int | None = None):
+    if max_bytes is not None and len(payload) > max_bytes:
+        raise SchemaError(f"{key}: {len(payload)} bytes, above the {max_bytes}-byte input limit")
     try:
         return msgspec.json.decode(payload, type=kind)
     except (msgspec.ValidationError, msgspec.DecodeError) as e:

@@ -5,7 +5,6 @@ journals every input with its clock readings for replay."""
 from __future__ import annotations
 
 import dataclasses
-import queue
 import time
 
 import msgspec
@@ -20,7 +19,7 @@ from gadp_stack.stack.controller_core import (
     SwapOrder,
     SwapReply,
 )
-from gadp_stack.stack.node import Node, drain
+from gadp_stack.stack.node import Node
 
 SIM_QUERY_TIMEOUT_S = 10.0
 JOURNAL_NAME = "controller.journal"
@@ -35,12 +34,12 @@ class ControllerNode(Node):
         yaml_text, source = self._mounted_on_arm()
         self.core = ControllerCore(self.settings, yaml_text, source)
         self.profile_id = self.core.profile.id
-        self.inputs: queue.SimpleQueue = queue.SimpleQueue()
+        self.inputs = self.inbox("inputs")
         self.session.declare_subscriber(
-            self.keys.robot_state, lambda s: self._enqueue("state", s.payload.to_bytes())
+            self.keys.robot_state, lambda s: self._on_input("state", s, msg.RobotState)
         )
         self.session.declare_subscriber(
-            self.keys.chunk, lambda s: self._enqueue("chunk", s.payload.to_bytes())
+            self.keys.chunk, lambda s: self._on_input("chunk", s, msg.ActionChunk)
         )
         self.gripper_queries = self.session.declare_queryable(self.keys.gripper_set)
         self.waiting_swaps: dict[str, tuple[object, float]] = {}  # request id -> (operator query, received)
@@ -72,6 +71,11 @@ class ControllerNode(Node):
         raise TimeoutError(
             f"no arm answered on {self.keys.sim_gripper} within {self.spec.startup_timeout_s} s"
         )
+
+    def _on_input(self, kind: str, sample, message_type: type) -> None:
+        """A valid input goes on as its raw bytes (the journal keeps those, replay decodes them)."""
+        if self.read(sample, message_type) is not None:
+            self._enqueue(kind, sample.payload.to_bytes())
 
     def _enqueue(self, kind: str, payload: bytes) -> None:
         self.inputs.put((kind, time.monotonic(), time.time_ns(), payload))
@@ -146,13 +150,14 @@ class ControllerNode(Node):
 
     def _serve_gripper_set(self) -> None:
         while (query := self.gripper_queries.try_recv()) is not None:
-            payload = query.payload.to_bytes() if query.payload else b""
+            if (req := self.request(query, msg.GripperRequest)) is None:
+                continue
             try:
-                req = msg.from_json(payload, msg.GripperRequest, str(query.key_expr))
                 GripperProfile.from_yaml(req.profile_yaml, req.source)  # refused here: nothing changes
-            except (msg.SchemaError, ProfileError) as e:
+            except ProfileError as e:
                 query.reply_err(str(e))
                 continue
+            payload = query.payload.to_bytes()
             mono, wall_ns = time.monotonic(), time.time_ns()
             request = str(wall_ns)  # the core names the request by its wall stamp, live and in replay
             superseded = self.core.pending_swap.request if self.core.pending_swap is not None else None
@@ -170,7 +175,7 @@ class ControllerNode(Node):
             delay = next_tick - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            for item in drain(self.inputs):
+            for item in self.inputs.drain():
                 self._handle(*item)
             self._serve_gripper_set()
             if self.swap_deadline is not None and time.monotonic() > self.swap_deadline:

@@ -4,9 +4,9 @@ The nodes are listed in `registry.py` and started by `python -m gadp_stack.stack
 from __future__ import annotations
 
 import os
-import queue
 import threading
 import time
+from collections import deque
 from pathlib import Path
 
 from gadp_stack.bus import messages as msg
@@ -15,16 +15,32 @@ from gadp_stack.bus.session import open_session
 from gadp_stack.stack.profile import ResolvedProfile
 
 
-def drain(q: queue.SimpleQueue, timeout_s: float = 0.0) -> list:
-    """Everything queued by the Zenoh callbacks, waiting up to `timeout_s` for the first item."""
-    items = []
-    try:
-        items.append(q.get(timeout=timeout_s) if timeout_s > 0 else q.get_nowait())
-        while True:
-            items.append(q.get_nowait())
-    except queue.Empty:
-        pass
-    return items
+class Inbox:
+    """Hands received inputs from Zenoh's callback threads to the node's loop, bounded: when
+    `depth` items wait, the oldest is dropped (the newest input matters most) and counted as
+    `<name>_dropped` in the node's heartbeat."""
+
+    def __init__(self, node: Node, name: str, depth: int) -> None:
+        self._node = node
+        self._dropped = f"{name}_dropped"
+        self._items: deque = deque(maxlen=depth)
+        self._ready = threading.Condition()
+
+    def put(self, item) -> None:
+        with self._ready:
+            if len(self._items) == self._items.maxlen:
+                self._node.count(self._dropped)
+            self._items.append(item)
+            self._ready.notify()
+
+    def drain(self, timeout_s: float = 0.0) -> list:
+        """Everything waiting, after waiting up to `timeout_s` for the first item."""
+        with self._ready:
+            if not self._items and timeout_s > 0:
+                self._ready.wait(timeout_s)
+            items = list(self._items)
+            self._items.clear()
+        return items
 
 
 class Node:
@@ -58,6 +74,8 @@ class Node:
         self.episode = -1
         self.restarts = int(os.environ.get("GADP_RESTARTS", "0"))
         self.counters: dict[str, int] = {}  # reported in every heartbeat
+        self._counters_lock = threading.Lock()  # callback threads count too
+        self.limits = self.node_spec.inputs
         self.session = open_session(profile.spec.zenoh[host].for_nodes())
         self._publishers: dict[str, object] = {}
         self._next_beat = 0.0
@@ -90,12 +108,48 @@ class Node:
                     pid=os.getpid(),
                     uptime_s=now - self.started,
                     restarts=self.restarts,
-                    counters=self.counters,
+                    counters=self.counter_totals(),
                 ),
             )
 
     def count(self, name: str) -> None:
-        self.counters[name] = self.counters.get(name, 0) + 1
+        with self._counters_lock:
+            self.counters[name] = self.counters.get(name, 0) + 1
+
+    def counter_totals(self) -> dict[str, int]:
+        with self._counters_lock:
+            return dict(self.counters)
+
+    def inbox(self, name: str) -> Inbox:
+        return Inbox(self, name, self.limits.queue_depth)
+
+    def read(self, sample, kind: type):
+        """The message in a received sample if it is a valid `kind` within the input size limit,
+        else None, counted as `refused:<key>` (a node drops what it cannot read, never fails on it)."""
+        key = str(sample.key_expr)
+        try:
+            m = msg.decode(sample.payload.to_bytes(), key, self.limits.max_message_bytes)
+        except msg.SchemaError:
+            m = None
+        if not isinstance(m, kind):
+            self._refused(key)
+            return None
+        return m
+
+    def request(self, query, kind: type):
+        """The JSON request of a query, or None once the query was answered with the reason (too
+        large, malformed, of another type) and counted as `refused:<key>`."""
+        key = str(query.key_expr)
+        payload = query.payload.to_bytes() if query.payload else b""
+        try:
+            return msg.from_json(payload, kind, key, self.limits.max_message_bytes)
+        except msg.SchemaError as e:
+            self._refused(key)
+            query.reply_err(str(e))
+            return None
+
+    def _refused(self, key: str) -> None:
+        self.count("refused:" + key.split("/", 2)[-1])  # the key within the namespace
 
     def run(self) -> None:
         """The node's loop: announce, then work and beat until `self.stopping` is set."""

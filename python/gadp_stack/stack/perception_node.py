@@ -36,7 +36,7 @@ class PerceptionNode(Node):
         self.session.declare_subscriber(self.keys.frame, self._on_frame)
 
     def _on_frame(self, sample) -> None:
-        if (frame := msg.decode_sample(sample, msg.Frame)) is not None:
+        if (frame := self.read(sample, msg.Frame)) is not None:
             with self._lock:
                 if self._latest is not None:
                     self.count("frames_dropped")

@@ -6,7 +6,6 @@ controller reports mounted, and re-plans when a chunk it sent is not seen within
 from __future__ import annotations
 
 import dataclasses
-import queue
 import time
 from collections import deque
 
@@ -15,7 +14,7 @@ import numpy as np
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperMapping, GripperProfile, ProfileError, ProjectionError
 from gadp_stack.paths import BASE_GRIPPER
-from gadp_stack.stack.node import Node, drain
+from gadp_stack.stack.node import Node
 
 POLL_S = 0.002
 WARMUP_SAMPLES = 3
@@ -34,7 +33,7 @@ class PolicyNode(Node):
         self.policy = load_policy(profile.checkpoint_path)
         self.cfg = self.policy.cfg
         self.base = GripperProfile.load(BASE_GRIPPER)
-        self.observations: queue.SimpleQueue = queue.SimpleQueue()
+        self.observations = self.inbox("observations")
         self.status: msg.ControllerStatus | None = None
         self.mounted: msg.GripperMounted | None = None
         self.sampler = None
@@ -74,15 +73,15 @@ class PolicyNode(Node):
 
     # -- inputs (Zenoh callback threads: hand over only) --------------------------------------
     def _on_observation(self, sample) -> None:
-        if (m := msg.decode_sample(sample, msg.Observation)) is not None:
+        if (m := self.read(sample, msg.Observation)) is not None:
             self.observations.put((time.perf_counter(), m))
 
     def _on_status(self, sample) -> None:
-        if (m := msg.decode_sample(sample, msg.ControllerStatus)) is not None:
+        if (m := self.read(sample, msg.ControllerStatus)) is not None:
             self.status = m
 
     def _on_mounted(self, sample) -> None:
-        if (m := msg.decode_sample(sample, msg.GripperMounted)) is not None:
+        if (m := self.read(sample, msg.GripperMounted)) is not None:
             self.mounted = m
 
     # -- state -------------------------------------------------------------------------------
@@ -198,7 +197,7 @@ class PolicyNode(Node):
         received_at = time.perf_counter()
         while not self.stopping.is_set():
             self.beat()
-            for _received_at, o in drain(self.observations, POLL_S * 10):
+            for _received_at, o in self.observations.drain(POLL_S * 10):
                 self._absorb(o)
             if self.unabsorbed is not None:
                 self._absorb(self.unabsorbed)

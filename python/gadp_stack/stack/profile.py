@@ -106,13 +106,19 @@ class RestartPolicy(_Strict):
 
 
 class Inputs(_Strict):
-    """Input timeouts of a node, in seconds (dora-rs style): past them the node acts as if the
-    input were gone (the controller holds the arm)."""
+    """A node's inputs (dora-rs style): timeouts in seconds, past which the node acts as if the
+    input were gone (the controller holds the arm); the largest message it decodes; how many
+    received messages wait for its loop (the oldest go first, counted)."""
 
     robot_state_timeout_s: float = Field(default=0.5, gt=0.0, le=60.0)
     chunk_timeout_s: float = Field(
         default=2.0, gt=0.0, le=60.0, description="policy: re-plan when a sent chunk is not seen by then"
     )
+    # The largest message of the default profile, a camera frame, is about 110 KB.
+    max_message_bytes: int = Field(
+        default=4 * 2**20, ge=2**16, le=2**28, description="larger messages are refused before decoding"
+    )
+    queue_depth: int = Field(default=256, ge=1, le=65536, description="received messages kept for the loop")
 
 
 class NodeSpec(_Strict):

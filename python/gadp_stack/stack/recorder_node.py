@@ -4,14 +4,13 @@ TCP trail). `rerun RUN_DIR/recording.rrd` opens it."""
 
 from __future__ import annotations
 
-import queue
 import time
 
 import numpy as np
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
-from gadp_stack.stack.node import Node, drain
+from gadp_stack.stack.node import Node
 
 BUS_LOG_NAME = "bus.log"
 RERUN_NAME = "recording.rrd"
@@ -29,7 +28,7 @@ class RecorderNode(Node):
     def __init__(self, profile, host, run_dir) -> None:
         super().__init__(profile, host, run_dir)
         rec = self.spec.record
-        self.samples: queue.SimpleQueue = queue.SimpleQueue()
+        self.samples = self.inbox("samples")
         self.bus_log = RecordWriter(run_dir / BUS_LOG_NAME) if rec.bus_log else None
         self.rr = None
         if rec.rerun:
@@ -41,9 +40,14 @@ class RecorderNode(Node):
             name = RERUN_NAME if not self.restarts else RERUN_NAME.replace(".rrd", f"-{self.restarts}.rrd")
             self.rec.save(str(run_dir / name))
             self._log_table()
-        self.session.declare_subscriber(
-            self.keys.all, lambda s: self.samples.put((time.time_ns(), str(s.key_expr), s.payload.to_bytes()))
-        )
+        self.session.declare_subscriber(self.keys.all, self._on_sample)
+
+    def _on_sample(self, sample) -> None:
+        payload = sample.payload.to_bytes()
+        if len(payload) > self.limits.max_message_bytes:
+            self.count("refused:oversized")  # the bus log keeps what was sent, within the size limit
+            return
+        self.samples.put((time.time_ns(), str(sample.key_expr), payload))
 
     def _log_table(self) -> None:
         rr, c = self.rr, self.spec.constraints
@@ -96,7 +100,7 @@ class RecorderNode(Node):
         last_flush = time.monotonic()
         while not self.stopping.is_set():
             self.beat()
-            for stamp, key, payload in drain(self.samples, 0.05):
+            for stamp, key, payload in self.samples.drain(0.05):
                 if self.bus_log is not None:
                     self.bus_log.write(stamp, key, payload)
                 if self.rr is not None and payload:

@@ -5,7 +5,6 @@ serves episode resets and gripper swaps between actions. A real arm's driver off
 
 from __future__ import annotations
 
-import queue
 import time
 
 import numpy as np
@@ -14,7 +13,7 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
-from gadp_stack.stack.node import Node, drain
+from gadp_stack.stack.node import Node
 
 # Behind the wall clock by more than this (a slow render, a swap), the pacing re-anchors instead
 # of running physics fast to catch up.
@@ -32,7 +31,7 @@ class SimNode(Node):
         self.sim = PandaSim(GripperProfile.load(profile.gripper_path), self._config(ep.object, ep.randomize))
         self._prepare_shipped()
         self.profile_id = self.sim.profile.id
-        self.commands: queue.SimpleQueue = queue.SimpleQueue()
+        self.commands = self.inbox("commands")
         self.session.declare_subscriber(self.keys.command, self._on_command)
         self.episode_queries = self.session.declare_queryable(self.keys.episode_start)
         self.gripper_queries = self.session.declare_queryable(self.keys.sim_gripper)
@@ -130,13 +129,11 @@ class SimNode(Node):
         )
 
     def _on_command(self, sample) -> None:
-        if (c := msg.decode_sample(sample, msg.Command)) is not None:
+        if (c := self.read(sample, msg.Command)) is not None:
             self.commands.put(c)
-        else:
-            self.count("commands_malformed")
 
     def _take_commands(self) -> None:
-        for c in drain(self.commands):
+        for c in self.commands.drain():
             fresh = c.cmd_seq > (self.pending[-1].cmd_seq if self.pending else self.last_command_seq)
             ours = (
                 self.in_episode
@@ -187,12 +184,7 @@ class SimNode(Node):
         )
 
     def _serve_episode(self, query) -> None:
-        try:
-            req = msg.from_json(
-                query.payload.to_bytes() if query.payload else b"", msg.EpisodeRequest, str(query.key_expr)
-            )
-        except msg.SchemaError as e:
-            query.reply_err(str(e))
+        if (req := self.request(query, msg.EpisodeRequest)) is None:
             return
         cfg = self.sim.config.scene
         if (cfg.object, cfg.randomize_object) != (req.object, req.randomize):
@@ -217,10 +209,10 @@ class SimNode(Node):
         )
 
     def _serve_gripper(self, query) -> None:
-        payload = query.payload.to_bytes() if query.payload else b""
-        if payload:
+        if query.payload:  # an empty query reads the mounted gripper back
+            if (req := self.request(query, msg.GripperRequest)) is None:
+                return
             try:
-                req = msg.from_json(payload, msg.GripperRequest, str(query.key_expr))
                 profile = GripperProfile.from_yaml(req.profile_yaml, req.source)
                 t0 = time.monotonic()
                 self.sim.swap_gripper(profile)
@@ -245,7 +237,7 @@ class SimNode(Node):
                 )
             ),
         )
-        if payload:
+        if query.payload:
             self._publish_frame("idle")
 
     def _serve_queries(self) -> None:
