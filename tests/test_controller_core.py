@@ -52,6 +52,7 @@ class Rig:
         self.mono = 100.0
         self.sim_time = 0.0
         self.idle = True
+        self.gripper_closed = False
         self.last_cmd = 0
         self.episode = 0
         self.origin = ORIGIN
@@ -99,7 +100,7 @@ class Rig:
             proprio=msg.Array.of(np.zeros(7)),
             tcp=msg.Array.of(self.origin),
             planning_origin=msg.Array.of(self.origin),
-            gripper_closed=False,
+            gripper_closed=self.gripper_closed,
             idle=self.idle,
             last_command_seq=self.last_cmd,
             reflex=False,
@@ -248,6 +249,26 @@ def test_action_boundary_swap_goes_after_the_running_action():
     rig.run(0.6)
     assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
     assert len(rig.executed()) == 1, "an action of the old gripper's chunk started after the swap request"
+
+
+@pytest.mark.parametrize("swap_at", ["chunk_boundary", "action_boundary"])
+def test_a_swap_waits_while_the_gripper_is_closed_and_the_chunks_run_on(swap_at):
+    """A closed gripper may hold an object that new fingers would drop: the swap waits for the
+    release (the policy keeps running its chunks meanwhile), then goes at the next boundary."""
+    from dataclasses import replace
+
+    rig = Rig(settings=replace(SETTINGS, swap_at=swap_at))
+    rig.gripper_closed = True
+    rig.run(0.05)
+    rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
+    rig.chunk(1, np.stack([step()] * 3))
+    rig.run(2.0)
+    assert not any(isinstance(o, SwapOrder) for o in rig.outputs), "swapped while the gripper was closed"
+    assert len(rig.executed()) == 3, "the chunks stopped while the swap waited"
+    assert rig.core.swap_waited_for_release
+    rig.gripper_closed = False  # the policy released the object
+    rig.run(0.3)
+    assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
 
 
 def test_failed_swap_keeps_the_mounted_gripper():

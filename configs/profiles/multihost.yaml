@@ -80,7 +80,7 @@ constraints:
     - {min_m: [0.39, 0.1, 0.0], max_m: [0.57, 0.11, 0.06]}
   mode: joint
   enabled: true
-scheduler: {aggregation: latest_only, execution_offset_s: 0.25, max_starved_s: 2.0, resume_on_fresh_chunk: true, swap_at: chunk_boundary}
+scheduler: {aggregation: latest_only, execution_offset_s: 0.25, max_starved_s: 2.0, resume_on_fresh_chunk: true, swap_at: action_boundary}
 episode: {object: block, randomize: false, first_seed: 100000, max_actions: 90, timeout_s: 150}
 processes:
   sim: {host: robot, restart: {policy: on-failure, max_restarts: 2, backoff_s: 1.0}}

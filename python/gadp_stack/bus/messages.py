@@ -297,6 +297,9 @@ class GripperRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 
     profile_yaml: str
     source: str = "<query>"
+    # While the gripper is closed (it may hold an object) the swap waits for the release; with
+    # defer false it is refused instead.
+    defer: bool = True
 
 
 class EpisodeStarted(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -323,7 +326,7 @@ class GripperSwapped(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     profile_id: str
     name: str
     elapsed_s: float  # from the request to the mount
-    boundary: str  # what the swap waited for: the chunk or the action boundary
+    boundary: str  # what the swap waited for: the chunk or action boundary, or the release
     boundary_wait_s: float
     swap_s: float  # from the order to the arm's answer
 

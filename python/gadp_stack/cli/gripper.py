@@ -10,7 +10,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     gripper = subparsers.add_parser("gripper", help="gripper operations on a running stack")
     commands = gripper.add_subparsers(dest="gripper_command", required=True)
     gset = commands.add_parser(
-        "set", help="hot-swap the mounted gripper (validated first; applied at the next chunk boundary)"
+        "set",
+        help="hot-swap the mounted gripper (validated first; applied at the next action boundary, "
+        "after the release while the gripper is closed)",
     )
     gset.add_argument("gripper", help="gripper name (G3) or profile path")
     gset.add_argument(
@@ -21,11 +23,19 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     gset.add_argument("--host", default=None)
     gset.add_argument("--namespace", default=None)
-    gset.add_argument("--timeout", type=float, default=10.0)
+    gset.add_argument(
+        "--timeout", type=float, default=60.0, help="seconds to wait for the swap (a deferred one waits)"
+    )
+    gset.add_argument(
+        "--no-defer",
+        dest="defer",
+        action="store_false",
+        help="refuse the swap while the gripper is closed instead of waiting for the release",
+    )
     return gripper
 
 
 def run(args: argparse.Namespace) -> int:
     from gadp_stack.stack.operator import set_gripper
 
-    return set_gripper(args.gripper, args.profile, args.host, args.namespace, args.timeout)
+    return set_gripper(args.gripper, args.profile, args.host, args.namespace, args.timeout, args.defer)

@@ -1,5 +1,6 @@
 """The controller's logic, free of I/O: the Rust action-chunk scheduler on the robot clock, the
-final limit clamp, starvation hold, gripper swaps at chunk boundaries. Every output is a pure
+final limit clamp, starvation hold, gripper swaps at action or chunk boundaries, never while the
+gripper is closed (it may hold an object: the swap waits for the release). Every output is a pure
 function of the input events and the clock readings passed in, so a journal of those events
 replays to byte-identical commands (`gadp replay`)."""
 
@@ -102,6 +103,7 @@ class ControllerCore:
         self.robot: msg.RobotState | None = None
         self.robot_recv = -np.inf
         self.pending_swap: SwapOrder | None = None
+        self.swap_waited_for_release = False  # the pending (or last) swap waited for an open gripper
         self.swapping = False
         self.arm_disagrees = False  # the arm reports another gripper (e.g. the sim restarted)
         self.expected_origin: np.ndarray | None = None
@@ -213,6 +215,12 @@ class ControllerCore:
     def request_swap(self, profile_yaml: str, source: str, request_id: str) -> None:
         """A validated profile to mount at the next boundary; a newer request replaces a waiting one."""
         self.pending_swap = SwapOrder(profile_yaml, source, request_id)
+        self.swap_waited_for_release = self.holding()
+
+    def holding(self) -> bool:
+        """The arm reports its gripper closed: it may hold an object, which new fingers would
+        drop, so a swap waits until the policy opens the gripper."""
+        return self.robot is not None and self.robot.gripper_closed
 
     def swap_done(self, ok: bool, profile_yaml: str, source: str, mono: float, wall_ns: int) -> list[Output]:
         """The arm reports the swap: mount the new profile (clearing the queue) or keep the old one."""
@@ -271,10 +279,16 @@ class ControllerCore:
         if self.arm_disagrees and not self.swapping:
             self.swapping = True  # nothing runs until the arm's gripper is read back and mounted
             out.append(RESYNC)
+        elif self.pending_swap is not None and self.holding():
+            self.swap_waited_for_release = True  # the chunks run on until the policy releases
         elif self.pending_swap is not None and not self.swapping and self._at_boundary():
             self.pending_swap, self.swapping, swap = None, True, self.pending_swap
             out.append(swap)
-        held_for_swap = self.pending_swap is not None and self.settings.swap_at == "action_boundary"
+        held_for_swap = (
+            self.pending_swap is not None
+            and self.settings.swap_at == "action_boundary"
+            and not self.holding()
+        )
         if self.swapping or held_for_swap:  # action_boundary: no further action of the old chunk starts
             self.state = "swapping"
             return out + self._status(mono, wall_ns)

@@ -138,7 +138,7 @@ class ControllerNode(Node):
                         profile_id=self.core.profile.id,
                         name=self.core.profile.name,
                         elapsed_s=mono - t0,
-                        boundary=self.settings.swap_at,
+                        boundary="release" if self.core.swap_waited_for_release else self.settings.swap_at,
                         boundary_wait_s=self.swap_started - t0,
                         swap_s=mono - self.swap_started,
                     )
@@ -151,6 +151,13 @@ class ControllerNode(Node):
     def _serve_gripper_set(self) -> None:
         while (query := self.gripper_queries.try_recv()) is not None:
             if (req := self.request(query, msg.GripperRequest)) is None:
+                continue
+            if not req.defer and self.core.holding():
+                self._refused(str(query.key_expr))
+                query.reply_err(
+                    "the gripper is closed and may hold an object: swap refused "
+                    "(defer=true waits for the release)"
+                )
                 continue
             try:
                 GripperProfile.from_yaml(req.profile_yaml, req.source)  # refused here: nothing changes

@@ -16,7 +16,12 @@ from gadp_stack.stack.profile import LaunchProfileError, load_profile
 
 
 def set_gripper(
-    name_or_path: str, profile_path: Path, host: str | None, namespace: str | None, timeout_s: float
+    name_or_path: str,
+    profile_path: Path,
+    host: str | None,
+    namespace: str | None,
+    timeout_s: float,
+    defer: bool = True,
 ) -> int:
     """`gadp gripper set`: validates locally, asks the controller, then waits for the first chunk
     planned for the new gripper. Exit 0 swapped, 2 refused, 1 no answer."""
@@ -40,7 +45,7 @@ def set_gripper(
     try:
         time.sleep(0.3)  # let the subscriber's declaration reach the policy's publisher
         t0 = time.monotonic()
-        req = msg.to_json(msg.GripperRequest(profile_yaml=text, source=str(path)))
+        req = msg.to_json(msg.GripperRequest(profile_yaml=text, source=str(path), defer=defer))
         replies = list(session.get(keys.gripper_set, payload=req, timeout=timeout_s))
         if not replies:
             err.print(f"no controller answered on {keys.gripper_set} within {timeout_s} s")

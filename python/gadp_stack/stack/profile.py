@@ -193,7 +193,7 @@ class SchedulerSettings(_Strict):
         default=2.0, gt=0.0, le=60.0, description="hold this long without actions, then stop"
     )
     resume_on_fresh_chunk: bool = True
-    swap_at: Literal["chunk_boundary", "action_boundary"] = "chunk_boundary"
+    swap_at: Literal["chunk_boundary", "action_boundary"] = "action_boundary"
 
     @field_validator("aggregation")
     @classmethod
