@@ -29,6 +29,9 @@ def supervised(tmp_path, monkeypatch):
         def __init__(self, cmd, **_):
             launched.append(cmd)
 
+        def poll(self):
+            return None  # running
+
     monkeypatch.setattr(supervisor_module, "open_session", mock.MagicMock())
     monkeypatch.setattr(supervisor_module.subprocess, "Popen", Proc)
     return supervisor_module.Supervisor(load_profile(PROFILE_DIR / "sim.yaml"), "local", tmp_path), launched
@@ -47,6 +50,36 @@ def test_the_supervisor_stops_for_exactly_the_critical_nodes(supervised):
         sup.children[name].failed = True
         assert sup.critical_failure() == (name if name in CRITICAL else None)
         sup.children[name].failed = False
+
+
+@pytest.mark.parametrize("spacing_s, gives_up", [(10.0, True), (700.0, False)])
+def test_a_node_is_given_up_only_after_max_restarts_within_the_window(
+    supervised, monkeypatch, spacing_s, gives_up
+):
+    """The controller may be restarted twice within 600 s (the shipped profile): a third crash
+    within the window gives it up; crashes further apart than the window are forgiven."""
+    sup, _ = supervised
+    clock = [1000.0]
+    monkeypatch.setattr(supervisor_module.time, "monotonic", lambda: clock[0])
+
+    class Killed:
+        pid = 2
+
+        def poll(self):
+            return -9
+
+    restart = sup.spec.node("controller").restart
+    assert (restart.max_restarts, restart.window_s) == (2, 600.0)
+    child = sup.children["controller"]
+    for other in sup.children.values():
+        other.done = other is not child  # this test watches the controller alone
+    for _ in range(restart.max_restarts + 1):
+        child.proc = Killed()
+        sup.supervise()  # sees the exit
+        clock[0] += spacing_s
+        sup.supervise()  # restarts it after the backoff, unless given up
+    assert child.failed is gives_up
+    assert child.restarts == (restart.max_restarts if gives_up else restart.max_restarts + 1)
 
 
 def test_the_profile_has_one_section_per_registered_node():

@@ -99,8 +99,14 @@ class ZenohSettings(_Strict):
 
 
 class RestartPolicy(_Strict):
+    """At most `max_restarts` within any `window_s` (an Erlang supervisor's intensity and period):
+    a node that fails now and then keeps running for days, one that keeps failing is given up."""
+
     policy: Literal["never", "on-failure", "always"] = "on-failure"
     max_restarts: int = Field(default=3, ge=0, le=100)
+    window_s: float = Field(
+        default=600.0, gt=0.0, le=86400.0, description="restarts older than this are forgiven"
+    )
     backoff_s: float = Field(default=0.5, ge=0.0, le=60.0, description="first delay; doubles per restart")
     max_backoff_s: float = Field(default=5.0, ge=0.0, le=300.0)
 

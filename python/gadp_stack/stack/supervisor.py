@@ -12,7 +12,7 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from rich.console import Console
@@ -44,7 +44,8 @@ def _die_with_parent() -> None:
 class Child:
     name: str
     proc: subprocess.Popen | None = None
-    restarts: int = 0
+    restarts: int = 0  # in all (a restarted node reads it from GADP_RESTARTS)
+    restart_times: list[float] = field(default_factory=list)  # monotonic, the budget's window
     next_start: float = 0.0
     failed: bool = False
     done: bool = False  # exited and, by its policy, stays down
@@ -176,14 +177,17 @@ class Supervisor:
             self.note(f"{c.name} exited with {'signal ' + str(-code) if code < 0 else 'code ' + str(code)}")
             c.proc = None
             wanted = restart.policy == "always" or (restart.policy == "on-failure" and failure)
-            if wanted and c.restarts < restart.max_restarts:
-                delay = min(restart.backoff_s * 2**c.restarts, restart.max_backoff_s)
+            c.restart_times = [t for t in c.restart_times if t > now - restart.window_s]
+            recent = len(c.restart_times)
+            if wanted and recent < restart.max_restarts:
+                c.next_start = now + min(restart.backoff_s * 2**recent, restart.max_backoff_s)
                 c.restarts += 1
-                c.next_start = now + delay
+                c.restart_times.append(now)
             elif wanted or failure:
                 c.failed = True
                 self.note(
-                    f"{c.name} will not be restarted ({c.restarts}/{restart.max_restarts} restarts used)"
+                    f"{c.name} will not be restarted ({recent}/{restart.max_restarts} restarts used "
+                    f"in {restart.window_s:g} s)"
                 )
             else:
                 c.done = True
