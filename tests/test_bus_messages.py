@@ -106,6 +106,11 @@ def test_record_file_ignores_a_truncated_tail(tmp_path):
     records = list(read_records(path))
     assert [r[0] for r in records] == ["tick"] * 4
     assert records[3] == ["tick", 3.0, 3, b"\x03\x03\x03"]
+    # The node restarts and appends: the cut record goes, every whole one reads back.
+    w = RecordWriter(path)
+    w.write("restart", 0.0, 0, b"")
+    w.close()
+    assert [r[0] for r in read_records(path)] == ["tick"] * 4 + ["restart"]
 
 
 @pytest.mark.parametrize(

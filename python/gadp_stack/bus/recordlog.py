@@ -1,5 +1,6 @@
 """Append-only record files (the controller journal, the raw bus log): each record is a 4-byte
-little-endian length and a MessagePack array. A record cut short by a kill at the end is ignored."""
+little-endian length and a MessagePack array. A record cut short by a kill at the end is ignored
+by the reader and cut off by the next writer (a restarted node appends after the last whole one)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,9 @@ class RecordWriter:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
         self._f = open(path, "ab")
+        whole = _whole_records_length(path)
+        if whole < self._f.tell():
+            self._f.truncate(whole)  # appending after a cut record would misframe all that follows
         self._enc = msgspec.msgpack.Encoder()
 
     def write(self, *fields) -> None:
@@ -28,6 +32,19 @@ class RecordWriter:
 
     def close(self) -> None:
         self._f.close()
+
+
+def _whole_records_length(path: Path) -> int:
+    """Bytes of the file's leading whole records."""
+    with open(path, "rb") as f:
+        size, pos = f.seek(0, 2), 0
+        while pos + _LEN.size <= size:
+            f.seek(pos)
+            (n,) = _LEN.unpack(f.read(_LEN.size))
+            if pos + _LEN.size + n > size:
+                break
+            pos += _LEN.size + n
+    return pos
 
 
 def read_records(path: Path, kind: type = list) -> Iterator:

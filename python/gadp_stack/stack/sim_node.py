@@ -6,6 +6,7 @@ serves episode resets and gripper swaps between actions. A real arm's driver off
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 
 import numpy as np
 
@@ -18,6 +19,8 @@ from gadp_stack.stack.node import Node
 # Behind the wall clock by more than this (a slow render, a swap), the pacing re-anchors instead
 # of running physics fast to catch up.
 MAX_PACING_LAG_S = 0.1
+# Command ids the ledger remembers (minutes of commands at 2 Hz).
+LEDGER_SIZE = 1024
 
 
 class SimNode(Node):
@@ -38,6 +41,9 @@ class SimNode(Node):
         self.in_episode = False
         self.max_actions = ep.max_actions
         self.last_command_seq = 0
+        # Execute commands received, by id, with the stamp of the controller that sent them: a
+        # second copy is a duplicate, a jump in the ids a lost command (the soak's ledger).
+        self.received: OrderedDict[int, int] = OrderedDict()
         self.pending: list[msg.Command] = []
         self._period_ticks = int(round(self.spec.rates.action_period_s * self.spec.rates.servo_hz))
         self._state_every = max(1, int(round(self.spec.rates.servo_hz / self.spec.rates.state_hz)))
@@ -132,8 +138,26 @@ class SimNode(Node):
         if (c := self.read(sample, msg.Command)) is not None:
             self.commands.put(c)
 
+    def _ledger(self, c: msg.Command) -> None:
+        if c.kind != "execute":
+            return
+        if c.cmd_seq in self.received:
+            # Reissued: a restarted controller numbers on from the arm's last started command, so
+            # the ids of commands still queued here come again, from another sender.
+            same = self.received[c.cmd_seq] == c.header.stamp_ns
+            self.count("commands_duplicated" if same else "commands_reissued")
+            return
+        newest = next(reversed(self.received), None)
+        if newest is not None and c.cmd_seq > newest + 1:
+            for _ in range(c.cmd_seq - newest - 1):
+                self.count("commands_lost")
+        self.received[c.cmd_seq] = c.header.stamp_ns
+        while len(self.received) > LEDGER_SIZE:
+            self.received.popitem(last=False)
+
     def _take_commands(self) -> None:
         for c in self.commands.drain():
+            self._ledger(c)
             fresh = c.cmd_seq > (self.pending[-1].cmd_seq if self.pending else self.last_command_seq)
             ours = (
                 self.in_episode
