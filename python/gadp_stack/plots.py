@@ -123,3 +123,16 @@ def write_bench_figures(
     document = out / "figures.json"
     document.write_bytes(msgspec.json.format(msgspec.json.encode(figures), indent=1))
     return [document, latency_cdf(panels, out / "latency_cdf.png", unit)]
+
+
+def rss_over_time(series: Mapping[str, Sequence[tuple[float, int]]], path: Path) -> Path:
+    """Resident memory of each node over a soak (`(seconds, kB)` samples; a restart shows as a drop)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=FIGSIZE)
+    for node, samples in series.items():
+        if samples:
+            ax.plot([t / 60.0 for t, _ in samples], [kb / 1024.0 for _, kb in samples], label=node)
+    ax.set_xlabel("minutes")
+    ax.set_ylabel("RSS MiB")
+    ax.legend(fontsize="small")
+    return _save(fig, path)

@@ -17,6 +17,7 @@ from gadp_stack.cli import (
     run,
     schema,
     sim,
+    soak,
     train,
     train_grasp,
 )
@@ -37,6 +38,7 @@ COMMANDS = (
     run,
     gripper,
     replay,
+    soak,
     bench,
 )
 
