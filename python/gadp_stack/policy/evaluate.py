@@ -26,8 +26,8 @@ from rich.progress import (
 
 from gadp_stack.policy.checkpoint import read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
+from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, check_range
-from gadp_stack.sim.env import CAUSES
 from gadp_stack.sim.scene import TCP_LENGTH_ERROR_MAX_M, SceneConfig
 
 
@@ -210,46 +210,35 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
     return outcome
 
 
-def _cells(episodes: list[dict], grippers: list[str], objects: list[str]):
-    for obj in objects:
-        for g in grippers:
-            yield obj, g, [e for e in episodes if e["job_gripper"] == g and e["object"] == obj]
-
-
 def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
-    names = [next((e["gripper"] for e in episodes if e["job_gripper"] == g), g) for g in grippers]
+    """table.md's Markdown: success % per object x gripper (the paper's Table II), then per cell
+    the failures by cause and the safety figures (the cells of `eval_report.summarize`)."""
+    cells = summarize({}, episodes, grippers, objects, []).cells
+    names = [next((c.gripper for c in cells if c.job_gripper == g), g) for g in grippers]
     lines = ["| object | " + " | ".join(names) + " | mean |", "|---" * (len(grippers) + 2) + "|"]
     for obj in objects:
-        rates = []
-        for _, _, cell in _cells(episodes, grippers, [obj]):
-            rates.append(100.0 * sum(e["success"] for e in cell) / max(1, len(cell)))
+        rates = [
+            next((c.success_pct for c in cells if c.job_gripper == g and c.object == obj), 0.0)
+            for g in grippers
+        ]
         lines.append(
             f"| {obj} | " + " | ".join(f"{r:.0f}" for r in rates) + f" | {sum(rates) / len(rates):.1f} |"
         )
-    failures = [c for c in CAUSES if c != "success"] + ["refused"]
     lines += [
         "",
         "| object | gripper | trials | success % | "
-        + " | ".join(failures)
+        + " | ".join(FAILURE_CAUSES)
         + " | episodes with a contact | reflex stops | min clearance m | wall s per episode |",
-        "|---" * (len(failures) + 8) + "|",
+        "|---" * (len(FAILURE_CAUSES) + 8) + "|",
     ]
-    name_of = dict(zip(grippers, names, strict=True))
-    for obj, g, cell in _cells(episodes, grippers, objects):
-        if cell:
-            causes = " | ".join(str(sum(e.get("cause") == c for e in cell)) for c in failures)
-            rate = 100.0 * sum(e["success"] for e in cell) / len(cell)
-            lines.append(
-                f"| {obj} | {name_of[g]} | {len(cell)} | {rate:.0f} | {causes} | "
-                f"{sum(e['collisions'] > 0 for e in cell)} | {sum(e['reflex'] for e in cell)} | "
-                f"{min(e['min_clearance_m'] for e in cell):.4f} | {_mean_wall(cell)} |"
-            )
+    for c in cells:
+        causes = " | ".join(str(c.failures[f]) for f in FAILURE_CAUSES)
+        wall = "-" if c.mean_wall_s is None else f"{c.mean_wall_s:.1f}"
+        lines.append(
+            f"| {c.object} | {c.gripper} | {c.trials} | {c.success_pct:.0f} | {causes} | "
+            f"{c.episodes_with_contact} | {c.reflex_stops} | {c.min_clearance_m:.4f} | {wall} |"
+        )
     return "\n".join(lines) + "\n"
-
-
-def _mean_wall(cell: list[dict]) -> str:
-    walls = [e["wall_s"] for e in cell if "wall_s" in e]
-    return f"{sum(walls) / len(walls):.1f}" if walls else "-"
 
 
 def _header(protocol: dict) -> str:
