@@ -35,6 +35,7 @@ from gadp_stack.sim.scene import (
     SHAPE_KINDS,
     ProceduralShape,
     SceneConfig,
+    ShapeRanges,
 )
 
 GRASP_RADIUS_M = 0.025
@@ -55,6 +56,7 @@ SAMPLES_PER_SHAPE = 30
 SHAPE_WIDTH_M = (0.02, 0.06)
 SHAPE_HEIGHT_M = (0.02, 0.08)
 SHAPE_LENGTH_MAX_M = 0.12
+LABEL_SHAPES = ShapeRanges(SHAPE_WIDTH_M, SHAPE_HEIGHT_M, SHAPE_LENGTH_MAX_M, capsule_overhang_m=0.01)
 SHAPE_YAW_RANGE_RAD = np.pi  # shapes lie at any yaw; the block keeps the scene's range
 # Where the object is placed: clear of the bin's near wall (y = 0.1 m) by the largest shape's half
 # length, since an object placed into the wall is thrown out or left tilted when the scene settles.
@@ -94,15 +96,7 @@ class LabelledDepth:
 
 def random_shape(rng: np.random.Generator, kind: str) -> ProceduralShape:
     """A box, cylinder or capsule of random size that a closing 8 cm jaw can take."""
-    width = float(rng.uniform(*SHAPE_WIDTH_M))
-    if kind == "box":
-        length = float(rng.uniform(width, SHAPE_LENGTH_MAX_M))
-        return ProceduralShape.box(width, length, float(rng.uniform(*SHAPE_HEIGHT_M)))
-    if kind == "cylinder":
-        return ProceduralShape.cylinder(width, float(rng.uniform(*SHAPE_HEIGHT_M)))
-    if kind == "capsule":
-        return ProceduralShape.capsule(width, float(rng.uniform(width + 0.01, SHAPE_LENGTH_MAX_M)))
-    raise ValueError(f"shape kind = {kind!r}: expected one of {SHAPE_KINDS}")
+    return ProceduralShape.draw(rng, kind, LABEL_SHAPES)
 
 
 def _teleport(sim: PandaSim, target: np.ndarray) -> None:

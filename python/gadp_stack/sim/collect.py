@@ -13,28 +13,21 @@ from gadp_stack.seeds import COLLECTION_SEEDS, check_range
 from gadp_stack.sim.dataset import DemoWriter
 from gadp_stack.sim.env import Observation, PandaSim, SimConfig
 from gadp_stack.sim.expert import run_episode
-from gadp_stack.sim.scene import PROCEDURAL_OBJECT, SHAPE_KINDS, ProceduralShape
+from gadp_stack.sim.scene import PROCEDURAL_OBJECT, SHAPE_KINDS, ProceduralShape, ShapeRanges
 
 # Demonstration shapes (`--object procedural`): sizes the base gripper's 8 cm jaw takes, at least
 # 3 cm tall so that the grasp (at the shape's centre height, never below 2 cm: G0's fingertips
 # reach 1 cm below its TCP and keep eps_safe = 1 cm) closes on it.
-DEMO_SHAPE_WIDTH_M = (0.03, 0.06)
-DEMO_SHAPE_LENGTH_MAX_M = 0.12
-DEMO_SHAPE_HEIGHT_M = (0.03, 0.07)
+DEMO_SHAPES = ShapeRanges(
+    width_m=(0.03, 0.06), height_m=(0.03, 0.07), length_max_m=0.12, capsule_overhang_m=0.02
+)
 
 
 def demo_shape(seed: int) -> ProceduralShape:
     """The box, cylinder or capsule of a procedural demonstration, from its seed alone (the kind
     cycles with the seed, so every kind is equally represented)."""
     rng = np.random.default_rng([seed, 0x5A4E])
-    kind = SHAPE_KINDS[seed % len(SHAPE_KINDS)]
-    width = float(rng.uniform(*DEMO_SHAPE_WIDTH_M))
-    if kind == "box":
-        length = float(rng.uniform(width, DEMO_SHAPE_LENGTH_MAX_M))
-        return ProceduralShape.box(width, length, float(rng.uniform(*DEMO_SHAPE_HEIGHT_M)))
-    if kind == "cylinder":
-        return ProceduralShape.cylinder(width, float(rng.uniform(*DEMO_SHAPE_HEIGHT_M)))
-    return ProceduralShape.capsule(width, float(rng.uniform(width + 0.02, DEMO_SHAPE_LENGTH_MAX_M)))
+    return ProceduralShape.draw(rng, SHAPE_KINDS[seed % len(SHAPE_KINDS)], DEMO_SHAPES)
 
 
 def step_record(obs: Observation, action: np.ndarray) -> dict:

@@ -44,6 +44,17 @@ TCP_LENGTH_ERROR_MAX_M = 0.02
 
 
 @dataclass(frozen=True)
+class ShapeRanges:
+    """Where random procedural shapes are drawn from (m): width, height, the longest length, and
+    how much longer than wide a capsule is at least."""
+
+    width_m: tuple[float, float]
+    height_m: tuple[float, float]
+    length_max_m: float
+    capsule_overhang_m: float
+
+
+@dataclass(frozen=True)
 class ProceduralShape:
     """A procedural object, in its body frame: `width_m` along x (across the jaws: the grasp closes
     along body x), `length_m` along y, `height_m` along z. Per kind:
@@ -68,6 +79,22 @@ class ProceduralShape:
     @classmethod
     def capsule(cls, diameter_m: float, length_m: float) -> ProceduralShape:
         return cls("capsule", diameter_m, length_m, diameter_m)
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator, kind: str, ranges: ShapeRanges) -> ProceduralShape:
+        """A shape of `kind` with sizes drawn uniformly from `ranges` (width first, then length or
+        height: the draw order is part of what a seed reproduces)."""
+        width = float(rng.uniform(*ranges.width_m))
+        if kind == "box":
+            length = float(rng.uniform(width, ranges.length_max_m))
+            return cls.box(width, length, float(rng.uniform(*ranges.height_m)))
+        if kind == "cylinder":
+            return cls.cylinder(width, float(rng.uniform(*ranges.height_m)))
+        if kind == "capsule":
+            return cls.capsule(
+                width, float(rng.uniform(width + ranges.capsule_overhang_m, ranges.length_max_m))
+            )
+        raise ValueError(f"shape kind = {kind!r}: expected one of {SHAPE_KINDS}")
 
     def __post_init__(self) -> None:
         if self.kind not in SHAPE_KINDS:
