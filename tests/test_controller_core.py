@@ -108,7 +108,12 @@ class Rig:
         self.event("state", msg.encode(s))
 
     def chunk(
-        self, seq: int, actions: np.ndarray, profile_id: str | None = None, t_obs: float | None = None
+        self,
+        seq: int,
+        actions: np.ndarray,
+        profile_id: str | None = None,
+        t_obs: float | None = None,
+        start_tcp: np.ndarray = ORIGIN,
     ) -> None:
         pid = profile_id or self.core.profile.id
         h = msg.Header(node="policy", seq=seq, stamp_ns=0, profile_id=pid, episode=self.episode)
@@ -119,7 +124,7 @@ class Rig:
             obs_stamp_ns=0,
             t_obs=self.sim_time if t_obs is None else t_obs,
             dt=0.5,
-            start_tcp=msg.Array.of(ORIGIN),
+            start_tcp=msg.Array.of(start_tcp),
             actions=a,
             denoised=a,
             projection_status="unchanged",
@@ -362,6 +367,21 @@ def test_commands_stay_in_limits_for_a_wild_chunk():
         a = c.action.numpy()
         assert np.all(np.abs(a[:3]) <= limits.MAX_STEP_M + 1e-12) and (ORIGIN + a[:3])[2] >= floor - 1e-12
     assert rig.core.clamped == 2
+    # The first started where the chunk planned it; once it was clamped, the second started
+    # elsewhere than planned.
+    assert rig.core.clamped_on_plan == 1
+
+
+def test_a_clamp_from_an_origin_the_arm_rebased_is_not_counted_against_the_projection():
+    """A contact pushed the TCP 12 cm from where the chunk was planned from: the clamps change
+    its commands, but none of them starts on the path the projection certified."""
+    rig = Rig()
+    rig.origin = ORIGIN + np.array([0.0, 0.0, -0.12])
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step(dz=-0.07)] * 2), start_tcp=ORIGIN)
+    rig.run(1.2)
+    assert len(rig.executed()) == 2
+    assert rig.core.clamped == 2 and rig.core.clamped_on_plan == 0
 
 
 def test_non_finite_chunk_never_becomes_a_command():

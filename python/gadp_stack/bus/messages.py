@@ -163,7 +163,8 @@ class ControllerStatus(_Message, frozen=True):
     chunks_refused: int
     actions_executed: int
     actions_stale: int
-    clamped: int
+    clamped: int  # commands the final clamp changed
+    clamped_on_plan: int = 0  # ... that started where their chunk, as certified, planned them
 
 
 class GripperMounted(_Message, frozen=True):

@@ -6,6 +6,7 @@ replays to byte-identical commands (`gadp replay`)."""
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import msgspec
@@ -16,6 +17,12 @@ from gadp_stack.core import ACTION_DIM, ActionScheduler, GripperProfile, Profile
 from gadp_stack.stack.limits import clamp_action
 
 STATUS_PERIOD_S = 0.1  # status is also sent on every change
+# An action starts where its chunk planned it when the controller's origin for it lies within this
+# of the chunk's own path (its start_tcp plus the actions before it): the path the projection
+# certified. A clamp there changed a certified command; elsewhere (the arm re-based after a
+# contact, actions dropped as stale, chunks merged) the chunk was not being run as planned anyway.
+ON_PLAN_TOLERANCE_M = 1e-4
+PLANS_KEPT = 16  # chunks whose plan is remembered (a few seconds of chunks)
 MOUNTED_PERIOD_S = 1.0  # late joiners (a restarted policy) learn the gripper within this
 
 
@@ -98,7 +105,9 @@ class ControllerCore:
         self.cmd_seq = 0
         self.episode = -1
         self.last_chunk_seq = 0
-        self.clamped = 0
+        self.clamped = 0  # commands the final clamp changed
+        self.clamped_on_plan = 0  # ... of which started where their certified chunk planned them
+        self._plans: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = OrderedDict()  # seq -> start, actions
         self.state = "no_robot"
         self.robot: msg.RobotState | None = None
         self.robot_recv = -np.inf
@@ -157,6 +166,7 @@ class ControllerCore:
             st.actions_executed,
             st.actions_stale,
             self.clamped,
+            self.clamped_on_plan,
             self.episode,
             self.profile.id,
         )
@@ -177,6 +187,7 @@ class ControllerCore:
                     actions_executed=st.actions_executed,
                     actions_stale=st.actions_stale,
                     clamped=self.clamped,
+                    clamped_on_plan=self.clamped_on_plan,
                 ),
             )
         ]
@@ -208,6 +219,9 @@ class ControllerCore:
             self.scheduler.submit(
                 chunk.header.seq, chunk.t_obs, chunk.dt, chunk.header.profile_id, chunk.actions.numpy(), now
             )
+            self._plans[chunk.header.seq] = (chunk.start_tcp.numpy(), chunk.actions.numpy())
+            while len(self._plans) > PLANS_KEPT:
+                self._plans.popitem(last=False)
         except SchedulerError:
             pass  # counted in the scheduler's stats: foreign profile, stale seq, non-finite...
         return self._status(mono, wall_ns, force=True)
@@ -264,6 +278,16 @@ class ControllerCore:
             return self.robot.planning_origin.numpy()
         return self.expected_origin
 
+    def _planned_start(self, seq: int, action: np.ndarray) -> np.ndarray | None:
+        """Where chunk `seq` planned `action` to start (its start plus the steps before it), or None
+        when the action is not one of the chunk's rows as sent (merged by the aggregation)."""
+        plan = self._plans.get(seq)
+        if plan is None:
+            return None
+        start, actions = plan
+        rows = np.flatnonzero(np.all(actions == action, axis=1))
+        return start + actions[: rows[0], :3].sum(axis=0) if len(rows) else None
+
     def _at_boundary(self) -> bool:
         return self._arm_done() and (self.scheduler.queued == 0 or self.settings.swap_at == "action_boundary")
 
@@ -304,6 +328,9 @@ class ControllerCore:
                 self.settings.table_z_m + self.settings.eps_safe_m + self.profile.fingertip_below_tcp_m,
             )
             self.clamped += clamped
+            planned = self._planned_start(int(c.seq), c.action)
+            if clamped and planned is not None and np.linalg.norm(origin - planned) <= ON_PLAN_TOLERANCE_M:
+                self.clamped_on_plan += 1
             if action is not None:
                 self.expected_origin = origin + action[:3]
                 self.cmd_seq += 1

@@ -232,10 +232,12 @@ class Supervisor:
             pass
 
     # -- episodes ----------------------------------------------------------------------------
-    def _clamped(self) -> int:
-        """Commands the controller's final check has changed so far: a chunk the projection
-        certified that the arm would not have executed as certified (0 when all is well)."""
-        return self.status.clamped if self.status is not None else 0
+    def _clamped(self) -> tuple[int, int]:
+        """Commands the controller's final check has changed so far: those that started where
+        their certified chunk planned them (the arm would not have run the chunk as certified: 0
+        when all is well), and the others (the arm re-based after a contact, stale drops)."""
+        s = self.status
+        return (s.clamped_on_plan, s.clamped - s.clamped_on_plan) if s is not None else (0, 0)
 
     def run_episode(self, k: int, seed: int, on_progress=None) -> dict:
         """Starts episode `k` and waits for its end: the sim's outcome, or a failure with its reason
@@ -280,7 +282,8 @@ class Supervisor:
                     "episode": k,
                     **json.loads(end.outcome_json),
                     "reason": end.reason,
-                    "changed_after_projection": self._clamped() - clamped_before,
+                    "changed_after_projection": self._clamped()[0] - clamped_before[0],
+                    "clamped_off_plan": self._clamped()[1] - clamped_before[1],
                     "wall_s": time.monotonic() - started,
                 }
             if time.monotonic() - started > ep.timeout_s:
