@@ -264,3 +264,34 @@ fn a_box_face_out_of_reach_within_the_step_bound_is_not_chosen() {
         assert_eq!(out.status, Status::Solved, "{solver}");
     }
 }
+
+#[test]
+fn a_chunk_heading_out_through_a_wall_it_cannot_jump_is_still_solved() {
+    // Found by a property test: from inside the bin with the fingertips at the walls' top plus
+    // eps_safe, a chunk heads out through a wall and down. Per step, the nearest faces (inside,
+    // then beyond the wall) cannot be joined within the step bound; one face for the whole chunk
+    // (stop before the wall, or pass over it) can.
+    let g = profile("G0");
+    let walls = vec![
+        KeepOutBox {
+            min: [0.57, 0.1, 0.0],
+            max: [0.58, 0.3, 0.06],
+        },
+        KeepOutBox {
+            min: [0.38, 0.1, 0.0],
+            max: [0.39, 0.3, 0.06],
+        },
+    ];
+    let c = SafetyConstraints::for_arm(0.0, 0.01, walls).unwrap();
+    let start = Vector3::new(0.46375, 0.22, 0.08);
+    let deltas = vec![Vector3::new(-0.0625, -0.0625, -0.0625); 4];
+    for solver in [SolverChoice::Chain, SolverChoice::Clarabel] {
+        let out = project(&g, &c, Mode::Joint, solver, &start, &deltas);
+        assert_eq!(out.status, Status::Solved, "{solver:?}");
+        assert!(
+            out.max_violation_m <= 1e-9,
+            "{solver:?}: {}",
+            out.max_violation_m
+        );
+    }
+}

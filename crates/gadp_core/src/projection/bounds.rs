@@ -5,7 +5,9 @@
 //! the *nominal* fingertip point is furthest outside of (largest signed clearance), among the
 //! faces whose half-space leaves that step's other bounds satisfiable and is reachable from the
 //! start within the per-step bounds. A nominal point inside a box therefore leaves through its
-//! nearest reachable face. The chosen face becomes one more axis bound,
+//! nearest reachable face. When those per-step faces leave the chunk infeasible (a path crossing
+//! a box would have to jump between faces), the projection tries again with one face per box
+//! for the whole chunk (`FaceRule::Consistent`). The chosen face becomes one more axis bound,
 //! so boxes keep the problem axis-aligned. Constraints hold at the chunk's waypoints; a straight
 //! segment between two waypoints on different faces of a box may cut its corner.
 
@@ -29,6 +31,57 @@ pub(crate) struct AxisBounds {
     pub step_hi: [f64; 3],
 }
 
+/// One face of a keep-out box at one step, as a TCP bound on one axis: `p[axis] <= bound` when
+/// `upper`, else `p[axis] >= bound`; `clearance` is how far outside it the nominal point is.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Face {
+    axis: usize,
+    upper: bool,
+    bound: f64,
+    clearance: f64,
+}
+
+/// How each keep-out box is convexified over a chunk.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum FaceRule {
+    /// Per step, the face the nominal point is furthest outside of: the smallest correction,
+    /// but a path that crosses a box may need two faces that no step bound can join.
+    Nearest,
+    /// One face for all of a chunk's steps: the one compatible at every step with the largest
+    /// smallest clearance (stop before the box, or stay above it). The fallback when `Nearest`
+    /// is infeasible.
+    Consistent,
+}
+
+impl FaceRule {
+    fn choose(self, steps: &[[Option<Face>; 6]]) -> Vec<Option<Face>> {
+        let best = |row: &[Option<Face>; 6]| {
+            row.iter()
+                .flatten()
+                .copied()
+                .reduce(|a, b| if b.clearance > a.clearance { b } else { a })
+        };
+        match self {
+            FaceRule::Nearest => steps.iter().map(best).collect(),
+            FaceRule::Consistent => {
+                let worst = |k: usize| {
+                    steps
+                        .iter()
+                        .map(|row| row[k].map_or(f64::NEG_INFINITY, |f| f.clearance))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                let k = (0..6)
+                    .filter(|&k| steps.iter().all(|row| row[k].is_some()))
+                    .reduce(|a, b| if worst(b) > worst(a) { b } else { a });
+                match k {
+                    Some(k) => steps.iter().map(|row| row[k]).collect(),
+                    None => steps.iter().map(best).collect(),
+                }
+            }
+        }
+    }
+}
+
 /// Offset from the TCP to the lowest fingertip point.
 fn fingertip_offset(fingertip_below_tcp: f64) -> Vector3<f64> {
     Vector3::new(0.0, 0.0, -fingertip_below_tcp)
@@ -39,13 +92,15 @@ impl AxisBounds {
         self.d[0].len()
     }
 
-    /// Fills the bounds for `deltas` starting at `start`.
+    /// Fills the bounds for `deltas` starting at `start`, choosing the keep-out boxes' faces by
+    /// `rule`.
     pub(crate) fn compute(
         &mut self,
         start: &Vector3<f64>,
         deltas: &[Vector3<f64>],
         fingertip_below_tcp: f64,
         c: &SafetyConstraints,
+        rule: FaceRule,
     ) {
         let n = deltas.len();
         for a in 0..3 {
@@ -63,7 +118,10 @@ impl AxisBounds {
             self.step_hi[a] = step;
         }
         let floor = c.table_z + c.eps_safe + fingertip_below_tcp;
+        // The bounds without the boxes, and every box face's candidate bound per step.
         let mut p = *start;
+        let mut faces: Vec<Vec<[Option<Face>; 6]>> =
+            vec![Vec::with_capacity(n); c.keepout_boxes.len()];
         for (j, delta) in deltas.iter().enumerate() {
             p += delta;
             // Where the TCP can be after j + 1 steps at most, per axis.
@@ -80,43 +138,49 @@ impl AxisBounds {
                 (0..3).for_each(|a| hi[a] = hi[a].min(max[a]));
             }
             let q = p + fingertip_offset(fingertip_below_tcp);
-            for b in &c.keepout_boxes {
-                // Candidate faces in a fixed order (x-, x+, y-, y+, z-, z+) for determinism.
-                let mut best: Option<(f64, usize, bool, f64)> = None;
+            for (b, box_faces) in c.keepout_boxes.iter().zip(faces.iter_mut()) {
+                // Faces in a fixed order (x-, x+, y-, y+, z-, z+) for determinism; None where the
+                // face's half-space is incompatible with the step's other bounds or unreachable.
+                let mut row = [None; 6];
                 for a in 0..3 {
                     let tcp_shift = p[a] - q[a];
                     let below = (b.min[a] - c.eps_safe) + tcp_shift; // TCP bound: p_a <= below
                     let above = (b.max[a] + c.eps_safe) + tcp_shift; // TCP bound: p_a >= above
-                    for (upper, bound, clearance) in
-                        [(true, below, below - p[a]), (false, above, p[a] - above)]
-                    {
-                        let compatible = if upper {
-                            bound >= lo[a].max(reach_lo(a))
-                        } else {
-                            bound <= hi[a].min(reach_hi(a))
-                        };
-                        let better = best.is_none_or(|(cl, _, _, _)| clearance > cl);
-                        if compatible && better {
-                            best = Some((clearance, a, upper, bound));
-                        }
+                    if below >= lo[a].max(reach_lo(a)) {
+                        row[2 * a] = Some(Face {
+                            axis: a,
+                            upper: true,
+                            bound: below,
+                            clearance: below - p[a],
+                        });
+                    }
+                    if above <= hi[a].min(reach_hi(a)) {
+                        row[2 * a + 1] = Some(Face {
+                            axis: a,
+                            upper: false,
+                            bound: above,
+                            clearance: p[a] - above,
+                        });
                     }
                 }
-                if let Some((_, a, upper, bound)) = best {
-                    if upper {
-                        hi[a] = hi[a].min(bound);
-                    } else {
-                        lo[a] = lo[a].max(bound);
-                    }
-                } else {
-                    // No face is compatible: force the step infeasible on z.
-                    lo[2] = f64::INFINITY;
-                }
+                box_faces.push(row);
             }
             for a in 0..3 {
                 self.d[a].push(delta[a]);
                 self.nominal[a].push(p[a]);
                 self.lo[a].push(lo[a]);
                 self.hi[a].push(hi[a]);
+            }
+        }
+        for box_faces in &faces {
+            let chosen = rule.choose(box_faces);
+            for (j, face) in chosen.into_iter().enumerate() {
+                match face {
+                    Some(f) if f.upper => self.hi[f.axis][j] = self.hi[f.axis][j].min(f.bound),
+                    Some(f) => self.lo[f.axis][j] = self.lo[f.axis][j].max(f.bound),
+                    // No face is compatible: force the step infeasible on z.
+                    None => self.lo[2][j] = f64::INFINITY,
+                }
             }
         }
     }

@@ -33,7 +33,7 @@ use crate::constraints::SafetyConstraints;
 use crate::error::ProjectionError;
 use crate::limits::{COORDINATE_LIMIT_M, FEASIBILITY_TOLERANCE_M, MAX_HORIZON, VERIFY_TOLERANCE_M};
 use crate::profile::GripperProfile;
-use bounds::{path_violation, plane_rows, AxisBounds};
+use bounds::{path_violation, plane_rows, AxisBounds, FaceRule};
 use chain::{AxisProblem, ChainWorkspace};
 use qp::{QpCache, QpOutcome};
 
@@ -235,9 +235,32 @@ impl Projector {
         deltas: &[Vector3<f64>],
     ) -> Result<ProjectionOutcome, ProjectionError> {
         check_input(start, deltas)?;
+        let outcome = self.project_with(start, deltas, FaceRule::Nearest)?;
+        // The baselines keep the reference's per-step faces: only the joint projection retries.
+        let joint = self.mode == Mode::Joint;
+        if joint
+            && outcome.status == Status::Infeasible
+            && !self.constraints.keepout_boxes.is_empty()
+        {
+            return self.project_with(start, deltas, FaceRule::Consistent);
+        }
+        Ok(outcome)
+    }
+
+    fn project_with(
+        &mut self,
+        start: &Vector3<f64>,
+        deltas: &[Vector3<f64>],
+        rule: FaceRule,
+    ) -> Result<ProjectionOutcome, ProjectionError> {
         let t = deltas.len();
-        self.bounds
-            .compute(start, deltas, self.fingertip_below_tcp, &self.constraints);
+        self.bounds.compute(
+            start,
+            deltas,
+            self.fingertip_below_tcp,
+            &self.constraints,
+            rule,
+        );
         let violation = |s: &Self, steps: &[Vector3<f64>]| {
             path_violation(
                 start,
