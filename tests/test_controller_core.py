@@ -38,6 +38,7 @@ SETTINGS = ControllerSettings(
     robot_state_timeout_s=0.5,
     table_z_m=0.0,
     eps_safe_m=0.01,
+    swap_floor_z_m=0.07,  # the bin's 6 cm walls + eps_safe
 )
 G0_YAML = (GRIPPER_DIR / "G0.yaml").read_text()
 G3_YAML = (GRIPPER_DIR / "G3.yaml").read_text()
@@ -270,8 +271,26 @@ def test_a_swap_waits_while_the_gripper_is_closed_and_the_chunks_run_on(swap_at)
     rig.run(2.0)
     assert not any(isinstance(o, SwapOrder) for o in rig.outputs), "swapped while the gripper was closed"
     assert len(rig.executed()) == 3, "the chunks stopped while the swap waited"
-    assert rig.core.swap_waited_for_release
+    assert rig.core.swap_waited_for == "release"
     rig.gripper_closed = False  # the policy released the object
+    rig.run(0.3)
+    assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
+
+
+def test_a_swap_waits_until_the_longer_gripper_s_fingertips_clear_the_surfaces():
+    """G0 -> G1 lowers the fingertips by 3.5 cm with no projection to check them: with G0's tips
+    6 cm up (TCP at 7 cm) G1's would come to 2.6 cm, below the bin walls' 7 cm floor; the swap
+    waits while the policy runs on, and goes once the arm has risen."""
+    g1_yaml = (GRIPPER_DIR / "G1.yaml").read_text()
+    rig = Rig()
+    rig.origin = np.array([0.5, 0.0, 0.07])
+    rig.run(0.05)
+    rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=g1_yaml, source="G1.yaml")))
+    rig.chunk(1, np.stack([step(dz=0.02)] * 2))
+    rig.run(1.2)
+    assert not any(isinstance(o, SwapOrder) for o in rig.outputs), "swapped into the surfaces"
+    assert len(rig.executed()) == 2 and rig.core.swap_waited_for == "clearance"
+    rig.origin = np.array([0.5, 0.0, 0.12])  # tips would be at 7.65 cm now
     rig.run(0.3)
     assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
 

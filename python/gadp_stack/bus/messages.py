@@ -327,7 +327,9 @@ class GripperSwapped(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     profile_id: str
     name: str
     elapsed_s: float  # from the request to the mount
-    boundary: str  # what the swap waited for: the chunk or action boundary, or the release
+    # What the swap waited for: the chunk or action boundary, the release of a closed gripper, or
+    # the clearance (the arm high enough that the new fingertips come no lower than the swap floor).
+    boundary: str
     boundary_wait_s: float
     swap_s: float  # from the order to the arm's answer
 

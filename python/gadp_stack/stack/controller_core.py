@@ -37,6 +37,10 @@ class ControllerSettings:
     robot_state_timeout_s: float
     table_z_m: float
     eps_safe_m: float
+    # A swap moves the fingertips by the change of gripper length, with no projection to check
+    # the new ones: it waits until they would stay this high (the highest surface, table or
+    # keep-out box top, plus eps_safe).
+    swap_floor_z_m: float
 
     @classmethod
     def from_profile(cls, spec) -> ControllerSettings:
@@ -52,6 +56,8 @@ class ControllerSettings:
             spec.node("controller").inputs.robot_state_timeout_s,
             spec.constraints.table_z_m,
             spec.constraints.eps_safe_m,
+            max([spec.constraints.table_z_m, *(b.max_m[2] for b in spec.constraints.keepout_boxes)])
+            + spec.constraints.eps_safe_m,
         )
 
 
@@ -112,7 +118,7 @@ class ControllerCore:
         self.robot: msg.RobotState | None = None
         self.robot_recv = -np.inf
         self.pending_swap: SwapOrder | None = None
-        self.swap_waited_for_release = False  # the pending (or last) swap waited for an open gripper
+        self.swap_waited_for = ""  # what the pending (or last) swap waited for beyond the boundary
         self.swapping = False
         self.arm_disagrees = False  # the arm reports another gripper (e.g. the sim restarted)
         self.expected_origin: np.ndarray | None = None
@@ -229,7 +235,17 @@ class ControllerCore:
     def request_swap(self, profile_yaml: str, source: str, request_id: str) -> None:
         """A validated profile to mount at the next boundary; a newer request replaces a waiting one."""
         self.pending_swap = SwapOrder(profile_yaml, source, request_id)
-        self.swap_waited_for_release = self.holding()
+        self._pending_profile = GripperProfile.from_yaml(profile_yaml, source)
+        self.swap_waited_for = ""
+
+    def _swap_blocker(self) -> str:
+        """Why the pending swap cannot go now: `release` while the gripper is closed (it may hold
+        an object), `clearance` while the new fingertips would come lower than the swap floor."""
+        if self.holding():
+            return "release"
+        new, tcp_z = self._pending_profile, float(self.robot.tcp.numpy()[2])
+        tips_z = tcp_z + self.profile.tcp_length_m - new.tcp_length_m - new.fingertip_below_tcp_m
+        return "clearance" if tips_z < self.settings.swap_floor_z_m else ""
 
     def holding(self) -> bool:
         """The arm reports its gripper closed: it may hold an object, which new fingers would
@@ -303,15 +319,15 @@ class ControllerCore:
         if self.arm_disagrees and not self.swapping:
             self.swapping = True  # nothing runs until the arm's gripper is read back and mounted
             out.append(RESYNC)
-        elif self.pending_swap is not None and self.holding():
-            self.swap_waited_for_release = True  # the chunks run on until the policy releases
+        elif self.pending_swap is not None and (blocker := self._swap_blocker()):
+            self.swap_waited_for = blocker  # the chunks run on until the policy releases or rises
         elif self.pending_swap is not None and not self.swapping and self._at_boundary():
             self.pending_swap, self.swapping, swap = None, True, self.pending_swap
             out.append(swap)
         held_for_swap = (
             self.pending_swap is not None
             and self.settings.swap_at == "action_boundary"
-            and not self.holding()
+            and not self._swap_blocker()
         )
         if self.swapping or held_for_swap:  # action_boundary: no further action of the old chunk starts
             self.state = "swapping"

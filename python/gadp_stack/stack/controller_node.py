@@ -138,7 +138,7 @@ class ControllerNode(Node):
                         profile_id=self.core.profile.id,
                         name=self.core.profile.name,
                         elapsed_s=mono - t0,
-                        boundary="release" if self.core.swap_waited_for_release else self.settings.swap_at,
+                        boundary=self.core.swap_waited_for or self.settings.swap_at,
                         boundary_wait_s=self.swap_started - t0,
                         swap_s=mono - self.swap_started,
                     )

@@ -32,6 +32,9 @@ LEDGER = ("commands_lost", "commands_duplicated", "commands_reissued", "commands
 SAMPLE_PERIOD_S = 5.0
 WARMUP_S = 300.0  # RSS growth is judged after this (or a third of a shorter soak)
 FIRST_CHUNK_TIMEOUT_S = 10.0
+# What a deferred swap waited for (the controller's reply): an open gripper, or the arm high
+# enough for the new fingertips.
+DEFERRED = ("release", "clearance")
 
 
 @dataclass(frozen=True)
@@ -74,7 +77,7 @@ class SoakSummary:
     causes: dict[str, int]
     swaps: int
     swaps_failed: int
-    swaps_after_release: int
+    swaps_deferred: int  # waited for the release or the clearance
     swap_first_chunk_p50_s: float | None  # swaps that waited for a boundary only
     swap_first_chunk_p95_s: float | None
     kills: int
@@ -261,7 +264,7 @@ def soak(
         cause = o.get("cause", o.get("reason", "?"))  # an episode the stack failed has only a reason
         causes[cause] = causes.get(cause, 0) + 1
     timed = [
-        s.first_chunk_s for s in swaps if s.ok and s.boundary != "release" and s.first_chunk_s is not None
+        s.first_chunk_s for s in swaps if s.ok and s.boundary not in DEFERRED and s.first_chunk_s is not None
     ]
     warmup = min(WARMUP_S, 20.0 * minutes)
     tracebacks = sum(
@@ -274,7 +277,7 @@ def soak(
         causes=causes,
         swaps=len(swaps),
         swaps_failed=sum(not s.ok for s in swaps),
-        swaps_after_release=sum(s.ok and s.boundary == "release" for s in swaps),
+        swaps_deferred=sum(s.ok and s.boundary in DEFERRED for s in swaps),
         swap_first_chunk_p50_s=statistics.median(timed) if timed else None,
         swap_first_chunk_p95_s=_p(timed, 0.95),
         kills=len(kills),
