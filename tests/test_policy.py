@@ -165,3 +165,30 @@ def test_the_paper_preset_builds_and_takes_a_training_step():
     loss.backward()
     assert torch.isfinite(loss)
     assert sum(p.numel() for p in policy.parameters()) > 15e6
+
+
+def test_the_device_is_chosen_or_refused_by_name():
+    from gadp_stack.torch_runtime import device
+
+    assert device("cpu") == torch.device("cpu")
+    assert device("auto") == torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    with pytest.raises(ValueError, match="expected auto, cpu, cuda"):
+        device("tpu")
+    missing = f"cuda:{torch.cuda.device_count()}"  # one past the last CUDA device, if any
+    with pytest.raises(ValueError, match=f"'{missing}': this machine has {torch.cuda.device_count()}"):
+        device(missing)
+
+
+def test_gadp_train_refuses_a_device_it_does_not_have(tmp_path):
+    import subprocess
+    import sys
+
+    missing = f"cuda:{torch.cuda.device_count()}"
+    r = subprocess.run(
+        [sys.executable, "-m", "gadp_stack.cli", "train", "--data", str(tmp_path / "none.zarr")]
+        + ["--device", missing, "--out", str(tmp_path / "p.safetensors")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2 and missing in r.stderr, r.stderr

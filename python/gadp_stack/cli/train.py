@@ -24,6 +24,15 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     train.add_argument("--lr", type=float, default=3e-4)
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--out", type=Path, default=Path("models/policy/cpu.safetensors"))
+    train.add_argument(
+        "--device", default="auto", help="auto (a CUDA device when present), cpu, cuda or cuda:N"
+    )
+    train.add_argument(
+        "--no-mixed-precision",
+        dest="mixed_precision",
+        action="store_false",
+        help="on CUDA, train in float32 instead of bfloat16 autocast",
+    )
     return train
 
 
@@ -36,9 +45,26 @@ def run(args: argparse.Namespace) -> int:
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
     from gadp_stack.policy.config import PRESETS
     from gadp_stack.policy.train import train
+    from gadp_stack.torch_runtime import device
 
+    try:
+        chosen = device(args.device)
+    except ValueError as e:
+        print(f"refused: {e}", file=sys.stderr)
+        return 2
     command = "gadp " + " ".join(sys.argv[1:])
     cfg = dataclasses.replace(PRESETS[args.preset], self_filter=args.self_filter)
-    record = train(cfg, args.data, args.out, args.steps, args.batch, args.lr, args.seed, command)
+    record = train(
+        cfg,
+        args.data,
+        args.out,
+        args.steps,
+        args.batch,
+        args.lr,
+        args.seed,
+        command,
+        device=chosen,
+        mixed_precision=args.mixed_precision,
+    )
     print(json.dumps(record, indent=2))
     return 0

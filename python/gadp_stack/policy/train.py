@@ -28,13 +28,25 @@ WARMUP_FRACTION = 0.05
 
 
 def train(
-    cfg: PolicyConfig, data: list[Path], out: Path, steps: int, batch: int, lr: float, seed: int, command: str
+    cfg: PolicyConfig,
+    data: list[Path],
+    out: Path,
+    steps: int,
+    batch: int,
+    lr: float,
+    seed: int,
+    command: str,
+    device: torch.device | None = None,
+    mixed_precision: bool = True,
 ) -> dict:
     """Trains on the successful episodes of the `data` datasets; the checkpoint's record lists
-    their seeds, objects, grippers and start poses (`gadp eval` refuses those seeds)."""
+    their seeds, objects, grippers and start poses (`gadp eval` refuses those seeds). On a CUDA
+    `device` with `mixed_precision` the forward pass runs in bfloat16 autocast (the weights and
+    the optimizer stay float32); on the CPU everything is float32."""
     torch.manual_seed(seed)
     np.random.seed(seed)
-    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    device = device or torch.device("cpu")
+    autocast = device.type == "cuda" and mixed_precision
     pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
     dataset = DemoDataset(data, cfg, pipeline)
     if len(dataset) < batch:
@@ -81,7 +93,8 @@ def train(
             order = torch.randperm(len(dataset), generator=loader_gen)
             for k in range(0, len(order) - batch + 1, batch):
                 b = {key: v.to(device) for key, v in dataset.batch(order[k : k + batch]).items()}
-                loss = policy.loss(b)
+                with torch.autocast("cuda", dtype=torch.bfloat16, enabled=autocast):
+                    loss = policy.loss(b)
                 opt.zero_grad()
                 loss.backward()
                 opt.step()
@@ -118,6 +131,7 @@ def train(
         "final_loss_mean_last_100": float(np.mean(losses[-100:])) if losses else None,
         "train_seconds_this_run": round(time.time() - t0, 1),
         "device": str(device),
+        "mixed_precision": "bfloat16 autocast" if autocast else "off",
         "torch": torch.__version__,
     }
     ema.copy_to(policy.parameters())
