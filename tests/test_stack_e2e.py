@@ -364,6 +364,8 @@ def test_recording_written_and_readable_by_rerun(session_run):
         "/world/chunk/denoised",
         "/world/chunk/projected",
         "/world/table",
+        "/world/fingertip",
+        "/safety/fingertip_above_table_m",
     ):
         assert entity in printed, f"{entity} missing from the recording"
     logs = {p.name for p in (run_dir / "logs").iterdir()}
@@ -402,3 +404,40 @@ def test_fuzzed_bus_traffic_is_refused_and_every_node_stays_up(session_run):
     assert counters["sim"].get("refused:sim/episode/start", 0) >= 1
     assert counters["controller"].get("refused:gripper/set", 0) >= 1
     assert session_run["after_fuzz"]
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_gadp_view_serves_the_recording_to_a_web_viewer(session_run):
+    """`gadp view RUN --web` hosts rerun's web viewer with the run's recording (checked over HTTP:
+    the viewer's page and its wasm; no browser runs here)."""
+    import urllib.request
+
+    port, grpc = _free_port(), _free_port()
+    viewer = subprocess.Popen(
+        [*GADP, "view", str(session_run["run_dir"]), "--web", "--port", str(port), "--grpc-port", str(grpc)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        page = None
+        deadline = time.monotonic() + 30
+        while page is None and time.monotonic() < deadline and viewer.poll() is None:
+            try:
+                page = urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2).read().decode()
+            except OSError:
+                time.sleep(0.3)
+        assert page is not None, f"no web viewer on port {port}"
+        assert "Rerun" in page and "re_viewer" in page
+        wasm = urllib.request.urlopen(f"http://127.0.0.1:{port}/re_viewer_bg.wasm", timeout=10).read()
+        assert wasm[:4] == b"\0asm"
+    finally:
+        viewer.terminate()
+        viewer.wait(timeout=10)

@@ -20,6 +20,7 @@ from gadp_stack.cli import (
     soak,
     train,
     train_grasp,
+    view,
 )
 
 # One module per command, in `gadp --help` order: its `register(subparsers)` adds the command's
@@ -38,6 +39,7 @@ COMMANDS = (
     run,
     gripper,
     replay,
+    view,
     soak,
     bench,
 )

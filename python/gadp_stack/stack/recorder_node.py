@@ -10,6 +10,7 @@ import numpy as np
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
+from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.stack.node import Node
 
 BUS_LOG_NAME = "bus.log"
@@ -31,6 +32,7 @@ class RecorderNode(Node):
         self.samples = self.inbox("samples")
         self.bus_log = RecordWriter(run_dir / BUS_LOG_NAME) if rec.bus_log else None
         self.rr = None
+        self.mounted: GripperProfile | None = None  # from gripper/mounted, for the fingertip
         if rec.rerun:
             import rerun as rr
 
@@ -73,7 +75,14 @@ class RecorderNode(Node):
         rr, rec = self.rr, self.rec
         if isinstance(m, msg.RobotState):
             rec.set_time("robot_time", duration=m.sim_time_s)
-            rec.log("world/tcp", rr.Points3D([m.tcp.numpy()], radii=0.006, colors=[[40, 200, 40]]))
+            tcp = m.tcp.numpy()
+            rec.log("world/tcp", rr.Points3D([tcp], radii=0.006, colors=[[40, 200, 40]]))
+            if self.mounted is not None:  # the lowest fingertip point of the mounted gripper
+                tip = tcp - [0.0, 0.0, self.mounted.fingertip_below_tcp_m]
+                rec.log("world/fingertip", rr.Points3D([tip], radii=0.004, colors=[[255, 60, 60]]))
+                c = self.spec.constraints
+                rec.log("safety/fingertip_above_table_m", rr.Scalars(float(tip[2] - c.table_z_m)))
+                rec.log("safety/eps_safe_m", rr.Scalars(c.eps_safe_m))
         elif isinstance(m, msg.Observation):
             rec.set_time("robot_time", duration=m.sim_time_s)
             rec.log("world/point_cloud", rr.Points3D(m.points.numpy(), radii=0.003))
@@ -92,7 +101,13 @@ class RecorderNode(Node):
             rec.log("policy/projection_status", rr.TextLog(m.projection_status))
         elif isinstance(m, msg.EpisodeEnd):
             rec.log("episodes", rr.TextLog(f"episode {m.header.episode}: {m.reason} {m.outcome_json}"))
-        elif isinstance(m, msg.GripperMounted):
+        elif isinstance(m, msg.GripperMounted) and (
+            self.mounted is None or self.mounted.id != m.header.profile_id
+        ):  # announced every second: an event only when it changes
+            try:
+                self.mounted = GripperProfile.from_yaml(m.profile_yaml, m.source)
+            except ProfileError:
+                return
             rec.log("episodes", rr.TextLog(f"gripper mounted: {m.name} ({m.header.profile_id})"))
 
     def run(self) -> None:
