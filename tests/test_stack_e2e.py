@@ -425,6 +425,7 @@ def test_gadp_view_serves_the_recording_to_a_web_viewer(session_run):
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
+        start_new_session=True,  # the viewer's own children go with its group
     )
     try:
         page = None
@@ -439,5 +440,9 @@ def test_gadp_view_serves_the_recording_to_a_web_viewer(session_run):
         wasm = urllib.request.urlopen(f"http://127.0.0.1:{port}/re_viewer_bg.wasm", timeout=10).read()
         assert wasm[:4] == b"\0asm"
     finally:
-        viewer.terminate()
-        viewer.wait(timeout=10)
+        os.killpg(viewer.pid, signal.SIGINT)  # as Ctrl-C: rerun stops its servers
+        try:
+            viewer.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(viewer.pid, signal.SIGKILL)
+            viewer.wait()

@@ -52,6 +52,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="project after each of the last K DDIM steps (default: the checkpoint's)",
     )
     ev.add_argument(
+        "--device",
+        default="cpu",
+        help="where the policy's networks run in each worker: cpu (default: the workers share the "
+        "cores), auto, cuda or cuda:N",
+    )
+    ev.add_argument(
         "--json",
         action="store_true",
         help="print the figures per cell as JSON instead of the tables (progress goes to stderr)",
@@ -63,8 +69,14 @@ def run(args: argparse.Namespace) -> int:
     from gadp_stack.plots import eval_plots
     from gadp_stack.policy.eval_report import cell_table, success_table, summarize
     from gadp_stack.policy.evaluate import EvaluationError, _header, evaluate
+    from gadp_stack.torch_runtime import device
 
     grippers, objects = args.grippers.split(","), args.objects.split(",")
+    try:
+        chosen = str(device(args.device))
+    except ValueError as e:
+        Console(stderr=True).print(f"[red]refused[/red] {e}")
+        return 2
     try:
         with terminal.stdout_to_stderr(args.json):
             evaluate(
@@ -81,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
                 videos=args.videos,
                 projection_steps=args.projection_steps,
                 tcp_length_error_m=args.calibration_error_mm / 1e3,
+                device=chosen,
             )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")

@@ -138,6 +138,7 @@ def _init(
     tcp_length_error_m: float,
     videos: int,
     video_dir: str,
+    device: str = "cpu",
 ) -> None:
     from gadp_stack.torch_runtime import torch
 
@@ -148,7 +149,7 @@ def _init(
     from gadp_stack.policy.runner import PolicyRunner
     from gadp_stack.policy.train import GGCNN_WEIGHTS
 
-    policy = load_policy(Path(checkpoint))
+    policy = load_policy(Path(checkpoint)).to(torch.device(device))
     policy.cfg = ablated_config(policy.cfg, ablation, mode, projection_steps)
     pipeline = ObservationPipeline(
         policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
@@ -273,6 +274,7 @@ def evaluate(
     videos: int = 0,
     projection_steps: int | None = None,
     tcp_length_error_m: float = 0.0,
+    device: str = "cpu",
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell.
@@ -323,6 +325,7 @@ def evaluate(
             tcp_length_error_m,
             videos,
             str(out / "videos"),
+            device,
         )
         with (
             ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool,

@@ -109,6 +109,9 @@ class Sampler:
         settings (a launch profile's). The projection keeps every chunk inside the arm's own
         limits too (`SafetyConstraints.for_arm`), so the arm executes it as certified."""
         self.policy = policy.eval()
+        # The networks run where the policy's weights are (a CUDA device with `gadp eval
+        # --device`); noise is drawn on the CPU so a seed gives the same chunks on any device.
+        self.device = next(policy.parameters()).device
         self.cfg = (
             policy.cfg if projection is None else dataclasses.replace(policy.cfg, projection=projection)
         )
@@ -130,27 +133,27 @@ class Sampler:
         """Projects the executed steps of a normalised chunk; returns it renormalised, the raw
         projected steps and the status."""
         norm = self.policy.action_norm
-        raw = norm.unnormalize(sample[0]).double().numpy()
+        raw = norm.unnormalize(sample[0]).double().cpu().numpy()
         s, e = self.cfg.action_start, self.cfg.action_start + self.cfg.n_action_steps
         safe, result = self.projector.project(start_tcp, raw[s:e, TRANSLATION])
         raw[s:e, TRANSLATION] = safe
-        return norm.normalize(torch.from_numpy(raw).float())[None], raw[s:e], result.status
+        return norm.normalize(torch.from_numpy(raw).float().to(self.device))[None], raw[s:e], result.status
+
+    def _inputs(
+        self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray
+    ) -> tuple[torch.Tensor, ...]:
+        return tuple(torch.from_numpy(a).float()[None].to(self.device) for a in (points, state, grasp_map))
 
     def optimize(self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray) -> None:
         """Traces and freezes the encoders and the UNet for this observation shape (the hot path
         then skips Python module dispatch); the results stay numerically equivalent."""
         with torch.inference_mode():
-            args = (
-                torch.from_numpy(points).float()[None],
-                torch.from_numpy(state).float()[None],
-                torch.from_numpy(grasp_map).float()[None],
-            )
+            args = self._inputs(points, state, grasp_map)
             encoder = torch.jit.freeze(torch.jit.trace(_Encoder(self.policy).eval(), args))
             cond = encoder(*args)
-            x = torch.zeros((1, self.cfg.horizon, self.cfg.action_dim))
-            unet = torch.jit.freeze(
-                torch.jit.trace(self.policy.unet.eval(), (x, torch.zeros(1, dtype=torch.long), cond))
-            )
+            x = torch.zeros((1, self.cfg.horizon, self.cfg.action_dim), device=self.device)
+            t = torch.zeros(1, dtype=torch.long, device=self.device)
+            unet = torch.jit.freeze(torch.jit.trace(self.policy.unet.eval(), (x, t, cond)))
         self._encode, self._unet = encoder, unet
 
     def share_traced(self, other: Sampler) -> None:
@@ -166,26 +169,22 @@ class Sampler:
         real TCP position `start_tcp` (world frame)."""
         encode = self._encode or self.policy.encode
         unet = self._unet or self.policy.unet
-        cond = encode(
-            torch.from_numpy(points).float()[None],
-            torch.from_numpy(state).float()[None],
-            torch.from_numpy(grasp_map).float()[None],
-        )
-        x = torch.randn((1, self.cfg.horizon, self.cfg.action_dim), generator=self.generator)
+        cond = encode(*self._inputs(points, state, grasp_map))
+        x = torch.randn((1, self.cfg.horizon, self.cfg.action_dim), generator=self.generator).to(self.device)
         steps = self.scheduler.timesteps
         status, spent = "off", 0.0
         s, e = self.cfg.action_start, self.cfg.action_start + self.cfg.n_action_steps
         executed = None
         for i, t in enumerate(steps):
-            pred = unet(x, t.expand(1), cond)
+            pred = unet(x, t.expand(1).to(self.device), cond)
             x = self.scheduler.step(pred, t, x).prev_sample
             if self.projector is not None and i >= len(steps) - self.cfg.projection.last_k_steps:
-                denoised = self.policy.action_norm.unnormalize(x[0]).double().numpy()[s:e]
+                denoised = self.policy.action_norm.unnormalize(x[0]).double().cpu().numpy()[s:e]
                 t0 = time.perf_counter()
                 x, executed, status = self._project(x, start_tcp)
                 spent += time.perf_counter() - t0
         if executed is None:  # projection off
-            executed = denoised = self.policy.action_norm.unnormalize(x[0]).double().numpy()[s:e]
+            executed = denoised = self.policy.action_norm.unnormalize(x[0]).double().cpu().numpy()[s:e]
         return SampleResult(
             actions=executed, denoised=denoised, projection_status=status, projection_seconds=spent
         )
