@@ -118,16 +118,10 @@ impl AxisBounds {
             self.step_hi[a] = step;
         }
         let floor = c.table_z + c.eps_safe + fingertip_below_tcp;
-        // The bounds without the boxes, and every box face's candidate bound per step.
+        // The bounds without the boxes, per step.
         let mut p = *start;
-        let mut faces: Vec<Vec<[Option<Face>; 6]>> =
-            vec![Vec::with_capacity(n); c.keepout_boxes.len()];
-        for (j, delta) in deltas.iter().enumerate() {
+        for delta in deltas {
             p += delta;
-            // Where the TCP can be after j + 1 steps at most, per axis.
-            let travel = |a: usize| (j + 1) as f64 * self.step_hi[a];
-            let reach_lo = |a: usize| start[a] - travel(a);
-            let reach_hi = |a: usize| start[a] + travel(a);
             let mut lo = [f64::NEG_INFINITY; 3];
             let mut hi = [f64::INFINITY; 3];
             lo[2] = floor;
@@ -137,34 +131,6 @@ impl AxisBounds {
             if let Some(max) = &c.workspace_max {
                 (0..3).for_each(|a| hi[a] = hi[a].min(max[a]));
             }
-            let q = p + fingertip_offset(fingertip_below_tcp);
-            for (b, box_faces) in c.keepout_boxes.iter().zip(faces.iter_mut()) {
-                // Faces in a fixed order (x-, x+, y-, y+, z-, z+) for determinism; None where the
-                // face's half-space is incompatible with the step's other bounds or unreachable.
-                let mut row = [None; 6];
-                for a in 0..3 {
-                    let tcp_shift = p[a] - q[a];
-                    let below = (b.min[a] - c.eps_safe) + tcp_shift; // TCP bound: p_a <= below
-                    let above = (b.max[a] + c.eps_safe) + tcp_shift; // TCP bound: p_a >= above
-                    if below >= lo[a].max(reach_lo(a)) {
-                        row[2 * a] = Some(Face {
-                            axis: a,
-                            upper: true,
-                            bound: below,
-                            clearance: below - p[a],
-                        });
-                    }
-                    if above <= hi[a].min(reach_hi(a)) {
-                        row[2 * a + 1] = Some(Face {
-                            axis: a,
-                            upper: false,
-                            bound: above,
-                            clearance: p[a] - above,
-                        });
-                    }
-                }
-                box_faces.push(row);
-            }
             for a in 0..3 {
                 self.d[a].push(delta[a]);
                 self.nominal[a].push(p[a]);
@@ -172,9 +138,42 @@ impl AxisBounds {
                 self.hi[a].push(hi[a]);
             }
         }
-        for box_faces in &faces {
-            let chosen = rule.choose(box_faces);
-            for (j, face) in chosen.into_iter().enumerate() {
+        // Then box by box, in order: each face is checked against the bounds as the boxes before
+        // it left them, and the chosen faces tighten those bounds.
+        let shift = -fingertip_offset(fingertip_below_tcp); // TCP minus fingertip point
+        for b in &c.keepout_boxes {
+            let steps: Vec<[Option<Face>; 6]> = (0..n)
+                .map(|j| {
+                    // Where the TCP can be after j + 1 steps at most, per axis.
+                    let travel = |a: usize| (j + 1) as f64 * self.step_hi[a];
+                    // Faces in a fixed order (x-, x+, y-, y+, z-, z+) for determinism; None where
+                    // the face's half-space is incompatible with the step's bounds or unreachable.
+                    let mut row = [None; 6];
+                    for a in 0..3 {
+                        let x = self.nominal[a][j];
+                        let below = (b.min[a] - c.eps_safe) + shift[a]; // TCP bound: p_a <= below
+                        let above = (b.max[a] + c.eps_safe) + shift[a]; // TCP bound: p_a >= above
+                        if below >= self.lo[a][j].max(start[a] - travel(a)) {
+                            row[2 * a] = Some(Face {
+                                axis: a,
+                                upper: true,
+                                bound: below,
+                                clearance: below - x,
+                            });
+                        }
+                        if above <= self.hi[a][j].min(start[a] + travel(a)) {
+                            row[2 * a + 1] = Some(Face {
+                                axis: a,
+                                upper: false,
+                                bound: above,
+                                clearance: x - above,
+                            });
+                        }
+                    }
+                    row
+                })
+                .collect();
+            for (j, face) in rule.choose(&steps).into_iter().enumerate() {
                 match face {
                     Some(f) if f.upper => self.hi[f.axis][j] = self.hi[f.axis][j].min(f.bound),
                     Some(f) => self.lo[f.axis][j] = self.lo[f.axis][j].max(f.bound),
