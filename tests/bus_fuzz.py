@@ -46,7 +46,7 @@ def _bad_array():
     nan = st.sampled_from([np.nan, np.inf, -np.inf]).map(
         lambda v: ["<f4", [1, 8], np.full((1, 8), v, dtype="<f4").tobytes()]
     )
-    huge = st.just(["<f4", [2**31, 2**31, 3], b"\0" * 12])
+    huge = st.sampled_from([["<f4", [2**31, 2**31, 3], b"\0" * 12], ["<f4", [0, 2**64 - 1], b""]])
     return st.one_of(st.tuples(dtype, shape, data).map(list), nan, huge)
 
 

@@ -277,10 +277,12 @@ def test_an_oversized_payload_is_refused_before_decoding():
         msg.from_json(b" " * (limit + 1), msg.GripperRequest, "k", max_bytes=limit)
 
 
-@pytest.mark.parametrize("shape", [(-1, 3), (2**31, 2**31, 3), (2**32, 2**32)])
+@pytest.mark.parametrize(
+    "shape", [(-1, 3), (2**31, 2**31, 3), (2**32, 2**32), (0, 2**64 - 1), (0, 2**40, 2**40), (4, -1)]
+)
 def test_arrays_claiming_impossible_shapes_are_schema_errors(shape):
-    with pytest.raises(msg.SchemaError, match="shape"):
-        msg.Array("<f4", shape, b"\0" * 12).numpy()
+    with pytest.raises(msg.SchemaError, match="carries"):
+        msg.Array("<f4", shape, b"\0" * 12 if 0 not in shape else b"").numpy()
 
 
 def test_a_full_inbox_drops_its_oldest_input_and_counts_it():

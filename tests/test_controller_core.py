@@ -18,10 +18,12 @@ from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.stack import limits
 from gadp_stack.stack.controller_core import (
     RESYNC,
+    SWAP_WAIT_MAX_S,
     ControllerCore,
     ControllerSettings,
     JournalStart,
     Publish,
+    SwapExpired,
     SwapOrder,
 )
 from gadp_stack.stack.controller_node import JOURNAL_NAME, replay_event, swap_record
@@ -79,13 +81,7 @@ class Rig:
         out = replay_event(self.core, kind, self.mono, wall, payload)
         for o in out:
             if self.journal:
-                self.journal.write(
-                    *(
-                        ("out:swap", self.mono, wall, swap_record(o))
-                        if isinstance(o, SwapOrder)
-                        else ("out:" + o.key, self.mono, wall, msg.encode(o.message))
-                    )
-                )
+                self.journal.write(*_journaled(o, self.mono, wall))
             if isinstance(o, Publish) and o.key == "command":
                 self.commands.append(o.message)
                 if o.message.kind == "execute":
@@ -143,6 +139,17 @@ class Rig:
 
     def executed(self) -> list[msg.Command]:
         return [c for c in self.commands if c.kind == "execute"]
+
+
+def _journaled(o, mono: float, wall: int) -> tuple:
+    """An output as the controller node journals it."""
+    import msgspec
+
+    if isinstance(o, SwapOrder):
+        return "out:swap", mono, wall, swap_record(o)
+    if isinstance(o, SwapExpired):
+        return "out:swap_expired", mono, wall, msgspec.json.encode(o)
+    return "out:" + o.key, mono, wall, msg.encode(o.message)
 
 
 def step(dz: float = -0.01, close: bool = False) -> np.ndarray:
@@ -295,6 +302,22 @@ def test_a_swap_waits_until_the_longer_gripper_s_fingertips_clear_the_surfaces()
     assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
 
 
+def test_a_swap_that_waits_too_long_for_the_release_is_refused_and_replays(tmp_path):
+    rig = Rig(tmp_path)
+    rig.gripper_closed = True  # e.g. a missed grasp the policy never opens again
+    rig.run(0.05)
+    rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
+    rig.run(SWAP_WAIT_MAX_S + 1.0)
+    expired = [o for o in rig.outputs if isinstance(o, SwapExpired)]
+    assert len(expired) == 1 and "release" in expired[0].reason
+    assert rig.core.pending_swap is None and not any(isinstance(o, SwapOrder) for o in rig.outputs)
+    rig.gripper_closed = False
+    rig.run(1.0)
+    assert not any(isinstance(o, SwapOrder) for o in rig.outputs), "an expired swap went after all"
+    rig.journal.close()
+    assert replay_journal(tmp_path / JOURNAL_NAME).identical
+
+
 def test_failed_swap_keeps_the_mounted_gripper():
     import json
 
@@ -389,6 +412,18 @@ def test_commands_stay_in_limits_for_a_wild_chunk():
     # The first started where the chunk planned it; once it was clamped, the second started
     # elsewhere than planned.
     assert rig.core.clamped_on_plan == 1
+
+
+def test_a_clamp_of_a_later_row_equal_to_an_earlier_one_is_counted_on_plan():
+    """Five equal rows of -4 cm from 20 cm: the fifth would end below the floor and is clamped
+    where the chunk planned it (16 cm below its start), though it equals the first row."""
+    rig = Rig()
+    rig.idle = False  # the arm reports its first origin throughout: the controller chains goals
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step(dz=-0.04)] * 5))
+    rig.run(3.0)
+    assert len(rig.executed()) == 5
+    assert rig.core.clamped == 1 and rig.core.clamped_on_plan == 1
 
 
 def test_a_clamp_from_an_origin_the_arm_rebased_is_not_counted_against_the_projection():

@@ -205,6 +205,10 @@ def session_run(tmp_path_factory):
         )
         time.sleep(1.5)  # the next heartbeats carry the refusal counts
         facts["pids_before_fuzz"] = pids_before_fuzz
+        # An exception in a Zenoh callback thread does not end a node: it would show in its log.
+        facts["tracebacks_after_fuzz"] = {
+            p.name: p.read_text(errors="replace").count("Traceback") for p in (run_dir / "logs").glob("*.log")
+        }
         facts["pids_after_fuzz"] = {n: watch.pid_of(n) for n in pids_before_fuzz}
         facts["counters_after_fuzz"] = {
             n: [b for b in watch.of(msg.Heartbeat) if b.header.node == n][-1].counters
@@ -396,6 +400,7 @@ def test_fuzzed_bus_traffic_is_refused_and_every_node_stays_up(session_run):
     cases = session_run["fuzz_cases"]
     assert sum(cases.values()) >= FUZZ_CASES
     assert session_run["pids_after_fuzz"] == session_run["pids_before_fuzz"], "a node restarted"
+    assert not any(session_run["tracebacks_after_fuzz"].values()), session_run["tracebacks_after_fuzz"]
     counters = session_run["counters_after_fuzz"]
     refusals = {n: sum(v for c, v in cs.items() if c.startswith("refused:")) for n, cs in counters.items()}
     print(f"fuzz: {sum(cases.values())} cases in {session_run['fuzz_s']:.1f} s; refusals counted {refusals}")

@@ -86,5 +86,5 @@ processes:
   sim: {host: robot, restart: {policy: on-failure, max_restarts: 2, backoff_s: 1.0}}
   perception: {host: robot, restart: {policy: on-failure, max_restarts: 3, backoff_s: 0.5}}
   controller: {host: robot, restart: {policy: on-failure, max_restarts: 2, backoff_s: 0.2}, inputs: {robot_state_timeout_s: 0.5}}
-  recorder: {host: robot, restart: {policy: always, max_restarts: 3, backoff_s: 0.5}}
+  recorder: {host: robot, restart: {policy: always, max_restarts: 3, backoff_s: 0.5}, inputs: {queue_depth: 8192}}
   policy: {host: compute, threads: 1, restart: {policy: on-failure, max_restarts: 3, backoff_s: 0.5}, inputs: {chunk_timeout_s: 2.0}}

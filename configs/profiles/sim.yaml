@@ -29,4 +29,5 @@ processes:
   perception: {restart: {policy: on-failure, max_restarts: 3, backoff_s: 0.5}}
   policy: {threads: 1, restart: {policy: on-failure, max_restarts: 3, backoff_s: 0.5}, inputs: {chunk_timeout_s: 2.0}}
   controller: {restart: {policy: on-failure, max_restarts: 2, backoff_s: 0.2}, inputs: {robot_state_timeout_s: 0.5}}
-  recorder: {restart: {policy: always, max_restarts: 3, backoff_s: 0.5}}
+  # The recorder keeps every message for the bus log: a deep queue rides out a slow rerun write.
+  recorder: {restart: {policy: always, max_restarts: 3, backoff_s: 0.5}, inputs: {queue_depth: 8192}}

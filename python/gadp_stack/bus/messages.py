@@ -48,11 +48,11 @@ class Array(msgspec.Struct, array_like=True, frozen=True):
             raise SchemaError(f"array dtype {self.dtype!r} is not numeric")
         if len(self.data) % dtype.itemsize:
             raise SchemaError(f"array of {len(self.data)} bytes is not a whole number of {self.dtype}")
-        if any(n < 0 for n in self.shape):
-            raise SchemaError(f"array shape {self.shape} has a negative dimension")
         out = np.frombuffer(self.data, dtype=dtype)
-        expected = math.prod(self.shape)  # Python integers: a huge claimed shape cannot overflow
-        if out.size != expected:
+        # Python integers (no overflow), and no dimension larger than the values carried: numpy
+        # refuses to even describe an empty array of shape (0, 2**64 - 1).
+        fits = all(0 <= n <= max(out.size, 1) for n in self.shape) and out.size == math.prod(self.shape)
+        if not fits:
             raise SchemaError(f"array of shape {self.shape} carries {out.size} {self.dtype} values")
         return out.reshape(self.shape)
 

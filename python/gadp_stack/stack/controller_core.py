@@ -23,6 +23,9 @@ STATUS_PERIOD_S = 0.1  # status is also sent on every change
 # contact, actions dropped as stale, chunks merged) the chunk was not being run as planned anyway.
 ON_PLAN_TOLERANCE_M = 1e-4
 PLANS_KEPT = 16  # chunks whose plan is remembered (a few seconds of chunks)
+# A swap waits at most this long for the release or the clearance, then is refused (the operator
+# waits 60 s for the answer by default, so the refusal reaches them).
+SWAP_WAIT_MAX_S = 50.0
 MOUNTED_PERIOD_S = 1.0  # late joiners (a restarted policy) learn the gripper within this
 
 
@@ -40,7 +43,7 @@ class ControllerSettings:
     # A swap moves the fingertips by the change of gripper length, with no projection to check
     # the new ones: it waits until they would stay this high (the highest surface, table or
     # keep-out box top, plus eps_safe).
-    swap_floor_z_m: float
+    swap_floor_z_m: float = float("-inf")  # journals written before the field replay without it
 
     @classmethod
     def from_profile(cls, spec) -> ControllerSettings:
@@ -73,6 +76,14 @@ class SwapOrder(msgspec.Struct, frozen=True):
 RESYNC = SwapOrder(yaml="", source="", request="resync")
 
 
+class SwapExpired(msgspec.Struct, frozen=True):
+    """A swap that waited `SWAP_WAIT_MAX_S` for the release or the clearance and was dropped
+    (journaled as the controller's output; the node refuses the operator's query with `reason`)."""
+
+    request: str
+    reason: str
+
+
 class JournalStart(msgspec.Struct, frozen=True):
     """The journal's `init` record: what a fresh core is built from (the controller started or
     restarted)."""
@@ -93,6 +104,16 @@ class SwapReply(msgspec.Struct, frozen=True):
 
 
 @dataclass(frozen=True)
+class _Plan:
+    """A chunk as the controller received it: where the projection certified it from."""
+
+    start: np.ndarray
+    actions: np.ndarray
+    t_obs: float
+    dt: float
+
+
+@dataclass(frozen=True)
 class Publish:
     """A message to publish on `key` (a `Keys` attribute name)."""
 
@@ -101,7 +122,7 @@ class Publish:
 
 
 # What the core emits: messages to publish, and orders for the arm.
-Output = Publish | SwapOrder
+Output = Publish | SwapOrder | SwapExpired
 
 
 class ControllerCore:
@@ -113,7 +134,7 @@ class ControllerCore:
         self.last_chunk_seq = 0
         self.clamped = 0  # commands the final clamp changed
         self.clamped_on_plan = 0  # ... of which started where their certified chunk planned them
-        self._plans: OrderedDict[int, tuple[np.ndarray, np.ndarray]] = OrderedDict()  # seq -> start, actions
+        self._plans: OrderedDict[int, _Plan] = OrderedDict()  # by chunk seq
         self.state = "no_robot"
         self.robot: msg.RobotState | None = None
         self.robot_recv = -np.inf
@@ -225,25 +246,31 @@ class ControllerCore:
             self.scheduler.submit(
                 chunk.header.seq, chunk.t_obs, chunk.dt, chunk.header.profile_id, chunk.actions.numpy(), now
             )
-            self._plans[chunk.header.seq] = (chunk.start_tcp.numpy(), chunk.actions.numpy())
+            self._plans[chunk.header.seq] = _Plan(
+                chunk.start_tcp.numpy(), chunk.actions.numpy(), chunk.t_obs, chunk.dt
+            )
             while len(self._plans) > PLANS_KEPT:
                 self._plans.popitem(last=False)
         except SchedulerError:
             pass  # counted in the scheduler's stats: foreign profile, stale seq, non-finite...
         return self._status(mono, wall_ns, force=True)
 
-    def request_swap(self, profile_yaml: str, source: str, request_id: str) -> None:
+    def request_swap(self, profile_yaml: str, source: str, request_id: str, mono: float) -> None:
         """A validated profile to mount at the next boundary; a newer request replaces a waiting one."""
         self.pending_swap = SwapOrder(profile_yaml, source, request_id)
         self._pending_profile = GripperProfile.from_yaml(profile_yaml, source)
+        self._pending_since = mono
         self.swap_waited_for = ""
 
-    def _swap_blocker(self) -> str:
-        """Why the pending swap cannot go now: `release` while the gripper is closed (it may hold
-        an object), `clearance` while the new fingertips would come lower than the swap floor."""
+    def swap_blocker(self, new: GripperProfile) -> str:
+        """Why a swap to `new` cannot go now: `release` while the gripper is closed (it may hold
+        an object), `clearance` while the new fingertips would come lower than the swap floor;
+        empty when it can (or the arm has not reported yet)."""
+        if self.robot is None:
+            return ""
         if self.holding():
             return "release"
-        new, tcp_z = self._pending_profile, float(self.robot.tcp.numpy()[2])
+        tcp_z = float(self.robot.tcp.numpy()[2])
         tips_z = tcp_z + self.profile.tcp_length_m - new.tcp_length_m - new.fingertip_below_tcp_m
         return "clearance" if tips_z < self.settings.swap_floor_z_m else ""
 
@@ -294,15 +321,17 @@ class ControllerCore:
             return self.robot.planning_origin.numpy()
         return self.expected_origin
 
-    def _planned_start(self, seq: int, action: np.ndarray) -> np.ndarray | None:
-        """Where chunk `seq` planned `action` to start (its start plus the steps before it), or None
-        when the action is not one of the chunk's rows as sent (merged by the aggregation)."""
+    def _planned_start(self, seq: int, due: float, action: np.ndarray) -> np.ndarray | None:
+        """Where chunk `seq` planned its row due at `due` to start (its start plus the rows before
+        it), or None when the action is not that row as sent (merged by the aggregation)."""
         plan = self._plans.get(seq)
         if plan is None:
             return None
-        start, actions = plan
-        rows = np.flatnonzero(np.all(actions == action, axis=1))
-        return start + actions[: rows[0], :3].sum(axis=0) if len(rows) else None
+        # Row i is due at t_obs + i dt + the execution offset (the scheduler's rule).
+        i = int(round((due - plan.t_obs - self.settings.execution_offset_s) / plan.dt))
+        if not (0 <= i < len(plan.actions) and np.array_equal(plan.actions[i], action)):
+            return None
+        return plan.start + plan.actions[:i, :3].sum(axis=0)
 
     def _at_boundary(self) -> bool:
         return self._arm_done() and (self.scheduler.queued == 0 or self.settings.swap_at == "action_boundary")
@@ -319,15 +348,20 @@ class ControllerCore:
         if self.arm_disagrees and not self.swapping:
             self.swapping = True  # nothing runs until the arm's gripper is read back and mounted
             out.append(RESYNC)
-        elif self.pending_swap is not None and (blocker := self._swap_blocker()):
+        elif self.pending_swap is not None and (blocker := self.swap_blocker(self._pending_profile)):
             self.swap_waited_for = blocker  # the chunks run on until the policy releases or rises
+            if mono - self._pending_since > SWAP_WAIT_MAX_S:
+                out.append(
+                    SwapExpired(self.pending_swap.request, f"waited {SWAP_WAIT_MAX_S:g} s for the {blocker}")
+                )
+                self.pending_swap = None
         elif self.pending_swap is not None and not self.swapping and self._at_boundary():
             self.pending_swap, self.swapping, swap = None, True, self.pending_swap
             out.append(swap)
         held_for_swap = (
             self.pending_swap is not None
             and self.settings.swap_at == "action_boundary"
-            and not self._swap_blocker()
+            and not self.swap_blocker(self._pending_profile)
         )
         if self.swapping or held_for_swap:  # action_boundary: no further action of the old chunk starts
             self.state = "swapping"
@@ -344,7 +378,7 @@ class ControllerCore:
                 self.settings.table_z_m + self.settings.eps_safe_m + self.profile.fingertip_below_tcp_m,
             )
             self.clamped += clamped
-            planned = self._planned_start(int(c.seq), c.action)
+            planned = self._planned_start(int(c.seq), float(c.due), c.action)
             if clamped and planned is not None and np.linalg.norm(origin - planned) <= ON_PLAN_TOLERANCE_M:
                 self.clamped_on_plan += 1
             if action is not None:

@@ -5,6 +5,7 @@ journals every input with its clock readings for replay."""
 from __future__ import annotations
 
 import dataclasses
+import queue
 import time
 
 import msgspec
@@ -16,6 +17,7 @@ from gadp_stack.stack.controller_core import (
     ControllerCore,
     ControllerSettings,
     JournalStart,
+    SwapExpired,
     SwapOrder,
     SwapReply,
 )
@@ -35,6 +37,8 @@ class ControllerNode(Node):
         self.core = ControllerCore(self.settings, yaml_text, source)
         self.profile_id = self.core.profile.id
         self.inputs = self.inbox("inputs")
+        # The arm's swap answers: never dropped (a lost one would leave the controller swapping).
+        self.swap_replies: queue.SimpleQueue = queue.SimpleQueue()
         self.session.declare_subscriber(
             self.keys.robot_state, lambda s: self._on_input("state", s, msg.RobotState)
         )
@@ -75,13 +79,19 @@ class ControllerNode(Node):
     def _on_input(self, kind: str, sample, message_type: type) -> None:
         """A valid input goes on as its raw bytes (the journal keeps those, replay decodes them)."""
         if self.read(sample, message_type) is not None:
-            self._enqueue(kind, sample.payload.to_bytes())
+            self.inputs.put((kind, time.monotonic(), time.time_ns(), sample.payload.to_bytes()))
 
-    def _enqueue(self, kind: str, payload: bytes) -> None:
-        self.inputs.put((kind, time.monotonic(), time.time_ns(), payload))
+    def _swap_replied(self, reply: SwapReply) -> None:
+        self.swap_replies.put(("swap_reply", time.monotonic(), time.time_ns(), msgspec.json.encode(reply)))
 
     def _publish(self, outputs, mono: float, wall_ns: int) -> None:
         for o in outputs:
+            if isinstance(o, SwapExpired):
+                self.journal.write("out:swap_expired", mono, wall_ns, msgspec.json.encode(o))
+                waiting = self.waiting_swaps.pop(o.request, None)
+                if waiting is not None:
+                    waiting[0].reply_err(f"swap refused: {o.reason}")
+                continue
             if isinstance(o, SwapOrder):
                 self.journal.write("out:swap", mono, wall_ns, swap_record(o))
                 self._ask_arm(o)
@@ -118,7 +128,7 @@ class ControllerNode(Node):
                     answer = SwapReply(True, arm.profile_yaml, arm.source, "", order.request)
                 except msg.SchemaError as e:  # an answer this controller cannot read: the swap failed
                     answer = SwapReply(False, order.yaml, order.source, str(e), order.request)
-            self._enqueue("swap_reply", msgspec.json.encode(answer))
+            self._swap_replied(answer)
 
         self.session.get(
             self.keys.sim_gripper, payload=payload, timeout=SIM_QUERY_TIMEOUT_S, handler=on_reply
@@ -152,17 +162,14 @@ class ControllerNode(Node):
         while (query := self.gripper_queries.try_recv()) is not None:
             if (req := self.request(query, msg.GripperRequest)) is None:
                 continue
-            if not req.defer and self.core.holding():
-                self._refused(str(query.key_expr))
-                query.reply_err(
-                    "the gripper is closed and may hold an object: swap refused "
-                    "(defer=true waits for the release)"
-                )
-                continue
             try:
-                GripperProfile.from_yaml(req.profile_yaml, req.source)  # refused here: nothing changes
+                new = GripperProfile.from_yaml(req.profile_yaml, req.source)  # refused: nothing changes
             except ProfileError as e:
                 query.reply_err(str(e))
+                continue
+            if not req.defer and (blocker := self.core.swap_blocker(new)):
+                self._refused(str(query.key_expr))
+                query.reply_err(f"swap refused: it would wait for the {blocker} (defer=true waits)")
                 continue
             payload = query.payload.to_bytes()
             mono, wall_ns = time.monotonic(), time.time_ns()
@@ -182,14 +189,14 @@ class ControllerNode(Node):
             delay = next_tick - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
-            for item in self.inputs.drain():
+            for item in self.inputs.drain() + _drain(self.swap_replies):
                 self._handle(*item)
             self._serve_gripper_set()
             if self.swap_deadline is not None and time.monotonic() > self.swap_deadline:
                 # The arm never answered (it may be down): count the swap failed; the arm's gripper is
                 # read back after.
                 answer = SwapReply(False, "", "", "no answer from the arm", self.swap_request)
-                self._enqueue("swap_reply", msgspec.json.encode(answer))
+                self._swap_replied(answer)
                 self.swap_deadline = None
                 continue
             mono, wall_ns = time.monotonic(), time.time_ns()
@@ -206,6 +213,15 @@ class ControllerNode(Node):
         super().close()
 
 
+def _drain(q: queue.SimpleQueue) -> list:
+    items = []
+    while True:
+        try:
+            items.append(q.get_nowait())
+        except queue.Empty:
+            return items
+
+
 def replay_event(core: ControllerCore, kind: str, mono: float, wall_ns: int, payload: bytes) -> list:
     """Applies one journaled input to the core and returns its outputs (live and replay alike)."""
     if kind == "tick":
@@ -218,7 +234,7 @@ def replay_event(core: ControllerCore, kind: str, mono: float, wall_ns: int, pay
         return core.on_chunk(m, mono, wall_ns) if isinstance(m, msg.ActionChunk) else []
     if kind == "swap_request":
         req = msg.from_json(payload, msg.GripperRequest)
-        core.request_swap(req.profile_yaml, req.source, str(wall_ns))
+        core.request_swap(req.profile_yaml, req.source, str(wall_ns), mono)
         return []
     if kind == "swap_reply":
         r = msgspec.json.decode(payload, type=SwapReply)

@@ -9,7 +9,13 @@ import msgspec
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
-from gadp_stack.stack.controller_core import ControllerCore, ControllerSettings, JournalStart, SwapOrder
+from gadp_stack.stack.controller_core import (
+    ControllerCore,
+    ControllerSettings,
+    JournalStart,
+    SwapExpired,
+    SwapOrder,
+)
 from gadp_stack.stack.controller_node import replay_event, swap_record
 
 
@@ -37,6 +43,8 @@ class ReplayReport:
 def _encoded(o) -> tuple[str, bytes]:
     if isinstance(o, SwapOrder):
         return "out:swap", swap_record(o)
+    if isinstance(o, SwapExpired):
+        return "out:swap_expired", msgspec.json.encode(o)
     return "out:" + o.key, msg.encode(o.message)
 
 

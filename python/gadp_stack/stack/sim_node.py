@@ -44,6 +44,7 @@ class SimNode(Node):
         # Execute commands received, by id, with the stamp of the controller that sent them: a
         # second copy is a duplicate, a jump in the ids a lost command (the soak's ledger).
         self.received: OrderedDict[int, int] = OrderedDict()
+        self.highest_cmd_seq = 0
         self.pending: list[msg.Command] = []
         self._period_ticks = int(round(self.spec.rates.action_period_s * self.spec.rates.servo_hz))
         self._state_every = max(1, int(round(self.spec.rates.servo_hz / self.spec.rates.state_hz)))
@@ -147,10 +148,10 @@ class SimNode(Node):
             same = self.received[c.cmd_seq] == c.header.stamp_ns
             self.count("commands_duplicated" if same else "commands_reissued")
             return
-        newest = next(reversed(self.received), None)
-        if newest is not None and c.cmd_seq > newest + 1:
-            for _ in range(c.cmd_seq - newest - 1):
+        if self.highest_cmd_seq and c.cmd_seq > self.highest_cmd_seq + 1:
+            for _ in range(c.cmd_seq - self.highest_cmd_seq - 1):
                 self.count("commands_lost")
+        self.highest_cmd_seq = max(self.highest_cmd_seq, c.cmd_seq)
         self.received[c.cmd_seq] = c.header.stamp_ns
         while len(self.received) > LEDGER_SIZE:
             self.received.popitem(last=False)

@@ -59,11 +59,12 @@ class NodeResources:
     samples: list[tuple[float, int, int, int]] = field(default_factory=list)  # at_s, pid, RSS kB, fds
 
     def growth_pct(self, warmup_s: float) -> float | None:
-        """The largest RSS growth of one process of this node from its first sample after the
-        warm-up to its last (a restarted node starts a new process)."""
+        """The largest RSS growth of one process of this node from its first sample after its own
+        warm-up (a restarted node starts a new process, which warms up again) to its last."""
         growths = []
         for pid in {p for _, p, _, _ in self.samples}:
-            rss = [r for t, p, r, _ in self.samples if p == pid and t >= warmup_s]
+            born = min(t for t, p, _, _ in self.samples if p == pid)
+            rss = [r for t, p, r, _ in self.samples if p == pid and t >= born + warmup_s]
             if len(rss) >= 2 and rss[0] > 0:
                 growths.append(100.0 * (rss[-1] - rss[0]) / rss[0])
         return max(growths) if growths else None
@@ -152,6 +153,15 @@ def load_gripper_id(text: str, path: Path) -> str:
     return GripperProfile.from_yaml(text, str(path)).id
 
 
+def _runs_node(pid: int, node: str) -> bool:
+    """Whether process `pid` is still `python -m gadp_stack.stack NODE` (a pid can be reused)."""
+    try:
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+    except OSError:
+        return False
+    return b"gadp_stack.stack" in argv and node.encode() in argv
+
+
 def _proc_sample(pid: int) -> tuple[int, int] | None:
     """RSS (kB) and open file descriptors of a process, from /proc; None once it is gone."""
     try:
@@ -197,12 +207,13 @@ def soak(
         cwd=REPO_ROOT,
         start_new_session=True,
     )
-    client = BusClient(spec, host)
     grippers = sorted(GRIPPER_DIR.glob("G*.yaml"))
     resources = {n: NodeResources(n) for n in ("sim", *KILLABLE)}
     swaps: list[Swap] = []
     kills: list[Kill] = []
+    client: BusClient | None = None
     try:
+        client = BusClient(spec, host)
         deadline = time.monotonic() + spec.startup_timeout_s + 60.0
         while not all(client.pid(n) for n in resources) or not client.chunk_profiles:
             if time.monotonic() > deadline or stack.poll() is not None:
@@ -239,7 +250,8 @@ def soak(
                 if now >= next_kill:
                     node = rng.choice(KILLABLE)
                     pid = client.pid(node)
-                    if pid is not None:
+                    # The pid of a node's last heartbeat: kill it only while it still runs that node.
+                    if pid is not None and _runs_node(pid, node):
                         os.kill(pid, signal.SIGKILL)
                         kills.append(Kill(now - t_start, node, pid))
                     next_kill = now + kill_every_s
@@ -255,9 +267,11 @@ def soak(
             except subprocess.TimeoutExpired:
                 os.killpg(stack.pid, signal.SIGKILL)
                 stack.wait()
-        client.close()
+        if client is not None:
+            client.close()
         log.close()
-    outcomes = json.loads((run_dir / "outcomes.json").read_text())
+    written = run_dir / "outcomes.json"  # missing only if gadp run had to be killed
+    outcomes = json.loads(written.read_text()) if written.exists() else {"outcomes": [], "restarts": {}}
     ended = [o for o in outcomes["outcomes"] if o.get("reason") != "interrupted"]
     causes: dict[str, int] = {}
     for o in ended:

@@ -282,8 +282,9 @@ class Supervisor:
                     "episode": k,
                     **json.loads(end.outcome_json),
                     "reason": end.reason,
-                    "changed_after_projection": self._clamped()[0] - clamped_before[0],
-                    "clamped_off_plan": self._clamped()[1] - clamped_before[1],
+                    # A controller restarted mid-episode counts from 0 again: never below 0.
+                    "changed_after_projection": max(0, self._clamped()[0] - clamped_before[0]),
+                    "clamped_off_plan": max(0, self._clamped()[1] - clamped_before[1]),
                     "wall_s": time.monotonic() - started,
                 }
             if time.monotonic() - started > ep.timeout_s:
@@ -296,8 +297,9 @@ class Supervisor:
 
 def outcome_table(outcomes: list[dict]) -> Table:
     t = terminal.table(
-        "Episodes (contacts: collisions counted by the sim; changed: actions the projection changed; "
-        "gap: the closest a fingertip came to the table)",
+        "Episodes (contacts: collisions counted by the sim; changed: certified commands the "
+        "controller's final check changed, 0 when all is well; gap: the closest a fingertip came "
+        "to the table)",
         [
             terminal.number("ep"),
             "gripper",
