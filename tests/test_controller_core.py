@@ -318,6 +318,23 @@ def test_a_swap_that_waits_too_long_for_the_release_is_refused_and_replays(tmp_p
     assert replay_journal(tmp_path / JOURNAL_NAME).identical
 
 
+def test_a_swap_goes_in_the_next_episode_when_the_arm_refused_the_last_command():
+    """Soak: a command sent as the episode ended is refused by the arm, which then never reports
+    it run; a swap waiting for the arm to have run every command must not hold the arm forever."""
+    from dataclasses import replace
+
+    rig = Rig(settings=replace(SETTINGS, swap_at="action_boundary"))
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()]))
+    rig.run(0.2)
+    assert len(rig.executed()) == 1
+    rig.last_cmd = 0  # the arm refused it: its episode had ended
+    rig.episode = 1  # the next episode begins
+    rig.event("swap_request", msg.to_json(msg.GripperRequest(profile_yaml=G3_YAML, source="G3.yaml")))
+    rig.run(0.3)
+    assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
+
+
 def test_failed_swap_keeps_the_mounted_gripper():
     import json
 

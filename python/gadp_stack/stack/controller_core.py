@@ -132,6 +132,7 @@ class ControllerCore:
         self.cmd_seq = 0
         self.episode = -1
         self.last_chunk_seq = 0
+        self.last_command_episode = -1  # the episode of the last command sent
         self.clamped = 0  # commands the final clamp changed
         self.clamped_on_plan = 0  # ... of which started where their certified chunk planned them
         self._plans: OrderedDict[int, _Plan] = OrderedDict()  # by chunk seq
@@ -296,9 +297,13 @@ class ControllerCore:
         return self._status(mono, wall_ns, force=True)
 
     def _arm_done(self) -> bool:
-        """The arm is idle and has run every command sent."""
+        """The arm is idle and has run every command sent, or is in a later episode than the last
+        command sent (the arm refuses commands that arrive after their episode ended, so it will
+        never report them run; waiting for them would hold a swap, and with it the arm, forever)."""
         r = self.robot
-        return r is not None and r.idle and r.last_command_seq == self.cmd_seq
+        if r is None or not r.idle:
+            return False
+        return r.last_command_seq == self.cmd_seq or r.header.episode != self.last_command_episode
 
     def _command(
         self, wall_ns: int, kind: str, action: msg.Array | None, chunk_seq: int, due: float, now: float
@@ -384,6 +389,7 @@ class ControllerCore:
             if action is not None:
                 self.expected_origin = origin + action[:3]
                 self.cmd_seq += 1
+                self.last_command_episode = self.episode
                 self.state = "running"
                 step = msg.Array.of(action)
                 out.append(self._command(wall_ns, "execute", step, int(c.seq), float(c.due), now))
