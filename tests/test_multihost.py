@@ -92,7 +92,7 @@ def two_hosts(tmp_path_factory):
                 "--host",
                 "robot",
                 "--episodes",
-                "1",
+                "2",
                 "--namespace",
                 namespace,
                 "--run-dir",
@@ -118,7 +118,15 @@ def two_hosts(tmp_path_factory):
         )
         hosts = [robot, compute]
         robot.wait_line("all nodes up", 90)
+        # The link is cut first, in the first episode's approach: the operator's swap below waits
+        # for the release (gripper closed) or the clearance, which may take most of an episode.
         time.sleep(4.0)  # the episode is running
+        facts["cut_ns"] = time.time_ns()
+        subprocess.run([*NETNS, "cut", prefix], check=True)
+        time.sleep(CUT_S)
+        facts["heal_ns"] = time.time_ns()
+        subprocess.run([*NETNS, "heal", prefix], check=True)
+        time.sleep(3.0)  # the episode resumes
         intruder = subprocess.run(
             [
                 "ip",
@@ -164,12 +172,6 @@ def two_hosts(tmp_path_factory):
             env=env,
             cwd=REPO_ROOT,
         )
-        time.sleep(2.0)
-        facts["cut_ns"] = time.time_ns()
-        subprocess.run([*NETNS, "cut", prefix], check=True)
-        time.sleep(CUT_S)
-        facts["heal_ns"] = time.time_ns()
-        subprocess.run([*NETNS, "heal", prefix], check=True)
         robot.proc.wait(200)
         facts["robot_output"] = "".join(robot.lines)
         yield facts
@@ -189,9 +191,8 @@ def _bus(run_dir):
 
 def test_episode_runs_across_hosts(two_hosts):
     outcomes = json.loads((two_hosts["robot_dir"] / "outcomes.json").read_text())["outcomes"]
-    assert len(outcomes) == 1 and outcomes[0]["reason"] in ("success", "max_actions", "reflex"), two_hosts[
-        "robot_output"
-    ]
+    assert len(outcomes) == 2, two_hosts["robot_output"]
+    assert all(o["reason"] in ("success", "max_actions", "reflex") for o in outcomes), two_hosts["robot_output"]
     chunks = [m for _, m in _bus(two_hosts["robot_dir"]) if isinstance(m, msg.ActionChunk)]
     assert len(chunks) > 5 and {c.header.node for c in chunks} == {"policy"}
 
