@@ -192,7 +192,8 @@ def _bus(run_dir):
 def test_episode_runs_across_hosts(two_hosts):
     outcomes = json.loads((two_hosts["robot_dir"] / "outcomes.json").read_text())["outcomes"]
     assert len(outcomes) == 2, two_hosts["robot_output"]
-    assert all(o["reason"] in ("success", "max_actions", "reflex") for o in outcomes), two_hosts["robot_output"]
+    reasons = [o["reason"] for o in outcomes]
+    assert set(reasons) <= {"success", "max_actions", "reflex"}, two_hosts["robot_output"]
     chunks = [m for _, m in _bus(two_hosts["robot_dir"]) if isinstance(m, msg.ActionChunk)]
     assert len(chunks) > 5 and {c.header.node for c in chunks} == {"policy"}
 
