@@ -222,6 +222,7 @@ def fake_evaluate(checkpoint, grippers, objects, trials, out, workers, **_option
         "mapping": True,
         "projection": "on (joint, last 1 DDIM steps)",
         "self_filter": True,
+        "wrist_self_filter": True,
         "tcp_length_error_m": 0.0,
         "train_grippers": ["G0"],
         "train_objects": ["block"],

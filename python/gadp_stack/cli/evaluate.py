@@ -52,6 +52,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="project after each of the last K DDIM steps (default: the checkpoint's)",
     )
     ev.add_argument(
+        "--no-wrist-self-filter",
+        action="store_true",
+        help="feed GG-CNN the raw wrist depth, the mounted gripper's own pixels in it",
+    )
+    ev.add_argument(
         "--device",
         default="cpu",
         help="where the policy's networks run in each worker: cpu (default: the workers share the "
@@ -94,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
                 projection_steps=args.projection_steps,
                 tcp_length_error_m=args.calibration_error_mm / 1e3,
                 device=chosen,
+                wrist_self_filter=not args.no_wrist_self_filter,
             )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")

@@ -71,6 +71,7 @@ def protocol_for(
     mode: str,
     projection_steps: int | None = None,
     tcp_length_error_m: float = 0.0,
+    wrist_self_filter: bool = True,
 ) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
     last K denoising steps that project) defaults to the checkpoint's."""
@@ -120,6 +121,7 @@ def protocol_for(
         if ABLATIONS[ablation].projection
         else "off",
         "self_filter": cfg.self_filter,
+        "wrist_self_filter": wrist_self_filter,
         "tcp_length_error_m": tcp_length_error_m,
         "train_objects": train_objects,
         "train_grippers": train_grippers,
@@ -139,6 +141,7 @@ def _init(
     videos: int,
     video_dir: str,
     device: str = "cpu",
+    wrist_self_filter: bool = True,
 ) -> None:
     from gadp_stack.torch_runtime import torch
 
@@ -159,6 +162,7 @@ def _init(
         sims={},
         scene=SceneConfig(randomize_object=randomize, tcp_length_error_m=tcp_length_error_m),
         videos=(videos, Path(video_dir)),
+        wrist_self_filter=wrist_self_filter,
     )
 
 
@@ -188,6 +192,7 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
         config = SimConfig(
             self_filter=cfg.self_filter,
             wrist_rgb=not cfg.use_gstar,
+            wrist_self_filter=_worker["wrist_self_filter"],
             scene=dataclasses.replace(_worker["scene"], object=obj),
         )
         _worker["sims"][key] = PandaSim(profile, config)
@@ -246,6 +251,7 @@ def _header(protocol: dict) -> str:
     p = protocol
     mapping = "on" if p["mapping"] else "off"
     cloud = "self-filtered" if p["self_filter"] else "raw"
+    wrist = "self-filtered" if p["wrist_self_filter"] else "raw"
     error_mm = 1e3 * p["tcp_length_error_m"]
     calibration = f"; grippers built {error_mm:+g} mm longer than their profiles" if error_mm else ""
     grippers, objects = (
@@ -255,7 +261,8 @@ def _header(protocol: dict) -> str:
     return (
         f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; seeds {p['seeds'][0]}..{p['seeds'][1]} "
         f"({p['trials']} trials per cell); ablation `{p['ablation']}` (mapping {mapping}, "
-        f"projection {p['projection']}); point cloud {cloud}; trained on {grippers} x {objects}"
+        f"projection {p['projection']}); point cloud {cloud}; wrist depth {wrist}; "
+        f"trained on {grippers} x {objects}"
         f"{calibration}\n\n"
     )
 
@@ -275,11 +282,13 @@ def evaluate(
     projection_steps: int | None = None,
     tcp_length_error_m: float = 0.0,
     device: str = "cpu",
+    wrist_self_filter: bool = True,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell.
     `tcp_length_error_m` builds every gripper that much longer than its profile says (a calibration
-    error the policy and the projection do not know about)."""
+    error the policy and the projection do not know about). `wrist_self_filter` off feeds GG-CNN
+    the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`)."""
     protocol = protocol_for(
         checkpoint,
         grippers,
@@ -291,6 +300,7 @@ def evaluate(
         mode,
         projection_steps,
         tcp_length_error_m,
+        wrist_self_filter,
     )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
@@ -326,6 +336,7 @@ def evaluate(
             videos,
             str(out / "videos"),
             device,
+            wrist_self_filter,
         )
         with (
             ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool,

@@ -111,6 +111,17 @@ class Camera:
         return cam @ rot.T.astype(np.float32) + data.cam_xpos[self.cam_id].astype(np.float32)
 
 
+def fill_robot_pixels(depth: np.ndarray, robot: np.ndarray) -> np.ndarray:
+    """A depth image with the pixels in `robot` set to the median depth of the others (the scene
+    behind the robot, as near as one number says it). Unchanged when the robot fills no pixel or
+    every pixel (then nothing says what lies behind it)."""
+    if not robot.any() or robot.all():
+        return depth
+    filled = depth.copy()
+    filled[robot] = np.median(depth[~robot])
+    return filled
+
+
 def crop_and_sample(points: np.ndarray, count: int, seed: int = 0) -> np.ndarray:
     """Workspace crop, then farthest-point sampling to `count` points (float32, (count, 3)).
     With fewer points than `count` after the crop, points repeat (a near-empty view)."""

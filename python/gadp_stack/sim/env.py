@@ -75,6 +75,12 @@ class SimConfig:
     self_filter: bool = False
     # Render the wrist RGB image (the policy reads it only in the no-G* ablation).
     wrist_rgb: bool = True
+    # Replace the wrist depth pixels that see the robot itself (the mounted gripper, its adapter)
+    # by the depth of the scene behind them (the median of the other pixels) before anything
+    # reads the image. GG-CNN is trained with the base gripper only; a gripper whose body fills a
+    # quarter of the wrist view (a 2F-85 on a long adapter) drove its quality under G*'s 0.7 on
+    # the object, leaving G* blank (README, "A gripper's body in the wrist view").
+    wrist_self_filter: bool = True
     # Start each episode from a random TCP offset of the home pose (demonstrations only).
     randomize_start: bool = False
     scene: SceneConfig = field(default_factory=SceneConfig)
@@ -593,7 +599,7 @@ class PandaSim:
         self._frames = {
             "front_depth": depth,
             "point_cloud": cam.crop_and_sample(world, self.config.point_count, seed=self.seed),
-            "wrist_depth": wrist.render_depth(d),
+            "wrist_depth": self._wrist_depth(wrist),
             "camera_time_s": d.time,
             "wrist_rgb": wrist.render_rgb(d) if self.config.wrist_rgb else None,
         }
@@ -602,6 +608,14 @@ class PandaSim:
             self._frames["point_cloud_self_filtered"] = cam.crop_and_sample(
                 world[keep], self.config.point_count, seed=self.seed
             )
+
+    def _wrist_depth(self, wrist: cam.Camera) -> np.ndarray:
+        """The wrist depth image, self-filtered when `wrist_self_filter` (one render pass either
+        way: the depth pass already draws segment colours)."""
+        if not self.config.wrist_self_filter:
+            return wrist.render_depth(self.data)
+        geom_ids, depth = wrist.render(self.data, segmentation=True)
+        return cam.fill_robot_pixels(depth, wrist.robot_mask(geom_ids, self.cell.robot_body_geom))
 
     def jaw_width(self) -> float:
         d = self.data
