@@ -129,3 +129,15 @@ def test_the_self_filtered_cloud_drops_the_robot_and_keeps_the_object():
     pos, _ = sim.object_pose()
     on_block = lambda pc: np.sum(np.linalg.norm(pc[:, :2] - pos[:2], axis=1) < 0.03)  # noqa: E731
     assert on_block(raw) > 20 and on_block(filtered) > 20
+
+
+@pytest.mark.parametrize("name", ["G1", "G4"])
+def test_every_gripper_starts_with_its_tcp_where_g0s_starts(name):
+    """Home is a TCP pose: a shorter or longer gripper starts where G0's fingers start, so the
+    policy's first mapped proprio is the demonstrations' home."""
+    g0 = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False)).reset(0)
+    mounted = PandaSim(GripperProfile.load(GRIPPER_DIR / f"{name}.yaml"), SimConfig(render=False))
+    obs = mounted.reset(0)
+    np.testing.assert_allclose(obs.tcp, g0.tcp, atol=0.004)
+    mapped = mounted.cell.mapping.map_proprio(obs.proprio[None])[0]
+    np.testing.assert_allclose(mapped[:3], g0.proprio[:3], atol=0.004)

@@ -157,8 +157,10 @@ def test_a_calibration_error_moves_the_controlled_tcp_and_leaves_the_hand_as_bui
         mujoco.mj_forward(sim.model, sim.data)
     nominal, perturbed = sims
     tcp = [s.data.site_xpos[s.tcp_site] for s in sims]
-    # The gripper is truly `error` longer than the TCP the arm controls and reports.
-    assert tcp[1] - tcp[0] == pytest.approx([0.0, 0.0, error], abs=1e-9)
+    # The gripper is truly `error` longer than the TCP the arm controls and reports: that TCP
+    # sits `error` up the tool axis (which points down) from the nominal one.
+    tool_axis = nominal.data.site_xmat[nominal.flange_site].reshape(3, 3)[:, 2]
+    np.testing.assert_allclose(tcp[1] - tcp[0], -error * tool_axis, atol=1e-9)
     fingers = [s.data.geom_xpos[s.finger_geom_ids] for s in sims]
     np.testing.assert_allclose(fingers[0], fingers[1], atol=1e-12)
     with pytest.raises(ValueError, match="tcp_length_error_m"):

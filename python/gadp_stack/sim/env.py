@@ -50,9 +50,9 @@ PLACE_REST_S = 0.5
 REST_SPEED_M_S = 0.01
 # A closed gripper that has not touched the lifted object for this long dropped it (s).
 DROP_AFTER_S = 0.1
-# Randomised demonstration starts: TCP offset from the home pose (m). The z range covers the
-# grippers' TCP lengths from 13 to 26 cm: the policy sees the mounted gripper's real TCP height
-# (the mapping), which starts up to 7 cm above or 6 cm below G0's home height.
+# Randomised demonstration starts: TCP offset from the home pose (m). The z range is wider than
+# x, y: the shipped checkpoint's demonstrations were collected while every gripper started from
+# one joint posture, its TCP up to 7 cm above or 6 cm below G0's (TCP lengths 13 to 26 cm).
 START_OFFSET_MIN_M = np.array([-0.05, -0.05, -0.06])
 START_OFFSET_MAX_M = np.array([0.05, 0.05, 0.08])
 START_IK_ITERATIONS = 80
@@ -377,8 +377,8 @@ class PandaSim:
 
     # -- episode ---------------------------------------------------------------------------
     def reset(self, seed: int, object_xy: tuple[float, float] | None = None) -> Observation:
-        """Home posture (or a random offset of it, `randomize_start`), gripper open, object placed
-        (fixed pose, or randomised from `seed`)."""
+        """Home (the mounted TCP where G0's is in the home posture; or a random offset of it,
+        `randomize_start`), gripper open, object placed (fixed pose, or randomised from `seed`)."""
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         m, d = self.model, self.data
@@ -416,8 +416,12 @@ class PandaSim:
         self._open_fingers()
         mujoco.mj_forward(m, d)
         self.controller.reset(d.qpos[:7])
-        if start_offset.any():  # kinematic IK to the offset start, before any physics step
-            target = self.controller.commanded_tcp() + start_offset
+        # Home is a TCP pose: the mounted gripper's TCP starts where G0's did in the demonstrations
+        # (-dh along the tool, which points down), so the policy's first mapped height is theirs.
+        # From the shared joint posture a 13 cm gripper's TCP would start 7 cm higher.
+        start = start_offset + np.array([0.0, 0.0, -self.cell.mapping.height_offset_m])
+        if start.any():  # kinematic IK to the start, before any physics step
+            target = self.controller.commanded_tcp() + start
             for _ in range(START_IK_ITERATIONS):
                 self.controller.servo(target, 0.05)
             d.qpos[:7] = self.controller.q_des
