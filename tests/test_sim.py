@@ -11,6 +11,7 @@ import zarr
 
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
+from gadp_stack.policy.data import provenance
 from gadp_stack.sim.check import measure
 from gadp_stack.sim.collect import collect
 from gadp_stack.sim.env import PandaSim, SimConfig
@@ -215,6 +216,7 @@ def test_collect_writes_a_replay_buffer(tmp_path):
     assert np.all(np.diff(root["data/timestamp"][: ends[0]]) > 0)
     assert list(root["meta/episode_success"][:]) == [o["success"] for o in outcomes]
     assert [e["gripper"] for e in root.attrs["episodes"]] == ["G0", "G0"]
+    assert root.attrs["wrist_self_filter"] is True and provenance(out)["wrist_self_filter"] is True
     # Diffusion Policy's ReplayBuffer (zarr 2.x) opens zarr format 2 stores: a `.zgroup` root with
     # `data/` and `meta/` groups, `meta/episode_ends`, every array of `data/` as long as its last
     # end. Read the way it reads one episode: `data[key][start:end]` between consecutive ends.

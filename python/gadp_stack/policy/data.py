@@ -32,6 +32,8 @@ def provenance(path: Path, only_successful: bool = True) -> dict:
         "seeds": [int(x) for x in root["meta/episode_seed"][:][keep]],
         "object_poses": np.round(root["meta/episode_object_pose"][:][keep], 5).tolist(),
         "start_offsets_m": np.round(root["meta/episode_start_offset_m"][:][keep], 5).tolist(),
+        # Datasets written before the wrist self-filter existed hold the raw wrist depth.
+        "wrist_self_filter": bool(root.attrs.get("wrist_self_filter", False)),
     }
 
 

@@ -53,7 +53,7 @@ def collect(
     config = replace(config, self_filter=True)
     procedural = config.scene.object == PROCEDURAL_OBJECT
     sim = None if procedural else PandaSim(profile, config)
-    writer = DemoWriter(out, config.point_count, config.scene.wrist_size)
+    writer = DemoWriter(out, config.point_count, config.scene.wrist_size, config.wrist_self_filter)
     outcomes = []
     columns = (
         TextColumn("{task.description}"),

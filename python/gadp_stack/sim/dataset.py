@@ -14,7 +14,8 @@ PATH/
   meta/episode_seed, episode_success, episode_collisions, episode_min_clearance_m
   meta/episode_object_pose (E, 3)        object x, y, yaw at the start
   meta/episode_start_offset_m (E, 3)     TCP start offset from the home pose
-  attrs: format, version, and per-episode records (gripper, profile id, object, outcome)
+  attrs: format, version, wrist_self_filter (whether wrist_depth had the robot's own pixels filled
+         in, `SimConfig.wrist_self_filter`), and per-episode records (gripper, profile id, object, outcome)
 ```
 Every step is one observation and the action taken from it (2 Hz)."""
 
@@ -33,7 +34,9 @@ STEP_CHUNK = 64
 class DemoWriter:
     """Appends whole episodes; a partly recorded episode is never written."""
 
-    def __init__(self, path: Path, point_count: int, wrist_size: tuple[int, int]) -> None:
+    def __init__(
+        self, path: Path, point_count: int, wrist_size: tuple[int, int], wrist_self_filter: bool
+    ) -> None:
         # Zarr format 2: the format Diffusion Policy's ReplayBuffer (zarr 2.x) opens.
         self.root = zarr.open_group(str(path), mode="w", zarr_format=2)
         h, w = wrist_size
@@ -67,7 +70,9 @@ class DemoWriter:
             self.meta[k] = meta.create_array(k, shape=(0, 3), chunks=(1024, 3), dtype="float64")
         self.records: list[dict] = []
         self.steps = 0
-        self.root.attrs.update({"format": FORMAT, "version": VERSION, "episodes": []})
+        self.root.attrs.update(
+            {"format": FORMAT, "version": VERSION, "wrist_self_filter": wrist_self_filter, "episodes": []}
+        )
 
     def add_episode(self, steps: list[dict], outcome: dict, profile_id: str) -> None:
         if not steps:
