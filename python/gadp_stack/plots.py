@@ -82,13 +82,13 @@ def wall_time_per_episode(episodes: list[dict], path: Path) -> Path:
     return _save(fig, path)
 
 
+EVAL_PLOTS = ("success.png", "clearance.png", "wall_time.png")
+
+
 def eval_plots(episodes: list[dict], out: Path) -> list[Path]:
-    """The three plots of an evaluation, written into `out` beside its table.md."""
-    return [
-        success_by_gripper(episodes, out / "success.png"),
-        clearance_histogram(episodes, out / "clearance.png"),
-        wall_time_per_episode(episodes, out / "wall_time.png"),
-    ]
+    """The three plots of an evaluation (`EVAL_PLOTS`), written into `out` beside its table.md."""
+    drawers = (success_by_gripper, clearance_histogram, wall_time_per_episode)
+    return [draw(episodes, out / name) for draw, name in zip(drawers, EVAL_PLOTS, strict=True)]
 
 
 def latency_cdf(panels: Mapping[str, Mapping[str, Sequence[float]]], path: Path, unit: str) -> Path:
