@@ -73,7 +73,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     from gadp_stack.plots import eval_plots
     from gadp_stack.policy.eval_report import cell_table, success_table, summarize
-    from gadp_stack.policy.evaluate import EvaluationError, _header, evaluate
+    from gadp_stack.policy.evaluate import EvaluationError, evaluate, protocol_header
     from gadp_stack.torch_runtime import device
 
     grippers, objects = args.grippers.split(","), args.objects.split(",")
@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         terminal.print_json(report)
         return 0
     console = terminal.console()
-    console.print(_header(saved["protocol"]).strip(), highlight=False)
+    console.print(protocol_header(saved["protocol"]).strip(), highlight=False)
     console.print(success_table(report))
     console.print(cell_table(report))
     console.print(f"wrote {', '.join(files)}", highlight=False)

@@ -247,7 +247,7 @@ def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _header(protocol: dict) -> str:
+def protocol_header(protocol: dict) -> str:
     p = protocol
     mapping = "on" if p["mapping"] else "off"
     cloud = "self-filtered" if p["self_filter"] else "raw"
@@ -355,6 +355,6 @@ def evaluate(
                 progress.update(task, advance=1, rate=f"success {wins}/{len(done)}")
     episodes = [done[(g, o, s)] for g, o, _, s in jobs]
     (out / "episodes.json").write_text(json.dumps({"protocol": protocol, "episodes": episodes}, indent=1))
-    text = _header(protocol) + table(episodes, grippers, objects)
+    text = protocol_header(protocol) + table(episodes, grippers, objects)
     (out / "table.md").write_text(text)
     return text

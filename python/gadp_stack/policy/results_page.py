@@ -13,7 +13,7 @@ from pathlib import Path
 
 from gadp_stack.plots import EVAL_PLOTS, eval_plots
 from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
-from gadp_stack.policy.evaluate import _header, table
+from gadp_stack.policy.evaluate import protocol_header, table
 
 COMMAND_FILE = "command.txt"
 EPISODES_FILE = "episodes.json"
@@ -126,7 +126,7 @@ def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bo
         )
         parts.append(
             f"\n## {e.name}\n\n`{e.command}`\n\nData: `{folder}/{e.name}/{EPISODES_FILE}`. "
-            + _header(p)
+            + protocol_header(p)
             + table(e.episodes, p["grippers"], p["objects"])
             + "\n"
             + _summary(e)
