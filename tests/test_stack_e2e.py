@@ -19,6 +19,7 @@ from bus_fuzz import Templates, hostile_payload, oversized_payload
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.paths import REPO_ROOT
+from gadp_stack.stack.bench import stack_figures
 from gadp_stack.stack.replay import replay_journal
 from stack_harness import GADP, MAX_MESSAGE_BYTES, BusWatch, new_namespace, pid_exists, start_run, stop_run
 
@@ -346,6 +347,16 @@ def test_commands_executed_once_each_and_replay_identical(session_run):
     last = max(stamp for stamp, _, _ in cmds)
     live = [c for stamp, ep, c in cmds if stamp < min(ended.get(ep, float("inf")), last - 1_000_000_000)]
     assert set(live) <= done, f"commands never started by the arm: {sorted(set(live) - done)[:5]}"
+
+
+def test_each_chunks_timing_adds_up(session_run):
+    """From the observation's stamp to the chunk's arrival at the controller, the policy waited
+    `wait_s` and planned `compute_s`: those two never add up to more than the whole (the bench's
+    stack overhead is the rest)."""
+    figures = stack_figures(session_run["run_dir"], tick_period_s=0.02)
+    assert len(figures["wait_s"]) > 10
+    assert min(figures["overhead_s"]) > -0.005, "a chunk's wait or compute exceeds its whole path"
+    assert max(figures["wait_s"]) < 20.0  # for the arm's chunk or a swap, never the node's lifetime
 
 
 def test_recording_written_and_readable_by_rerun(session_run):

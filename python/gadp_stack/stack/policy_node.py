@@ -42,7 +42,9 @@ class PolicyNode(Node):
         self.history: deque = deque(maxlen=self.cfg.n_obs_steps)  # of the sampler's (gripper, episode)
         self.last_event = ""
         self.latest: msg.Observation | None = None
-        self.unabsorbed: msg.Observation | None = None
+        # An observation whose gripper's mount message has not arrived yet, with its arrival time.
+        self.unabsorbed: tuple[float, msg.Observation] | None = None
+        self.latest_received_at = 0.0  # when the latest absorbed observation arrived (perf_counter)
         self.used_obs_seq = -1
         self.last_sent_seq: int | None = None
         self.last_sent_at = -np.inf
@@ -122,13 +124,13 @@ class PolicyNode(Node):
         state = (self.mapping.map_proprio(rows) if self.cfg.use_mapping else rows).astype(np.float32)[0]
         return o.points.numpy(), state, o.grasp_map.numpy()
 
-    def _absorb(self, o: msg.Observation) -> None:
+    def _absorb(self, received_at: float, o: msg.Observation) -> None:
         """Keeps the observation history at action boundaries, as in training: an idle frame
         after another idle frame replaces it (the arm did not move)."""
         key = (o.header.profile_id, o.header.episode)
         other_key = key != self.sampler_key
         if self._sampler_for(*key) is None:
-            self.unabsorbed = o  # its gripper's mount message has not arrived yet
+            self.unabsorbed = (received_at, o)
             return
         self.unabsorbed = None
         if other_key:
@@ -139,7 +141,7 @@ class PolicyNode(Node):
         else:
             self.history.append(item)
         self.last_event = o.event
-        self.latest = o
+        self.latest, self.latest_received_at = o, received_at
 
     def _should_plan(self) -> bool:
         o, st = self.latest, self.status
@@ -158,7 +160,7 @@ class PolicyNode(Node):
             return True  # nothing of ours is pending in this episode
         return st.last_chunk_seq >= self.last_sent_seq and o.last_command_seq == st.last_command_seq
 
-    def _plan(self, received_at: float) -> None:
+    def _plan(self) -> None:
         started = time.perf_counter()
         o, sampler = self.latest, self.sampler  # the latest absorbed observation is the sampler's
         while len(self.history) < self.cfg.n_obs_steps:
@@ -186,7 +188,7 @@ class PolicyNode(Node):
             denoised=msg.Array.of(result.denoised),
             projection_status=result.projection_status,
             compute_s=time.perf_counter() - started,
-            wait_s=started - received_at,
+            wait_s=started - self.latest_received_at,
         )
         self.put(self.keys.chunk, chunk)
         self.used_obs_seq, self.last_sent_seq, self.last_sent_at = o.header.seq, seq, time.monotonic()
@@ -194,12 +196,11 @@ class PolicyNode(Node):
 
     def run(self) -> None:
         self.announce()
-        received_at = time.perf_counter()
         while not self.stopping.is_set():
             self.beat()
-            for _received_at, o in self.observations.drain(POLL_S * 10):
-                self._absorb(o)
+            for received_at, o in self.observations.drain(POLL_S * 10):
+                self._absorb(received_at, o)
             if self.unabsorbed is not None:
-                self._absorb(self.unabsorbed)
+                self._absorb(*self.unabsorbed)
             if self._should_plan():
-                self._plan(received_at)
+                self._plan()
