@@ -79,7 +79,7 @@ class SimConfig:
     # by the depth of the scene behind them (the median of the other pixels) before anything
     # reads the image. GG-CNN is trained with the base gripper only; a gripper whose body fills a
     # quarter of the wrist view (a 2F-85 on a long adapter) drove its quality under G*'s 0.7 on
-    # the object, leaving G* blank (README, "A gripper's body in the wrist view").
+    # the object, leaving G* blank (README, "Wrist self-filter").
     wrist_self_filter: bool = True
     # Start each episode from a random TCP offset of the home pose (demonstrations only).
     randomize_start: bool = False
