@@ -250,11 +250,14 @@ def soak(
                 if now >= next_kill:
                     node = rng.choice(KILLABLE)
                     pid = client.pid(node)
-                    # The pid of a node's last heartbeat: kill it only while it still runs that node.
+                    # The pid of a node's last heartbeat: kill it only while it still runs that node
+                    # (else it is restarting: try again in a second).
                     if pid is not None and _runs_node(pid, node):
                         os.kill(pid, signal.SIGKILL)
                         kills.append(Kill(now - t_start, node, pid))
-                    next_kill = now + kill_every_s
+                        next_kill = now + kill_every_s
+                    else:
+                        next_kill = now + 1.0
                 bar.update(task, completed=min(now - t_start, 60.0 * minutes), rate=f"{len(swaps)} swaps")
                 time.sleep(0.1)
         counters = client.counters("sim")
