@@ -93,7 +93,7 @@ def test_no_gstar_needs_an_rgb_checkpoint_and_an_rgb_checkpoint_needs_it(tmp_pat
         protocol_for(
             checkpoint(tmp_path), ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "no-gstar", "joint"
         )
-    rgb = checkpoint(tmp_path, cfg=PolicyConfig(**{**TINY.__dict__, "use_gstar": False}))
+    rgb = checkpoint(tmp_path, cfg=PolicyConfig(**{**TINY.__dict__, "wrist_input": "rgb"}))
     with pytest.raises(EvaluationError, match="with --ablation no-gstar"):
         protocol_for(rgb, ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "none", "joint")
     with pytest.raises(EvaluationError, match="--ablation 'nope'"):

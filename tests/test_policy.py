@@ -17,7 +17,7 @@ from gadp_stack.torch_runtime import torch
 TINY = PolicyConfig(
     point_count=32,
     map_size=16,
-    use_gstar=False,
+    wrist_input="rgb",
     point_dims=(16, 32),
     point_feature=32,
     state_dims=(16, 16),
@@ -159,7 +159,7 @@ def test_the_paper_preset_builds_and_takes_a_training_step():
     from gadp_stack.policy.config import PRESETS
 
     cfg = PRESETS["paper"]
-    policy, data = fitted(cfg, batch(n=2, cfg=dataclasses.replace(cfg, use_gstar=False)))
+    policy, data = fitted(cfg, batch(n=2, cfg=dataclasses.replace(cfg, wrist_input="rgb")))
     data["map"] = data["map"][:, :, :1]  # G* has one channel
     loss = policy.loss(data)
     loss.backward()

@@ -10,12 +10,20 @@ from rich.console import Console
 
 from gadp_stack import terminal
 from gadp_stack.core import PROJECTION_MODES
+from gadp_stack.policy.config import METHOD_NAMES, shipped_checkpoint
 from gadp_stack.seeds import EVALUATION_SEEDS
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     ev = subparsers.add_parser("eval", help="closed-loop evaluation over grippers x objects x trials")
-    ev.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
+    ev.add_argument(
+        "--method",
+        choices=METHOD_NAMES,
+        default=None,
+        help="the method to evaluate: its shipped checkpoint unless --checkpoint names one (which must "
+        "be of that method); default ours",
+    )
+    ev.add_argument("--checkpoint", type=Path, default=None, help="default: the method's shipped checkpoint")
     ev.add_argument("--grippers", default="G0,G1,G2,G3,G4,G5", help="names or profile paths, comma-separated")
     ev.add_argument("--objects", default="block,banana")
     ev.add_argument("--trials", type=int, default=20)
@@ -85,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         with terminal.stdout_to_stderr(args.json):
             evaluate(
-                args.checkpoint,
+                args.checkpoint or shipped_checkpoint(args.method or "ours"),
                 grippers,
                 objects,
                 args.trials,
@@ -100,6 +108,7 @@ def run(args: argparse.Namespace) -> int:
                 tcp_length_error_m=args.calibration_error_mm / 1e3,
                 device=chosen,
                 wrist_self_filter=not args.no_wrist_self_filter,
+                method=args.method,
             )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")

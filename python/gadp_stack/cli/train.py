@@ -9,6 +9,8 @@ import os
 import sys
 from pathlib import Path
 
+from gadp_stack.policy.config import METHOD_NAMES
+
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     train = subparsers.add_parser("train", help="train the policy on a `gadp collect` dataset (resumes)")
@@ -18,12 +20,19 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     train.add_argument(
         "--self-filter", action="store_true", help="train on the point cloud without the robot's own points"
     )
-    train.add_argument("--preset", default="cpu", choices=("cpu", "paper"))
+    train.add_argument("--preset", default="cpu", choices=("cpu", "paper"), help="network sizes")
+    train.add_argument(
+        "--method",
+        default="ours",
+        choices=METHOD_NAMES,
+        help="inputs and switches: ours (G*, mapping, projection), ours-no-gstar (wrist RGB), "
+        "dp3 (point cloud and proprio only; no mapping, no projection)",
+    )
     train.add_argument("--steps", type=int, default=3000)
     train.add_argument("--batch", type=int, default=64)
     train.add_argument("--lr", type=float, default=3e-4)
     train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--out", type=Path, default=Path("models/policy/cpu.safetensors"))
+    train.add_argument("--out", type=Path, default=None, help="default: the method's shipped checkpoint")
     train.add_argument(
         "--device", default="auto", help="auto (a CUDA device when present), cpu, cuda or cuda:N"
     )
@@ -43,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
     if os.environ.get("MALLOC_MMAP_MAX_") is None:
         env = {**os.environ, "MALLOC_MMAP_MAX_": "0", "MALLOC_TRIM_THRESHOLD_": str(1 << 40)}
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
-    from gadp_stack.policy.config import PRESETS
+    from gadp_stack.policy.config import method_config, shipped_checkpoint
     from gadp_stack.policy.train import train
     from gadp_stack.torch_runtime import device
 
@@ -53,11 +62,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"refused: {e}", file=sys.stderr)
         return 2
     command = "gadp " + " ".join(sys.argv[1:])
-    cfg = dataclasses.replace(PRESETS[args.preset], self_filter=args.self_filter)
+    cfg = dataclasses.replace(method_config(args.method, args.preset), self_filter=args.self_filter)
     record = train(
         cfg,
         args.data,
-        args.out,
+        args.out or shipped_checkpoint(args.method),
         args.steps,
         args.batch,
         args.lr,

@@ -65,7 +65,7 @@ def measure(checkpoint: Path, calls: int, threads: int) -> tuple[PolicyBench, di
     cfg = policy.cfg
     profile = GripperProfile.load(GRIPPER_DIR / "G1.yaml")
     rng = np.random.default_rng(0)
-    channels = 1 if cfg.use_gstar else 3
+    channels = cfg.map_channels
     obs = [
         (
             rng.uniform(0, 0.5, (cfg.n_obs_steps, cfg.point_count, 3)).astype(np.float32),

@@ -1,13 +1,22 @@
-"""Policy configuration, validated at construction. Two presets: `paper` (the reference's sizes)
-and `cpu` (smaller encoders that train on this machine's two cores in well under an hour)."""
+"""Policy configuration, validated at construction. Two presets of sizes: `paper` (the reference's)
+and `cpu` (smaller encoders that train on this machine's two cores in well under an hour). The
+methods of the paper's comparison are choices of inputs on top of a preset (`METHODS`): the same
+encoders, UNet and training code, so a baseline is never a second code base."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from gadp_stack.core import ACTION_DIM, PROJECTION_MODES
+from gadp_stack.paths import REPO_ROOT
+
+# What the policy reads from the wrist camera: G* (ours), the RGB image (the paper's "ours w/o
+# G*"), or nothing (DP3: the fixed camera's point cloud and the proprio only).
+WRIST_INPUTS = {"gstar": 1, "rgb": 3, "none": 0}  # -> image channels
+METHOD_NAMES = ("ours", "ours-no-gstar", "dp3")
 
 
 @dataclass(frozen=True)
@@ -38,7 +47,8 @@ class PolicyConfig:
     point_count: int = 512
     map_size: int = 84
     map_encoder: str = "small_cnn"  # small_cnn | resnet18
-    use_gstar: bool = True  # False: the wrist RGB image replaces G* (ablation)
+    method: str = "ours"
+    wrist_input: str = "gstar"
     use_mapping: bool = True
     # Read the point cloud with the robot's own points removed (the arm and the mounted gripper,
     # which differs from G0's, are then out of the policy's view).
@@ -62,12 +72,25 @@ class PolicyConfig:
             raise ValueError(f"n_action_steps = {self.n_action_steps}: expected 1..horizon - n_obs_steps + 1")
         if self.horizon % (2 ** (len(self.down_dims) - 1)):
             raise ValueError(f"horizon = {self.horizon}: must be divisible by 2^(len(down_dims) - 1)")
+        if self.method not in METHOD_NAMES:
+            raise ValueError(f"method = {self.method!r}: expected one of {METHOD_NAMES}")
+        if self.wrist_input not in WRIST_INPUTS:
+            raise ValueError(f"wrist_input = {self.wrist_input!r}: expected one of {tuple(WRIST_INPUTS)}")
         if self.map_encoder not in ("small_cnn", "resnet18"):
             raise ValueError(f"map_encoder = {self.map_encoder!r}: expected small_cnn or resnet18")
         if not (16 <= self.point_count <= 4096):
             raise ValueError(f"point_count = {self.point_count}: expected 16..4096")
         if not (1 <= self.inference_steps <= self.train_timesteps):
             raise ValueError(f"inference_steps = {self.inference_steps}: expected 1..train_timesteps")
+
+    @property
+    def use_gstar(self) -> bool:
+        return self.wrist_input == "gstar"
+
+    @property
+    def map_channels(self) -> int:
+        """Channels of the wrist image the policy reads (0: it reads none)."""
+        return WRIST_INPUTS[self.wrist_input]
 
     @property
     def action_start(self) -> int:
@@ -81,6 +104,8 @@ class PolicyConfig:
     def from_json(cls, text: str) -> PolicyConfig:
         raw = json.loads(text)
         raw["projection"] = ProjectionConfig(**raw.get("projection", {}))
+        if "use_gstar" in raw:  # checkpoints written before the methods: G* or wrist RGB
+            raw["wrist_input"] = "gstar" if raw.pop("use_gstar") else "rgb"
         for key in ("point_dims", "state_dims", "down_dims"):
             if key in raw:
                 raw[key] = tuple(raw[key])
@@ -91,3 +116,23 @@ PRESETS = {
     "cpu": PolicyConfig(),
     "paper": PolicyConfig(point_count=2048, map_encoder="resnet18", down_dims=(128, 256, 384)),
 }
+# Each method's inputs and switches (the paper's Table II rows; DP3 and "ours w/o G*" trained on
+# the same G0 demonstrations). Ablations of ours (`gadp eval --ablation`) switch these off at
+# evaluation time instead; a baseline runs as it was trained.
+METHODS: dict[str, dict] = {
+    "ours": {},
+    "ours-no-gstar": {"wrist_input": "rgb"},
+    "dp3": {"wrist_input": "none", "use_mapping": False, "projection": ProjectionConfig(enabled=False)},
+}
+
+
+def method_config(method: str, preset: str = "cpu") -> PolicyConfig:
+    """A preset's sizes with a method's inputs."""
+    if method not in METHODS:
+        raise ValueError(f"method {method!r}: expected one of {tuple(METHODS)}")
+    return dataclasses.replace(PRESETS[preset], method=method, **METHODS[method])
+
+
+def shipped_checkpoint(method: str) -> Path:
+    """Where a method's shipped checkpoint lives (ours keeps its historical name)."""
+    return REPO_ROOT / "models" / "policy" / f"{'cpu' if method == 'ours' else method}.safetensors"

@@ -72,9 +72,11 @@ def protocol_for(
     projection_steps: int | None = None,
     tcp_length_error_m: float = 0.0,
     wrist_self_filter: bool = True,
+    method: str | None = None,
 ) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
-    last K denoising steps that project) defaults to the checkpoint's."""
+    last K denoising steps that project) defaults to the checkpoint's; `method`, when given, must
+    be the checkpoint's."""
     if not abs(tcp_length_error_m) <= TCP_LENGTH_ERROR_MAX_M:
         raise EvaluationError(
             f"--calibration-error-mm {1e3 * tcp_length_error_m:g}: expected within "
@@ -87,11 +89,19 @@ def protocol_for(
         cfg = ablated_config(cfg, ablation, mode, projection_steps)
     except ValueError as e:
         raise EvaluationError(f"--projection-steps {projection_steps}: {e}") from e
-    if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.use_gstar:
+    if method is not None and cfg.method != method:
+        raise EvaluationError(f"--method {method}: {checkpoint} is a {cfg.method} checkpoint")
+    if cfg.method not in ("ours", "ours-no-gstar") and ablation != "none":
         raise EvaluationError(
-            f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads G*"
+            f"--ablation {ablation}: ablations switch off parts of ours; {checkpoint} is the "
+            f"{cfg.method} baseline, evaluated as it was trained"
         )
-    if not ABLATIONS[ablation].needs_rgb_checkpoint and not cfg.use_gstar:
+    if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
+        raise EvaluationError(
+            f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "
+            f"{cfg.wrist_input}"
+        )
+    if not ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input == "rgb":
         raise EvaluationError(
             f"{checkpoint} reads wrist RGB instead of G*: evaluate it with --ablation no-gstar"
         )
@@ -115,10 +125,11 @@ def protocol_for(
         "trials": trials,
         "grippers": grippers,
         "objects": objects,
+        "method": cfg.method,
         "ablation": ablation,
-        "mapping": ABLATIONS[ablation].mapping,
+        "mapping": cfg.use_mapping,
         "projection": f"on ({mode}, last {cfg.projection.last_k_steps} DDIM steps)"
-        if ABLATIONS[ablation].projection
+        if cfg.projection.enabled
         else "off",
         "self_filter": cfg.self_filter,
         "wrist_self_filter": wrist_self_filter,
@@ -169,10 +180,14 @@ def _init(
 def ablated_config(
     cfg: PolicyConfig, ablation: str, mode: str, projection_steps: int | None = None
 ) -> PolicyConfig:
+    """The checkpoint's config with the ablation's switches off (a baseline trained without the
+    mapping or the projection keeps them off)."""
     a = ABLATIONS[ablation]
     steps = cfg.projection.last_k_steps if projection_steps is None else projection_steps
-    projection = dataclasses.replace(cfg.projection, enabled=a.projection, mode=mode, last_k_steps=steps)
-    return dataclasses.replace(cfg, use_mapping=a.mapping, projection=projection)
+    projection = dataclasses.replace(
+        cfg.projection, enabled=cfg.projection.enabled and a.projection, mode=mode, last_k_steps=steps
+    )
+    return dataclasses.replace(cfg, use_mapping=cfg.use_mapping and a.mapping, projection=projection)
 
 
 def _episode(job: tuple[str, str, int, int]) -> dict:
@@ -191,7 +206,7 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
         cfg = runner.cfg
         config = SimConfig(
             self_filter=cfg.self_filter,
-            wrist_rgb=not cfg.use_gstar,
+            wrist_rgb=cfg.wrist_input == "rgb",
             wrist_self_filter=_worker["wrist_self_filter"],
             scene=dataclasses.replace(_worker["scene"], object=obj),
         )
@@ -253,6 +268,8 @@ def protocol_header(protocol: dict) -> str:
     cloud = "self-filtered" if p["self_filter"] else "raw"
     wrist = "self-filtered" if p["wrist_self_filter"] else "raw"
     error_mm = 1e3 * p["tcp_length_error_m"]
+    # Evaluations written before the baselines existed are of ours.
+    method = f"method `{p['method']}`; " if p.get("method", "ours") != "ours" else ""
     calibration = f"; grippers built {error_mm:+g} mm longer than their profiles" if error_mm else ""
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
@@ -260,7 +277,7 @@ def protocol_header(protocol: dict) -> str:
     )
     return (
         f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; seeds {p['seeds'][0]}..{p['seeds'][1]} "
-        f"({p['trials']} trials per cell); ablation `{p['ablation']}` (mapping {mapping}, "
+        f"({p['trials']} trials per cell); {method}ablation `{p['ablation']}` (mapping {mapping}, "
         f"projection {p['projection']}); point cloud {cloud}; wrist depth {wrist}; "
         f"trained on {grippers} x {objects}"
         f"{calibration}\n\n"
@@ -283,6 +300,7 @@ def evaluate(
     tcp_length_error_m: float = 0.0,
     device: str = "cpu",
     wrist_self_filter: bool = True,
+    method: str | None = None,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell.
@@ -301,6 +319,7 @@ def evaluate(
         projection_steps,
         tcp_length_error_m,
         wrist_self_filter,
+        method,
     )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"

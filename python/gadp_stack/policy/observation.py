@@ -35,8 +35,11 @@ class ObservationPipeline:
         return (mapping.map_proprio(rows) if self.cfg.use_mapping else rows).astype(np.float32)
 
     def maps(self, wrist_depth: np.ndarray, wrist_rgb: np.ndarray) -> np.ndarray:
-        """`(N, H, W)` depth and `(N, H, W, 3)` RGB -> `(N, C, map_size, map_size)` float32."""
+        """`(N, H, W)` depth and `(N, H, W, 3)` RGB -> `(N, C, map_size, map_size)` float32
+        (C = 0 for a method that reads no wrist image)."""
         size = (self.cfg.map_size, self.cfg.map_size)
+        if self.cfg.map_channels == 0:
+            return np.zeros((len(wrist_depth), 0, *size), dtype=np.float32)
         if self.cfg.use_gstar:
             g = torch.from_numpy(gstar(self.grasp.quality(np.asarray(wrist_depth))))[:, None]
             return torch.nn.functional.interpolate(g, size=size, mode="nearest").numpy()

@@ -38,21 +38,26 @@ class GADPPolicy(torch.nn.Module):
         self.cfg = cfg
         self.points = PointEncoder(cfg.point_dims, cfg.point_feature)
         self.state = mlp(cfg.state_dims, cfg.state_dim)
-        self.map = map_encoder(cfg.map_encoder, 1 if cfg.use_gstar else 3, cfg.map_feature)
-        per_step = cfg.point_feature + cfg.state_dims[-1] + cfg.map_feature
+        # DP3 reads no wrist image: no map encoder, and the condition is points + state only.
+        self.map = (
+            map_encoder(cfg.map_encoder, cfg.map_channels, cfg.map_feature) if cfg.map_channels else None
+        )
+        per_step = cfg.point_feature + cfg.state_dims[-1] + (cfg.map_feature if cfg.map_channels else 0)
         self.unet = ConditionalUnet1D(cfg.action_dim, per_step * cfg.n_obs_steps, cfg)
         self.state_norm = LimitsNormalizer(cfg.state_dim)
         self.action_norm = LimitsNormalizer(cfg.action_dim)
         self.scheduler = make_scheduler(cfg)
 
     def encode(self, points: torch.Tensor, state: torch.Tensor, grasp_map: torch.Tensor) -> torch.Tensor:
-        """`points (B, To, N, 3)`, `state (B, To, 7)` (mapped, raw), `grasp_map (B, To, C, H, W)`."""
+        """`points (B, To, N, 3)`, `state (B, To, 7)` (mapped, raw), `grasp_map (B, To, C, H, W)`
+        (C = 0 when the method reads no wrist image)."""
         b, to = state.shape[:2]
         feats = [
             self.points(points.flatten(0, 1)),
             self.state(self._normalized_state(state).flatten(0, 1)),
-            self.map(grasp_map.flatten(0, 1)),
         ]
+        if self.map is not None:
+            feats.append(self.map(grasp_map.flatten(0, 1)))
         return torch.cat(feats, dim=-1).reshape(b, -1)
 
     def _normalized_state(self, state: torch.Tensor) -> torch.Tensor:

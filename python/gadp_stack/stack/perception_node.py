@@ -48,7 +48,9 @@ class PerceptionNode(Node):
         points = self.pipeline.points(f.point_cloud.numpy()[None])[0]
         depth = f.wrist_depth.numpy()[None]
         if not self.use_gstar:
-            raise RuntimeError("the stack's frames carry no wrist RGB: use a G* checkpoint")
+            raise RuntimeError(
+                "the stack runs a G* checkpoint (its frames carry no wrist RGB; baselines run in gadp eval)"
+            )
         grasp_map = self.pipeline.maps(depth, np.zeros((*depth.shape, 3), np.uint8))[0]
         self.profile_id, self.episode = f.header.profile_id, f.header.episode
         return msg.Observation(

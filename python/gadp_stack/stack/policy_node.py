@@ -61,7 +61,7 @@ class PolicyNode(Node):
         from gadp_stack.policy.policy import Sampler
 
         c = self.cfg
-        channels = 1 if c.use_gstar else 3
+        channels = c.map_channels
         inputs = (
             np.zeros((c.n_obs_steps, c.point_count, 3), np.float32),
             np.zeros((c.n_obs_steps, 7), np.float32),
