@@ -2,6 +2,7 @@
 the gripper mapping, checkpoint config checks. Tiny networks, synthetic data."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ import pytest
 from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.policy.checkpoint import CheckpointError, load_policy, save_policy
-from gadp_stack.policy.config import PolicyConfig, ProjectionConfig
+from gadp_stack.policy.config import PolicyConfig, ProjectionConfig, method_config
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
 from gadp_stack.torch_runtime import torch
@@ -192,3 +193,24 @@ def test_gadp_train_refuses_a_device_it_does_not_have(tmp_path):
         timeout=120,
     )
     assert r.returncode == 2 and missing in r.stderr, r.stderr
+
+
+def test_dp3_reads_no_wrist_image_and_old_checkpoints_read_as_before(tmp_path):
+    cfg = method_config("dp3")
+    assert (cfg.map_channels, cfg.use_mapping, cfg.projection.enabled) == (0, False, False)
+    tiny = dataclasses.replace(TINY, method="dp3", wrist_input="none")
+    policy, data = fitted(tiny, {**batch(cfg=tiny), "map": torch.zeros((8, tiny.n_obs_steps, 0, 16, 16))})
+    assert policy.map is None and not any(name.startswith("map.") for name, _ in policy.named_parameters())
+    # The condition is the points and the state only.
+    cond = policy.encode(data["points"], data["state"], data["map"])
+    assert cond.shape[-1] == tiny.n_obs_steps * (tiny.point_feature + tiny.state_dims[-1])
+    assert torch.isfinite(policy.loss(data))
+    empty = ObservationPipeline(tiny, None).maps(np.zeros((3, 8, 8)), np.zeros((3, 8, 8, 3), np.uint8))
+    assert empty.shape == (3, 0, 16, 16)
+    # A checkpoint written before the methods stored `use_gstar`; it reads as G* or RGB.
+    legacy = json.loads(TINY.to_json())
+    del legacy["method"], legacy["wrist_input"]
+    assert PolicyConfig.from_json(json.dumps({**legacy, "use_gstar": True})).wrist_input == "gstar"
+    assert PolicyConfig.from_json(json.dumps({**legacy, "use_gstar": False})).wrist_input == "rgb"
+    with pytest.raises(ValueError, match="method = 'dp'"):
+        dataclasses.replace(TINY, method="dp")
