@@ -2,13 +2,21 @@
 or ones the checkpoint was trained on, and ablations the checkpoint cannot run; it resumes from
 its own log and writes the protocol beside the figures."""
 
+import dataclasses
 import json
 
 import pytest
 
 from gadp_stack.policy.checkpoint import save_policy
-from gadp_stack.policy.config import PolicyConfig
-from gadp_stack.policy.evaluate import ABLATIONS, EvaluationError, ablated_config, evaluate, protocol_for
+from gadp_stack.policy.config import METHODS, PolicyConfig
+from gadp_stack.policy.evaluate import (
+    ABLATIONS,
+    EvaluationError,
+    ablated_config,
+    evaluate,
+    protocol_for,
+    protocol_header,
+)
 from gadp_stack.policy.policy import GADPPolicy
 from gadp_stack.seeds import COLLECTION_SEEDS, EVALUATION_SEEDS, SeedRangeError, check_range
 from gadp_stack.sim.collect import collect
@@ -138,3 +146,28 @@ def test_a_calibration_error_is_bounded_and_recorded(tmp_path):
         path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", None, -0.002
     )
     assert protocol["tcp_length_error_m"] == -0.002
+
+
+def test_a_table_height_error_is_bounded_recorded_and_named_in_the_header(tmp_path):
+    path = checkpoint(tmp_path)
+    args = (path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
+    with pytest.raises(EvaluationError, match="--table-height-error-mm -25: expected within"):
+        protocol_for(*args, table_height_error_m=-0.025)
+    protocol = protocol_for(*args, table_height_error_m=0.002)
+    assert protocol["table_height_error_m"] == 0.002
+    assert "table top truly +2 mm from where the constraints put it" in protocol_header(protocol)
+
+
+def test_a_baseline_runs_as_trained_and_its_method_is_checked_and_recorded(tmp_path):
+    dp3 = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, **METHODS["dp3"], method="dp3"))
+    args = (dp3, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
+    protocol = protocol_for(*args, "none", "joint")
+    # DP3 was trained without the mapping and the projection: evaluation keeps them off.
+    assert protocol["method"] == "dp3" and protocol["mapping"] is False and protocol["projection"] == "off"
+    assert "method `dp3`" in protocol_header(protocol)
+    with pytest.raises(EvaluationError, match="--ablation no-mapping: ablations switch off parts of ours"):
+        protocol_for(*args, "no-mapping", "joint")
+    with pytest.raises(EvaluationError, match="--method ours: .* is a dp3 checkpoint"):
+        protocol_for(*args, "none", "joint", method="ours")
+    ours = protocol_for(checkpoint(tmp_path), *args[1:], "none", "joint", method="ours")
+    assert ours["method"] == "ours" and ours["mapping"] is True and ours["projection"].startswith("on")

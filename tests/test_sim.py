@@ -295,3 +295,24 @@ def test_a_swap_back_reuses_the_cached_cell_and_the_arm_keeps_its_pose():
     obs = sim.step(np.array([0.0, 0.0, -0.02, 0, 0, 0, 1, 0]))
     assert obs.point_cloud is not None and not sim.stats.reflex
     sim.close()
+
+
+def test_a_table_height_error_raises_the_table_object_and_bin_and_the_clearance_reads_the_true_table():
+    profile = GripperProfile.load(GRIPPER_DIR / "G0.yaml")
+    error = 0.004
+    sims = [
+        PandaSim(profile, SimConfig(render=False, scene=SceneConfig(table_height_error_m=e)))
+        for e in (0.0, error)
+    ]
+    for sim in sims:
+        sim.reset(0)
+    nominal, raised = sims
+    assert raised.table_top_z == error
+    # The object rests on the true table and the bin stands on it: both sit `error` higher.
+    np.testing.assert_allclose(raised.object_pose()[0][2] - nominal.object_pose()[0][2], error, atol=2e-4)
+    bin_body = raised.model.body("bin").id
+    assert raised.model.body_pos[bin_body][2] - nominal.model.body_pos[bin_body][2] == pytest.approx(error)
+    # Same arm pose, the fingers above the table: the clearance is measured to the true top.
+    assert nominal._clearance() - raised._clearance() == pytest.approx(error, abs=1e-6)
+    with pytest.raises(ValueError, match="table_height_error_m"):
+        SceneConfig(table_height_error_m=-0.03)

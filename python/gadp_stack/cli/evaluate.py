@@ -54,6 +54,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "keep the profile)",
     )
     ev.add_argument(
+        "--table-height-error-mm",
+        type=float,
+        default=0.0,
+        help="put the table's top this much above z = 0, where the projection and the cloud's crop "
+        "believe it",
+    )
+    ev.add_argument(
         "--projection-steps",
         type=int,
         default=None,
@@ -109,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
                 device=chosen,
                 wrist_self_filter=not args.no_wrist_self_filter,
                 method=args.method,
+                table_height_error_m=args.table_height_error_mm / 1e3,
             )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")

@@ -28,7 +28,7 @@ from gadp_stack.policy.checkpoint import read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, check_range
-from gadp_stack.sim.scene import TCP_LENGTH_ERROR_MAX_M, SceneConfig
+from gadp_stack.sim.scene import TABLE_HEIGHT_ERROR_MAX_M, TCP_LENGTH_ERROR_MAX_M, SceneConfig
 
 
 @dataclass(frozen=True)
@@ -73,6 +73,7 @@ def protocol_for(
     tcp_length_error_m: float = 0.0,
     wrist_self_filter: bool = True,
     method: str | None = None,
+    table_height_error_m: float = 0.0,
 ) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
     last K denoising steps that project) defaults to the checkpoint's; `method`, when given, must
@@ -81,6 +82,11 @@ def protocol_for(
         raise EvaluationError(
             f"--calibration-error-mm {1e3 * tcp_length_error_m:g}: expected within "
             f"+-{1e3 * TCP_LENGTH_ERROR_MAX_M:g} mm"
+        )
+    if not abs(table_height_error_m) <= TABLE_HEIGHT_ERROR_MAX_M:
+        raise EvaluationError(
+            f"--table-height-error-mm {1e3 * table_height_error_m:g}: expected within "
+            f"+-{1e3 * TABLE_HEIGHT_ERROR_MAX_M:g} mm"
         )
     if ablation not in ABLATIONS:
         raise EvaluationError(f"--ablation {ablation!r}: expected one of {sorted(ABLATIONS)}")
@@ -134,6 +140,7 @@ def protocol_for(
         "self_filter": cfg.self_filter,
         "wrist_self_filter": wrist_self_filter,
         "tcp_length_error_m": tcp_length_error_m,
+        "table_height_error_m": table_height_error_m,
         "train_objects": train_objects,
         "train_grippers": train_grippers,
     }
@@ -153,6 +160,7 @@ def _init(
     video_dir: str,
     device: str = "cpu",
     wrist_self_filter: bool = True,
+    table_height_error_m: float = 0.0,
 ) -> None:
     from gadp_stack.torch_runtime import torch
 
@@ -171,7 +179,11 @@ def _init(
     _worker.update(
         runner=PolicyRunner(policy, pipeline),
         sims={},
-        scene=SceneConfig(randomize_object=randomize, tcp_length_error_m=tcp_length_error_m),
+        scene=SceneConfig(
+            randomize_object=randomize,
+            tcp_length_error_m=tcp_length_error_m,
+            table_height_error_m=table_height_error_m,
+        ),
         videos=(videos, Path(video_dir)),
         wrist_self_filter=wrist_self_filter,
     )
@@ -271,6 +283,9 @@ def protocol_header(protocol: dict) -> str:
     # Evaluations written before the baselines existed are of ours.
     method = f"method `{p['method']}`; " if p.get("method", "ours") != "ours" else ""
     calibration = f"; grippers built {error_mm:+g} mm longer than their profiles" if error_mm else ""
+    table_mm = 1e3 * p.get("table_height_error_m", 0.0)  # absent from evaluations before the option
+    if table_mm:
+        calibration += f"; table top truly {table_mm:+g} mm from where the constraints put it"
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",
@@ -301,11 +316,13 @@ def evaluate(
     device: str = "cpu",
     wrist_self_filter: bool = True,
     method: str | None = None,
+    table_height_error_m: float = 0.0,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell.
     `tcp_length_error_m` builds every gripper that much longer than its profile says (a calibration
-    error the policy and the projection do not know about). `wrist_self_filter` off feeds GG-CNN
+    error the policy and the projection do not know about); `table_height_error_m` puts the table's
+    top that far above where they believe it. `wrist_self_filter` off feeds GG-CNN
     the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`)."""
     protocol = protocol_for(
         checkpoint,
@@ -320,6 +337,7 @@ def evaluate(
         tcp_length_error_m,
         wrist_self_filter,
         method,
+        table_height_error_m,
     )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
@@ -356,6 +374,7 @@ def evaluate(
             str(out / "videos"),
             device,
             wrist_self_filter,
+            table_height_error_m,
         )
         with (
             ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool,

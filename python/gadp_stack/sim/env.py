@@ -142,7 +142,7 @@ def _euler_xyz(rot: np.ndarray) -> np.ndarray:
 
 def _surfaces(m: mujoco.MjModel, bin_body: int) -> np.ndarray:
     """Rows `(x0, y0, x1, y1, top_z)` of the horizontal surfaces a finger can be above: the bin's
-    floor and walls (world frame, from the compiled boxes); the table top is z = 0 elsewhere."""
+    floor and walls (world frame, from the compiled boxes); the table top elsewhere."""
     rows = []
     for g in np.flatnonzero(m.geom_bodyid == bin_body):
         centre = m.body_pos[bin_body] + m.geom_pos[g]
@@ -411,7 +411,7 @@ class PandaSim:
         d.qpos[a + 3 : a + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
         mujoco.mj_forward(m, d)
         lowest = min(lowest_point_z(m, d, g) for g in self.object_geoms)
-        d.qpos[a + 2] -= lowest  # resting on the table
+        d.qpos[a + 2] += self.table_top_z - lowest  # resting on the (true) table
         d.ctrl[self.actuator_id] = self.gripper.ctrl_open
         self._open_fingers()
         mujoco.mj_forward(m, d)
@@ -517,7 +517,7 @@ class PandaSim:
             & (low[:, 1:2] >= sf[:, 1])
             & (low[:, 1:2] <= sf[:, 3])
         )
-        below = (over * sf[:, 4]).max(axis=1)  # every top is above the table's z = 0
+        below = np.where(over, sf[:, 4], self.table_top_z).max(axis=1)  # every top is above the table's
         return float((low[:, 2] - below).min())
 
     def _monitor_object(self, dt: float) -> None:
@@ -525,7 +525,7 @@ class PandaSim:
         (the gripper opened while holding it) and resting in the bin after the release."""
         s, d = self.stats, self.data
         touched = self.touching_object()
-        if not s.lifted and touched and self._object_lowest_z() > LIFT_HEIGHT_M:
+        if not s.lifted and touched and self._object_lowest_z() > self.table_top_z + LIFT_HEIGHT_M:
             s.lifted = True
         if s.lifted and not s.released and not s.dropped:
             if self.gripper_closed:
@@ -575,6 +575,11 @@ class PandaSim:
     def hold_tick(self) -> None:
         """One servo tick holding the commanded target (the arm idles between actions)."""
         self._servo_tick(self.target)
+
+    @property
+    def table_top_z(self) -> float:
+        """Where the table's top truly is (z = 0 unless the scene has a table calibration error)."""
+        return self.config.scene.table_height_error_m
 
     @property
     def keepout_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
@@ -659,7 +664,7 @@ class PandaSim:
         pos = self.data.xpos[self.object_body]
         bx, by = self.config.scene.bin_xy
         inside = abs(pos[0] - bx) < BIN_INNER_HALF_M and abs(pos[1] - by) < BIN_INNER_HALF_M
-        return bool(inside and pos[2] < BIN_WALL_HEIGHT_M)
+        return bool(inside and pos[2] < self.table_top_z + BIN_WALL_HEIGHT_M)
 
     def touching_object(self) -> bool:
         d = self.data

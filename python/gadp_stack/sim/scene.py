@@ -41,6 +41,8 @@ TABLE_HALF = (0.7, 0.7, 0.02)
 TABLE_CENTER_XY = (0.45, 0.0)
 # Largest calibration error of a gripper's TCP length the emulator models (2 cm: a wrong adapter).
 TCP_LENGTH_ERROR_MAX_M = 0.02
+# A table calibrated more than 2 cm off is a set-up fault, not a calibration error.
+TABLE_HEIGHT_ERROR_MAX_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -140,6 +142,10 @@ class SceneConfig:
     # arm controls and reports the TCP its profile states, so with an error e the real fingertips
     # hang e lower than the policy and the projection believe (a real profile is a few mm off).
     tcp_length_error_m: float = 0.0
+    # Calibration error of the table: its top truly lies this far above z = 0, where the safety
+    # constraints, the point cloud's crop and the bin's keep-out boxes put it. The object and the
+    # bin stand on the true table.
+    table_height_error_m: float = 0.0
 
     def __post_init__(self) -> None:
         known = (*OBJECTS, PROCEDURAL_OBJECT)
@@ -156,6 +162,11 @@ class SceneConfig:
             raise ValueError(
                 f"scene.tcp_length_error_m = {self.tcp_length_error_m}: expected within "
                 f"+-{TCP_LENGTH_ERROR_MAX_M} m"
+            )
+        if not (abs(self.table_height_error_m) <= TABLE_HEIGHT_ERROR_MAX_M):
+            raise ValueError(
+                f"scene.table_height_error_m = {self.table_height_error_m}: expected within "
+                f"+-{TABLE_HEIGHT_ERROR_MAX_M} m"
             )
         for name, (h, w) in (("front_size", self.front_size), ("wrist_size", self.wrist_size)):
             if not (16 <= h <= 1080 and 16 <= w <= 1920):
@@ -244,8 +255,8 @@ def bin_wall_boxes(bin_xy: tuple[float, float]) -> list[tuple[tuple[float, ...],
     return [((x + px - sx, y + py - sy, 0.0), (x + px + sx, y + py + sy, h)) for px, py, sx, sy in walls]
 
 
-def _add_bin(world: mujoco.MjsBody, xy: tuple[float, float]) -> None:
-    body = world.add_body(name="bin", pos=[xy[0], xy[1], 0.0])
+def _add_bin(world: mujoco.MjsBody, xy: tuple[float, float], table_top_z: float) -> None:
+    body = world.add_body(name="bin", pos=[xy[0], xy[1], table_top_z])
     t, r = BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
     rgba = [0.2, 0.4, 0.85, 1.0]
     body.add_geom(
@@ -287,7 +298,7 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
         name="table",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=list(TABLE_HALF),
-        pos=[TABLE_CENTER_XY[0], TABLE_CENTER_XY[1], -TABLE_HALF[2]],
+        pos=[TABLE_CENTER_XY[0], TABLE_CENTER_XY[1], cfg.table_height_error_m - TABLE_HALF[2]],
         rgba=[0.55, 0.45, 0.35, 1.0],
     )
     for i, (kp, limit) in enumerate(zip(ARM_KP, ARM_FORCE_LIMIT_NM, strict=True), start=1):
@@ -336,7 +347,7 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
         if body.name.startswith("gripper/"):
             body.gravcomp = 1.0
     _add_object(world, cfg.object, cfg.shape)
-    _add_bin(world, cfg.bin_xy)
+    _add_bin(world, cfg.bin_xy, cfg.table_height_error_m)
     pos = np.array(cfg.front_camera_pos)
     world.add_camera(
         name="front",
