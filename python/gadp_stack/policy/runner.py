@@ -57,6 +57,8 @@ class PolicyRunner:
         sampler = self._sampler(sim.profile, seed, list(history), sim.keepout_boxes)
         statuses: dict[str, int] = {}
         corrections, projection_s = [], []
+        # The safety trace at each action's end (2 Hz): time, TCP height, fingertip clearance.
+        trace: dict[str, list[float]] = {"t_s": [], "tcp_z_m": [], "clearance_m": []}
         while sim.stats.actions < max_actions and not sim.stats.reflex and not sim.success():
             points, state, maps = (np.stack(x) for x in zip(*history, strict=True))
             result = sampler.sample(points, state, maps, start_tcp=sim.planning_origin())
@@ -69,6 +71,9 @@ class PolicyRunner:
                 read = j >= n - self.cfg.n_obs_steps
                 obs = sim.step(action, frames=read)
                 history.append(self._encode(obs, mapping) if read else None)
+                now = (obs.time_s, obs.tcp[2], sim.fingertip_clearance())
+                for key, value in zip(trace, now, strict=True):
+                    trace[key].append(round(float(value), 4))
                 if frames is not None:
                     frames.append(sim.cameras["front"].render_rgb(sim.data))
                 if sim.stats.reflex or sim.success():
@@ -78,4 +83,5 @@ class PolicyRunner:
             "projection_statuses": statuses,
             "mean_correction_m": float(np.mean(corrections)) if corrections else 0.0,
             "mean_projection_ms": 1e3 * float(np.mean(projection_s)) if projection_s else 0.0,
+            "trace": trace,
         }

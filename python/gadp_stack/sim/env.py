@@ -507,6 +507,11 @@ class PandaSim:
                     d.ctrl[:7] = d.qpos[:7]  # the reflex holds the arm where it is
         self._touching = touching
 
+    def fingertip_clearance(self) -> float:
+        """The lowest finger point's height above the surface below it now (table, bin floor or
+        wall); `stats.min_clearance_m` is its minimum over every physics step of the episode."""
+        return self._clearance()
+
     def _clearance(self) -> float:
         """The lowest finger point's height above the surface below it (table, bin floor or wall)."""
         low = lowest_points(self.model, self.data, self.finger_geom_ids)
