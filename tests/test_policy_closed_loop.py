@@ -54,4 +54,4 @@ def test_the_shipped_policy_picks_and_places_a_randomly_placed_block(gripper, se
     trace = outcome["trace"]
     assert len(trace["t_s"]) == len(trace["tcp_z_m"]) == len(trace["clearance_m"]) == outcome["actions"]
     assert min(trace["clearance_m"]) >= round(outcome["min_clearance_m"], 4) - 1e-4
-    assert all(b > a for a, b in zip(trace["t_s"], trace["t_s"][1:]))
+    assert all(b > a for a, b in zip(trace["t_s"][:-1], trace["t_s"][1:], strict=True))

@@ -92,3 +92,49 @@ def test_the_committed_results_page_is_what_the_committed_episode_files_make(mon
     assert (docs / "results").is_dir() and (docs / "RESULTS.md").is_file(), "docs/results and RESULTS.md ship"
     monkeypatch.chdir(REPO_ROOT)  # the page names its folders relative to the repository
     assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 0
+
+
+def _six_gripper_results(root, name, method, ablation="none", success=(3, 2, 1, 3, 0, 3), trace=False):
+    folder = root / "docs" / "results" / name
+    folder.mkdir(parents=True)
+    grippers = ["G0", "G1", "G2", "G3", "G4", "G5"]
+    protocol = {**PROTOCOL, "grippers": grippers, "method": method, "ablation": ablation}
+    episodes = []
+    for g, wins in zip(grippers, success, strict=True):
+        for k in range(3):
+            e = _episode(g, 100000 + k, "success" if k < wins else "missed_grasp", 0.011)
+            if trace:
+                depth = 0.004 if method == "dp3" else 0.0  # DP3 dips below eps_safe
+                e["trace"] = {
+                    "t_s": [0.5, 1.0, 1.5],
+                    "tcp_z_m": [0.2, 0.05, 0.2],
+                    "clearance_m": [0.1, 0.01 - depth, 0.1],
+                }
+            episodes.append(e)
+    (folder / "episodes.json").write_text(json.dumps({"protocol": protocol, "episodes": episodes}))
+    (folder / "command.txt").write_text(
+        f"gadp eval --method {method} --randomize --objects block --trials 3\n"
+    )
+
+
+def test_the_comparison_puts_each_method_in_the_papers_table_ii_beside_the_papers_figure(
+    tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    _results(tmp_path)  # two grippers only: not a row of the comparison
+    _six_gripper_results(tmp_path, "02-ours", "ours", trace=True)
+    _six_gripper_results(tmp_path, "03-dp3", "dp3", success=(1, 0, 2, 1, 0, 0), trace=True)
+    _six_gripper_results(tmp_path, "04-no-projection", "ours", ablation="paper-no-projection")
+    assert main(["report", "docs/results", "--out", "docs/RESULTS.md"]) == 0
+    page = (tmp_path / "docs" / "RESULTS.md").read_text()
+    table = page.split("## The comparison")[1].split("\n## ")[0]
+    assert (
+        "| Ours | randomised | block | 3 | 100 | 67 | 33 | 100 | 0 | 100 | **66.7** | 93.3 | 02-ours |"
+        in table
+    )
+    assert "| DP3 | randomised | block | 3 | 33 | 0 | 67 | 33 | 0 | 0 | **22.2** | 23.3 | 03-dp3 |" in table
+    assert "| Ours w/o projection | randomised | block |" in table and "01-randomised-block" not in table
+    # The safety figure: drawn from the traces of the methods that recorded them.
+    assert "## Safety figure" in page and "![safety](results/safety.png)" in page
+    assert (tmp_path / "docs" / "results" / "safety.png").stat().st_size > 0
+    assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 0

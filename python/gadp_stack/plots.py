@@ -11,7 +11,8 @@ DPI = 80
 FIGSIZE = (6.4, 4.0)
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib's pyplot on the Agg backend (imported on first use)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -20,11 +21,12 @@ def _pyplot():
     return plt
 
 
-def _save(fig, path: Path) -> Path:
+def save(fig, path: Path) -> Path:
+    """Writes `fig` as a PNG at the project's resolution and closes it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
-    _pyplot().close(fig)
+    pyplot().close(fig)
     return path
 
 
@@ -34,7 +36,7 @@ def _in_order(values: Sequence[str]) -> list[str]:
 
 def success_by_gripper(episodes: list[dict], path: Path) -> Path:
     """Success rate per gripper, one bar per object."""
-    plt = _pyplot()
+    plt = pyplot()
     grippers = _in_order([e["gripper"] for e in episodes])
     objects = _in_order([e["object"] for e in episodes])
     fig, ax = plt.subplots(figsize=FIGSIZE)
@@ -51,24 +53,24 @@ def success_by_gripper(episodes: list[dict], path: Path) -> Path:
     ax.set_ylabel("success %")
     ax.set_title(f"Success per gripper ({len(episodes)} episodes)")
     ax.legend()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def clearance_histogram(episodes: list[dict], path: Path) -> Path:
     """Minimum fingertip clearance above the table over the episodes, in mm."""
-    plt = _pyplot()
+    plt = pyplot()
     clearances = [1e3 * e["min_clearance_m"] for e in episodes if "min_clearance_m" in e]
     fig, ax = plt.subplots(figsize=FIGSIZE)
     ax.hist(clearances, bins=min(30, max(1, len(clearances))))
     ax.set_xlabel("min fingertip clearance mm")
     ax.set_ylabel("episodes")
     ax.set_title("Closest fingertip approach to the table per episode")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def wall_time_per_episode(episodes: list[dict], path: Path) -> Path:
     """Wall time of every timed episode in job order, one colour per gripper."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=FIGSIZE)
     timed = [(i, e) for i, e in enumerate(episodes) if "wall_s" in e]
     for g in _in_order([e["gripper"] for _, e in timed]):
@@ -79,7 +81,7 @@ def wall_time_per_episode(episodes: list[dict], path: Path) -> Path:
     ax.set_title("Wall time per episode")
     if timed:
         ax.legend()
-    return _save(fig, path)
+    return save(fig, path)
 
 
 EVAL_PLOTS = ("success.png", "clearance.png", "wall_time.png")
@@ -94,7 +96,7 @@ def eval_plots(episodes: list[dict], out: Path) -> list[Path]:
 def latency_cdf(panels: Mapping[str, Mapping[str, Sequence[float]]], path: Path, unit: str) -> Path:
     """Empirical CDFs of latency samples: one panel per key of `panels`, one line per series; the
     time axis is logarithmic where the samples are positive and span more than 20x."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, len(panels), figsize=(FIGSIZE[0] * max(1, len(panels)) / 1.5, FIGSIZE[1]))
     for ax, (title, series) in zip(axes if len(panels) > 1 else [axes], panels.items(), strict=True):
         for label, samples in series.items():
@@ -110,7 +112,34 @@ def latency_cdf(panels: Mapping[str, Mapping[str, Sequence[float]]], path: Path,
         ax.grid(True, which="both", alpha=0.3)
         if every:
             ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save(fig, path)
+
+
+def safety_traces(
+    panels: Mapping[str, Mapping[str, Mapping[str, Sequence[float]]]], eps_safe_m: float, path: Path
+) -> Path:
+    """The safety figure: per gripper (a column), the TCP height (top) and the lowest fingertip's
+    clearance above the surface below it (bottom) over an episode, one line per method, against
+    the table plane and `eps_safe_m`. `panels[gripper][label]` is an episode's `trace`."""
+    plt = pyplot()
+    fig, axes = plt.subplots(2, len(panels), figsize=(4.2 * len(panels), 5.6), sharex="col", squeeze=False)
+    for col, (gripper, lines) in enumerate(panels.items()):
+        top, bottom = axes[0][col], axes[1][col]
+        for label, trace in lines.items():
+            (line,) = top.plot(trace["t_s"], [1e3 * z for z in trace["tcp_z_m"]], label=label)
+            bottom.plot(trace["t_s"], [1e3 * c for c in trace["clearance_m"]], color=line.get_color())
+        top.set_title(gripper)
+        top.set_ylabel("TCP height, mm")
+        bottom.axhline(0.0, color="k", linewidth=1.0)
+        bottom.axhline(1e3 * eps_safe_m, color="r", linestyle="--", linewidth=1.0, label="eps_safe")
+        bottom.set_ylabel("fingertip clearance, mm")
+        bottom.set_xlabel("time, s")
+        bottom.set_ylim(-15.0, 80.0)
+        for ax in (top, bottom):
+            ax.grid(True, alpha=0.3)
+        top.legend(fontsize="small")
+        bottom.legend(fontsize="small", loc="upper right")
+    return save(fig, path)
 
 
 def write_bench_figures(
@@ -127,7 +156,7 @@ def write_bench_figures(
 
 def rss_over_time(series: Mapping[str, Sequence[tuple[float, int]]], path: Path) -> Path:
     """Resident memory of each node over a soak (`(seconds, kB)` samples; a restart shows as a drop)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=FIGSIZE)
     for node, samples in series.items():
         if samples:
@@ -135,4 +164,4 @@ def rss_over_time(series: Mapping[str, Sequence[tuple[float, int]]], path: Path)
     ax.set_xlabel("minutes")
     ax.set_ylabel("RSS MiB")
     ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save(fig, path)

@@ -145,9 +145,9 @@ def measure(
 
 def figure(results: list[ConditionResult], maps: dict, path: Path) -> Path:
     """Depth, raw quality and G* of each condition's first pose, one column per condition."""
-    from gadp_stack.plots import _pyplot, _save
+    from gadp_stack.plots import pyplot, save
 
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(3, len(results), figsize=(2.2 * len(results), 5.4), squeeze=False)
     for col, r in enumerate(results):
         depth, quality, star = maps[r.name]
@@ -159,7 +159,7 @@ def figure(results: list[ConditionResult], maps: dict, path: Path) -> Path:
             if col == 0:
                 ax.set_ylabel(label, fontsize="small")
         axes[0][col].set_title(r.name, fontsize="small")
-    return _save(fig, path)
+    return save(fig, path)
 
 
 def as_json(results: list[ConditionResult]) -> list[dict]:

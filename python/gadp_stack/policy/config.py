@@ -10,7 +10,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gadp_stack.core import ACTION_DIM, PROJECTION_MODES
+from gadp_stack.core import ACTION_DIM, EPS_SAFE_DEFAULT_M, PROJECTION_MODES
 from gadp_stack.paths import REPO_ROOT
 
 # What the policy reads from the wrist camera: G* (ours), the RGB image (the paper's "ours w/o
@@ -27,7 +27,7 @@ class ProjectionConfig:
     # (k <= 2), so that a denoising step follows a projection; each projection costs about half
     # a millisecond per chunk here.
     last_k_steps: int = 2
-    eps_safe_m: float = 0.01
+    eps_safe_m: float = EPS_SAFE_DEFAULT_M
     table_z_m: float = 0.0
 
     def __post_init__(self) -> None:

@@ -11,7 +11,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from gadp_stack.plots import EVAL_PLOTS, eval_plots
+from gadp_stack.plots import EVAL_PLOTS, eval_plots, safety_traces
+from gadp_stack.policy.config import ProjectionConfig
 from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
 from gadp_stack.policy.evaluate import protocol_header, table
 
@@ -46,6 +47,32 @@ PROTOCOL_KEYS = (
     "train_grippers",
     "train_objects",
 )
+
+
+PAPER_GRIPPERS = ("G0", "G1", "G2", "G3", "G4", "G5")
+# The paper's Table II (real robot, 5 trials per cell, mean over G0..G5), beside ours: its rows
+# by (method label, object).
+PAPER_TABLE_II = {
+    ("DP", "block"): 26.7,
+    ("DP3", "block"): 23.3,
+    ("Ours w/o projection", "block"): 33.3,
+    ("Ours w/o G*", "block"): 53.3,
+    ("Ours", "block"): 93.3,
+    ("DP", "banana"): 30.0,
+    ("DP3", "banana"): 20.0,
+    ("Ours w/o projection", "banana"): 30.0,
+    ("Ours w/o G*", "banana"): 33.3,
+    ("Ours", "banana"): 70.0,
+}
+METHOD_LABELS = {"ours": "Ours", "ours-no-gstar": "Ours w/o G*", "dp3": "DP3", "dp": "DP"}
+ABLATION_LABELS = {
+    "no-mapping": "Ours w/o mapping",
+    "no-projection": "Ours w/o projection (mapping on)",
+    "paper-no-projection": "Ours w/o projection",
+    "no-gstar": "Ours w/o G*",
+}
+SAFETY_FILE = "safety.png"
+SAFETY_GRIPPERS = ("G0", "G1", "G4")
 
 
 class ResultsError(ValueError):
@@ -87,6 +114,65 @@ def load(folder: Path) -> list[Evaluation]:
     if not evaluations:
         raise ResultsError(f"{folder}: no evaluation folders")
     return evaluations
+
+
+def method_label(protocol: dict) -> str:
+    """The row an evaluation gives in the paper's Table II (evaluations written before the
+    baselines existed are of ours)."""
+    if protocol["ablation"] != "none":
+        return ABLATION_LABELS[protocol["ablation"]]
+    return METHOD_LABELS[protocol.get("method", "ours")]
+
+
+def _nominal(p: dict) -> bool:
+    """An evaluation of the comparison: every paper gripper, nominal geometry and filters."""
+    return (
+        list(p["grippers"]) == list(PAPER_GRIPPERS)
+        and not p["tcp_length_error_m"]
+        and not p.get("table_height_error_m", 0.0)
+        and p["wrist_self_filter"]
+    )
+
+
+def comparison(evaluations: list[Evaluation]) -> str:
+    """The paper's Table II from every nominal G0..G5 evaluation: success % per gripper and the
+    mean, the paper's real-robot mean beside it."""
+    header = "| method | pose | object | trials per cell | " + " | ".join(PAPER_GRIPPERS)
+    lines = [header + " | mean | paper (real robot) | from |", "|---" * (len(PAPER_GRIPPERS) + 7) + "|"]
+    for e in evaluations:
+        p = e.protocol
+        if not _nominal(p):
+            continue
+        cells = summarize(p, e.episodes, p["grippers"], p["objects"], []).cells
+        label = method_label(p)
+        for obj in p["objects"]:
+            rates = [
+                next(c.success_pct for c in cells if c.job_gripper == g and c.object == obj)
+                for g in PAPER_GRIPPERS
+            ]
+            paper = PAPER_TABLE_II.get((label, obj))
+            theirs = "-" if paper is None else f"{paper:.1f}"
+            lines.append(
+                f"| {label} | {p['pose']} | {obj} | {p['trials']} | "
+                + " | ".join(f"{r:.0f}" for r in rates)
+                + f" | **{sum(rates) / len(rates):.1f}** | {theirs} | {e.name} |"
+            )
+    return "\n".join(lines) + "\n" if len(lines) > 2 else ""
+
+
+def _safety_panels(evaluations: list[Evaluation]) -> dict:
+    """Per gripper of `SAFETY_GRIPPERS`, per method, the trace of its first randomised block
+    episode (evaluations recorded before the trace are left out)."""
+    panels: dict[str, dict] = {g: {} for g in SAFETY_GRIPPERS}
+    for e in evaluations:
+        p = e.protocol
+        if not _nominal(p) or p["pose"] != "randomised":
+            continue
+        for episode in e.episodes:
+            g = episode["job_gripper"]
+            if g in panels and episode["object"] == "block" and "trace" in episode:
+                panels[g].setdefault(f"{method_label(p)} (seed {episode['seed']})", episode["trace"])
+    return panels if all(panels.values()) else {}
 
 
 def _summary(e: Evaluation) -> str:
@@ -132,7 +218,27 @@ def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bo
             + _summary(e)
             + f"\n{links}\n"
         )
+    table_ii = comparison(evaluations)
+    if table_ii:
+        parts.insert(
+            1,
+            "\n## The comparison (the paper's Table II)\n\nSuccess % per gripper of every nominal "
+            "evaluation below (all six grippers, profiles as built, wrist self-filter on), with the "
+            "paper's real-robot mean (its Table II) beside it.\n\n" + table_ii,
+        )
+    panels = _safety_panels(evaluations)
+    if panels:
+        link = Path(folder, SAFETY_FILE).relative_to(page_dir).as_posix()
+        parts.insert(
+            2 if table_ii else 1,
+            "\n## Safety figure\n\nTCP height and the lowest fingertip's clearance above the surface "
+            "below it, at each action's end, in the first randomised block episode of each method "
+            f"with {', '.join(SAFETY_GRIPPERS)} mounted; the dashed line is eps_safe.\n\n"
+            f"![safety]({link})\n",
+        )
     if draw_plots:
         for e in evaluations:
             eval_plots(e.episodes, e.folder)
+        if panels:
+            safety_traces(panels, ProjectionConfig().eps_safe_m, Path(folder, SAFETY_FILE))
     return "".join(parts)
