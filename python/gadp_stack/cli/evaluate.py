@@ -78,6 +78,20 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "cores), auto, cuda or cuda:N",
     )
     ev.add_argument(
+        "--matrix",
+        choices=("paper",),
+        default=None,
+        help="every method of the paper's comparison at the fixed and the randomised pose, one folder "
+        "each under --out, and its results page (--out/RESULTS.md); resumable",
+    )
+    ev.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        default=None,
+        help="run the episodes as tasks on this Ray cluster (e.g. 10.0.0.5:6379, or auto) instead of "
+        "--workers local processes",
+    )
+    ev.add_argument(
         "--json",
         action="store_true",
         help="print the figures per cell as JSON instead of the tables (progress goes to stderr)",
@@ -97,6 +111,8 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")
         return 2
+    if args.matrix:
+        return _run_matrix(args, grippers, objects)
     try:
         with terminal.stdout_to_stderr(args.json):
             evaluate(
@@ -117,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
                 wrist_self_filter=not args.no_wrist_self_filter,
                 method=args.method,
                 table_height_error_m=args.table_height_error_mm / 1e3,
+                ray_address=args.ray,
             )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")
@@ -133,4 +150,31 @@ def run(args: argparse.Namespace) -> int:
     console.print(success_table(report))
     console.print(cell_table(report))
     console.print(f"wrote {', '.join(files)}", highlight=False)
+    return 0
+
+
+def _run_matrix(args: argparse.Namespace, grippers: list[str], objects: list[str]) -> int:
+    from gadp_stack.policy.evaluate import EvaluationError
+    from gadp_stack.policy.matrix import PAGE_NAME, run_matrix
+
+    err = Console(stderr=True)
+    fixed = [f"--{name}" for name in ("checkpoint", "method") if getattr(args, name) is not None]
+    fixed += ["--ablation"] if args.ablation != "none" else []
+    if fixed:
+        err.print(
+            f"[red]refused[/red] --matrix chooses each row's method and ablation: drop {', '.join(fixed)}"
+        )
+        return 2
+    try:
+        with terminal.stdout_to_stderr(args.json):
+            cells = run_matrix(args.matrix, args.out, grippers, objects, args.trials, args.workers, args.ray)
+    except EvaluationError as e:
+        err.print(f"[red]refused[/red] {e}")
+        return 2
+    for c in cells:
+        err.print(f"{c.folder}: " + (f"skipped, {c.skipped}" if c.skipped else "done"), highlight=False)
+    if args.json:
+        terminal.print_json(cells)
+    elif any(c.skipped is None for c in cells):
+        print(f"wrote {args.out / PAGE_NAME}")
     return 0

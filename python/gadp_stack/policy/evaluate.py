@@ -12,6 +12,7 @@ import dataclasses
 import json
 import multiprocessing as mp
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -243,6 +244,36 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
     return outcome
 
 
+def _ray_episode(init: tuple, job: tuple[str, str, int, int]) -> dict:
+    """One episode in a Ray worker process, which keeps its policy and emulators between tasks of
+    the same evaluation (as a pool worker does)."""
+    if _worker.get("init") != init:
+        _worker.clear()
+        _init(*init)
+        _worker["init"] = init
+    return _episode(job)
+
+
+def _run(todo: list[tuple], init: tuple, workers: int, ray_address: str | None) -> Iterator[tuple]:
+    """`(job, outcome)` in job order: from `workers` local processes, or from Ray tasks on the
+    cluster at `ray_address` (Ray schedules them, one CPU each; the repository must be at the same
+    path on every node, as the checkpoint path is absolute)."""
+    if ray_address is None:
+        with mp.get_context("spawn").Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool:
+            yield from zip(todo, pool.imap(_episode, todo), strict=True)
+        return
+    import ray
+
+    ray.init(address=ray_address, log_to_driver=False)
+    try:
+        task = ray.remote(num_cpus=1, max_retries=1)(_ray_episode)
+        refs = [task.remote(init, job) for job in todo]
+        for job, ref in zip(todo, refs, strict=True):
+            yield job, ray.get(ref)
+    finally:
+        ray.shutdown()
+
+
 def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
     """table.md's Markdown: success % per object x gripper (the paper's Table II), then per cell
     the failures by cause and the safety figures (the cells of `eval_report.summarize`)."""
@@ -317,12 +348,14 @@ def evaluate(
     wrist_self_filter: bool = True,
     method: str | None = None,
     table_height_error_m: float = 0.0,
+    ray_address: str | None = None,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell.
     `tcp_length_error_m` builds every gripper that much longer than its profile says (a calibration
     error the policy and the projection do not know about); `table_height_error_m` puts the table's
-    top that far above where they believe it. `wrist_self_filter` off feeds GG-CNN
+    top that far above where they believe it. `ray_address` runs the episodes as tasks on that
+    Ray cluster instead of local worker processes. `wrist_self_filter` off feeds GG-CNN
     the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`)."""
     protocol = protocol_for(
         checkpoint,
@@ -362,29 +395,24 @@ def evaluate(
         TimeRemainingColumn(),
     )
     if todo:
-        ctx = mp.get_context("spawn")
         init = (
-            str(checkpoint),
+            str(Path(checkpoint).resolve()),
             ablation,
             mode,
             projection_steps,
             randomize,
             tcp_length_error_m,
             videos,
-            str(out / "videos"),
+            str((out / "videos").resolve()),
             device,
             wrist_self_filter,
             table_height_error_m,
         )
-        with (
-            ctx.Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool,
-            Progress(*columns) as progress,
-            log.open("a") as sink,
-        ):
+        with Progress(*columns) as progress, log.open("a") as sink:
             task = progress.add_task(
                 f"eval {ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate=""
             )
-            for job, result in zip(todo, pool.imap(_episode, todo), strict=True):
+            for job, result in _run(todo, init, workers, ray_address):
                 episode = {**result, "job_gripper": job[0]}
                 done[(job[0], job[1], job[3])] = episode
                 sink.write(json.dumps(episode) + "\n")
