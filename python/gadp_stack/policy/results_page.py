@@ -124,14 +124,14 @@ def method_label(protocol: dict) -> str:
     return METHOD_LABELS[protocol.get("method", "ours")]
 
 
+def _nominal_cell(p: dict) -> bool:
+    """Profiles as built, the table where it is believed, the wrist self-filter on."""
+    return not p["tcp_length_error_m"] and not p.get("table_height_error_m", 0.0) and p["wrist_self_filter"]
+
+
 def _nominal(p: dict) -> bool:
-    """An evaluation of the comparison: every paper gripper, nominal geometry and filters."""
-    return (
-        list(p["grippers"]) == list(PAPER_GRIPPERS)
-        and not p["tcp_length_error_m"]
-        and not p.get("table_height_error_m", 0.0)
-        and p["wrist_self_filter"]
-    )
+    """An evaluation of the comparison: every paper gripper in the nominal cell."""
+    return list(p["grippers"]) == list(PAPER_GRIPPERS) and _nominal_cell(p)
 
 
 def comparison(evaluations: list[Evaluation]) -> str:
@@ -162,11 +162,11 @@ def comparison(evaluations: list[Evaluation]) -> str:
 
 def _safety_panels(evaluations: list[Evaluation]) -> dict:
     """Per gripper of `SAFETY_GRIPPERS`, per method, the trace of its first randomised block
-    episode (evaluations recorded before the trace are left out)."""
+    episode in the nominal cell (evaluations recorded before the trace are left out)."""
     panels: dict[str, dict] = {g: {} for g in SAFETY_GRIPPERS}
     for e in evaluations:
         p = e.protocol
-        if not _nominal(p) or p["pose"] != "randomised":
+        if not _nominal_cell(p) or p["pose"] != "randomised":
             continue
         for episode in e.episodes:
             g = episode["job_gripper"]
