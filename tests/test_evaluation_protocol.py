@@ -8,7 +8,7 @@ import json
 import pytest
 
 from gadp_stack.policy.checkpoint import save_policy
-from gadp_stack.policy.config import METHODS, PolicyConfig
+from gadp_stack.policy.config import METHODS, PolicyConfig, shipped_checkpoint
 from gadp_stack.policy.evaluate import (
     ABLATIONS,
     EvaluationError,
@@ -171,3 +171,10 @@ def test_a_baseline_runs_as_trained_and_its_method_is_checked_and_recorded(tmp_p
         protocol_for(*args, "none", "joint", method="ours")
     ours = protocol_for(checkpoint(tmp_path), *args[1:], "none", "joint", method="ours")
     assert ours["method"] == "ours" and ours["mapping"] is True and ours["projection"].startswith("on")
+
+
+def test_the_protocol_names_a_shipped_checkpoint_relative_to_the_repository(tmp_path):
+    args = (["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
+    assert protocol_for(shipped_checkpoint("ours"), *args)["checkpoint"] == "models/policy/cpu.safetensors"
+    outside = checkpoint(tmp_path)
+    assert protocol_for(outside, *args)["checkpoint"] == str(outside)

@@ -25,6 +25,7 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.checkpoint import read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
@@ -59,6 +60,15 @@ class EvaluationError(ValueError):
 def trained_seeds(checkpoint: Path) -> set[int]:
     """Every seed the checkpoint's training data used (empty for a checkpoint without a record)."""
     return {s for part in read_record(checkpoint).get("training_data", []) for s in part["seeds"]}
+
+
+def _shown(checkpoint: Path) -> str:
+    """A checkpoint as the protocol names it: relative to the repository when inside it (a
+    method's shipped checkpoint is found by absolute path)."""
+    try:
+        return Path(checkpoint).resolve().relative_to(REPO_ROOT).as_posix()
+    except ValueError:
+        return str(checkpoint)
 
 
 def protocol_for(
@@ -126,7 +136,7 @@ def protocol_for(
     train_objects = sorted({o for part in record.get("training_data", []) for o in part["objects"]})
     train_grippers = sorted({g for part in record.get("training_data", []) for g in part["grippers"]})
     return {
-        "checkpoint": str(checkpoint),
+        "checkpoint": _shown(checkpoint),
         "pose": "randomised" if randomize else "fixed",
         "seeds": [seeds.start, seeds[-1]],
         "trials": trials,
