@@ -359,15 +359,20 @@ def test_each_chunks_timing_adds_up(session_run):
     assert max(figures["wait_s"]) < 20.0  # for the arm's chunk or a swap, never the node's lifetime
 
 
-def test_recording_written_and_readable_by_rerun(session_run):
+def test_recording_written_and_readable_by_rerun(session_run, tmp_path):
     import sys
     from pathlib import Path
 
     run_dir = session_run["run_dir"]
     rrd = run_dir / "recording.rrd"
     rerun = Path(sys.executable).parent / "rerun"
+    # The recorder streams without an RRD footer (recorder_node.open_recording says why), which
+    # `rrd verify` reports by itself; `rrd optimize` writes the copy with a footer that a user
+    # would archive, and every chunk of the stream must pass verification there.
+    optimized = tmp_path / "recording-optimized.rrd"
+    subprocess.run([str(rerun), "rrd", "optimize", str(rrd), "-o", str(optimized)], check=True, timeout=120)
     verify = subprocess.run(
-        [str(rerun), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120
+        [str(rerun), "rrd", "verify", str(optimized)], capture_output=True, text=True, timeout=120
     )
     assert verify.returncode == 0, verify.stdout + verify.stderr
     printed = subprocess.run(

@@ -23,6 +23,21 @@ def chunk_path(start_tcp: np.ndarray, actions: np.ndarray) -> np.ndarray:
     return np.vstack([start_tcp, start_tcp + np.cumsum(actions[:, :3], axis=0)])
 
 
+def open_recording(rr, path, recording_id: str):
+    """The recorder's RecordingStream, streaming to the file `path`, without an RRD footer.
+
+    The footer is a manifest of every chunk in the file, which rerun's FileSink keeps in memory
+    until the file is closed; the recorder cuts a chunk per entity at every batcher tick for as
+    long as the stack runs, so with the footer its RSS grew all run long (+35.8 % over a 60-minute
+    soak; streaming 24 000 small chunks grew a process by 10 MB with the footer and not at all
+    without it). The file still holds every chunk: the viewer and `rerun rrd print` read it as
+    they read a live stream, and `rerun rrd optimize` writes a compacted copy with a footer.
+    """
+    rec = rr.RecordingStream("gadp-stack", recording_id=recording_id)
+    rec.save(str(path), write_footer=False)
+    return rec
+
+
 class RecorderNode(Node):
     name = "recorder"
 
@@ -37,10 +52,9 @@ class RecorderNode(Node):
             import rerun as rr
 
             self.rr = rr
-            self.rec = rr.RecordingStream("gadp-stack", recording_id=run_dir.name)
             # A restarted recorder starts a file of its own rather than overwrite the first.
             name = RERUN_NAME if not self.restarts else RERUN_NAME.replace(".rrd", f"-{self.restarts}.rrd")
-            self.rec.save(str(run_dir / name))
+            self.rec = open_recording(rr, run_dir / name, run_dir.name)
             self._log_table()
         self.session.declare_subscriber(self.keys.all, self._on_sample)
 
