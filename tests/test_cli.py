@@ -60,3 +60,18 @@ def test_bench_projection_prints_json_and_writes_its_figures_and_cdf(tmp_path):
     methods = {(t["method"], t["horizon"]) for t in figures["timings"]}
     assert {("joint", 4), ("greedy", 16), ("reference-ipopt", 4), ("joint-clarabel", 64)} <= methods
     assert (out / "latency_cdf.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_bench_policy_times_an_untrained_preset_without_a_checkpoint():
+    r = gadp(
+        "bench", "policy", "--preset", "cpu", "--calls", "3", "--json", "--checkpoint", "none.safetensors"
+    )
+    assert r.returncode == 0, r.stderr
+    printed = json.loads(r.stdout)
+    assert printed["checkpoint"] == "untrained cpu preset"
+    assert [v["variant"] for v in printed["variants"]] == [
+        "eager + Rust projection",
+        "traced + frozen + Rust projection",
+        "eager + reference IPOPT projection",
+    ]
+    assert all(v["p50_ms"] > 0 and v["projection_ms"] > 0 for v in printed["variants"])

@@ -43,6 +43,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     policy.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
     policy.add_argument("--calls", type=int, default=200)
     policy.add_argument("--threads", type=int, default=2)
+    policy.add_argument(
+        "--preset",
+        choices=("cpu", "paper"),
+        default=None,
+        help="time this preset's network untrained instead of the checkpoint (paper: no trained checkpoint)",
+    )
     _add_output_args(policy)
     return bench
 
@@ -75,7 +81,7 @@ def _stack(args: argparse.Namespace) -> int:
 def _policy(args: argparse.Namespace) -> int:
     from gadp_stack.policy import bench
 
-    bench.run(args.checkpoint, args.calls, args.threads, args.json, args.out)
+    bench.run(args.checkpoint, args.calls, args.threads, args.json, args.out, args.preset)
     return 0
 
 

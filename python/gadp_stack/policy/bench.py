@@ -1,7 +1,8 @@
 """`gadp bench policy`: observation -> safe chunk latency (encoders, 10 DDIM steps, projection)
 on this machine's CPU threads, p50/p99, with the projection's share; in the same run: the plain
 eager model, the traced and frozen model, and the eager model with the reference-style IPOPT
-projection in the loop."""
+projection in the loop. `--preset paper` times the paper-sized network untrained (a call costs
+the same whatever the weights), as no checkpoint of that size was trained here."""
 
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ from gadp_stack import terminal
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.policy.checkpoint import load_policy
-from gadp_stack.policy.policy import Sampler
+from gadp_stack.policy.config import method_config
+from gadp_stack.policy.policy import GADPPolicy, Sampler
 from gadp_stack.reference_projection import reference_project_z
 from gadp_stack.torch_runtime import torch
 
@@ -58,10 +60,29 @@ def _percentiles(samples: list[float]) -> tuple[float, float]:
     return statistics.median(s), s[min(len(s) - 1, int(0.99 * len(s)))]
 
 
-def measure(checkpoint: Path, calls: int, threads: int) -> tuple[PolicyBench, dict[str, list[float]]]:
-    """The figures, and every call's time in milliseconds by variant."""
+# The sizes of an action row (dx, dy, dz, droll, dpitch, dyaw, open, close) the untrained network's
+# action normaliser spans: the demonstrations' 2 cm steps (+-15 %), small turns, the two scores.
+UNTRAINED_ACTION_SPAN = (0.023, 0.023, 0.023, 0.05, 0.05, 0.05, 1.0, 1.0)
+
+
+def untrained_policy(preset: str) -> GADPPolicy:
+    """Ours with the preset's sizes and untrained weights, for timing only: its chunks are of the
+    size the projection corrects for a trained policy."""
+    policy = GADPPolicy(method_config("ours", preset)).eval()
+    cfg = policy.cfg
+    policy.state_norm.fit(np.array([[0.0] * cfg.state_dim, [0.5] * cfg.state_dim]))
+    span = np.array(UNTRAINED_ACTION_SPAN)
+    policy.action_norm.fit(np.stack([-span, span]))
+    return policy
+
+
+def measure(
+    checkpoint: Path, calls: int, threads: int, preset: str | None = None
+) -> tuple[PolicyBench, dict[str, list[float]]]:
+    """The figures, and every call's time in milliseconds by variant: of the checkpoint, or with
+    `preset` of that preset's untrained network."""
     torch.set_num_threads(threads)
-    policy = load_policy(checkpoint)
+    policy = load_policy(checkpoint) if preset is None else untrained_policy(preset)
     cfg = policy.cfg
     profile = GripperProfile.load(GRIPPER_DIR / "G1.yaml")
     rng = np.random.default_rng(0)
@@ -95,7 +116,8 @@ def measure(checkpoint: Path, calls: int, threads: int) -> tuple[PolicyBench, di
         projection = statistics.median(proj)
         results.append(VariantLatency(name, n, 1e3 * p50, 1e3 * p99, 1e3 * projection, projection / p50))
         samples_ms[name] = [1e3 * t for t in total]
-    return PolicyBench(checkpoint.name, cfg.inference_steps, threads, results), samples_ms
+    label = checkpoint.name if preset is None else f"untrained {preset} preset"
+    return PolicyBench(label, cfg.inference_steps, threads, results), samples_ms
 
 
 def report_table(bench: PolicyBench) -> Table:
@@ -123,9 +145,11 @@ def report_table(bench: PolicyBench) -> Table:
     return table
 
 
-def run(checkpoint: Path, calls: int, threads: int, as_json: bool, out: Path | None) -> PolicyBench:
+def run(
+    checkpoint: Path, calls: int, threads: int, as_json: bool, out: Path | None, preset: str | None = None
+) -> PolicyBench:
     """Prints the table (or, `as_json`, the figures); `out` also gets figures.json and latency_cdf.png."""
-    bench, samples_ms = measure(checkpoint, calls, threads)
+    bench, samples_ms = measure(checkpoint, calls, threads, preset)
     if as_json:
         terminal.print_json(bench)
     else:
