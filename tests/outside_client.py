@@ -1,8 +1,9 @@
 """An outside Zenoh client, written without the project's code, as a stray tool or an intruder on
-the same network would be: it learns the keys from the live traffic under `gadp/**` and floods
+the same network would be: it learns the keys from the live traffic of one stack (`gadp/NAMESPACE/**`,
+the shipped profiles' namespace `gadp` by default) and floods
 them with payloads no schema accepts (random bytes, truncated messages, a field of another type,
 another schema version, arrays of NaN or claiming a huge shape, messages above any size limit),
-and sends garbage queries to every queryable under `gadp/**`. Every payload is invalid by
+and sends garbage queries to every queryable of that stack. Every payload is invalid by
 construction (it never passes a changed but valid value), so none can be a command that runs.
 
     python tests/outside_client.py --seconds 600   # beside `gadp run configs/profiles/sim.yaml`
@@ -105,8 +106,9 @@ def _replaced(obj, path, value):
     return [_replaced(v, rest, value) if i == head else v for i, v in enumerate(obj)]
 
 
-def run(seconds: float, rate_hz: float, seed: int) -> dict:
+def run(seconds: float, rate_hz: float, seed: int, namespace: str = "gadp") -> dict:
     rng = random.Random(seed)
+    everything = f"gadp/{namespace}/**"
     session = zenoh.open(zenoh.Config())
     templates: dict[str, bytes] = {}
     lock = threading.Lock()
@@ -117,7 +119,7 @@ def run(seconds: float, rate_hz: float, seed: int) -> dict:
             with lock:
                 templates[key] = sample.payload.to_bytes()
 
-    session.declare_subscriber("gadp/**", learn)
+    session.declare_subscriber(everything, learn)
     sent: Counter = Counter()
     publishers: dict[str, zenoh.Publisher] = {}
     t_end = time.monotonic() + seconds
@@ -137,8 +139,8 @@ def run(seconds: float, rate_hz: float, seed: int) -> dict:
         publishers[key].put(payload)
         sent[f"{kind} {key}"] += 1
         if time.monotonic() >= next_query:  # a garbage query to every queryable, twice a second
-            session.get("gadp/**", payload=rng.choice(GARBAGE_QUERIES), timeout=1.0)
-            sent["query gadp/**"] += 1
+            session.get(everything, payload=rng.choice(GARBAGE_QUERIES), timeout=1.0)
+            sent[f"query {everything}"] += 1
             next_query += 0.5
         time.sleep(rng.expovariate(rate_hz))
     session.close()
@@ -153,8 +155,9 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=600.0)
     parser.add_argument("--rate-hz", type=float, default=500.0, help="mean payloads per second")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--namespace", default="gadp", help="the launch profile's `namespace`")
     args = parser.parse_args()
-    print(json.dumps(run(args.seconds, args.rate_hz, args.seed)), flush=True)
+    print(json.dumps(run(args.seconds, args.rate_hz, args.seed, args.namespace)), flush=True)
 
 
 if __name__ == "__main__":
