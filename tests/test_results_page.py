@@ -4,9 +4,11 @@ for byte, and the committed docs/RESULTS.md is what the committed episode files 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from gadp_stack.cli import main
 from gadp_stack.paths import REPO_ROOT
+from gadp_stack.policy.results_page import load, safety_panels
 
 PROTOCOL = {
     "checkpoint": "models/policy/cpu.safetensors",
@@ -137,4 +139,8 @@ def test_the_comparison_puts_each_method_in_the_papers_table_ii_beside_the_paper
     # The safety figure: drawn from the traces of the methods that recorded them.
     assert "## Safety figure" in page and "![safety](results/safety.png)" in page
     assert (tmp_path / "docs" / "results" / "safety.png").stat().st_size > 0
+    panels = safety_panels(load(Path("docs/results")))  # one episode per method and gripper: the first
+    assert {g: sorted(p) for g, p in panels.items()} == {
+        g: ["DP3 (seed 100000)", "Ours (seed 100000)"] for g in ("G0", "G1", "G4")
+    }
     assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 0

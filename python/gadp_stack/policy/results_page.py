@@ -160,18 +160,22 @@ def comparison(evaluations: list[Evaluation]) -> str:
     return "\n".join(lines) + "\n" if len(lines) > 2 else ""
 
 
-def _safety_panels(evaluations: list[Evaluation]) -> dict:
+def safety_panels(evaluations: list[Evaluation]) -> dict:
     """Per gripper of `SAFETY_GRIPPERS`, per method, the trace of its first randomised block
     episode in the nominal cell (evaluations recorded before the trace are left out)."""
-    panels: dict[str, dict] = {g: {} for g in SAFETY_GRIPPERS}
+    first: dict[str, dict[str, dict]] = {g: {} for g in SAFETY_GRIPPERS}  # gripper -> method -> episode
     for e in evaluations:
         p = e.protocol
         if not _nominal_cell(p) or p["pose"] != "randomised":
             continue
         for episode in e.episodes:
             g = episode["job_gripper"]
-            if g in panels and episode["object"] == "block" and "trace" in episode:
-                panels[g].setdefault(f"{method_label(p)} (seed {episode['seed']})", episode["trace"])
+            if g in first and episode["object"] == "block" and "trace" in episode:
+                first[g].setdefault(method_label(p), episode)
+    panels = {
+        g: {f"{method} (seed {ep['seed']})": ep["trace"] for method, ep in methods.items()}
+        for g, methods in first.items()
+    }
     return panels if all(panels.values()) else {}
 
 
@@ -226,7 +230,7 @@ def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bo
             "evaluation below (all six grippers, profiles as built, wrist self-filter on), with the "
             "paper's real-robot mean (its Table II) beside it.\n\n" + table_ii,
         )
-    panels = _safety_panels(evaluations)
+    panels = safety_panels(evaluations)
     if panels:
         link = Path(folder, SAFETY_FILE).relative_to(page_dir).as_posix()
         parts.insert(
