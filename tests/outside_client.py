@@ -53,7 +53,7 @@ def hostile_payloads(template: bytes, rng: random.Random) -> list[tuple[str, byt
     """Hostile payloads made from one real message."""
     out = [
         ("random-bytes", rng.randbytes(rng.randint(1, 2048))),
-        ("truncated", template[: rng.randint(0, len(template) - 1)]),
+        ("truncated", template[: rng.randrange(len(template))]),
     ]
     try:
         decoded = _plain.decode(template)
@@ -114,10 +114,10 @@ def run(seconds: float, rate_hz: float, seed: int, namespace: str = "gadp") -> d
     lock = threading.Lock()
 
     def learn(sample) -> None:
-        key = str(sample.key_expr)
-        if "/alive/" not in key:
+        key, payload = str(sample.key_expr), sample.payload.to_bytes()
+        if "/alive/" not in key and payload:  # an empty payload has nothing to cut or change
             with lock:
-                templates[key] = sample.payload.to_bytes()
+                templates[key] = payload
 
     session.declare_subscriber(everything, learn)
     sent: Counter = Counter()

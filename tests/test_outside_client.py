@@ -14,7 +14,7 @@ from test_bus_messages import TEMPLATES
 def test_every_payload_of_the_outside_client_is_refused(seed):
     rng = random.Random(seed)
     kinds = set()
-    for template in TEMPLATES:
+    for template in [*TEMPLATES, b"\x80"]:  # and the shortest message there is: an empty map
         for kind, payload in hostile_payloads(template, rng):
             kinds.add(kind)
             with pytest.raises(msg.SchemaError):
