@@ -24,6 +24,7 @@ import msgspec
 import numpy as np
 import zenoh
 
+LEARN_S = 5.0  # listening before the flood: every key the stack publishes on, at least once
 OVERSIZED_BYTES = 9 * 2**20  # above the bus's message limit (README: 8 MiB)
 GARBAGE_QUERIES = [b"", b"\xff\x00", b"{}", b'{"episode": -1}', b"[1, 2]", b'{"profile_yaml": 3}']
 _plain = msgspec.msgpack.Decoder()
@@ -57,7 +58,7 @@ def hostile_payloads(template: bytes, rng: random.Random) -> list[tuple[str, byt
     ]
     try:
         decoded = _plain.decode(template)
-    except msgspec.DecodeError:
+    except (msgspec.DecodeError, RecursionError):
         return out
     if not isinstance(decoded, dict) or not decoded:
         return out
@@ -119,17 +120,19 @@ def run(seconds: float, rate_hz: float, seed: int, namespace: str = "gadp") -> d
             with lock:
                 templates[key] = payload
 
-    session.declare_subscriber(everything, learn)
+    # Learn first, then stop listening: the client would hear its own payloads as templates.
+    listener = session.declare_subscriber(everything, learn)
+    time.sleep(LEARN_S)
+    listener.undeclare()
     sent: Counter = Counter()
     publishers: dict[str, zenoh.Publisher] = {}
     t_end = time.monotonic() + seconds
+    if not templates:
+        raise SystemExit(f"outside_client: no traffic under {everything} in {LEARN_S} s")
+    with lock:
+        items = list(templates.items())
     next_query = time.monotonic()
     while time.monotonic() < t_end:
-        with lock:
-            items = list(templates.items())
-        if not items:
-            time.sleep(0.1)
-            continue
         key, template = rng.choice(items)
         kind, payload = rng.choice(hostile_payloads(template, rng))
         if rng.random() < 0.002:
