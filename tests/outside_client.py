@@ -111,42 +111,44 @@ def run(seconds: float, rate_hz: float, seed: int, namespace: str = "gadp") -> d
     rng = random.Random(seed)
     everything = f"gadp/{namespace}/**"
     session = zenoh.open(zenoh.Config())
-    templates: dict[str, bytes] = {}
-    lock = threading.Lock()
+    try:  # a session left open keeps the process alive after an error
+        templates: dict[str, bytes] = {}
+        lock = threading.Lock()
 
-    def learn(sample) -> None:
-        key, payload = str(sample.key_expr), sample.payload.to_bytes()
-        if "/alive/" not in key and payload:  # an empty payload has nothing to cut or change
-            with lock:
-                templates[key] = payload
+        def learn(sample) -> None:
+            key, payload = str(sample.key_expr), sample.payload.to_bytes()
+            if "/alive/" not in key and payload:  # an empty payload has nothing to cut or change
+                with lock:
+                    templates[key] = payload
 
-    # Learn first, then stop listening: the client would hear its own payloads as templates.
-    listener = session.declare_subscriber(everything, learn)
-    time.sleep(LEARN_S)
-    listener.undeclare()
-    sent: Counter = Counter()
-    publishers: dict[str, zenoh.Publisher] = {}
-    t_end = time.monotonic() + seconds
-    if not templates:
-        raise SystemExit(f"outside_client: no traffic under {everything} in {LEARN_S} s")
-    with lock:
-        items = list(templates.items())
-    next_query = time.monotonic()
-    while time.monotonic() < t_end:
-        key, template = rng.choice(items)
-        kind, payload = rng.choice(hostile_payloads(template, rng))
-        if rng.random() < 0.002:
-            kind, payload = "oversized", rng.randbytes(16) * (OVERSIZED_BYTES // 16)
-        if key not in publishers:
-            publishers[key] = session.declare_publisher(key)
-        publishers[key].put(payload)
-        sent[f"{kind} {key}"] += 1
-        if time.monotonic() >= next_query:  # a garbage query to every queryable, twice a second
-            session.get(everything, payload=rng.choice(GARBAGE_QUERIES), timeout=1.0)
-            sent[f"query {everything}"] += 1
-            next_query += 0.5
-        time.sleep(rng.expovariate(rate_hz))
-    session.close()
+        # Learn first, then stop listening: the client would hear its own payloads as templates.
+        listener = session.declare_subscriber(everything, learn)
+        time.sleep(LEARN_S)
+        listener.undeclare()
+        sent: Counter = Counter()
+        publishers: dict[str, zenoh.Publisher] = {}
+        t_end = time.monotonic() + seconds
+        if not templates:
+            raise SystemExit(f"outside_client: no traffic under {everything} in {LEARN_S} s")
+        with lock:
+            items = list(templates.items())
+        next_query = time.monotonic()
+        while time.monotonic() < t_end:
+            key, template = rng.choice(items)
+            kind, payload = rng.choice(hostile_payloads(template, rng))
+            if rng.random() < 0.002:
+                kind, payload = "oversized", rng.randbytes(16) * (OVERSIZED_BYTES // 16)
+            if key not in publishers:
+                publishers[key] = session.declare_publisher(key)
+            publishers[key].put(payload)
+            sent[f"{kind} {key}"] += 1
+            if time.monotonic() >= next_query:  # a garbage query to every queryable, twice a second
+                session.get(everything, payload=rng.choice(GARBAGE_QUERIES), timeout=1.0)
+                sent[f"query {everything}"] += 1
+                next_query += 0.5
+            time.sleep(rng.expovariate(rate_hz))
+    finally:
+        session.close()
     by_kind = Counter()
     for label, n in sent.items():
         by_kind[label.split(" ")[0]] += n
