@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import multiprocessing as mp
+import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -269,6 +270,11 @@ def _run(todo: list[tuple], init: tuple, workers: int, ray_address: str | None) 
     cluster at `ray_address` (Ray schedules them, one CPU each; the repository must be at the same
     path on every node, as the checkpoint path is absolute)."""
     if ray_address is None:
+        # numpy's OpenBLAS starts a thread per core in each worker, and they spin while the worker
+        # renders and steps the physics: an episode alone then took 5.7 s of CPU for 3.1 s of wall
+        # time, 2.9 s with one BLAS thread. Each worker gets one, as it gets one torch thread (set
+        # before the spawn: a worker reads it when it loads numpy). Ray gives its tasks one already.
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
         with mp.get_context("spawn").Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool:
             yield from zip(todo, pool.imap(_episode, todo), strict=True)
         return
