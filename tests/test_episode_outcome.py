@@ -82,7 +82,7 @@ def test_clearance_is_measured_above_the_bin_floor_when_the_fingers_are_over_it(
                 np.clip([bin_x - tcp[0], bin_y - tcp[1], target_z - tcp[2]], -0.05, 0.05), 0, 0, 0, 1.0, 0.0
             ]
         )
-    low = sim._clearance()
+    low = sim.fingertip_clearance()
     assert abs(low - 0.03) < 0.006, low
     assert sim.stats.min_clearance_m <= low + 1e-9
 

@@ -313,6 +313,6 @@ def test_a_table_height_error_raises_the_table_object_and_bin_and_the_clearance_
     bin_body = raised.model.body("bin").id
     assert raised.model.body_pos[bin_body][2] - nominal.model.body_pos[bin_body][2] == pytest.approx(error)
     # Same arm pose, the fingers above the table: the clearance is measured to the true top.
-    assert nominal._clearance() - raised._clearance() == pytest.approx(error, abs=1e-6)
+    assert nominal.fingertip_clearance() - raised.fingertip_clearance() == pytest.approx(error, abs=1e-6)
     with pytest.raises(ValueError, match="table_height_error_m"):
         SceneConfig(table_height_error_m=-0.03)

@@ -16,7 +16,6 @@ from gadp_stack.paths import REPO_ROOT
 # What the policy reads from the wrist camera: G* (ours), the RGB image (the paper's "ours w/o
 # G*"), or nothing (DP3: the fixed camera's point cloud and the proprio only).
 WRIST_INPUTS = {"gstar": 1, "rgb": 3, "none": 0}  # -> image channels
-METHOD_NAMES = ("ours", "ours-no-gstar", "dp3")
 
 
 @dataclass(frozen=True)
@@ -35,6 +34,17 @@ class ProjectionConfig:
             raise ValueError(f"projection.mode = {self.mode!r}: expected one of {PROJECTION_MODES}")
         if not (1 <= self.last_k_steps <= 10):
             raise ValueError(f"projection.last_k_steps = {self.last_k_steps}: expected 1..10")
+
+
+# Each method's inputs and switches (the paper's Table II rows; DP3 and "ours w/o G*" trained on
+# the same G0 demonstrations). Ablations of ours (`gadp eval --ablation`) switch these off at
+# evaluation time instead; a baseline runs as it was trained.
+METHODS: dict[str, dict] = {
+    "ours": {},
+    "ours-no-gstar": {"wrist_input": "rgb"},
+    "dp3": {"wrist_input": "none", "use_mapping": False, "projection": ProjectionConfig(enabled=False)},
+}
+METHOD_NAMES = tuple(METHODS)
 
 
 @dataclass(frozen=True)
@@ -116,20 +126,12 @@ PRESETS = {
     "cpu": PolicyConfig(),
     "paper": PolicyConfig(point_count=2048, map_encoder="resnet18", down_dims=(128, 256, 384)),
 }
-# Each method's inputs and switches (the paper's Table II rows; DP3 and "ours w/o G*" trained on
-# the same G0 demonstrations). Ablations of ours (`gadp eval --ablation`) switch these off at
-# evaluation time instead; a baseline runs as it was trained.
-METHODS: dict[str, dict] = {
-    "ours": {},
-    "ours-no-gstar": {"wrist_input": "rgb"},
-    "dp3": {"wrist_input": "none", "use_mapping": False, "projection": ProjectionConfig(enabled=False)},
-}
 
 
 def method_config(method: str, preset: str = "cpu") -> PolicyConfig:
     """A preset's sizes with a method's inputs."""
     if method not in METHODS:
-        raise ValueError(f"method {method!r}: expected one of {tuple(METHODS)}")
+        raise ValueError(f"method {method!r}: expected one of {METHOD_NAMES}")
     return dataclasses.replace(PRESETS[preset], method=method, **METHODS[method])
 
 

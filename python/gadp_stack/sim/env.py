@@ -468,7 +468,7 @@ class PandaSim:
         # tick (10 ms) no finger point falls `CLEARANCE_GATE_M` (2 m/s, above the Panda's speed).
         # Likewise contacts: none can start in this tick while every robot geom is more than that
         # above the highest surface (the bin's walls).
-        near = self._clearance() - CLEARANCE_GATE_M <= self.stats.min_clearance_m
+        near = self.fingertip_clearance() - CLEARANCE_GATE_M <= self.stats.min_clearance_m
         robot_low = float(lowest_points(m, d, self.cell.moving_robot_geom_ids)[:, 2].min())
         touchable = self._touching.any() or robot_low - CLEARANCE_GATE_M <= self.cell.surfaces[:, 4].max()
         for _ in range(self.cell.physics_per_servo):  # safety is watched at every physics step
@@ -476,7 +476,7 @@ class PandaSim:
             if touchable:
                 self._monitor_contacts()
             if near:
-                self.stats.min_clearance_m = min(self.stats.min_clearance_m, self._clearance())
+                self.stats.min_clearance_m = min(self.stats.min_clearance_m, self.fingertip_clearance())
         self._monitor_object(1.0 / self.config.servo_hz)
 
     def _monitor_contacts(self) -> None:
@@ -510,10 +510,6 @@ class PandaSim:
     def fingertip_clearance(self) -> float:
         """The lowest finger point's height above the surface below it now (table, bin floor or
         wall); `stats.min_clearance_m` is its minimum over every physics step of the episode."""
-        return self._clearance()
-
-    def _clearance(self) -> float:
-        """The lowest finger point's height above the surface below it (table, bin floor or wall)."""
         low = lowest_points(self.model, self.data, self.finger_geom_ids)
         sf = self.cell.surfaces
         over = (

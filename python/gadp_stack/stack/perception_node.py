@@ -26,10 +26,7 @@ class PerceptionNode(Node):
         from gadp_stack.policy.observation import ObservationPipeline
 
         cfg = read_config(profile.checkpoint_path)
-        self.pipeline = ObservationPipeline(
-            cfg, GraspPredictor(profile.ggcnn_path) if cfg.use_gstar else None
-        )
-        self.use_gstar = cfg.use_gstar
+        self.pipeline = ObservationPipeline(cfg, GraspPredictor(profile.ggcnn_path))
         self._latest: msg.Frame | None = None
         self._lock = threading.Lock()
         self._wake = threading.Event()
@@ -47,10 +44,6 @@ class PerceptionNode(Node):
         t0 = time.perf_counter()
         points = self.pipeline.points(f.point_cloud.numpy()[None])[0]
         depth = f.wrist_depth.numpy()[None]
-        if not self.use_gstar:
-            raise RuntimeError(
-                "the stack runs a G* checkpoint (its frames carry no wrist RGB; baselines run in gadp eval)"
-            )
         grasp_map = self.pipeline.maps(depth, np.zeros((*depth.shape, 3), np.uint8))[0]
         self.profile_id, self.episode = f.header.profile_id, f.header.episode
         return msg.Observation(

@@ -371,13 +371,34 @@ def load_profile(
         GripperProfile.load(gripper)
     except ProfileError as e:
         raise LaunchProfileError(str(path), gripper_key, f"refused gripper profile: {e}", str(gripper)) from e
+    checkpoint = resolve("checkpoint", spec.checkpoint)
+    _check_stack_checkpoint(str(path), checkpoint, spec.checkpoint)
     return ResolvedProfile(
         source=path.resolve(),
         spec=spec,
         gripper_path=gripper,
-        checkpoint_path=resolve("checkpoint", spec.checkpoint),
+        checkpoint_path=checkpoint,
         ggcnn_path=resolve("ggcnn", spec.ggcnn),
     )
+
+
+def _check_stack_checkpoint(file: str, checkpoint: Path, given: str) -> None:
+    """The stack runs a checkpoint that reads G*: its frames carry the wrist depth GG-CNN reads,
+    no wrist RGB, and the baselines run in `gadp eval`. Refused here, before any node starts."""
+    from gadp_stack.policy.checkpoint import read_config
+
+    try:
+        cfg = read_config(checkpoint)
+    except (OSError, ValueError) as e:
+        raise LaunchProfileError(file, "checkpoint", f"unreadable policy checkpoint: {e}", given) from e
+    if not cfg.use_gstar:
+        raise LaunchProfileError(
+            file,
+            "checkpoint",
+            f"a {cfg.method} checkpoint (wrist input {cfg.wrist_input}): the stack runs one that reads "
+            "G*; evaluate baselines with gadp eval --method",
+            given,
+        )
 
 
 def json_schema() -> dict:
