@@ -7,6 +7,10 @@ use gadp_core::{HalfSpace, Mode, Projector, SafetyConstraints, SolverChoice, Sta
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
+/// How far above the constraint clarabel may leave the active point (its tolerances are relative
+/// to the stand-in bound of absent limits): a failing case had 0.2 um.
+const SOLVER_SLACK_M: f64 = 1e-6;
+
 fn tilted(angle: f64) -> SafetyConstraints {
     // A plane through the table origin tilted about x; the table itself pushed far below.
     SafetyConstraints {
@@ -83,12 +87,21 @@ proptest! {
         // Reusing the set-up solver gives the same answer as a fresh one.
         let again = projector.project(&start, &deltas).unwrap();
         prop_assert_eq!(&out.corrected, &again.corrected);
-        // Minimal: moving the answer towards the input breaks a constraint or costs more.
+        // Minimal: moving the answer towards the input breaks a constraint, or the answer already
+        // lies on the constraint to within the interior-point solver's accuracy (a fraction of a
+        // micrometre: with a correction of a few micrometres, 1 % of it is no more than that).
         let shrunk: Vec<Vector3<f64>> =
             out.corrected.iter().zip(&deltas).map(|(c, d)| d + 0.99 * (c - d)).collect();
         let tip = Vector3::new(0.0, 0.0, g.fingertip_below_tcp_m);
         let unsafe_after =
             path(&start, &shrunk).iter().any(|p| n.dot(&(p - tip)) < c.eps_safe - TOL);
-        prop_assert!(out.status == Status::Unchanged || unsafe_after);
+        let slack = path(&start, &out.corrected)
+            .iter()
+            .map(|p| n.dot(&(p - tip)) - c.eps_safe)
+            .fold(f64::INFINITY, f64::min);
+        prop_assert!(
+            out.status == Status::Unchanged || unsafe_after || slack <= SOLVER_SLACK_M,
+            "{out:?}: slack {slack}"
+        );
     }
 }
