@@ -28,6 +28,18 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="inputs and switches: ours (G*, mapping, projection), ours-no-gstar (wrist RGB), "
         "dp3 (point cloud and proprio only; no mapping, no projection)",
     )
+    train.add_argument(
+        "--map-pool",
+        choices=("avg", "spatial_softmax"),
+        default=None,
+        help="how the wrist-image encoder pools (default: the preset's)",
+    )
+    train.add_argument(
+        "--cloud-shift-mm",
+        type=float,
+        default=None,
+        help="shift each training sample's point clouds by up to this much in x and y (default: the preset's)",
+    )
     train.add_argument("--steps", type=int, default=3000)
     train.add_argument("--batch", type=int, default=64)
     train.add_argument("--lr", type=float, default=3e-4)
@@ -62,7 +74,17 @@ def run(args: argparse.Namespace) -> int:
         print(f"refused: {e}", file=sys.stderr)
         return 2
     command = "gadp " + " ".join(sys.argv[1:])
-    cfg = dataclasses.replace(method_config(args.method, args.preset), self_filter=args.self_filter)
+    cfg = method_config(args.method, args.preset)
+    changes = {"self_filter": args.self_filter}
+    if args.map_pool is not None:
+        changes["map_pool"] = args.map_pool
+    if args.cloud_shift_mm is not None:
+        changes["cloud_shift_m"] = args.cloud_shift_mm / 1000.0
+    try:
+        cfg = dataclasses.replace(cfg, **changes)
+    except ValueError as e:
+        print(f"refused: {e}", file=sys.stderr)
+        return 2
     record = train(
         cfg,
         args.data,

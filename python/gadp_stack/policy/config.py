@@ -16,6 +16,8 @@ from gadp_stack.paths import REPO_ROOT
 # What the policy reads from the wrist camera: G* (ours), the RGB image (the paper's "ours w/o
 # G*"), or nothing (DP3: the fixed camera's point cloud and the proprio only).
 WRIST_INPUTS = {"gstar": 1, "rgb": 3, "none": 0}  # -> image channels
+MAP_POOLS = ("avg", "spatial_softmax")
+MAX_CLOUD_SHIFT_M = 0.1  # beyond it the cloud would no longer say which half of the region holds the object
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,13 @@ class PolicyConfig:
     point_count: int = 512
     map_size: int = 84
     map_encoder: str = "small_cnn"  # small_cnn | resnet18
+    # How the wrist-image encoder pools its last feature map: "avg" (global average, the
+    # checkpoints made before this field) or "spatial_softmax" (keeps where a feature is).
+    map_pool: str = "avg"
+    # Training only: shift each sample's point clouds by a uniform random x, y offset of up to this
+    # much, so that the cloud locates the object only roughly and the wrist input (G*) must do
+    # the last centimetres: the cloud's shape is the object's, which G* is meant to abstract.
+    cloud_shift_m: float = 0.0
     method: str = "ours"
     wrist_input: str = "gstar"
     use_mapping: bool = True
@@ -88,6 +97,10 @@ class PolicyConfig:
             raise ValueError(f"wrist_input = {self.wrist_input!r}: expected one of {tuple(WRIST_INPUTS)}")
         if self.map_encoder not in ("small_cnn", "resnet18"):
             raise ValueError(f"map_encoder = {self.map_encoder!r}: expected small_cnn or resnet18")
+        if self.map_pool not in MAP_POOLS:
+            raise ValueError(f"map_pool = {self.map_pool!r}: expected one of {MAP_POOLS}")
+        if not (0.0 <= self.cloud_shift_m <= MAX_CLOUD_SHIFT_M):
+            raise ValueError(f"cloud_shift_m = {self.cloud_shift_m}: expected 0..{MAX_CLOUD_SHIFT_M}")
         if not (16 <= self.point_count <= 4096):
             raise ValueError(f"point_count = {self.point_count}: expected 16..4096")
         if not (1 <= self.inference_steps <= self.train_timesteps):

@@ -3,11 +3,13 @@ padded at episode edges by repeating the edge step (as Diffusion Policy's sequen
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import numpy as np
 
 from gadp_stack.core import GripperMapping, GripperProfile
+from gadp_stack.grasp import gstar as gstar_module
 from gadp_stack.paths import BASE_GRIPPER, gripper_profile_path
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.observation import ObservationPipeline
@@ -35,6 +37,38 @@ def provenance(path: Path, only_successful: bool = True) -> dict:
         # Datasets written before the wrist self-filter existed hold the raw wrist depth.
         "wrist_self_filter": bool(root.attrs.get("wrist_self_filter", False)),
     }
+
+
+def wrist_maps(path: Path, data, pipeline: ObservationPipeline) -> np.ndarray:
+    """The wrist maps of a dataset's frames. G* maps are cached beside the dataset (GG-CNN on every
+    frame was 9 of a 29 min training here), keyed by what they depend on: the depth frames, the
+    GG-CNN weights and code, the G* code and the map size; a stale cache is never read."""
+    depth = data["wrist_depth"][:]
+    if not pipeline.cfg.use_gstar:
+        return pipeline.maps(depth, data["wrist_rgb"][:])
+    key = hashlib.sha256(depth.tobytes())
+    key.update(pipeline.grasp.fingerprint.encode())
+    key.update(Path(gstar_module.__file__).read_bytes())
+    key.update(str(pipeline.cfg.map_size).encode())
+    cache = path.parent / f".{path.name}.gstar-{key.hexdigest()[:16]}.npy"
+    if cache.exists():
+        return np.load(cache)
+    maps = pipeline.maps(depth, None)
+    try:
+        tmp = cache.with_suffix(".tmp.npy")
+        np.save(tmp, maps)
+        tmp.replace(cache)
+    except OSError:  # a read-only dataset folder: compute again next time
+        pass
+    return maps
+
+
+def shift_clouds(points: torch.Tensor, max_shift_m: float, generator: torch.Generator) -> torch.Tensor:
+    """`(B, To, N, 3)` clouds, each sample's moved by one uniform random x, y offset (the same over
+    its observation history, as a calibration error of the fixed camera would be)."""
+    offset = torch.zeros((points.shape[0], 1, 1, 3))
+    offset[..., :2] = (2.0 * torch.rand((points.shape[0], 1, 1, 2), generator=generator) - 1.0) * max_shift_m
+    return points + offset.to(points.device)
 
 
 class DemoDataset(torch.utils.data.Dataset):
@@ -71,7 +105,7 @@ class DemoDataset(torch.utils.data.Dataset):
                 state[s:e] = pipeline.state(state[s:e], GripperMapping(base, mounted))
             parts["state"].append(state.astype(np.float32))
             parts["action"].append(data["action"][:].astype(np.float32))
-            parts["map"].append(pipeline.maps(data["wrist_depth"][:], data["wrist_rgb"][:]))
+            parts["map"].append(wrist_maps(Path(path), data, pipeline))
             c = cfg
             kept = [(i, s, e) for s, e, k in zip(starts, ends, keep, strict=True) if k for i in range(s, e)]
             if kept:

@@ -37,19 +37,45 @@ def mlp(dims: tuple[int, ...], inp: int) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
-def map_encoder(kind: str, channels: int, out: int) -> nn.Module:
+class SpatialSoftmax(nn.Module):
+    """Each channel's softmax over the image -> its expected (x, y) in [-1, 1] (Levine et al. 2016,
+    "End-to-End Training of Deep Visuomotor Policies"). Diffusion Policy puts it in place of
+    ResNet's global average pooling, which discards where a feature is: for G*, where the disk lies
+    in the wrist image is the whole message (how far the grasp is from the jaws)."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C, H, W) -> (B, 2C)
+        h, w = x.shape[-2:]
+        attention = x.flatten(2).softmax(dim=-1)
+        gy, gx = torch.meshgrid(
+            torch.linspace(-1.0, 1.0, h, device=x.device),
+            torch.linspace(-1.0, 1.0, w, device=x.device),
+            indexing="ij",
+        )
+        return torch.cat([(attention * gx.flatten()).sum(-1), (attention * gy.flatten()).sum(-1)], dim=-1)
+
+
+KEYPOINTS = 32  # channels the spatial softmax reads (Diffusion Policy's robomimic encoder uses 32)
+
+
+def _pool(pool: str, channels: int, out: int) -> list[nn.Module]:
+    if pool == "spatial_softmax":
+        return [nn.Conv2d(channels, KEYPOINTS, 1), SpatialSoftmax(), nn.Linear(2 * KEYPOINTS, out)]
+    return [nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(channels, out)]
+
+
+def map_encoder(kind: str, channels: int, out: int, pool: str = "avg") -> nn.Module:
     if kind == "resnet18":
         # ResNet-18 from scratch with GroupNorm instead of BatchNorm (the reference's choice).
-        net = torchvision.models.resnet18(
-            weights=None, num_classes=out, norm_layer=lambda c: nn.GroupNorm(c // 16, c)
-        )
+        net = torchvision.models.resnet18(weights=None, norm_layer=lambda c: nn.GroupNorm(c // 16, c))
         net.conv1 = nn.Conv2d(channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
-        return net
+        trunk = [net.conv1, net.bn1, net.relu, net.maxpool, net.layer1, net.layer2, net.layer3, net.layer4]
+        return nn.Sequential(*trunk, *_pool(pool, 512, out))
     layers, prev = [], channels
-    for c in (16, 32, 64, 64):
-        layers += [nn.Conv2d(prev, c, 3, stride=2, padding=1), nn.GroupNorm(8, c), nn.ReLU()]
+    # The last convolution keeps its resolution (11 x 11 from 84 x 84) for the spatial softmax.
+    for c, stride in ((16, 2), (32, 2), (64, 2), (64, 1 if pool == "spatial_softmax" else 2)):
+        layers += [nn.Conv2d(prev, c, 3, stride=stride, padding=1), nn.GroupNorm(8, c), nn.ReLU()]
         prev = c
-    return nn.Sequential(*layers, nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(prev, out))
+    return nn.Sequential(*layers, *_pool(pool, prev, out))
 
 
 class SinusoidalPosEmb(nn.Module):

@@ -40,7 +40,9 @@ class GADPPolicy(torch.nn.Module):
         self.state = mlp(cfg.state_dims, cfg.state_dim)
         # DP3 reads no wrist image: no map encoder, and the condition is points + state only.
         self.map = (
-            map_encoder(cfg.map_encoder, cfg.map_channels, cfg.map_feature) if cfg.map_channels else None
+            map_encoder(cfg.map_encoder, cfg.map_channels, cfg.map_feature, cfg.map_pool)
+            if cfg.map_channels
+            else None
         )
         per_step = cfg.point_feature + cfg.state_dims[-1] + (cfg.map_feature if cfg.map_channels else 0)
         self.unet = ConditionalUnet1D(cfg.action_dim, per_step * cfg.n_obs_steps, cfg)

@@ -17,7 +17,7 @@ from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.checkpoint import save_policy
 from gadp_stack.policy.config import PolicyConfig
-from gadp_stack.policy.data import DemoDataset, provenance
+from gadp_stack.policy.data import DemoDataset, provenance, shift_clouds
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy
 from gadp_stack.progress import training_columns
@@ -85,6 +85,7 @@ def train(
         ema.load_state_dict(saved["ema"])
         step = saved["step"]
     loader_gen = torch.Generator().manual_seed(seed + step)
+    augment_gen = torch.Generator().manual_seed(seed + 1 + step)
     columns = training_columns()
     t0, losses = time.time(), []
     with Progress(*columns) as progress:
@@ -93,6 +94,8 @@ def train(
             order = torch.randperm(len(dataset), generator=loader_gen)
             for k in range(0, len(order) - batch + 1, batch):
                 b = {key: v.to(device) for key, v in dataset.batch(order[k : k + batch]).items()}
+                if cfg.cloud_shift_m > 0:
+                    b["points"] = shift_clouds(b["points"], cfg.cloud_shift_m, augment_gen)
                 with torch.autocast("cuda", dtype=torch.bfloat16, enabled=autocast):
                     loss = policy.loss(b)
                 opt.zero_grad()
