@@ -38,7 +38,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--cloud-shift-mm",
         type=float,
         default=None,
-        help="shift each training sample's point clouds by up to this much in x and y (default: the preset's)",
+        help="shift each training sample's point clouds by up to this much in x and y "
+        "(default: the preset's)",
     )
     train.add_argument("--steps", type=int, default=3000)
     train.add_argument("--batch", type=int, default=64)

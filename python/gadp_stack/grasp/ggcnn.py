@@ -4,7 +4,6 @@ per-pixel grasp quality, cos 2θ, sin 2θ and width maps."""
 from __future__ import annotations
 
 import hashlib
-
 from pathlib import Path
 
 import numpy as np
@@ -68,7 +67,8 @@ class GraspPredictor:
     def __init__(self, weights: Path) -> None:
         self.net = GGCNN()
         # What its quality maps depend on: the weights and this module's code.
-        self.fingerprint = hashlib.sha256(Path(weights).read_bytes() + Path(__file__).read_bytes()).hexdigest()
+        code = Path(__file__).read_bytes()
+        self.fingerprint = hashlib.sha256(Path(weights).read_bytes() + code).hexdigest()
         state = load_file(str(weights))
         missing, unexpected = self.net.load_state_dict(state, strict=False)
         if missing or unexpected:
