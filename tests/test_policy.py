@@ -6,6 +6,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
@@ -214,3 +216,74 @@ def test_dp3_reads_no_wrist_image_and_old_checkpoints_read_as_before(tmp_path):
     assert PolicyConfig.from_json(json.dumps({**legacy, "use_gstar": False})).wrist_input == "rgb"
     with pytest.raises(ValueError, match="method = 'dp'"):
         dataclasses.replace(TINY, method="dp")
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    h=st.integers(2, 24),
+    w=st.integers(2, 24),
+    data=st.data(),
+)
+def test_the_spatial_softmax_reads_where_a_peak_is(h, w, data):
+    from gadp_stack.policy.networks import SpatialSoftmax
+
+    i, j = data.draw(st.integers(0, h - 1)), data.draw(st.integers(0, w - 1))
+    image = torch.zeros((1, 1, h, w))
+    image[0, 0, i, j] = 60.0  # a softmax of one peak puts all its weight there
+    x, y = SpatialSoftmax()(image)[0].tolist()
+    assert x == pytest.approx(-1.0 + 2.0 * j / (w - 1), abs=1e-4)
+    assert y == pytest.approx(-1.0 + 2.0 * i / (h - 1), abs=1e-4)
+
+
+def test_a_spatial_softmax_policy_trains_and_round_trips_its_checkpoint(tmp_path):
+    cfg = dataclasses.replace(TINY, map_pool="spatial_softmax")
+    policy, data = fitted(cfg)
+    assert torch.isfinite(policy.loss(data))
+    save_policy(policy, tmp_path / "p.safetensors", {})
+    assert load_policy(tmp_path / "p.safetensors").cfg.map_pool == "spatial_softmax"
+    # A checkpoint written before the field pooled by averaging, and still reads so.
+    legacy = json.loads(TINY.to_json())
+    del legacy["map_pool"], legacy["cloud_shift_m"]
+    assert PolicyConfig.from_json(json.dumps(legacy)).map_pool == "avg"
+    with pytest.raises(ValueError, match="map_pool = 'max'"):
+        dataclasses.replace(TINY, map_pool="max")
+    with pytest.raises(ValueError, match="cloud_shift_m = 0.5"):
+        dataclasses.replace(TINY, cloud_shift_m=0.5)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31), shift=st.floats(0.0, 0.1))
+def test_a_cloud_shift_moves_each_sample_rigidly_in_x_y_within_its_bound(seed, shift):
+    from gadp_stack.policy.data import shift_clouds
+
+    points = torch.rand((5, 2, 7, 3), generator=torch.Generator().manual_seed(seed))
+    moved = shift_clouds(points, shift, torch.Generator().manual_seed(seed))
+    offset = moved - points
+    # One offset per sample: the same over its history and its points, none in z.
+    assert torch.allclose(offset, offset[:, :1, :1].expand_as(offset), atol=1e-6)
+    assert torch.all(offset[..., 2] == 0)
+    assert torch.all(offset[..., :2].abs() <= shift + 1e-6)
+
+
+def test_gstar_maps_are_cached_beside_the_dataset_and_never_read_stale(tmp_path, monkeypatch):
+    from gadp_stack.grasp.ggcnn import GraspPredictor
+    from gadp_stack.policy.data import wrist_maps
+    from gadp_stack.policy.train import GGCNN_WEIGHTS
+
+    cfg = dataclasses.replace(TINY, wrist_input="gstar")
+    pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS))
+    depth = np.random.default_rng(0).uniform(0.2, 0.4, (2, 64, 64)).astype(np.float32)
+    dataset = tmp_path / "demo.zarr"
+    first = wrist_maps(dataset, {"wrist_depth": depth}, pipeline)
+    assert len(list(tmp_path.glob(".demo.zarr.gstar-*.npy"))) == 1
+
+    def recompute(*_):
+        raise AssertionError("the cache was not read")
+
+    with monkeypatch.context() as m:
+        m.setattr(pipeline, "maps", recompute)
+        assert np.array_equal(wrist_maps(dataset, {"wrist_depth": depth}, pipeline), first)
+    # Other frames are another key: computed again, never the stale maps.
+    other = wrist_maps(dataset, {"wrist_depth": depth[::-1].copy()}, pipeline)
+    assert np.array_equal(other, first[::-1])
+    assert len(list(tmp_path.glob(".demo.zarr.gstar-*.npy"))) == 2
