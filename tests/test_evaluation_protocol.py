@@ -158,6 +158,16 @@ def test_a_table_height_error_is_bounded_recorded_and_named_in_the_header(tmp_pa
     assert "table top truly +2 mm from where the constraints put it" in protocol_header(protocol)
 
 
+def test_a_fingertip_reach_error_is_bounded_recorded_and_named_in_the_header(tmp_path):
+    path = checkpoint(tmp_path)
+    args = (path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
+    with pytest.raises(EvaluationError, match="--fingertip-reach-error-mm 12: expected within"):
+        protocol_for(*args, fingertip_reach_error_m=0.012)
+    protocol = protocol_for(*args, fingertip_reach_error_m=-0.002)
+    assert protocol["fingertip_reach_error_m"] == -0.002
+    assert "fingertips built reaching -2 mm lower than their profiles say" in protocol_header(protocol)
+
+
 def test_a_baseline_runs_as_trained_and_its_method_is_checked_and_recorded(tmp_path):
     dp3 = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, **METHODS["dp3"], method="dp3"))
     args = (dp3, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)

@@ -156,3 +156,36 @@ def test_every_accepted_printed_profile_opens_to_its_max_width_or_is_refused(
     assert not mismatches(profile, jaw), describe(jaw)
     if below_fraction == 0.5:  # the TCP then lies at the pad centres, where the emulator measures it
         assert not mismatches(profile, list(measured.values())), describe(measured.values())
+
+
+@pytest.mark.parametrize("name", ["G0", "G1", "G5"])  # one of each kind
+def test_a_fingertip_reach_error_builds_fingertips_that_much_lower(name):
+    import dataclasses
+
+    from gadp_stack.paths import gripper_profile_path
+    from gadp_stack.sim.check import CALIBRATION_SCENE, stroke_reach
+    from gadp_stack.sim.env import PandaSim, SimConfig
+
+    profile = GripperProfile.load(gripper_profile_path(name))
+
+    def reach(error_m: float) -> float:
+        scene = dataclasses.replace(CALIBRATION_SCENE, fingertip_reach_error_m=error_m)
+        sim = PandaSim(profile, SimConfig(render=False, scene=scene))
+        tcp_z = sim.data.site_xpos[sim.tcp_site][2]
+        return max(r for _, _, r in stroke_reach(sim, tcp_z))
+
+    nominal = reach(0.0)
+    assert reach(0.005) == pytest.approx(nominal + 0.005, abs=2e-4)
+    # Shorter pads: the lowest point rises by the error, or less where another finger part
+    # (the 2F-85's linkage) then hangs lowest.
+    assert nominal - 0.005 - 2e-4 <= reach(-0.005) < nominal
+
+
+def test_a_fingertip_reach_error_out_of_range_is_refused_naming_the_field():
+    from gadp_stack.paths import gripper_profile_path
+    from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
+
+    profile = GripperProfile.load(gripper_profile_path("G1"))
+    with pytest.raises(GripperBuildError) as info:
+        build_gripper(profile, fingertip_reach_error_m=FINGERTIP_REACH_ERROR_MAX_M + 0.001)
+    assert (info.value.profile, info.value.field) == ("G1", "fingertip_reach_error_m")

@@ -61,6 +61,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "believe it",
     )
     ev.add_argument(
+        "--fingertip-reach-error-mm",
+        type=float,
+        default=0.0,
+        help="build every gripper's fingertips reaching this much lower below the TCP than its "
+        "profile says (policy and projection keep the profile)",
+    )
+    ev.add_argument(
         "--projection-steps",
         type=int,
         default=None,
@@ -134,6 +141,7 @@ def run(args: argparse.Namespace) -> int:
                 method=args.method,
                 table_height_error_m=args.table_height_error_mm / 1e3,
                 ray_address=args.ray,
+                fingertip_reach_error_m=args.fingertip_reach_error_mm / 1e3,
             )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")

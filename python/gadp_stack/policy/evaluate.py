@@ -31,6 +31,7 @@ from gadp_stack.policy.checkpoint import read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, check_range
+from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
 from gadp_stack.sim.scene import TABLE_HEIGHT_ERROR_MAX_M, TCP_LENGTH_ERROR_MAX_M, SceneConfig
 
 
@@ -86,6 +87,7 @@ def protocol_for(
     wrist_self_filter: bool = True,
     method: str | None = None,
     table_height_error_m: float = 0.0,
+    fingertip_reach_error_m: float = 0.0,
 ) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
     last K denoising steps that project) defaults to the checkpoint's; `method`, when given, must
@@ -99,6 +101,11 @@ def protocol_for(
         raise EvaluationError(
             f"--table-height-error-mm {1e3 * table_height_error_m:g}: expected within "
             f"+-{1e3 * TABLE_HEIGHT_ERROR_MAX_M:g} mm"
+        )
+    if not abs(fingertip_reach_error_m) <= FINGERTIP_REACH_ERROR_MAX_M:
+        raise EvaluationError(
+            f"--fingertip-reach-error-mm {1e3 * fingertip_reach_error_m:g}: expected within "
+            f"+-{1e3 * FINGERTIP_REACH_ERROR_MAX_M:g} mm"
         )
     if ablation not in ABLATIONS:
         raise EvaluationError(f"--ablation {ablation!r}: expected one of {sorted(ABLATIONS)}")
@@ -153,6 +160,7 @@ def protocol_for(
         "wrist_self_filter": wrist_self_filter,
         "tcp_length_error_m": tcp_length_error_m,
         "table_height_error_m": table_height_error_m,
+        "fingertip_reach_error_m": fingertip_reach_error_m,
         "train_objects": train_objects,
         "train_grippers": train_grippers,
     }
@@ -173,6 +181,7 @@ def _init(
     device: str = "cpu",
     wrist_self_filter: bool = True,
     table_height_error_m: float = 0.0,
+    fingertip_reach_error_m: float = 0.0,
 ) -> None:
     from gadp_stack.torch_runtime import torch
 
@@ -195,6 +204,7 @@ def _init(
             randomize_object=randomize,
             tcp_length_error_m=tcp_length_error_m,
             table_height_error_m=table_height_error_m,
+            fingertip_reach_error_m=fingertip_reach_error_m,
         ),
         videos=(videos, Path(video_dir)),
         wrist_self_filter=wrist_self_filter,
@@ -333,6 +343,9 @@ def protocol_header(protocol: dict) -> str:
     table_mm = 1e3 * p.get("table_height_error_m", 0.0)  # absent from evaluations before the option
     if table_mm:
         calibration += f"; table top truly {table_mm:+g} mm from where the constraints put it"
+    reach_mm = 1e3 * p.get("fingertip_reach_error_m", 0.0)
+    if reach_mm:
+        calibration += f"; fingertips built reaching {reach_mm:+g} mm lower than their profiles say"
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",
@@ -365,14 +378,16 @@ def evaluate(
     method: str | None = None,
     table_height_error_m: float = 0.0,
     ray_address: str | None = None,
+    fingertip_reach_error_m: float = 0.0,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell.
     `tcp_length_error_m` builds every gripper that much longer than its profile says (a calibration
     error the policy and the projection do not know about); `table_height_error_m` puts the table's
-    top that far above where they believe it. `ray_address` runs the episodes as tasks on that
-    Ray cluster instead of local worker processes. `wrist_self_filter` off feeds GG-CNN
-    the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`)."""
+    top that far above where they believe it; `fingertip_reach_error_m` builds the fingertips
+    reaching that much lower below the TCP than the profile says. `ray_address` runs the episodes
+    as tasks on that Ray cluster instead of local worker processes. `wrist_self_filter` off feeds
+    GG-CNN the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`)."""
     protocol = protocol_for(
         checkpoint,
         grippers,
@@ -387,6 +402,7 @@ def evaluate(
         wrist_self_filter,
         method,
         table_height_error_m,
+        fingertip_reach_error_m,
     )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
@@ -423,6 +439,7 @@ def evaluate(
             device,
             wrist_self_filter,
             table_height_error_m,
+            fingertip_reach_error_m,
         )
         with Progress(*columns) as progress, log.open("a") as sink:
             task = progress.add_task(

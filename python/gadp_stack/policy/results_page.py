@@ -126,7 +126,12 @@ def method_label(protocol: dict) -> str:
 
 def _nominal_cell(p: dict) -> bool:
     """Profiles as built, the table where it is believed, the wrist self-filter on."""
-    return not p["tcp_length_error_m"] and not p.get("table_height_error_m", 0.0) and p["wrist_self_filter"]
+    return (
+        not p["tcp_length_error_m"]
+        and not p.get("table_height_error_m", 0.0)
+        and not p.get("fingertip_reach_error_m", 0.0)
+        and p["wrist_self_filter"]
+    )
 
 
 def _nominal(p: dict) -> bool:

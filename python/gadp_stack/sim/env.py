@@ -344,7 +344,9 @@ class PandaSim:
 
     def _cell_for(self, profile: GripperProfile) -> GripperCell:
         """The cell of a profile: cached (a swap back is then a state copy), or built now."""
-        cell = self._cells.pop(profile.id, None) or self._build_cell(build_gripper(profile))
+        cell = self._cells.pop(profile.id, None) or self._build_cell(
+            build_gripper(profile, self.config.scene.fingertip_reach_error_m)
+        )
         self._cells[profile.id] = cell  # most recently used last
         while len(self._cells) > MAX_CACHED_CELLS:
             old_id = next(iter(self._cells))

@@ -69,6 +69,11 @@ PRINTED_RGBA = [0.3, 0.3, 0.32, 1.0]
 FIN_RAY_RGBA = [0.95, 0.45, 0.1, 1.0]
 
 
+# Largest error of the fingertips' reach below the TCP the emulator models (a pad a centimetre
+# longer or shorter than measured; the shortest shipped pad, G1-G4's, is 1.7 cm).
+FINGERTIP_REACH_ERROR_MAX_M = 0.01
+
+
 class GripperBuildError(ValueError):
     """A valid profile that this simulator cannot build; names the profile, the field and its value."""
 
@@ -95,27 +100,47 @@ class GripperBuild:
     open_at_joint_upper: bool
 
 
-def build_gripper(profile: GripperProfile) -> GripperBuild:
+def build_gripper(profile: GripperProfile, fingertip_reach_error_m: float = 0.0) -> GripperBuild:
+    """The hand a profile describes. With `fingertip_reach_error_m` its fingertips truly reach that
+    much lower below the TCP than the profile says (the pads longer, or shorter, at the tip end), a
+    calibration error: the build keeps the nominal profile, which the arm and the projection use."""
     builder = BUILDERS.get(profile.kind)
     if builder is None:
         raise GripperBuildError(
             profile.name, "kind", profile.kind, f"this simulator builds the kinds {sorted(BUILDERS)}"
         )
-    return builder(profile)
+    if not abs(fingertip_reach_error_m) <= FINGERTIP_REACH_ERROR_MAX_M:
+        raise GripperBuildError(
+            profile.name,
+            "fingertip_reach_error_m",
+            fingertip_reach_error_m,
+            f"expected within +-{FINGERTIP_REACH_ERROR_MAX_M} m",
+        )
+    return builder(profile, fingertip_reach_error_m)
 
 
-def _fin_ray(profile: GripperProfile) -> GripperBuild:
-    return _franka_fingers(profile, FIN_RAY_CONTACT, FIN_RAY_RGBA)
+def _fin_ray(profile: GripperProfile, reach_error_m: float) -> GripperBuild:
+    return _franka_fingers(profile, FIN_RAY_CONTACT, FIN_RAY_RGBA, reach_error_m)
 
 
-def _printed_fingertips(profile: GripperProfile) -> GripperBuild:
-    return _franka_fingers(profile, PRINTED_CONTACT, PRINTED_RGBA)
+def _printed_fingertips(profile: GripperProfile, reach_error_m: float) -> GripperBuild:
+    return _franka_fingers(profile, PRINTED_CONTACT, PRINTED_RGBA, reach_error_m)
 
 
-def _franka_fingers(profile: GripperProfile, contact: dict, rgba: list[float]) -> GripperBuild:
+def _franka_fingers(
+    profile: GripperProfile, contact: dict, rgba: list[float], reach_error_m: float
+) -> GripperBuild:
     finger = json.loads(profile.to_json())["finger"]
-    tip_z = finger["length_m"]  # fingertip end, finger frame (z down the finger)
-    pad_len = finger["pad_length_m"]
+    # A reach error moves the fingertip end and with it the pad's lower edge; the pad's top stays.
+    tip_z = finger["length_m"] + reach_error_m  # fingertip end, finger frame (z down the finger)
+    pad_len = finger["pad_length_m"] + reach_error_m
+    if pad_len <= 0.0:
+        raise GripperBuildError(
+            profile.name,
+            "fingertip_reach_error_m",
+            reach_error_m,
+            f"shortens the {finger['pad_length_m']} m pad to nothing",
+        )
     thick = finger["thickness_m"]
     half_w = finger["pad_width_m"] / 2.0
     beam_len = tip_z - pad_len
@@ -193,8 +218,19 @@ def _franka_fingers(profile: GripperProfile, contact: dict, rgba: list[float]) -
     )
 
 
-def _robotiq(profile: GripperProfile) -> GripperBuild:
+def _robotiq(profile: GripperProfile, reach_error_m: float) -> GripperBuild:
     spec = mujoco.MjSpec.from_file(str(robotiq_2f85_xml()))
+    # The fingertip half of each pad (pad_box1 in the Menagerie model, z along the finger towards
+    # the tip) grows at its tip end by the reach error.
+    for side in ("left", "right"):
+        tip = spec.geom(f"{side}_pad1")
+        half = tip.size[2] + reach_error_m / 2.0
+        if half <= 0.0:
+            raise GripperBuildError(
+                profile.name, "fingertip_reach_error_m", reach_error_m, "shortens the 2F-85's pad to nothing"
+            )
+        tip.size = [tip.size[0], tip.size[1], half]
+        tip.pos = [tip.pos[0], tip.pos[1], tip.pos[2] + reach_error_m / 2.0]
     actuator = spec.actuators[0]
     actuator.forcerange = [-ROBOTIQ_FORCE_LIMIT, ROBOTIQ_FORCE_LIMIT]
     offset = profile.tcp_length_m - ROBOTIQ_TCP_FROM_MOUNT_M
@@ -226,7 +262,7 @@ def _robotiq(profile: GripperProfile) -> GripperBuild:
 
 # Keyed by `GripperProfile.kind` (the core's `GripperKind` names): a new kind is a variant there, a
 # builder and one line here.
-BUILDERS: dict[str, Callable[[GripperProfile], GripperBuild]] = {
+BUILDERS: dict[str, Callable[[GripperProfile, float], GripperBuild]] = {
     "fin_ray": _fin_ray,
     "printed_fingertips": _printed_fingertips,
     "robotiq_2f85": _robotiq,

@@ -142,6 +142,9 @@ class SceneConfig:
     # arm controls and reports the TCP its profile states, so with an error e the real fingertips
     # hang e lower than the policy and the projection believe (a real profile is a few mm off).
     tcp_length_error_m: float = 0.0
+    # Calibration error of the fingertips: they truly reach this much lower below the TCP than the
+    # profile's `fingertip_below_tcp_m` says (the TCP itself is right).
+    fingertip_reach_error_m: float = 0.0
     # Calibration error of the table: its top truly lies this far above z = 0, where the safety
     # constraints, the point cloud's crop and the bin's keep-out boxes put it. The object and the
     # bin stand on the true table.
