@@ -214,8 +214,8 @@ def test_dp3_reads_no_wrist_image_and_old_checkpoints_read_as_before(tmp_path):
     del legacy["method"], legacy["wrist_input"]
     assert PolicyConfig.from_json(json.dumps({**legacy, "use_gstar": True})).wrist_input == "gstar"
     assert PolicyConfig.from_json(json.dumps({**legacy, "use_gstar": False})).wrist_input == "rgb"
-    with pytest.raises(ValueError, match="method = 'dp'"):
-        dataclasses.replace(TINY, method="dp")
+    with pytest.raises(ValueError, match="method = 'dp4'"):
+        dataclasses.replace(TINY, method="dp4")
 
 
 @settings(max_examples=60, deadline=None)
@@ -287,3 +287,33 @@ def test_gstar_maps_are_cached_beside_the_dataset_and_never_read_stale(tmp_path,
     other = wrist_maps(dataset, {"wrist_depth": depth[::-1].copy()}, pipeline)
     assert np.array_equal(other, first[::-1])
     assert len(list(tmp_path.glob(".demo.zarr.gstar-*.npy"))) == 2
+
+
+def test_dp_reads_two_rgb_views_and_no_point_cloud(tmp_path):
+    from gadp_stack.policy.data import wrist_maps
+
+    cfg = method_config("dp")
+    assert (cfg.point_input, cfg.wrist_channels, cfg.front_channels) == (False, 3, 3)
+    assert (cfg.use_mapping, cfg.projection.enabled) == (False, False)
+    tiny = dataclasses.replace(TINY, **{k: getattr(cfg, k) for k in ("method", "front_input", "point_input")})
+    data = batch(cfg=tiny)
+    data["map"] = torch.rand((8, tiny.n_obs_steps, 6, 16, 16))
+    policy, data = fitted(tiny, data)
+    assert policy.points is None and policy.front is not None
+    cond = policy.encode(data["points"], data["state"], data["map"])
+    assert cond.shape[-1] == tiny.n_obs_steps * (tiny.state_dims[-1] + 2 * tiny.map_feature)
+    # The fixed view is the image's last three channels: changing it changes the condition.
+    other = data["map"].clone()
+    other[:, :, 3:] = 0.0
+    assert not torch.allclose(cond, policy.encode(data["points"], data["state"], other))
+    pipeline = ObservationPipeline(tiny, None)
+    wrist = np.zeros((2, 8, 8, 3), np.uint8)
+    front = np.full((2, 8, 8, 3), 255, np.uint8)
+    maps = pipeline.maps(np.zeros((2, 8, 8)), wrist, front)
+    assert maps.shape == (2, 6, 16, 16) and maps[:, :3].max() == 0.0 and maps[:, 3:].min() == 1.0
+    # A dataset recorded before the fixed camera's RGB was is refused, naming the array.
+    old = {"wrist_depth": np.zeros((2, 8, 8), np.float32), "wrist_rgb": wrist}
+    with pytest.raises(ValueError, match="no data/front_rgb"):
+        wrist_maps(tmp_path / "old.zarr", old, pipeline)
+    with pytest.raises(ValueError, match="point_input = False with no camera image"):
+        dataclasses.replace(TINY, wrist_input="none", point_input=False)

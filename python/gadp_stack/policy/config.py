@@ -14,8 +14,10 @@ from gadp_stack.core import ACTION_DIM, EPS_SAFE_DEFAULT_M, PROJECTION_MODES
 from gadp_stack.paths import REPO_ROOT
 
 # What the policy reads from the wrist camera: G* (ours), the RGB image (the paper's "ours w/o
-# G*"), or nothing (DP3: the fixed camera's point cloud and the proprio only).
+# G*" and DP), or nothing (DP3: the fixed camera's point cloud and the proprio only).
 WRIST_INPUTS = {"gstar": 1, "rgb": 3, "none": 0}  # -> image channels
+# What it reads from the fixed camera besides the point cloud: its RGB image (DP) or nothing.
+FRONT_INPUTS = {"none": 0, "rgb": 3}
 MAP_POOLS = ("avg", "spatial_softmax")
 MAX_CLOUD_SHIFT_M = 0.1  # beyond it the cloud would no longer say which half of the region holds the object
 
@@ -45,6 +47,16 @@ METHODS: dict[str, dict] = {
     "ours": {},
     "ours-no-gstar": {"wrist_input": "rgb"},
     "dp3": {"wrist_input": "none", "use_mapping": False, "projection": ProjectionConfig(enabled=False)},
+    # Diffusion Policy as the paper ran it: two RGB views (fixed and wrist camera), no point cloud,
+    # each view's encoder pooled by a spatial softmax (Chi et al. 2023, section IV-B).
+    "dp": {
+        "map_pool": "spatial_softmax",
+        "wrist_input": "rgb",
+        "front_input": "rgb",
+        "point_input": False,
+        "use_mapping": False,
+        "projection": ProjectionConfig(enabled=False),
+    },
 }
 METHOD_NAMES = tuple(METHODS)
 
@@ -68,6 +80,8 @@ class PolicyConfig:
     cloud_shift_m: float = 0.0
     method: str = "ours"
     wrist_input: str = "gstar"
+    front_input: str = "none"
+    point_input: bool = True  # reads the fixed camera's point cloud
     use_mapping: bool = True
     # Read the point cloud with the robot's own points removed (the arm and the mounted gripper,
     # which differs from G0's, are then out of the policy's view).
@@ -95,6 +109,12 @@ class PolicyConfig:
             raise ValueError(f"method = {self.method!r}: expected one of {METHOD_NAMES}")
         if self.wrist_input not in WRIST_INPUTS:
             raise ValueError(f"wrist_input = {self.wrist_input!r}: expected one of {tuple(WRIST_INPUTS)}")
+        if self.front_input not in FRONT_INPUTS:
+            raise ValueError(f"front_input = {self.front_input!r}: expected one of {tuple(FRONT_INPUTS)}")
+        if not (self.point_input or self.wrist_channels or self.front_channels):
+            raise ValueError(
+                "point_input = False with no camera image: the policy would read the proprio only"
+            )
         if self.map_encoder not in ("small_cnn", "resnet18"):
             raise ValueError(f"map_encoder = {self.map_encoder!r}: expected small_cnn or resnet18")
         if self.map_pool not in MAP_POOLS:
@@ -111,9 +131,20 @@ class PolicyConfig:
         return self.wrist_input == "gstar"
 
     @property
-    def map_channels(self) -> int:
+    def wrist_channels(self) -> int:
         """Channels of the wrist image the policy reads (0: it reads none)."""
         return WRIST_INPUTS[self.wrist_input]
+
+    @property
+    def front_channels(self) -> int:
+        """Channels of the fixed camera's image the policy reads (0: it reads none)."""
+        return FRONT_INPUTS[self.front_input]
+
+    @property
+    def map_channels(self) -> int:
+        """Channels of the image tensor the policy reads: the wrist view's, then the fixed view's
+        (each view has an encoder of its own)."""
+        return self.wrist_channels + self.front_channels
 
     @property
     def action_start(self) -> int:

@@ -44,8 +44,14 @@ def wrist_maps(path: Path, data, pipeline: ObservationPipeline) -> np.ndarray:
     frame was 9 of a 29 min training here), keyed by what they depend on: the depth frames, the
     GG-CNN weights and code, the G* code and the map size; a stale cache is never read."""
     depth = data["wrist_depth"][:]
+    if pipeline.cfg.front_channels and "front_rgb" not in data:
+        raise ValueError(
+            f"{path}: no data/front_rgb, which a {pipeline.cfg.method} policy reads: collect the "
+            "dataset again (`gadp collect` records the fixed camera's RGB since the DP baseline)"
+        )
     if not pipeline.cfg.use_gstar:
-        return pipeline.maps(depth, data["wrist_rgb"][:])
+        wrist = data["wrist_rgb"][:] if pipeline.cfg.wrist_channels else None
+        return pipeline.maps(depth, wrist, data["front_rgb"][:] if pipeline.cfg.front_channels else None)
     key = hashlib.sha256(depth.tobytes())
     key.update(pipeline.grasp.fingerprint.encode())
     key.update(Path(gstar_module.__file__).read_bytes())

@@ -241,6 +241,7 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
         config = SimConfig(
             self_filter=cfg.self_filter,
             wrist_rgb=cfg.wrist_input == "rgb",
+            front_rgb=cfg.front_input == "rgb",
             wrist_self_filter=_worker["wrist_self_filter"],
             scene=dataclasses.replace(_worker["scene"], object=obj),
         )

@@ -22,10 +22,10 @@ class MatrixRow:
     ablation: str = "none"
 
 
-# The paper's Table II rows this project can run (its DP baseline, two RGB views with ResNet-18
-# encoders, is not built: its demonstrations would need the front camera's RGB).
+# The paper's Table II rows.
 MATRICES = {
     "paper": (
+        MatrixRow("dp", "dp"),
         MatrixRow("dp3", "dp3"),
         MatrixRow("ours-no-projection", "ours", "paper-no-projection"),
         MatrixRow("ours-no-gstar", "ours-no-gstar", "no-gstar"),

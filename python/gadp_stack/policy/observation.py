@@ -1,6 +1,7 @@
 """One observation pipeline for training data and online inference (the reference code has two
 that differ): point-cloud subset, gripper-mapped proprio, and the G* map (GG-CNN quality on the
-wrist depth image, the paper's filter, resized) or, for the ablation, the wrist RGB image."""
+wrist depth image, the paper's filter, resized) or the wrist RGB image (ours w/o G*, DP), and the
+fixed camera's RGB image (DP)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.grasp.gstar import gstar
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.torch_runtime import torch
+
+RESIZE_BATCH = 256  # frames resized at a time
 
 
 class ObservationPipeline:
@@ -34,14 +37,35 @@ class ObservationPipeline:
         rows = np.asarray(proprio, dtype=np.float64).reshape(-1, 7)
         return (mapping.map_proprio(rows) if self.cfg.use_mapping else rows).astype(np.float32)
 
-    def maps(self, wrist_depth: np.ndarray, wrist_rgb: np.ndarray) -> np.ndarray:
-        """`(N, H, W)` depth and `(N, H, W, 3)` RGB -> `(N, C, map_size, map_size)` float32
-        (C = 0 for a method that reads no wrist image)."""
+    def maps(
+        self, wrist_depth: np.ndarray, wrist_rgb: np.ndarray | None, front_rgb: np.ndarray | None = None
+    ) -> np.ndarray:
+        """`(N, H, W)` wrist depth, `(N, H, W, 3)` wrist RGB and fixed-camera RGB ->
+        `(N, C, map_size, map_size)` float32: the wrist input's channels (G* or RGB), then the fixed
+        camera's (C = 0 for a method that reads no image)."""
         size = (self.cfg.map_size, self.cfg.map_size)
-        if self.cfg.map_channels == 0:
-            return np.zeros((len(wrist_depth), 0, *size), dtype=np.float32)
+        views = [np.zeros((len(wrist_depth), 0, *size), dtype=np.float32)]
         if self.cfg.use_gstar:
             g = torch.from_numpy(gstar(self.grasp.quality(np.asarray(wrist_depth))))[:, None]
-            return torch.nn.functional.interpolate(g, size=size, mode="nearest").numpy()
-        rgb = torch.from_numpy(np.asarray(wrist_rgb, dtype=np.float32) / 255.0).permute(0, 3, 1, 2)
-        return torch.nn.functional.interpolate(rgb, size=size, mode="bilinear", align_corners=False).numpy()
+            views.append(torch.nn.functional.interpolate(g, size=size, mode="nearest").numpy())
+        elif self.cfg.wrist_channels:
+            views.append(self._rgb(wrist_rgb, "wrist_rgb"))
+        if self.cfg.front_channels:
+            views.append(self._rgb(front_rgb, "front_rgb"))
+        return np.concatenate(views, axis=1)
+
+    def _rgb(self, images: np.ndarray | None, name: str) -> np.ndarray:
+        """`(N, H, W, 3)` uint8 -> `(N, 3, map_size, map_size)` float32 in [0, 1], in slices (a
+        dataset's frames as float32 at full size would not fit in memory)."""
+        if images is None:
+            raise ValueError(f"the policy reads {name}, and the observation has none")
+        size = (self.cfg.map_size, self.cfg.map_size)
+        out = []
+        for i in range(0, len(images), RESIZE_BATCH):
+            rgb = torch.from_numpy(np.asarray(images[i : i + RESIZE_BATCH], dtype=np.float32) / 255.0)
+            out.append(
+                torch.nn.functional.interpolate(
+                    rgb.permute(0, 3, 1, 2), size=size, mode="bilinear", align_corners=False
+                ).numpy()
+            )
+        return np.concatenate(out) if out else np.zeros((0, 3, *size), dtype=np.float32)

@@ -36,30 +36,42 @@ class GADPPolicy(torch.nn.Module):
     def __init__(self, cfg: PolicyConfig) -> None:
         super().__init__()
         self.cfg = cfg
-        self.points = PointEncoder(cfg.point_dims, cfg.point_feature)
+        # DP reads no point cloud; DP3 no wrist image; only DP the fixed camera's image. An input
+        # the method does not read has no encoder, and no part in the condition.
+        self.points = PointEncoder(cfg.point_dims, cfg.point_feature) if cfg.point_input else None
         self.state = mlp(cfg.state_dims, cfg.state_dim)
-        # DP3 reads no wrist image: no map encoder, and the condition is points + state only.
         self.map = (
-            map_encoder(cfg.map_encoder, cfg.map_channels, cfg.map_feature, cfg.map_pool)
-            if cfg.map_channels
+            map_encoder(cfg.map_encoder, cfg.wrist_channels, cfg.map_feature, cfg.map_pool)
+            if cfg.wrist_channels
             else None
         )
-        per_step = cfg.point_feature + cfg.state_dims[-1] + (cfg.map_feature if cfg.map_channels else 0)
+        self.front = (
+            map_encoder(cfg.map_encoder, cfg.front_channels, cfg.map_feature, cfg.map_pool)
+            if cfg.front_channels
+            else None
+        )
+        per_step = (
+            (cfg.point_feature if cfg.point_input else 0)
+            + cfg.state_dims[-1]
+            + cfg.map_feature * ((cfg.wrist_channels > 0) + (cfg.front_channels > 0))
+        )
         self.unet = ConditionalUnet1D(cfg.action_dim, per_step * cfg.n_obs_steps, cfg)
         self.state_norm = LimitsNormalizer(cfg.state_dim)
         self.action_norm = LimitsNormalizer(cfg.action_dim)
         self.scheduler = make_scheduler(cfg)
 
     def encode(self, points: torch.Tensor, state: torch.Tensor, grasp_map: torch.Tensor) -> torch.Tensor:
-        """`points (B, To, N, 3)`, `state (B, To, 7)` (mapped, raw), `grasp_map (B, To, C, H, W)`
-        (C = 0 when the method reads no wrist image)."""
+        """`points (B, To, N, 3)`, `state (B, To, 7)` (mapped, raw), `grasp_map (B, To, C, H, W)`:
+        the wrist image's channels, then the fixed camera's (C = 0 when it reads no image)."""
         b, to = state.shape[:2]
-        feats = [
-            self.points(points.flatten(0, 1)),
-            self.state(self._normalized_state(state).flatten(0, 1)),
-        ]
+        feats = [self.state(self._normalized_state(state).flatten(0, 1))]
+        if self.points is not None:
+            feats.insert(0, self.points(points.flatten(0, 1)))
+        w = self.cfg.wrist_channels
         if self.map is not None:
-            feats.append(self.map(grasp_map.flatten(0, 1)))
+            feats.append(self.map(grasp_map[:, :, :w].flatten(0, 1)))
+        if self.front is not None:
+            feats.append(self.front(grasp_map[:, :, w:].flatten(0, 1)))
         return torch.cat(feats, dim=-1).reshape(b, -1)
 
     def _normalized_state(self, state: torch.Tensor) -> torch.Tensor:

@@ -29,9 +29,11 @@ class PolicyRunner:
         return (
             self.pipeline.points(cloud),
             self.pipeline.state(obs.proprio, mapping)[0],
-            self.pipeline.maps(obs.wrist_depth[None], None if obs.wrist_rgb is None else obs.wrist_rgb[None])[
-                0
-            ],
+            self.pipeline.maps(
+                obs.wrist_depth[None],
+                None if obs.wrist_rgb is None else obs.wrist_rgb[None],
+                None if obs.front_rgb is None else obs.front_rgb[None],
+            )[0],
         )
 
     def _sampler(self, profile: GripperProfile, seed: int, history: list, keepout_boxes: list) -> Sampler:

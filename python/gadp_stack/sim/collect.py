@@ -35,6 +35,7 @@ def step_record(obs: Observation, action: np.ndarray) -> dict:
         "point_cloud": obs.point_cloud,
         "point_cloud_self_filtered": obs.point_cloud_self_filtered,
         "wrist_rgb": obs.wrist_rgb,
+        "front_rgb": obs.front_rgb,
         "wrist_depth": obs.wrist_depth,
         "state": obs.proprio,
         "action": action,
@@ -46,14 +47,16 @@ def step_record(obs: Observation, action: np.ndarray) -> dict:
 def collect(
     profile: GripperProfile, episodes: int, out: Path, config: SimConfig, first_seed: int = 0
 ) -> list[dict]:
-    """Records with both point clouds (raw and self-filtered), seeds from `COLLECTION_SEEDS`. With
-    the object `procedural`, every episode builds the cell for its own `demo_shape` and records
-    the shape's kind as its object (and its sizes)."""
+    """Records with both point clouds (raw and self-filtered) and the fixed camera's RGB, seeds
+    from `COLLECTION_SEEDS`. With the object `procedural`, every episode builds the cell for its
+    own `demo_shape` and records the shape's kind as its object (and its sizes)."""
     check_range(first_seed, episodes, COLLECTION_SEEDS, "collection")
-    config = replace(config, self_filter=True)
+    config = replace(config, self_filter=True, front_rgb=True)
     procedural = config.scene.object == PROCEDURAL_OBJECT
     sim = None if procedural else PandaSim(profile, config)
-    writer = DemoWriter(out, config.point_count, config.scene.wrist_size, config.wrist_self_filter)
+    writer = DemoWriter(
+        out, config.point_count, config.scene.wrist_size, config.wrist_self_filter, config.scene.front_size
+    )
     outcomes = []
     columns = (
         TextColumn("{task.description}"),

@@ -5,6 +5,7 @@ PATH/
   data/point_cloud   (N, P, 3) float32   world-frame points, front depth camera, cropped, FPS
   data/point_cloud_self_filtered (N, P, 3) float32  the same without the robot's own points
   data/wrist_rgb     (N, H, W, 3) uint8
+  data/front_rgb     (N, H, W, 3) uint8     the fixed camera's image (datasets since the DP baseline)
   data/wrist_depth   (N, H, W) float32  metres along the optical axis
   data/state         (N, 7) float32     x, y, z, roll, pitch, yaw, width (base gripper TCP frame)
   data/action        (N, 8) float32     dx, dy, dz, droll, dpitch, dyaw, open, close
@@ -35,8 +36,14 @@ class DemoWriter:
     """Appends whole episodes; a partly recorded episode is never written."""
 
     def __init__(
-        self, path: Path, point_count: int, wrist_size: tuple[int, int], wrist_self_filter: bool
+        self,
+        path: Path,
+        point_count: int,
+        wrist_size: tuple[int, int],
+        wrist_self_filter: bool,
+        front_size: tuple[int, int] | None = None,
     ) -> None:
+        """`front_size` records the fixed camera's RGB image at that size (None: not at all)."""
         # Zarr format 2: the format Diffusion Policy's ReplayBuffer (zarr 2.x) opens.
         self.root = zarr.open_group(str(path), mode="w", zarr_format=2)
         h, w = wrist_size
@@ -52,6 +59,8 @@ class DemoWriter:
             "timestamp": ((), "float64"),
             "camera_timestamp": ((), "float64"),
         }
+        if front_size is not None:
+            specs["front_rgb"] = ((*front_size, 3), "uint8")
         self.data = {
             k: data.create_array(k, shape=(0, *s), chunks=(STEP_CHUNK, *s), dtype=t)
             for k, (s, t) in specs.items()

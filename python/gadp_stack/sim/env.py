@@ -75,6 +75,8 @@ class SimConfig:
     self_filter: bool = False
     # Render the wrist RGB image (the policy reads it only in the no-G* ablation).
     wrist_rgb: bool = True
+    # Render the fixed camera's RGB image (the DP baseline reads it; demonstrations record it).
+    front_rgb: bool = False
     # Replace the wrist depth pixels that see the robot itself (the mounted gripper, its adapter)
     # by the depth of the scene behind them (the median of the other pixels) before anything
     # reads the image. GG-CNN is trained with the base gripper only; a gripper whose body fills a
@@ -110,6 +112,7 @@ class Observation:
     point_cloud: np.ndarray | None = None
     point_cloud_self_filtered: np.ndarray | None = None
     front_depth: np.ndarray | None = None
+    front_rgb: np.ndarray | None = None
     wrist_rgb: np.ndarray | None = None
     wrist_depth: np.ndarray | None = None
     camera_time_s: float | None = None
@@ -614,6 +617,7 @@ class PandaSim:
             "wrist_depth": self._wrist_depth(wrist),
             "camera_time_s": d.time,
             "wrist_rgb": wrist.render_rgb(d) if self.config.wrist_rgb else None,
+            "front_rgb": front.render_rgb(d) if self.config.front_rgb else None,
         }
         if self.config.self_filter:
             keep = ~front.robot_mask(geom_ids, self.cell.robot_body_geom).reshape(-1)
