@@ -166,9 +166,14 @@ class PolicyConfig:
         return cls(**raw)
 
 
+# Both pool the wrist image with a spatial softmax: with average pooling the policy read little of
+# where G*'s disk lay and aimed for the banana as for the block (the README's "Results" compares
+# the two checkpoints on the same seeds).
 PRESETS = {
-    "cpu": PolicyConfig(),
-    "paper": PolicyConfig(point_count=2048, map_encoder="resnet18", down_dims=(128, 256, 384)),
+    "cpu": PolicyConfig(map_pool="spatial_softmax"),
+    "paper": PolicyConfig(
+        point_count=2048, map_encoder="resnet18", map_pool="spatial_softmax", down_dims=(128, 256, 384)
+    ),
 }
 
 
