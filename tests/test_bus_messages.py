@@ -113,6 +113,31 @@ def test_record_file_ignores_a_truncated_tail(tmp_path):
     assert [r[0] for r in read_records(path)] == ["tick"] * 4 + ["restart"]
 
 
+@settings(max_examples=40, deadline=None)
+@given(sizes=st.lists(st.integers(0, 300), min_size=1, max_size=60), max_bytes=st.integers(1, 2000))
+def test_a_capped_record_file_keeps_the_newest_whole_records_in_two_files(tmp_path_factory, sizes, max_bytes):
+    path = tmp_path_factory.mktemp("log") / "bus.log"
+    w = RecordWriter(path, max_bytes=max_bytes)
+    for i, n in enumerate(sizes):
+        w.write(i, b"x" * n)
+    w.close()
+    older = path.with_name("bus.log.1")
+    kept = (list(read_records(older)) if older.exists() else []) + list(read_records(path))
+    indices = [r[0] for r in kept]
+    # The newest records, in order, none cut; each file within the cap unless one record alone
+    # is larger than it.
+    assert indices == list(range(len(sizes) - len(indices), len(sizes)))
+    assert indices[-1] == len(sizes) - 1
+    for f in (p for p in (older, path) if p.exists()):
+        assert f.stat().st_size <= max_bytes or len(list(read_records(f))) == 1
+    assert (w.rotations > 0) == older.exists()
+
+
+def test_a_record_file_cap_must_be_positive(tmp_path):
+    with pytest.raises(ValueError, match="max_bytes = 0"):
+        RecordWriter(tmp_path / "log", max_bytes=0)
+
+
 @pytest.mark.parametrize(
     "array, reason",
     [

@@ -4,6 +4,7 @@ by the reader and cut off by the next writer (a restarted node appends after the
 
 from __future__ import annotations
 
+import os
 import struct
 from collections.abc import Iterator
 from pathlib import Path
@@ -14,17 +15,38 @@ _LEN = struct.Struct("<I")
 
 
 class RecordWriter:
-    def __init__(self, path: Path) -> None:
+    """With `max_bytes`, a file that reaches it is renamed `PATH.1` (the previous `PATH.1` goes)
+    and writing goes on in a new `PATH`: the two hold the newest records, at most twice
+    `max_bytes` on disk, each file whole records only. Without it the file grows unbounded (the
+    controller journal, which replay needs whole)."""
+
+    def __init__(self, path: Path, max_bytes: int | None = None) -> None:
+        if max_bytes is not None and max_bytes < 1:
+            raise ValueError(f"{path}: max_bytes = {max_bytes}: expected at least 1")
         path.parent.mkdir(parents=True, exist_ok=True)
         self.path = path
-        self._f = open(path, "ab")
-        whole = _whole_records_length(path)
+        self.max_bytes = max_bytes
+        self.rotations = 0
+        self._open()
+        self._enc = msgspec.msgpack.Encoder()
+
+    def _open(self) -> None:
+        self._f = open(self.path, "ab")
+        whole = _whole_records_length(self.path)
         if whole < self._f.tell():
             self._f.truncate(whole)  # appending after a cut record would misframe all that follows
-        self._enc = msgspec.msgpack.Encoder()
 
     def write(self, *fields) -> None:
         body = self._enc.encode(list(fields))
+        if (
+            self.max_bytes is not None
+            and self._f.tell() > 0
+            and self._f.tell() + _LEN.size + len(body) > self.max_bytes
+        ):
+            self._f.close()
+            os.replace(self.path, self.path.with_name(self.path.name + ".1"))
+            self.rotations += 1
+            self._open()
         self._f.write(_LEN.pack(len(body)) + body)
 
     def flush(self) -> None:

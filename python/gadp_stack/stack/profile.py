@@ -252,6 +252,12 @@ class Recording(_Strict):
     dir: str = "runs"
     rerun: bool = True
     bus_log: bool = True
+    bus_log_max_mb: int = Field(
+        default=1024,
+        ge=1,
+        le=1_000_000,
+        description="the bus log rolls over to bus.log.1 at this size (MB): at most twice it on disk",
+    )
 
 
 class LaunchProfile(_Strict):

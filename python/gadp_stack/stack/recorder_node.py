@@ -45,7 +45,11 @@ class RecorderNode(Node):
         super().__init__(profile, host, run_dir)
         rec = self.spec.record
         self.samples = self.inbox("samples")
-        self.bus_log = RecordWriter(run_dir / BUS_LOG_NAME) if rec.bus_log else None
+        self.bus_log = (
+            RecordWriter(run_dir / BUS_LOG_NAME, max_bytes=rec.bus_log_max_mb * 1_000_000)
+            if rec.bus_log
+            else None
+        )
         self.rr = None
         self.mounted: GripperProfile | None = None  # from gripper/mounted, for the fingertip
         if rec.rerun:
@@ -131,7 +135,10 @@ class RecorderNode(Node):
             self.beat()
             for stamp, key, payload in self.samples.drain(0.05):
                 if self.bus_log is not None:
+                    rotations = self.bus_log.rotations
                     self.bus_log.write(stamp, key, payload)
+                    if self.bus_log.rotations > rotations:
+                        self.count("bus_log:rotated")
                 if self.rr is not None and payload:
                     try:
                         self._log(key, msg.decode(payload, key))
