@@ -183,6 +183,15 @@ def test_a_baseline_runs_as_trained_and_its_method_is_checked_and_recorded(tmp_p
     assert ours["method"] == "ours" and ours["mapping"] is True and ours["projection"].startswith("on")
 
 
+def test_dp_reads_rgb_as_trained_and_is_evaluated_without_an_ablation(tmp_path):
+    dp = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, **METHODS["dp"], method="dp"))
+    args = (dp, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
+    protocol = protocol_for(*args, "none", "joint", method="dp")
+    assert protocol["method"] == "dp" and protocol["mapping"] is False and protocol["projection"] == "off"
+    with pytest.raises(EvaluationError, match="--ablation no-gstar: ablations switch off parts of ours"):
+        protocol_for(*args, "no-gstar", "joint")
+
+
 def test_the_protocol_names_a_shipped_checkpoint_relative_to_the_repository(tmp_path):
     args = (["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
     assert protocol_for(shipped_checkpoint("ours"), *args)["checkpoint"] == "models/policy/cpu.safetensors"

@@ -243,8 +243,16 @@ def test_a_spatial_softmax_policy_trains_and_round_trips_its_checkpoint(tmp_path
     assert load_policy(tmp_path / "p.safetensors").cfg.map_pool == "spatial_softmax"
     # A checkpoint written before the field pooled by averaging, and still reads so.
     legacy = json.loads(TINY.to_json())
-    del legacy["map_pool"], legacy["cloud_shift_m"]
-    assert PolicyConfig.from_json(json.dumps(legacy)).map_pool == "avg"
+    for key in ("map_pool", "cloud_shift_m", "front_input", "point_input"):
+        del legacy[key]
+    old = PolicyConfig.from_json(json.dumps(legacy))
+    assert (old.map_pool, old.cloud_shift_m, old.front_input, old.point_input) == ("avg", 0.0, "none", True)
+    # The paper preset's ResNet-18 keeps torchvision's module names whichever the pool.
+    from gadp_stack.policy.networks import map_encoder
+
+    for pool in ("avg", "spatial_softmax"):
+        names = {name.split(".")[0] for name, _ in map_encoder("resnet18", 1, 8, pool).named_parameters()}
+        assert {"conv1", "layer4", "fc"} <= names, (pool, names)
     with pytest.raises(ValueError, match="map_pool = 'max'"):
         dataclasses.replace(TINY, map_pool="max")
     with pytest.raises(ValueError, match="cloud_shift_m = 0.5"):
@@ -263,6 +271,10 @@ def test_a_cloud_shift_moves_each_sample_rigidly_in_x_y_within_its_bound(seed, s
     assert torch.allclose(offset, offset[:, :1, :1].expand_as(offset), atol=1e-6)
     assert torch.all(offset[..., 2] == 0)
     assert torch.all(offset[..., :2].abs() <= shift + 1e-6)
+    if shift > 1e-3:  # a real shift: every sample moved, each by its own offset
+        per_sample = offset[:, 0, 0, :2]
+        assert torch.all(per_sample.abs().sum(dim=-1) > 0)
+        assert len({tuple(row.tolist()) for row in per_sample}) == len(per_sample)
 
 
 def test_gstar_maps_are_cached_beside_the_dataset_and_never_read_stale(tmp_path, monkeypatch):

@@ -16,9 +16,9 @@ _LEN = struct.Struct("<I")
 
 class RecordWriter:
     """With `max_bytes`, a file that reaches it is renamed `PATH.1` (the previous `PATH.1` goes)
-    and writing goes on in a new `PATH`: the two hold the newest records, at most twice
-    `max_bytes` on disk, each file whole records only. Without it the file grows unbounded (the
-    controller journal, which replay needs whole)."""
+    and writing goes on in a new `PATH`: the two hold the newest records, each file whole records
+    only and at most `max_bytes` unless it holds a single record larger than that. Without it the
+    file grows unbounded (the controller journal, which replay needs whole)."""
 
     def __init__(self, path: Path, max_bytes: int | None = None) -> None:
         if max_bytes is not None and max_bytes < 1:

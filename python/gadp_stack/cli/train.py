@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from gadp_stack.policy.config import METHOD_NAMES
+from gadp_stack.policy.config import MAP_POOLS, METHOD_NAMES
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -26,13 +26,14 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default="ours",
         choices=METHOD_NAMES,
         help="inputs and switches: ours (G*, mapping, projection), ours-no-gstar (wrist RGB), "
-        "dp3 (point cloud and proprio only; no mapping, no projection)",
+        "dp3 (point cloud and proprio only), dp (wrist and fixed-camera RGB; both without mapping "
+        "and projection)",
     )
     train.add_argument(
         "--map-pool",
-        choices=("avg", "spatial_softmax"),
+        choices=MAP_POOLS,
         default=None,
-        help="how the wrist-image encoder pools (default: the preset's)",
+        help="how the image encoders pool (default: the preset's)",
     )
     train.add_argument(
         "--cloud-shift-mm",

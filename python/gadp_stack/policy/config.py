@@ -71,8 +71,9 @@ class PolicyConfig:
     point_count: int = 512
     map_size: int = 84
     map_encoder: str = "small_cnn"  # small_cnn | resnet18
-    # How the wrist-image encoder pools its last feature map: "avg" (global average, the
-    # checkpoints made before this field) or "spatial_softmax" (keeps where a feature is).
+    # How the image encoders (wrist, and DP's fixed camera) pool their last feature map: "avg"
+    # (global average, the checkpoints made before this field) or "spatial_softmax" (keeps where
+    # a feature is).
     map_pool: str = "avg"
     # Training only: shift each sample's point clouds by a uniform random x, y offset of up to this
     # much, so that the cloud locates the object only roughly and the wrist input (G*) must do

@@ -11,6 +11,7 @@ import numpy as np
 from gadp_stack.core import GripperMapping, GripperProfile
 from gadp_stack.grasp import gstar as gstar_module
 from gadp_stack.paths import BASE_GRIPPER, gripper_profile_path
+from gadp_stack.policy import observation as observation_module
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.sim.dataset import open_dataset
@@ -40,33 +41,39 @@ def provenance(path: Path, only_successful: bool = True) -> dict:
 
 
 def wrist_maps(path: Path, data, pipeline: ObservationPipeline) -> np.ndarray:
-    """The wrist maps of a dataset's frames. G* maps are cached beside the dataset (GG-CNN on every
-    frame was 9 of a 29 min training here), keyed by what they depend on: the depth frames, the
-    GG-CNN weights and code, the G* code and the map size; a stale cache is never read."""
+    """The image channels the policy reads, for every frame of a dataset. G* maps are cached beside
+    the dataset (GG-CNN on every frame was 9 of a 29 min training here), keyed by everything they
+    depend on: the depth frames and their shape, the GG-CNN weights and code, the G* and resizing
+    code, the map size and the torch version. A changed input is another key: no stale read."""
     depth = data["wrist_depth"][:]
-    if pipeline.cfg.front_channels and "front_rgb" not in data:
+    cfg = pipeline.cfg
+    if cfg.front_channels and "front_rgb" not in data:
         raise ValueError(
-            f"{path}: no data/front_rgb, which a {pipeline.cfg.method} policy reads: collect the "
+            f"{path}: no data/front_rgb, which a {cfg.method} policy reads: collect the "
             "dataset again (`gadp collect` records the fixed camera's RGB since the DP baseline)"
         )
-    if not pipeline.cfg.use_gstar:
-        wrist = data["wrist_rgb"][:] if pipeline.cfg.wrist_channels else None
-        return pipeline.maps(depth, wrist, data["front_rgb"][:] if pipeline.cfg.front_channels else None)
+    front = pipeline.front_view(data["front_rgb"][:]) if cfg.front_channels else None
+    if not cfg.use_gstar:
+        wrist_rgb = data["wrist_rgb"][:] if cfg.wrist_channels else None
+        return pipeline.stack(pipeline.wrist_view(depth, wrist_rgb), front)
     key = hashlib.sha256(depth.tobytes())
+    key.update(str(depth.shape).encode())
     key.update(pipeline.grasp.fingerprint.encode())
-    key.update(Path(gstar_module.__file__).read_bytes())
-    key.update(str(pipeline.cfg.map_size).encode())
+    for module in (gstar_module, observation_module):
+        key.update(Path(module.__file__).read_bytes())
+    key.update(f"{cfg.map_size} {torch.__version__}".encode())
     cache = path.parent / f".{path.name}.gstar-{key.hexdigest()[:16]}.npy"
     if cache.exists():
-        return np.load(cache)
-    maps = pipeline.maps(depth, None)
-    try:
-        tmp = cache.with_suffix(".tmp.npy")
-        np.save(tmp, maps)
-        tmp.replace(cache)
-    except OSError:  # a read-only dataset folder: compute again next time
-        pass
-    return maps
+        gstar_maps = np.load(cache).astype(np.float32)
+    else:
+        gstar_maps = pipeline.wrist_view(depth, None)
+        try:  # G* is 0 or 1: stored as bytes
+            tmp = cache.with_suffix(".tmp.npy")
+            np.save(tmp, gstar_maps.astype(np.uint8))
+            tmp.replace(cache)
+        except OSError:  # a read-only dataset folder: compute again next time
+            pass
+    return pipeline.stack(gstar_maps, front)
 
 
 def shift_clouds(points: torch.Tensor, max_shift_m: float, generator: torch.Generator) -> torch.Tensor:

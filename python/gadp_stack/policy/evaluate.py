@@ -126,7 +126,8 @@ def protocol_for(
             f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "
             f"{cfg.wrist_input}"
         )
-    if not ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input == "rgb":
+    # Ours trained on wrist RGB is the no-G* ablation; DP reads RGB as a baseline does, as trained.
+    if not ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input == "rgb" and cfg.method != "dp":
         raise EvaluationError(
             f"{checkpoint} reads wrist RGB instead of G*: evaluate it with --ablation no-gstar"
         )

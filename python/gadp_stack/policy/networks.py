@@ -65,11 +65,16 @@ def _pool(pool: str, channels: int, out: int) -> list[nn.Module]:
 
 def map_encoder(kind: str, channels: int, out: int, pool: str = "avg") -> nn.Module:
     if kind == "resnet18":
-        # ResNet-18 from scratch with GroupNorm instead of BatchNorm (the reference's choice).
-        net = torchvision.models.resnet18(weights=None, norm_layer=lambda c: nn.GroupNorm(c // 16, c))
+        # ResNet-18 from scratch with GroupNorm instead of BatchNorm (the reference's choice). The
+        # pool replaces torchvision's own (`avgpool`, then `fc`), so the weights keep their names.
+        net = torchvision.models.resnet18(
+            weights=None, num_classes=out, norm_layer=lambda c: nn.GroupNorm(c // 16, c)
+        )
         net.conv1 = nn.Conv2d(channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
-        trunk = [net.conv1, net.bn1, net.relu, net.maxpool, net.layer1, net.layer2, net.layer3, net.layer4]
-        return nn.Sequential(*trunk, *_pool(pool, 512, out))
+        if pool == "spatial_softmax":
+            keypoints, softmax, net.fc = _pool(pool, 512, out)
+            net.avgpool = nn.Sequential(keypoints, softmax)
+        return net
     layers, prev = [], channels
     # The last convolution keeps its resolution (11 x 11 from 84 x 84) for the spatial softmax.
     for c, stride in ((16, 2), (32, 2), (64, 2), (64, 1 if pool == "spatial_softmax" else 2)):

@@ -43,16 +43,27 @@ class ObservationPipeline:
         """`(N, H, W)` wrist depth, `(N, H, W, 3)` wrist RGB and fixed-camera RGB ->
         `(N, C, map_size, map_size)` float32: the wrist input's channels (G* or RGB), then the fixed
         camera's (C = 0 for a method that reads no image)."""
-        size = (self.cfg.map_size, self.cfg.map_size)
-        views = [np.zeros((len(wrist_depth), 0, *size), dtype=np.float32)]
+        front = self.front_view(front_rgb) if self.cfg.front_channels else None
+        return self.stack(self.wrist_view(wrist_depth, wrist_rgb), front)
+
+    def wrist_view(self, wrist_depth: np.ndarray, wrist_rgb: np.ndarray | None) -> np.ndarray:
+        """The wrist input's channels: G*, the RGB image, or none."""
         if self.cfg.use_gstar:
             g = torch.from_numpy(gstar(self.grasp.quality(np.asarray(wrist_depth))))[:, None]
-            views.append(torch.nn.functional.interpolate(g, size=size, mode="nearest").numpy())
-        elif self.cfg.wrist_channels:
-            views.append(self._rgb(wrist_rgb, "wrist_rgb"))
-        if self.cfg.front_channels:
-            views.append(self._rgb(front_rgb, "front_rgb"))
-        return np.concatenate(views, axis=1)
+            size = (self.cfg.map_size, self.cfg.map_size)
+            return torch.nn.functional.interpolate(g, size=size, mode="nearest").numpy()
+        if self.cfg.wrist_channels:
+            return self._rgb(wrist_rgb, "wrist_rgb")
+        return np.zeros((len(wrist_depth), 0, self.cfg.map_size, self.cfg.map_size), dtype=np.float32)
+
+    def front_view(self, front_rgb: np.ndarray | None) -> np.ndarray:
+        """The fixed camera's RGB channels (for a method that reads them)."""
+        return self._rgb(front_rgb, "front_rgb")
+
+    @staticmethod
+    def stack(wrist: np.ndarray, front: np.ndarray | None) -> np.ndarray:
+        """The policy's image tensor: the wrist view's channels, then the fixed view's."""
+        return wrist if front is None else np.concatenate([wrist, front], axis=1)
 
     def _rgb(self, images: np.ndarray | None, name: str) -> np.ndarray:
         """`(N, H, W, 3)` uint8 -> `(N, 3, map_size, map_size)` float32 in [0, 1], in slices (a

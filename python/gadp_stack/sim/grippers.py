@@ -150,10 +150,10 @@ def _franka_fingers(
         raise GripperBuildError(
             profile.name,
             "finger.length_m",
-            tip_z,
+            finger["length_m"],
             f"must be at least finger.pad_length_m + {FRANKA_HOUSING_BELOW_JOINT_M} m = "
-            f"{pad_len + FRANKA_HOUSING_BELOW_JOINT_M:.4f} m: a shorter finger puts its pad inside the "
-            "Franka hand's housing",
+            f"{finger['pad_length_m'] + FRANKA_HOUSING_BELOW_JOINT_M:.4f} m: a shorter finger puts "
+            "its pad inside the Franka hand's housing",
         )
     # Travel of each finger: the hand's stroke, or less when the pads meet before it is used up
     # (narrow jaws). The joint is re-based so that 0 is the closed jaw and the rest pose (qpos0,
@@ -221,15 +221,10 @@ def _franka_fingers(
 def _robotiq(profile: GripperProfile, reach_error_m: float) -> GripperBuild:
     spec = mujoco.MjSpec.from_file(str(robotiq_2f85_xml()))
     # The fingertip half of each pad (pad_box1 in the Menagerie model, z along the finger towards
-    # the tip) grows at its tip end by the reach error.
+    # the tip, 18.75 mm long) grows at its tip end by the reach error (within +-10 mm it stays a box).
     for side in ("left", "right"):
         tip = spec.geom(f"{side}_pad1")
-        half = tip.size[2] + reach_error_m / 2.0
-        if half <= 0.0:
-            raise GripperBuildError(
-                profile.name, "fingertip_reach_error_m", reach_error_m, "shortens the 2F-85's pad to nothing"
-            )
-        tip.size = [tip.size[0], tip.size[1], half]
+        tip.size = [tip.size[0], tip.size[1], tip.size[2] + reach_error_m / 2.0]
         tip.pos = [tip.pos[0], tip.pos[1], tip.pos[2] + reach_error_m / 2.0]
     actuator = spec.actuators[0]
     actuator.forcerange = [-ROBOTIQ_FORCE_LIMIT, ROBOTIQ_FORCE_LIMIT]

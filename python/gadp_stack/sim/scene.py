@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from gadp_stack.sim.assets import panda_arm_xml
-from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, GripperBuild
+from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, FINGERTIP_REACH_ERROR_MAX_M, GripperBuild
 
 PHYSICS_TIMESTEP_S = 0.002  # 500 Hz
 # Menagerie's Panda joint servo gains; kv = kp / 10. Torque limits: 87 N m (joints 1-4), 12 N m (5-7).
@@ -165,6 +165,11 @@ class SceneConfig:
             raise ValueError(
                 f"scene.tcp_length_error_m = {self.tcp_length_error_m}: expected within "
                 f"+-{TCP_LENGTH_ERROR_MAX_M} m"
+            )
+        if not (abs(self.fingertip_reach_error_m) <= FINGERTIP_REACH_ERROR_MAX_M):
+            raise ValueError(
+                f"scene.fingertip_reach_error_m = {self.fingertip_reach_error_m}: expected within "
+                f"+-{FINGERTIP_REACH_ERROR_MAX_M} m"
             )
         if not (abs(self.table_height_error_m) <= TABLE_HEIGHT_ERROR_MAX_M):
             raise ValueError(

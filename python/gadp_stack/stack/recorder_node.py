@@ -14,6 +14,7 @@ from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.stack.node import Node
 
 BUS_LOG_NAME = "bus.log"
+BYTES_PER_MB = 1_000_000
 RERUN_NAME = "recording.rrd"
 TABLE_HALF_SIZE_M = (0.5, 0.6)
 
@@ -46,7 +47,7 @@ class RecorderNode(Node):
         rec = self.spec.record
         self.samples = self.inbox("samples")
         self.bus_log = (
-            RecordWriter(run_dir / BUS_LOG_NAME, max_bytes=rec.bus_log_max_mb * 1_000_000)
+            RecordWriter(run_dir / BUS_LOG_NAME, max_bytes=rec.bus_log_max_mb * BYTES_PER_MB)
             if rec.bus_log
             else None
         )
