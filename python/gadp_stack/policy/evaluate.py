@@ -59,6 +59,10 @@ class EvaluationError(ValueError):
     output folder); the message names the seed, option or file."""
 
 
+# The methods the ablations switch parts of; the others are baselines, evaluated as trained.
+OURS_METHODS = ("ours", "ours-no-gstar")
+
+
 def trained_seeds(checkpoint: Path) -> set[int]:
     """Every seed the checkpoint's training data used (empty for a checkpoint without a record)."""
     return {s for part in read_record(checkpoint).get("training_data", []) for s in part["seeds"]}
@@ -116,7 +120,7 @@ def protocol_for(
         raise EvaluationError(f"--projection-steps {projection_steps}: {e}") from e
     if method is not None and cfg.method != method:
         raise EvaluationError(f"--method {method}: {checkpoint} is a {cfg.method} checkpoint")
-    if cfg.method not in ("ours", "ours-no-gstar") and ablation != "none":
+    if cfg.method not in OURS_METHODS and ablation != "none":
         raise EvaluationError(
             f"--ablation {ablation}: ablations switch off parts of ours; {checkpoint} is the "
             f"{cfg.method} baseline, evaluated as it was trained"
@@ -126,8 +130,10 @@ def protocol_for(
             f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "
             f"{cfg.wrist_input}"
         )
-    # Ours trained on wrist RGB is the no-G* ablation; DP reads RGB as a baseline does, as trained.
-    if not ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input == "rgb" and cfg.method != "dp":
+    # Ours trained on wrist RGB is the no-G* ablation (checkpoints from before the methods read as
+    # method ours); a baseline reading RGB (DP) runs as trained.
+    reads_rgb_as_ours = cfg.wrist_input == "rgb" and cfg.method in OURS_METHODS
+    if not ABLATIONS[ablation].needs_rgb_checkpoint and reads_rgb_as_ours:
         raise EvaluationError(
             f"{checkpoint} reads wrist RGB instead of G*: evaluate it with --ablation no-gstar"
         )
