@@ -18,7 +18,13 @@ from gadp_stack.policy.evaluate import (
     protocol_header,
 )
 from gadp_stack.policy.policy import GADPPolicy
-from gadp_stack.seeds import COLLECTION_SEEDS, EVALUATION_SEEDS, SeedRangeError, check_range
+from gadp_stack.seeds import (
+    COLLECTION_SEEDS,
+    EVALUATION_SEEDS,
+    VALIDATION_SEEDS,
+    SeedRangeError,
+    check_range,
+)
 from gadp_stack.sim.collect import collect
 from gadp_stack.sim.env import SimConfig
 
@@ -52,8 +58,9 @@ def checkpoint(tmp_path, seeds=(3, 4), cfg=TINY):
     return path
 
 
-def test_collection_and_evaluation_seed_ranges_are_disjoint():
-    assert set(COLLECTION_SEEDS).isdisjoint(EVALUATION_SEEDS)
+def test_collection_evaluation_and_validation_seed_ranges_are_disjoint():
+    ranges = (COLLECTION_SEEDS, EVALUATION_SEEDS, VALIDATION_SEEDS)
+    assert all(set(a).isdisjoint(b) for i, a in enumerate(ranges) for b in ranges[i + 1 :])
     with pytest.raises(SeedRangeError, match="collection seeds 99999..100000"):
         check_range(99_999, 2, COLLECTION_SEEDS, "collection")
     with pytest.raises(SeedRangeError, match="collection seeds 100000"):
@@ -63,6 +70,19 @@ def test_collection_and_evaluation_seed_ranges_are_disjoint():
 def test_eval_refuses_seeds_outside_its_range(tmp_path):
     with pytest.raises(EvaluationError, match="evaluation seeds 0..19"):
         protocol_for(checkpoint(tmp_path), ["G0"], ["block"], 20, True, 0, "none", "joint")
+
+
+def test_validation_seeds_are_recorded_as_such_and_may_not_run_into_the_test_seeds(tmp_path):
+    path = checkpoint(tmp_path)
+    test = protocol_for(path, ["G0"], ["block"], 2, True, EVALUATION_SEEDS.start, "none", "joint")
+    validation = protocol_for(path, ["G0"], ["block"], 2, True, VALIDATION_SEEDS.start, "none", "joint")
+    assert (test["split"], validation["split"]) == ("test", "validation")
+    assert protocol_header(validation).count("validation seeds 200000..200001") == 1
+    assert "; seeds 100000..100001 " in protocol_header(test)
+    with pytest.raises(EvaluationError, match="evaluation seeds 199999..200000"):
+        protocol_for(path, ["G0"], ["block"], 2, True, EVALUATION_SEEDS.stop - 1, "none", "joint")
+    with pytest.raises(EvaluationError, match="validation evaluation seeds 299999..300000"):
+        protocol_for(path, ["G0"], ["block"], 2, True, VALIDATION_SEEDS.stop - 1, "none", "joint")
 
 
 def test_eval_refuses_a_seed_the_checkpoint_was_trained_on_naming_it(tmp_path):

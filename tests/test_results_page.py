@@ -89,6 +89,16 @@ def test_a_folder_without_its_command_or_with_an_old_protocol_is_refused_naming_
     assert not (tmp_path / "R.md").exists()
 
 
+def test_an_evaluation_on_validation_seeds_is_refused_as_a_result(tmp_path, capsys):
+    folder = _results(tmp_path)
+    saved = json.loads((folder / "episodes.json").read_text())
+    saved["protocol"] |= {"split": "validation", "seeds": [200000, 200002]}
+    (folder / "episodes.json").write_text(json.dumps(saved))
+    assert main(["report", str(tmp_path / "docs" / "results"), "--out", str(tmp_path / "R.md")]) == 2
+    assert "validation seeds 200000..200002" in capsys.readouterr().err.replace("\n", "")
+    assert not (tmp_path / "R.md").exists()
+
+
 def test_the_committed_results_page_is_what_the_committed_episode_files_make(monkeypatch):
     docs = REPO_ROOT / "docs"
     assert (docs / "results").is_dir() and (docs / "RESULTS.md").is_file(), "docs/results and RESULTS.md ship"

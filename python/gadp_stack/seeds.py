@@ -1,13 +1,16 @@
 """Episode seed ranges. A seed fixes an episode's object pose (and, in demonstrations, the start
 pose and the expert's habits), so data and evaluation must never share one: demonstrations draw
 from `COLLECTION_SEEDS`, evaluations and the running stack from `EVALUATION_SEEDS`, and GG-CNN's
-label renders from their own range. `gadp collect` and `gadp eval` refuse seeds outside their
-range, and `gadp eval` also refuses any seed its checkpoint was trained on."""
+label renders from their own range. Choices made by looking at outcomes (which checkpoint to
+ship, how to calibrate the emulator) are screened on `VALIDATION_SEEDS`, so that the reported
+figures come from seeds no choice was fitted to. `gadp collect` and `gadp eval` refuse seeds
+outside their ranges, and `gadp eval` also refuses any seed its checkpoint was trained on."""
 
 from __future__ import annotations
 
 COLLECTION_SEEDS = range(0, 100_000)
 EVALUATION_SEEDS = range(100_000, 200_000)
+VALIDATION_SEEDS = range(200_000, 300_000)
 GRASP_LABEL_SEEDS = range(1_000_000, 2_000_000)
 
 
@@ -24,3 +27,11 @@ def check_range(first: int, count: int, allowed: range, use: str) -> range:
             f"{allowed.start}..{allowed.stop - 1}"
         )
     return seeds
+
+
+def evaluation_split(first: int, count: int) -> tuple[str, range]:
+    """`("test", seeds)` for seeds from `EVALUATION_SEEDS` (reported figures) or
+    `("validation", seeds)` for seeds from `VALIDATION_SEEDS` (screening); refused otherwise."""
+    if first in VALIDATION_SEEDS:
+        return "validation", check_range(first, count, VALIDATION_SEEDS, "validation evaluation")
+    return "test", check_range(first, count, EVALUATION_SEEDS, "evaluation")

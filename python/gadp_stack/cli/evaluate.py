@@ -11,7 +11,7 @@ from rich.console import Console
 from gadp_stack import terminal
 from gadp_stack.core import PROJECTION_MODES
 from gadp_stack.policy.config import METHOD_NAMES, shipped_checkpoint
-from gadp_stack.seeds import EVALUATION_SEEDS
+from gadp_stack.seeds import EVALUATION_SEEDS, VALIDATION_SEEDS
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -43,7 +43,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--seed",
         type=int,
         default=EVALUATION_SEEDS.start,
-        help=f"first evaluation seed ({EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1})",
+        help=f"first evaluation seed: {EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1} for results, "
+        f"{VALIDATION_SEEDS.start}..{VALIDATION_SEEDS.stop - 1} to screen a choice "
+        "(`gadp report` refuses those)",
     )
     ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
     ev.add_argument(

@@ -30,7 +30,7 @@ from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.checkpoint import read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
-from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, check_range
+from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, evaluation_split
 from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
 from gadp_stack.sim.scene import TABLE_HEIGHT_ERROR_MAX_M, TCP_LENGTH_ERROR_MAX_M, SceneConfig
 
@@ -138,7 +138,7 @@ def protocol_for(
             f"{checkpoint} reads wrist RGB instead of G*: evaluate it with --ablation no-gstar"
         )
     try:
-        seeds = check_range(first_seed, trials, EVALUATION_SEEDS, "evaluation")
+        split, seeds = evaluation_split(first_seed, trials)
     except SeedRangeError as e:
         raise EvaluationError(str(e)) from e
     overlap = sorted(trained_seeds(checkpoint) & set(seeds))
@@ -154,6 +154,7 @@ def protocol_for(
         "checkpoint": _shown(checkpoint),
         "pose": "randomised" if randomize else "fixed",
         "seeds": [seeds.start, seeds[-1]],
+        "split": split,
         "trials": trials,
         "grippers": grippers,
         "objects": objects,
@@ -358,8 +359,10 @@ def protocol_header(protocol: dict) -> str:
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",
     )
+    # Validation seeds screen choices; the header says so, lest the table pass for a result.
+    seeds = "validation seeds" if p.get("split") == "validation" else "seeds"
     return (
-        f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; seeds {p['seeds'][0]}..{p['seeds'][1]} "
+        f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; {seeds} {p['seeds'][0]}..{p['seeds'][1]} "
         f"({p['trials']} trials per cell); {method}ablation `{p['ablation']}` (mapping {mapping}, "
         f"projection {p['projection']}); point cloud {cloud}; wrist depth {wrist}; "
         f"trained on {grippers} x {objects}"

@@ -110,6 +110,11 @@ def load(folder: Path) -> list[Evaluation]:
             raise ResultsError(
                 f"{episodes_file}: protocol lacks {', '.join(missing)} (written by an older gadp eval)"
             )
+        if protocol.get("split") == "validation":
+            raise ResultsError(
+                f"{episodes_file}: an evaluation on validation seeds {protocol['seeds'][0]}.."
+                f"{protocol['seeds'][1]}, which screen choices: it is not a result"
+            )
         evaluations.append(Evaluation(sub.name, sub, command_file.read_text().strip(), protocol, episodes))
     if not evaluations:
         raise ResultsError(f"{folder}: no evaluation folders")
