@@ -12,8 +12,15 @@ from hypothesis import strategies as st
 
 from conftest import FIXTURES
 from gadp_stack.core import GripperProfile, ProfileError, profile_json_schema
-from gadp_stack.sim.check import measure, measure_closed, mismatches, tolerance_m
-from gadp_stack.sim.grippers import BUILDERS, FRANKA_FINGER_JOINT_Z_M, GripperBuildError, build_gripper
+from gadp_stack.paths import gripper_profile_path
+from gadp_stack.sim.check import measure, measure_closed, measure_squeeze, mismatches, tolerance_m
+from gadp_stack.sim.grippers import (
+    BUILDERS,
+    FRANKA_FINGER_JOINT_Z_M,
+    ROBOTIQ_GRIP_FORCE_MIN_N,
+    GripperBuildError,
+    build_gripper,
+)
 
 EXTRA = sorted(FIXTURES.glob("extra-*.yaml"))
 
@@ -189,3 +196,11 @@ def test_a_fingertip_reach_error_out_of_range_is_refused_naming_the_field():
     with pytest.raises(GripperBuildError) as info:
         build_gripper(profile, fingertip_reach_error_m=FINGERTIP_REACH_ERROR_MAX_M + 0.001)
     assert (info.value.profile, info.value.field) == ("G1", "fingertip_reach_error_m")
+
+
+def test_the_2f85_squeezes_within_its_datasheet_range_at_its_low_end_and_no_less_than_the_franka():
+    left, right = measure_squeeze(GripperProfile.load(gripper_profile_path("G5")))
+    assert abs(left - right) < 0.05 * left  # the jaw is centred on the block
+    assert ROBOTIQ_GRIP_FORCE_MIN_N <= left <= 1.5 * ROBOTIQ_GRIP_FORCE_MIN_N
+    franka = measure_squeeze(GripperProfile.load(gripper_profile_path("G0")))
+    assert 0.0 < min(franka) and max(franka) < left

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from gadp_stack.core import GripperProfile
@@ -24,6 +25,10 @@ CLOSE_ACTIONS = 2
 STROKE_FRACTIONS = tuple(k / 8 for k in range(9))
 # Settling time per stroke sample, in servo ticks (0.3 s; the jaw crosses its whole stroke in 1 s).
 STROKE_SETTLE_TICKS = 30
+# Grip-force measurement: the fingertips this far above the table (clear of it, on the block's
+# flanks), reached in at most this many actions (the emulator steps up to 5 cm per action).
+SQUEEZE_CLEARANCE_M = 0.005
+SQUEEZE_APPROACH_ACTIONS = 12
 
 
 @dataclass(frozen=True)
@@ -78,6 +83,33 @@ def stroke_reach(sim: PandaSim, tcp_z: float) -> list[tuple[float, float, float]
         lowest = min(lowest_point_z(m, d, g) for g in sim.finger_geoms)
         rows.append((fraction, sim.jaw_width(), float(tcp_z - lowest)))
     return rows
+
+
+def measure_squeeze(profile: GripperProfile) -> tuple[float, float]:
+    """Normal force (N) of the left and the right pads on the fixed-pose block once the jaw has
+    closed on it, the fingertips `SQUEEZE_CLEARANCE_M` above the table: the grip force."""
+    sim = PandaSim(profile, SimConfig(render=False, scene=SceneConfig()))
+    m, d = sim.model, sim.data
+    block, _ = sim.object_pose()
+    goal = np.array([block[0], block[1], profile.fingertip_below_tcp_m + SQUEEZE_CLEARANCE_M])
+    move = np.zeros(ACTION_DIM)
+    move[6] = 1.0  # open
+    for _ in range(SQUEEZE_APPROACH_ACTIONS):
+        move[:3] = goal - d.site_xpos[sim.tcp_site]
+        sim.step(move, frames=False)
+    close = np.zeros(ACTION_DIM)
+    close[7] = 1.0
+    for _ in range(CLOSE_ACTIONS):
+        sim.step(close, frames=False)
+    force, squeeze = np.zeros(6), [0.0, 0.0]
+    for i in range(d.ncon):
+        c = d.contact[i]
+        for pad, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+            side = next((k for k in (0, 1) if pad in sim.pads[k]), None)
+            if side is not None and other in sim.object_geoms:
+                mujoco.mj_contactForce(m, d, i, force)
+                squeeze[side] += float(force[0])
+    return squeeze[0], squeeze[1]
 
 
 def measure_closed(profile: GripperProfile) -> Measurement:

@@ -44,11 +44,15 @@ FRANKA_CLOSE_OVERTRAVEL_M = 0.01
 # max_width_m - 0.08. Its upper end lies out of reach: the joints' own limits hold the open jaw.
 FRANKA_CLOSED_STOP_SOLREF = [0.004, 1.0]
 FRANKA_CLOSED_STOP_SOLIMP = [0.95, 0.99, 0.001, 0.5, 2.0]
-# 2F-85: stock actuator maps ctrl 0..255 to the tendon; its force limit is raised from the
-# stock 5 to give a squeeze comparable to the Franka fingers on a 0.1 kg object.
+# 2F-85: stock actuator maps ctrl 0..255 to the tendon; its force limit sets the squeeze. The
+# 2F-85 grips with 20 to 235 N (Robotiq datasheet); we squeeze near its least, the nearest it
+# comes to the Franka fingers (`sim.check.measure_squeeze` on the block: 27 N per pad, theirs
+# 9-10 N). A limit of 10 squeezed 87 N per pad, and the banana's round section slid out between
+# the pads in transit (no G5 banana grasp held in the evaluations).
 ROBOTIQ_CTRL_OPEN = 0.0
 ROBOTIQ_CTRL_CLOSED = 255.0
-ROBOTIQ_FORCE_LIMIT = 10.0
+ROBOTIQ_GRIP_FORCE_MIN_N = 20.0
+ROBOTIQ_FORCE_LIMIT = 2.7
 # 2F-85 TCP (midpoint of the pad centres, fully open) from its mount, measured in the compiled
 # Menagerie model with `gadp sim check` (its `pinch` site lies 14 mm lower).
 ROBOTIQ_TCP_FROM_MOUNT_M = 0.14173
