@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
-from gadp_stack.policy.checkpoint import CheckpointError, load_policy, save_policy
-from gadp_stack.policy.config import PolicyConfig, ProjectionConfig, method_config
+from gadp_stack.policy.checkpoint import CheckpointError, load_policy, read_config, read_record, save_policy
+from gadp_stack.policy.config import PolicyConfig, ProjectionConfig, method_config, shipped_checkpoint
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
 from gadp_stack.torch_runtime import torch
@@ -329,3 +329,13 @@ def test_dp_reads_two_rgb_views_and_no_point_cloud(tmp_path):
         wrist_maps(tmp_path / "old.zarr", old, pipeline)
     with pytest.raises(ValueError, match="point_input = False with no camera image"):
         dataclasses.replace(TINY, wrist_input="none", point_input=False)
+
+
+@pytest.mark.parametrize("method", ["ours", "ours-no-gstar", "dp3", "dp"])
+def test_each_methods_shipped_checkpoint_is_that_method_small_and_trained_on_g0_block_demos_only(method):
+    path = shipped_checkpoint(method)
+    assert path.stat().st_size < 25_000_000  # the bound on a shipped baseline
+    assert read_config(path).method == method
+    parts = read_record(path)["training_data"]
+    assert parts and all(p["grippers"] == ["G0"] and p["objects"] == ["block"] for p in parts)
+    assert sum(len(p["seeds"]) for p in parts) == 180
