@@ -1,0 +1,427 @@
+"""`gadp export lerobot`: a `gadp collect` dataset rewritten as a LeRobot dataset, in LeRobot's
+on-disk format `codebase_version` v3.0 as lerobot 0.4.4 writes and reads it (its
+`lerobot/datasets/{lerobot_dataset, utils, compute_stats, video_utils}.py`):
+
+```
+OUT/
+  meta/info.json     fps, totals, path templates, features (dtype, shape, names; videos' codec info)
+  meta/stats.json    per feature min, max, mean, std, count, q01..q99 over every frame
+  meta/tasks.parquet the task strings (the index) and their task_index
+  meta/episodes/chunk-000/file-000.parquet  one row per episode: tasks, length, its frame range,
+                     data and video files and spans, stats/<feature>/<stat>, source/<field>
+  data/chunk-000/file-000.parquet  one row per frame: observation.state, action, timestamp,
+                     frame_index, episode_index, index, task_index
+  videos/observation.images.{wrist,front}/chunk-000/file-000.mp4  every episode back to back
+```
+
+From the source: `data/state` is `observation.state`, `data/action` is `action`, `data/wrist_rgb`
+and `data/front_rgb` (where recorded) are the camera videos (AV1, yuv420p, LeRobot's default
+encoder settings). Each episode's object names its task; its seed, outcome, object, gripper, start
+pose and offset are kept as `source/*` columns of the episode metadata. The point clouds and the
+wrist depth are not exported: LeRobot has no point-cloud or depth feature, and as plain float
+arrays they would be most of the parquet frames (24 KB a cloud per frame) with per-element stats
+that mean nothing for unordered points. One data file and one video file per camera hold every
+episode: LeRobot finds each episode through its metadata, and its size limits in info.json only
+decide where LeRobot itself would append."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+import av
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import zarr
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
+
+from gadp_stack.sim.dataset import open_dataset
+
+CODEBASE_VERSION = "v3.0"
+ROBOT_TYPE = "franka_panda"
+# LeRobot 0.4.4's defaults (utils.py), written so that LeRobot appends to the export as to its own.
+CHUNKS_SIZE = 1000
+DATA_FILES_SIZE_IN_MB = 100
+VIDEO_FILES_SIZE_IN_MB = 200
+EPISODES_PATH = "meta/episodes/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
+DATA_PATH = "data/chunk-{chunk_index:03d}/file-{file_index:03d}.parquet"
+VIDEO_PATH = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.mp4"
+# LeRobot's encoder settings (video_utils.encode_video_frames): a key frame every 2 frames keeps
+# random access to any frame cheap.
+VIDEO_CODEC = "libsvtav1"
+VIDEO_PIX_FMT = "yuv420p"
+VIDEO_OPTIONS = {"g": "2", "crf": "30", "preset": "12"}
+# LeRobotDataset's default tolerance between a frame's timestamp and the one it decodes.
+TIMESTAMP_TOLERANCE_S = 1e-4
+
+STATE_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "width")
+ACTION_NAMES = ("dx", "dy", "dz", "droll", "dpitch", "dyaw", "open", "close")
+CAMERAS = {"wrist_rgb": "observation.images.wrist", "front_rgb": "observation.images.front"}
+QUANTILES = {"q01": 0.01, "q10": 0.10, "q50": 0.50, "q90": 0.90, "q99": 0.99}
+# Each episode's record (attrs.episodes) kept in the episode metadata as `source/<field>`.
+SOURCE_FIELDS = (
+    "seed",
+    "success",
+    "cause",
+    "object",
+    "gripper",
+    "profile_id",
+    "object_pose",
+    "start_offset_m",
+)
+INDEX_FEATURES = {
+    "timestamp": "float32",
+    "frame_index": "int64",
+    "episode_index": "int64",
+    "index": "int64",
+    "task_index": "int64",
+}
+
+
+class LeRobotExportError(ValueError):
+    """A dataset that cannot be exported, or an OUT that must not be written; the message names
+    the file and the field."""
+
+
+@dataclass(frozen=True)
+class Source:
+    path: Path
+    root: zarr.Group
+    episode_ends: np.ndarray
+    fps: int
+    cameras: tuple[str, ...]
+    records: list[dict]
+
+    @property
+    def episode_starts(self) -> np.ndarray:
+        return np.concatenate([[0], self.episode_ends[:-1]])
+
+
+def read_source(path: Path) -> Source:
+    """The dataset at `path`, checked for everything the export reads."""
+    if not path.exists():
+        raise LeRobotExportError(f"{path}: no such dataset")
+    if not path.is_dir():
+        raise LeRobotExportError(f"{path}: not a folder (a `gadp collect` dataset is a zarr folder)")
+    try:
+        root = open_dataset(path)
+    except zarr.errors.BaseZarrError as e:
+        raise LeRobotExportError(f"{path}: not a zarr group ({e})") from e
+    except ValueError as e:
+        raise LeRobotExportError(str(e)) from e
+    for key in ("data/state", "data/action", "data/timestamp", "data/wrist_rgb", "meta/episode_ends"):
+        if key not in root:
+            raise LeRobotExportError(f"{path}: no {key}")
+    ends = np.asarray(root["meta/episode_ends"][:], dtype=np.int64)
+    if len(ends) == 0 or ends[0] <= 0 or np.any(np.diff(ends) <= 0):
+        raise LeRobotExportError(f"{path}: meta/episode_ends = {ends.tolist()}: expected increasing ends > 0")
+    frames = int(ends[-1])
+    cameras = tuple(k for k in CAMERAS if f"data/{k}" in root)
+    expected = {"state": (len(STATE_NAMES),), "action": (len(ACTION_NAMES),), "timestamp": ()}
+    for key in ("state", "action", "timestamp", *cameras):
+        shape = root[f"data/{key}"].shape
+        if shape[0] != frames:
+            raise LeRobotExportError(
+                f"{path}: data/{key} has {shape[0]} frames, meta/episode_ends ends at {frames}"
+            )
+        if key in expected and shape[1:] != expected[key]:
+            raise LeRobotExportError(f"{path}: data/{key} has shape {shape}, expected (N, *{expected[key]})")
+        if key in cameras and (len(shape) != 4 or shape[3] != 3 or root[f"data/{key}"].dtype != np.uint8):
+            raise LeRobotExportError(f"{path}: data/{key} is not (N, H, W, 3) uint8 RGB ({shape})")
+    records = root.attrs.get("episodes", [])
+    if len(records) != len(ends):
+        raise LeRobotExportError(
+            f"{path}: attrs.episodes has {len(records)} records for {len(ends)} episodes in meta/episode_ends"
+        )
+    for i, record in enumerate(records):
+        missing = [k for k in SOURCE_FIELDS if k not in record]
+        if missing:
+            raise LeRobotExportError(f"{path}: attrs.episodes[{i}] has no {', '.join(missing)}")
+    fps = frame_rate(path, np.asarray(root["data/timestamp"][:]), ends)
+    return Source(path, root, ends, fps, cameras, records)
+
+
+def frame_rate(path: Path, timestamps: np.ndarray, ends: np.ndarray) -> int:
+    """The whole number of frames per second the steps were recorded at (LeRobot's `fps` is an
+    int, and its timestamps are frame_index / fps)."""
+    within_episode = np.ones(len(timestamps) - 1, dtype=bool)
+    within_episode[ends[:-1] - 1] = False
+    steps = np.diff(timestamps)[within_episode]
+    if len(steps) == 0:
+        raise LeRobotExportError(f"{path}: every episode has one frame; data/timestamp gives no frame rate")
+    fps = round(1.0 / float(np.median(steps)))
+    if fps < 1 or np.max(np.abs(steps - 1.0 / fps)) > TIMESTAMP_TOLERANCE_S:
+        raise LeRobotExportError(
+            f"{path}: data/timestamp steps {np.min(steps):.6f}..{np.max(steps):.6f} s are not one frame "
+            f"period of a whole number of frames per second (within {TIMESTAMP_TOLERANCE_S} s)"
+        )
+    return fps
+
+
+def task_of(record: dict) -> str:
+    return f"pick the {record['object']} from the table and place it in the bin"
+
+
+def vector_stats(values: np.ndarray) -> dict[str, np.ndarray]:
+    """LeRobot's stats of a non-image feature: over frames, per element; a scalar feature keeps
+    one dimension (compute_stats.compute_episode_stats)."""
+    keep = values.ndim == 1
+    v = values.astype(np.float64)
+    stats = {
+        "min": v.min(axis=0, keepdims=keep),
+        "max": v.max(axis=0, keepdims=keep),
+        "mean": v.mean(axis=0, keepdims=keep),
+        "std": v.std(axis=0, keepdims=keep),
+        "count": np.array([len(v)]),
+    }
+    for name, q in QUANTILES.items():
+        stats[name] = np.quantile(v, q, axis=0, keepdims=keep)
+    return stats
+
+
+def channel_histogram(frames: np.ndarray) -> np.ndarray:
+    """(3, 256) pixel counts per channel of (n, H, W, 3) uint8 frames."""
+    return np.stack([np.bincount(frames[..., c].ravel(), minlength=256) for c in range(3)])
+
+
+def image_stats(histogram: np.ndarray, frames: int) -> dict[str, np.ndarray]:
+    """LeRobot's stats of a camera: per channel, shape (3, 1, 1), scaled to [0, 1]. Exact, from the
+    pixel histogram of every frame (LeRobot samples frames); a quantile is the lowest level with
+    at least that share of the pixels at or below it."""
+    levels = np.arange(256, dtype=np.float64)
+    pixels = histogram.sum(axis=1)
+    mean = histogram @ levels / pixels
+    variance = np.maximum(histogram @ levels**2 / pixels - mean**2, 0.0)
+    cumulative = np.cumsum(histogram, axis=1)
+    stats = {
+        "min": np.argmax(histogram > 0, axis=1).astype(np.float64),
+        "max": 255.0 - np.argmax(histogram[:, ::-1] > 0, axis=1),
+        "mean": mean,
+        "std": np.sqrt(variance),
+    }
+    for name, q in QUANTILES.items():
+        stats[name] = np.argmax(cumulative >= q * pixels[:, None], axis=1).astype(np.float64)
+    stats = {k: (v / 255.0).reshape(3, 1, 1) for k, v in stats.items()}
+    stats["count"] = np.array([frames])
+    return stats
+
+
+def fixed_size_lists(values: np.ndarray) -> pa.FixedSizeListArray:
+    """(n, d) values as the fixed-size lists `datasets` stores a LeRobot (d,) feature as."""
+    return pa.FixedSizeListArray.from_arrays(pa.array(values.ravel()), values.shape[1])
+
+
+def video_info(path: Path) -> dict:
+    """The `info` LeRobot records for a video feature (video_utils.get_video_info), read back from
+    the written file."""
+    with av.open(str(path)) as container:
+        stream = container.streams.video[0]
+        return {
+            "video.height": stream.height,
+            "video.width": stream.width,
+            "video.codec": stream.codec_context.codec.canonical_name,
+            "video.pix_fmt": stream.pix_fmt,
+            "video.is_depth_map": False,
+            "video.fps": int(stream.base_rate),
+            "video.channels": 3,
+            "has_audio": len(container.streams.audio) > 0,
+        }
+
+
+class VideoWriter:
+    """One camera's video file: frames appended episode after episode, frame i at i / fps."""
+
+    def __init__(self, path: Path, fps: int, height: int, width: int) -> None:
+        # SVT-AV1 prints its whole configuration to stderr at each encoder start; 1: errors only.
+        os.environ.setdefault("SVT_LOG", "1")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.container = av.open(str(path), "w")
+        self.stream = self.container.add_stream(VIDEO_CODEC, rate=fps, options=VIDEO_OPTIONS)
+        self.stream.pix_fmt = VIDEO_PIX_FMT
+        self.stream.height, self.stream.width = height, width
+        self.time_base = Fraction(1, fps)
+        self.frames = 0
+
+    def append(self, frames: np.ndarray) -> None:
+        for image in frames:
+            frame = av.VideoFrame.from_ndarray(image, format="rgb24")
+            frame.pts, frame.time_base = self.frames, self.time_base
+            self.container.mux(self.stream.encode(frame))
+            self.frames += 1
+
+    def close(self) -> None:
+        self.container.mux(self.stream.encode())
+        self.container.close()
+
+
+def export_lerobot(dataset: Path, out: Path, show_progress: bool = True) -> dict:
+    """Writes the LeRobot dataset of `dataset` to `out` (which must not exist) and returns its
+    info.json. It is written beside `out` and moved there when complete, so a failed export leaves
+    nothing at `out`."""
+    source = read_source(dataset)
+    if out.exists():
+        raise LeRobotExportError(f"{out}: already exists; the export writes a new folder")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    partial = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    try:
+        info = write_dataset(source, partial, show_progress)
+        partial.rename(out)
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    return info
+
+
+def write_dataset(source: Source, root: Path, show_progress: bool) -> dict:
+    """Every file of the export under `root`; returns info.json."""
+    tasks = list(dict.fromkeys(task_of(r) for r in source.records))
+    episode_task = np.array([tasks.index(task_of(r)) for r in source.records], dtype=np.int64)
+    columns = frame_columns(source, episode_task)
+    data_file = root / DATA_PATH.format(chunk_index=0, file_index=0)
+    data_file.parent.mkdir(parents=True)
+    table = pa.table({k: fixed_size_lists(v) if v.ndim == 2 else pa.array(v) for k, v in columns.items()})
+    pq.write_table(table, data_file, compression="snappy")
+    histograms = write_videos(source, root, show_progress)
+
+    starts, ends = source.episode_starts, source.episode_ends
+    stats = {k: vector_stats(v) for k, v in columns.items()}
+    stats.update({CAMERAS[c]: image_stats(np.sum(h, axis=0), int(ends[-1])) for c, h in histograms.items()})
+    episode_stats = [
+        {
+            **{k: vector_stats(v[s:e]) for k, v in columns.items()},
+            **{CAMERAS[c]: image_stats(h[i], int(e - s)) for c, h in histograms.items()},
+        }
+        for i, (s, e) in enumerate(zip(starts, ends, strict=True))
+    ]
+    write_episodes(source, root, tasks, episode_task, episode_stats)
+    # LeRobot looks tasks up by the table's index (`tasks.loc[task]`, `tasks.iloc[i].name`).
+    tasks_table = pd.DataFrame({"task_index": np.arange(len(tasks))}, index=pd.Index(tasks, name="task"))
+    tasks_table.to_parquet(root / "meta" / "tasks.parquet")
+    (root / "meta" / "stats.json").write_text(
+        json.dumps({k: {s: v.tolist() for s, v in st.items()} for k, st in stats.items()}, indent=4)
+    )
+    info = {
+        "codebase_version": CODEBASE_VERSION,
+        "robot_type": ROBOT_TYPE,
+        "total_episodes": len(ends),
+        "total_frames": int(ends[-1]),
+        "total_tasks": len(tasks),
+        "chunks_size": CHUNKS_SIZE,
+        "data_files_size_in_mb": DATA_FILES_SIZE_IN_MB,
+        "video_files_size_in_mb": VIDEO_FILES_SIZE_IN_MB,
+        "fps": source.fps,
+        "splits": {"train": f"0:{len(ends)}"},
+        "data_path": DATA_PATH,
+        "video_path": VIDEO_PATH if source.cameras else None,
+        "features": features(source, root),
+    }
+    (root / "meta" / "info.json").write_text(json.dumps(info, indent=4))
+    return info
+
+
+def frame_columns(source: Source, episode_task: np.ndarray) -> dict[str, np.ndarray]:
+    """The data parquet's columns, one value per frame."""
+    data = source.root["data"]
+    starts, ends = source.episode_starts, source.episode_ends
+    lengths = ends - starts
+    frames = int(ends[-1])
+    episode_of_frame = np.repeat(np.arange(len(ends), dtype=np.int64), lengths)
+    frame_index = np.arange(frames, dtype=np.int64) - np.repeat(starts, lengths)
+    return {
+        "observation.state": np.asarray(data["state"][:], dtype=np.float32),
+        "action": np.asarray(data["action"][:], dtype=np.float32),
+        "timestamp": (frame_index / source.fps).astype(np.float32),
+        "frame_index": frame_index,
+        "episode_index": episode_of_frame,
+        "index": np.arange(frames, dtype=np.int64),
+        "task_index": episode_task[episode_of_frame],
+    }
+
+
+def write_videos(source: Source, root: Path, show_progress: bool) -> dict[str, list[np.ndarray]]:
+    """Each camera's video, read and encoded an episode at a time; returns each camera's pixel
+    histogram per episode."""
+    data = source.root["data"]
+    histograms = {c: [] for c in source.cameras}
+    writers = {
+        c: VideoWriter(
+            root / VIDEO_PATH.format(video_key=CAMERAS[c], chunk_index=0, file_index=0),
+            source.fps,
+            *data[c].shape[1:3],
+        )
+        for c in source.cameras
+    }
+    progress_columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
+    with Progress(*progress_columns, disable=not show_progress) as progress:
+        bar = progress.add_task(f"export {source.path.name} videos", total=len(source.episode_ends))
+        for start, end in zip(source.episode_starts, source.episode_ends, strict=True):
+            for camera, writer in writers.items():
+                images = np.asarray(data[camera][start:end])
+                writer.append(images)
+                histograms[camera].append(channel_histogram(images))
+            progress.advance(bar)
+    for writer in writers.values():
+        writer.close()
+    return histograms
+
+
+def features(source: Source, root: Path) -> dict[str, dict]:
+    """info.json's features, in LeRobot's order: the dataset's own, then the index columns."""
+    data = source.root["data"]
+    result = {
+        "observation.state": {"dtype": "float32", "shape": [len(STATE_NAMES)], "names": list(STATE_NAMES)},
+        "action": {"dtype": "float32", "shape": [len(ACTION_NAMES)], "names": list(ACTION_NAMES)},
+    }
+    for camera in source.cameras:
+        key = CAMERAS[camera]
+        result[key] = {
+            "dtype": "video",
+            "shape": list(data[camera].shape[1:]),
+            "names": ["height", "width", "channels"],
+            "info": video_info(root / VIDEO_PATH.format(video_key=key, chunk_index=0, file_index=0)),
+        }
+    result.update({k: {"dtype": t, "shape": [1], "names": None} for k, t in INDEX_FEATURES.items()})
+    return result
+
+
+def write_episodes(
+    source: Source,
+    root: Path,
+    tasks: list[str],
+    episode_task: np.ndarray,
+    episode_stats: list[dict],
+) -> None:
+    """meta/episodes: the columns LeRobotDatasetMetadata.save_episode writes, then `source/*`."""
+    starts, ends = source.episode_starts, source.episode_ends
+    count = len(ends)
+    rows: dict[str, list] = {
+        "episode_index": list(range(count)),
+        "tasks": [[tasks[t]] for t in episode_task],
+        "length": (ends - starts).tolist(),
+        "data/chunk_index": [0] * count,
+        "data/file_index": [0] * count,
+        "dataset_from_index": starts.tolist(),
+        "dataset_to_index": ends.tolist(),
+    }
+    for key in (CAMERAS[c] for c in source.cameras):
+        rows[f"videos/{key}/chunk_index"] = [0] * count
+        rows[f"videos/{key}/file_index"] = [0] * count
+        rows[f"videos/{key}/from_timestamp"] = (starts / source.fps).tolist()
+        rows[f"videos/{key}/to_timestamp"] = (ends / source.fps).tolist()
+    rows["meta/episodes/chunk_index"] = [0] * count
+    rows["meta/episodes/file_index"] = [0] * count
+    for feature, feature_stats in episode_stats[0].items():
+        for stat in feature_stats:
+            rows[f"stats/{feature}/{stat}"] = [e[feature][stat].tolist() for e in episode_stats]
+    for field in SOURCE_FIELDS:
+        rows[f"source/{field}"] = [r[field] for r in source.records]
+    path = root / EPISODES_PATH.format(chunk_index=0, file_index=0)
+    path.parent.mkdir(parents=True)
+    pq.write_table(pa.table(rows), path, compression="snappy")
