@@ -1,0 +1,37 @@
+"""`gadp export`: a `gadp collect` dataset in another project's format."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+
+
+def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    export = subparsers.add_parser("export", help="write a `gadp collect` dataset in another format")
+    formats = export.add_subparsers(dest="format", required=True)
+    lerobot = formats.add_parser(
+        "lerobot",
+        help="a LeRobot dataset (codebase v3.0: parquet frames, episode metadata, stats, AV1 videos of "
+        "the cameras; the point clouds and wrist depth stay in the zarr)",
+    )
+    lerobot.add_argument("dataset", type=Path, help="a `gadp collect` zarr dataset")
+    lerobot.add_argument("out", type=Path, help="the LeRobot dataset's folder (must not exist)")
+    return export
+
+
+def run(args: argparse.Namespace) -> int:
+    from gadp_stack.sim.lerobot_export import LeRobotExportError, export_lerobot
+
+    try:
+        info = export_lerobot(args.dataset, args.out)
+    except LeRobotExportError as e:
+        Console(stderr=True).print(f"[red]refused[/red] {e}", highlight=False)
+        return 2
+    cameras = [k for k, f in info["features"].items() if f["dtype"] == "video"]
+    print(
+        f"wrote {args.out}: LeRobot {info['codebase_version']}, {info['total_episodes']} episodes, "
+        f"{info['total_frames']} frames at {info['fps']} fps, videos {', '.join(cameras) or 'none'}"
+    )
+    return 0
