@@ -1,0 +1,252 @@
+"""`gadp export lerobot`: a collected dataset written in LeRobot's v3.0 format. The writer's own
+files are checked here with pyarrow, pandas and PyAV; the last test opens the export with
+LeRobot's own `LeRobotDataset` in the optional .venv-lerobot (scripts/setup-lerobot.sh)."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import av
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+import zarr
+
+from gadp_stack.core import GripperProfile
+from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
+from gadp_stack.sim.collect import collect
+from gadp_stack.sim.env import SimConfig
+from gadp_stack.sim.lerobot_export import LeRobotExportError, export_lerobot
+from gadp_stack.sim.scene import SceneConfig
+
+LEROBOT_PYTHON = REPO_ROOT / ".venv-lerobot" / "bin" / "python"
+VIDEO_KEYS = {"wrist_rgb": "observation.images.wrist", "front_rgb": "observation.images.front"}
+STAT_NAMES = {"min", "max", "mean", "std", "count", "q01", "q10", "q50", "q90", "q99"}
+
+
+def gadp(*args: str) -> subprocess.CompletedProcess:
+    # PYTHONPATH: this checkout's package, which the venv's editable install may not point at.
+    return subprocess.run(
+        [sys.executable, "-m", "gadp_stack.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        env={"COLUMNS": "250", "PATH": "", "PYTHONPATH": str(REPO_ROOT / "python")},
+        timeout=300,
+    )
+
+
+@pytest.fixture(scope="module")
+def collected(tmp_path_factory):
+    """Two expert episodes at small camera sizes (as tests/test_sim.py collects them)."""
+    out = tmp_path_factory.mktemp("collect") / "demos.zarr"
+    cfg = SimConfig(render=True, point_count=128, scene=SceneConfig(front_size=(60, 80), wrist_size=(24, 32)))
+    collect(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), 2, out, cfg)
+    return out
+
+
+@pytest.fixture(scope="module")
+def exported(collected, tmp_path_factory):
+    """The export, written by the command line."""
+    out = tmp_path_factory.mktemp("export") / "lerobot"
+    r = gadp("export", "lerobot", str(collected), str(out))
+    assert r.returncode == 0, r.stderr
+    assert f"wrote {out}: LeRobot v3.0, 2 episodes" in r.stdout
+    return out
+
+
+def source_arrays(path) -> dict[str, np.ndarray]:
+    root = zarr.open_group(str(path), mode="r")
+    arrays = {k: root[f"data/{k}"][:] for k in ("state", "action", "timestamp", *VIDEO_KEYS)}
+    arrays["episode_ends"] = root["meta/episode_ends"][:]
+    arrays["records"] = root.attrs["episodes"]
+    return arrays
+
+
+def test_the_export_has_lerobots_files_and_the_sources_frames(collected, exported):
+    src = source_arrays(collected)
+    ends = src["episode_ends"]
+    starts = np.concatenate([[0], ends[:-1]])
+    frames = int(ends[-1])
+    info = json.loads((exported / "meta/info.json").read_text())
+    assert info["codebase_version"] == "v3.0"
+    assert (info["total_episodes"], info["total_frames"], info["total_tasks"], info["fps"]) == (
+        2,
+        frames,
+        1,
+        2,
+    )
+    assert info["splits"] == {"train": "0:2"}
+    features = info["features"]
+    assert features["observation.state"]["shape"] == [7] and features["action"]["shape"] == [8]
+    assert len(features["observation.state"]["names"]) == 7 and len(features["action"]["names"]) == 8
+    for key in ("timestamp", "frame_index", "episode_index", "index", "task_index"):
+        assert features[key]["shape"] == [1]
+
+    data = pq.read_table(exported / info["data_path"].format(chunk_index=0, file_index=0))
+    assert data.num_rows == frames
+    assert set(data.column_names) == {k for k, f in features.items() if f["dtype"] != "video"}
+    np.testing.assert_array_equal(
+        np.stack(data["observation.state"].to_numpy(zero_copy_only=False)), src["state"]
+    )
+    np.testing.assert_array_equal(np.stack(data["action"].to_numpy(zero_copy_only=False)), src["action"])
+    frame_index = data["frame_index"].to_numpy()
+    np.testing.assert_array_equal(frame_index, np.arange(frames) - np.repeat(starts, ends - starts))
+    np.testing.assert_array_equal(data["episode_index"].to_numpy(), np.repeat([0, 1], ends - starts))
+    np.testing.assert_array_equal(data["index"].to_numpy(), np.arange(frames))
+    np.testing.assert_allclose(data["timestamp"].to_numpy(), frame_index / 2.0)
+    # The source steps are the same 0.5 s apart, from the episode's first observation.
+    np.testing.assert_allclose(
+        src["timestamp"][: ends[0]] - src["timestamp"][0], frame_index[: ends[0]] / 2.0
+    )
+
+    episodes = pq.read_table(exported / "meta/episodes/chunk-000/file-000.parquet").to_pylist()
+    assert [e["episode_index"] for e in episodes] == [0, 1]
+    assert [e["length"] for e in episodes] == (ends - starts).tolist()
+    assert [(e["dataset_from_index"], e["dataset_to_index"]) for e in episodes] == list(
+        zip(starts.tolist(), ends.tolist(), strict=True)
+    )
+    assert [e["source/seed"] for e in episodes] == [r["seed"] for r in src["records"]]
+    assert [e["source/success"] for e in episodes] == [r["success"] for r in src["records"]]
+    assert [e["tasks"] for e in episodes] == [["pick the block from the table and place it in the bin"]] * 2
+    tasks = pd.read_parquet(exported / "meta/tasks.parquet")
+    assert tasks.index.tolist() == episodes[0]["tasks"] and tasks["task_index"].tolist() == [0]
+
+    stats = json.loads((exported / "meta/stats.json").read_text())
+    assert set(stats) == set(features)
+    for key, feature_stats in stats.items():
+        assert set(feature_stats) == STAT_NAMES, key
+        assert set(episodes[0]) >= {f"stats/{key}/{s}" for s in STAT_NAMES}
+    np.testing.assert_allclose(stats["action"]["mean"], src["action"].mean(axis=0), atol=1e-6)
+    assert stats["observation.state"]["count"] == [frames]
+
+    for name, key in VIDEO_KEYS.items():
+        feature = features[key]
+        height, width = src[name].shape[1:3]
+        assert feature["dtype"] == "video" and feature["shape"] == [height, width, 3]
+        assert feature["info"]["video.codec"] == "av1" and feature["info"]["video.fps"] == 2
+        np.testing.assert_allclose(
+            stats[key]["mean"], (src[name].mean(axis=(0, 1, 2)) / 255).reshape(3, 1, 1)
+        )
+        for i, e in enumerate(episodes):
+            assert (e[f"videos/{key}/from_timestamp"], e[f"videos/{key}/to_timestamp"]) == (
+                starts[i] / 2,
+                ends[i] / 2,
+            )
+        path = exported / info["video_path"].format(video_key=key, chunk_index=0, file_index=0)
+        with av.open(str(path)) as video:
+            decoded = [(float(f.time), f.to_ndarray(format="rgb24")) for f in video.decode(video=0)]
+        assert [t for t, _ in decoded] == [i / 2 for i in range(frames)]
+        error = np.abs(np.stack([image for _, image in decoded]).astype(float) - src[name]).mean()
+        assert error < 8, f"{key}: decoded frames differ from the source by {error:.1f} levels on average"
+
+
+def test_a_dataset_without_the_fixed_camera_exports_the_wrist_video_only(collected, tmp_path):
+    """Datasets collected before the DP baseline have no data/front_rgb."""
+    old = tmp_path / "old.zarr"
+    shutil.copytree(collected, old)
+    del zarr.open_group(str(old), mode="r+")["data"]["front_rgb"]
+    info = export_lerobot(old, tmp_path / "lerobot", show_progress=False)
+    assert [k for k, f in info["features"].items() if f["dtype"] == "video"] == ["observation.images.wrist"]
+    assert not (tmp_path / "lerobot" / "videos" / "observation.images.front").exists()
+
+
+def corrupt_timestamps(root):
+    root["data/timestamp"][3] += 0.2
+
+
+def corrupt_episode_ends(root):
+    root["meta/episode_ends"][-1] -= 1
+
+
+def corrupt_format(root):
+    root.attrs["format"] = "something-else"
+
+
+@pytest.mark.parametrize(
+    ("corrupt", "named"),
+    [
+        (corrupt_timestamps, "data/timestamp"),
+        (corrupt_episode_ends, "meta/episode_ends"),
+        (corrupt_format, "attrs.format"),
+    ],
+    ids=["uneven-timestamps", "short-episode-ends", "not-a-gadp-dataset"],
+)
+def test_a_damaged_dataset_is_refused_naming_its_field(collected, tmp_path, corrupt, named):
+    damaged = tmp_path / "damaged.zarr"
+    shutil.copytree(collected, damaged)
+    corrupt(zarr.open_group(str(damaged), mode="r+"))
+    out = tmp_path / "lerobot"
+    with pytest.raises(LeRobotExportError, match=named) as refused:
+        export_lerobot(damaged, out, show_progress=False)
+    assert str(damaged) in str(refused.value)
+    assert list(tmp_path.iterdir()) == [damaged], "a refused export leaves nothing behind"
+
+
+def test_the_command_refuses_bad_input_with_exit_code_2(collected, exported, tmp_path):
+    (tmp_path / "plain").mkdir()
+    (tmp_path / "file.txt").write_text("not a dataset")
+    cases = {
+        (tmp_path / "missing.zarr", tmp_path / "out1"): "no such dataset",
+        (tmp_path / "file.txt", tmp_path / "out2"): "not a folder",
+        (tmp_path / "plain", tmp_path / "out3"): "not a zarr group",
+        (collected, exported): "already exists",
+    }
+    for (dataset, out), message in cases.items():
+        r = gadp("export", "lerobot", str(dataset), str(out))
+        assert r.returncode == 2, (dataset, r.stderr)
+        named = out if message == "already exists" else dataset
+        assert "refused" in r.stderr and message in r.stderr and str(named) in r.stderr, r.stderr
+        assert "Traceback" not in r.stderr
+    assert not any((tmp_path / f"out{i}").exists() for i in (1, 2, 3))
+
+
+@pytest.mark.skipif(
+    not LEROBOT_PYTHON.exists(),
+    reason=f"{LEROBOT_PYTHON} is missing: `bash scripts/setup-lerobot.sh` creates the optional LeRobot venv "
+    "(lerobot 0.4.4 pins torch<2.11, so it cannot share .venv)",
+)
+def test_lerobots_own_dataset_class_reads_the_export(collected, exported, tmp_path):
+    dump = tmp_path / "read.npz"
+    r = subprocess.run(
+        [str(LEROBOT_PYTHON), str(REPO_ROOT / "tests" / "lerobot_reader.py"), str(exported), str(dump)],
+        capture_output=True,
+        text=True,
+        # Its caches (datasets' arrow files) in the test's folder, and no network.
+        env={"PATH": "/usr/bin:/bin", "HF_HOME": str(tmp_path / "hf"), "HF_HUB_OFFLINE": "1"},
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr[-4000:]
+    read = np.load(dump)
+    src = source_arrays(collected)
+    ends = src["episode_ends"]
+    starts = np.concatenate([[0], ends[:-1]])
+    frames = int(ends[-1])
+    assert (int(read["num_episodes"]), int(read["num_frames"]), int(read["fps"])) == (2, frames, 2)
+    assert str(read["video_backend"]) == "torchcodec", "LeRobot's default decoder"
+    np.testing.assert_array_equal(read["observation.state"], src["state"])
+    np.testing.assert_array_equal(read["action"], src["action"])
+    np.testing.assert_array_equal(read["episode_index"], np.repeat([0, 1], ends - starts))
+    np.testing.assert_array_equal(read["frame_index"], np.arange(frames) - np.repeat(starts, ends - starts))
+    assert set(read["tasks"]) == {"pick the block from the table and place it in the bin"}
+    for name, key in VIDEO_KEYS.items():
+        decoded = read[key]
+        assert decoded.shape == (frames, *src[name].shape[1:]), key
+        # LeRobot found each frame at its timestamp: the decoded frames match their own source
+        # images (AV1 is lossy: to within a few levels) far better than the images one frame
+        # earlier or later. (Frame by frame, a still or tiny image can be as close to a neighbour.)
+        source = src[name].astype(np.float32) / 255
+        for start, end in zip(starts, ends, strict=True):
+            inner = np.arange(start + 1, end - 1)
+            error = {
+                shift: np.abs(decoded[inner] - source[inner + shift]).mean() * 255 for shift in (-1, 0, 1)
+            }
+            assert error[0] < 8 and error[0] < 0.75 * min(error[-1], error[1]), (key, start, error)
+    assert set(read["stats_keys"]) >= {"observation.state", "action", *VIDEO_KEYS.values()}
+    last = int(ends[0]) - 1
+    np.testing.assert_array_equal(read["chunk_action_is_pad"], [False, True, True])
+    np.testing.assert_array_equal(read["chunk_action"][0], src["action"][last])
+    before = np.abs(read["chunk_wrist"][0] * 255 - src["wrist_rgb"][last - 1]).mean()
+    assert before < 8, "the wrist image half a second before is the previous frame"
