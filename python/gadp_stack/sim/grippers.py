@@ -34,8 +34,8 @@ FRANKA_HOUSING_BELOW_JOINT_M = 0.0076
 # Finger actuator: a position servo on the finger tendon, force-limited so grasps can slip.
 FRANKA_FINGER_KP_N_PER_M = 2000.0
 FRANKA_FINGER_KV = 100.0
-# Continuous grip force of the Franka hand is 70 N; we squeeze with 40 N on the tendon
-# (20 N per finger), a margin below it.
+# Continuous grip force of the Franka hand is 70 N; we squeeze with 40 N on the tendon, a margin
+# below it (each pad presses 9-10 N on the block: `sim.check.measure_squeeze`).
 FRANKA_TENDON_FORCE_LIMIT_N = 40.0
 FRANKA_CLOSE_OVERTRAVEL_M = 0.01
 # Closed-end stop of offset fingertips (max_width_m > 0.08, whose pads never meet): a limit on the
