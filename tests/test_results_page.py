@@ -28,7 +28,7 @@ PROTOCOL = {
 }
 
 
-def _episode(gripper: str, seed: int, cause: str, clearance_m: float) -> dict:
+def _episode(gripper: str, seed: int, cause: str, clearance_m: float, correction_m: float = 0.001) -> dict:
     return {
         "gripper": gripper,
         "job_gripper": gripper,
@@ -40,6 +40,8 @@ def _episode(gripper: str, seed: int, cause: str, clearance_m: float) -> dict:
         "reflex": False,
         "min_clearance_m": clearance_m,
         "wall_s": 10.0,
+        "mean_correction_m": correction_m,
+        "mean_projection_ms": 0.2,
     }
 
 
@@ -52,7 +54,7 @@ def _results(root, name="01-randomised-block"):
         _episode("G0", 100002, "missed_grasp", 0.010),
         _episode("G4", 100000, "success", 0.020),
         _episode("G4", 100001, "drop", 0.0145),
-        _episode("G4", 100002, "drop", 0.018),
+        _episode("G4", 100002, "drop", 0.018, correction_m=0.007),
     ]
     (folder / "episodes.json").write_text(json.dumps({"protocol": PROTOCOL, "episodes": episodes}))
     (folder / "command.txt").write_text("gadp eval --randomize --grippers G0,G4 --objects block --trials 3\n")
@@ -68,6 +70,7 @@ def test_the_page_holds_the_figures_of_the_episode_files_and_rebuilds_byte_for_b
     assert "| block | 67 | 33 | 50.0 |" in page  # 2 of 3 and 1 of 3, their mean
     assert "failures by cause: missed_grasp 1, drop 2" in page and "min clearance 10.0 mm" in page
     assert "wrist depth self-filtered" in page
+    assert "correction 2.00 mm, time 0.200 ms" in page  # (5 x 1 + 7) / 6 mm
     for png in ("success.png", "clearance.png", "wall_time.png"):
         assert (folder / png).stat().st_size > 0 and f"results/01-randomised-block/{png}" in page
     assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 0

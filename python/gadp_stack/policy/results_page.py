@@ -210,6 +210,17 @@ def _summary(e: Evaluation) -> str:
         + (f"; min clearance {1e3 * min(clearances):.1f} mm" if clearances else "")
         + (f"; mean wall time per episode {sum(walls) / len(walls):.1f} s" if walls else "")
     )
+    if e.protocol["projection"] != "off":
+        # Each episode records its chunks' means: how far the last projection moved the executed
+        # steps, and what the projections of a chunk took (the K projections together).
+        corrections = [x["mean_correction_m"] for x in e.episodes if "mean_correction_m" in x]
+        times = [x["mean_projection_ms"] for x in e.episodes if "mean_projection_ms" in x]
+        if corrections and times:
+            correction_mm = 1e3 * sum(corrections) / len(corrections)
+            lines.append(
+                f"projection per chunk, mean over episodes: correction {correction_mm:.2f} mm, "
+                f"time {sum(times) / len(times):.3f} ms"
+            )
     return "".join(f"- {line}\n" for line in lines)
 
 
