@@ -1,6 +1,8 @@
 """Shared fixtures of the Python test suite."""
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 # Headless rendering; set before any test module imports mujoco.
@@ -12,6 +14,22 @@ from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "grippers"
+
+
+def run_gadp(*args: str, columns: int | None = 250, timeout_s: float = 300) -> subprocess.CompletedProcess:
+    """`gadp ARGS` in a subprocess with this checkout's package (PYTHONPATH: the venv's editable
+    install may point at another checkout); `columns` None is a pipe (no COLUMNS, no terminal)."""
+    env = {"PATH": "", "PYTHONPATH": str(REPO_ROOT / "python")}
+    if columns is not None:
+        env["COLUMNS"] = str(columns)
+    return subprocess.run(
+        [sys.executable, "-m", "gadp_stack.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        env=env,
+        timeout=timeout_s,
+    )
 
 
 def expected_field(path: Path) -> str:

@@ -2,21 +2,13 @@
 
 import json
 import subprocess
-import sys
 
-from conftest import FIXTURES
+from conftest import FIXTURES, run_gadp
 from gadp_stack.paths import PROFILE_SCHEMA, REPO_ROOT
 
 
 def gadp(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "gadp_stack.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=REPO_ROOT,
-        env={"COLUMNS": "250", "PATH": ""},
-        timeout=300,
-    )
+    return run_gadp(*args)
 
 
 def test_profiles_check_passes_on_the_shipped_profiles():

@@ -53,7 +53,14 @@ def test_eval_writes_episodes_table_and_video(tmp_path):
     assert "| block |" in table and "fixed object pose" in table
     steps = read_config(REPO_ROOT / "models/policy/cpu.safetensors").projection.last_k_steps
     assert f"projection on (joint, last {steps} DDIM steps)" in table
-    assert (out / "videos" / "G1_block_seed100000.gif").stat().st_size > 1000
+    assert episodes[0]["video"] == "videos/G1_block_seed100000.gif"
+    gif = out / episodes[0]["video"]
+    assert gif.stat().st_size > 1000
+    from PIL import Image
+
+    # Half the front camera's 320 x 240; a frame per action (Pillow merges identical ones).
+    with Image.open(gif) as video:
+        assert video.size == (160, 120) and 1 < video.n_frames <= episodes[0]["actions"]
 
 
 def test_eval_refuses_a_training_seed_with_exit_2(tmp_path):

@@ -5,7 +5,6 @@ LeRobot's own `LeRobotDataset` in the optional .venv-lerobot (scripts/setup-lero
 import json
 import shutil
 import subprocess
-import sys
 
 import av
 import numpy as np
@@ -14,6 +13,7 @@ import pyarrow.parquet as pq
 import pytest
 import zarr
 
+from conftest import run_gadp
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.sim.collect import collect
@@ -24,18 +24,6 @@ from gadp_stack.sim.scene import SceneConfig
 LEROBOT_PYTHON = REPO_ROOT / ".venv-lerobot" / "bin" / "python"
 VIDEO_KEYS = {"wrist_rgb": "observation.images.wrist", "front_rgb": "observation.images.front"}
 STAT_NAMES = {"min", "max", "mean", "std", "count", "q01", "q10", "q50", "q90", "q99"}
-
-
-def gadp(*args: str) -> subprocess.CompletedProcess:
-    # PYTHONPATH: this checkout's package, which the venv's editable install may not point at.
-    return subprocess.run(
-        [sys.executable, "-m", "gadp_stack.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=REPO_ROOT,
-        env={"COLUMNS": "250", "PATH": "", "PYTHONPATH": str(REPO_ROOT / "python")},
-        timeout=300,
-    )
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +39,7 @@ def collected(tmp_path_factory):
 def exported(collected, tmp_path_factory):
     """The export, written by the command line."""
     out = tmp_path_factory.mktemp("export") / "lerobot"
-    r = gadp("export", "lerobot", str(collected), str(out))
+    r = run_gadp("export", "lerobot", str(collected), str(out))
     assert r.returncode == 0, r.stderr
     assert f"wrote {out}: LeRobot v3.0, 2 episodes" in r.stdout
     return out
@@ -195,7 +183,7 @@ def test_the_command_refuses_bad_input_with_exit_code_2(collected, exported, tmp
         (collected, exported): "already exists",
     }
     for (dataset, out), message in cases.items():
-        r = gadp("export", "lerobot", str(dataset), str(out))
+        r = run_gadp("export", "lerobot", str(dataset), str(out))
         assert r.returncode == 2, (dataset, r.stderr)
         named = out if message == "already exists" else dataset
         assert "refused" in r.stderr and message in r.stderr and str(named) in r.stderr, r.stderr

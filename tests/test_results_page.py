@@ -53,7 +53,7 @@ def _results(root, name="01-randomised-block"):
         _episode("G0", 100001, "success", 0.011),
         _episode("G0", 100002, "missed_grasp", 0.010),
         _episode("G4", 100000, "success", 0.020),
-        _episode("G4", 100001, "drop", 0.0145),
+        _episode("G4", 100001, "drop", 0.0145) | {"video": "videos/G4_block_seed100001.gif"},
         _episode("G4", 100002, "drop", 0.018, correction_m=0.007),
     ]
     (folder / "episodes.json").write_text(json.dumps({"protocol": PROTOCOL, "episodes": episodes}))
@@ -71,6 +71,8 @@ def test_the_page_holds_the_figures_of_the_episode_files_and_rebuilds_byte_for_b
     assert "failures by cause: missed_grasp 1, drop 2" in page and "min clearance 10.0 mm" in page
     assert "wrist depth self-filtered" in page
     assert "correction 2.00 mm, time 0.200 ms" in page  # (5 x 1 + 7) / 6 mm
+    video = "results/01-randomised-block/videos/G4_block_seed100001.gif"
+    assert f"Rollout videos (front camera): [G4 block seed 100001: drop]({video})" in page
     for png in ("success.png", "clearance.png", "wall_time.png"):
         assert (folder / png).stat().st_size > 0 and f"results/01-randomised-block/{png}" in page
     assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 0

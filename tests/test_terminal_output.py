@@ -10,12 +10,13 @@ import msgspec
 import pytest
 from rich.console import Console
 
+from conftest import run_gadp
 from gadp_stack import demo, plots, terminal
 from gadp_stack.bench_projection import ProjectionBench, Timing
 from gadp_stack.bench_projection import report_table as projection_table
 from gadp_stack.cli import profiles
 from gadp_stack.cli.sim import CheckedQuantity, GripperCheck, check_table
-from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
+from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.policy.eval_report import cell_table, success_table, summarize
 from gadp_stack.stack import bench as stack_bench
 from gadp_stack.stack.supervisor import outcome_table
@@ -182,14 +183,7 @@ def test_bench_figures_are_json_and_a_latency_cdf_png(tmp_path):
 
 def gadp_in_a_pipe(*args: str) -> subprocess.CompletedProcess:
     """No COLUMNS and no terminal: what a CI log or `| cat` gets."""
-    return subprocess.run(
-        [sys.executable, "-m", "gadp_stack.cli", *args],
-        capture_output=True,
-        text=True,
-        cwd=REPO_ROOT,
-        env={"PATH": ""},
-        timeout=120,
-    )
+    return run_gadp(*args, columns=None, timeout_s=120)
 
 
 def test_profiles_check_in_a_pipe_fits_80_columns_and_json_parses():

@@ -174,6 +174,11 @@ def protocol_for(
     }
 
 
+# Rollout GIFs: every other pixel of the front camera (160 x 120, a few hundred kB an episode),
+# one frame per action shown for 0.1 s (5x the 2 Hz of the actions).
+VIDEO_STRIDE = 2
+VIDEO_FRAME_MS = 100
+
 _worker: dict = {}
 
 
@@ -267,10 +272,11 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
         from PIL import Image
 
         video_dir.mkdir(parents=True, exist_ok=True)
-        images = [Image.fromarray(f) for f in frames]
+        images = [Image.fromarray(f[::VIDEO_STRIDE, ::VIDEO_STRIDE]) for f in frames]
         path = video_dir / f"{outcome['gripper']}_{obj}_seed{seed}.gif"
-        images[0].save(path, save_all=True, append_images=images[1:], duration=100, loop=0)
-        outcome["video"] = str(path)
+        images[0].save(path, save_all=True, append_images=images[1:], duration=VIDEO_FRAME_MS, loop=0)
+        # Relative to the evaluation's folder, so that the record stays true where it is copied.
+        outcome["video"] = f"{video_dir.name}/{path.name}"
     return outcome
 
 

@@ -224,6 +224,17 @@ def _summary(e: Evaluation) -> str:
     return "".join(f"- {line}\n" for line in lines)
 
 
+def _videos(e: Evaluation, section: Path) -> str:
+    """Links to the rollout GIFs its episodes recorded (`gadp eval --videos N`), with their outcome."""
+    links = [
+        f"[{x['job_gripper']} {x['object']} seed {x['seed']}: {x['cause']}]"
+        f"({(section / x['video']).as_posix()})"
+        for x in e.episodes
+        if "video" in x
+    ]
+    return f"\nRollout videos (front camera): {', '.join(links)}\n" if links else ""
+
+
 def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bool) -> str:
     """The page, its plot links relative to the page's folder. `draw_plots` also (re)draws each
     evaluation's plots beside its episodes.json; the page's text does not depend on it."""
@@ -242,6 +253,7 @@ def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bo
             + "\n"
             + _summary(e)
             + f"\n{links}\n"
+            + _videos(e, Path(folder, e.name).relative_to(page_dir))
         )
     table_ii = comparison(evaluations)
     if table_ii:
