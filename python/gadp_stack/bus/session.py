@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import time
 
 import zenoh
 
@@ -14,6 +15,9 @@ from gadp_stack.stack.profile import ZenohSettings
 RETRY_FIRST_MS = 250
 RETRY_MAX_MS = 1000
 KEEP_ALIVES_PER_LEASE = 4  # Zenoh's default ratio: a peer is declared gone after lease_ms of silence
+# A query that no queryable matches returns at once with no reply: a node being restarted by its
+# supervisor (about a second) has none declared. Ask again this often until the caller's timeout.
+QUERY_RETRY_S = 0.2
 
 
 class BusConfigError(ValueError):
@@ -68,3 +72,15 @@ def open_session(z: ZenohSettings) -> zenoh.Session:
     except Exception as e:  # zenoh raises its own ZError for a config it refuses
         raise BusConfigError(f"zenoh settings refused by Zenoh: {e}") from e
     return zenoh.open(config)
+
+
+def query_until_answered(session: zenoh.Session, key: str, payload: bytes, timeout_s: float) -> list:
+    """The replies to a query on `key`, asked again while nobody answers (a node restarting, or
+    not yet up) until `timeout_s` has passed. Only for idempotent requests: a node that died
+    after acting on the first ask and before replying gets the same request again."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        replies = list(session.get(key, payload=payload, timeout=max(deadline - time.monotonic(), 0.001)))
+        if replies or time.monotonic() + QUERY_RETRY_S >= deadline:
+            return replies
+        time.sleep(QUERY_RETRY_S)

@@ -9,7 +9,7 @@ from rich.console import Console
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.keys import Keys
-from gadp_stack.bus.session import open_session
+from gadp_stack.bus.session import open_session, query_until_answered
 from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.paths import gripper_profile_path
 from gadp_stack.stack.profile import LaunchProfileError, load_profile
@@ -46,7 +46,8 @@ def set_gripper(
         time.sleep(0.3)  # let the subscriber's declaration reach the policy's publisher
         t0 = time.monotonic()
         req = msg.to_json(msg.GripperRequest(profile_yaml=text, source=str(path), defer=defer))
-        replies = list(session.get(keys.gripper_set, payload=req, timeout=timeout_s))
+        # Mounting a profile is idempotent, so a controller restarting mid-request is asked again.
+        replies = query_until_answered(session, keys.gripper_set, req, timeout_s)
         if not replies:
             err.print(f"no controller answered on {keys.gripper_set} within {timeout_s} s")
             return 1

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.keys import Keys
-from gadp_stack.bus.session import open_session
+from gadp_stack.bus.session import open_session, query_until_answered
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.stack.profile import load_profile
 
@@ -32,6 +32,9 @@ LEDGER = ("commands_lost", "commands_duplicated", "commands_reissued", "commands
 SAMPLE_PERIOD_S = 5.0
 WARMUP_S = 300.0  # RSS growth is judged after this (or a third of a shorter soak)
 FIRST_CHUNK_TIMEOUT_S = 10.0
+# The controller's answer: a deferred swap waits for the release (up to about 20 s), and a
+# controller just killed answers once it is back.
+SWAP_ANSWER_TIMEOUT_S = 60.0
 # What a deferred swap waited for (the controller's reply): an open gripper, or the arm high
 # enough for the new fingertips.
 DEFERRED = ("release", "clearance")
@@ -128,7 +131,7 @@ class BusClient:
         profile_id = load_gripper_id(text, path)
         t0 = time.monotonic()
         request = msg.to_json(msg.GripperRequest(profile_yaml=text, source=str(path)))
-        replies = list(self.session.get(self.keys.gripper_set, payload=request, timeout=60.0))
+        replies = query_until_answered(self.session, self.keys.gripper_set, request, SWAP_ANSWER_TIMEOUT_S)
         if not replies:
             return False, "no answer", None
         if replies[0].ok is None:
