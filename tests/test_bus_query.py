@@ -39,4 +39,4 @@ def test_a_queryable_declared_late_is_asked_again_and_answers(session):
 def test_nobody_answering_gives_no_reply_after_the_timeout_not_before(session):
     t0 = time.monotonic()
     assert query_until_answered(session, KEY + "/nobody", b"swap", timeout_s=1.0) == []
-    assert 1.0 - QUERY_RETRY_S <= time.monotonic() - t0 < 3.0
+    assert 1.0 <= time.monotonic() - t0 < 3.0

@@ -15,6 +15,7 @@ from gadp_stack.policy.checkpoint import CheckpointError, load_policy, read_conf
 from gadp_stack.policy.config import PolicyConfig, ProjectionConfig, method_config, shipped_checkpoint
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
+from gadp_stack.seeds import COLLECTION_SEEDS
 from gadp_stack.torch_runtime import torch
 
 TINY = PolicyConfig(
@@ -338,4 +339,5 @@ def test_each_methods_shipped_checkpoint_is_that_method_small_and_trained_on_g0_
     assert read_config(path).method == method
     parts = read_record(path)["training_data"]
     assert parts and all(p["grippers"] == ["G0"] and p["objects"] == ["block"] for p in parts)
-    assert sum(len(p["seeds"]) for p in parts) == 180
+    seeds = [s for p in parts for s in p["seeds"]]
+    assert len(set(seeds)) == len(seeds) == 180 and all(s in COLLECTION_SEEDS for s in seeds)

@@ -57,6 +57,8 @@ def _results(root, name="01-randomised-block"):
         _episode("G4", 100002, "drop", 0.018, correction_m=0.007),
     ]
     (folder / "episodes.json").write_text(json.dumps({"protocol": PROTOCOL, "episodes": episodes}))
+    (folder / "videos").mkdir()
+    (folder / "videos" / "G4_block_seed100001.gif").write_bytes(b"GIF89a")
     (folder / "command.txt").write_text("gadp eval --randomize --grippers G0,G4 --objects block --trials 3\n")
     return folder
 
@@ -94,14 +96,22 @@ def test_a_folder_without_its_command_or_with_an_old_protocol_is_refused_naming_
     assert not (tmp_path / "R.md").exists()
 
 
+def test_a_record_naming_a_video_the_folder_lacks_is_refused(tmp_path, capsys):
+    folder = _results(tmp_path)
+    (folder / "videos" / "G4_block_seed100001.gif").unlink()
+    assert main(["report", str(tmp_path / "docs" / "results"), "--out", str(tmp_path / "R.md")]) == 2
+    assert "names videos not in" in capsys.readouterr().err.replace("\n", "")
+
+
 def test_an_evaluation_on_validation_seeds_is_refused_as_a_result(tmp_path, capsys):
     folder = _results(tmp_path)
     saved = json.loads((folder / "episodes.json").read_text())
-    saved["protocol"] |= {"split": "validation", "seeds": [200000, 200002]}
-    (folder / "episodes.json").write_text(json.dumps(saved))
-    assert main(["report", str(tmp_path / "docs" / "results"), "--out", str(tmp_path / "R.md")]) == 2
-    assert "validation seeds 200000..200002" in capsys.readouterr().err.replace("\n", "")
-    assert not (tmp_path / "R.md").exists()
+    for protocol in ({"split": "validation", "seeds": [200000, 200002]}, {"seeds": [200000, 200002]}):
+        saved["protocol"] = {k: v for k, v in saved["protocol"].items() if k != "split"} | protocol
+        (folder / "episodes.json").write_text(json.dumps(saved))
+        assert main(["report", str(tmp_path / "docs" / "results"), "--out", str(tmp_path / "R.md")]) == 2
+        assert "on seeds 200000..200002, outside" in capsys.readouterr().err.replace("\n", "")
+        assert not (tmp_path / "R.md").exists()
 
 
 def test_the_committed_results_page_is_what_the_committed_episode_files_make(monkeypatch):

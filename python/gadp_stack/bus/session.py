@@ -16,7 +16,8 @@ RETRY_FIRST_MS = 250
 RETRY_MAX_MS = 1000
 KEEP_ALIVES_PER_LEASE = 4  # Zenoh's default ratio: a peer is declared gone after lease_ms of silence
 # A query that no queryable matches returns at once with no reply: a node being restarted by its
-# supervisor (about a second) has none declared. Ask again this often until the caller's timeout.
+# supervisor (a second or more, its restart backoff growing) has none declared. Ask again this
+# often until the caller's timeout.
 QUERY_RETRY_S = 0.2
 
 
@@ -81,6 +82,7 @@ def query_until_answered(session: zenoh.Session, key: str, payload: bytes, timeo
     deadline = time.monotonic() + timeout_s
     while True:
         replies = list(session.get(key, payload=payload, timeout=max(deadline - time.monotonic(), 0.001)))
-        if replies or time.monotonic() + QUERY_RETRY_S >= deadline:
+        remaining = deadline - time.monotonic()
+        if replies or remaining <= 0:
             return replies
-        time.sleep(QUERY_RETRY_S)
+        time.sleep(min(QUERY_RETRY_S, remaining))  # the last ask comes at the deadline

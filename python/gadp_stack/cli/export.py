@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -27,7 +28,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         info = export_lerobot(args.dataset, args.out)
     except LeRobotExportError as e:
-        Console(stderr=True).print(f"[red]refused[/red] {e}", highlight=False)
+        Console(stderr=True).print(f"[red]refused[/red] {escape(str(e))}", highlight=False)
         return 2
     cameras = [k for k, f in info["features"].items() if f["dtype"] == "video"]
     print(

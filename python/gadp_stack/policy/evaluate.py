@@ -161,6 +161,7 @@ def protocol_for(
         "method": cfg.method,
         "ablation": ablation,
         "mapping": cfg.use_mapping,
+        "projection_steps_override": projection_steps,
         "projection": f"on ({mode}, last {cfg.projection.last_k_steps} DDIM steps)"
         if cfg.projection.enabled
         else "off",

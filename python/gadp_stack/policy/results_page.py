@@ -15,6 +15,7 @@ from gadp_stack.plots import EVAL_PLOTS, eval_plots, safety_traces
 from gadp_stack.policy.config import ProjectionConfig
 from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
 from gadp_stack.policy.evaluate import protocol_header, table
+from gadp_stack.seeds import EVALUATION_SEEDS
 
 COMMAND_FILE = "command.txt"
 EPISODES_FILE = "episodes.json"
@@ -110,11 +111,17 @@ def load(folder: Path) -> list[Evaluation]:
             raise ResultsError(
                 f"{episodes_file}: protocol lacks {', '.join(missing)} (written by an older gadp eval)"
             )
-        if protocol.get("split") == "validation":
+        first, last = protocol["seeds"]
+        if protocol.get("split") == "validation" or not (
+            first in EVALUATION_SEEDS and last in EVALUATION_SEEDS
+        ):
             raise ResultsError(
-                f"{episodes_file}: an evaluation on validation seeds {protocol['seeds'][0]}.."
-                f"{protocol['seeds'][1]}, which screen choices: it is not a result"
+                f"{episodes_file}: an evaluation on seeds {first}..{last}, outside the evaluation "
+                f"seeds {EVALUATION_SEEDS.start}..{EVALUATION_SEEDS.stop - 1}: it is not a result"
             )
+        missing_videos = [x["video"] for x in episodes if "video" in x and not (sub / x["video"]).is_file()]
+        if missing_videos:
+            raise ResultsError(f"{episodes_file}: names videos not in {sub}: {', '.join(missing_videos)}")
         evaluations.append(Evaluation(sub.name, sub, command_file.read_text().strip(), protocol, episodes))
     if not evaluations:
         raise ResultsError(f"{folder}: no evaluation folders")
@@ -141,7 +148,12 @@ def _nominal_cell(p: dict) -> bool:
 
 def _nominal(p: dict) -> bool:
     """An evaluation of the comparison: every paper gripper in the nominal cell."""
-    return list(p["grippers"]) == list(PAPER_GRIPPERS) and _nominal_cell(p)
+    # A projection placed other than as the checkpoint says is a variant of the method, not its row.
+    return (
+        list(p["grippers"]) == list(PAPER_GRIPPERS)
+        and _nominal_cell(p)
+        and p.get("projection_steps_override") is None
+    )
 
 
 def comparison(evaluations: list[Evaluation]) -> str:
