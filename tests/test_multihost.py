@@ -27,6 +27,8 @@ PROFILE = REPO_ROOT / "configs" / "profiles" / "multihost.yaml"
 NETNS = ["bash", str(REPO_ROOT / "scripts" / "netns.sh")]
 ROBOT_ENDPOINT = "tcp/10.77.0.2:7447"  # the robot host's address in the profile and netns.sh
 CUT_S = 5.0
+# The first command after all nodes are up: the compute host loads and traces the policy first.
+FIRST_COMMAND_TIMEOUT_S = 60.0
 
 
 class Host:
@@ -120,7 +122,10 @@ def two_hosts(tmp_path_factory):
         robot.wait_line("all nodes up", 90)
         # The link is cut first, in the first episode's approach: the operator's swap below waits
         # for the release (gripper closed) or the clearance, which may take most of an episode.
-        time.sleep(4.0)  # the episode is running
+        # The compute host's policy may need seconds more than the robot host to plan its first
+        # chunk: cut only once the arm has run a command.
+        _wait_for_first_command(robot_dir, FIRST_COMMAND_TIMEOUT_S)
+        time.sleep(1.0)  # the episode is running
         facts["cut_ns"] = time.time_ns()
         subprocess.run([*NETNS, "cut", prefix], check=True)
         time.sleep(CUT_S)
@@ -179,6 +184,17 @@ def two_hosts(tmp_path_factory):
         for h in hosts:
             h.stop()
         subprocess.run([*NETNS, "down", prefix], check=False)
+
+
+def _wait_for_first_command(run_dir, timeout_s: float) -> None:
+    """Until the robot host's bus log (flushed every 0.5 s) holds an executed command."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        log = run_dir / "bus.log"
+        if log.exists() and any(isinstance(m, msg.Command) and m.kind == "execute" for _, m in _bus(run_dir)):
+            return
+        time.sleep(0.5)
+    raise AssertionError(f"no command ran on the robot host within {timeout_s} s of all nodes up")
 
 
 def _bus(run_dir):
