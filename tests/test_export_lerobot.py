@@ -173,6 +173,18 @@ def test_a_damaged_dataset_is_refused_naming_its_field(collected, tmp_path, corr
     assert list(tmp_path.iterdir()) == [damaged], "a refused export leaves nothing behind"
 
 
+def test_an_export_failing_while_it_writes_leaves_nothing_behind(collected, tmp_path, monkeypatch):
+    import gadp_stack.sim.lerobot_export as lerobot_export
+
+    def fail(*_args, **_kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(lerobot_export, "write_videos", fail)
+    with pytest.raises(OSError, match="disk full"):
+        export_lerobot(collected, tmp_path / "lerobot", show_progress=False)
+    assert list(tmp_path.iterdir()) == [], "the partial export is removed"
+
+
 def test_the_command_refuses_bad_input_with_exit_code_2(collected, exported, tmp_path):
     (tmp_path / "plain").mkdir()
     (tmp_path / "file.txt").write_text("not a dataset")
