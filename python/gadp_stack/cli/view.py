@@ -6,6 +6,7 @@ import argparse
 import os
 import sys
 from pathlib import Path
+from urllib.parse import quote
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -45,12 +46,19 @@ def viewer_command(args: argparse.Namespace, files: list[Path]) -> list[str]:
     ]
 
 
+def web_viewer_url(args: argparse.Namespace) -> str:
+    """The web viewer's page with the recording's gRPC proxy as its `url`: without it the viewer
+    opens on its welcome screen, connected to nothing."""
+    proxy = quote(f"rerun+http://{args.bind}:{args.grpc_port}/proxy", safe="")
+    return f"http://{args.bind}:{args.port}/?url={proxy}"
+
+
 def run(args: argparse.Namespace) -> int:
     files = recordings(args.run_dir)
     if not files:
         print(f"refused: {args.run_dir}: no recording*.rrd (was record.rerun off?)", file=sys.stderr)
         return 2
     if args.web:
-        print(f"web viewer: http://{args.bind}:{args.port} (Ctrl-C stops it)", file=sys.stderr, flush=True)
+        print(f"web viewer: {web_viewer_url(args)} (Ctrl-C stops it)", file=sys.stderr, flush=True)
     command = viewer_command(args, files)
     os.execv(command[0], command)  # the viewer takes over this process (and its Ctrl-C)
