@@ -1,6 +1,7 @@
 """Shared fixtures of the Python test suite."""
 
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -16,20 +17,33 @@ from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "grippers"
 
 
-def run_gadp(*args: str, columns: int | None = 250, timeout_s: float = 300) -> subprocess.CompletedProcess:
-    """`gadp ARGS` in a subprocess with this checkout's package (PYTHONPATH: the venv's editable
-    install may point at another checkout); `columns` None is a pipe (no COLUMNS, no terminal)."""
+def gadp_env(columns: int | None = 250) -> dict[str, str]:
+    """The environment of a `gadp` subprocess: this checkout's package (PYTHONPATH: the venv's
+    editable install may point at another checkout); `columns` None is a pipe (no COLUMNS, no
+    terminal)."""
     env = {"PATH": "", "PYTHONPATH": str(REPO_ROOT / "python")}
     if columns is not None:
         env["COLUMNS"] = str(columns)
+    return env
+
+
+def run_gadp(*args: str, columns: int | None = 250, timeout_s: float = 300) -> subprocess.CompletedProcess:
+    """`gadp ARGS` in a subprocess, waited for (see gadp_env)."""
     return subprocess.run(
         [sys.executable, "-m", "gadp_stack.cli", *args],
         capture_output=True,
         text=True,
         cwd=REPO_ROOT,
-        env=env,
+        env=gadp_env(columns),
         timeout=timeout_s,
     )
+
+
+def free_port() -> int:
+    """A TCP port free on the loopback now (the OS's pick), for a server a test starts."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 def expected_field(path: Path) -> str:

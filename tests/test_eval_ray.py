@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import free_port
 from gadp_stack.policy import matrix
 from gadp_stack.policy.config import shipped_checkpoint
 from gadp_stack.policy.evaluate import evaluate
@@ -26,17 +27,11 @@ RAY = Path(sys.executable).with_name("ray")
 START_TIMEOUT_S = 120.0
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture
 def ray_head(monkeypatch):
     """A Ray head on loopback, in its own process group (stopped with it, whatever else runs Ray),
     with token authentication as Ray 2.61 has it by default: the driver holds the cluster's token."""
-    port = _free_port()
+    port = free_port()
     token = secrets.token_hex(16)
     monkeypatch.setenv("RAY_AUTH_MODE", "token")
     monkeypatch.setenv("RAY_AUTH_TOKEN", token)

@@ -16,6 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bus_fuzz import Templates, hostile_payload, oversized_payload
+from conftest import free_port
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.paths import REPO_ROOT
@@ -427,20 +428,12 @@ def test_fuzzed_bus_traffic_is_refused_and_every_node_stays_up(session_run):
     assert session_run["after_fuzz"]
 
 
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_gadp_view_serves_the_recording_to_a_web_viewer(session_run):
     """`gadp view RUN --web` hosts rerun's web viewer with the run's recording (checked over HTTP:
-    the viewer's page and its wasm; no browser runs here)."""
+    the viewer's page and its wasm; tests/test_view_web.py opens it in a browser)."""
     import urllib.request
 
-    port, grpc = _free_port(), _free_port()
+    port, grpc = free_port(), free_port()
     viewer = subprocess.Popen(
         [*GADP, "view", str(session_run["run_dir"]), "--web", "--port", str(port), "--grpc-port", str(grpc)],
         stdout=subprocess.PIPE,
