@@ -1,0 +1,159 @@
+"""`gadp view RUN --web` in a real browser: Debian's Chromium (scripts/setup.sh installs it),
+headless and driven by Playwright, opens the address the command prints, and rerun's web viewer
+there must have received the run's recording over its gRPC proxy. The recording the viewer holds
+(what its "save recording" writes) is read back with `rerun rrd print`: it must carry the run's
+recording id and every row of every entity of the file."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import urllib.request
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun as rr
+from playwright.sync_api import Error as PlaywrightError
+from playwright.sync_api import sync_playwright
+
+from conftest import free_port, gadp_env
+from gadp_stack.paths import REPO_ROOT
+from gadp_stack.stack.recorder_node import RERUN_NAME, chunk_path, open_recording
+
+RERUN = Path(sys.executable).parent / "rerun"
+STEPS = 25
+START_TIMEOUT_S = 30.0
+# Generous: the viewer's wasm (tens of MB) compiles on a software-rendered, possibly busy machine.
+APP_START_TIMEOUT_S = 120.0
+RECEIVE_TIMEOUT_S = 30.0
+CHUNK_LINE = re.compile(r"with (\d+) rows .* - (/\S+) - data columns")
+RECORDING_ID = re.compile(r'StoreId\(\s*Recording,\s*"[^"]*",\s*"([^"]*)"')
+
+
+@pytest.fixture
+def run_dir(tmp_path: Path) -> Path:
+    """A run folder whose recording is written as the recorder writes one (its stream without a
+    footer, its entity paths, archetypes and timeline), small enough to load at once."""
+    run = tmp_path / "run-view-web"
+    run.mkdir()
+    rec = open_recording(rr, run / RERUN_NAME, run.name)
+    rec.log(
+        "world/table",
+        rr.Boxes3D(centers=[[0.5, 0.0, -0.005]], half_sizes=[[0.5, 0.6, 0.005]], fill_mode="solid"),
+        static=True,
+    )
+    start = np.array([0.5, 0.0, 0.3])
+    for step in range(STEPS):
+        rec.set_time("robot_time", duration=0.02 * step)
+        tcp = start - [0.0, 0.0, 0.004 * step]
+        rec.log("world/tcp", rr.Points3D([tcp], radii=0.006, colors=[[40, 200, 40]]))
+        rec.log("safety/fingertip_above_table_m", rr.Scalars(float(tcp[2] - 0.1)))
+    actions = np.tile([0.0, 0.01, -0.002, 0.0, 0.0, 0.0, 0.0], (8, 1))
+    rec.log("world/chunk/projected", rr.LineStrips3D([chunk_path(start, actions)], radii=0.002))
+    rec.log("episodes", rr.TextLog("episode 0: success"))
+    rec.flush()
+    return run
+
+
+def recording_contents(rrd: Path) -> tuple[str, Counter]:
+    """The recording id of an .rrd and its row count per entity, from `rerun rrd print`."""
+    printed = subprocess.run(
+        [str(RERUN), "rrd", "print", str(rrd)], capture_output=True, text=True, check=True, timeout=60
+    ).stdout
+    ids = set(RECORDING_ID.findall(printed))
+    assert len(ids) == 1, f"{rrd}: one recording expected, found {ids}"
+    rows: Counter = Counter()
+    for count, entity in CHUNK_LINE.findall(printed):
+        rows[entity] += int(count)
+    return ids.pop(), rows
+
+
+@pytest.fixture
+def web_viewer(run_dir: Path, tmp_path: Path):
+    """`gadp view RUN --web` on free ports, once its page answers; yields the address it printed.
+    Stopped as Ctrl-C stops it, in its own process group (rerun's children go with it)."""
+    log = tmp_path / "view.log"
+    port, grpc_port = free_port(), free_port()
+    command = [sys.executable, "-m", "gadp_stack.cli", "view", str(run_dir), "--web"]
+    command += ["--port", str(port), "--grpc-port", str(grpc_port)]
+    with log.open("w") as out:
+        viewer = subprocess.Popen(
+            command,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            cwd=REPO_ROOT,
+            env=gadp_env(),
+            start_new_session=True,
+        )
+    try:
+        deadline = time.monotonic() + START_TIMEOUT_S
+        url = None
+        while url is None and time.monotonic() < deadline and viewer.poll() is None:
+            printed = re.search(r"web viewer: (\S+)", log.read_text())
+            if printed is not None:
+                try:
+                    urllib.request.urlopen(printed.group(1), timeout=2).close()
+                    url = printed.group(1)
+                except OSError:
+                    pass  # printed before rerun starts: its server is not listening yet
+            time.sleep(0.3)
+        assert url is not None, f"gadp view --web served no page:\n{log.read_text()}"
+        yield url
+    finally:
+        os.killpg(viewer.pid, signal.SIGINT)
+        try:
+            viewer.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.killpg(viewer.pid, signal.SIGKILL)
+            viewer.wait()
+
+
+@pytest.fixture
+def browser():
+    """Headless Chromium: Debian's, as scripts/setup.sh installs it (Playwright's own browser
+    download is not part of the setup)."""
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        pytest.fail("no `chromium` on PATH: run scripts/setup.sh, which installs Debian's chromium")
+    with sync_playwright() as playwright:
+        launched = playwright.chromium.launch(executable_path=chromium)
+        try:
+            yield launched
+        finally:
+            launched.close()
+
+
+def test_web_viewer_in_a_browser_receives_the_whole_recording(run_dir, web_viewer, browser, tmp_path):
+    recording_id, file_rows = recording_contents(run_dir / RERUN_NAME)
+    assert recording_id == run_dir.name and file_rows["/world/tcp"] == STEPS
+    page = browser.new_page()
+    page_errors: list[Exception] = []
+    page.on("pageerror", page_errors.append)
+    page.goto(web_viewer)
+    # The viewer's index.html sets window._handle once the wasm app has started.
+    page.wait_for_function("window._handle !== undefined", timeout=APP_START_TIMEOUT_S * 1000)
+    # Rows arrive over gRPC as the viewer receives them: read its recording until it holds the
+    # file's, or the time runs out.
+    held = tmp_path / "held-by-viewer.rrd"
+    held_id, held_rows, last_refusal = None, Counter(), None
+    deadline = time.monotonic() + RECEIVE_TIMEOUT_S
+    while held_rows != file_rows and time.monotonic() < deadline:
+        try:
+            held.write_bytes(bytes(page.evaluate("Array.from(window._handle.save_recording())")))
+            held_id, held_rows = recording_contents(held)
+        except PlaywrightError as e:
+            last_refusal = e.message  # no recording in the viewer yet
+        time.sleep(0.5)
+    assert held_rows == file_rows, (
+        f"the viewer holds {dict(held_rows)} ({last_refusal}), the file {dict(file_rows)}"
+    )
+    assert held_id == recording_id
+    assert not page.evaluate("window._handle.has_panicked()")
+    assert not page_errors, page_errors
