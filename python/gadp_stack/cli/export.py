@@ -30,6 +30,9 @@ def run(args: argparse.Namespace) -> int:
     except LeRobotExportError as e:
         Console(stderr=True).print(f"[red]refused[/red] {escape(str(e))}", highlight=False)
         return 2
+    except OSError as e:  # OUT cannot be written (its parent is a file, no permission, disk full)
+        Console(stderr=True).print(f"[red]failed[/red] writing {escape(str(args.out))}: {escape(str(e))}")
+        return 2
     cameras = [k for k, f in info["features"].items() if f["dtype"] == "video"]
     print(
         f"wrote {args.out}: LeRobot {info['codebase_version']}, {info['total_episodes']} episodes, "
