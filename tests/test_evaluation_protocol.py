@@ -16,6 +16,7 @@ from gadp_stack.policy.evaluate import (
     evaluate,
     protocol_for,
     protocol_header,
+    video_label,
 )
 from gadp_stack.policy.policy import GADPPolicy
 from gadp_stack.seeds import (
@@ -217,3 +218,9 @@ def test_the_protocol_names_a_shipped_checkpoint_relative_to_the_repository(tmp_
     assert protocol_for(shipped_checkpoint("ours"), *args)["checkpoint"] == "models/policy/cpu.safetensors"
     outside = checkpoint(tmp_path)
     assert protocol_for(outside, *args)["checkpoint"] == str(outside)
+
+
+def test_videos_of_two_profile_files_with_one_name_do_not_overwrite_each_other():
+    a, b = video_label("lab/a/G1.yaml", "G1"), video_label("lab/b/G1.yaml", "G1")
+    assert a != b and a.startswith("G1-") and b.startswith("G1-")
+    assert video_label("G1", "G1") == "G1"  # a shipped gripper keeps its plain name

@@ -9,6 +9,7 @@ The protocol is part of the result: fixed or randomised object pose, the seeds (
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import multiprocessing as mp
 import os
@@ -238,6 +239,14 @@ def ablated_config(
     return dataclasses.replace(cfg, use_mapping=cfg.use_mapping and a.mapping, projection=projection)
 
 
+def video_label(job_gripper: str, name: str) -> str:
+    """The gripper's part of a video's file name: its profile name, and for a profile given as a
+    path a digest of that path too (two profile files may carry the same name)."""
+    if job_gripper == name:
+        return name
+    return f"{name}-{hashlib.sha1(job_gripper.encode()).hexdigest()[:8]}"
+
+
 def _episode(job: tuple[str, str, int, int]) -> dict:
     from gadp_stack.core import GripperProfile
     from gadp_stack.paths import gripper_profile_path
@@ -274,7 +283,7 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
 
         video_dir.mkdir(parents=True, exist_ok=True)
         images = [Image.fromarray(f[::VIDEO_STRIDE, ::VIDEO_STRIDE]) for f in frames]
-        path = video_dir / f"{outcome['gripper']}_{obj}_seed{seed}.gif"
+        path = video_dir / f"{video_label(gripper, outcome['gripper'])}_{obj}_seed{seed}.gif"
         images[0].save(path, save_all=True, append_images=images[1:], duration=VIDEO_FRAME_MS, loop=0)
         # Relative to the evaluation's folder, so that the record stays true where it is copied.
         outcome["video"] = f"{video_dir.name}/{path.name}"
