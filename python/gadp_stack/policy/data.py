@@ -4,6 +4,8 @@ padded at episode edges by repeating the edge step (as Diffusion Policy's sequen
 from __future__ import annotations
 
 import hashlib
+import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -65,15 +67,39 @@ def wrist_maps(path: Path, data, pipeline: ObservationPipeline) -> np.ndarray:
     cache = path.parent / f".{path.name}.gstar-{key.hexdigest()[:16]}.npy"
     if cache.exists():
         gstar_maps = np.load(cache).astype(np.float32)
+        _mark_used(cache)
     else:
         gstar_maps = pipeline.wrist_view(depth, None)
         try:  # G* is 0 or 1: stored as bytes
             tmp = cache.with_suffix(".tmp.npy")
             np.save(tmp, gstar_maps.astype(np.uint8))
             tmp.replace(cache)
+            _mark_used(cache)
+            _prune_gstar_caches(path)
         except OSError:  # a read-only dataset folder: compute again next time
             pass
     return pipeline.stack(gstar_maps, front)
+
+
+# G* caches kept per dataset, the most recently used: enough for two policies trained in turn from
+# one dataset (another GG-CNN, another map size), without every past key's file piling up.
+GSTAR_CACHES_KEPT = 2
+
+
+def _mark_used(cache: Path) -> None:
+    """Stamps the cache's last use as its mtime, from the fine clock (the file system's own stamp
+    is coarse: two uses a few milliseconds apart could tie)."""
+    now = time.time_ns()
+    try:
+        os.utime(cache, ns=(now, now))
+    except OSError:  # a read-only dataset folder
+        pass
+
+
+def _prune_gstar_caches(path: Path) -> None:
+    caches = sorted(path.parent.glob(f".{path.name}.gstar-*.npy"), key=lambda p: p.stat().st_mtime_ns)
+    for stale in caches[:-GSTAR_CACHES_KEPT]:
+        stale.unlink(missing_ok=True)
 
 
 def shift_clouds(points: torch.Tensor, max_shift_m: float, generator: torch.Generator) -> torch.Tensor:
