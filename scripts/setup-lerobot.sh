@@ -1,35 +1,51 @@
 #!/usr/bin/env bash
-# Creates .venv-lerobot, the optional venv in which tests/test_export_lerobot.py opens an exported
-# dataset with LeRobot's own LeRobotDataset. It is separate from .venv because lerobot 0.4.x pins
-# torch<2.11 and rerun-sdk<0.27, which conflict with the project's pins. Safe to re-run: it only
-# reinstalls when the pins below change. Torch comes from PyPI (with its CUDA libraries), the only
-# Python registry this kind of machine reaches.
+# Creates .venv-lerobot, in which tests/test_export_lerobot.py opens an exported dataset with
+# LeRobot's own LeRobotDataset. scripts/setup.sh runs it after making .venv; safe to re-run: it
+# only reinstalls when the pins below change.
+#
+# lerobot 0.4.4 pins torch<2.11, torchvision<0.26, rerun-sdk<0.27 and torchcodec<0.11, which
+# conflict with .venv's pins, and a venv of its own with PyPI's torch (its CUDA libraries
+# included) was 8.3 GB. So this venv holds lerobot (without its declared dependencies) and the
+# packages its dataset code imports, and reads torch, torchvision, numpy, pandas and pyarrow from
+# .venv (a .pth file after its own site-packages): LeRobotDataset then runs on .venv's torch 2.13,
+# past lerobot's pin, which the test shows it reads correctly. torchcodec 1.0.0 is the release
+# built for torch 2.13 (LeRobot's PyAV fallback needs torchvision.io.VideoReader, which
+# torchvision 0.28 no longer has); it loads FFmpeg's shared libraries from the system.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 VENV=.venv-lerobot
-PINS=(lerobot==0.4.4 torch==2.10.0 torchvision==0.25.0 torchcodec==0.10.0)
+PROJECT_VENV=.venv
+NO_DEPS_PINS=(lerobot==0.4.4 torchcodec==1.0.0)
+# What lerobot.datasets imports beyond .venv's packages, within lerobot 0.4.4's declared ranges.
+PINS=(datasets==4.8.5 huggingface-hub==0.35.3 av==15.1.0 accelerate==1.16.0 jsonlines==4.0.0
+  deepdiff==8.6.2 einops==0.8.2 packaging==25.0 draccus==0.10.0 termcolor==3.4.0)
 
-need_apt=()
-python3 -c "import venv, ensurepip" 2>/dev/null || need_apt+=(python3-venv)
-# torchcodec, LeRobot's default video decoder, loads FFmpeg's shared libraries from the system.
-dpkg-query -W -f='${Status}' ffmpeg 2>/dev/null | grep -q "install ok installed" || need_apt+=(ffmpeg)
-if [ ${#need_apt[@]} -gt 0 ]; then
-  echo "setup-lerobot: installing Debian packages: ${need_apt[*]}"
-  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need_apt[@]}"
-fi
-
-if [ ! -x "$VENV/bin/python" ]; then
-  echo "setup-lerobot: creating $VENV"
-  python3 -m venv "$VENV"
-fi
+[ -x "$PROJECT_VENV/bin/python" ] || { echo "setup-lerobot: run scripts/setup.sh first ($PROJECT_VENV)" >&2; exit 1; }
+dpkg-query -W -f='${Status}' ffmpeg 2>/dev/null | grep -q "install ok installed" || {
+  echo "setup-lerobot: installing Debian's ffmpeg (torchcodec's decoder libraries)"
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends ffmpeg
+}
 
 stamp="$VENV/.pins.sha256"
-want=$(printf '%s\n' "${PINS[@]}" | sha256sum | cut -d' ' -f1)
+want=$(printf '%s\n' "${NO_DEPS_PINS[@]}" "${PINS[@]}" | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
-  echo "setup-lerobot: installing ${PINS[*]}"
-  "$VENV/bin/python" -m pip install -q --upgrade pip
-  "$VENV/bin/python" -m pip install -q "${PINS[@]}"
+  rm -rf "$VENV"  # a venv of an older layout (its own torch) is not reused
+  echo "setup-lerobot: creating $VENV (${NO_DEPS_PINS[*]})"
+  python3 -m venv "$VENV"
+fi
+# Written on every run: it names .venv's site-packages by absolute path (a moved checkout).
+site=$("$VENV/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
+"$PROJECT_VENV/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])" \
+  > "$site/zz_project_venv.pth"
+if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+  "$VENV/bin/python" -m pip install -q --no-deps "${NO_DEPS_PINS[@]}"
+  # pip sees .venv's packages through the .pth and warns about their pins, unrelated to these.
+  if ! log=$("$VENV/bin/python" -m pip install -q "${PINS[@]}" 2>&1); then
+    echo "$log" >&2
+    exit 1
+  fi
+  "$VENV/bin/python" -c "from lerobot.datasets.lerobot_dataset import LeRobotDataset"
   echo "$want" > "$stamp"
 fi
 echo "setup-lerobot: done"

@@ -47,4 +47,6 @@ fi
 # Build the Rust core (release) into the venv as gadp_stack.core; cargo rebuilds only what changed.
 echo "setup: building the Rust core"
 VIRTUAL_ENV="$PWD/$VENV" PATH="$PWD/$VENV/bin:$PATH" "$VENV/bin/maturin" develop --release --quiet
+# LeRobot's own dataset class, for the test that reads an export with it (a venv layered on .venv).
+bash scripts/setup-lerobot.sh
 echo "setup: done"

@@ -1,6 +1,6 @@
 """`gadp export lerobot`: a collected dataset written in LeRobot's v3.0 format. The writer's own
 files are checked here with pyarrow, pandas and PyAV; the last test opens the export with
-LeRobot's own `LeRobotDataset` in the optional .venv-lerobot (scripts/setup-lerobot.sh)."""
+LeRobot's own `LeRobotDataset` in .venv-lerobot (scripts/setup.sh makes it)."""
 
 import json
 import shutil
@@ -207,12 +207,9 @@ def test_the_command_refuses_bad_input_with_exit_code_2(collected, exported, tmp
     assert "Traceback" not in r.stderr
 
 
-@pytest.mark.skipif(
-    not LEROBOT_PYTHON.exists(),
-    reason=f"{LEROBOT_PYTHON} is missing: `bash scripts/setup-lerobot.sh` creates the optional LeRobot venv "
-    "(lerobot 0.4.4 pins torch<2.11, so it cannot share .venv)",
-)
 def test_lerobots_own_dataset_class_reads_the_export(collected, exported, tmp_path):
+    if not LEROBOT_PYTHON.exists():
+        pytest.fail(f"{LEROBOT_PYTHON} is missing: scripts/setup.sh makes it (scripts/setup-lerobot.sh)")
     dump = tmp_path / "read.npz"
     r = subprocess.run(
         [str(LEROBOT_PYTHON), str(REPO_ROOT / "tests" / "lerobot_reader.py"), str(exported), str(dump)],
