@@ -24,7 +24,7 @@ import msgspec
 import numpy as np
 import zenoh
 
-LEARN_S = 5.0  # listening before the flood: every key the stack publishes on, at least once
+LEARN_S = 5.0  # listening before the flood starts (and all through it, for keys heard later)
 OVERSIZED_BYTES = 9 * 2**20  # above the bus's message limit (README: 8 MiB)
 GARBAGE_QUERIES = [b"", b"\xff\x00", b"{}", b'{"episode": -1}', b"[1, 2]", b'{"profile_yaml": 3}']
 _plain = msgspec.msgpack.Decoder()
@@ -119,22 +119,23 @@ def run(seconds: float, rate_hz: float, seed: int, namespace: str = "gadp") -> d
             key, payload = str(sample.key_expr), sample.payload.to_bytes()
             if "/alive/" not in key and payload:  # an empty payload has nothing to cut or change
                 with lock:
-                    templates[key] = payload
+                    # A key's first payload only: the client publishes on learned keys alone, so
+                    # a new key is the stack's, and a known key's later payloads may be its own.
+                    templates.setdefault(key, payload)
 
-        # Learn first, then stop listening: the client would hear its own payloads as templates.
+        # Listening all along: a node that starts publishing after the first seconds (the sim
+        # while it builds its cell) is flooded too, once heard.
         listener = session.declare_subscriber(everything, learn)
         time.sleep(LEARN_S)
-        listener.undeclare()
         sent: Counter = Counter()
         publishers: dict[str, zenoh.Publisher] = {}
         t_end = time.monotonic() + seconds
         if not templates:
             raise SystemExit(f"outside_client: no traffic under {everything} in {LEARN_S} s")
-        with lock:
-            items = list(templates.items())
         next_query = time.monotonic()
         while time.monotonic() < t_end:
-            key, template = rng.choice(items)
+            with lock:
+                key, template = rng.choice(list(templates.items()))
             kind, payload = rng.choice(hostile_payloads(template, rng))
             if rng.random() < 0.002:
                 kind, payload = "oversized", rng.randbytes(16) * (OVERSIZED_BYTES // 16)
@@ -147,6 +148,7 @@ def run(seconds: float, rate_hz: float, seed: int, namespace: str = "gadp") -> d
                 sent[f"query {everything}"] += 1
                 next_query += 0.5
             time.sleep(rng.expovariate(rate_hz))
+        listener.undeclare()
     finally:
         session.close()
     by_kind = Counter()
