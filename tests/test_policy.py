@@ -293,22 +293,23 @@ def test_gstar_maps_are_cached_beside_the_dataset_and_never_read_stale(tmp_path,
     def recompute(*_):
         raise AssertionError("the cache was not read")
 
-    with monkeypatch.context() as m:
-        m.setattr(pipeline, "maps", recompute)
-        assert np.array_equal(wrist_maps(dataset, {"wrist_depth": depth}, pipeline), first)
+    def read_from_cache(d):  # the maps of depth frames `d`, which must come from the cache
+        with monkeypatch.context() as m:
+            m.setattr(pipeline, "wrist_view", recompute)
+            return wrist_maps(dataset, {"wrist_depth": d}, pipeline)
+
+    assert np.array_equal(read_from_cache(depth), first)
     # Other frames are another key: computed again, never the stale maps.
     other = wrist_maps(dataset, {"wrist_depth": depth[::-1].copy()}, pipeline)
     assert np.array_equal(other, first[::-1])
     assert len(list(tmp_path.glob(".demo.zarr.gstar-*.npy"))) == 2
-    # Using the first key again makes the second the least recently used: a third key prunes it.
-    with monkeypatch.context() as m:
-        m.setattr(pipeline, "maps", recompute)
-        wrist_maps(dataset, {"wrist_depth": depth}, pipeline)
-    wrist_maps(dataset, {"wrist_depth": 2.0 * depth}, pipeline)
+    # Using the first key again makes the second the least recently used: a third key prunes it,
+    # and the first and third stay cached.
+    read_from_cache(depth)
+    third = wrist_maps(dataset, {"wrist_depth": 2.0 * depth}, pipeline)
     assert len(list(tmp_path.glob(".demo.zarr.gstar-*.npy"))) == 2
-    with monkeypatch.context() as m:
-        m.setattr(pipeline, "maps", recompute)
-        assert np.array_equal(wrist_maps(dataset, {"wrist_depth": depth}, pipeline), first)
+    assert np.array_equal(read_from_cache(depth), first)
+    assert np.array_equal(read_from_cache(2.0 * depth), third)
 
 
 def test_dp_reads_two_rgb_views_and_no_point_cloud(tmp_path):

@@ -3,6 +3,7 @@ padded at episode edges by repeating the edge step (as Diffusion Policy's sequen
 
 from __future__ import annotations
 
+import glob
 import hashlib
 import os
 import time
@@ -42,6 +43,13 @@ def provenance(path: Path, only_successful: bool = True) -> dict:
     }
 
 
+CACHE_KEY_CHARS = 16  # of the key's hex digest in a cache's name
+
+# G* caches kept per dataset, the most recently used: enough for two policies trained in turn from
+# one dataset (another GG-CNN, another map size), without every past key's file piling up.
+GSTAR_CACHES_KEPT = 2
+
+
 def wrist_maps(path: Path, data, pipeline: ObservationPipeline) -> np.ndarray:
     """The image channels the policy reads, for every frame of a dataset. G* maps are cached beside
     the dataset (GG-CNN on every frame was 9 of a 29 min training here), keyed by everything they
@@ -64,11 +72,11 @@ def wrist_maps(path: Path, data, pipeline: ObservationPipeline) -> np.ndarray:
     for module in (gstar_module, observation_module):
         key.update(Path(module.__file__).read_bytes())
     key.update(f"{cfg.map_size} {torch.__version__}".encode())
-    cache = path.parent / f".{path.name}.gstar-{key.hexdigest()[:16]}.npy"
-    if cache.exists():
+    cache = path.parent / f".{path.name}.gstar-{key.hexdigest()[:CACHE_KEY_CHARS]}.npy"
+    try:
         gstar_maps = np.load(cache).astype(np.float32)
         _mark_used(cache)
-    else:
+    except FileNotFoundError:  # not cached yet (or pruned by another training just now)
         gstar_maps = pipeline.wrist_view(depth, None)
         try:  # G* is 0 or 1: stored as bytes
             tmp = cache.with_suffix(".tmp.npy")
@@ -79,11 +87,6 @@ def wrist_maps(path: Path, data, pipeline: ObservationPipeline) -> np.ndarray:
         except OSError:  # a read-only dataset folder: compute again next time
             pass
     return pipeline.stack(gstar_maps, front)
-
-
-# G* caches kept per dataset, the most recently used: enough for two policies trained in turn from
-# one dataset (another GG-CNN, another map size), without every past key's file piling up.
-GSTAR_CACHES_KEPT = 2
 
 
 def _mark_used(cache: Path) -> None:
@@ -97,8 +100,15 @@ def _mark_used(cache: Path) -> None:
 
 
 def _prune_gstar_caches(path: Path) -> None:
-    caches = sorted(path.parent.glob(f".{path.name}.gstar-*.npy"), key=lambda p: p.stat().st_mtime_ns)
-    for stale in caches[:-GSTAR_CACHES_KEPT]:
+    # Exactly the caches' names: a `.tmp.npy` another process is writing is not one.
+    pattern = f".{glob.escape(path.name)}.gstar-{'[0-9a-f]' * CACHE_KEY_CHARS}.npy"
+    used = {}
+    for cache in path.parent.glob(pattern):
+        try:
+            used[cache] = cache.stat().st_mtime_ns
+        except FileNotFoundError:  # pruned by another training meanwhile
+            pass
+    for stale in sorted(used, key=used.get)[:-GSTAR_CACHES_KEPT]:
         stale.unlink(missing_ok=True)
 
 
