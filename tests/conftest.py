@@ -1,5 +1,6 @@
 """Shared fixtures of the Python test suite."""
 
+import contextlib
 import os
 import socket
 import subprocess
@@ -39,11 +40,19 @@ def run_gadp(*args: str, columns: int | None = 250, timeout_s: float = 300) -> s
     )
 
 
+def free_ports(n: int) -> list[int]:
+    """`n` distinct TCP ports free on the loopback now (the OS's picks, all held until each is
+    known, so no two are the same), for servers a test starts."""
+    with contextlib.ExitStack() as held:
+        sockets = [held.enter_context(socket.socket()) for _ in range(n)]
+        for s in sockets:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in sockets]
+
+
 def free_port() -> int:
     """A TCP port free on the loopback now (the OS's pick), for a server a test starts."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    return free_ports(1)[0]
 
 
 def expected_field(path: Path) -> str:

@@ -203,7 +203,8 @@ def test_the_command_refuses_bad_input_with_exit_code_2(collected, exported, tmp
     assert not any((tmp_path / f"out{i}").exists() for i in (1, 2, 3))
     # An OUT that cannot be written is named, with the system's reason, and no traceback.
     r = run_gadp("export", "lerobot", str(collected), str(tmp_path / "file.txt" / "out"))
-    assert r.returncode == 2 and "failed" in r.stderr and "file.txt" in r.stderr, r.stderr
+    assert r.returncode == 2 and "failed" in r.stderr and "[Errno" in r.stderr, r.stderr
+    assert str(tmp_path / "file.txt") in r.stderr
     assert "Traceback" not in r.stderr
 
 

@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from bus_fuzz import Templates, hostile_payload, oversized_payload
-from conftest import free_port
+from conftest import free_ports
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.paths import REPO_ROOT
@@ -433,7 +433,7 @@ def test_gadp_view_serves_the_recording_to_a_web_viewer(session_run):
     the viewer's page and its wasm; tests/test_view_web.py opens it in a browser)."""
     import urllib.request
 
-    port, grpc = free_port(), free_port()
+    port, grpc = free_ports(2)
     viewer = subprocess.Popen(
         [*GADP, "view", str(session_run["run_dir"]), "--web", "--port", str(port), "--grpc-port", str(grpc)],
         stdout=subprocess.PIPE,

@@ -6,6 +6,8 @@ recording id and every row of every entity of the file."""
 
 from __future__ import annotations
 
+import argparse
+import contextlib
 import os
 import re
 import shutil
@@ -16,6 +18,7 @@ import time
 import urllib.request
 from collections import Counter
 from pathlib import Path
+from urllib.parse import quote
 
 import numpy as np
 import pytest
@@ -23,7 +26,8 @@ import rerun as rr
 from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import sync_playwright
 
-from conftest import free_port, gadp_env
+from conftest import free_ports, gadp_env
+from gadp_stack.cli.view import web_viewer_url
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.stack.recorder_node import RERUN_NAME, chunk_path, open_recording
 
@@ -80,7 +84,7 @@ def web_viewer(run_dir: Path, tmp_path: Path):
     """`gadp view RUN --web` on free ports, once its page answers; yields the address it printed.
     Stopped as Ctrl-C stops it, in its own process group (rerun's children go with it)."""
     log = tmp_path / "view.log"
-    port, grpc_port = free_port(), free_port()
+    port, grpc_port = free_ports(2)
     command = [sys.executable, "-m", "gadp_stack.cli", "view", str(run_dir), "--web"]
     command += ["--port", str(port), "--grpc-port", str(grpc_port)]
     with log.open("w") as out:
@@ -107,11 +111,13 @@ def web_viewer(run_dir: Path, tmp_path: Path):
         assert url is not None, f"gadp view --web served no page:\n{log.read_text()}"
         yield url
     finally:
-        os.killpg(viewer.pid, signal.SIGINT)
+        with contextlib.suppress(ProcessLookupError):  # a viewer that exited took its group along
+            os.killpg(viewer.pid, signal.SIGINT)
         try:
             viewer.wait(timeout=10)
         except subprocess.TimeoutExpired:
-            os.killpg(viewer.pid, signal.SIGKILL)
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(viewer.pid, signal.SIGKILL)
             viewer.wait()
 
 
@@ -157,3 +163,20 @@ def test_web_viewer_in_a_browser_receives_the_whole_recording(run_dir, web_viewe
     assert held_id == recording_id
     assert not page.evaluate("window._handle.has_panicked()")
     assert not page_errors, page_errors
+
+
+@pytest.mark.parametrize(
+    "bind, host",
+    [
+        ("127.0.0.1", "127.0.0.1"),
+        ("0.0.0.0", "127.0.0.1"),
+        ("10.0.0.5", "10.0.0.5"),
+        ("::", "[::1]"),
+        ("::1", "[::1]"),
+    ],
+)
+def test_the_printed_address_is_one_a_browser_can_open(bind, host):
+    args = argparse.Namespace(bind=bind, port=9090, grpc_port=9877)
+    url = web_viewer_url(args)
+    proxy = quote(f"rerun+http://{host}:9877/proxy", safe="")
+    assert url == f"http://{host}:9090/?url={proxy}"

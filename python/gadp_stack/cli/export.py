@@ -30,8 +30,8 @@ def run(args: argparse.Namespace) -> int:
     except LeRobotExportError as e:
         Console(stderr=True).print(f"[red]refused[/red] {escape(str(e))}", highlight=False)
         return 2
-    except OSError as e:  # OUT cannot be written (its parent is a file, no permission, disk full)
-        Console(stderr=True).print(f"[red]failed[/red] writing {escape(str(args.out))}: {escape(str(e))}")
+    except OSError as e:  # a file it could not read or write (OUT under a file, no permission, disk full)
+        Console(stderr=True).print(f"[red]failed[/red] {escape(str(e))}", highlight=False)
         return 2
     cameras = [k for k, f in info["features"].items() if f["dtype"] == "video"]
     print(

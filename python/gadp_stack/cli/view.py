@@ -46,11 +46,21 @@ def viewer_command(args: argparse.Namespace, files: list[Path]) -> list[str]:
     ]
 
 
+def _url_host(bind: str) -> str:
+    """The host a browser reaches a server bound to `bind` at: a wildcard bind is served on every
+    address, the loopback included (browsers refuse 0.0.0.0 as a destination); an IPv6 address is
+    bracketed."""
+    host = {"0.0.0.0": "127.0.0.1", "::": "::1", "": "127.0.0.1"}.get(bind, bind)
+    return f"[{host}]" if ":" in host else host
+
+
 def web_viewer_url(args: argparse.Namespace) -> str:
     """The web viewer's page with the recording's gRPC proxy as its `url`: without it the viewer
-    opens on its welcome screen, connected to nothing."""
-    proxy = quote(f"rerun+http://{args.bind}:{args.grpc_port}/proxy", safe="")
-    return f"http://{args.bind}:{args.port}/?url={proxy}"
+    opens on its welcome screen, connected to nothing. (From another machine: the host's name in
+    place of the loopback, in both.)"""
+    host = _url_host(args.bind)
+    proxy = quote(f"rerun+http://{host}:{args.grpc_port}/proxy", safe="")
+    return f"http://{host}:{args.port}/?url={proxy}"
 
 
 def run(args: argparse.Namespace) -> int:
