@@ -14,6 +14,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 from collections import Counter
@@ -122,18 +123,71 @@ def web_viewer(run_dir: Path, tmp_path: Path):
 
 
 @pytest.fixture
-def browser():
+def browser(monkeypatch):
     """Headless Chromium: Debian's, as scripts/setup.sh installs it (Playwright's own browser
     download is not part of the setup)."""
     chromium = shutil.which("chromium")
     if chromium is None:
         pytest.fail("no `chromium` on PATH: run scripts/setup.sh, which installs Debian's chromium")
-    with sync_playwright() as playwright:
+    # Playwright's driver (node) once hung at its start here, spinning a core for 23 minutes with
+    # no browser launched; libuv's io_uring, which hangs on some kernels, is the suspect. Off it
+    # for the driver, and a start that hangs anyway is killed and tried again, then a failure.
+    monkeypatch.setenv("UV_USE_IO_URING", "0")
+    playwright = _start_playwright()
+    try:
         launched = playwright.chromium.launch(executable_path=chromium)
         try:
             yield launched
         finally:
             launched.close()
+    finally:
+        playwright.stop()
+
+
+DRIVER_START_TIMEOUT_S = 60.0  # it starts in under a second here (0.4 s measured)
+DRIVER_START_ATTEMPTS = 2
+
+
+def _drivers() -> list[int]:
+    """This process's children that are Playwright's node driver."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
+            command = (stat.parent / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue  # gone meanwhile
+        if ppid == os.getpid() and b"playwright/driver" in command:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _kill_drivers_unless(started: threading.Event) -> None:
+    if not started.wait(DRIVER_START_TIMEOUT_S):
+        for pid in _drivers():
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _start_playwright():
+    last = None
+    for _ in range(DRIVER_START_ATTEMPTS):
+        started = threading.Event()
+        watchdog = threading.Thread(target=_kill_drivers_unless, args=(started,), daemon=True)
+        watchdog.start()
+        try:
+            playwright = sync_playwright().start()
+        except Exception as e:  # the driver was killed, or died
+            last = e
+            continue
+        finally:
+            started.set()
+            watchdog.join()
+        return playwright
+    pytest.fail(
+        f"Playwright's driver did not start in {DRIVER_START_ATTEMPTS} attempts of "
+        f"{DRIVER_START_TIMEOUT_S:.0f} s: {last}"
+    )
 
 
 def test_web_viewer_in_a_browser_receives_the_whole_recording(run_dir, web_viewer, browser, tmp_path):
