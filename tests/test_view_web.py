@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import re
-import shutil
 import signal
 import subprocess
 import sys
-import threading
 import time
 import urllib.request
 from collections import Counter
@@ -24,8 +23,6 @@ from urllib.parse import quote
 import numpy as np
 import pytest
 import rerun as rr
-from playwright.sync_api import Error as PlaywrightError
-from playwright.sync_api import sync_playwright
 
 from conftest import free_ports, gadp_env
 from gadp_stack.cli.view import web_viewer_url
@@ -38,6 +35,8 @@ START_TIMEOUT_S = 30.0
 # Generous: the viewer's wasm (tens of MB) compiles on a software-rendered, possibly busy machine.
 APP_START_TIMEOUT_S = 120.0
 RECEIVE_TIMEOUT_S = 30.0
+BROWSER_TIMEOUT_S = APP_START_TIMEOUT_S + RECEIVE_TIMEOUT_S + 90.0  # and Chromium's start
+BROWSER_SCRIPT = Path(__file__).with_name("browser_viewer.py")
 CHUNK_LINE = re.compile(r"with (\d+) rows .* - (/\S+) - data columns")
 RECORDING_ID = re.compile(r'StoreId\(\s*Recording,\s*"[^"]*",\s*"([^"]*)"')
 
@@ -122,101 +121,32 @@ def web_viewer(run_dir: Path, tmp_path: Path):
             viewer.wait()
 
 
-@pytest.fixture
-def browser(monkeypatch):
-    """Headless Chromium: Debian's, as scripts/setup.sh installs it (Playwright's own browser
-    download is not part of the setup)."""
-    chromium = shutil.which("chromium")
-    if chromium is None:
-        pytest.fail("no `chromium` on PATH: run scripts/setup.sh, which installs Debian's chromium")
-    # Playwright's driver (node) once hung at its start here, spinning a core for 23 minutes with
-    # no browser launched; libuv's io_uring, which hangs on some kernels, is the suspect. Off it
-    # for the driver, and a start that hangs anyway is killed and tried again, then a failure.
-    monkeypatch.setenv("UV_USE_IO_URING", "0")
-    playwright = _start_playwright()
-    try:
-        launched = playwright.chromium.launch(executable_path=chromium)
-        try:
-            yield launched
-        finally:
-            launched.close()
-    finally:
-        playwright.stop()
-
-
-DRIVER_START_TIMEOUT_S = 60.0  # it starts in under a second here (0.4 s measured)
-DRIVER_START_ATTEMPTS = 2
-
-
-def _drivers() -> list[int]:
-    """This process's children that are Playwright's node driver."""
-    found = []
-    for stat in Path("/proc").glob("[0-9]*/stat"):
-        try:
-            ppid = int(stat.read_text().rsplit(")", 1)[1].split()[1])
-            command = (stat.parent / "cmdline").read_bytes()
-        except (OSError, IndexError, ValueError):
-            continue  # gone meanwhile
-        if ppid == os.getpid() and b"playwright/driver" in command:
-            found.append(int(stat.parent.name))
-    return found
-
-
-def _kill_drivers_unless(started: threading.Event) -> None:
-    if not started.wait(DRIVER_START_TIMEOUT_S):
-        for pid in _drivers():
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGKILL)
-
-
-def _start_playwright():
-    last = None
-    for _ in range(DRIVER_START_ATTEMPTS):
-        started = threading.Event()
-        watchdog = threading.Thread(target=_kill_drivers_unless, args=(started,), daemon=True)
-        watchdog.start()
-        try:
-            playwright = sync_playwright().start()
-        except Exception as e:  # the driver was killed, or died
-            last = e
-            continue
-        finally:
-            started.set()
-            watchdog.join()
-        return playwright
-    pytest.fail(
-        f"Playwright's driver did not start in {DRIVER_START_ATTEMPTS} attempts of "
-        f"{DRIVER_START_TIMEOUT_S:.0f} s: {last}"
-    )
-
-
-def test_web_viewer_in_a_browser_receives_the_whole_recording(run_dir, web_viewer, browser, tmp_path):
+def test_web_viewer_in_a_browser_receives_the_whole_recording(run_dir, web_viewer, tmp_path):
     recording_id, file_rows = recording_contents(run_dir / RERUN_NAME)
     assert recording_id == run_dir.name and file_rows["/world/tcp"] == STEPS
-    page = browser.new_page()
-    page_errors: list[Exception] = []
-    page.on("pageerror", page_errors.append)
-    page.goto(web_viewer)
-    # The viewer's index.html sets window._handle once the wasm app has started.
-    page.wait_for_function("window._handle !== undefined", timeout=APP_START_TIMEOUT_S * 1000)
-    # Rows arrive over gRPC as the viewer receives them: read its recording until it holds the
-    # file's, or the time runs out.
     held = tmp_path / "held-by-viewer.rrd"
-    held_id, held_rows, last_refusal = None, Counter(), None
-    deadline = time.monotonic() + RECEIVE_TIMEOUT_S
-    while held_rows != file_rows and time.monotonic() < deadline:
-        try:
-            held.write_bytes(bytes(page.evaluate("Array.from(window._handle.save_recording())")))
-            held_id, held_rows = recording_contents(held)
-        except PlaywrightError as e:
-            last_refusal = e.message  # no recording in the viewer yet
-        time.sleep(0.5)
-    assert held_rows == file_rows, (
-        f"the viewer holds {dict(held_rows)} ({last_refusal}), the file {dict(file_rows)}"
+    command = [sys.executable, str(BROWSER_SCRIPT), web_viewer, str(held)]
+    command += [str(APP_START_TIMEOUT_S), str(RECEIVE_TIMEOUT_S)]
+    # Its own process (and group, for Chromium and Playwright's driver): Playwright's driver hung
+    # at its start, spinning, when started inside this test process after the rest of the suite.
+    browser = subprocess.Popen(
+        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
     )
+    try:
+        out, err = browser.communicate(timeout=BROWSER_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(browser.pid, signal.SIGKILL)
+        out, err = browser.communicate()
+        pytest.fail(f"the browser check did not finish in {BROWSER_TIMEOUT_S:.0f} s:\n{err[-3000:]}")
+    assert browser.returncode == 0, err[-4000:]
+    report = json.loads(out.strip().splitlines()[-1])
+    assert report["snapshots"] > 0 and held.is_file(), f"the viewer held no recording: {report}"
+    held_id, held_rows = recording_contents(held)
+    assert held_rows == file_rows, f"the viewer holds {dict(held_rows)}, the file {dict(file_rows)}"
     assert held_id == recording_id
-    assert not page.evaluate("window._handle.has_panicked()")
-    assert not page_errors, page_errors
+    assert not report["panicked"]
+    assert not report["page_errors"], report["page_errors"]
 
 
 @pytest.mark.parametrize(
