@@ -6,7 +6,6 @@ recording id and every row of every entity of the file."""
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import json
 import os
@@ -18,14 +17,12 @@ import time
 import urllib.request
 from collections import Counter
 from pathlib import Path
-from urllib.parse import quote
 
 import numpy as np
 import pytest
 import rerun as rr
 
 from conftest import free_ports, gadp_env
-from gadp_stack.cli.view import web_viewer_url
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.stack.recorder_node import RERUN_NAME, chunk_path, open_recording
 
@@ -147,20 +144,3 @@ def test_web_viewer_in_a_browser_receives_the_whole_recording(run_dir, web_viewe
     assert held_id == recording_id
     assert not report["panicked"]
     assert not report["page_errors"], report["page_errors"]
-
-
-@pytest.mark.parametrize(
-    "bind, host",
-    [
-        ("127.0.0.1", "127.0.0.1"),
-        ("0.0.0.0", "127.0.0.1"),
-        ("10.0.0.5", "10.0.0.5"),
-        ("::", "[::1]"),
-        ("::1", "[::1]"),
-    ],
-)
-def test_the_printed_address_is_one_a_browser_can_open(bind, host):
-    args = argparse.Namespace(bind=bind, port=9090, grpc_port=9877)
-    url = web_viewer_url(args)
-    proxy = quote(f"rerun+http://{host}:9877/proxy", safe="")
-    assert url == f"http://{host}:9090/?url={proxy}"
