@@ -2,7 +2,9 @@
 headless and driven by Playwright, opens the address the command prints, and rerun's web viewer
 there must have received the run's recording over its gRPC proxy. The recording the viewer holds
 (what its "save recording" writes) is read back with `rerun rrd print`: it must carry the run's
-recording id and every row of every entity of the file."""
+recording id and every row of every entity of the file. `make test` leaves this file out (see
+scripts/test.sh: in full clean-clone runs the browser side hung); `pytest tests/test_view_web.py`
+runs it."""
 
 from __future__ import annotations
 
