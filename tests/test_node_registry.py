@@ -3,6 +3,7 @@
 import ast
 import subprocess
 import sys
+from types import SimpleNamespace
 from unittest import mock
 
 import pytest
@@ -33,7 +34,11 @@ def supervised(tmp_path, monkeypatch):
             return None  # running
 
     monkeypatch.setattr(supervisor_module, "open_session", mock.MagicMock())
-    monkeypatch.setattr(supervisor_module.subprocess, "Popen", Proc)
+    # The supervisor's own view of `subprocess` only: patching the module's Popen would also hand
+    # Proc to whatever else starts a process meanwhile (ctypes' find_library, on torch's first import).
+    fake = SimpleNamespace(**{name: getattr(subprocess, name) for name in subprocess.__all__})
+    fake.Popen = Proc
+    monkeypatch.setattr(supervisor_module, "subprocess", fake)
     return supervisor_module.Supervisor(load_profile(PROFILE_DIR / "sim.yaml"), "local", tmp_path), launched
 
 

@@ -25,6 +25,10 @@ from gadp_stack.stack.replay import replay_journal
 from stack_harness import GADP, MAX_MESSAGE_BYTES, BusWatch, new_namespace, pid_exists, start_run, stop_run
 
 STARTUP_S = 90.0
+# A swap is deferred until the release while the gripper is closed (about 19 s into an episode on
+# a loaded machine), so `gadp gripper set` is given its own timeout and the test more than that.
+SWAP_TIMEOUT_S = 60.0
+CLI_START_S = 30.0  # the CLI's interpreter start and session, on a loaded machine
 # Hostile messages published during the run (GADP_FUZZ_CASES=10000 for the measurement).
 FUZZ_CASES = int(os.environ.get("GADP_FUZZ_CASES", "1500"))
 FUZZ_QUERIES = 30  # per queryable
@@ -115,10 +119,10 @@ def session_run(tmp_path_factory):
         )
         t_swap = time.monotonic()
         swap = subprocess.run(
-            [*GADP, "gripper", "set", str(G3), "--namespace", ns],
+            [*GADP, "gripper", "set", str(G3), "--namespace", ns, "--timeout", str(SWAP_TIMEOUT_S)],
             capture_output=True,
             text=True,
-            timeout=30,
+            timeout=SWAP_TIMEOUT_S + CLI_START_S,
             cwd=REPO_ROOT,
         )
         facts["swap"], facts["t_swap"] = swap, t_swap
@@ -126,7 +130,7 @@ def session_run(tmp_path_factory):
             [*GADP, "gripper", "set", str(BAD_GRIPPER), "--namespace", ns],
             capture_output=True,
             text=True,
-            timeout=30,
+            timeout=CLI_START_S,
             cwd=REPO_ROOT,
         )
         # The same bad profile sent straight to the controller's queryable, as an outside client would.
