@@ -14,7 +14,4 @@ echo "== cargo test"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
 echo "== pytest"
-# The headless-browser check of `gadp view --web` runs on its own (README, "The running stack"):
-# inside full clean-clone runs Playwright's driver and rerun's server hung spinning, cause not found.
-echo "(tests/test_view_web.py is not part of this run: pytest tests/test_view_web.py runs it)"
-.venv/bin/python -m pytest --ignore=tests/test_view_web.py
+.venv/bin/python -m pytest

@@ -3,6 +3,7 @@ files are checked here with pyarrow, pandas and PyAV; the last test opens the ex
 LeRobot's own `LeRobotDataset` in .venv-lerobot (scripts/setup.sh makes it)."""
 
 import json
+import os
 import shutil
 import subprocess
 
@@ -132,11 +133,14 @@ def test_the_export_has_lerobots_files_and_the_sources_frames(collected, exporte
 
 
 def test_a_dataset_without_the_fixed_camera_exports_the_wrist_video_only(collected, tmp_path):
-    """Datasets collected before the DP baseline have no data/front_rgb."""
+    """Datasets collected before the DP baseline have no data/front_rgb. Exported in this process,
+    which keeps its scheduling policy (SVT-AV1 switches a root caller's thread to SCHED_FIFO 99)."""
     old = tmp_path / "old.zarr"
     shutil.copytree(collected, old)
     del zarr.open_group(str(old), mode="r+")["data"]["front_rgb"]
+    scheduling = (os.sched_getscheduler(0), os.sched_getparam(0))
     info = export_lerobot(old, tmp_path / "lerobot", show_progress=False)
+    assert (os.sched_getscheduler(0), os.sched_getparam(0)) == scheduling
     assert [k for k, f in info["features"].items() if f["dtype"] == "video"] == ["observation.images.wrist"]
     assert not (tmp_path / "lerobot" / "videos" / "observation.images.front").exists()
 

@@ -2,9 +2,7 @@
 headless and driven by Playwright, opens the address the command prints, and rerun's web viewer
 there must have received the run's recording over its gRPC proxy. The recording the viewer holds
 (what its "save recording" writes) is read back with `rerun rrd print`: it must carry the run's
-recording id and every row of every entity of the file. `make test` leaves this file out (see
-scripts/test.sh: in full clean-clone runs the browser side hung); `pytest tests/test_view_web.py`
-runs it."""
+recording id and every row of every entity of the file."""
 
 from __future__ import annotations
 
@@ -126,8 +124,7 @@ def test_web_viewer_in_a_browser_receives_the_whole_recording(run_dir, web_viewe
     held = tmp_path / "held-by-viewer.rrd"
     command = [sys.executable, str(BROWSER_SCRIPT), web_viewer, str(held)]
     command += [str(APP_START_TIMEOUT_S), str(RECEIVE_TIMEOUT_S)]
-    # Its own process (and group, for Chromium and Playwright's driver): Playwright's driver hung
-    # at its start, spinning, when started inside this test process after the rest of the suite.
+    # Its own process and group: a hang in Playwright's driver is killed with them.
     browser = subprocess.Popen(
         command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
     )

@@ -26,10 +26,12 @@ decide where LeRobot itself would append."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
@@ -235,6 +237,21 @@ def video_info(path: Path) -> dict:
         }
 
 
+@contextlib.contextmanager
+def caller_scheduling_kept() -> Iterator[None]:
+    """Puts back the calling thread's scheduling policy and priority after the body. SVT-AV1, run
+    as root, switches the thread that starts an encoder to SCHED_FIFO priority 99 (seen with the
+    encoder PyAV ships), and every process that thread starts afterwards inherits it: in the test
+    suite, a browser, its driver and rerun's server started after an export spun at real-time
+    priority and starved one another."""
+    policy, param = os.sched_getscheduler(0), os.sched_getparam(0)
+    try:
+        yield
+    finally:
+        if (os.sched_getscheduler(0), os.sched_getparam(0)) != (policy, param):
+            os.sched_setscheduler(0, policy, param)
+
+
 class VideoWriter:
     """One camera's video file: frames appended episode after episode, frame i at i / fps."""
 
@@ -253,11 +270,13 @@ class VideoWriter:
         for image in frames:
             frame = av.VideoFrame.from_ndarray(image, format="rgb24")
             frame.pts, frame.time_base = self.frames, self.time_base
-            self.container.mux(self.stream.encode(frame))
+            with caller_scheduling_kept():
+                self.container.mux(self.stream.encode(frame))
             self.frames += 1
 
     def close(self) -> None:
-        self.container.mux(self.stream.encode())
+        with caller_scheduling_kept():
+            self.container.mux(self.stream.encode())
         self.container.close()
 
 
