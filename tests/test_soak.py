@@ -10,7 +10,8 @@ import subprocess
 from gadp_stack.paths import REPO_ROOT
 from stack_harness import GADP
 
-MINUTES = 2.0
+# Long enough for two episodes with the swaps and kills on a loaded machine (2 min gave one, once).
+MINUTES = 3.0
 SWAP_EVERY_S = 15.0
 KILL_EVERY_S = 40.0
 
