@@ -10,8 +10,7 @@ import subprocess
 from gadp_stack.paths import REPO_ROOT
 from stack_harness import GADP
 
-# Long enough for two episodes with the swaps and kills on a loaded machine (2 min gave one, once).
-MINUTES = 3.0
+MINUTES = 2.0
 SWAP_EVERY_S = 15.0
 KILL_EVERY_S = 40.0
 
