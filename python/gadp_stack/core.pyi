@@ -10,6 +10,7 @@ ACTION_DIM: int
 ARM_STEP_LIMIT_M: float
 ARM_TARGET_MAX_M: tuple[float, float, float]
 ARM_TARGET_MIN_M: tuple[float, float, float]
+ARM_TRACKING_MARGIN_M: float
 CONTROLLER_STEP_LIMIT_M: float
 CONTROLLER_WORKSPACE_MAX_M: tuple[float, float, float]
 CONTROLLER_WORKSPACE_MIN_M: tuple[float, float, float]
@@ -76,6 +77,7 @@ class SafetyConstraints:
         max_step_m: float | _Vec3 | None = None,
         keepout_boxes: Sequence[tuple[_Vec3, _Vec3]] = (),
         planes: Sequence[tuple[_Vec3, float]] = (),
+        tracking_margin_m: float = 0.0,
     ) -> None: ...
     @staticmethod
     def for_arm(
@@ -85,6 +87,7 @@ class SafetyConstraints:
     def from_json(text: str) -> SafetyConstraints: ...
     table_z: float
     eps_safe: float
+    tracking_margin_m: float  # kept above eps_safe by the projection (for_arm: the arm's)
     workspace_min: tuple[float, float, float] | None
     workspace_max: tuple[float, float, float] | None
     max_step_m: tuple[float, float, float] | None

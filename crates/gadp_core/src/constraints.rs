@@ -6,8 +6,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ProjectionError;
 use crate::limits::{
-    controller_step_limit_m, controller_workspace_m, COORDINATE_LIMIT_M, EPS_SAFE_DEFAULT_M,
-    EPS_SAFE_MAX_M, PROJECTION_INSIDE_CONTROLLER_M,
+    controller_step_limit_m, controller_workspace_m, ARM_TRACKING_MARGIN_M, COORDINATE_LIMIT_M,
+    EPS_SAFE_DEFAULT_M, EPS_SAFE_MAX_M, PROJECTION_INSIDE_CONTROLLER_M, TRACKING_MARGIN_MAX_M,
 };
 
 /// An axis-aligned box the fingertips must stay out of (world frame, metres); the projection
@@ -48,6 +48,11 @@ pub struct SafetyConstraints {
     /// and planes).
     #[serde(default = "default_eps_safe")]
     pub eps_safe: f64,
+    /// How far the executed path may pass below the commanded one (the arm's tracking error):
+    /// the projection keeps the commanded path this much further from every surface, so that the
+    /// executed one keeps `eps_safe`.
+    #[serde(default)]
+    pub tracking_margin_m: f64,
     /// Lower corner of the box the TCP must stay in.
     #[serde(default)]
     pub workspace_min: Option<[f64; 3]>,
@@ -70,6 +75,7 @@ impl Default for SafetyConstraints {
         SafetyConstraints {
             table_z: 0.0,
             eps_safe: EPS_SAFE_DEFAULT_M,
+            tracking_margin_m: 0.0,
             workspace_min: None,
             workspace_max: None,
             max_step_m: None,
@@ -107,6 +113,14 @@ impl SafetyConstraints {
         check_coordinates("table_z", &[self.table_z])?;
         if !(self.eps_safe.is_finite() && (0.0..=EPS_SAFE_MAX_M).contains(&self.eps_safe)) {
             return Err(invalid("eps_safe", self.eps_safe, "must lie in [0, 0.1] m"));
+        }
+        let margin = self.tracking_margin_m;
+        if !(margin.is_finite() && (0.0..=TRACKING_MARGIN_MAX_M).contains(&margin)) {
+            return Err(invalid(
+                "tracking_margin_m",
+                margin,
+                "must lie in [0, 0.01] m",
+            ));
         }
         if let Some(min) = &self.workspace_min {
             check_coordinates("workspace_min", min)?;
@@ -162,7 +176,8 @@ impl SafetyConstraints {
 
     /// The set the arm executes as certified: the table, `eps_safe` and `keepout_boxes` with the
     /// controller's target box and step bound, each [`PROJECTION_INSIDE_CONTROLLER_M`] inside,
-    /// so that no clamp after the projection changes a certified chunk. Validated.
+    /// so that no clamp after the projection changes a certified chunk, and the arm's tracking
+    /// margin ([`ARM_TRACKING_MARGIN_M`]), so that the path it executes keeps `eps_safe`. Validated.
     pub fn for_arm(
         table_z: f64,
         eps_safe: f64,
@@ -173,6 +188,7 @@ impl SafetyConstraints {
         let set = SafetyConstraints {
             table_z,
             eps_safe,
+            tracking_margin_m: ARM_TRACKING_MARGIN_M,
             workspace_min: Some(min.map(|v| v + inside)),
             workspace_max: Some(max.map(|v| v - inside)),
             max_step_m: Some([controller_step_limit_m() - inside; 3]),
@@ -181,6 +197,12 @@ impl SafetyConstraints {
         };
         set.validate()?;
         Ok(set)
+    }
+
+    /// The clearance the projection keeps the commanded fingertip path at: `eps_safe` plus the
+    /// tracking margin.
+    pub fn clearance_m(&self) -> f64 {
+        self.eps_safe + self.tracking_margin_m
     }
 
     /// True when every constraint is axis-aligned, so the exact per-axis chain solver applies.

@@ -31,6 +31,15 @@ pub const PROFILE_NAME_MAX_LEN: usize = 64;
 pub const EPS_SAFE_DEFAULT_M: f64 = 0.01;
 /// Largest clearance accepted for `eps_safe`, in metres.
 pub const EPS_SAFE_MAX_M: f64 = 0.10;
+/// How far below its commanded path the emulated Panda's fingertips pass where the projection
+/// holds them at its floor, in metres: 1.1 mm at the deepest measured (the results' "ours w/o
+/// G*" section, its lowest clearance 8.9 mm against eps_safe 10 mm: the TCP settles 0.2-0.3 mm
+/// under each commanded waypoint and dips 0.7 mm more within an action), plus 0.4 mm of margin.
+/// The arm's constraint set keeps the commanded path this much higher; a real cell measures its
+/// own arm.
+pub const ARM_TRACKING_MARGIN_M: f64 = 0.0015;
+/// Largest tracking margin a constraint set accepts, in metres.
+pub const TRACKING_MARGIN_MAX_M: f64 = 0.01;
 /// Largest coordinate magnitude accepted for any constraint, in metres: a tabletop cell is
 /// a few metres across, and the QP path uses [`QP_UNBOUNDED_M`] as "no bound".
 pub const COORDINATE_LIMIT_M: f64 = 10.0;

@@ -4,7 +4,10 @@
 mod common;
 
 use common::*;
-use gadp_core::limits::{controller_step_limit_m, controller_workspace_m, EPS_SAFE_MAX_M};
+use gadp_core::limits::{
+    controller_step_limit_m, controller_workspace_m, ARM_TRACKING_MARGIN_M, EPS_SAFE_MAX_M,
+    TRACKING_MARGIN_MAX_M,
+};
 use gadp_core::{KeepOutBox, Mode, SafetyConstraints, SolverChoice};
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -32,7 +35,37 @@ fn the_arm_set_refuses_what_the_core_refuses() {
     assert!(err.to_string().contains("keepout_boxes[0].max"), "{err}");
 }
 
+#[test]
+fn the_arm_set_keeps_its_tracking_margin_and_a_bad_margin_is_refused_by_name() {
+    let c = SafetyConstraints::for_arm(0.0, 0.01, vec![]).unwrap();
+    assert_eq!(c.tracking_margin_m, ARM_TRACKING_MARGIN_M);
+    assert_eq!(c.clearance_m(), 0.01 + ARM_TRACKING_MARGIN_M);
+    for bad in [-1e-4, TRACKING_MARGIN_MAX_M * 1.5, f64::NAN, f64::INFINITY] {
+        let set = SafetyConstraints {
+            tracking_margin_m: bad,
+            ..SafetyConstraints::default()
+        };
+        let err = set.validate().unwrap_err();
+        assert!(err.to_string().contains("tracking_margin_m"), "{err}");
+    }
+}
+
 proptest! {
+    #[test]
+    fn a_certified_chunk_keeps_the_fingertips_the_margin_above_eps_safe(
+        start in vec3(0.3..0.7, 0.05..0.3).prop_map(|v| v + Vector3::new(0.0, -0.2, 0.0)),
+        deltas in prop::collection::vec(vec3(-0.05..0.05, -0.05..0.05), 1..6),
+    ) {
+        let g = profile("G1");
+        let c = SafetyConstraints::for_arm(0.0, 0.01, vec![]).unwrap();
+        let out = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+        prop_assume!(!out.status.is_hold());
+        let floor = 0.01 + ARM_TRACKING_MARGIN_M + g.fingertip_below_tcp_m;
+        for p in path(&start, &out.corrected) {
+            prop_assert!(p.z >= floor - 1e-9, "waypoint {p:?} under the floor {floor}");
+        }
+    }
+
     #[test]
     fn a_certified_chunk_passes_the_controller_bounds(
         start in vec3(0.25..0.75, 0.05..0.5).prop_map(|v| v + Vector3::new(0.0, -0.2, 0.0)),

@@ -117,7 +117,7 @@ impl AxisBounds {
             self.step_lo[a] = -step;
             self.step_hi[a] = step;
         }
-        let floor = c.table_z + c.eps_safe + fingertip_below_tcp;
+        let floor = c.table_z + c.clearance_m() + fingertip_below_tcp;
         // The bounds without the boxes, per step.
         let mut p = *start;
         for delta in deltas {
@@ -151,8 +151,8 @@ impl AxisBounds {
                     let mut row = [None; 6];
                     for a in 0..3 {
                         let x = self.nominal[a][j];
-                        let below = (b.min[a] - c.eps_safe) + shift[a]; // TCP bound: p_a <= below
-                        let above = (b.max[a] + c.eps_safe) + shift[a]; // TCP bound: p_a >= above
+                        let below = (b.min[a] - c.clearance_m()) + shift[a]; // TCP bound: p_a <= below
+                        let above = (b.max[a] + c.clearance_m()) + shift[a]; // TCP bound: p_a >= above
                         if below >= self.lo[a][j].max(start[a] - travel(a)) {
                             row[2 * a] = Some(Face {
                                 axis: a,
@@ -210,7 +210,7 @@ pub(crate) fn path_violation(
     c: &SafetyConstraints,
     planes: &[(Vector3<f64>, f64)],
 ) -> f64 {
-    let floor = c.table_z + c.eps_safe + fingertip_below_tcp;
+    let floor = c.table_z + c.clearance_m() + fingertip_below_tcp;
     let mut worst: f64 = 0.0;
     let mut p = *start;
     for s in steps {
@@ -233,7 +233,9 @@ pub(crate) fn path_violation(
         }
         for b in &c.keepout_boxes {
             let depth = (0..3)
-                .map(|a| (q[a] - (b.min[a] - c.eps_safe)).min((b.max[a] + c.eps_safe) - q[a]))
+                .map(|a| {
+                    (q[a] - (b.min[a] - c.clearance_m())).min((b.max[a] + c.clearance_m()) - q[a])
+                })
                 .fold(f64::INFINITY, f64::min);
             worst = worst.max(depth);
         }
@@ -251,7 +253,7 @@ pub(crate) fn plane_rows(c: &SafetyConstraints) -> Vec<(Vector3<f64>, f64)> {
         .map(|h| {
             let n = Vector3::from(h.normal);
             let norm = n.norm();
-            (n / norm, h.offset / norm + c.eps_safe)
+            (n / norm, h.offset / norm + c.clearance_m())
         })
         .collect()
 }

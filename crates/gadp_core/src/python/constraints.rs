@@ -6,7 +6,7 @@ use super::errors::{projection_err, PyProjectionError};
 use crate::constraints::{HalfSpace, KeepOutBox, SafetyConstraints};
 use crate::limits::{
     controller_step_limit_m, controller_workspace_m, ARM_STEP_LIMIT_M, ARM_TARGET_MAX_M,
-    ARM_TARGET_MIN_M, EPS_SAFE_DEFAULT_M,
+    ARM_TARGET_MIN_M, ARM_TRACKING_MARGIN_M, EPS_SAFE_DEFAULT_M,
 };
 
 /// A safety constraint set; validated at construction (raises `ProjectionError`).
@@ -36,8 +36,10 @@ impl PySafetyConstraints {
     #[new]
     #[pyo3(signature = (
         table_z = 0.0, eps_safe = EPS_SAFE_DEFAULT_M, workspace_min = None,
-        workspace_max = None, max_step_m = None, keepout_boxes = Vec::new(), planes = Vec::new()
+        workspace_max = None, max_step_m = None, keepout_boxes = Vec::new(), planes = Vec::new(),
+        tracking_margin_m = 0.0
     ))]
+    #[allow(clippy::too_many_arguments)] // the constraint set's fields, as Python keywords
     fn new(
         table_z: f64,
         eps_safe: f64,
@@ -46,10 +48,12 @@ impl PySafetyConstraints {
         max_step_m: Option<Bound<'_, PyAny>>,
         keepout_boxes: Vec<([f64; 3], [f64; 3])>,
         planes: Vec<([f64; 3], f64)>,
+        tracking_margin_m: f64,
     ) -> PyResult<Self> {
         let inner = SafetyConstraints {
             table_z,
             eps_safe,
+            tracking_margin_m,
             workspace_min,
             workspace_max,
             max_step_m: max_step_m.map(|o| step_bound(&o)).transpose()?,
@@ -101,6 +105,10 @@ impl PySafetyConstraints {
         self.inner.eps_safe
     }
     #[getter]
+    fn tracking_margin_m(&self) -> f64 {
+        self.inner.tracking_margin_m
+    }
+    #[getter]
     fn workspace_min(&self) -> Option<Triple> {
         self.inner.workspace_min.map(triple)
     }
@@ -140,6 +148,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySafetyConstraints>()?;
     m.add("EPS_SAFE_DEFAULT_M", EPS_SAFE_DEFAULT_M)?;
     m.add("ARM_STEP_LIMIT_M", ARM_STEP_LIMIT_M)?;
+    m.add("ARM_TRACKING_MARGIN_M", ARM_TRACKING_MARGIN_M)?;
     m.add("ARM_TARGET_MIN_M", triple(ARM_TARGET_MIN_M))?;
     m.add("ARM_TARGET_MAX_M", triple(ARM_TARGET_MAX_M))?;
     let (min, max) = controller_workspace_m();
