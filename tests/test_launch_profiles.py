@@ -136,6 +136,19 @@ def test_committed_schema_is_current():
     assert SCHEMA == json_schema(), "stale: run `gadp launch-schema --write`"
 
 
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
+def test_shipped_keepout_boxes_are_the_bin_the_emulator_builds(path):
+    """The shipped profiles run the emulated cell: their keep-out boxes are its bin's walls and
+    floor, to the micrometre the YAML is written in."""
+    from gadp_stack.sim.scene import SceneConfig, bin_keepout_boxes
+
+    boxes = load_profile(path).spec.constraints.keepout_boxes_m()
+    expected = bin_keepout_boxes(SceneConfig().bin_xy)
+    assert len(boxes) == len(expected)
+    for (lo, hi), (elo, ehi) in zip(boxes, expected, strict=True):
+        assert lo == pytest.approx(elo, abs=1e-9) and hi == pytest.approx(ehi, abs=1e-9)
+
+
 def test_gripper_override_resolves_a_shipped_name():
     for path in [SHIPPED[0], FIXTURES / "valid-minimal.yaml"]:
         resolved = load_profile(path, gripper_override="G3")

@@ -168,17 +168,19 @@ def test_a_calibration_error_moves_the_controlled_tcp_and_leaves_the_hand_as_bui
         SceneConfig(tcp_length_error_m=0.05)
 
 
-def test_the_keepout_boxes_are_the_walls_the_scene_builds(g0_sim):
+def test_the_keepout_boxes_are_the_bin_the_scene_builds(g0_sim):
     m = g0_sim.model
     built = []
-    for i in range(4):
-        g = m.geom(f"bin_wall{i}").id
+    for name in [f"bin_wall{i}" for i in range(4)] + ["bin_floor"]:
+        g = m.geom(name).id
         centre = m.body_pos[m.geom_bodyid[g]] + m.geom_pos[g]
         built.append((centre - m.geom_size[g], centre + m.geom_size[g]))
-    assert len(g0_sim.keepout_boxes) == 4
+    assert len(g0_sim.keepout_boxes) == 5
     for (lo, hi), (blo, bhi) in zip(g0_sim.keepout_boxes, built, strict=True):
         np.testing.assert_allclose(lo, blo, atol=1e-12)
         np.testing.assert_allclose(hi, bhi, atol=1e-12)
+    # The bin is all its body holds: no geom of it is left out of the keep-out boxes.
+    assert int((m.geom_bodyid == m.body("bin").id).sum()) == 5
 
 
 def test_randomised_poses_depend_only_on_the_seed():

@@ -27,7 +27,7 @@ from gadp_stack.sim.scene import (
     BIN_WALL_HEIGHT_M,
     PROCEDURAL_OBJECT,
     SceneConfig,
-    bin_wall_boxes,
+    bin_keepout_boxes,
     build_scene,
 )
 
@@ -589,8 +589,8 @@ class PandaSim:
 
     @property
     def keepout_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
-        """The scene's keep-out boxes for the safety projection: the bin's walls."""
-        return bin_wall_boxes(self.config.scene.bin_xy)
+        """The scene's keep-out boxes for the safety projection: the bin's walls and floor."""
+        return bin_keepout_boxes(self.config.scene.bin_xy)
 
     def planning_origin(self) -> np.ndarray:
         """Where the next action starts from: the commanded TCP target, or the measured TCP when

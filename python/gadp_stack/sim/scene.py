@@ -249,9 +249,15 @@ def _add_object(world: mujoco.MjsBody, kind: str, shape: ProceduralShape | None 
         )
 
 
+def bin_floor_box(bin_xy: tuple[float, float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """World-frame `(min, max)` corners of the bin's floor slab (it spans the walls' outer edges)."""
+    t, r = BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
+    x, y = bin_xy
+    return (x - r - t, y - r - t, 0.0), (x + r + t, y + r + t, t)
+
+
 def bin_wall_boxes(bin_xy: tuple[float, float]) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
-    """World-frame `(min, max)` corners of the bin's four walls: what the scene builds, and the
-    keep-out boxes of the cell's safety constraints."""
+    """World-frame `(min, max)` corners of the bin's four walls."""
     h, t, r = BIN_WALL_HEIGHT_M, BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
     walls = (  # centre offset and half sizes in the bin's frame: the x walls span the y walls' ends
         (r + t / 2, 0, t / 2, r + t),
@@ -263,11 +269,19 @@ def bin_wall_boxes(bin_xy: tuple[float, float]) -> list[tuple[tuple[float, ...],
     return [((x + px - sx, y + py - sy, 0.0), (x + px + sx, y + py + sy, h)) for px, py, sx, sy in walls]
 
 
+def bin_keepout_boxes(bin_xy: tuple[float, float]) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+    """The bin as the scene builds it, and as the cell's safety constraints keep the fingers out of
+    it: its four walls, then its floor (without the floor, a finger above the bin could come down
+    to the floor's top, 1 cm above the table, and miss eps_safe above the surface below it)."""
+    return [*bin_wall_boxes(bin_xy), bin_floor_box(bin_xy)]
+
+
 def _add_bin(world: mujoco.MjsBody, xy: tuple[float, float], table_top_z: float) -> None:
+    # The boxes are in the nominal world frame (table top at z = 0); the body sits on the true top.
     body = world.add_body(name="bin", pos=[xy[0], xy[1], table_top_z])
     t, r = BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
     rgba = [0.2, 0.4, 0.85, 1.0]
-    body.add_geom(
+    body.add_geom(  # `bin_floor_box`, centred on the body
         name="bin_floor",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[r + t, r + t, t / 2],

@@ -156,7 +156,7 @@ class Rates(_Strict):
 
 
 class KeepOutBox(_Strict):
-    """An axis-aligned box the fingers stay out of (world frame): one of the bin's walls."""
+    """An axis-aligned box the fingers stay out of (world frame): a wall or the floor of the bin."""
 
     min_m: tuple[float, float, float]
     max_m: tuple[float, float, float]
