@@ -6,7 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from gadp_stack.core import ProjectionError, Projector, SafetyConstraints, project_chunk
+from gadp_stack.core import (
+    ARM_TRACKING_MARGIN_M,
+    ProjectionError,
+    Projector,
+    SafetyConstraints,
+    project_chunk,
+)
 
 TABLE = SafetyConstraints()
 
@@ -58,6 +64,9 @@ def test_malformed_input_raises_projection_error(profiles, start, deltas, match)
         ({"max_step_m": 0.0}, "max_step_m"),
         ({"keepout_boxes": [((0, 0, 0), (0.1, 0.1, -0.1))]}, r"keepout_boxes\[0\]\.max"),
         ({"planes": [((0, 0, 0), 0.0)]}, r"planes\[0\]\.normal"),
+        ({"tracking_margin_m": -1e-4}, "tracking_margin_m"),
+        ({"tracking_margin_m": 0.05}, "tracking_margin_m"),
+        ({"tracking_margin_m": float("nan")}, "tracking_margin_m"),
     ],
 )
 def test_invalid_constraints_raise_naming_the_field(kwargs, field):
@@ -125,3 +134,22 @@ def test_every_output_keeps_the_fingertips_above_the_table(profiles, deltas, hei
     if mode == "joint":
         _, greedy = Projector(g, TABLE, mode="greedy").project(start, deltas)
         assert result.cost <= greedy.cost + 1e-15
+
+
+def test_the_arm_set_carries_the_arms_tracking_margin():
+    c = SafetyConstraints.for_arm(0.0, 0.01, [])
+    assert c.tracking_margin_m == ARM_TRACKING_MARGIN_M > 0
+    assert SafetyConstraints().tracking_margin_m == 0.0
+
+
+@settings(max_examples=100, deadline=None)
+@given(chunks, st.floats(0.0, 0.3), st.floats(0.0, 0.01), st.sampled_from(["G0", "G1", "G4", "G5"]))
+def test_the_tracking_margin_lifts_the_fingertip_floor_by_itself(profiles, deltas, height, margin, name):
+    """The projection keeps the commanded fingertips eps_safe plus the margin above the table."""
+    g = profiles[name]
+    c = SafetyConstraints(tracking_margin_m=margin)
+    start = np.array([0.1, -0.1, safe_height(g) + margin + height])
+    out, result = Projector(g, c).project(start, deltas)
+    lowest = start[2] + np.cumsum(out[:, 2]) - g.fingertip_below_tcp_m
+    assert result.status != "infeasible"
+    assert np.all(lowest >= c.table_z + c.eps_safe + margin - 1e-9)
