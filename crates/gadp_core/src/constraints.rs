@@ -50,7 +50,7 @@ pub struct SafetyConstraints {
     pub eps_safe: f64,
     /// How far the executed path may pass below the commanded one (the arm's tracking error):
     /// the projection keeps the commanded path this much further from every surface, so that the
-    /// executed one keeps `eps_safe`.
+    /// executed one keeps nearer `eps_safe` (all of it when the arm dips no more than this).
     #[serde(default)]
     pub tracking_margin_m: f64,
     /// Lower corner of the box the TCP must stay in.
@@ -177,7 +177,8 @@ impl SafetyConstraints {
     /// The set the arm executes as certified: the table, `eps_safe` and `keepout_boxes` with the
     /// controller's target box and step bound, each [`PROJECTION_INSIDE_CONTROLLER_M`] inside,
     /// so that no clamp after the projection changes a certified chunk, and the arm's tracking
-    /// margin ([`ARM_TRACKING_MARGIN_M`]), so that the path it executes keeps `eps_safe`. Validated.
+    /// margin ([`ARM_TRACKING_MARGIN_M`]), which keeps the path it executes nearer `eps_safe`.
+    /// Validated.
     pub fn for_arm(
         table_z: f64,
         eps_safe: f64,

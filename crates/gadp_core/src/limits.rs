@@ -35,7 +35,8 @@ pub const EPS_SAFE_MAX_M: f64 = 0.10;
 /// holds them at its floor, in metres: 1.1 mm at the deepest measured (the results' "ours w/o
 /// G*" section, its lowest clearance 8.9 mm against eps_safe 10 mm: the TCP settles 0.2-0.3 mm
 /// under each commanded waypoint and dips 0.7 mm more within an action), plus 0.4 mm of margin.
-/// The arm's constraint set keeps the commanded path this much higher; a real cell measures its
+/// The arm's constraint set keeps the commanded path this much higher; with it that episode's
+/// lowest point is 9.5 mm (the arm dips further along the higher floor). A real cell measures its
 /// own arm.
 pub const ARM_TRACKING_MARGIN_M: f64 = 0.0015;
 /// Largest tracking margin a constraint set accepts, in metres.
