@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from pydantic import BaseModel
 
 from gadp_stack.paths import GRIPPER_DIR, LAUNCH_SCHEMA, PROFILE_DIR, REPO_ROOT
+from gadp_stack.sim.scene import SceneConfig, bin_keepout_boxes
 from gadp_stack.stack.profile import LaunchProfile, LaunchProfileError, json_schema, load_profile
 
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "profiles"
@@ -139,9 +140,7 @@ def test_committed_schema_is_current():
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
 def test_shipped_keepout_boxes_are_the_bin_the_emulator_builds(path):
     """The shipped profiles run the emulated cell: their keep-out boxes are its bin's walls and
-    floor, to the micrometre the YAML is written in."""
-    from gadp_stack.sim.scene import SceneConfig, bin_keepout_boxes
-
+    floor (to float rounding: the YAML gives centimetres in decimal)."""
     boxes = load_profile(path).spec.constraints.keepout_boxes_m()
     expected = bin_keepout_boxes(SceneConfig().bin_xy)
     assert len(boxes) == len(expected)

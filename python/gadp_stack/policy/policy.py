@@ -125,8 +125,8 @@ class Sampler:
         projection: ProjectionConfig | None = None,
     ) -> None:
         """`keepout_boxes` are the cell's (the bin's walls and floor); `projection` replaces the
-        checkpoint's settings (a launch profile's). The projection keeps every chunk inside the arm's own
-        limits too (`SafetyConstraints.for_arm`), so the arm executes it as certified."""
+        checkpoint's settings (a launch profile's). The projection keeps every chunk inside the
+        arm's own limits too (`SafetyConstraints.for_arm`), so the arm executes it as certified."""
         self.policy = policy.eval()
         # The networks run where the policy's weights are (a CUDA device with `gadp eval
         # --device`); noise is drawn on the CPU so a seed gives the same chunks on any device.
