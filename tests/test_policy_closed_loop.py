@@ -55,3 +55,32 @@ def test_the_shipped_policy_picks_and_places_a_randomly_placed_block(gripper, se
     assert len(trace["t_s"]) == len(trace["tcp_z_m"]) == len(trace["clearance_m"]) == outcome["actions"]
     assert min(trace["clearance_m"]) >= round(outcome["min_clearance_m"], 4) - 1e-4
     assert all(b > a for a, b in zip(trace["t_s"][:-1], trace["t_s"][1:], strict=True))
+
+
+def test_grippers_share_one_trace_and_plan_as_with_their_own(one_torch_thread):
+    """A runner traces its networks for the first gripper it mounts and shares them with the next:
+    the second gripper's episode is the one a runner traced for it alone gives."""
+    policy = load_policy(CHECKPOINT)
+
+    def runner() -> PolicyRunner:
+        return PolicyRunner(policy, ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS)))
+
+    def episode(runner: PolicyRunner, gripper: str) -> dict:
+        sim = PandaSim(
+            GripperProfile.load(gripper_profile_path(gripper)),
+            SimConfig(
+                self_filter=policy.cfg.self_filter, wrist_rgb=False, scene=SceneConfig(randomize_object=True)
+            ),
+        )
+        try:
+            outcome = runner.rollout(sim, EVALUATION_SEEDS.start, max_actions=6)
+        finally:
+            sim.close()
+        return {k: v for k, v in outcome.items() if k != "mean_projection_ms"}
+
+    shared = runner()
+    episode(shared, "G0")
+    after_g0 = episode(shared, "G1")
+    g0, g1 = (shared._samplers[GripperProfile.load(gripper_profile_path(g)).id] for g in ("G0", "G1"))
+    assert g1._encode is g0._encode and g1._unet is g0._unet
+    assert after_g0 == episode(runner(), "G1")

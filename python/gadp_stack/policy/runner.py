@@ -37,13 +37,19 @@ class PolicyRunner:
         )
 
     def _sampler(self, profile: GripperProfile, seed: int, history: list, keepout_boxes: list) -> Sampler:
-        """One traced sampler per mounted gripper, re-seeded per episode (tracing costs more than
-        an episode's worth of eager calls would save, so it is done once)."""
+        """One sampler per mounted gripper, re-seeded per episode. The networks are traced once per
+        runner, for the first gripper, and shared by every other: they depend on the policy and the
+        observation shapes only, and a trace costs more than an episode's worth of eager calls would
+        save (about 3-5 s here, as much again with its check)."""
         sampler = self._samplers.get(profile.id)
         if sampler is None:
             sampler = Sampler(self.policy, profile, seed=seed, keepout_boxes=keepout_boxes)
+            traced = next(iter(self._samplers.values()), None)
+            if traced is None:
+                sampler.optimize(*(np.stack(x) for x in zip(*history, strict=True)))
+            else:
+                sampler.share_traced(traced)
             self._samplers[profile.id] = sampler
-            sampler.optimize(*(np.stack(x) for x in zip(*history, strict=True)))
         sampler.generator.manual_seed(seed)
         return sampler
 
