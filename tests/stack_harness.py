@@ -20,6 +20,10 @@ from gadp_stack.paths import REPO_ROOT
 
 SIM_PROFILE = REPO_ROOT / "configs" / "profiles" / "sim.yaml"
 GADP = [sys.executable, "-m", "gadp_stack.cli"]
+# A swap is deferred until the release while the gripper is closed (about 19 s into an episode on
+# a loaded machine), so `gadp gripper set` is given its own timeout and a test more than that.
+SWAP_TIMEOUT_S = 60.0
+CLI_START_S = 30.0  # the CLI's interpreter start and session, on a loaded machine
 # The nodes' default input limit (launch profile `inputs.max_message_bytes`): the watch refuses
 # what they refuse, so a fuzzed oversized message never counts as traffic.
 MAX_MESSAGE_BYTES = 4 * 2**20

@@ -22,13 +22,19 @@ from gadp_stack.bus.recordlog import read_records
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.stack.bench import stack_figures
 from gadp_stack.stack.replay import replay_journal
-from stack_harness import GADP, MAX_MESSAGE_BYTES, BusWatch, new_namespace, pid_exists, start_run, stop_run
+from stack_harness import (
+    CLI_START_S,
+    GADP,
+    MAX_MESSAGE_BYTES,
+    SWAP_TIMEOUT_S,
+    BusWatch,
+    new_namespace,
+    pid_exists,
+    start_run,
+    stop_run,
+)
 
 STARTUP_S = 90.0
-# A swap is deferred until the release while the gripper is closed (about 19 s into an episode on
-# a loaded machine), so `gadp gripper set` is given its own timeout and the test more than that.
-SWAP_TIMEOUT_S = 60.0
-CLI_START_S = 30.0  # the CLI's interpreter start and session, on a loaded machine
 # Hostile messages published during the run (GADP_FUZZ_CASES=10000 for the measurement).
 FUZZ_CASES = int(os.environ.get("GADP_FUZZ_CASES", "1500"))
 FUZZ_QUERIES = 30  # per queryable

@@ -13,7 +13,7 @@ import time
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.paths import REPO_ROOT
-from stack_harness import GADP, BusWatch, new_namespace, start_run, stop_run
+from stack_harness import CLI_START_S, GADP, SWAP_TIMEOUT_S, BusWatch, new_namespace, start_run, stop_run
 
 
 def test_sim_killed_after_a_swap(tmp_path):
@@ -27,10 +27,10 @@ def test_sim_killed_after_a_swap(tmp_path):
             "episode 0 running",
         )
         swap = subprocess.run(
-            [*GADP, "gripper", "set", "G3", "--namespace", ns],
+            [*GADP, "gripper", "set", "G3", "--namespace", ns, "--timeout", str(SWAP_TIMEOUT_S)],
             capture_output=True,
             text=True,
-            timeout=30,
+            timeout=SWAP_TIMEOUT_S + CLI_START_S,
             cwd=REPO_ROOT,
         )
         assert swap.returncode == 0, swap.stderr
