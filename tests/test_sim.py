@@ -1,8 +1,10 @@
 """The MuJoCo emulator: grippers from profiles, calibration check, hot swap, expert, cameras,
 physical honesty of the failure modes, dataset. Real MuJoCo, short episodes, small renders."""
 
+import multiprocessing
 import subprocess
 import sys
+from concurrent.futures import ProcessPoolExecutor
 
 import mujoco
 import numpy as np
@@ -128,8 +130,23 @@ def test_non_finite_actions_never_reach_a_motor(g0_sim, bad):
     np.testing.assert_array_equal(g0_sim.data.ctrl, ctrl)
 
 
-def test_the_expert_succeeds_on_at_least_95_percent_of_50_fixed_pose_g0_episodes(g0_sim):
-    outcomes = [run_episode(g0_sim, seed) for seed in range(50)]
+def expert_outcomes(seeds: range) -> list[dict]:
+    """The expert's G0 episodes of `seeds` in one emulator (in a worker process: importable)."""
+    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False))
+    try:
+        return [run_episode(sim, seed) for seed in seeds]
+    finally:
+        sim.close()
+
+
+def test_the_expert_succeeds_on_at_least_95_percent_of_50_fixed_pose_g0_episodes(monkeypatch):
+    # Two processes, one per core of the test machine: an episode depends on its seed alone. One
+    # OpenBLAS thread each, as `gadp eval` gives its workers (more only spin against the other).
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")
+    halves = (range(0, 25), range(25, 50))
+    with ProcessPoolExecutor(len(halves), mp_context=multiprocessing.get_context("spawn")) as pool:
+        outcomes = [o for half in pool.map(expert_outcomes, halves) for o in half]
+    assert [o["seed"] for o in outcomes] == list(range(50))
     wins = sum(o["success"] for o in outcomes)
     assert wins >= 48, f"{wins}/50"
     assert all(o["collisions"] == 0 and o["min_clearance_m"] > 0.005 for o in outcomes)
