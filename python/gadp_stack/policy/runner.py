@@ -40,7 +40,7 @@ class PolicyRunner:
         """One sampler per mounted gripper, re-seeded per episode. The networks are traced once per
         runner, for the first gripper, and shared by every other: they depend on the policy and the
         observation shapes only, and a trace costs more than an episode's worth of eager calls would
-        save (about 3-5 s here, as much again with its check)."""
+        save (about 5 s here, half of it the trace's check)."""
         sampler = self._samplers.get(profile.id)
         if sampler is None:
             sampler = Sampler(self.policy, profile, seed=seed, keepout_boxes=keepout_boxes)
