@@ -38,6 +38,8 @@ STARTUP_S = 90.0
 # Hostile messages published during the run (GADP_FUZZ_CASES=10000 for the issue's measurement).
 FUZZ_CASES = int(os.environ.get("GADP_FUZZ_CASES", "1500"))
 FUZZ_QUERIES = 30  # per queryable
+QUERY_TIMEOUT_S = 10.0  # a loaded node answers a garbage query within its loop's next pass
+SETTLE_S = 30.0  # how long the nodes may take to work through the flood's backlog
 G3 = REPO_ROOT / "configs" / "grippers" / "G3.yaml"
 BAD_GRIPPER = REPO_ROOT / "tests" / "fixtures" / "grippers" / "invalid-nan.yaml"
 
@@ -73,15 +75,36 @@ def fuzz_bus(watch: BusWatch) -> dict[str, int]:
     for topic in topics:
         publishers[topic].put(oversized_payload(harmless, MAX_MESSAGE_BYTES))
     garbage = [b"\xff\x00", b"{}", b'{"episode": -1}', b"[1, 2]", b'{"profile_yaml": 3}']
+    pending = []
     for key in (k.episode_start, k.sim_gripper, k.gripper_set):
         bodies = [garbage[i % len(garbage)] for i in range(FUZZ_QUERIES - 1)] + [
             b"x" * (MAX_MESSAGE_BYTES + 1)
         ]
         for body in bodies:
             assert refused_request(body)
-            watch.session.get(key, payload=body, timeout=2.0)
+            pending.append(watch.session.get(key, payload=body, timeout=QUERY_TIMEOUT_S))
             sent[key] = sent.get(key, 0) + 1
+    for replies in pending:  # every query answered (or timed out) before the counts are read
+        list(replies)
     return sent
+
+
+def refusals_of(counters: dict[str, int]) -> dict[str, int]:
+    """The counts of what a node refused (its other counters, ticks and frames, move on)."""
+    return {c: v for c, v in counters.items() if "refused" in c}
+
+
+def settled_counters(watch: BusWatch, nodes, since: float) -> dict[str, dict[str, int]]:
+    """Each node's counters once two of its heartbeats after `since` agree: a node works through
+    the flood's backlog after the last message was sent, so a fixed wait reads it too early (a
+    10 000-case run did). After `SETTLE_S` the last heartbeats are returned as they are."""
+    deadline = time.monotonic() + SETTLE_S
+    while True:
+        beats = {n: [b.counters for b in watch.of(msg.Heartbeat, since) if b.header.node == n] for n in nodes}
+        settled = all(len(b) >= 2 and refusals_of(b[-1]) == refusals_of(b[-2]) for b in beats.values())
+        if settled or time.monotonic() > deadline:
+            return {n: b[-1] if b else {} for n, b in beats.items()}
+        time.sleep(0.1)
 
 
 def refused_request(body: bytes) -> bool:
@@ -215,17 +238,13 @@ def session_run(tmp_path_factory):
             60,
             "episode 1 going on after the fuzzing",
         )
-        time.sleep(1.5)  # the next heartbeats carry the refusal counts
+        facts["counters_after_fuzz"] = settled_counters(watch, pids_before_fuzz, time.monotonic())
         facts["pids_before_fuzz"] = pids_before_fuzz
         # An exception in a Zenoh callback thread does not end a node: it would show in its log.
         facts["tracebacks_after_fuzz"] = {
             p.name: p.read_text(errors="replace").count("Traceback") for p in (run_dir / "logs").glob("*.log")
         }
         facts["pids_after_fuzz"] = {n: watch.pid_of(n) for n in pids_before_fuzz}
-        facts["counters_after_fuzz"] = {
-            n: [b for b in watch.of(msg.Heartbeat) if b.header.node == n][-1].counters
-            for n in pids_before_fuzz
-        }
         # Ctrl-C during episode 1.
         t_int = time.monotonic()
         facts["output"] = stop_run(proc)
