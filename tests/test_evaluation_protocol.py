@@ -224,3 +224,16 @@ def test_videos_of_two_profile_files_with_one_name_do_not_overwrite_each_other()
     a, b = video_label("lab/a/G1.yaml", "G1"), video_label("lab/b/G1.yaml", "G1")
     assert a != b and a.startswith("G1-") and b.startswith("G1-")
     assert video_label("G1", "G1") == "G1"  # a shipped gripper keeps its plain name
+
+
+def test_the_extended_mapping_needs_the_mapping_and_is_recorded_only_when_on(tmp_path):
+    path = checkpoint(tmp_path)
+    args = (path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
+    plain = protocol_for(*args, "none", "joint")
+    extended = protocol_for(*args, "none", "joint", extended_mapping=True)
+    assert "extended_mapping" not in plain  # the protocols recorded before the option stay equal
+    assert extended == {**plain, "extended_mapping": True}
+    assert "(mapping extended," in protocol_header(extended)
+    for ablation in ("no-mapping", "paper-no-projection"):
+        with pytest.raises(EvaluationError, match="--extended-mapping"):
+            protocol_for(*args, ablation, "joint", extended_mapping=True)

@@ -5,7 +5,7 @@ success rate over many episodes is the evaluation's figure, not this test's."""
 
 import pytest
 
-from gadp_stack.core import GripperProfile
+from gadp_stack.core import GripperMapping, GripperProfile
 from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import REPO_ROOT, gripper_profile_path
 from gadp_stack.policy.checkpoint import load_policy
@@ -13,6 +13,7 @@ from gadp_stack.policy.evaluate import trained_seeds
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.runner import PolicyRunner
 from gadp_stack.policy.train import GGCNN_WEIGHTS
+from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
@@ -84,3 +85,29 @@ def test_grippers_share_one_trace_and_plan_as_with_their_own(one_torch_thread):
     g0, g1 = (shared._samplers[GripperProfile.load(gripper_profile_path(g)).id] for g in ("G0", "G1"))
     assert g1._encode is g0._encode and g1._unet is g0._unet
     assert after_g0 == episode(runner(), "G1")
+
+
+def test_the_extended_mapping_reads_the_closed_jaw_unscaled_and_the_view_from_g0s_camera():
+    """With a 6 cm jaw (alpha = 4/3): open, the policy reads the paper's mapped width either way;
+    closed, the extended mapping reads the jaw's own width (the object's, as G0 would measure it).
+    Its wrist input is G* of the view re-projected to where G0's camera would sit."""
+    policy = load_policy(CHECKPOINT)
+    pipeline = ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS))
+    paper, extended = PolicyRunner(policy, pipeline), PolicyRunner(policy, pipeline, extended_mapping=True)
+    profile = GripperProfile.load(REPO_ROOT / "tests" / "fixtures" / "grippers" / "extra-long-narrow.yaml")
+    sim = PandaSim(profile, SimConfig(scene=SceneConfig(randomize_object=True)))
+    try:
+        obs = sim.reset(EVALUATION_SEEDS.start)
+        mapping = GripperMapping(paper.base, profile)
+        width = obs.proprio[6]
+        assert mapping.width_scale == pytest.approx(0.08 / 0.06)
+        for closed in (False, True):
+            _, state_paper, maps_paper = paper._encode(obs, mapping, closed)
+            _, state_ext, maps_ext = extended._encode(obs, mapping, closed)
+            assert state_paper[6] == pytest.approx(mapping.width_scale * width, rel=1e-6)
+            assert state_ext[6] == pytest.approx(width if closed else mapping.width_scale * width, rel=1e-6)
+            assert (state_ext[:6] == state_paper[:6]).all()
+            shifted = shifted_depth(obs.wrist_depth, -mapping.height_offset_m)
+            assert (maps_ext == pipeline.maps(shifted[None], None, None)[0]).all()
+    finally:
+        sim.close()

@@ -81,6 +81,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="feed GG-CNN the raw wrist depth, the mounted gripper's own pixels in it",
     )
     ev.add_argument(
+        "--extended-mapping",
+        action="store_true",
+        help="also map the wrist camera's view and the closed jaw's width to the base gripper's "
+        "(beyond the paper's mapping; ours only)",
+    )
+    ev.add_argument(
         "--device",
         default="cpu",
         help="where the policy's networks run in each worker: cpu (default: the workers share the "
@@ -144,6 +150,7 @@ def run(args: argparse.Namespace) -> int:
                 table_height_error_m=args.table_height_error_mm / 1e3,
                 ray_address=args.ray,
                 fingertip_reach_error_m=args.fingertip_reach_error_mm / 1e3,
+                extended_mapping=args.extended_mapping,
             )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")

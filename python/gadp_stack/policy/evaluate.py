@@ -93,6 +93,7 @@ def protocol_for(
     method: str | None = None,
     table_height_error_m: float = 0.0,
     fingertip_reach_error_m: float = 0.0,
+    extended_mapping: bool = False,
 ) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
     last K denoising steps that project) defaults to the checkpoint's; `method`, when given, must
@@ -125,6 +126,11 @@ def protocol_for(
         raise EvaluationError(
             f"--ablation {ablation}: ablations switch off parts of ours; {checkpoint} is the "
             f"{cfg.method} baseline, evaluated as it was trained"
+        )
+    if extended_mapping and not cfg.use_mapping:
+        raise EvaluationError(
+            f"--extended-mapping extends the gripper mapping, which is off here (method {cfg.method}, "
+            f"ablation {ablation})"
         )
     if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
         raise EvaluationError(
@@ -173,6 +179,8 @@ def protocol_for(
         "fingertip_reach_error_m": fingertip_reach_error_m,
         "train_objects": train_objects,
         "train_grippers": train_grippers,
+        # Only when on: the evaluations recorded before the option keep their protocol.
+        **({"extended_mapping": True} if extended_mapping else {}),
     }
 
 
@@ -197,6 +205,7 @@ def _init(
     wrist_self_filter: bool = True,
     table_height_error_m: float = 0.0,
     fingertip_reach_error_m: float = 0.0,
+    extended_mapping: bool = False,
 ) -> None:
     from gadp_stack.torch_runtime import torch
 
@@ -213,7 +222,7 @@ def _init(
         policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
     )
     _worker.update(
-        runner=PolicyRunner(policy, pipeline),
+        runner=PolicyRunner(policy, pipeline, extended_mapping),
         sims={},
         scene=SceneConfig(
             randomize_object=randomize,
@@ -358,7 +367,7 @@ def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
 
 def protocol_header(protocol: dict) -> str:
     p = protocol
-    mapping = "on" if p["mapping"] else "off"
+    mapping = ("extended" if p.get("extended_mapping") else "on") if p["mapping"] else "off"
     cloud = "self-filtered" if p["self_filter"] else "raw"
     wrist = "self-filtered" if p["wrist_self_filter"] else "raw"
     error_mm = 1e3 * p["tcp_length_error_m"]
@@ -406,6 +415,7 @@ def evaluate(
     table_height_error_m: float = 0.0,
     ray_address: str | None = None,
     fingertip_reach_error_m: float = 0.0,
+    extended_mapping: bool = False,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell.
@@ -414,7 +424,8 @@ def evaluate(
     top that far above where they believe it; `fingertip_reach_error_m` builds the fingertips
     reaching that much lower below the TCP than the profile says. `ray_address` runs the episodes
     as tasks on that Ray cluster instead of local worker processes. `wrist_self_filter` off feeds
-    GG-CNN the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`)."""
+    GG-CNN the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`).
+    `extended_mapping` maps the wrist view and the closed jaw's width too (see `PolicyRunner`)."""
     protocol = protocol_for(
         checkpoint,
         grippers,
@@ -430,6 +441,7 @@ def evaluate(
         method,
         table_height_error_m,
         fingertip_reach_error_m,
+        extended_mapping,
     )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
@@ -467,6 +479,7 @@ def evaluate(
             wrist_self_filter,
             table_height_error_m,
             fingertip_reach_error_m,
+            extended_mapping,
         )
         with Progress(*columns) as progress, log.open("a") as sink:
             task = progress.add_task(

@@ -11,26 +11,44 @@ from gadp_stack.core import GripperMapping, GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
+from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.sim.env import Observation, PandaSim
 
 MAX_ACTIONS = 90  # the expert needs about 50
 
 
 class PolicyRunner:
-    def __init__(self, policy: GADPPolicy, pipeline: ObservationPipeline) -> None:
+    """`extended_mapping` maps two more readings to the base gripper's, beyond the paper's height
+    and width: the wrist camera's view (`wrist_view.shifted_depth`) and, while the gripper is
+    commanded closed, the jaw width unscaled. A hand closed on an object measures the object,
+    which the base gripper would measure too; scaled by alpha, a 6 cm jaw closed on the 5 cm block
+    reads 6.7 cm, a width the demonstrations show only while the jaw moves."""
+
+    def __init__(
+        self, policy: GADPPolicy, pipeline: ObservationPipeline, extended_mapping: bool = False
+    ) -> None:
         self.policy = policy
         self.cfg = policy.cfg
         self.pipeline = pipeline
+        self.extended_mapping = extended_mapping and policy.cfg.use_mapping
         self.base = GripperProfile.load(BASE_GRIPPER)
         self._samplers: dict[str, Sampler] = {}
 
-    def _encode(self, obs: Observation, mapping: GripperMapping) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _encode(
+        self, obs: Observation, mapping: GripperMapping, closed: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         cloud = obs.point_cloud_self_filtered if self.cfg.self_filter else obs.point_cloud
+        state = self.pipeline.state(obs.proprio, mapping)[0]
+        wrist_depth = obs.wrist_depth
+        if self.extended_mapping:
+            wrist_depth = shifted_depth(wrist_depth, -mapping.height_offset_m)
+            if closed:
+                state[6] = obs.proprio[6]
         return (
             self.pipeline.points(cloud),
-            self.pipeline.state(obs.proprio, mapping)[0],
+            state,
             self.pipeline.maps(
-                obs.wrist_depth[None],
+                wrist_depth[None],
                 None if obs.wrist_rgb is None else obs.wrist_rgb[None],
                 None if obs.front_rgb is None else obs.front_rgb[None],
             )[0],
@@ -61,7 +79,9 @@ class PolicyRunner:
         of each executed chunk)."""
         obs = sim.reset(seed)
         mapping = GripperMapping(self.base, sim.profile)
-        history = deque([self._encode(obs, mapping)] * self.cfg.n_obs_steps, maxlen=self.cfg.n_obs_steps)
+        history = deque(
+            [self._encode(obs, mapping, False)] * self.cfg.n_obs_steps, maxlen=self.cfg.n_obs_steps
+        )
         sampler = self._sampler(sim.profile, seed, list(history), sim.keepout_boxes)
         statuses: dict[str, int] = {}
         corrections, projection_s = [], []
@@ -78,7 +98,7 @@ class PolicyRunner:
             for j, action in enumerate(result.actions):
                 read = j >= n - self.cfg.n_obs_steps
                 obs = sim.step(action, frames=read)
-                history.append(self._encode(obs, mapping) if read else None)
+                history.append(self._encode(obs, mapping, sim.gripper_closed) if read else None)
                 now = (obs.time_s, obs.tcp[2], sim.fingertip_clearance())
                 for key, value in zip(trace, now, strict=True):
                     trace[key].append(round(float(value), 4))
