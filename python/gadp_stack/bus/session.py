@@ -19,6 +19,12 @@ KEEP_ALIVES_PER_LEASE = 4  # Zenoh's default ratio: a peer is declared gone afte
 # supervisor (a second or more, its restart backoff growing) has none declared. Ask again this
 # often until the caller's timeout.
 QUERY_RETRY_S = 0.2
+# Zenoh 1.x by default carries every local message over 3 KB through a 16 MiB shared-memory pool
+# of the publishing process, and a subscriber keeps the pool of a publisher that has died: each
+# restart of the perception node grew the policy and the recorder by about 19 MB that stayed
+# (README, "Endurance"). At this stack's rates (a frame of about 100 kB at 5 Hz) loopback TCP costs
+# little, so the shared memory is off.
+SHARED_MEMORY = False
 
 
 class BusConfigError(ValueError):
@@ -29,7 +35,10 @@ def zenoh_config_dict(z: ZenohSettings) -> dict:
     conf: dict = {
         "mode": z.mode,
         "scouting": {"multicast": {"enabled": z.multicast_scouting}},
-        "transport": {"link": {"tx": {"lease": z.lease_ms, "keep_alive": KEEP_ALIVES_PER_LEASE}}},
+        "transport": {
+            "link": {"tx": {"lease": z.lease_ms, "keep_alive": KEEP_ALIVES_PER_LEASE}},
+            "shared_memory": {"enabled": SHARED_MEMORY},
+        },
     }
     if z.listen:
         conf["listen"] = {"endpoints": list(z.listen)}
