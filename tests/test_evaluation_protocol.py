@@ -237,3 +237,5 @@ def test_the_extended_mapping_needs_the_mapping_and_is_recorded_only_when_on(tmp
     for ablation in ("no-mapping", "paper-no-projection"):
         with pytest.raises(EvaluationError, match="--extended-mapping"):
             protocol_for(*args, ablation, "joint", extended_mapping=True)
+    with pytest.raises(EvaluationError, match="wrist self-filter"):
+        protocol_for(*args, "none", "joint", wrist_self_filter=False, extended_mapping=True)

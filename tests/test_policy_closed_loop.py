@@ -3,6 +3,10 @@ evaluation seeds (never trained on), two grippers. Short, but it fails if the po
 the two episodes are ones the shipped policy succeeds on in `gadp eval --randomize` (README); its
 success rate over many episodes is the evaluation's figure, not this test's."""
 
+import copy
+import dataclasses
+
+import numpy as np
 import pytest
 
 from gadp_stack.core import GripperMapping, GripperProfile
@@ -109,5 +113,10 @@ def test_the_extended_mapping_reads_the_closed_jaw_unscaled_and_the_view_from_g0
             assert (state_ext[:6] == state_paper[:6]).all()
             shifted = shifted_depth(obs.wrist_depth, -mapping.height_offset_m)
             assert (maps_ext == pipeline.maps(shifted[None], None, None)[0]).all()
+        assert not np.array_equal(shifted, obs.wrist_depth)  # the view did move
+        unmapped = copy.copy(policy)
+        unmapped.cfg = dataclasses.replace(policy.cfg, use_mapping=False)
+        with pytest.raises(ValueError, match="mapping on"):
+            PolicyRunner(unmapped, pipeline, extended_mapping=True)
     finally:
         sim.close()

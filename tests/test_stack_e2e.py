@@ -40,6 +40,7 @@ FUZZ_CASES = int(os.environ.get("GADP_FUZZ_CASES", "1500"))
 FUZZ_QUERIES = 30  # per queryable
 QUERY_TIMEOUT_S = 10.0  # a loaded node answers a garbage query within its loop's next pass
 SETTLE_S = 30.0  # how long the nodes may take to work through the flood's backlog
+SETTLED_FOR_S = 1.0  # refusal counts unchanged this long (5 heartbeats at 5 Hz) count as settled
 G3 = REPO_ROOT / "configs" / "grippers" / "G3.yaml"
 BAD_GRIPPER = REPO_ROOT / "tests" / "fixtures" / "grippers" / "invalid-nan.yaml"
 
@@ -95,15 +96,24 @@ def refusals_of(counters: dict[str, int]) -> dict[str, int]:
 
 
 def settled_counters(watch: BusWatch, nodes, since: float) -> dict[str, dict[str, int]]:
-    """Each node's counters once two of its heartbeats after `since` agree: a node works through
-    the flood's backlog after the last message was sent, so a fixed wait reads it too early (a
-    10 000-case run did). After `SETTLE_S` the last heartbeats are returned as they are."""
+    """Each node's counters once its refusal counts have not changed for `SETTLED_FOR_S` of
+    heartbeats after `since`: a node works through the flood's backlog after the last message was
+    sent, so a fixed wait reads it too early (a 10 000-case run did). After `SETTLE_S` the last
+    heartbeats are returned as they are."""
     deadline = time.monotonic() + SETTLE_S
+    changed: dict[str, tuple[dict, float]] = {}  # per node: its refusals, and since when
     while True:
-        beats = {n: [b.counters for b in watch.of(msg.Heartbeat, since) if b.header.node == n] for n in nodes}
-        settled = all(len(b) >= 2 and refusals_of(b[-1]) == refusals_of(b[-2]) for b in beats.values())
-        if settled or time.monotonic() > deadline:
-            return {n: b[-1] if b else {} for n, b in beats.items()}
+        now = time.monotonic()
+        latest = {}
+        for n in nodes:
+            beats = [b.counters for b in watch.of(msg.Heartbeat, since) if b.header.node == n]
+            latest[n] = beats[-1] if beats else {}
+            refusals = refusals_of(latest[n])
+            if not beats or changed.get(n, (None, 0.0))[0] != refusals:
+                changed[n] = (refusals if beats else None, now)
+        settled = all(changed[n][0] is not None and now - changed[n][1] >= SETTLED_FOR_S for n in nodes)
+        if settled or now > deadline:
+            return latest
         time.sleep(0.1)
 
 

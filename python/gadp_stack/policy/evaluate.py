@@ -127,11 +127,15 @@ def protocol_for(
             f"--ablation {ablation}: ablations switch off parts of ours; {checkpoint} is the "
             f"{cfg.method} baseline, evaluated as it was trained"
         )
-    if extended_mapping and not cfg.use_mapping:
+    if extended_mapping and not (cfg.use_mapping and cfg.use_gstar):
         raise EvaluationError(
-            f"--extended-mapping extends the gripper mapping, which is off here (method {cfg.method}, "
-            f"ablation {ablation})"
+            f"--extended-mapping maps the wrist depth for G* and extends the gripper mapping: method "
+            f"{cfg.method}, ablation {ablation} reads {cfg.wrist_input} with the mapping "
+            f"{'on' if cfg.use_mapping else 'off'}"
         )
+    if extended_mapping and not wrist_self_filter:
+        # Unfiltered, the fingers nearer the wrist camera than the shift would land behind it.
+        raise EvaluationError("--extended-mapping needs the wrist self-filter (drop --no-wrist-self-filter)")
     if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
         raise EvaluationError(
             f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "

@@ -153,6 +153,7 @@ def _nominal(p: dict) -> bool:
         list(p["grippers"]) == list(PAPER_GRIPPERS)
         and _nominal_cell(p)
         and p.get("projection_steps_override") is None
+        and not p.get("extended_mapping")  # beyond the paper's mapping: a variant too
     )
 
 

@@ -7,7 +7,7 @@ from collections import deque
 
 import numpy as np
 
-from gadp_stack.core import GripperMapping, GripperProfile
+from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
@@ -30,7 +30,9 @@ class PolicyRunner:
         self.policy = policy
         self.cfg = policy.cfg
         self.pipeline = pipeline
-        self.extended_mapping = extended_mapping and policy.cfg.use_mapping
+        if extended_mapping and not (policy.cfg.use_mapping and policy.cfg.use_gstar):
+            raise ValueError("the extended mapping needs the gripper mapping on and G* as the wrist input")
+        self.extended_mapping = extended_mapping
         self.base = GripperProfile.load(BASE_GRIPPER)
         self._samplers: dict[str, Sampler] = {}
 
@@ -42,8 +44,9 @@ class PolicyRunner:
         wrist_depth = obs.wrist_depth
         if self.extended_mapping:
             wrist_depth = shifted_depth(wrist_depth, -mapping.height_offset_m)
-            if closed:
-                state[6] = obs.proprio[6]
+            if closed:  # from the close command on: while the jaw still moves, the policy's hold
+                # (`GADPPolicy._normalized_state`) keeps the unscaled width inside G0's range
+                state[PROPRIO_WIDTH_COLUMN] = obs.proprio[PROPRIO_WIDTH_COLUMN]
         return (
             self.pipeline.points(cloud),
             state,

@@ -16,7 +16,7 @@ import numpy as np
 # Fixed-point passes of the inverse warp: each re-reads the source depth at the pixel the last
 # pass found. Two settle a smooth surface; the rest settle pixels beside a depth step.
 WARP_PASSES = 4
-MIN_DEPTH_M = 1e-3  # a point the moved camera would pass keeps a positive depth
+MIN_DEPTH_M = 1e-3  # a point the moved camera would pass keeps a positive depth; no pixel divides by 0
 
 
 def shifted_depth(depth: np.ndarray, shift_m: float) -> np.ndarray:
@@ -37,14 +37,15 @@ def shifted_depth(depth: np.ndarray, shift_m: float) -> np.ndarray:
         """A fixed point of: the moved camera's pixel sees depth z, so it sees the source pixel
         where (u - cx) / (u' - cx) = (z - shift) / z. Returns the depth and whether it is one."""
         for _ in range(WARP_PASSES + 1):
-            scale = np.maximum(z - shift_m, MIN_DEPTH_M) / z
+            scale = np.maximum(z - shift_m, MIN_DEPTH_M) / np.maximum(z, MIN_DEPTH_M)
             us = np.clip(np.rint(cx + (u - cx) * scale), 0, w - 1).astype(np.intp)
             vs = np.clip(np.rint(cy + (v - cy) * scale), 0, h - 1).astype(np.intp)
             z, previous = source[vs, us], z
         return z, z == previous
 
     # Beside a depth step both the near and the far surface can be fixed points; the near one
-    # hides the far (a z-buffer). One search starts on the far side, one from the nearest depth.
+    # hides the far (a z-buffer). One search starts on the far side, one from the nearest depth;
+    # where neither settles, the far search's last value stands.
     far, far_ok = settle(source)
     near, near_ok = settle(np.full_like(source, source.min()))
     z = np.where(near_ok & (~far_ok | (near < far)), near, far)

@@ -17,14 +17,15 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import zenoh
 from rich.table import Table
 
 from gadp_stack import terminal
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
+from gadp_stack.bus.session import open_session
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.stack.controller_node import JOURNAL_NAME
+from gadp_stack.stack.profile import ZenohSettings
 
 OBS_BYTES = 34_000  # points (512 x 3 float32) + G* (84 x 84 float32) + header
 CHUNK_BYTES = 600
@@ -55,7 +56,7 @@ def _pct(xs: list[float]) -> tuple[float, float]:
 
 def pong(namespace: str) -> None:
     """Echo side of the raw ping-pong (its own process): answers every ping with a chunk-sized pong."""
-    s = zenoh.open(zenoh.Config())
+    s = open_session(ZenohSettings())  # the stack's own transport settings
     back = s.declare_publisher(f"bench/{namespace}/pong")
     reply = bytes(CHUNK_BYTES)
     s.declare_subscriber(
@@ -66,7 +67,7 @@ def pong(namespace: str) -> None:
 
 
 def ping(namespace: str, stop: threading.Event, rtts: list[float]) -> None:
-    s = zenoh.open(zenoh.Config())
+    s = open_session(ZenohSettings())  # the stack's own transport settings
     got: dict[int, float] = {}
     s.declare_subscriber(
         f"bench/{namespace}/pong",
