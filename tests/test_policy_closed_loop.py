@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gadp_stack.core import GripperMapping, GripperProfile
+from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import REPO_ROOT, gripper_profile_path
 from gadp_stack.policy.checkpoint import load_policy
@@ -103,17 +103,18 @@ def test_the_extended_mapping_reads_the_closed_jaw_unscaled_and_the_view_from_g0
     try:
         obs = sim.reset(EVALUATION_SEEDS.start)
         mapping = GripperMapping(paper.base, profile)
-        width = obs.proprio[6]
+        w = PROPRIO_WIDTH_COLUMN
+        width = obs.proprio[w]
         assert mapping.width_scale == pytest.approx(0.08 / 0.06)
+        shifted = shifted_depth(obs.wrist_depth, -mapping.height_offset_m)
+        assert not np.array_equal(shifted, obs.wrist_depth)  # the view does move
         for closed in (False, True):
             _, state_paper, maps_paper = paper._encode(obs, mapping, closed)
             _, state_ext, maps_ext = extended._encode(obs, mapping, closed)
-            assert state_paper[6] == pytest.approx(mapping.width_scale * width, rel=1e-6)
-            assert state_ext[6] == pytest.approx(width if closed else mapping.width_scale * width, rel=1e-6)
-            assert (state_ext[:6] == state_paper[:6]).all()
-            shifted = shifted_depth(obs.wrist_depth, -mapping.height_offset_m)
+            assert state_paper[w] == pytest.approx(mapping.width_scale * width, rel=1e-6)
+            assert state_ext[w] == pytest.approx(width if closed else mapping.width_scale * width, rel=1e-6)
+            assert (state_ext[:w] == state_paper[:w]).all()
             assert (maps_ext == pipeline.maps(shifted[None], None, None)[0]).all()
-        assert not np.array_equal(shifted, obs.wrist_depth)  # the view did move
         unmapped = copy.copy(policy)
         unmapped.cfg = dataclasses.replace(policy.cfg, use_mapping=False)
         with pytest.raises(ValueError, match="mapping on"):

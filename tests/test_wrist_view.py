@@ -46,9 +46,9 @@ def test_no_shift_is_the_image_itself_and_a_non_finite_shift_is_refused():
 
 
 def test_the_reprojection_matches_the_wrist_camera_moved_to_the_base_grippers_offset():
-    """A 26 cm gripper's wrist view re-projected by -dh equals (to a few mm at the median) the
-    view of the emulator's wrist camera moved -dh along its axis, where it would sit above G0's
-    TCP; at the image's rim and depth steps the warp picks neighbouring pixels."""
+    """A 26 cm gripper's wrist view re-projected by -dh equals the view of the emulator's wrist
+    camera moved -dh along its axis, where it would sit above G0's TCP: under 1 mm at the median,
+    under 5 mm on 90 % of pixels (at depth steps the warp picks neighbouring pixels)."""
     sim = PandaSim(
         GripperProfile.load(f"{FIXTURES}/extra-long-narrow.yaml"),
         SimConfig(scene=SceneConfig(randomize_object=True)),
