@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
+from gadp_stack.core import PROPRIO_WIDTH_COLUMN, PROPRIO_YAW_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import REPO_ROOT, gripper_profile_path
 from gadp_stack.policy.checkpoint import load_policy
@@ -121,3 +121,33 @@ def test_the_extended_mapping_reads_the_closed_jaw_unscaled_and_the_view_from_g0
             PolicyRunner(unmapped, pipeline, extended_mapping=True)
     finally:
         sim.close()
+
+
+def test_the_jaw_alignment_turns_the_tool_to_the_blocks_yaw_and_the_policy_sees_it_unturned(one_torch_thread):
+    """A 6 cm jaw on a block turned more than 0.15 rad: before the jaw closes, the tool turns to
+    the block's yaw (within the wrist camera's 2-3 mm pixels' worth); the policy's proprio yaw
+    stays the home yaw throughout, and its own rotation outputs are not executed."""
+    policy = load_policy(CHECKPOINT)
+    pipeline = ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS))
+    runner = PolicyRunner(policy, pipeline, extended_mapping=True, align_jaw=True)
+    profile = GripperProfile.load(REPO_ROOT / "tests" / "fixtures" / "grippers" / "extra-long-narrow.yaml")
+    held = PandaSim(profile, SimConfig(scene=SceneConfig(randomize_object=True)))
+    with pytest.raises(ValueError, match="tool_yaw"):
+        runner.rollout(held, EVALUATION_SEEDS.start, max_actions=1)
+    held.close()
+    sim = PandaSim(profile, SimConfig(tool_yaw=True, scene=SceneConfig(randomize_object=True)))
+    try:
+        seed = next(s for s in EVALUATION_SEEDS if abs(sim.reset(s) and sim.stats.object_pose[2]) > 0.15)
+        home_yaw = sim.reset(seed).proprio[PROPRIO_YAW_COLUMN]
+        block_yaw = sim.stats.object_pose[2]
+        seen, encode = [], runner._encode
+        runner._encode = lambda *a: seen.append(encode(*a)) or seen[-1]
+        runner.rollout(sim, seed, max_actions=15)
+        assert sim.tool_yaw == pytest.approx(block_yaw, abs=0.06)
+        assert all(state[PROPRIO_YAW_COLUMN] == pytest.approx(home_yaw, abs=0.01) for _, state, _ in seen)
+    finally:
+        sim.close()
+    no_gstar = copy.copy(policy)
+    no_gstar.cfg = dataclasses.replace(policy.cfg, wrist_input="rgb")
+    with pytest.raises(ValueError, match="G\\*"):
+        PolicyRunner(no_gstar, pipeline, align_jaw=True)

@@ -16,7 +16,7 @@ from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.policy.data import provenance
 from gadp_stack.sim.check import measure
 from gadp_stack.sim.collect import collect
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.env import TOOL_YAW_LIMIT_RAD, TOOL_YAW_STEP_LIMIT_RAD, PandaSim, SimConfig
 from gadp_stack.sim.expert import run_episode
 from gadp_stack.sim.grippers import GripperBuildError
 from gadp_stack.sim.scene import SceneConfig
@@ -335,3 +335,34 @@ def test_a_table_height_error_raises_the_table_object_and_bin_and_the_clearance_
     assert nominal.fingertip_clearance() - raised.fingertip_clearance() == pytest.approx(error, abs=1e-6)
     with pytest.raises(ValueError, match="table_height_error_m"):
         SceneConfig(table_height_error_m=-0.03)
+
+
+def test_the_tool_turns_about_its_own_axis_by_the_actions_yaw_only_when_tool_yaw_is_on():
+    """Off (the default, as the demonstrations ran), an action's rotations are held. On, its yaw
+    turns the tool about its downward axis, bounded per action and in all: the TCP stays, and the
+    wrist camera, fixed to the hand, sees the jaw along the same image axis."""
+    turn = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0])  # 1 rad asked: far over the bound
+    held = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False))
+    start = held.reset(seed=0)
+    after = held.step(turn)
+    assert held.tool_yaw == 0.0 and after.proprio[5] == pytest.approx(start.proprio[5], abs=1e-3)
+    sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(tool_yaw=True))
+    try:
+        start = sim.reset(seed=0)
+        jaw, tips = sim.jaw_direction_in_wrist_image(), sim.fingertip_depth_in_wrist_camera()
+        for k in range(1, 4):
+            obs = sim.step(turn)
+            assert sim.tool_yaw == pytest.approx(k * TOOL_YAW_STEP_LIMIT_RAD)
+            assert obs.proprio[5] - start.proprio[5] == pytest.approx(sim.tool_yaw, abs=0.005)
+            assert np.linalg.norm(obs.tcp - start.tcp) < 0.001
+        assert sim.jaw_direction_in_wrist_image() == pytest.approx(jaw, abs=1e-3)
+        assert sim.fingertip_depth_in_wrist_camera() == pytest.approx(tips, abs=1e-3)
+        sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))  # the new hand keeps the yaw
+        obs = sim.step(np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]))
+        assert obs.proprio[5] - start.proprio[5] == pytest.approx(3 * TOOL_YAW_STEP_LIMIT_RAD, abs=0.005)
+        for _ in range(int(TOOL_YAW_LIMIT_RAD / TOOL_YAW_STEP_LIMIT_RAD) + 2):
+            sim.step(turn)
+        assert sim.tool_yaw == TOOL_YAW_LIMIT_RAD
+        assert sim.reset(seed=0) is not None and sim.tool_yaw == 0.0
+    finally:
+        sim.close()

@@ -18,6 +18,7 @@ EPS_SAFE_DEFAULT_M: float
 MAX_HORIZON: int
 PROJECTION_MODES: list[str]
 PROPRIO_WIDTH_COLUMN: int
+PROPRIO_YAW_COLUMN: int
 
 class GadpError(ValueError): ...
 

@@ -26,6 +26,8 @@ use crate::profile::GripperProfile;
 
 /// Column of the height in a proprio row `(x, y, z, roll, pitch, yaw, width)`.
 pub const PROPRIO_Z_COLUMN: usize = 2;
+/// Column of the tool yaw in a proprio row `(x, y, z, roll, pitch, yaw, width)`.
+pub const PROPRIO_YAW_COLUMN: usize = 5;
 /// Column of the jaw width in a proprio row `(x, y, z, roll, pitch, yaw, width)`.
 pub const PROPRIO_WIDTH_COLUMN: usize = 6;
 /// Width of a proprio row.

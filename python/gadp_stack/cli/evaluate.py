@@ -87,6 +87,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "(beyond the paper's mapping; ours only)",
     )
     ev.add_argument(
+        "--align-jaw",
+        action="store_true",
+        help="before the jaw closes, turn the tool about its axis to where the object at G*'s centre "
+        "is narrowest across the jaw (beyond the paper, whose tool never turns; G* methods only)",
+    )
+    ev.add_argument(
         "--device",
         default="cpu",
         help="where the policy's networks run in each worker: cpu (default: the workers share the "
@@ -151,6 +157,7 @@ def run(args: argparse.Namespace) -> int:
                 ray_address=args.ray,
                 fingertip_reach_error_m=args.fingertip_reach_error_mm / 1e3,
                 extended_mapping=args.extended_mapping,
+                align_jaw=args.align_jaw,
             )
     except EvaluationError as e:
         Console(stderr=True).print(f"[red]refused[/red] {e}")

@@ -94,6 +94,7 @@ def protocol_for(
     table_height_error_m: float = 0.0,
     fingertip_reach_error_m: float = 0.0,
     extended_mapping: bool = False,
+    align_jaw: bool = False,
 ) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
     last K denoising steps that project) defaults to the checkpoint's; `method`, when given, must
@@ -136,6 +137,11 @@ def protocol_for(
     if extended_mapping and not wrist_self_filter:
         # Unfiltered, the fingers nearer the wrist camera than the shift would land behind it.
         raise EvaluationError("--extended-mapping needs the wrist self-filter (drop --no-wrist-self-filter)")
+    if align_jaw and not cfg.use_gstar:
+        raise EvaluationError(
+            f"--align-jaw turns the jaw to the object at G*'s centre: method {cfg.method}, ablation "
+            f"{ablation} reads {cfg.wrist_input}, not G*"
+        )
     if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
         raise EvaluationError(
             f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "
@@ -185,6 +191,7 @@ def protocol_for(
         "train_grippers": train_grippers,
         # Only when on: the evaluations recorded before the option keep their protocol.
         **({"extended_mapping": True} if extended_mapping else {}),
+        **({"align_jaw": True} if align_jaw else {}),
     }
 
 
@@ -210,6 +217,7 @@ def _init(
     table_height_error_m: float = 0.0,
     fingertip_reach_error_m: float = 0.0,
     extended_mapping: bool = False,
+    align_jaw: bool = False,
 ) -> None:
     from gadp_stack.torch_runtime import torch
 
@@ -226,7 +234,7 @@ def _init(
         policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
     )
     _worker.update(
-        runner=PolicyRunner(policy, pipeline, extended_mapping),
+        runner=PolicyRunner(policy, pipeline, extended_mapping, align_jaw),
         sims={},
         scene=SceneConfig(
             randomize_object=randomize,
@@ -236,6 +244,7 @@ def _init(
         ),
         videos=(videos, Path(video_dir)),
         wrist_self_filter=wrist_self_filter,
+        tool_yaw=align_jaw,
     )
 
 
@@ -279,6 +288,7 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
             wrist_rgb=cfg.wrist_input == "rgb",
             front_rgb=cfg.front_input == "rgb",
             wrist_self_filter=_worker["wrist_self_filter"],
+            tool_yaw=_worker["tool_yaw"],
             scene=dataclasses.replace(_worker["scene"], object=obj),
         )
         _worker["sims"][key] = PandaSim(profile, config)
@@ -384,6 +394,8 @@ def protocol_header(protocol: dict) -> str:
     reach_mm = 1e3 * p.get("fingertip_reach_error_m", 0.0)
     if reach_mm:
         calibration += f"; fingertips built reaching {reach_mm:+g} mm lower than their profiles say"
+    if p.get("align_jaw"):
+        calibration += "; jaw turned to the object's narrowest yaw before it closes"
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",
@@ -420,6 +432,7 @@ def evaluate(
     ray_address: str | None = None,
     fingertip_reach_error_m: float = 0.0,
     extended_mapping: bool = False,
+    align_jaw: bool = False,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
     also writes an animated GIF of the front camera for that many trials per cell.
@@ -429,7 +442,8 @@ def evaluate(
     reaching that much lower below the TCP than the profile says. `ray_address` runs the episodes
     as tasks on that Ray cluster instead of local worker processes. `wrist_self_filter` off feeds
     GG-CNN the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`).
-    `extended_mapping` maps the wrist view and the closed jaw's width too (see `PolicyRunner`)."""
+    `extended_mapping` maps the wrist view and the closed jaw's width too, `align_jaw` turns the
+    jaw to the object's narrowest yaw before it closes (see `PolicyRunner`)."""
     protocol = protocol_for(
         checkpoint,
         grippers,
@@ -446,6 +460,7 @@ def evaluate(
         table_height_error_m,
         fingertip_reach_error_m,
         extended_mapping,
+        align_jaw,
     )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
@@ -484,6 +499,7 @@ def evaluate(
             table_height_error_m,
             fingertip_reach_error_m,
             extended_mapping,
+            align_jaw,
         )
         with Progress(*columns) as progress, log.open("a") as sink:
             task = progress.add_task(

@@ -38,18 +38,27 @@ class ObservationPipeline:
         return (mapping.map_proprio(rows) if self.cfg.use_mapping else rows).astype(np.float32)
 
     def maps(
-        self, wrist_depth: np.ndarray, wrist_rgb: np.ndarray | None, front_rgb: np.ndarray | None = None
+        self,
+        wrist_depth: np.ndarray,
+        wrist_rgb: np.ndarray | None,
+        front_rgb: np.ndarray | None = None,
+        quality: np.ndarray | None = None,
     ) -> np.ndarray:
         """`(N, H, W)` wrist depth, `(N, H, W, 3)` wrist RGB and fixed-camera RGB ->
         `(N, C, map_size, map_size)` float32: the wrist input's channels (G* or RGB), then the fixed
-        camera's (C = 0 for a method that reads no image)."""
+        camera's (C = 0 for a method that reads no image). `quality`: GG-CNN's maps of
+        `wrist_depth`, when the caller has them already."""
         front = self.front_view(front_rgb) if self.cfg.front_channels else None
-        return self.stack(self.wrist_view(wrist_depth, wrist_rgb), front)
+        return self.stack(self.wrist_view(wrist_depth, wrist_rgb, quality), front)
 
-    def wrist_view(self, wrist_depth: np.ndarray, wrist_rgb: np.ndarray | None) -> np.ndarray:
+    def wrist_view(
+        self, wrist_depth: np.ndarray, wrist_rgb: np.ndarray | None, quality: np.ndarray | None = None
+    ) -> np.ndarray:
         """The wrist input's channels: G*, the RGB image, or none."""
         if self.cfg.use_gstar:
-            g = torch.from_numpy(gstar(self.grasp.quality(np.asarray(wrist_depth))))[:, None]
+            if quality is None:
+                quality = self.grasp.quality(np.asarray(wrist_depth))
+            g = torch.from_numpy(gstar(quality))[:, None]
             size = (self.cfg.map_size, self.cfg.map_size)
             return torch.nn.functional.interpolate(g, size=size, mode="nearest").numpy()
         if self.cfg.wrist_channels:

@@ -154,6 +154,7 @@ def _nominal(p: dict) -> bool:
         and _nominal_cell(p)
         and p.get("projection_steps_override") is None
         and not p.get("extended_mapping")  # beyond the paper's mapping: a variant too
+        and not p.get("align_jaw")  # beyond the paper's fixed tool orientation: a variant too
     )
 
 

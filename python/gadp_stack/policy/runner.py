@@ -7,8 +7,9 @@ from collections import deque
 
 import numpy as np
 
-from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
+from gadp_stack.core import PROPRIO_WIDTH_COLUMN, PROPRIO_YAW_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
+from gadp_stack.policy.jaw_alignment import JawAlignment
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
 from gadp_stack.policy.wrist_view import shifted_depth
@@ -22,23 +23,42 @@ class PolicyRunner:
     and width: the wrist camera's view (`wrist_view.shifted_depth`) and, while the gripper is
     commanded closed, the jaw width unscaled. A hand closed on an object measures the object,
     which the base gripper would measure too; scaled by alpha, a 6 cm jaw closed on the 5 cm block
-    reads 6.7 cm, a width the demonstrations show only while the jaw moves."""
+    reads 6.7 cm, a width the demonstrations show only while the jaw moves.
+
+    `align_jaw` turns the tool until the object at G*'s centre is narrowest across the jaw, before
+    the jaw closes (`jaw_alignment`); the emulator must turn the tool (`SimConfig.tool_yaw`)."""
 
     def __init__(
-        self, policy: GADPPolicy, pipeline: ObservationPipeline, extended_mapping: bool = False
+        self,
+        policy: GADPPolicy,
+        pipeline: ObservationPipeline,
+        extended_mapping: bool = False,
+        align_jaw: bool = False,
     ) -> None:
         self.policy = policy
         self.cfg = policy.cfg
         self.pipeline = pipeline
         if extended_mapping and not (policy.cfg.use_mapping and policy.cfg.use_gstar):
             raise ValueError("the extended mapping needs the gripper mapping on and G* as the wrist input")
+        if align_jaw and not policy.cfg.use_gstar:
+            raise ValueError(
+                "the jaw alignment turns to the object at G*'s centre: it needs G* as the wrist input"
+            )
         self.extended_mapping = extended_mapping
+        self.align_jaw = align_jaw
         self.base = GripperProfile.load(BASE_GRIPPER)
         self._samplers: dict[str, Sampler] = {}
 
     def _encode(
-        self, obs: Observation, mapping: GripperMapping, closed: bool
+        self,
+        obs: Observation,
+        mapping: GripperMapping,
+        closed: bool,
+        alignment: JawAlignment | None = None,
+        tool_yaw: float = 0.0,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The policy's inputs from one observation. With `alignment`, the wrist view also updates
+        its target (until `closed`), and the proprio yaw is shown without the tool's `tool_yaw`."""
         cloud = obs.point_cloud_self_filtered if self.cfg.self_filter else obs.point_cloud
         state = self.pipeline.state(obs.proprio, mapping)[0]
         wrist_depth = obs.wrist_depth
@@ -47,6 +67,14 @@ class PolicyRunner:
             if closed:  # from the close command on: while the jaw still moves, the policy's hold
                 # (`GADPPolicy._normalized_state`) keeps the unscaled width inside G0's range
                 state[PROPRIO_WIDTH_COLUMN] = obs.proprio[PROPRIO_WIDTH_COLUMN]
+        quality = None
+        if alignment is not None:
+            quality = self.pipeline.grasp.quality(wrist_depth)
+            if not closed:
+                alignment.observe(wrist_depth, quality, tool_yaw)
+            # On the branch of the home yaw (about -pi here: a plain wrap could flip it to +pi).
+            unturned = obs.proprio[PROPRIO_YAW_COLUMN] - tool_yaw - alignment.home_yaw
+            state[PROPRIO_YAW_COLUMN] = alignment.home_yaw + np.angle(np.exp(1j * unturned))
         return (
             self.pipeline.points(cloud),
             state,
@@ -54,6 +82,7 @@ class PolicyRunner:
                 wrist_depth[None],
                 None if obs.wrist_rgb is None else obs.wrist_rgb[None],
                 None if obs.front_rgb is None else obs.front_rgb[None],
+                quality=None if quality is None else quality[None],
             )[0],
         )
 
@@ -82,8 +111,22 @@ class PolicyRunner:
         of each executed chunk)."""
         obs = sim.reset(seed)
         mapping = GripperMapping(self.base, sim.profile)
+        alignment = None
+        if self.align_jaw:
+            if not sim.config.tool_yaw:
+                raise ValueError("the jaw alignment turns the tool: the emulator needs tool_yaw on")
+            # The depth it reads is the one G* reads: with the extended mapping, from a camera moved
+            # `-dh` along its axis, towards the fingertips.
+            shift = -mapping.height_offset_m if self.extended_mapping else 0.0
+            alignment = JawAlignment(
+                sim.jaw_direction_in_wrist_image(),
+                sim.fingertip_depth_in_wrist_camera() - shift,
+                sim.cameras["wrist"].fovy,
+                obs.proprio[PROPRIO_YAW_COLUMN],
+            )
         history = deque(
-            [self._encode(obs, mapping, False)] * self.cfg.n_obs_steps, maxlen=self.cfg.n_obs_steps
+            [self._encode(obs, mapping, False, alignment)] * self.cfg.n_obs_steps,
+            maxlen=self.cfg.n_obs_steps,
         )
         sampler = self._sampler(sim.profile, seed, list(history), sim.keepout_boxes)
         statuses: dict[str, int] = {}
@@ -100,8 +143,14 @@ class PolicyRunner:
             n = len(result.actions)
             for j, action in enumerate(result.actions):
                 read = j >= n - self.cfg.n_obs_steps
+                if alignment is not None:  # the policy never learned to turn: its rotations go
+                    action = action.copy()
+                    action[3:6] = 0.0
+                    action[5] = alignment.yaw_step(sim.tool_yaw)
                 obs = sim.step(action, frames=read)
-                history.append(self._encode(obs, mapping, sim.gripper_closed) if read else None)
+                history.append(
+                    self._encode(obs, mapping, sim.gripper_closed, alignment, sim.tool_yaw) if read else None
+                )
                 now = (obs.time_s, obs.tcp[2], sim.fingertip_clearance())
                 for key, value in zip(trace, now, strict=True):
                     trace[key].append(round(float(value), 4))

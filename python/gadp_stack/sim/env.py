@@ -56,6 +56,12 @@ DROP_AFTER_S = 0.1
 START_OFFSET_MIN_M = np.array([-0.05, -0.05, -0.06])
 START_OFFSET_MAX_M = np.array([0.05, 0.05, 0.08])
 START_IK_ITERATIONS = 80
+# Tool yaw (`SimConfig.tool_yaw`): the most one action turns the tool about its downward axis, and
+# the most it turns away from the home orientation (rad). 0.1 rad per 0.5 s action is 0.2 rad/s,
+# a tenth of the Panda's wrist joint speed limit (2.61 rad/s, datasheet); a quarter turn either
+# way keeps joint 7 (home 0.785 rad) inside its +-2.90 rad range.
+TOOL_YAW_STEP_LIMIT_RAD = 0.1
+TOOL_YAW_LIMIT_RAD = np.pi / 2
 # Failure causes of an episode, in the order they are judged.
 _NOT_TOUCHING = np.zeros(3, dtype=bool)
 CLEARANCE_GATE_M = 0.02
@@ -85,6 +91,10 @@ class SimConfig:
     wrist_self_filter: bool = True
     # Start each episode from a random TCP offset of the home pose (demonstrations only).
     randomize_start: bool = False
+    # Turn the tool about its downward axis by the action's yaw (a[5]; roll and pitch stay held).
+    # Off, every rotation is held, as in the reference implementation and the demonstrations:
+    # a policy's near-zero rotation outputs then move nothing.
+    tool_yaw: bool = False
     scene: SceneConfig = field(default_factory=SceneConfig)
 
     def __post_init__(self) -> None:
@@ -434,6 +444,8 @@ class PandaSim:
             self.controller.reset(d.qpos[:7])
         d.ctrl[:7] = d.qpos[:7]
         self.target = self.controller.commanded_tcp()
+        self._tool_home = self.controller.orientation.copy()
+        self.tool_yaw = 0.0
         self.gripper_closed = False
         self._touching = np.zeros(3, dtype=bool)
         self._untouched_s = 0.0
@@ -560,8 +572,13 @@ class PandaSim:
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action {a.tolist()} is not finite: refused before it reaches a motor")
         delta = np.clip(a[:3], -ARM_STEP_LIMIT_M, ARM_STEP_LIMIT_M)
-        # Rotations (a[3:6]) are accepted but held: the tool keeps its downward orientation, as
-        # in the reference implementation.
+        # Roll and pitch (a[3:5]) are accepted but held: the tool keeps pointing down, as in the
+        # reference implementation; the yaw too unless `tool_yaw`.
+        yaw_start = self.tool_yaw
+        yaw_goal = yaw_start
+        if self.config.tool_yaw:
+            step = np.clip(a[5], -TOOL_YAW_STEP_LIMIT_RAD, TOOL_YAW_STEP_LIMIT_RAD)
+            yaw_goal = float(np.clip(yaw_start + step, -TOOL_YAW_LIMIT_RAD, TOOL_YAW_LIMIT_RAD))
         self.gripper_closed = bool(a[7] > a[6])
         d = self.data
         d.ctrl[self.actuator_id] = self.gripper.ctrl_close if self.gripper_closed else self.gripper.ctrl_open
@@ -571,12 +588,37 @@ class PandaSim:
         ticks = int(round(self.config.action_period_s * self.config.servo_hz))
         for k in range(1, ticks + 1):
             s = 0.5 - 0.5 * np.cos(np.pi * k / ticks)
+            if yaw_goal != yaw_start:
+                self._turn_tool(yaw_start + s * (yaw_goal - yaw_start))
             self._servo_tick(start + s * (goal - start))
             if on_tick is not None:
                 on_tick(k)
         self.target = goal
         self.stats.actions += 1
         return self.observe(frames=frames)
+
+    def _turn_tool(self, yaw: float) -> None:
+        """Commands the tool `yaw` rad about the vertical from its home orientation."""
+        c, s = np.cos(yaw), np.sin(yaw)
+        self.controller.orientation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ self._tool_home
+        self.tool_yaw = yaw
+
+    def jaw_direction_in_wrist_image(self) -> float:
+        """The angle of the jaw's closing axis (pad to pad) in the wrist camera's x-y plane (rad,
+        mod pi). The camera is fixed to the hand, so this is a constant of the mount."""
+        d = self.data
+        left = np.mean([d.geom_xpos[g] for g in self.pads[0]], axis=0)
+        right = np.mean([d.geom_xpos[g] for g in self.pads[1]], axis=0)
+        axis = d.cam_xmat[self.cameras["wrist"].cam_id].reshape(3, 3).T @ (right - left)
+        return float(np.arctan2(axis[1], axis[0]))
+
+    def fingertip_depth_in_wrist_camera(self) -> float:
+        """How far along the wrist camera's optical axis the fingertips lie (m): a constant of the
+        mount while the tool points down, as the camera looks along the tool."""
+        cam_id = self.cameras["wrist"].cam_id
+        rot = self.data.cam_xmat[cam_id].reshape(3, 3)
+        tips = lowest_points(self.model, self.data, self.finger_geom_ids) - self.data.cam_xpos[cam_id]
+        return float(-(tips @ rot)[:, 2].max())  # the camera looks along its -z
 
     def hold_tick(self) -> None:
         """One servo tick holding the commanded target (the arm idles between actions)."""
@@ -757,6 +799,7 @@ class PandaSim:
         mujoco.mj_forward(m, d)
         self.controller.reset(d.qpos[:7])
         self.controller.q_des = q_des
+        self._turn_tool(self.tool_yaw)  # the new hand keeps the commanded yaw, not the measured one
         d.ctrl[:7] = q_des
         # The TCP moved by the length change: re-base the target on the new gripper's TCP.
         self.target = self.controller.commanded_tcp()

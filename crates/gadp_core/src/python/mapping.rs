@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 
 use super::arrays::as_f64_matrix;
 use super::profile::PyGripperProfile;
-use crate::mapping::{GripperMapping, ACTION_DIM, PROPRIO_DIM, PROPRIO_WIDTH_COLUMN};
+use crate::mapping::{GripperMapping, ACTION_DIM, PROPRIO_DIM, PROPRIO_WIDTH_COLUMN, PROPRIO_YAW_COLUMN};
 
 /// The gripper mapping of paper eq. 5 from `base` (G0) to `mounted`:
 /// `z' = z + height_offset_m`, `g' = width_scale * g`.
@@ -92,6 +92,7 @@ impl PyGripperMapping {
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGripperMapping>()?;
     m.add("PROPRIO_WIDTH_COLUMN", PROPRIO_WIDTH_COLUMN)?;
+    m.add("PROPRIO_YAW_COLUMN", PROPRIO_YAW_COLUMN)?;
     m.add("ACTION_DIM", ACTION_DIM)?;
     Ok(())
 }
