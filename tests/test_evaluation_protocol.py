@@ -241,7 +241,7 @@ def test_the_extended_mapping_needs_the_mapping_and_is_recorded_only_when_on(tmp
         protocol_for(*args, "none", "joint", wrist_self_filter=False, extended_mapping=True)
 
 
-def test_the_jaw_alignment_needs_g_star_and_is_recorded_only_when_on(tmp_path):
+def test_the_jaw_alignment_needs_g_star_and_the_wrist_self_filter_and_is_recorded_only_when_on(tmp_path):
     path = checkpoint(tmp_path)
     args = (path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
     plain = protocol_for(*args, "none", "joint")
@@ -251,6 +251,8 @@ def test_the_jaw_alignment_needs_g_star_and_is_recorded_only_when_on(tmp_path):
     assert "jaw turned to the object's narrowest yaw" in protocol_header(
         aligned
     ) and "jaw turned" not in protocol_header(plain)
+    with pytest.raises(EvaluationError, match="wrist self-filter"):
+        protocol_for(*args, "none", "joint", wrist_self_filter=False, align_jaw=True)
     rgb = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, wrist_input="rgb"))
     with pytest.raises(EvaluationError, match="--align-jaw"):
         protocol_for(rgb, *args[1:], "no-gstar", "joint", align_jaw=True)

@@ -1,6 +1,7 @@
 """The jaw alignment's geometry (`policy/jaw_alignment.py`): the narrowest yaw of a square is a face's
-normal, a tie does not turn the tool, the object's top comes out of a depth image at its size, and
-the tool stops turning once the top nears the fingertips."""
+normal, a tie does not turn the tool, the object's top comes out of a depth image at its size and
+where the camera sees it, and the tool stops turning once the top nears the fingertips or the jaw
+closes."""
 
 import numpy as np
 import pytest
@@ -12,7 +13,6 @@ from gadp_stack.policy.jaw_alignment import (
     MAX_ALIGNMENT_RAD,
     TURN_CLEARANCE_M,
     JawAlignment,
-    half_turn,
     narrowest_turn,
     top_points,
 )
@@ -22,6 +22,11 @@ GRID_RAD = 2 * MAX_ALIGNMENT_RAD / (CANDIDATE_TURNS - 1)
 # 5 cm square whose width grows by 5 cm per rad): what the search may miss by.
 SEARCH_TOLERANCE_RAD = 2 * GRID_RAD
 FOVY_DEG = 70.0
+FINGERTIP_DEPTH_M = 0.1
+# Where the alignment reads the top (18 cm from the camera: 2.1 mm pixels); a pixel across the 5 cm
+# square's edge is 0.04 rad of turn.
+TOP_DEPTH_M = 0.18
+PIXEL_TOLERANCE_RAD = 0.04
 
 
 def square(side_m: float, yaw: float, n: int = 41) -> np.ndarray:
@@ -30,15 +35,6 @@ def square(side_m: float, yaw: float, n: int = 41) -> np.ndarray:
     x, y = (a.ravel() for a in np.meshgrid(s, s))
     c, s_ = np.cos(yaw), np.sin(yaw)
     return np.stack([c * x - s_ * y, s_ * x + c * y, np.full_like(x, 0.2)], axis=1)
-
-
-@given(st.floats(-10.0, 10.0))
-def test_half_turn_names_the_same_direction_in_one_half_turn(angle):
-    wrapped = half_turn(angle)
-    assert -np.pi / 2 <= wrapped < np.pi / 2
-    assert np.isclose(np.cos(2 * wrapped), np.cos(2 * angle)) and np.isclose(
-        np.sin(2 * wrapped), np.sin(2 * angle)
-    )
 
 
 @given(st.floats(-0.3, 0.3), st.floats(-np.pi, np.pi), st.floats(-0.3, 0.3))
@@ -56,47 +52,75 @@ def test_a_round_object_gives_no_reason_to_turn():
         assert narrowest_turn(disc, 1.0, tool_yaw) == pytest.approx(tool_yaw, abs=GRID_RAD)
 
 
-def block_view(top_depth: float = 0.25, yaw: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """A wrist depth image of a 5 cm square top, turned `yaw` in the image, `top_depth` from the
-    camera over a table 0.4 m away, and a quality map high on the top's middle."""
+def block_view(
+    top_depth: float = 0.25, yaw: float = 0.0, centre_px: tuple[int, int] = (60, 84)
+) -> tuple[np.ndarray, np.ndarray]:
+    """A 120 x 160 wrist depth image (70 deg vertical field of view) of a 5 cm square top,
+    turned `yaw` in the image (from the u axis towards up), `top_depth` from the camera over a
+    table 0.4 m away, centred on pixel `centre_px` (row, column); and a quality map high on the
+    top's middle. Drawn in pixels: a pixel `k` px right of the centre lies `k * top_depth / f`
+    further along the camera's x, one above it along its y."""
     h, w = 120, 160
     f = 0.5 * h / np.tan(np.deg2rad(FOVY_DEG) / 2)
     v, u = np.indices((h, w))
-    x, y = (u + 0.5 - w / 2) * top_depth / f - 0.01, -(v + 0.5 - h / 2) * top_depth / f
+    right, up = (u - centre_px[1]) * top_depth / f, (centre_px[0] - v) * top_depth / f
     c, s = np.cos(yaw), np.sin(yaw)
-    along, across = c * x + s * y, -s * x + c * y  # the square's own axes
+    along, across = c * right + s * up, -s * right + c * up  # the square's own axes
     on_top = (np.abs(along) <= 0.025) & (np.abs(across) <= 0.025)
     depth = np.where(on_top, top_depth, 0.4).astype(np.float32)
     quality = np.where(on_top & (np.abs(along) <= 0.015) & (np.abs(across) <= 0.015), 0.9, 0.1)
     return depth, quality.astype(np.float32)
 
 
-def test_the_top_comes_out_of_the_depth_image_at_its_size_and_depth():
+def test_the_top_comes_out_of_the_depth_image_at_its_size_depth_and_side():
     depth, quality = block_view()
     points = top_points(depth, quality, FOVY_DEG)
     assert np.all(points[:, 2] == pytest.approx(0.25))
     assert np.ptp(points[:, 0]) == pytest.approx(0.05, abs=0.005)
     assert np.ptp(points[:, 1]) == pytest.approx(0.05, abs=0.005)
     assert top_points(depth, np.zeros_like(quality), FOVY_DEG) is None  # G* blank: nothing to align to
+    # MuJoCo's camera frame: x to the image's right, y to its top (rows count down).
+    upper_right = top_points(*block_view(centre_px=(30, 120)), FOVY_DEG)
+    assert upper_right[:, 0].mean() > 0.03 and upper_right[:, 1].mean() > 0.03
+    lower_left = top_points(*block_view(centre_px=(90, 40)), FOVY_DEG)
+    assert lower_left[:, 0].mean() < -0.03 and lower_left[:, 1].mean() < -0.03
+
+
+def alignment() -> JawAlignment:
+    return JawAlignment(
+        jaw_in_image=np.pi / 2, fingertip_depth_m=FINGERTIP_DEPTH_M, fovy_deg=FOVY_DEG, home_yaw=-np.pi
+    )
 
 
 def test_the_tool_turns_until_the_top_nears_the_fingertips_and_then_no_more():
     """The jaw lies along the image's y axis; the top, seen with the tool turned 0.1 rad, is turned
     another 0.2 rad from it: the tool is to turn to 0.3 rad."""
-    depth, quality = block_view(top_depth=0.25, yaw=0.2)
-    alignment = JawAlignment(
-        jaw_in_image=np.pi / 2, fingertip_depth_m=0.15, fovy_deg=FOVY_DEG, home_yaw=-np.pi
-    )
-    alignment.observe(depth, quality, tool_yaw=0.1)
-    assert alignment.target_yaw == pytest.approx(0.3, abs=SEARCH_TOLERANCE_RAD)
-    assert alignment.yaw_step(0.1) == pytest.approx(0.2, abs=SEARCH_TOLERANCE_RAD)
-    alignment.observe(*block_view(yaw=-0.3)[:1], np.zeros_like(quality), tool_yaw=0.3)  # blank G*
-    assert alignment.target_yaw == pytest.approx(0.3, abs=SEARCH_TOLERANCE_RAD) and not alignment.settled
-    near, near_quality = block_view(top_depth=0.15 + TURN_CLEARANCE_M - 0.001, yaw=-0.2)
-    alignment.observe(near, near_quality, tool_yaw=0.25)
-    assert alignment.settled and alignment.yaw_step(0.25) == 0.0
-    alignment.observe(depth, quality, tool_yaw=0.25)  # settled for good
-    assert alignment.settled and alignment.target_yaw == pytest.approx(0.3, abs=SEARCH_TOLERANCE_RAD)
+    depth, quality = block_view(top_depth=TOP_DEPTH_M, yaw=0.2)
+    jaw = alignment()
+    jaw.observe(depth, quality, tool_yaw=0.1)
+    assert jaw.target_yaw == pytest.approx(0.3, abs=PIXEL_TOLERANCE_RAD)
+    assert jaw.yaw_step(0.1) == pytest.approx(0.2, abs=PIXEL_TOLERANCE_RAD)
+    target = jaw.target_yaw
+    jaw.observe(depth, np.zeros_like(quality), tool_yaw=0.3)  # blank G*, nothing near: the target stays
+    assert jaw.target_yaw == target and not jaw.settled
+    near, near_quality = block_view(top_depth=FINGERTIP_DEPTH_M + TURN_CLEARANCE_M - 0.001, yaw=-0.2)
+    jaw.observe(near, near_quality, tool_yaw=0.25)
+    assert jaw.settled and jaw.yaw_step(0.25) == 0.0
+    jaw.observe(depth, quality, tool_yaw=0.25)  # settled for good
+    assert jaw.settled and jaw.target_yaw == target
+
+
+def test_the_tool_stops_turning_when_the_jaw_closes_or_anything_nears_the_fingertips_unseen_by_g_star():
+    depth, quality = block_view(top_depth=TOP_DEPTH_M, yaw=0.2)
+    closing = alignment()
+    closing.observe(depth, quality, tool_yaw=0.0)
+    assert closing.yaw_step(0.0) > 0.1
+    closing.settle()
+    assert closing.yaw_step(0.0) == 0.0
+    blind = alignment()
+    near, _ = block_view(top_depth=FINGERTIP_DEPTH_M + TURN_CLEARANCE_M - 0.001)
+    blind.observe(near, np.zeros_like(quality), tool_yaw=0.0)
+    assert blind.settled
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf])

@@ -19,7 +19,7 @@ from gadp_stack.policy.runner import PolicyRunner
 from gadp_stack.policy.train import GGCNN_WEIGHTS
 from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.seeds import EVALUATION_SEEDS
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.env import TOOL_YAW_STEP_LIMIT_RAD, PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
 
 CHECKPOINT = REPO_ROOT / "models" / "policy" / "cpu.safetensors"
@@ -137,14 +137,25 @@ def test_the_jaw_alignment_turns_the_tool_to_the_blocks_yaw_and_the_policy_sees_
     held.close()
     sim = PandaSim(profile, SimConfig(tool_yaw=True, scene=SceneConfig(randomize_object=True)))
     try:
-        seed = next(s for s in EVALUATION_SEEDS if abs(sim.reset(s) and sim.stats.object_pose[2]) > 0.15)
+
+        def block_yaw(seed: int) -> float:
+            sim.reset(seed)
+            return sim.stats.object_pose[2]
+
+        seed = next(s for s in EVALUATION_SEEDS if abs(block_yaw(s)) > 0.15)
+        turned = block_yaw(seed)
         home_yaw = sim.reset(seed).proprio[PROPRIO_YAW_COLUMN]
-        block_yaw = sim.stats.object_pose[2]
         seen, encode = [], runner._encode
         runner._encode = lambda *a: seen.append(encode(*a)) or seen[-1]
+        executed, step = [], sim.step
+        sim.step = lambda action, **kw: executed.append(action) or step(action, **kw)
         runner.rollout(sim, seed, max_actions=15)
-        assert sim.tool_yaw == pytest.approx(block_yaw, abs=0.06)
+        assert sim.tool_yaw == pytest.approx(turned, abs=0.06)
         assert all(state[PROPRIO_YAW_COLUMN] == pytest.approx(home_yaw, abs=0.01) for _, state, _ in seen)
+        assert all(a[3] == 0.0 and a[4] == 0.0 for a in executed)  # roll and pitch: none of the policy's
+        # The turn is the alignment's, as the arm bounds each action's.
+        bounded = [np.clip(a[5], -TOOL_YAW_STEP_LIMIT_RAD, TOOL_YAW_STEP_LIMIT_RAD) for a in executed]
+        assert sum(bounded) == pytest.approx(sim.tool_yaw)
     finally:
         sim.close()
     no_gstar = copy.copy(policy)

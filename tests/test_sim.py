@@ -366,3 +366,44 @@ def test_the_tool_turns_about_its_own_axis_by_the_actions_yaw_only_when_tool_yaw
         assert sim.reset(seed=0) is not None and sim.tool_yaw == 0.0
     finally:
         sim.close()
+
+
+def test_with_tool_yaw_off_an_actions_rotations_change_nothing_across_a_swap_too():
+    """The default emulator (as every committed evaluation and the stack run it) ignores a[3:6]
+    bit for bit: the same episode with and without rotations asked, a swap included."""
+
+    def run(rotation: float) -> np.ndarray:
+        sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=False))
+        sim.reset(seed=5)
+        for k in range(4):
+            if k == 2:
+                sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))
+            sim.step(np.array([0.01, 0.0, -0.01, rotation, -rotation, rotation, 1.0, 0.0]))
+        return np.concatenate([sim.data.qpos, sim.data.qvel, sim.controller.q_des])
+
+    assert np.array_equal(run(0.0), run(1.0))
+
+
+@pytest.mark.parametrize("name", ["G0.yaml", "G5.yaml", "extra-long-narrow.yaml"])
+def test_the_fingertip_depth_the_alignment_reads_is_where_the_built_fingertips_reach(name):
+    """From the profile (the TCP's depth plus `fingertip_below_tcp_m`, the deepest reach over the
+    stroke), against the deepest finger point of the open jaw the wrist camera looks along: equal
+    within the 1 mm a profile may be off its build (`gadp sim check`'s tolerance) for fingers that
+    slide straight; a 2F-85's open fingertips sit higher on their arc than their deepest reach,
+    so there the profile's depth is the deeper (the tool settles earlier, never later)."""
+    from gadp_stack.sim.env import lowest_points
+
+    path = GRIPPER_DIR / name if name.startswith("G") else FIXTURES / name
+    sim = PandaSim(GripperProfile.load(path), SimConfig())
+    try:
+        sim.reset(seed=0)
+        cam = sim.cameras["wrist"].cam_id
+        rot = sim.data.cam_xmat[cam].reshape(3, 3)
+        tips = (lowest_points(sim.model, sim.data, sim.finger_geom_ids) - sim.data.cam_xpos[cam]) @ rot
+        built, profile = -tips[:, 2].min(), sim.fingertip_depth_in_wrist_camera()
+        if sim.profile.kind == "robotiq_2f85":
+            assert built < profile
+        else:
+            assert profile == pytest.approx(built, abs=0.001)
+    finally:
+        sim.close()

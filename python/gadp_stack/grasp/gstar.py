@@ -33,6 +33,18 @@ class GStarConfig:
             raise ValueError(f"gstar.min_pixels_at_400 = {self.min_pixels_at_400}: expected >= 1")
 
 
+def gstar_centre(quality: np.ndarray, config: GStarConfig = GStarConfig()) -> tuple[float, float] | None:
+    """The (row, column) centroid of the pixels G* keeps in one quality map `(H, W)`, or None
+    where too few pass and G* is blank."""
+    h, w = quality.shape
+    scale = np.sqrt(h * w) / PAPER_MAP_SIZE_PX
+    passing = np.argwhere(quality >= config.threshold)
+    if len(passing) <= config.min_pixels_at_400 * scale**2:
+        return None
+    cv, cu = passing.mean(axis=0)
+    return float(cv), float(cu)
+
+
 def gstar(quality: np.ndarray, config: GStarConfig = GStarConfig()) -> np.ndarray:
     """G* of one quality map `(H, W)` (or a batch `(N, H, W)`), as float32 of the same shape."""
     q = np.asarray(quality, dtype=np.float32)
@@ -42,11 +54,11 @@ def gstar(quality: np.ndarray, config: GStarConfig = GStarConfig()) -> np.ndarra
         raise ValueError(f"quality map must be a finite (H, W) array, got shape {q.shape}")
     h, w = q.shape
     scale = np.sqrt(h * w) / PAPER_MAP_SIZE_PX
-    passing = np.argwhere(q >= config.threshold)
     out = np.zeros((h, w), dtype=np.float32)
-    if len(passing) <= config.min_pixels_at_400 * scale**2:
+    centre = gstar_centre(q, config)
+    if centre is None:
         return out
-    cv, cu = passing.mean(axis=0)
+    cv, cu = centre
     v, u = np.indices((h, w))
     out[(v - cv) ** 2 + (u - cu) ** 2 <= (config.radius_px_at_400 * scale) ** 2] = 1.0
     return out

@@ -142,6 +142,9 @@ def protocol_for(
             f"--align-jaw turns the jaw to the object at G*'s centre: method {cfg.method}, ablation "
             f"{ablation} reads {cfg.wrist_input}, not G*"
         )
+    if align_jaw and not wrist_self_filter:
+        # Unfiltered, the fingers are the nearest thing around G*'s centre: their width, not the object's.
+        raise EvaluationError("--align-jaw needs the wrist self-filter (drop --no-wrist-self-filter)")
     if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
         raise EvaluationError(
             f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "

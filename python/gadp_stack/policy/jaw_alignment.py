@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gadp_stack.grasp.gstar import PAPER_MAP_SIZE_PX, GStarConfig
+from gadp_stack.grasp.gstar import gstar_centre
+from gadp_stack.policy.wrist_view import MIN_DEPTH_M
 
 # The largest turn from the home orientation: the scene's object yaw range (0.3 rad) and a margin.
 MAX_ALIGNMENT_RAD = 0.35
@@ -29,30 +30,26 @@ TOP_BAND_M = 0.01
 # Widths within this of the narrowest tie; the smallest turn among them wins (m: a fifth of a
 # wrist pixel at 20 cm).
 WIDTH_TIE_M = 0.0005
-# The tool stops turning for good once the object's top is this near the fingertips (m): turning
-# fingers beside the object would push it; above it they turn freely.
+# The tool stops turning for good once the object's top (or, where G* is blank, anything in view)
+# is this near the fingertips' depth (m): turning fingers beside the object would push it; above
+# it they turn freely. One demonstrated action's descent (the expert's 2 cm steps), so that the
+# action after the last turn cannot take them there while turning.
 TURN_CLEARANCE_M = 0.02
-
-
-def half_turn(angle: float) -> float:
-    """`angle` as the same undirected direction in [-pi/2, pi/2) (a jaw closes both ways)."""
-    return float((angle + np.pi / 2) % np.pi - np.pi / 2)
 
 
 def top_points(depth: np.ndarray, quality: np.ndarray, fovy_deg: float) -> np.ndarray | None:
     """Camera-frame `(x, y, z)` (m; z the depth along the optical axis) of the object's top around
     G*'s centre in a wrist depth image (MuJoCo's pinhole, `fovy_deg` vertical), or None where G*
-    would be blank."""
-    config = GStarConfig()  # the pipeline's G*
-    h, w = depth.shape
-    passing = np.argwhere(quality >= config.threshold)
-    if len(passing) <= config.min_pixels_at_400 * (h * w) / PAPER_MAP_SIZE_PX**2:
+    is blank."""
+    centre = gstar_centre(quality)
+    if centre is None:
         return None
+    h, w = depth.shape
     f = 0.5 * h / np.tan(np.deg2rad(fovy_deg) / 2.0)
-    cv, cu = passing.mean(axis=0)
+    cv, cu = centre
     v, u = np.indices((h, w))
-    centre_depth = float(depth[int(round(cv)), int(round(cu))])
-    region = (v - cv) ** 2 + (u - cu) ** 2 <= (GRASP_REGION_M * f / max(centre_depth, 1e-3)) ** 2
+    centre_depth = max(float(depth[int(round(cv)), int(round(cu))]), MIN_DEPTH_M)
+    region = (v - cv) ** 2 + (u - cu) ** 2 <= (GRASP_REGION_M * f / centre_depth) ** 2
     top = depth <= depth[region].min() + TOP_BAND_M
     z = depth[region & top].astype(np.float64)
     x = (u[region & top] + 0.5 - w / 2.0) * z / f
@@ -73,11 +70,11 @@ def narrowest_turn(points: np.ndarray, jaw_direction: float, tool_yaw: float) ->
 
 
 class JawAlignment:
-    """The tool yaw to command, from what the wrist camera sees until the gripper closes: the yaw
-    at which the object is narrowest across the jaw. `jaw_in_image` is the jaw's closing axis in
-    the wrist camera's frame and `fingertip_depth_m` the fingertips' depth along its axis
-    (constants of the mount), `fovy_deg` the camera's vertical field of view, `home_yaw` the
-    proprio yaw before the tool turned."""
+    """The tool yaw to command, from what the wrist camera sees until the jaw closes or nears the
+    object (`settle`): the yaw at which the object is narrowest across the jaw. `jaw_in_image`
+    is the jaw's closing axis in the wrist camera's frame and `fingertip_depth_m` the
+    fingertips' depth along its axis (constants of the mount), `fovy_deg` the camera's vertical
+    field of view, `home_yaw` the proprio yaw before the tool turned."""
 
     def __init__(
         self, jaw_in_image: float, fingertip_depth_m: float, fovy_deg: float, home_yaw: float
@@ -95,19 +92,23 @@ class JawAlignment:
         self.target_yaw = 0.0
         self.settled = False
 
+    def settle(self) -> None:
+        """The tool turns no more in this episode (the jaw closes)."""
+        self.settled = True
+
     def observe(self, depth: np.ndarray, quality: np.ndarray, tool_yaw: float) -> None:
         """Updates the target from a wrist depth image (and its quality map) taken with the tool
-        at `tool_yaw`; where G* is blank the target stays. Once the object's top comes within
-        `TURN_CLEARANCE_M` of the fingertips, the tool turns no more."""
+        at `tool_yaw`; where G* is blank the target stays. Once the object's top (where G* is
+        blank, the nearest thing in view) comes within `TURN_CLEARANCE_M` of the fingertips'
+        depth, the tool turns no more."""
         if self.settled:
             return
         points = top_points(depth, quality, self.fovy_deg)
-        if points is None or len(points) < 3:
-            return
-        if points[:, 2].min() <= self.fingertip_depth_m + TURN_CLEARANCE_M:
-            self.settled = True
-            return
-        self.target_yaw = narrowest_turn(points, self.jaw_in_image, tool_yaw)
+        nearest = float(depth.min()) if points is None else float(points[:, 2].min())
+        if nearest <= self.fingertip_depth_m + TURN_CLEARANCE_M:
+            self.settle()
+        elif points is not None:
+            self.target_yaw = narrowest_turn(points, self.jaw_in_image, tool_yaw)
 
     def yaw_step(self, tool_yaw: float) -> float:
         """The action's yaw: what is left to turn (the arm bounds each action's turn), none once

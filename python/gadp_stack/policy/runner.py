@@ -58,7 +58,7 @@ class PolicyRunner:
         tool_yaw: float = 0.0,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The policy's inputs from one observation. With `alignment`, the wrist view also updates
-        its target (until `closed`), and the proprio yaw is shown without the tool's `tool_yaw`."""
+        its target (until it settles), and the proprio yaw is shown without the tool's `tool_yaw`."""
         cloud = obs.point_cloud_self_filtered if self.cfg.self_filter else obs.point_cloud
         state = self.pipeline.state(obs.proprio, mapping)[0]
         wrist_depth = obs.wrist_depth
@@ -70,8 +70,7 @@ class PolicyRunner:
         quality = None
         if alignment is not None:
             quality = self.pipeline.grasp.quality(wrist_depth)
-            if not closed:
-                alignment.observe(wrist_depth, quality, tool_yaw)
+            alignment.observe(wrist_depth, quality, tool_yaw)
             # On the branch of the home yaw (about -pi here: a plain wrap could flip it to +pi).
             unturned = obs.proprio[PROPRIO_YAW_COLUMN] - tool_yaw - alignment.home_yaw
             state[PROPRIO_YAW_COLUMN] = alignment.home_yaw + np.angle(np.exp(1j * unturned))
@@ -125,7 +124,7 @@ class PolicyRunner:
                 obs.proprio[PROPRIO_YAW_COLUMN],
             )
         history = deque(
-            [self._encode(obs, mapping, False, alignment)] * self.cfg.n_obs_steps,
+            [self._encode(obs, mapping, False, alignment, sim.tool_yaw)] * self.cfg.n_obs_steps,
             maxlen=self.cfg.n_obs_steps,
         )
         sampler = self._sampler(sim.profile, seed, list(history), sim.keepout_boxes)
@@ -143,9 +142,13 @@ class PolicyRunner:
             n = len(result.actions)
             for j, action in enumerate(result.actions):
                 read = j >= n - self.cfg.n_obs_steps
-                if alignment is not None:  # the policy never learned to turn: its rotations go
+                if alignment is not None:
+                    # The policy never learned to turn: its rotations are dropped. The tool turns
+                    # until the action that closes the jaw, and no more.
                     action = action.copy()
                     action[3:6] = 0.0
+                    if action[7] > action[6]:
+                        alignment.settle()
                     action[5] = alignment.yaw_step(sim.tool_yaw)
                 obs = sim.step(action, frames=read)
                 history.append(

@@ -58,8 +58,8 @@ START_OFFSET_MAX_M = np.array([0.05, 0.05, 0.08])
 START_IK_ITERATIONS = 80
 # Tool yaw (`SimConfig.tool_yaw`): the most one action turns the tool about its downward axis, and
 # the most it turns away from the home orientation (rad). 0.1 rad per 0.5 s action is 0.2 rad/s,
-# a tenth of the Panda's wrist joint speed limit (2.61 rad/s, datasheet); a quarter turn either
-# way keeps joint 7 (home 0.785 rad) inside its +-2.90 rad range.
+# under a tenth of the Panda's wrist joint speed limit (2.61 rad/s, datasheet); a quarter turn
+# either way keeps joint 7 (home 0.785 rad) inside its +-2.90 rad range.
 TOOL_YAW_STEP_LIMIT_RAD = 0.1
 TOOL_YAW_LIMIT_RAD = np.pi / 2
 # Failure causes of an episode, in the order they are judged.
@@ -613,12 +613,13 @@ class PandaSim:
         return float(np.arctan2(axis[1], axis[0]))
 
     def fingertip_depth_in_wrist_camera(self) -> float:
-        """How far along the wrist camera's optical axis the fingertips lie (m): a constant of the
-        mount while the tool points down, as the camera looks along the tool."""
+        """How far along the wrist camera's optical axis the fingertips lie as the profile says
+        (the TCP's depth plus `fingertip_below_tcp_m`; m): a constant of the mount while the tool
+        points down, as the camera looks along the tool."""
         cam_id = self.cameras["wrist"].cam_id
         rot = self.data.cam_xmat[cam_id].reshape(3, 3)
-        tips = lowest_points(self.model, self.data, self.finger_geom_ids) - self.data.cam_xpos[cam_id]
-        return float(-(tips @ rot)[:, 2].max())  # the camera looks along its -z
+        tcp = (self.data.site_xpos[self.tcp_site] - self.data.cam_xpos[cam_id]) @ rot
+        return float(-tcp[2] + self.profile.fingertip_below_tcp_m)  # the camera looks along its -z
 
     def hold_tick(self) -> None:
         """One servo tick holding the commanded target (the arm idles between actions)."""
@@ -799,7 +800,8 @@ class PandaSim:
         mujoco.mj_forward(m, d)
         self.controller.reset(d.qpos[:7])
         self.controller.q_des = q_des
-        self._turn_tool(self.tool_yaw)  # the new hand keeps the commanded yaw, not the measured one
+        if self.config.tool_yaw:  # the new hand keeps the commanded yaw, not the measured one
+            self._turn_tool(self.tool_yaw)
         d.ctrl[:7] = q_des
         # The TCP moved by the length change: re-base the target on the new gripper's TCP.
         self.target = self.controller.commanded_tcp()

@@ -6,7 +6,9 @@ use pyo3::prelude::*;
 
 use super::arrays::as_f64_matrix;
 use super::profile::PyGripperProfile;
-use crate::mapping::{GripperMapping, ACTION_DIM, PROPRIO_DIM, PROPRIO_WIDTH_COLUMN, PROPRIO_YAW_COLUMN};
+use crate::mapping::{
+    GripperMapping, ACTION_DIM, PROPRIO_DIM, PROPRIO_WIDTH_COLUMN, PROPRIO_YAW_COLUMN,
+};
 
 /// The gripper mapping of paper eq. 5 from `base` (G0) to `mounted`:
 /// `z' = z + height_offset_m`, `g' = width_scale * g`.
