@@ -9,7 +9,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gadp_stack.core import PROPRIO_WIDTH_COLUMN, PROPRIO_YAW_COLUMN, GripperMapping, GripperProfile
+from gadp_stack.core import (
+    ARM_YAW_STEP_LIMIT_RAD,
+    PROPRIO_WIDTH_COLUMN,
+    PROPRIO_YAW_COLUMN,
+    GripperMapping,
+    GripperProfile,
+)
 from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import REPO_ROOT, gripper_profile_path
 from gadp_stack.policy.checkpoint import load_policy
@@ -19,7 +25,7 @@ from gadp_stack.policy.runner import PolicyRunner
 from gadp_stack.policy.train import GGCNN_WEIGHTS
 from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.seeds import EVALUATION_SEEDS
-from gadp_stack.sim.env import TOOL_YAW_STEP_LIMIT_RAD, PandaSim, SimConfig
+from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
 
 CHECKPOINT = REPO_ROOT / "models" / "policy" / "cpu.safetensors"
@@ -154,7 +160,7 @@ def test_the_jaw_alignment_turns_the_tool_to_the_blocks_yaw_and_the_policy_sees_
         assert all(state[PROPRIO_YAW_COLUMN] == pytest.approx(home_yaw, abs=0.01) for _, state, _ in seen)
         assert all(a[3] == 0.0 and a[4] == 0.0 for a in executed)  # roll and pitch: none of the policy's
         # The turn is the alignment's, as the arm bounds each action's.
-        bounded = [np.clip(a[5], -TOOL_YAW_STEP_LIMIT_RAD, TOOL_YAW_STEP_LIMIT_RAD) for a in executed]
+        bounded = [np.clip(a[5], -ARM_YAW_STEP_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD) for a in executed]
         assert sum(bounded) == pytest.approx(sim.tool_yaw)
     finally:
         sim.close()

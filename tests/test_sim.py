@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import zarr
 
-from gadp_stack.core import GripperProfile
+from gadp_stack.core import ARM_YAW_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD, GripperProfile
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.policy.data import provenance
 from gadp_stack.sim.check import measure
 from gadp_stack.sim.collect import collect
-from gadp_stack.sim.env import TOOL_YAW_LIMIT_RAD, TOOL_YAW_STEP_LIMIT_RAD, PandaSim, SimConfig
+from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.expert import run_episode
 from gadp_stack.sim.grippers import GripperBuildError
 from gadp_stack.sim.scene import SceneConfig
@@ -352,17 +352,17 @@ def test_the_tool_turns_about_its_own_axis_by_the_actions_yaw_only_when_tool_yaw
         jaw, tips = sim.jaw_direction_in_wrist_image(), sim.fingertip_depth_in_wrist_camera()
         for k in range(1, 4):
             obs = sim.step(turn)
-            assert sim.tool_yaw == pytest.approx(k * TOOL_YAW_STEP_LIMIT_RAD)
+            assert sim.tool_yaw == pytest.approx(k * ARM_YAW_STEP_LIMIT_RAD)
             assert obs.proprio[5] - start.proprio[5] == pytest.approx(sim.tool_yaw, abs=0.005)
             assert np.linalg.norm(obs.tcp - start.tcp) < 0.001
         assert sim.jaw_direction_in_wrist_image() == pytest.approx(jaw, abs=1e-3)
         assert sim.fingertip_depth_in_wrist_camera() == pytest.approx(tips, abs=1e-3)
         sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))  # the new hand keeps the yaw
         obs = sim.step(np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]))
-        assert obs.proprio[5] - start.proprio[5] == pytest.approx(3 * TOOL_YAW_STEP_LIMIT_RAD, abs=0.005)
-        for _ in range(int(TOOL_YAW_LIMIT_RAD / TOOL_YAW_STEP_LIMIT_RAD) + 2):
+        assert obs.proprio[5] - start.proprio[5] == pytest.approx(3 * ARM_YAW_STEP_LIMIT_RAD, abs=0.005)
+        for _ in range(int(ARM_YAW_LIMIT_RAD / ARM_YAW_STEP_LIMIT_RAD) + 2):
             sim.step(turn)
-        assert sim.tool_yaw == TOOL_YAW_LIMIT_RAD
+        assert sim.tool_yaw == ARM_YAW_LIMIT_RAD
         assert sim.reset(seed=0) is not None and sim.tool_yaw == 0.0
     finally:
         sim.close()

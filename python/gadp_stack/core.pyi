@@ -11,6 +11,8 @@ ARM_STEP_LIMIT_M: float
 ARM_TARGET_MAX_M: tuple[float, float, float]
 ARM_TARGET_MIN_M: tuple[float, float, float]
 ARM_TRACKING_MARGIN_M: float
+ARM_YAW_LIMIT_RAD: float
+ARM_YAW_STEP_LIMIT_RAD: float
 CONTROLLER_STEP_LIMIT_M: float
 CONTROLLER_WORKSPACE_MAX_M: tuple[float, float, float]
 CONTROLLER_WORKSPACE_MIN_M: tuple[float, float, float]

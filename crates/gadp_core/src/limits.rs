@@ -75,6 +75,13 @@ pub const EXECUTION_OFFSET_MAX_S: f64 = 5.0;
 /// The arm's own clamp on one action's TCP displacement per axis, in metres (the emulated
 /// Panda cell clamps every larger step; a real cell sets its own).
 pub const ARM_STEP_LIMIT_M: f64 = 0.05;
+/// The emulated arm's clamp on one action's turn of the tool about its downward axis, in radians
+/// (used only where the cell turns the tool at all): 0.1 rad per 0.5 s action is 0.2 rad/s, under
+/// a tenth of the Panda's wrist joint speed limit (2.61 rad/s, datasheet).
+pub const ARM_YAW_STEP_LIMIT_RAD: f64 = 0.1;
+/// How far the emulated arm turns the tool from its home orientation at most, in radians: a
+/// quarter turn either way keeps joint 7 (home 0.785 rad) inside its +-2.90 rad range (datasheet).
+pub const ARM_YAW_LIMIT_RAD: f64 = std::f64::consts::FRAC_PI_2;
 /// Lower corner of the box the arm keeps its commanded TCP target in, in metres (world frame of
 /// the emulated cell: the Panda's base at the origin, the table top at z = 0).
 pub const ARM_TARGET_MIN_M: [f64; 3] = [0.2, -0.45, 0.0];

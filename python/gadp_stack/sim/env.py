@@ -14,6 +14,8 @@ from gadp_stack.core import (
     ARM_STEP_LIMIT_M,
     ARM_TARGET_MAX_M,
     ARM_TARGET_MIN_M,
+    ARM_YAW_LIMIT_RAD,
+    ARM_YAW_STEP_LIMIT_RAD,
     GripperMapping,
     GripperProfile,
 )
@@ -56,12 +58,6 @@ DROP_AFTER_S = 0.1
 START_OFFSET_MIN_M = np.array([-0.05, -0.05, -0.06])
 START_OFFSET_MAX_M = np.array([0.05, 0.05, 0.08])
 START_IK_ITERATIONS = 80
-# Tool yaw (`SimConfig.tool_yaw`): the most one action turns the tool about its downward axis, and
-# the most it turns away from the home orientation (rad). 0.1 rad per 0.5 s action is 0.2 rad/s,
-# under a tenth of the Panda's wrist joint speed limit (2.61 rad/s, datasheet); a quarter turn
-# either way keeps joint 7 (home 0.785 rad) inside its +-2.90 rad range.
-TOOL_YAW_STEP_LIMIT_RAD = 0.1
-TOOL_YAW_LIMIT_RAD = np.pi / 2
 # Failure causes of an episode, in the order they are judged.
 _NOT_TOUCHING = np.zeros(3, dtype=bool)
 CLEARANCE_GATE_M = 0.02
@@ -577,8 +573,8 @@ class PandaSim:
         yaw_start = self.tool_yaw
         yaw_goal = yaw_start
         if self.config.tool_yaw:
-            step = np.clip(a[5], -TOOL_YAW_STEP_LIMIT_RAD, TOOL_YAW_STEP_LIMIT_RAD)
-            yaw_goal = float(np.clip(yaw_start + step, -TOOL_YAW_LIMIT_RAD, TOOL_YAW_LIMIT_RAD))
+            step = np.clip(a[5], -ARM_YAW_STEP_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD)
+            yaw_goal = float(np.clip(yaw_start + step, -ARM_YAW_LIMIT_RAD, ARM_YAW_LIMIT_RAD))
         self.gripper_closed = bool(a[7] > a[6])
         d = self.data
         d.ctrl[self.actuator_id] = self.gripper.ctrl_close if self.gripper_closed else self.gripper.ctrl_open

@@ -6,7 +6,8 @@ use super::errors::{projection_err, PyProjectionError};
 use crate::constraints::{HalfSpace, KeepOutBox, SafetyConstraints};
 use crate::limits::{
     controller_step_limit_m, controller_workspace_m, ARM_STEP_LIMIT_M, ARM_TARGET_MAX_M,
-    ARM_TARGET_MIN_M, ARM_TRACKING_MARGIN_M, EPS_SAFE_DEFAULT_M,
+    ARM_TARGET_MIN_M, ARM_TRACKING_MARGIN_M, ARM_YAW_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD,
+    EPS_SAFE_DEFAULT_M,
 };
 
 /// A safety constraint set; validated at construction (raises `ProjectionError`).
@@ -148,6 +149,8 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySafetyConstraints>()?;
     m.add("EPS_SAFE_DEFAULT_M", EPS_SAFE_DEFAULT_M)?;
     m.add("ARM_STEP_LIMIT_M", ARM_STEP_LIMIT_M)?;
+    m.add("ARM_YAW_STEP_LIMIT_RAD", ARM_YAW_STEP_LIMIT_RAD)?;
+    m.add("ARM_YAW_LIMIT_RAD", ARM_YAW_LIMIT_RAD)?;
     m.add("ARM_TRACKING_MARGIN_M", ARM_TRACKING_MARGIN_M)?;
     m.add("ARM_TARGET_MIN_M", triple(ARM_TARGET_MIN_M))?;
     m.add("ARM_TARGET_MAX_M", triple(ARM_TARGET_MAX_M))?;
