@@ -45,19 +45,27 @@ def test_no_shift_is_the_image_itself_and_a_non_finite_shift_is_refused():
         shifted_depth(depth, float("nan"))
 
 
-def test_the_reprojection_matches_the_wrist_camera_moved_to_the_base_grippers_offset():
-    """A 26 cm gripper's wrist view re-projected by -dh equals the view of the emulator's wrist
-    camera moved -dh along its axis, where it would sit above G0's TCP: under 1 mm at the median,
-    under 5 mm on 90 % of pixels (at depth steps the warp picks neighbouring pixels)."""
+@pytest.mark.parametrize(
+    "fixture, forward",
+    [("extra-long-narrow.yaml", True), ("extra-short-wide.yaml", False)],
+    ids=["26cm-forward", "13cm-backward"],
+)
+def test_the_reprojection_matches_the_wrist_camera_moved_to_the_base_grippers_offset(fixture, forward):
+    """A 26 cm gripper's wrist view re-projected by -dh (the camera moved forward, down the tool)
+    and a 13 cm gripper's (moved back, up it) equal the view of the emulator's wrist camera moved
+    -dh along its axis, where it would sit above G0's TCP: under 1 mm at the median, under 5 mm on
+    90 % of pixels (at depth steps the warp picks neighbouring pixels; moved back, the border it
+    sees past is filled with the border's depth)."""
     sim = PandaSim(
-        GripperProfile.load(f"{FIXTURES}/extra-long-narrow.yaml"),
-        SimConfig(scene=SceneConfig(randomize_object=True)),
+        GripperProfile.load(f"{FIXTURES}/{fixture}"), SimConfig(scene=SceneConfig(randomize_object=True))
     )
     try:
         sim.reset(100005)
         wrist = sim.cameras["wrist"]
         shift = -sim.cell.mapping.height_offset_m
-        assert shift > 0.05  # the camera sits 6 cm higher above the TCP than with G0
+        # G0's TCP is 20 cm long: the camera sits 6 cm higher above a 26 cm gripper's TCP, 7 cm lower
+        # above a 13 cm one's.
+        assert shift == pytest.approx(0.06 if forward else -0.07, abs=0.005)
         reprojected = shifted_depth(sim._wrist_depth(wrist), shift)
         camera = sim.model.camera("wrist").id
         sim.model.cam_pos[camera][2] += shift  # the mount's z points down the tool
