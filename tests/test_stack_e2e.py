@@ -45,10 +45,11 @@ G3 = REPO_ROOT / "configs" / "grippers" / "G3.yaml"
 BAD_GRIPPER = REPO_ROOT / "tests" / "fixtures" / "grippers" / "invalid-nan.yaml"
 
 
-def fuzz_bus(watch: BusWatch) -> dict[str, int]:
+def fuzz_bus(watch: BusWatch) -> tuple[dict[str, int], dict[str, int]]:
     """Publishes `FUZZ_CASES` hostile payloads (hypothesis, from the run's own messages) over the
     keys the nodes subscribe to, a few oversized ones on each, and garbage requests to every
-    queryable. Returns the cases sent per key."""
+    queryable. Returns the cases sent per key, and per queryable the garbage queries that got no
+    error reply (a refusal answers, it never leaves the client waiting)."""
     k = watch.keys
     topics = [k.robot_state, k.frame, k.observation, k.chunk, k.command, k.controller_status]
     topics += [k.gripper_mounted, k.episode_end, k.heartbeat("policy")]
@@ -76,18 +77,20 @@ def fuzz_bus(watch: BusWatch) -> dict[str, int]:
     for topic in topics:
         publishers[topic].put(oversized_payload(harmless, MAX_MESSAGE_BYTES))
     garbage = [b"\xff\x00", b"{}", b'{"episode": -1}', b"[1, 2]", b'{"profile_yaml": 3}']
-    pending = []
+    pending: list[tuple[str, object]] = []
     for key in (k.episode_start, k.sim_gripper, k.gripper_set):
         bodies = [garbage[i % len(garbage)] for i in range(FUZZ_QUERIES - 1)] + [
             b"x" * (MAX_MESSAGE_BYTES + 1)
         ]
         for body in bodies:
             assert refused_request(body)
-            pending.append(watch.session.get(key, payload=body, timeout=QUERY_TIMEOUT_S))
+            pending.append((key, watch.session.get(key, payload=body, timeout=QUERY_TIMEOUT_S)))
             sent[key] = sent.get(key, 0) + 1
-    for replies in pending:  # every query answered (or timed out) before the counts are read
-        list(replies)
-    return sent
+    unanswered: dict[str, int] = {}
+    for key, replies in pending:  # every query answered (or timed out) before the counts are read
+        if not any(r.err is not None for r in replies):
+            unanswered[key] = unanswered.get(key, 0) + 1
+    return sent, unanswered
 
 
 def refusals_of(counters: dict[str, int]) -> dict[str, int]:
@@ -234,7 +237,7 @@ def session_run(tmp_path_factory):
             n: watch.pid_of(n) for n in ("sim", "controller", "perception", "policy", "recorder")
         }
         t_fuzz = time.monotonic()
-        facts["fuzz_cases"] = fuzz_bus(watch)
+        facts["fuzz_cases"], facts["unanswered_queries"] = fuzz_bus(watch)
         facts["fuzz_s"] = time.monotonic() - t_fuzz
         facts["after_fuzz"] = watch.wait_for(
             lambda: (
@@ -455,6 +458,7 @@ def test_fuzzed_bus_traffic_is_refused_and_every_node_stays_up(session_run):
     node exits or restarts, each counts what it refused, and the episode goes on."""
     cases = session_run["fuzz_cases"]
     assert sum(cases.values()) >= FUZZ_CASES
+    assert session_run["unanswered_queries"] == {}, "a garbage query got no refusal"
     assert session_run["pids_after_fuzz"] == session_run["pids_before_fuzz"], "a node restarted"
     assert not any(session_run["tracebacks_after_fuzz"].values()), session_run["tracebacks_after_fuzz"]
     counters = session_run["counters_after_fuzz"]
