@@ -226,33 +226,28 @@ def test_videos_of_two_profile_files_with_one_name_do_not_overwrite_each_other()
     assert video_label("G1", "G1") == "G1"  # a shipped gripper keeps its plain name
 
 
-def test_the_extended_mapping_needs_the_mapping_and_is_recorded_only_when_on(tmp_path):
-    path = checkpoint(tmp_path)
-    args = (path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
+@pytest.mark.parametrize(
+    "option, shown",
+    [("extended_mapping", "(mapping extended,"), ("align_jaw", "jaw turned to the object's narrowest yaw")],
+)
+def test_an_option_beyond_the_papers_method_is_recorded_only_when_on_and_needs_the_wrist_self_filter(
+    tmp_path, option, shown
+):
+    args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
     plain = protocol_for(*args, "none", "joint")
-    extended = protocol_for(*args, "none", "joint", extended_mapping=True)
-    assert "extended_mapping" not in plain  # the protocols recorded before the option stay equal
-    assert extended == {**plain, "extended_mapping": True}
-    assert "(mapping extended," in protocol_header(extended)
+    on = protocol_for(*args, "none", "joint", **{option: True})
+    assert option not in plain  # the protocols recorded before the option stay equal
+    assert on == {**plain, option: True}
+    assert shown in protocol_header(on) and shown not in protocol_header(plain)
+    with pytest.raises(EvaluationError, match="wrist self-filter"):
+        protocol_for(*args, "none", "joint", wrist_self_filter=False, **{option: True})
+
+
+def test_the_extended_mapping_needs_the_mapping_and_the_jaw_alignment_g_star(tmp_path):
+    args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
     for ablation in ("no-mapping", "paper-no-projection"):
         with pytest.raises(EvaluationError, match="--extended-mapping"):
             protocol_for(*args, ablation, "joint", extended_mapping=True)
-    with pytest.raises(EvaluationError, match="wrist self-filter"):
-        protocol_for(*args, "none", "joint", wrist_self_filter=False, extended_mapping=True)
-
-
-def test_the_jaw_alignment_needs_g_star_and_the_wrist_self_filter_and_is_recorded_only_when_on(tmp_path):
-    path = checkpoint(tmp_path)
-    args = (path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
-    plain = protocol_for(*args, "none", "joint")
-    aligned = protocol_for(*args, "none", "joint", align_jaw=True)
-    assert "align_jaw" not in plain  # the protocols recorded before the option stay equal
-    assert aligned == {**plain, "align_jaw": True}
-    assert "jaw turned to the object's narrowest yaw" in protocol_header(
-        aligned
-    ) and "jaw turned" not in protocol_header(plain)
-    with pytest.raises(EvaluationError, match="wrist self-filter"):
-        protocol_for(*args, "none", "joint", wrist_self_filter=False, align_jaw=True)
     rgb = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, wrist_input="rgb"))
     with pytest.raises(EvaluationError, match="--align-jaw"):
         protocol_for(rgb, *args[1:], "no-gstar", "joint", align_jaw=True)
