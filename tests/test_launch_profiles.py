@@ -38,6 +38,7 @@ SCHEMA_VIOLATIONS = {
     "invalid-version.yaml",
     "invalid-namespace-slash.yaml",
     "invalid-not-a-mapping.yaml",
+    "invalid-extended-mapping-type.yaml",
 }
 
 
@@ -259,3 +260,36 @@ def test_a_refused_gripper_override_names_the_flag():
     with pytest.raises(LaunchProfileError) as info:
         load_profile(FIXTURES / "valid-minimal.yaml", gripper_override=str(bad))
     assert info.value.key == "--gripper" and "refused gripper profile" in str(info.value)
+
+
+def test_the_extended_mapping_is_refused_for_a_checkpoint_without_the_mapping(tmp_path):
+    """A G* checkpoint trained with the gripper mapping off has no mapping to extend."""
+    from gadp_stack.policy.checkpoint import save_policy
+    from gadp_stack.policy.config import PolicyConfig
+    from gadp_stack.policy.policy import GADPPolicy
+
+    cfg = PolicyConfig(
+        point_count=32,
+        map_size=32,
+        point_dims=(16, 32),
+        point_feature=32,
+        state_dims=(16,),
+        map_feature=16,
+        down_dims=(16, 32),
+        step_embed_dim=16,
+        use_mapping=False,
+    )
+    save_policy(GADPPolicy(cfg), tmp_path / "unmapped.safetensors", {"training_data": []})
+    raw = {
+        "name": "unmapped",
+        "gripper": "G0",
+        "checkpoint": "unmapped.safetensors",
+        "ggcnn": str(REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"),
+    }
+    (tmp_path / "plain.yaml").write_text(yaml.safe_dump(raw))
+    assert not load_profile(tmp_path / "plain.yaml").spec.mapping.extended
+    (tmp_path / "extended.yaml").write_text(yaml.safe_dump({**raw, "mapping": {"extended": True}}))
+    with pytest.raises(
+        LaunchProfileError, match="mapping.extended: the checkpoint runs without the gripper mapping"
+    ):
+        load_profile(tmp_path / "extended.yaml")

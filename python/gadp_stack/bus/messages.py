@@ -93,7 +93,8 @@ class RobotState(_Message, frozen=True):
 
 class Frame(_Message, frozen=True):
     """Camera data at an action boundary (`event` = "action_end") or, while idle, once per action
-    period (`event` = "idle")."""
+    period (`event` = "idle"). `gripper_closed`: the gripper is commanded closed (absent from
+    frames recorded before the field: read as open)."""
 
     event: Literal["action_end", "idle"]
     sim_time_s: float
@@ -104,6 +105,7 @@ class Frame(_Message, frozen=True):
     wrist_depth: Array
     idle: bool
     last_command_seq: int
+    gripper_closed: bool = False
 
 
 class Observation(_Message, frozen=True):
@@ -120,6 +122,7 @@ class Observation(_Message, frozen=True):
     idle: bool
     last_command_seq: int
     perception_s: float
+    gripper_closed: bool = False
 
 
 class ActionChunk(_Message, frozen=True):

@@ -1,6 +1,9 @@
 """The `perception` node: camera frame -> the policy's point subset and the gripper-agnostic G*
 map (GG-CNN quality on the wrist depth, the paper's filter). Always works on the newest frame:
-an older one waiting behind it is dropped, never queued."""
+an older one waiting behind it is dropped, never queued. With the extended mapping
+(`mapping.extended`) the wrist depth is first re-projected to where the base gripper's camera
+would sit above the mounted gripper's TCP; a frame of a gripper whose mount message has not
+arrived yet is skipped (the policy could not use it either)."""
 
 from __future__ import annotations
 
@@ -10,6 +13,9 @@ import time
 import numpy as np
 
 from gadp_stack.bus import messages as msg
+from gadp_stack.core import GripperMapping, GripperProfile, ProfileError
+from gadp_stack.paths import BASE_GRIPPER
+from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.stack.node import Node
 
 
@@ -27,10 +33,14 @@ class PerceptionNode(Node):
 
         cfg = read_config(profile.checkpoint_path)
         self.pipeline = ObservationPipeline(cfg, GraspPredictor(profile.ggcnn_path))
+        self.base = GripperProfile.load(BASE_GRIPPER)
+        self.camera_shift_m: dict[str, float] = {}  # per mounted profile id (extended mapping)
         self._latest: msg.Frame | None = None
         self._lock = threading.Lock()
         self._wake = threading.Event()
         self.session.declare_subscriber(self.keys.frame, self._on_frame)
+        if self.spec.mapping.extended:
+            self.session.declare_subscriber(self.keys.gripper_mounted, self._on_mounted)
 
     def _on_frame(self, sample) -> None:
         if (frame := self.read(sample, msg.Frame)) is not None:
@@ -40,10 +50,29 @@ class PerceptionNode(Node):
                 self._latest = frame
             self._wake.set()
 
-    def process(self, f: msg.Frame) -> msg.Observation:
+    def _on_mounted(self, sample) -> None:
+        if (m := self.read(sample, msg.GripperMounted)) is None:
+            return
+        try:
+            mounted = GripperProfile.from_yaml(m.profile_yaml, m.source)
+        except ProfileError:
+            self.count("refused:gripper_mounted")  # the controller validated it: a corrupted copy
+            return
+        if mounted.id == m.header.profile_id:
+            self.camera_shift_m[mounted.id] = -GripperMapping(self.base, mounted).height_offset_m
+
+    def process(self, f: msg.Frame) -> msg.Observation | None:
+        """The observation of frame `f`; None for a frame the extended mapping cannot map yet."""
         t0 = time.perf_counter()
+        depth = f.wrist_depth.numpy()
+        if self.spec.mapping.extended:
+            shift = self.camera_shift_m.get(f.header.profile_id)
+            if shift is None:
+                self.count("frames_before_mount")
+                return None
+            depth = shifted_depth(depth, shift)
         points = self.pipeline.points(f.point_cloud.numpy()[None])[0]
-        depth = f.wrist_depth.numpy()[None]
+        depth = depth[None]
         grasp_map = self.pipeline.maps(depth, np.zeros((*depth.shape, 3), np.uint8))[0]
         self.profile_id, self.episode = f.header.profile_id, f.header.episode
         return msg.Observation(
@@ -59,6 +88,7 @@ class PerceptionNode(Node):
             idle=f.idle,
             last_command_seq=f.last_command_seq,
             perception_s=time.perf_counter() - t0,
+            gripper_closed=f.gripper_closed,
         )
 
     def run(self) -> None:
@@ -70,5 +100,5 @@ class PerceptionNode(Node):
             with self._lock:
                 frame, self._latest = self._latest, None
                 self._wake.clear()
-            if frame is not None:
-                self.put(self.keys.observation, self.process(frame))
+            if frame is not None and (observation := self.process(frame)) is not None:
+                self.put(self.keys.observation, observation)

@@ -220,6 +220,16 @@ class SchedulerSettings(_Strict):
         return self
 
 
+class MappingSettings(_Strict):
+    """The gripper mapping beyond the paper's height and width (`gadp eval --extended-mapping`,
+    `PolicyRunner`): perception re-projects the wrist depth to where the base gripper's camera
+    would sit (`policy/wrist_view.py`) and the policy reads a closed jaw's width unscaled."""
+
+    extended: bool = Field(
+        default=False, description="also map the wrist camera's view and the closed jaw's width"
+    )
+
+
 class EpisodeSettings(_Strict):
     object: Literal["block", "banana"] = "block"
     randomize: bool = False
@@ -275,6 +285,7 @@ class LaunchProfile(_Strict):
     rates: Rates = Field(default_factory=Rates)
     constraints: Constraints = Field(default_factory=Constraints)
     scheduler: SchedulerSettings = Field(default_factory=SchedulerSettings)
+    mapping: MappingSettings = Field(default_factory=MappingSettings)
     episode: EpisodeSettings = Field(default_factory=EpisodeSettings)
     render: Render = Field(default_factory=Render)
     record: Recording = Field(default_factory=Recording)
@@ -378,7 +389,7 @@ def load_profile(
     except ProfileError as e:
         raise LaunchProfileError(str(path), gripper_key, f"refused gripper profile: {e}", str(gripper)) from e
     checkpoint = resolve("checkpoint", spec.checkpoint)
-    _check_stack_checkpoint(str(path), checkpoint, spec.checkpoint)
+    _check_stack_checkpoint(str(path), checkpoint, spec.checkpoint, spec.mapping.extended)
     return ResolvedProfile(
         source=path.resolve(),
         spec=spec,
@@ -388,9 +399,10 @@ def load_profile(
     )
 
 
-def _check_stack_checkpoint(file: str, checkpoint: Path, given: str) -> None:
+def _check_stack_checkpoint(file: str, checkpoint: Path, given: str, extended_mapping: bool) -> None:
     """The stack runs a checkpoint that reads G*: its frames carry the wrist depth GG-CNN reads,
-    no wrist RGB, and the baselines run in `gadp eval`. Refused here, before any node starts."""
+    no wrist RGB, and the baselines run in `gadp eval`; the extended mapping extends a checkpoint's
+    own mapping. Refused here, before any node starts."""
     from gadp_stack.policy.checkpoint import read_config
 
     try:
@@ -403,6 +415,13 @@ def _check_stack_checkpoint(file: str, checkpoint: Path, given: str) -> None:
             "checkpoint",
             f"a {cfg.method} checkpoint (wrist input {cfg.wrist_input}): the stack runs one that reads "
             "G*; evaluate baselines with gadp eval --method",
+            given,
+        )
+    if extended_mapping and not cfg.use_mapping:
+        raise LaunchProfileError(
+            file,
+            "mapping.extended",
+            "the checkpoint runs without the gripper mapping: nothing to extend",
             given,
         )
 

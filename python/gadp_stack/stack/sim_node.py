@@ -132,6 +132,7 @@ class SimNode(Node):
                 wrist_depth=msg.Array.of(obs.wrist_depth.astype(np.float32)),
                 idle=True,
                 last_command_seq=self.last_command_seq,
+                gripper_closed=self.sim.gripper_closed,
             ),
         )
 
