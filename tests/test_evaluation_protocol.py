@@ -28,17 +28,7 @@ from gadp_stack.seeds import (
 )
 from gadp_stack.sim.collect import collect
 from gadp_stack.sim.env import SimConfig
-
-TINY = PolicyConfig(
-    point_count=32,
-    map_size=32,
-    point_dims=(16, 32),
-    point_feature=32,
-    state_dims=(16,),
-    map_feature=16,
-    down_dims=(16, 32),
-    step_embed_dim=16,
-)
+from tiny_policy import TINY
 
 
 def checkpoint(tmp_path, seeds=(3, 4), cfg=TINY):

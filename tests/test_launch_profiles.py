@@ -264,22 +264,14 @@ def test_a_refused_gripper_override_names_the_flag():
 
 def test_the_extended_mapping_is_refused_for_a_checkpoint_without_the_mapping(tmp_path):
     """A G* checkpoint trained with the gripper mapping off has no mapping to extend."""
-    from gadp_stack.policy.checkpoint import save_policy
-    from gadp_stack.policy.config import PolicyConfig
-    from gadp_stack.policy.policy import GADPPolicy
+    import dataclasses
 
-    cfg = PolicyConfig(
-        point_count=32,
-        map_size=32,
-        point_dims=(16, 32),
-        point_feature=32,
-        state_dims=(16,),
-        map_feature=16,
-        down_dims=(16, 32),
-        step_embed_dim=16,
-        use_mapping=False,
-    )
-    save_policy(GADPPolicy(cfg), tmp_path / "unmapped.safetensors", {"training_data": []})
+    from gadp_stack.policy.checkpoint import save_policy
+    from gadp_stack.policy.policy import GADPPolicy
+    from tiny_policy import TINY
+
+    unmapped = dataclasses.replace(TINY, use_mapping=False)
+    save_policy(GADPPolicy(unmapped), tmp_path / "unmapped.safetensors", {"training_data": []})
     raw = {
         "name": "unmapped",
         "gripper": "G0",
