@@ -1,4 +1,5 @@
-"""Turning the jaw to the grasp map's direction before it closes (opt-in, beyond the paper).
+"""Turning the jaw across the object's narrowest direction before it closes (opt-in, beyond the
+paper; measured in the README: it helps the unseen banana and costs the long narrow gripper).
 
 The demonstrations never turn the tool: G0's 8 cm jaw takes the 5 cm block at any of the scene's
 yaws (+-0.3 rad) with room to spare. A narrower jaw has none: a 6 cm jaw clears the block by
@@ -27,8 +28,8 @@ CANDIDATE_TURNS = 71
 GRASP_REGION_M = 0.04
 # ... down to this far below the nearest point (the block's sides in view are not its width).
 TOP_BAND_M = 0.01
-# Widths within this of the narrowest tie; the smallest turn among them wins (m: a fifth of a
-# wrist pixel at 20 cm).
+# Widths within this of the narrowest tie; the one nearest the tool's yaw now wins (m: a fifth of
+# a wrist pixel at 20 cm).
 WIDTH_TIE_M = 0.0005
 # The tool stops turning for good once the object's top (or, where G* is blank, anything in view)
 # is this near the fingertips' depth (m): turning fingers beside the object would push it; above
