@@ -602,10 +602,8 @@ class PandaSim:
     def jaw_direction_in_wrist_image(self) -> float:
         """The angle of the jaw's closing axis (pad to pad) in the wrist camera's x-y plane (rad,
         mod pi). The camera is fixed to the hand, so this is a constant of the mount."""
-        d = self.data
-        left = np.mean([d.geom_xpos[g] for g in self.pads[0]], axis=0)
-        right = np.mean([d.geom_xpos[g] for g in self.pads[1]], axis=0)
-        axis = d.cam_xmat[self.cameras["wrist"].cam_id].reshape(3, 3).T @ (right - left)
+        left, right = self._pad_centres()
+        axis = self.data.cam_xmat[self.cameras["wrist"].cam_id].reshape(3, 3).T @ (right - left)
         return float(np.arctan2(axis[1], axis[0]))
 
     def fingertip_depth_in_wrist_camera(self) -> float:
@@ -672,10 +670,14 @@ class PandaSim:
         geom_ids, depth = wrist.render(self.data, segmentation=True)
         return cam.fill_robot_pixels(depth, wrist.robot_mask(geom_ids, self.cell.robot_body_geom))
 
+    def _pad_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """The left and the right pad's centres (world frame)."""
+        d = self.data
+        return tuple(np.mean([d.geom_xpos[g] for g in side], axis=0) for side in self.pads)
+
     def jaw_width(self) -> float:
         d = self.data
-        left = np.mean([d.geom_xpos[g] for g in self.pads[0]], axis=0)
-        right = np.mean([d.geom_xpos[g] for g in self.pads[1]], axis=0)
+        left, right = self._pad_centres()
         axis = (right - left) / max(np.linalg.norm(right - left), 1e-9)
         extent = sum(
             np.abs(d.geom_xmat[g].reshape(3, 3).T @ axis) @ self.model.geom_size[g]
