@@ -64,6 +64,7 @@ def test_bench_policy_times_an_untrained_preset_without_a_checkpoint():
     assert [v["variant"] for v in printed["variants"]] == [
         "eager + Rust projection",
         "traced + frozen + Rust projection",
+        "rewritten + traced + frozen + Rust projection",
         "eager + reference IPOPT projection",
     ]
     assert all(v["p50_ms"] > 0 and v["projection_ms"] > 0 for v in printed["variants"])

@@ -93,7 +93,7 @@ def test_grippers_share_one_trace_and_plan_as_with_their_own(one_torch_thread):
     episode(shared, "G0")
     after_g0 = episode(shared, "G1")
     g0, g1 = (shared._samplers[GripperProfile.load(gripper_profile_path(g)).id] for g in ("G0", "G1"))
-    assert g1._encode is g0._encode and g1._unet is g0._unet
+    assert g1._traced is g0._traced is not None
     assert after_g0 == episode(runner(), "G1")
 
 

@@ -1,8 +1,10 @@
 """`gadp bench policy`: observation -> safe chunk latency (encoders, 10 DDIM steps, projection)
 on this machine's CPU threads, p50/p99, with the projection's share; in the same run: the plain
-eager model, the traced and frozen model, and the eager model with the reference-style IPOPT
-projection in the loop. `--preset paper` times the paper-sized network untrained (a call costs
-the same whatever the weights), as no checkpoint of that size was trained here."""
+eager model, the traced and frozen model, the same with the UNet rewritten for inference first
+(`InferenceUnet`: what the evaluation and the stack run), and the eager model with the
+reference-style IPOPT projection in the loop. `--preset paper` times the paper-sized network
+untrained (a call costs the same whatever the weights), as no checkpoint of that size was trained
+here."""
 
 from __future__ import annotations
 
@@ -97,9 +99,12 @@ def measure(
         for _ in range(16)
     ]
     variants = {"eager + Rust projection": Sampler(policy, profile)}
+    plain = Sampler(policy, profile)
+    plain.optimize(*obs[0][:3], rewrite=False)
+    variants["traced + frozen + Rust projection"] = plain
     traced = Sampler(policy, profile)
     traced.optimize(*obs[0][:3])
-    variants["traced + frozen + Rust projection"] = traced
+    variants["rewritten + traced + frozen + Rust projection"] = traced
     reference = Sampler(policy, profile)
     reference.projector = ReferenceProjector(profile)
     variants["eager + reference IPOPT projection"] = reference

@@ -113,13 +113,17 @@ class ConditionalResidualBlock1D(nn.Module):
         self.residual = nn.Conv1d(inp, out, 1) if inp != out else nn.Identity()
         self.out = out
 
-    def forward(self, x: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
-        h = self.first(x)
-        scale, bias = self.film(cond).reshape(-1, 2, self.out, 1).unbind(dim=1)
-        return self.second(scale * h + bias) + self.residual(x)
+    def forward(self, x: torch.Tensor, film: torch.Tensor) -> torch.Tensor:
+        """`film (B, 2 * out)`: this block's FiLM scale and bias, `self.film` of the condition."""
+        scale, bias = film.reshape(-1, 2, self.out, 1).unbind(dim=1)
+        return self.second(scale * self.first(x) + bias) + self.residual(x)
 
 
 class ConditionalUnet1D(nn.Module):
+    """The condition (step embedding and observation features) enters only through each residual
+    block's FiLM, so `films` computes those apart from the convolutions (`trunk`): the inference
+    rewrite (`inference_unet`) computes them once per chunk instead of once per denoising step."""
+
     def __init__(self, action_dim: int, cond_dim: int, cfg: PolicyConfig) -> None:
         super().__init__()
         k, g, e = cfg.kernel_size, cfg.n_groups, cfg.step_embed_dim
@@ -161,21 +165,38 @@ class ConditionalUnet1D(nn.Module):
             )
         first = cfg.down_dims[0]
         self.final = nn.Sequential(Conv1dBlock(first, first, k, g), nn.Conv1d(first, action_dim, 1))
+        self.film_widths = [2 * block.out for block in self.blocks()]
+
+    def blocks(self) -> list[ConditionalResidualBlock1D]:
+        """The residual blocks in the order `trunk` runs them."""
+        levels = [*self.down, self.mid, *self.up]
+        return [m for level in levels for m in level if isinstance(m, ConditionalResidualBlock1D)]
+
+    def condition(self, timestep: torch.Tensor, global_cond: torch.Tensor) -> torch.Tensor:
+        return torch.cat([self.step_encoder(timestep), global_cond], dim=-1)
+
+    def films(self, cond: torch.Tensor) -> torch.Tensor:
+        """Every block's FiLM scale and bias from the condition, concatenated in block order."""
+        return torch.cat([block.film(cond) for block in self.blocks()], dim=-1)
+
+    def trunk(self, sample: torch.Tensor, films: torch.Tensor) -> torch.Tensor:
+        """The convolutions: `sample (B, T, action_dim)` and `films (B, sum(film_widths))` -> like sample."""
+        film = iter(films.split(self.film_widths, dim=-1))
+        x = sample.transpose(1, 2)
+        skips = []
+        for res1, res2, down in self.down:
+            x = res2(res1(x, next(film)), next(film))
+            skips.append(x)
+            x = down(x)
+        for block in self.mid:
+            x = block(x, next(film))
+        for res1, res2, up in self.up:
+            x = torch.cat([x, skips.pop()], dim=1)
+            x = up(res2(res1(x, next(film)), next(film)))
+        return self.final(x).transpose(1, 2)
 
     def forward(
         self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
     ) -> torch.Tensor:
         """`sample (B, T, action_dim)`, `timestep (B,)`, `global_cond (B, cond_dim)` -> like sample."""
-        x = sample.transpose(1, 2)
-        cond = torch.cat([self.step_encoder(timestep), global_cond], dim=-1)
-        skips = []
-        for res1, res2, down in self.down:
-            x = res2(res1(x, cond), cond)
-            skips.append(x)
-            x = down(x)
-        for block in self.mid:
-            x = block(x, cond)
-        for res1, res2, up in self.up:
-            x = torch.cat([x, skips.pop()], dim=1)
-            x = up(res2(res1(x, cond), cond))
-        return self.final(x).transpose(1, 2)
+        return self.trunk(sample, self.films(self.condition(timestep, global_cond)))

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +14,7 @@ from diffusers import DDIMScheduler
 
 from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperProfile, Projector, SafetyConstraints
 from gadp_stack.policy.config import PolicyConfig, ProjectionConfig
+from gadp_stack.policy.inference_unet import InferenceUnet
 from gadp_stack.policy.networks import ConditionalUnet1D, PointEncoder, map_encoder, mlp
 from gadp_stack.policy.normalizer import LimitsNormalizer
 from gadp_stack.torch_runtime import torch
@@ -113,6 +114,13 @@ class _Encoder(torch.nn.Module):
         return self.policy.encode(points, state, grasp_map)
 
 
+@dataclass(frozen=True)
+class _Traced:
+    encode: torch.jit.ScriptModule
+    unet: torch.jit.ScriptModule  # the rewritten UNet's trunk, or (not rewritten) the whole UNet
+    rewritten: InferenceUnet | None  # the rewrite's FiLM terms
+
+
 class Sampler:
     """DDIM sampling with the safety projection inside the loop, for one mounted gripper."""
 
@@ -137,8 +145,7 @@ class Sampler:
         self.scheduler = make_scheduler(self.cfg)
         self.scheduler.set_timesteps(self.cfg.inference_steps)
         self.generator = torch.Generator().manual_seed(seed)
-        self._encode = None  # traced replacements, see optimize()
-        self._unet = None
+        self._traced: _Traced | None = None  # see optimize()
         p = self.cfg.projection
         self.projector = (
             Projector(
@@ -163,22 +170,42 @@ class Sampler:
     ) -> tuple[torch.Tensor, ...]:
         return tuple(torch.from_numpy(a).float()[None].to(self.device) for a in (points, state, grasp_map))
 
-    def optimize(self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray) -> None:
+    def optimize(
+        self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray, rewrite: bool = True
+    ) -> None:
         """Traces and freezes the encoders and the UNet for this observation shape (the hot path
-        then skips Python module dispatch); the results stay numerically equivalent."""
+        then skips Python module dispatch), the UNet first rewritten for this horizon and schedule
+        (`InferenceUnet`; `rewrite=False` only for the benchmark's comparison). The results stay
+        numerically equivalent."""
         with torch.inference_mode():
             args = self._inputs(points, state, grasp_map)
             encoder = torch.jit.freeze(torch.jit.trace(_Encoder(self.policy).eval(), args))
             cond = encoder(*args)
             x = torch.zeros((1, self.cfg.horizon, self.cfg.action_dim), device=self.device)
-            t = torch.zeros(1, dtype=torch.long, device=self.device)
-            unet = torch.jit.freeze(torch.jit.trace(self.policy.unet.eval(), (x, t, cond)))
-        self._encode, self._unet = encoder, unet
+            if rewrite:
+                rewritten = InferenceUnet(self.policy.unet, self.cfg.horizon, self.scheduler.timesteps)
+                films = rewritten.step_films[:1] + rewritten.observation_films(cond)
+                unet = torch.jit.freeze(torch.jit.trace(rewritten.eval(), (x, films)))
+            else:
+                rewritten, t = None, torch.zeros(1, dtype=torch.long, device=self.device)
+                unet = torch.jit.freeze(torch.jit.trace(self.policy.unet.eval(), (x, t, cond)))
+        self._traced = _Traced(encoder, unet, rewritten)
 
     def share_traced(self, other: Sampler) -> None:
         """Uses `other`'s traced networks (same policy and observation shapes): tracing costs more
         than a sampler's lifetime of eager calls would save."""
-        self._encode, self._unet = other._encode, other._unet
+        if not torch.equal(self.scheduler.timesteps, other.scheduler.timesteps):
+            raise ValueError("share_traced: the two samplers' DDIM schedules differ")
+        self._traced = other._traced
+
+    def _denoiser(self, cond: torch.Tensor) -> Callable[[torch.Tensor, int, torch.Tensor], torch.Tensor]:
+        """`denoise(x, i, t)`: the UNet's prediction at the schedule's i-th timestep `t`."""
+        traced = self._traced
+        if traced is not None and traced.rewritten is not None:
+            films = traced.rewritten.step_films + traced.rewritten.observation_films(cond)
+            return lambda x, i, t: traced.unet(x, films[i : i + 1])
+        unet = traced.unet if traced is not None else self.policy.unet
+        return lambda x, i, t: unet(x, t.expand(1).to(self.device), cond)
 
     @torch.inference_mode()
     def sample(
@@ -186,16 +213,15 @@ class Sampler:
     ) -> SampleResult:
         """One chunk from an observation history (`To` steps each) and the mounted gripper's
         real TCP position `start_tcp` (world frame)."""
-        encode = self._encode or self.policy.encode
-        unet = self._unet or self.policy.unet
-        cond = encode(*self._inputs(points, state, grasp_map))
+        encode = self._traced.encode if self._traced is not None else self.policy.encode
+        denoise = self._denoiser(encode(*self._inputs(points, state, grasp_map)))
         x = torch.randn((1, self.cfg.horizon, self.cfg.action_dim), generator=self.generator).to(self.device)
         steps = self.scheduler.timesteps
         status, spent = "off", 0.0
         s, e = self.cfg.action_start, self.cfg.action_start + self.cfg.n_action_steps
         executed = None
         for i, t in enumerate(steps):
-            pred = unet(x, t.expand(1).to(self.device), cond)
+            pred = denoise(x, i, t)
             x = self.scheduler.step(pred, t, x).prev_sample
             if self.projector is not None and i >= len(steps) - self.cfg.projection.last_k_steps:
                 denoised = self.policy.action_norm.unnormalize(x[0]).double().cpu().numpy()[s:e]
