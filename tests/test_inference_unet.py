@@ -107,3 +107,21 @@ def test_samplers_with_different_schedules_do_not_share_a_rewrite():
     other = GADPPolicy(dataclasses.replace(TINY, inference_steps=5)).eval()
     with pytest.raises(ValueError, match="schedules differ"):
         Sampler(other, profile).share_traced(Sampler(policy, profile))
+
+
+def test_the_rewrite_builds_where_the_unets_weights_are_and_draws_no_random_numbers():
+    # The meta device stands in for a GPU here: every tensor the rewrite makes must be made there.
+    cfg = dataclasses.replace(TINY, down_dims=(16, 32, 48), horizon=4)
+    unet = _unet(cfg, 0).to("meta")
+    torch.manual_seed(7)
+    rewritten = InferenceUnet(unet, cfg.horizon, torch.tensor([10, 0]).to("meta"))
+    after = torch.rand(3)
+    torch.manual_seed(7)
+    assert torch.equal(after, torch.rand(3))
+    assert {p.device.type for p in rewritten.parameters()} | {rewritten.step_films.device.type} == {"meta"}
+    films = rewritten.step_films[:1] + rewritten.observation_films(torch.zeros(1, COND_DIM, device="meta"))
+    assert rewritten(torch.zeros(1, cfg.horizon, cfg.action_dim, device="meta"), films).shape == (
+        1,
+        cfg.horizon,
+        cfg.action_dim,
+    )

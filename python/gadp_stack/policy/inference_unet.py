@@ -30,7 +30,7 @@ def _conv_input_lengths(unet: ConditionalUnet1D, sample: torch.Tensor) -> dict[n
 
     hooks = [m.register_forward_pre_hook(record) for m in unet.modules() if isinstance(m, nn.Conv1d)]
     try:
-        unet.trunk(sample, torch.zeros(1, sum(unet.film_widths)))
+        unet.trunk(sample, torch.zeros(1, sum(unet.film_widths), device=sample.device))
     finally:
         for hook in hooks:
             hook.remove()
@@ -47,14 +47,21 @@ def _central_taps(conv: nn.Conv1d, length: int) -> nn.Conv1d | None:
     reach = min(pad, length - 1)  # taps either side of the centre that can meet data
     if reach == pad:
         return None
-    cut = nn.Conv1d(
-        conv.in_channels, conv.out_channels, 2 * reach + 1, padding=reach, bias=conv.bias is not None
+    # skip_init: the weights are copied, so no initialisation (which would draw from torch's RNG).
+    cut = nn.utils.skip_init(
+        nn.Conv1d,
+        conv.in_channels,
+        conv.out_channels,
+        2 * reach + 1,
+        padding=reach,
+        bias=conv.bias is not None,
+        device=conv.weight.device,
     )
     with torch.no_grad():
         cut.weight.copy_(conv.weight[:, :, pad - reach : pad + reach + 1])
         if conv.bias is not None:
             cut.bias.copy_(conv.bias)
-    return cut.to(conv.weight.device)
+    return cut
 
 
 class InferenceUnet(nn.Module):
@@ -77,11 +84,11 @@ class InferenceUnet(nn.Module):
         with torch.no_grad():
             step = nn.functional.mish(unet.step_encoder(timesteps.to(device)))
             self.register_buffer("step_films", step @ weight[:, :step_dim].T + bias)
-        self.observation = nn.Linear(weight.shape[1] - step_dim, weight.shape[0], bias=False)
+        self.observation = nn.utils.skip_init(
+            nn.Linear, weight.shape[1] - step_dim, weight.shape[0], bias=False, device=device
+        )
         with torch.no_grad():
             self.observation.weight.copy_(weight[:, step_dim:])
-        self.observation.to(device)
-        self.register_buffer("timesteps", timesteps.clone())
 
     def _parent_of(self, module: nn.Module) -> tuple[nn.Module, str]:
         for path, m in self.trunk_net.named_modules():
