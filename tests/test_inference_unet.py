@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
+from gadp_stack.policy.bench import random_observations, untrained
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.inference_unet import InferenceUnet
 from gadp_stack.policy.networks import ConditionalUnet1D
@@ -77,22 +78,9 @@ def test_at_the_policys_horizon_the_taps_that_meet_only_padding_are_cut():
 
 def test_a_rewritten_sampler_gives_the_eager_samplers_chunks():
     torch.manual_seed(0)
-    policy = GADPPolicy(TINY).eval()
-    policy.state_norm.fit(np.array([[0.0] * 7, [0.5] * 7]))
-    span = np.array([0.02, 0.02, 0.02, 0.05, 0.05, 0.05, 1.0, 1.0])
-    policy.action_norm.fit(np.stack([-span, span]))
+    policy = untrained(TINY)
     profile = GripperProfile.load(GRIPPER_DIR / "G1.yaml")
-    rng = np.random.default_rng(0)
-    cfg = policy.cfg
-    obs = [
-        (
-            rng.uniform(0, 0.5, (cfg.n_obs_steps, cfg.point_count, 3)).astype(np.float32),
-            rng.uniform(0, 0.5, (cfg.n_obs_steps, 7)).astype(np.float32),
-            (rng.random((cfg.n_obs_steps, 1, cfg.map_size, cfg.map_size)) > 0.9).astype(np.float32),
-            np.array([0.5, 0.0, 0.03]),
-        )
-        for _ in range(4)
-    ]
+    obs = random_observations(policy.cfg, 4)
     eager, rewritten = Sampler(policy, profile, seed=5), Sampler(policy, profile, seed=5)
     rewritten.optimize(*obs[0][:3])
     for o in obs:

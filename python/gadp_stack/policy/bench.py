@@ -21,7 +21,7 @@ from gadp_stack import terminal
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.policy.checkpoint import load_policy
-from gadp_stack.policy.config import method_config
+from gadp_stack.policy.config import PolicyConfig, method_config
 from gadp_stack.policy.policy import GADPPolicy, Sampler
 from gadp_stack.reference_projection import reference_project_z
 from gadp_stack.torch_runtime import torch
@@ -68,14 +68,35 @@ UNTRAINED_ACTION_SPAN = (0.023, 0.023, 0.023, 0.05, 0.05, 0.05, 1.0, 1.0)
 
 
 def untrained_policy(preset: str) -> GADPPolicy:
-    """Ours with the preset's sizes and untrained weights, for timing only: its chunks are of the
-    size the projection corrects for a trained policy."""
-    policy = GADPPolicy(method_config("ours", preset)).eval()
-    cfg = policy.cfg
+    """Ours with the preset's sizes and untrained weights, for timing only."""
+    return untrained(method_config("ours", preset))
+
+
+def untrained(cfg: PolicyConfig) -> GADPPolicy:
+    """A policy of this config with untrained weights: its chunks are of the size the projection
+    corrects for a trained policy."""
+    policy = GADPPolicy(cfg).eval()
     policy.state_norm.fit(np.array([[0.0] * cfg.state_dim, [0.5] * cfg.state_dim]))
     span = np.array(UNTRAINED_ACTION_SPAN)
     policy.action_norm.fit(np.stack([-span, span]))
     return policy
+
+
+def random_observations(cfg: PolicyConfig, count: int, seed: int = 0) -> list[tuple[np.ndarray, ...]]:
+    """`count` observation histories of the policy's shapes (cloud, state, a sparse wrist map) and a
+    TCP position, for timing and for comparing samplers."""
+    rng = np.random.default_rng(seed)
+    return [
+        (
+            rng.uniform(0, 0.5, (cfg.n_obs_steps, cfg.point_count, 3)).astype(np.float32),
+            rng.uniform(0, 0.5, (cfg.n_obs_steps, cfg.state_dim)).astype(np.float32),
+            (rng.random((cfg.n_obs_steps, cfg.map_channels, cfg.map_size, cfg.map_size)) > 0.9).astype(
+                np.float32
+            ),
+            np.array([0.5, 0.0, 0.03]),
+        )
+        for _ in range(count)
+    ]
 
 
 def measure(
@@ -87,17 +108,7 @@ def measure(
     policy = load_policy(checkpoint) if preset is None else untrained_policy(preset)
     cfg = policy.cfg
     profile = GripperProfile.load(GRIPPER_DIR / "G1.yaml")
-    rng = np.random.default_rng(0)
-    channels = cfg.map_channels
-    obs = [
-        (
-            rng.uniform(0, 0.5, (cfg.n_obs_steps, cfg.point_count, 3)).astype(np.float32),
-            rng.uniform(0, 0.5, (cfg.n_obs_steps, 7)).astype(np.float32),
-            (rng.random((cfg.n_obs_steps, channels, cfg.map_size, cfg.map_size)) > 0.9).astype(np.float32),
-            np.array([0.5, 0.0, 0.03]),
-        )
-        for _ in range(16)
-    ]
+    obs = random_observations(cfg, 16)
     variants = {"eager + Rust projection": Sampler(policy, profile)}
     plain = Sampler(policy, profile)
     plain.optimize(*obs[0][:3], rewrite=False)
