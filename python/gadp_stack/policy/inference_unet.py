@@ -22,11 +22,12 @@ from gadp_stack.torch_runtime import torch
 
 
 def _conv_input_lengths(unet: ConditionalUnet1D, sample: torch.Tensor) -> dict[nn.Conv1d, int]:
-    """The sequence length each Conv1d of the trunk reads for a sample of this horizon."""
+    """The longest sequence each Conv1d of the trunk reads for a sample of this horizon (a module
+    run at two lengths keeps the taps the longer one needs)."""
     lengths: dict[nn.Conv1d, int] = {}
 
     def record(conv: nn.Module, args: tuple[torch.Tensor, ...]) -> None:
-        lengths[conv] = args[0].shape[-1]
+        lengths[conv] = max(lengths.get(conv, 0), args[0].shape[-1])
 
     hooks = [m.register_forward_pre_hook(record) for m in unet.modules() if isinstance(m, nn.Conv1d)]
     try:
