@@ -79,7 +79,7 @@ def test_the_nodes_map_the_announced_grippers_view_and_closed_width_as_gadp_eval
             source=str(LONG_NARROW),
         )
         deadline = time.monotonic() + MOUNT_WAIT_S
-        while profile.id not in perception.camera_shift_m and time.monotonic() < deadline:
+        while profile.id not in perception.mappings and time.monotonic() < deadline:
             announcer.put(perception.keys.gripper_mounted, msg.encode(mounted))
             time.sleep(0.1)
         observation = perception.process(frame)

@@ -7,12 +7,12 @@ from collections import deque
 
 import numpy as np
 
-from gadp_stack.core import PROPRIO_WIDTH_COLUMN, PROPRIO_YAW_COLUMN, GripperMapping, GripperProfile
+from gadp_stack.core import PROPRIO_YAW_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
+from gadp_stack.policy import extended_mapping
 from gadp_stack.policy.jaw_alignment import JawAlignment
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
-from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.sim.env import Observation, PandaSim
 
 MAX_ACTIONS = 90  # the expert needs about 50
@@ -63,10 +63,8 @@ class PolicyRunner:
         state = self.pipeline.state(obs.proprio, mapping)[0]
         wrist_depth = obs.wrist_depth
         if self.extended_mapping:
-            wrist_depth = shifted_depth(wrist_depth, -mapping.height_offset_m)
-            if closed:  # from the close command on: while the jaw still moves, the policy's hold
-                # (`GADPPolicy._normalized_state`) keeps the unscaled width inside G0's range
-                state[PROPRIO_WIDTH_COLUMN] = obs.proprio[PROPRIO_WIDTH_COLUMN]
+            wrist_depth = extended_mapping.wrist_depth(wrist_depth, mapping)
+            state = extended_mapping.closed_jaw_state(state, obs.proprio, closed)
         quality = None
         if alignment is not None:
             quality = self.pipeline.grasp.quality(wrist_depth)

@@ -15,7 +15,7 @@ import numpy as np
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperMapping, GripperProfile, ProfileError
 from gadp_stack.paths import BASE_GRIPPER
-from gadp_stack.policy.wrist_view import shifted_depth
+from gadp_stack.policy import extended_mapping
 from gadp_stack.stack.node import Node
 
 
@@ -34,7 +34,7 @@ class PerceptionNode(Node):
         cfg = read_config(profile.checkpoint_path)
         self.pipeline = ObservationPipeline(cfg, GraspPredictor(profile.ggcnn_path))
         self.base = GripperProfile.load(BASE_GRIPPER)
-        self.camera_shift_m: dict[str, float] = {}  # per mounted profile id (extended mapping)
+        self.mappings: dict[str, GripperMapping] = {}  # per mounted profile id (extended mapping)
         self._latest: msg.Frame | None = None
         self._lock = threading.Lock()
         self._wake = threading.Event()
@@ -59,18 +59,18 @@ class PerceptionNode(Node):
             self.count("refused:gripper_mounted")  # the controller validated it: a corrupted copy
             return
         if mounted.id == m.header.profile_id:
-            self.camera_shift_m[mounted.id] = -GripperMapping(self.base, mounted).height_offset_m
+            self.mappings[mounted.id] = GripperMapping(self.base, mounted)
 
     def process(self, f: msg.Frame) -> msg.Observation | None:
         """The observation of frame `f`; None for a frame the extended mapping cannot map yet."""
         t0 = time.perf_counter()
         depth = f.wrist_depth.numpy()
         if self.spec.mapping.extended:
-            shift = self.camera_shift_m.get(f.header.profile_id)
-            if shift is None:
+            mapping = self.mappings.get(f.header.profile_id)
+            if mapping is None:
                 self.count("frames_before_mount")
                 return None
-            depth = shifted_depth(depth, shift)
+            depth = extended_mapping.wrist_depth(depth, mapping)
         points = self.pipeline.points(f.point_cloud.numpy()[None])[0]
         depth = depth[None]
         grasp_map = self.pipeline.maps(depth, np.zeros((*depth.shape, 3), np.uint8))[0]

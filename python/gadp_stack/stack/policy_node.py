@@ -12,14 +12,9 @@ from collections import deque
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.core import (
-    PROPRIO_WIDTH_COLUMN,
-    GripperMapping,
-    GripperProfile,
-    ProfileError,
-    ProjectionError,
-)
+from gadp_stack.core import GripperMapping, GripperProfile, ProfileError, ProjectionError
 from gadp_stack.paths import BASE_GRIPPER
+from gadp_stack.policy import extended_mapping
 from gadp_stack.stack.node import Node
 
 POLL_S = 0.002
@@ -128,8 +123,8 @@ class PolicyNode(Node):
     def _encode(self, o: msg.Observation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         rows = o.proprio.numpy().reshape(1, 7).astype(np.float64)
         state = (self.mapping.map_proprio(rows) if self.cfg.use_mapping else rows).astype(np.float32)[0]
-        if self.spec.mapping.extended and o.gripper_closed:  # as `PolicyRunner._encode`: the object's width
-            state[PROPRIO_WIDTH_COLUMN] = rows[0, PROPRIO_WIDTH_COLUMN]
+        if self.spec.mapping.extended:
+            state = extended_mapping.closed_jaw_state(state, rows[0], o.gripper_closed)
         return o.points.numpy(), state, o.grasp_map.numpy()
 
     def _absorb(self, received_at: float, o: msg.Observation) -> None:
