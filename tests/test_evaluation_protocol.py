@@ -216,21 +216,31 @@ def test_videos_of_two_profile_files_with_one_name_do_not_overwrite_each_other()
     assert video_label("G1", "G1") == "G1"  # a shipped gripper keeps its plain name
 
 
-@pytest.mark.parametrize(
-    "option, shown",
-    [("extended_mapping", "(mapping extended,"), ("align_jaw", "jaw turned to the object's narrowest yaw")],
-)
-def test_an_option_beyond_the_papers_method_is_recorded_only_when_on_and_needs_the_wrist_self_filter(
-    tmp_path, option, shown
-):
+def test_the_jaw_alignment_is_recorded_only_when_on_and_needs_the_wrist_self_filter(tmp_path):
     args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
     plain = protocol_for(*args, "none", "joint")
-    on = protocol_for(*args, "none", "joint", **{option: True})
-    assert option not in plain  # the protocols recorded before the option stay equal
-    assert on == {**plain, option: True}
+    on = protocol_for(*args, "none", "joint", align_jaw=True)
+    assert "align_jaw" not in plain  # the protocols recorded before the option stay equal
+    assert on == {**plain, "align_jaw": True}
+    shown = "jaw turned to the object's narrowest yaw"
     assert shown in protocol_header(on) and shown not in protocol_header(plain)
     with pytest.raises(EvaluationError, match="wrist self-filter"):
-        protocol_for(*args, "none", "joint", wrist_self_filter=False, **{option: True})
+        protocol_for(*args, "none", "joint", wrist_self_filter=False, align_jaw=True)
+
+
+def test_the_extended_mapping_is_on_by_default_wherever_it_applies_and_recorded_either_way(tmp_path):
+    args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
+    default = protocol_for(*args, "none", "joint")
+    paper = protocol_for(*args, "none", "joint", extended_mapping=False)
+    assert default["extended_mapping"] is True and paper == {**default, "extended_mapping": False}
+    assert "(mapping extended," in protocol_header(default) and "(mapping on," in protocol_header(paper)
+    assert protocol_for(*args, "no-projection", "joint")["extended_mapping"] is True
+    # Where it cannot run, the default is off and the protocol says so.
+    for ablation in ("no-mapping", "paper-no-projection"):
+        assert protocol_for(*args, ablation, "joint")["extended_mapping"] is False
+    assert protocol_for(*args, "none", "joint", wrist_self_filter=False)["extended_mapping"] is False
+    with pytest.raises(EvaluationError, match="wrist self-filter"):
+        protocol_for(*args, "none", "joint", wrist_self_filter=False, extended_mapping=True)
 
 
 def test_the_extended_mapping_needs_the_mapping_and_the_jaw_alignment_g_star(tmp_path):

@@ -82,9 +82,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     ev.add_argument(
         "--extended-mapping",
-        action="store_true",
+        action=argparse.BooleanOptionalAction,
+        default=None,
         help="also map the wrist camera's view and the closed jaw's width to the base gripper's "
-        "(beyond the paper's mapping; ours only)",
+        "(beyond the paper's mapping). Default: on wherever it applies (the mapping on, G* read, the "
+        "wrist self-filter on); --no-extended-mapping keeps the paper's height and width alone",
     )
     ev.add_argument(
         "--align-jaw",

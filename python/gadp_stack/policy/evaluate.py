@@ -78,6 +78,13 @@ def _shown(checkpoint: Path) -> str:
         return str(checkpoint)
 
 
+def extended_mapping_applies(cfg: PolicyConfig, wrist_self_filter: bool) -> bool:
+    """The extended mapping is the default wherever it can run: the gripper mapping on, G* as the
+    wrist input and the wrist depth self-filtered (the mounted gripper's pixels out of the view it
+    shifts)."""
+    return cfg.use_mapping and cfg.use_gstar and wrist_self_filter
+
+
 def protocol_for(
     checkpoint: Path,
     grippers: list[str],
@@ -93,12 +100,12 @@ def protocol_for(
     method: str | None = None,
     table_height_error_m: float = 0.0,
     fingertip_reach_error_m: float = 0.0,
-    extended_mapping: bool = False,
+    extended_mapping: bool | None = None,
     align_jaw: bool = False,
 ) -> dict:
     """The protocol, after refusing what would make it no evidence. `projection_steps` (the
     last K denoising steps that project) defaults to the checkpoint's; `method`, when given, must
-    be the checkpoint's."""
+    be the checkpoint's; `extended_mapping` None: on wherever it applies (`extended_mapping_applies`)."""
     if not abs(tcp_length_error_m) <= TCP_LENGTH_ERROR_MAX_M:
         raise EvaluationError(
             f"--calibration-error-mm {1e3 * tcp_length_error_m:g}: expected within "
@@ -128,6 +135,8 @@ def protocol_for(
             f"--ablation {ablation}: ablations switch off parts of ours; {checkpoint} is the "
             f"{cfg.method} baseline, evaluated as it was trained"
         )
+    if extended_mapping is None:
+        extended_mapping = extended_mapping_applies(cfg, wrist_self_filter)
     if extended_mapping and not (cfg.use_mapping and cfg.use_gstar):
         raise EvaluationError(
             f"--extended-mapping maps the wrist depth for G* and extends the gripper mapping: method "
@@ -192,8 +201,8 @@ def protocol_for(
         "fingertip_reach_error_m": fingertip_reach_error_m,
         "train_objects": train_objects,
         "train_grippers": train_grippers,
-        # Only when on: the evaluations recorded before the option keep their protocol.
-        **({"extended_mapping": True} if extended_mapping else {}),
+        # Absent from evaluations recorded before the option: read as off.
+        "extended_mapping": extended_mapping,
         **({"align_jaw": True} if align_jaw else {}),
     }
 
@@ -434,7 +443,7 @@ def evaluate(
     table_height_error_m: float = 0.0,
     ray_address: str | None = None,
     fingertip_reach_error_m: float = 0.0,
-    extended_mapping: bool = False,
+    extended_mapping: bool | None = None,
     align_jaw: bool = False,
 ) -> str:
     """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
@@ -445,7 +454,8 @@ def evaluate(
     reaching that much lower below the TCP than the profile says. `ray_address` runs the episodes
     as tasks on that Ray cluster instead of local worker processes. `wrist_self_filter` off feeds
     GG-CNN the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`).
-    `extended_mapping` maps the wrist view and the closed jaw's width too, `align_jaw` turns the
+    `extended_mapping` maps the wrist view and the closed jaw's width too (None: wherever it
+    applies, `extended_mapping_applies`), `align_jaw` turns the
     jaw to the object's narrowest yaw before it closes (see `PolicyRunner`)."""
     protocol = protocol_for(
         checkpoint,
@@ -501,7 +511,7 @@ def evaluate(
             wrist_self_filter,
             table_height_error_m,
             fingertip_reach_error_m,
-            extended_mapping,
+            protocol["extended_mapping"],
             align_jaw,
         )
         with Progress(*columns) as progress, log.open("a") as sink:

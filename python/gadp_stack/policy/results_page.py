@@ -65,6 +65,9 @@ PAPER_TABLE_II = {
     ("Ours w/o G*", "banana"): 33.3,
     ("Ours", "banana"): 70.0,
 }
+# Ours with the wrist view and the closed jaw's width mapped too (the default since the
+# self-filtered checkpoint): beyond the paper's mapping, so its rows say so.
+EXTENDED_MAPPING_SUFFIX = " (extended mapping)"
 METHOD_LABELS = {"ours": "Ours", "ours-no-gstar": "Ours w/o G*", "dp3": "DP3", "dp": "DP"}
 ABLATION_LABELS = {
     "no-mapping": "Ours w/o mapping",
@@ -133,7 +136,8 @@ def method_label(protocol: dict) -> str:
     baselines existed are of ours)."""
     if protocol["ablation"] != "none":
         return ABLATION_LABELS[protocol["ablation"]]
-    return METHOD_LABELS[protocol.get("method", "ours")]
+    label = METHOD_LABELS[protocol.get("method", "ours")]
+    return f"{label}{EXTENDED_MAPPING_SUFFIX}" if protocol.get("extended_mapping") else label
 
 
 def _nominal_cell(p: dict) -> bool:
@@ -153,7 +157,6 @@ def _nominal(p: dict) -> bool:
         list(p["grippers"]) == list(PAPER_GRIPPERS)
         and _nominal_cell(p)
         and p.get("projection_steps_override") is None
-        and not p.get("extended_mapping")  # beyond the paper's mapping: a variant too
         and not p.get("align_jaw")  # beyond the paper's fixed tool orientation: a variant too
     )
 
@@ -174,7 +177,8 @@ def comparison(evaluations: list[Evaluation]) -> str:
                 next(c.success_pct for c in cells if c.job_gripper == g and c.object == obj)
                 for g in PAPER_GRIPPERS
             ]
-            paper = PAPER_TABLE_II.get((label, obj))
+            # The paper's row of the method: ours with the extended mapping is still its "Ours".
+            paper = PAPER_TABLE_II.get((label.removesuffix(EXTENDED_MAPPING_SUFFIX), obj))
             theirs = "-" if paper is None else f"{paper:.1f}"
             lines.append(
                 f"| {label} | {p['pose']} | {obj} | {p['trials']} | "
