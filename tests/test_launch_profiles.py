@@ -278,10 +278,15 @@ def test_the_extended_mapping_is_refused_for_a_checkpoint_without_the_mapping(tm
         "checkpoint": "unmapped.safetensors",
         "ggcnn": str(REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"),
     }
-    (tmp_path / "plain.yaml").write_text(yaml.safe_dump(raw))
-    assert not load_profile(tmp_path / "plain.yaml").spec.mapping.extended
-    (tmp_path / "extended.yaml").write_text(yaml.safe_dump({**raw, "mapping": {"extended": True}}))
+    (tmp_path / "paper.yaml").write_text(yaml.safe_dump({**raw, "mapping": {"extended": False}}))
+    assert not load_profile(tmp_path / "paper.yaml").spec.mapping.extended
+    (tmp_path / "default.yaml").write_text(yaml.safe_dump(raw))  # the default extends the mapping
     with pytest.raises(
         LaunchProfileError, match="mapping.extended: the checkpoint runs without the gripper mapping"
     ):
-        load_profile(tmp_path / "extended.yaml")
+        load_profile(tmp_path / "default.yaml")
+
+
+def test_the_shipped_profiles_run_the_extended_mapping_as_gadp_eval_does():
+    for name in ("sim.yaml", "multihost.yaml"):
+        assert load_profile(REPO_ROOT / "configs" / "profiles" / name).spec.mapping.extended

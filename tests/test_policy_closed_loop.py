@@ -68,6 +68,18 @@ def test_the_shipped_policy_picks_and_places_a_randomly_placed_block(gripper, se
     assert all(b > a for a, b in zip(trace["t_s"][:-1], trace["t_s"][1:], strict=True))
 
 
+def test_a_checkpoint_of_the_self_filtered_cloud_refuses_an_emulator_without_it():
+    policy = load_policy(CHECKPOINT)
+    assert policy.cfg.self_filter  # the shipped checkpoint was trained on the self-filtered cloud
+    runner = PolicyRunner(policy, ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS)))
+    sim = PandaSim(GripperProfile.load(gripper_profile_path("G0")), SimConfig(wrist_rgb=False))
+    try:
+        with pytest.raises(ValueError, match="self-filtered point cloud"):
+            runner.rollout(sim, EVALUATION_SEEDS.start, max_actions=1)
+    finally:
+        sim.close()
+
+
 def test_grippers_share_one_trace_and_plan_as_with_their_own(one_torch_thread):
     """A runner traces its networks for the first gripper it mounts and shares them with the next:
     the second gripper's episode is the one a runner traced for it alone gives."""
@@ -105,7 +117,7 @@ def test_the_extended_mapping_reads_the_closed_jaw_unscaled_and_the_view_from_g0
     pipeline = ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS))
     paper, extended = PolicyRunner(policy, pipeline), PolicyRunner(policy, pipeline, extended_mapping=True)
     profile = GripperProfile.load(REPO_ROOT / "tests" / "fixtures" / "grippers" / "extra-long-narrow.yaml")
-    sim = PandaSim(profile, SimConfig(scene=SceneConfig(randomize_object=True)))
+    sim = PandaSim(profile, SimConfig(self_filter=True, scene=SceneConfig(randomize_object=True)))
     try:
         obs = sim.reset(EVALUATION_SEEDS.start)
         mapping = GripperMapping(paper.base, profile)
@@ -137,11 +149,13 @@ def test_the_jaw_alignment_turns_the_tool_to_the_blocks_yaw_and_the_policy_sees_
     pipeline = ObservationPipeline(policy.cfg, GraspPredictor(GGCNN_WEIGHTS))
     runner = PolicyRunner(policy, pipeline, extended_mapping=True, align_jaw=True)
     profile = GripperProfile.load(REPO_ROOT / "tests" / "fixtures" / "grippers" / "extra-long-narrow.yaml")
-    held = PandaSim(profile, SimConfig(scene=SceneConfig(randomize_object=True)))
+    held = PandaSim(profile, SimConfig(self_filter=True, scene=SceneConfig(randomize_object=True)))
     with pytest.raises(ValueError, match="tool_yaw"):
         runner.rollout(held, EVALUATION_SEEDS.start, max_actions=1)
     held.close()
-    sim = PandaSim(profile, SimConfig(tool_yaw=True, scene=SceneConfig(randomize_object=True)))
+    sim = PandaSim(
+        profile, SimConfig(tool_yaw=True, self_filter=True, scene=SceneConfig(randomize_object=True))
+    )
     try:
 
         def block_yaw(seed: int) -> float:

@@ -1,10 +1,12 @@
 """The stack's extended mapping (`mapping.extended` in a launch profile): the perception and policy
 nodes, on real Zenoh, give the policy what `gadp eval --extended-mapping` gives it (`PolicyRunner`):
 G* of the wrist view re-projected for the gripper the controller announced, and a closed jaw's
-width unscaled. A frame of a gripper not announced yet is skipped, never mapped as another's."""
+width unscaled. A frame of a gripper not announced yet is skipped, never mapped as another's, and
+so is a frame whose point cloud is not the kind the checkpoint was trained on."""
 
 import time
 
+import msgspec
 import numpy as np
 import pytest
 import yaml
@@ -45,7 +47,7 @@ def test_the_nodes_map_the_announced_grippers_view_and_closed_width_as_gadp_eval
     extended_profile, tmp_path
 ):
     profile = GripperProfile.load(LONG_NARROW)
-    sim = PandaSim(profile, SimConfig(scene=SceneConfig(randomize_object=True)))
+    sim = PandaSim(profile, SimConfig(scene=SceneConfig(randomize_object=True), self_filter=True))
     perception = PerceptionNode(extended_profile, "local", tmp_path)
     policy = PolicyNode(extended_profile, "local", tmp_path)
     announcer = open_session(extended_profile.spec.zenoh["local"])
@@ -57,7 +59,8 @@ def test_the_nodes_map_the_announced_grippers_view_and_closed_width_as_gadp_eval
             action[:3] = np.clip(np.array([block[0], block[1], 0.15]) - obs.tcp, -0.04, 0.04)
             action[6] = 1.0
             obs = sim.step(action)
-        frame = msg.Frame(
+        assert policy.policy.cfg.self_filter  # the shipped checkpoint reads the self-filtered cloud
+        raw = msg.Frame(
             header=msg.header("sim", 1, profile.id, 0),
             event="action_end",
             sim_time_s=obs.time_s,
@@ -69,6 +72,13 @@ def test_the_nodes_map_the_announced_grippers_view_and_closed_width_as_gadp_eval
             idle=True,
             last_command_seq=0,
             gripper_closed=True,
+        )
+        assert perception.process(raw) is None  # a raw cloud, never fed to it as a filtered one
+        assert perception.counter_totals()["refused:point_cloud_filter"] == 1
+        frame = msgspec.structs.replace(
+            raw,
+            point_cloud=msg.Array.of(obs.point_cloud_self_filtered.astype(np.float32)),
+            point_cloud_self_filtered=True,
         )
         assert perception.process(frame) is None  # no mount announced: nothing to map it by
         assert perception.counter_totals()["frames_before_mount"] == 1
@@ -87,8 +97,9 @@ def test_the_nodes_map_the_announced_grippers_view_and_closed_width_as_gadp_eval
 
         runner = PolicyRunner(policy.policy, perception.pipeline, extended_mapping=True)
         mapping = GripperMapping(runner.base, profile)
-        _, state, maps = runner._encode(obs, mapping, closed=True)
+        points, state, maps = runner._encode(obs, mapping, closed=True)
         assert np.array_equal(observation.grasp_map.numpy(), maps)
+        assert np.array_equal(observation.points.numpy(), points)  # the self-filtered cloud's
         unshifted = perception.pipeline.maps(obs.wrist_depth[None], None)[0]
         assert maps.any() and not np.array_equal(maps, unshifted)  # the mapping moved G* here
         policy.mapping = mapping  # as `_sampler_for` sets it for the mounted gripper

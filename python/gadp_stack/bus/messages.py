@@ -94,7 +94,9 @@ class RobotState(_Message, frozen=True):
 class Frame(_Message, frozen=True):
     """Camera data at an action boundary (`event` = "action_end") or, while idle, once per action
     period (`event` = "idle"). `gripper_closed`: the gripper is commanded closed (absent from
-    frames recorded before the field: read as open)."""
+    frames recorded before the field: read as open). `point_cloud_self_filtered`: the robot's own
+    points (arm and mounted gripper) are out of `point_cloud` (absent from frames recorded before
+    the field: a raw cloud)."""
 
     event: Literal["action_end", "idle"]
     sim_time_s: float
@@ -106,6 +108,7 @@ class Frame(_Message, frozen=True):
     idle: bool
     last_command_seq: int
     gripper_closed: bool = False
+    point_cloud_self_filtered: bool = False
 
 
 class Observation(_Message, frozen=True):

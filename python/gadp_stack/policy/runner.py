@@ -106,6 +106,10 @@ class PolicyRunner:
         """One episode; with `frames`, the front camera's RGB image after every action is appended.
         The cameras render only for the observations the next plan reads (the last `n_obs_steps`
         of each executed chunk)."""
+        if self.cfg.self_filter and not sim.config.self_filter:
+            raise ValueError(
+                "the checkpoint reads the self-filtered point cloud: the emulator needs self_filter on"
+            )
         obs = sim.reset(seed)
         mapping = GripperMapping(self.base, sim.profile)
         alignment = None

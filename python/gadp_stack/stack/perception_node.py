@@ -32,6 +32,7 @@ class PerceptionNode(Node):
         from gadp_stack.policy.observation import ObservationPipeline
 
         cfg = read_config(profile.checkpoint_path)
+        self.cloud_self_filter = cfg.self_filter
         self.pipeline = ObservationPipeline(cfg, GraspPredictor(profile.ggcnn_path))
         self.base = GripperProfile.load(BASE_GRIPPER)
         self.mappings: dict[str, GripperMapping] = {}  # per mounted profile id (extended mapping)
@@ -62,8 +63,12 @@ class PerceptionNode(Node):
             self.mappings[mounted.id] = GripperMapping(self.base, mounted)
 
     def process(self, f: msg.Frame) -> msg.Observation | None:
-        """The observation of frame `f`; None for a frame the extended mapping cannot map yet."""
+        """The observation of frame `f`; None for a frame the extended mapping cannot map yet or
+        whose point cloud is not the kind the checkpoint was trained on (raw or self-filtered)."""
         t0 = time.perf_counter()
+        if f.point_cloud_self_filtered != self.cloud_self_filter:
+            self.count("refused:point_cloud_filter")
+            return None
         depth = f.wrist_depth.numpy()
         if self.spec.mapping.extended:
             mapping = self.mappings.get(f.header.profile_id)

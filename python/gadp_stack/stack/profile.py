@@ -223,10 +223,13 @@ class SchedulerSettings(_Strict):
 class MappingSettings(_Strict):
     """The gripper mapping beyond the paper's height and width (`gadp eval --extended-mapping`,
     `PolicyRunner`): perception re-projects the wrist depth to where the base gripper's camera
-    would sit (`policy/wrist_view.py`) and the policy reads a closed jaw's width unscaled."""
+    would sit (`policy/wrist_view.py`) and the policy reads a closed jaw's width unscaled. On by
+    default, as in `gadp eval`: the shipped checkpoint's figures are measured with it."""
 
     extended: bool = Field(
-        default=False, description="also map the wrist camera's view and the closed jaw's width"
+        default=True,
+        description="also map the wrist camera's view and the closed jaw's width (false: the paper's "
+        "height and width mapping alone)",
     )
 
 

@@ -1,7 +1,10 @@
 """The `sim` node: the MuJoCo Panda emulator behind the robot's bus interface. It paces physics
 to the wall clock, publishes the arm state at `state_hz` and a camera frame at every action
 boundary (and once per action period while idle), executes each controller command once, and
-serves episode resets and gripper swaps between actions. A real arm's driver offers the same keys."""
+serves episode resets and gripper swaps between actions. A real arm's driver offers the same keys.
+The frame's point cloud is the one the policy checkpoint was trained on: with the robot's own
+points filtered out (from its geometry and joint state, as a real robot's self-filter does) when
+the checkpoint's `self_filter` says so."""
 
 from __future__ import annotations
 
@@ -30,6 +33,9 @@ class SimNode(Node):
         super().__init__(profile, host, run_dir)
         self.gripper_yaml = profile.gripper_path.read_text()
         self.gripper_source = str(profile.gripper_path)
+        from gadp_stack.policy.checkpoint import read_config
+
+        self.cloud_self_filter = read_config(profile.checkpoint_path).self_filter
         ep = self.spec.episode
         self.sim = PandaSim(GripperProfile.load(profile.gripper_path), self._config(ep.object, ep.randomize))
         self._prepare_shipped()
@@ -74,6 +80,7 @@ class SimNode(Node):
             render=True,
             point_count=r.point_count,
             scene=scene,
+            self_filter=self.cloud_self_filter,
         )
 
     # -- pacing ------------------------------------------------------------------------------
@@ -116,7 +123,8 @@ class SimNode(Node):
 
     def _publish_frame(self, event: str) -> None:
         obs = self.sim.observe()
-        if obs.point_cloud is None:
+        cloud = obs.point_cloud_self_filtered if self.cloud_self_filter else obs.point_cloud
+        if cloud is None:
             return
         self._publish_state(idle=True)  # the state the frame's observer can plan from comes first
         self.put(
@@ -128,11 +136,12 @@ class SimNode(Node):
                 camera_time_s=float(obs.camera_time_s),
                 proprio=msg.Array.of(obs.proprio),
                 planning_origin=msg.Array.of(self.sim.planning_origin()),
-                point_cloud=msg.Array.of(obs.point_cloud.astype(np.float32)),
+                point_cloud=msg.Array.of(cloud.astype(np.float32)),
                 wrist_depth=msg.Array.of(obs.wrist_depth.astype(np.float32)),
                 idle=True,
                 last_command_seq=self.last_command_seq,
                 gripper_closed=self.sim.gripper_closed,
+                point_cloud_self_filtered=self.cloud_self_filter,
             ),
         )
 
