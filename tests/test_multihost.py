@@ -29,6 +29,9 @@ ROBOT_ENDPOINT = "tcp/10.77.0.2:7447"  # the robot host's address in the profile
 CUT_S = 5.0
 # The first command after all nodes are up: the compute host loads and traces the policy first.
 FIRST_COMMAND_TIMEOUT_S = 60.0
+# After the operator's swap, the rest of the first episode and the whole second one (each within
+# the profile's 150 s episode timeout, 90 actions of 0.5 s when the policy keeps up).
+ROBOT_EPISODES_TIMEOUT_S = 240.0
 
 
 class Host:
@@ -113,9 +116,7 @@ def two_hosts(tmp_path_factory):
                 namespace,
                 "--run-dir",
                 str(tmp / "compute"),
-                "--duration",
-                "150",
-            ],
+            ],  # no --duration: the compute host plans until the robot host's episodes end (stop())
             env,
         )
         hosts = [robot, compute]
@@ -177,7 +178,15 @@ def two_hosts(tmp_path_factory):
             env=env,
             cwd=REPO_ROOT,
         )
-        robot.proc.wait(200)
+        try:
+            robot.proc.wait(ROBOT_EPISODES_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            raise AssertionError(
+                f"the robot host's episodes outlasted {ROBOT_EPISODES_TIMEOUT_S} s after the swap:\n"
+                + "".join(robot.lines)[-4000:]
+                + "\ncompute host:\n"
+                + "".join(compute.lines)[-2000:]
+            ) from None
         facts["robot_output"] = "".join(robot.lines)
         yield facts
     finally:
