@@ -88,3 +88,14 @@ def test_eval_refuses_a_training_seed_with_exit_2(tmp_path):
         env={"COLUMNS": "200", "PATH": ""},
     )
     assert r.returncode == 2 and "evaluation seeds 3..3 lie outside its range" in r.stderr
+
+
+def test_the_extended_mapping_flag_is_on_off_or_the_default_and_the_matrix_refuses_it(tmp_path):
+    from gadp_stack.cli import build_parser, main
+
+    def parsed(*flags: str):
+        return build_parser().parse_args(["eval", "--out", str(tmp_path / "e"), *flags]).extended_mapping
+
+    assert (parsed(), parsed("--extended-mapping"), parsed("--no-extended-mapping")) == (None, True, False)
+    assert main(["eval", "--matrix", "paper", "--no-extended-mapping", "--out", str(tmp_path / "m")]) == 2
+    assert not (tmp_path / "m").exists()

@@ -14,6 +14,7 @@ from gadp_stack.policy.evaluate import (
     EvaluationError,
     ablated_config,
     evaluate,
+    protocol_differences,
     protocol_for,
     protocol_header,
     video_label,
@@ -251,3 +252,12 @@ def test_the_extended_mapping_needs_the_mapping_and_the_jaw_alignment_g_star(tmp
     rgb = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, wrist_input="rgb"))
     with pytest.raises(EvaluationError, match="--align-jaw"):
         protocol_for(rgb, *args[1:], "no-gstar", "joint", align_jaw=True)
+
+
+def test_a_folder_saved_before_the_extended_mapping_was_recorded_resumes_as_mapping_off(tmp_path):
+    args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
+    paper = protocol_for(*args, "none", "joint", extended_mapping=False)
+    older = {k: v for k, v in paper.items() if k != "extended_mapping"}  # as the code before wrote it
+    assert protocol_differences(older, paper) == []
+    assert protocol_differences(older, protocol_for(*args, "none", "joint")) == ["extended_mapping"]
+    assert protocol_differences({**paper, "trials": 2}, paper) == ["trials"]

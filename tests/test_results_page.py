@@ -8,7 +8,7 @@ from pathlib import Path
 
 from gadp_stack.cli import main
 from gadp_stack.paths import REPO_ROOT
-from gadp_stack.policy.results_page import load, safety_panels
+from gadp_stack.policy.results_page import load, method_label, safety_panels
 
 PROTOCOL = {
     "checkpoint": "models/policy/cpu.safetensors",
@@ -169,3 +169,11 @@ def test_the_comparison_puts_each_method_in_the_papers_table_ii_beside_the_paper
         g: ["DP3 (seed 100000)", "Ours (seed 100000)"] for g in ("G0", "G1", "G4")
     }
     assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 0
+
+
+def test_a_row_with_the_extended_mapping_says_so_and_keeps_the_papers_figure_of_its_method():
+    ours = {"method": "ours", "ablation": "none"}
+    assert method_label(ours) == method_label({**ours, "extended_mapping": False}) == "Ours"
+    assert method_label({**ours, "extended_mapping": True}) == "Ours (extended mapping)"
+    mapped = {"method": "ours", "ablation": "no-projection", "extended_mapping": True}
+    assert method_label(mapped) == "Ours w/o projection (mapping on) (extended mapping)"

@@ -186,9 +186,11 @@ def _run_matrix(args: argparse.Namespace, grippers: list[str], objects: list[str
     err = Console(stderr=True)
     fixed = [f"--{name}" for name in ("checkpoint", "method") if getattr(args, name) is not None]
     fixed += ["--ablation"] if args.ablation != "none" else []
+    fixed += ["--extended-mapping / --no-extended-mapping"] if args.extended_mapping is not None else []
     if fixed:
         err.print(
-            f"[red]refused[/red] --matrix chooses each row's method and ablation: drop {', '.join(fixed)}"
+            f"[red]refused[/red] --matrix chooses each row's method, ablation and mapping: drop "
+            f"{', '.join(fixed)}"
         )
         return 2
     try:

@@ -85,6 +85,13 @@ def extended_mapping_applies(cfg: PolicyConfig, wrist_self_filter: bool) -> bool
     return cfg.use_mapping and cfg.use_gstar and wrist_self_filter
 
 
+def protocol_differences(saved: dict, protocol: dict) -> list[str]:
+    """The keys in which a folder's saved protocol differs from `protocol` (none: it resumes)."""
+    # Written before the extended mapping was recorded either way: absent reads as off.
+    before = {"extended_mapping": False, **saved}
+    return sorted(k for k in before.keys() | protocol.keys() if before.get(k) != protocol.get(k))
+
+
 def protocol_for(
     checkpoint: Path,
     grippers: list[str],
@@ -477,8 +484,13 @@ def evaluate(
     )
     out.mkdir(parents=True, exist_ok=True)
     saved = out / "protocol.json"
-    if saved.exists() and json.loads(saved.read_text()) != protocol:
-        raise EvaluationError(f"{out} holds an evaluation of another protocol ({saved}): use another --out")
+    if saved.exists():
+        differ = protocol_differences(json.loads(saved.read_text()), protocol)
+        if differ:
+            raise EvaluationError(
+                f"{out} holds an evaluation of another protocol ({saved}; differs in {', '.join(differ)}): "
+                "use another --out"
+            )
     saved.write_text(json.dumps(protocol, indent=1))
     log = out / "episodes.jsonl"
     done = {}

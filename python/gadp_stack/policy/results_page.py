@@ -135,8 +135,9 @@ def method_label(protocol: dict) -> str:
     """The row an evaluation gives in the paper's Table II (evaluations written before the
     baselines existed are of ours)."""
     if protocol["ablation"] != "none":
-        return ABLATION_LABELS[protocol["ablation"]]
-    label = METHOD_LABELS[protocol.get("method", "ours")]
+        label = ABLATION_LABELS[protocol["ablation"]]
+    else:
+        label = METHOD_LABELS[protocol.get("method", "ours")]
     return f"{label}{EXTENDED_MAPPING_SUFFIX}" if protocol.get("extended_mapping") else label
 
 

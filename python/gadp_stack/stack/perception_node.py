@@ -7,6 +7,7 @@ arrived yet is skipped (the policy could not use it either)."""
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 
@@ -67,6 +68,14 @@ class PerceptionNode(Node):
         whose point cloud is not the kind the checkpoint was trained on (raw or self-filtered)."""
         t0 = time.perf_counter()
         if f.point_cloud_self_filtered != self.cloud_self_filter:
+            if "refused:point_cloud_filter" not in self.counter_totals():  # all may follow: say why once
+                given, trained = _cloud_kind(f.point_cloud_self_filtered), _cloud_kind(self.cloud_self_filter)
+                print(
+                    f"perception: refusing frames with a {given} point cloud: "
+                    f"{self.profile.checkpoint_path} was trained on a {trained} one",
+                    file=sys.stderr,
+                    flush=True,
+                )
             self.count("refused:point_cloud_filter")
             return None
         depth = f.wrist_depth.numpy()
@@ -107,3 +116,7 @@ class PerceptionNode(Node):
                 self._wake.clear()
             if frame is not None and (observation := self.process(frame)) is not None:
                 self.put(self.keys.observation, observation)
+
+
+def _cloud_kind(self_filtered: bool) -> str:
+    return "self-filtered" if self_filtered else "raw"

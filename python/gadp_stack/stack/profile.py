@@ -224,7 +224,8 @@ class MappingSettings(_Strict):
     """The gripper mapping beyond the paper's height and width (`gadp eval --extended-mapping`,
     `PolicyRunner`): perception re-projects the wrist depth to where the base gripper's camera
     would sit (`policy/wrist_view.py`) and the policy reads a closed jaw's width unscaled. On by
-    default, as in `gadp eval`: the shipped checkpoint's figures are measured with it."""
+    default (the shipped checkpoint's figures are measured with it; `gadp eval` turns it on wherever
+    it applies): a checkpoint trained without the gripper mapping needs it set false."""
 
     extended: bool = Field(
         default=True,
