@@ -59,7 +59,7 @@ class PolicyRunner:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The policy's inputs from one observation. With `alignment`, the wrist view also updates
         its target (until it settles), and the proprio yaw is shown without the tool's `tool_yaw`."""
-        cloud = obs.point_cloud_self_filtered if self.cfg.self_filter else obs.point_cloud
+        cloud = obs.cloud(self.cfg.self_filter)
         state = self.pipeline.state(obs.proprio, mapping)[0]
         wrist_depth = obs.wrist_depth
         if self.extended_mapping:

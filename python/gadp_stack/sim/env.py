@@ -123,6 +123,11 @@ class Observation:
     wrist_depth: np.ndarray | None = None
     camera_time_s: float | None = None
 
+    def cloud(self, self_filtered: bool) -> np.ndarray | None:
+        """The fixed camera's cloud a policy reads: without the robot's own points when its
+        checkpoint was trained so (`PolicyConfig.self_filter`); None before the cameras rendered."""
+        return self.point_cloud_self_filtered if self_filtered else self.point_cloud
+
 
 @dataclass
 class EpisodeStats:

@@ -123,7 +123,7 @@ class SimNode(Node):
 
     def _publish_frame(self, event: str) -> None:
         obs = self.sim.observe()
-        cloud = obs.point_cloud_self_filtered if self.cloud_self_filter else obs.point_cloud
+        cloud = obs.cloud(self.cloud_self_filter)
         if cloud is None:
             return
         self._publish_state(idle=True)  # the state the frame's observer can plan from comes first
