@@ -198,6 +198,30 @@ def test_gadp_train_refuses_a_device_it_does_not_have(tmp_path):
     assert r.returncode == 2 and missing in r.stderr, r.stderr
 
 
+def test_gadp_train_never_replaces_a_finished_checkpoint_by_accident(tmp_path):
+    import subprocess
+    import sys
+
+    def gadp_train(*extra):
+        return subprocess.run(
+            [sys.executable, "-m", "gadp_stack.cli", "train", "--data", str(tmp_path / "none.zarr")]
+            + ["--device", "cpu", "--out", str(out), *extra],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+
+    out = tmp_path / "finished.safetensors"
+    out.write_bytes(b"a finished checkpoint")
+    r = gadp_train()
+    assert r.returncode == 2 and f"refused: {out} exists" in r.stderr and "--overwrite" in r.stderr, r.stderr
+    assert out.read_bytes() == b"a finished checkpoint"
+    # With --overwrite it goes on, to the next refusal: the dataset, named, and still no traceback.
+    r = gadp_train("--overwrite")
+    assert r.returncode == 2 and "none.zarr: no such dataset" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr and out.read_bytes() == b"a finished checkpoint"
+
+
 def test_dp3_reads_no_wrist_image_and_old_checkpoints_read_as_before(tmp_path):
     cfg = method_config("dp3")
     assert (cfg.map_channels, cfg.use_mapping, cfg.projection.enabled) == (0, False, False)

@@ -48,6 +48,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--out", type=Path, default=None, help="default: the method's shipped checkpoint")
     train.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing --out checkpoint (without it, only an unfinished run of it resumes)",
+    )
+    train.add_argument(
         "--device", default="auto", help="auto (a CUDA device when present), cpu, cuda or cuda:N"
     )
     train.add_argument(
@@ -87,17 +92,32 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as e:
         print(f"refused: {e}", file=sys.stderr)
         return 2
-    record = train(
-        cfg,
-        args.data,
-        args.out or shipped_checkpoint(args.method),
-        args.steps,
-        args.batch,
-        args.lr,
-        args.seed,
-        command,
-        device=chosen,
-        mixed_precision=args.mixed_precision,
-    )
+    out = args.out or shipped_checkpoint(args.method)
+    state_file = out.with_suffix(".train-state.pt")
+    # A finished checkpoint is never replaced by accident (the default --out is the shipped one);
+    # its own run's saved state means this is that run resumed, which train() checks.
+    if out.exists() and not state_file.exists() and not args.overwrite:
+        print(
+            f"refused: {out} exists and {state_file.name} (a run of it to resume) does not; "
+            "pass --out for a new checkpoint or --overwrite to replace it",
+            file=sys.stderr,
+        )
+        return 2
+    try:
+        record = train(
+            cfg,
+            args.data,
+            out,
+            args.steps,
+            args.batch,
+            args.lr,
+            args.seed,
+            command,
+            device=chosen,
+            mixed_precision=args.mixed_precision,
+        )
+    except ValueError as e:  # too few samples, or a saved state of another run
+        print(f"refused: {e}", file=sys.stderr)
+        return 2
     print(json.dumps(record, indent=2))
     return 0
