@@ -108,6 +108,44 @@ fn greedy_can_trap_itself_where_the_joint_optimum_exists() {
     );
 }
 
+#[test]
+fn clarabel_retries_the_consistent_faces_when_it_stalls_on_the_per_step_ones() {
+    // A case proptest found (projection_boxes.proptest-regressions): with the per-step faces
+    // the z bounds are infeasible by 14 um, which the chain solver proves and clarabel cannot
+    // (it stops at its iteration limit, the primal residual stalled near 2e-5); both must then
+    // go on to one face for the chunk, where both solve it to the same optimum.
+    let g = profile("G5");
+    let b = KeepOutBox {
+        min: [0.0, 0.0, 0.048977165211049924],
+        max: [0.02, 0.02, 0.0698027110163826],
+    };
+    let c = constraints(0.02040564594808091, vec![b]);
+    let start = Vector3::new(-0.05542806894541113, 0.0, 0.12681586038153284);
+    let mut deltas = vec![
+        Vector3::new(0.03900928590431613, 0.0, -0.05019750886749906),
+        Vector3::new(
+            0.03807090497571112,
+            0.019380209071788695,
+            -0.07485019363964789,
+        ),
+    ];
+    deltas.extend([Vector3::zeros(); 3]);
+    let chain = project(&g, &c, Mode::Joint, SolverChoice::Chain, &start, &deltas);
+    let qp = project(&g, &c, Mode::Joint, SolverChoice::Clarabel, &start, &deltas);
+    assert_eq!(
+        (chain.status, qp.status),
+        (Status::Solved, Status::Solved),
+        "{qp:?}"
+    );
+    assert!(violation(&g, &c, &start, &qp.corrected) <= TOL);
+    assert!(
+        (chain.cost - qp.cost).abs() < 1e-9,
+        "{} vs {}",
+        chain.cost,
+        qp.cost
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 

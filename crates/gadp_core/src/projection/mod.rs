@@ -237,9 +237,12 @@ impl Projector {
         check_input(start, deltas)?;
         let outcome = self.project_with(start, deltas, FaceRule::Nearest)?;
         // The baselines keep the reference's per-step faces: only the joint projection retries.
+        // Clarabel may stop without a certificate (SolverFailed) where the per-step faces are
+        // infeasible by a hair (a proptest case: by 14 um, its primal residual stalled there),
+        // so that retries too; the chain solver decides feasibility exactly.
         let joint = self.mode == Mode::Joint;
         if joint
-            && outcome.status == Status::Infeasible
+            && matches!(outcome.status, Status::Infeasible | Status::SolverFailed)
             && !self.constraints.keepout_boxes.is_empty()
         {
             return self.project_with(start, deltas, FaceRule::Consistent);
