@@ -198,28 +198,41 @@ def test_gadp_train_refuses_a_device_it_does_not_have(tmp_path):
     assert r.returncode == 2 and missing in r.stderr, r.stderr
 
 
-def test_gadp_train_never_replaces_a_finished_checkpoint_by_accident(tmp_path):
+def test_gadp_train_resumes_only_its_own_run_and_never_replaces_a_finished_checkpoint(tmp_path):
     import subprocess
     import sys
 
-    def gadp_train(*extra):
-        return subprocess.run(
-            [sys.executable, "-m", "gadp_stack.cli", "train", "--data", str(tmp_path / "none.zarr")]
-            + ["--device", "cpu", "--out", str(out), *extra],
-            capture_output=True,
-            text=True,
-            timeout=120,
+    def gadp(*args):
+        r = subprocess.run(
+            [sys.executable, "-m", "gadp_stack.cli", *args], capture_output=True, text=True, timeout=300
         )
+        assert "Traceback" not in r.stderr, r.stderr
+        return r
 
-    out = tmp_path / "finished.safetensors"
-    out.write_bytes(b"a finished checkpoint")
-    r = gadp_train()
-    assert r.returncode == 2 and f"refused: {out} exists" in r.stderr and "--overwrite" in r.stderr, r.stderr
-    assert out.read_bytes() == b"a finished checkpoint"
-    # With --overwrite it goes on, to the next refusal: the dataset, named, and still no traceback.
-    r = gadp_train("--overwrite")
-    assert r.returncode == 2 and "none.zarr: no such dataset" in r.stderr, r.stderr
-    assert "Traceback" not in r.stderr and out.read_bytes() == b"a finished checkpoint"
+    data, out = tmp_path / "demos.zarr", tmp_path / "p.safetensors"
+    state = out.with_suffix(".train-state.pt")
+    assert gadp("collect", "--gripper", "G0", "--episodes", "1", "--out", str(data)).returncode == 0
+    train = ("train", "--data", str(data), "--steps", "2", "--batch", "8", "--device", "cpu")
+    train += ("--out", str(out))
+    assert gadp(*train).returncode == 0
+    assert out.exists() and not state.exists()  # a finished run leaves nothing to resume
+    finished = out.read_bytes()
+    r = gadp(*train)
+    assert r.returncode == 2 and f"refused: {out} exists" in r.stderr and "--overwrite" in r.stderr
+    assert out.read_bytes() == finished
+    # The saved state of another run at --out is never resumed into this one.
+    torch.save({"run": {"steps": 1}}, state)
+    r = gadp(*train)
+    assert r.returncode == 2 and "belongs to another run" in r.stderr, r.stderr
+    assert out.read_bytes() == finished
+    # --overwrite starts afresh: that state is discarded and the run ends finished.
+    assert gadp(*train, "--overwrite").returncode == 0
+    assert not state.exists()
+    assert "--overwrite" in json.loads(out.with_suffix(".json").read_text())["record"]["command"]
+    # Every dataset is checked, by name, before any is loaded.
+    missing = tmp_path / "none.zarr"
+    r = gadp("train", "--data", str(data), str(missing), "--out", str(tmp_path / "q.safetensors"))
+    assert r.returncode == 2 and "none.zarr: no such dataset folder" in r.stderr, r.stderr
 
 
 def test_dp3_reads_no_wrist_image_and_old_checkpoints_read_as_before(tmp_path):

@@ -139,6 +139,11 @@ fn clarabel_retries_the_consistent_faces_when_it_stalls_on_the_per_step_ones() {
     );
     assert!(violation(&g, &c, &start, &qp.corrected) <= TOL);
     assert!(
+        qp.iterations > 200,
+        "both attempts counted: {}",
+        qp.iterations
+    );
+    assert!(
         (chain.cost - qp.cost).abs() < 1e-9,
         "{} vs {}",
         chain.cost,

@@ -50,7 +50,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     train.add_argument(
         "--overwrite",
         action="store_true",
-        help="replace an existing --out checkpoint (without it, only an unfinished run of it resumes)",
+        help="start afresh: replace an existing --out checkpoint and discard a run's saved state there "
+        "(without it, only an unfinished run resumes)",
     )
     train.add_argument(
         "--device", default="auto", help="auto (a CUDA device when present), cpu, cuda or cuda:N"
@@ -72,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
         env = {**os.environ, "MALLOC_MMAP_MAX_": "0", "MALLOC_TRIM_THRESHOLD_": str(1 << 40)}
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
     from gadp_stack.policy.config import method_config, shipped_checkpoint
-    from gadp_stack.policy.train import train
+    from gadp_stack.policy.train import TrainingRefused, train
+    from gadp_stack.sim.dataset import open_dataset
     from gadp_stack.torch_runtime import device
 
     try:
@@ -94,14 +96,20 @@ def run(args: argparse.Namespace) -> int:
         return 2
     out = args.out or shipped_checkpoint(args.method)
     state_file = out.with_suffix(".train-state.pt")
-    # A finished checkpoint is never replaced by accident (the default --out is the shipped one);
-    # its own run's saved state means this is that run resumed, which train() checks.
+    # A finished run removes its saved state, so an existing checkpoint without one is finished and
+    # never replaced by accident (the default --out is the shipped one).
     if out.exists() and not state_file.exists() and not args.overwrite:
         print(
-            f"refused: {out} exists and {state_file.name} (a run of it to resume) does not; "
+            f"refused: {out} exists and no unfinished run of it ({state_file.name}) is there to resume; "
             "pass --out for a new checkpoint or --overwrite to replace it",
             file=sys.stderr,
         )
+        return 2
+    try:
+        for path in args.data:  # every dataset is checked before any is loaded
+            open_dataset(path)
+    except ValueError as e:
+        print(f"refused: {e}", file=sys.stderr)
         return 2
     try:
         record = train(
@@ -115,8 +123,9 @@ def run(args: argparse.Namespace) -> int:
             command,
             device=chosen,
             mixed_precision=args.mixed_precision,
+            fresh=args.overwrite,
         )
-    except ValueError as e:  # too few samples, or a saved state of another run
+    except TrainingRefused as e:
         print(f"refused: {e}", file=sys.stderr)
         return 2
     print(json.dumps(record, indent=2))

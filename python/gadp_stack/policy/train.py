@@ -27,6 +27,10 @@ GGCNN_WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
 WARMUP_FRACTION = 0.05
 
 
+class TrainingRefused(Exception):
+    """A run that cannot start as asked (too few samples, or another run's saved state at `out`)."""
+
+
 def train(
     cfg: PolicyConfig,
     data: list[Path],
@@ -38,11 +42,14 @@ def train(
     command: str,
     device: torch.device | None = None,
     mixed_precision: bool = True,
+    fresh: bool = False,
 ) -> dict:
     """Trains on the successful episodes of the `data` datasets; the checkpoint's record lists
     their seeds, objects, grippers and start poses (`gadp eval` refuses those seeds). On a CUDA
     `device` with `mixed_precision` the forward pass runs in bfloat16 autocast (the weights and
-    the optimizer stay float32); on the CPU everything is float32."""
+    the optimizer stay float32); on the CPU everything is float32. A run resumes from the state it
+    saves beside `out` every 500 steps (only the same run); `fresh` discards that state instead. A
+    finished run removes its state: nothing is left to resume."""
     torch.manual_seed(seed)
     np.random.seed(seed)
     device = device or torch.device("cpu")
@@ -50,7 +57,7 @@ def train(
     pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
     dataset = DemoDataset(data, cfg, pipeline)
     if len(dataset) < batch:
-        raise ValueError(f"{data}: {len(dataset)} training samples, fewer than one batch of {batch}")
+        raise TrainingRefused(f"{data}: {len(dataset)} training samples, fewer than one batch of {batch}")
     policy = GADPPolicy(cfg)
     policy.state_norm.fit(dataset.state[dataset.rows].numpy())
     policy.action_norm.fit(dataset.action[dataset.rows].numpy())
@@ -72,12 +79,14 @@ def train(
         "seed": seed,
     }
     step = 0
+    if fresh:
+        state_file.unlink(missing_ok=True)
     if state_file.exists():  # resume, but only the same run
         saved = torch.load(state_file, map_location=device, weights_only=False)
         if saved.get("run") != run:
-            raise ValueError(
+            raise TrainingRefused(
                 f"{state_file} belongs to another run (config, data, steps, batch, lr or seed differ); "
-                "delete it to start afresh"
+                "`gadp train --overwrite` starts afresh"
             )
         policy.load_state_dict(saved["policy"])
         opt.load_state_dict(saved["opt"])
@@ -142,6 +151,7 @@ def train(
     out.with_suffix(".json").write_text(
         json.dumps({"config": json.loads(cfg.to_json()), "record": record}, indent=2) + "\n"
     )
+    state_file.unlink(missing_ok=True)
     return record
 
 

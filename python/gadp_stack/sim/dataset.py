@@ -107,7 +107,7 @@ class DemoWriter:
 def open_dataset(path: Path) -> zarr.Group:
     """A `gadp collect` dataset of this version, or a ValueError naming the file and attribute."""
     if not Path(path).is_dir():
-        raise ValueError(f"{path}: no such dataset (a `gadp collect` dataset is a zarr folder)")
+        raise ValueError(f"{path}: no such dataset folder (a `gadp collect` dataset is a zarr folder)")
     root = zarr.open_group(str(path), mode="r")
     if root.attrs.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} dataset (attrs.format = {root.attrs.get('format')!r})")

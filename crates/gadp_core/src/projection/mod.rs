@@ -134,7 +134,8 @@ pub struct ProjectionOutcome {
     pub correction: Vec<Vector3<f64>>,
     /// What happened.
     pub status: Status,
-    /// Solver iterations: clarabel's count, or the number of chain/clamp passes.
+    /// Solver iterations: clarabel's count, or the number of chain/clamp passes (both attempts
+    /// together when the joint projection retried with one face per keep-out box).
     pub iterations: u32,
     /// `sum ||correction_j||^2`.
     pub cost: f64,
@@ -245,7 +246,10 @@ impl Projector {
             && matches!(outcome.status, Status::Infeasible | Status::SolverFailed)
             && !self.constraints.keepout_boxes.is_empty()
         {
-            return self.project_with(start, deltas, FaceRule::Consistent);
+            // The iteration count covers both attempts: a stall is the costly case.
+            let mut retry = self.project_with(start, deltas, FaceRule::Consistent)?;
+            retry.iterations = retry.iterations.saturating_add(outcome.iterations);
+            return Ok(retry);
         }
         Ok(outcome)
     }
