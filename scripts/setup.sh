@@ -43,10 +43,11 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "setup: installing Python packages (requirements.txt, $ASSETS_WHEEL)"
   # PyPI's torch wheel needs its CUDA libraries even on a CPU machine (torch/__init__.py loads
   # them at import), so the venv is large; say so before pip runs out of disk half-way.
-  free_gib=$(df -P -BG "$VENV" | awk 'NR == 2 { sub("G", "", $4); print $4 }')
-  if [ "$free_gib" -lt "$VENV_DISK_GIB" ]; then
-    echo "setup: warning: ${free_gib} GiB free under $PWD/$VENV; the packages take about" \
-      "${VENV_DISK_GIB} GiB (torch and its CUDA libraries about 4.6 GiB)" >&2
+  # A warning only: a df that fails or prints something else leaves it out, never the install.
+  free_kib=$(df -Pk "$VENV" 2>/dev/null | awk 'NR == 2 { print $4 }') || free_kib=""
+  if [[ "$free_kib" =~ ^[0-9]+$ ]] && [ "$free_kib" -lt $((VENV_DISK_GIB * 1024 * 1024)) ]; then
+    echo "setup: warning: $((free_kib / 1024 / 1024)) GiB free under $PWD/$VENV; the packages take" \
+      "about ${VENV_DISK_GIB} GiB (torch and its CUDA libraries about 4.5 GiB)" >&2
   fi
   "$VENV/bin/python" -m pip install -q --upgrade pip
   "$VENV/bin/python" -m pip install -q -r requirements.txt
