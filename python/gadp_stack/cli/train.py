@@ -74,7 +74,6 @@ def run(args: argparse.Namespace) -> int:
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
     from gadp_stack.policy.config import method_config, shipped_checkpoint
     from gadp_stack.policy.train import TrainingRefused, train
-    from gadp_stack.sim.dataset import open_dataset
     from gadp_stack.torch_runtime import device
 
     try:
@@ -94,28 +93,11 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as e:
         print(f"refused: {e}", file=sys.stderr)
         return 2
-    out = args.out or shipped_checkpoint(args.method)
-    state_file = out.with_suffix(".train-state.pt")
-    # A finished run removes its saved state, so an existing checkpoint without one is finished and
-    # never replaced by accident (the default --out is the shipped one).
-    if out.exists() and not state_file.exists() and not args.overwrite:
-        print(
-            f"refused: {out} exists and no unfinished run of it ({state_file.name}) is there to resume; "
-            "pass --out for a new checkpoint or --overwrite to replace it",
-            file=sys.stderr,
-        )
-        return 2
-    try:
-        for path in args.data:  # every dataset is checked before any is loaded
-            open_dataset(path)
-    except ValueError as e:
-        print(f"refused: {e}", file=sys.stderr)
-        return 2
     try:
         record = train(
             cfg,
             args.data,
-            out,
+            args.out or shipped_checkpoint(args.method),
             args.steps,
             args.batch,
             args.lr,

@@ -21,6 +21,7 @@ from gadp_stack.policy.data import DemoDataset, provenance, shift_clouds
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy
 from gadp_stack.progress import training_columns
+from gadp_stack.sim.dataset import open_dataset
 from gadp_stack.torch_runtime import torch
 
 GGCNN_WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
@@ -28,7 +29,8 @@ WARMUP_FRACTION = 0.05
 
 
 class TrainingRefused(Exception):
-    """A run that cannot start as asked (too few samples, or another run's saved state at `out`)."""
+    """A run that cannot start as asked: a dataset missing or of another format, too few samples,
+    a finished checkpoint at `out`, or another run's saved state there."""
 
 
 def train(
@@ -49,7 +51,21 @@ def train(
     `device` with `mixed_precision` the forward pass runs in bfloat16 autocast (the weights and
     the optimizer stay float32); on the CPU everything is float32. A run resumes from the state it
     saves beside `out` every 500 steps (only the same run); `fresh` discards that state instead. A
-    finished run removes its state: nothing is left to resume."""
+    finished run removes its state, so a checkpoint at `out` without one is finished: it is
+    replaced only when `fresh` (the default `out` of `gadp train` is the shipped checkpoint)."""
+    state_file = out.with_suffix(".train-state.pt")
+    if out.exists() and not state_file.exists() and not fresh:
+        raise TrainingRefused(
+            f"{out} exists and no unfinished run of it ({state_file.name}) is there to resume; "
+            "pass another --out, or --overwrite to replace it"
+        )
+    try:
+        for path in data:  # every dataset is checked before any is loaded
+            open_dataset(path)
+    except ValueError as e:
+        raise TrainingRefused(str(e)) from e
+    if fresh:
+        state_file.unlink(missing_ok=True)
     torch.manual_seed(seed)
     np.random.seed(seed)
     device = device or torch.device("cpu")
@@ -68,7 +84,6 @@ def train(
         opt, lambda s: min(1.0, (s + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * min(1.0, s / steps)))
     )
     ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
-    state_file = out.with_suffix(".train-state.pt")
     run = {
         "config": cfg.to_json(),
         "data": [str(Path(p).resolve()) for p in data],
@@ -79,8 +94,6 @@ def train(
         "seed": seed,
     }
     step = 0
-    if fresh:
-        state_file.unlink(missing_ok=True)
     if state_file.exists():  # resume, but only the same run
         saved = torch.load(state_file, map_location=device, weights_only=False)
         if saved.get("run") != run:
