@@ -7,7 +7,7 @@ import time
 import pytest
 
 from gadp_stack.bus.session import QUERY_RETRY_S, open_session, query_until_answered
-from gadp_stack.stack.profile import ZenohSettings
+from gadp_stack.bus.settings import ZenohSettings
 
 KEY = "test/query/restarting"
 

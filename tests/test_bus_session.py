@@ -5,7 +5,7 @@ import json
 import zenoh
 
 from gadp_stack.bus.session import zenoh_config_dict
-from gadp_stack.stack.profile import ZenohSettings
+from gadp_stack.bus.settings import ZenohSettings
 
 
 def test_sessions_keep_messages_out_of_shared_memory():

@@ -18,10 +18,10 @@ from pathlib import Path
 import pytest
 
 from conftest import free_port
-from gadp_stack.policy import matrix
+from gadp_stack.experiments import matrix
+from gadp_stack.experiments.evaluate import evaluate
+from gadp_stack.experiments.matrix import MatrixRow, run_matrix
 from gadp_stack.policy.config import shipped_checkpoint
-from gadp_stack.policy.evaluate import evaluate
-from gadp_stack.policy.matrix import MatrixRow, run_matrix
 
 RAY = Path(sys.executable).with_name("ray")
 START_TIMEOUT_S = 120.0

@@ -7,9 +7,8 @@ import json
 
 import pytest
 
-from gadp_stack.policy.checkpoint import save_policy
-from gadp_stack.policy.config import METHODS, PolicyConfig, shipped_checkpoint
-from gadp_stack.policy.evaluate import (
+from gadp_stack.data.collect import collect
+from gadp_stack.experiments.evaluate import (
     ABLATIONS,
     EvaluationError,
     ablated_config,
@@ -19,6 +18,8 @@ from gadp_stack.policy.evaluate import (
     protocol_header,
     video_label,
 )
+from gadp_stack.policy.checkpoint import save_policy
+from gadp_stack.policy.config import METHODS, PolicyConfig, shipped_checkpoint
 from gadp_stack.policy.policy import GADPPolicy
 from gadp_stack.seeds import (
     COLLECTION_SEEDS,
@@ -27,7 +28,6 @@ from gadp_stack.seeds import (
     SeedRangeError,
     check_range,
 )
-from gadp_stack.sim.collect import collect
 from gadp_stack.sim.env import SimConfig
 from tiny_policy import TINY
 

@@ -16,10 +16,10 @@ import zarr
 
 from conftest import run_gadp
 from gadp_stack.core import GripperProfile
+from gadp_stack.data.collect import collect
+from gadp_stack.data.lerobot_export import LeRobotExportError, export_lerobot
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
-from gadp_stack.sim.collect import collect
 from gadp_stack.sim.env import SimConfig
-from gadp_stack.sim.lerobot_export import LeRobotExportError, export_lerobot
 from gadp_stack.sim.scene import SceneConfig
 
 LEROBOT_PYTHON = REPO_ROOT / ".venv-lerobot" / "bin" / "python"
@@ -178,7 +178,7 @@ def test_a_damaged_dataset_is_refused_naming_its_field(collected, tmp_path, corr
 
 
 def test_an_export_failing_while_it_writes_leaves_nothing_behind(collected, tmp_path, monkeypatch):
-    import gadp_stack.sim.lerobot_export as lerobot_export
+    import gadp_stack.data.lerobot_export as lerobot_export
 
     def fail(*_args, **_kwargs):
         raise OSError("disk full")

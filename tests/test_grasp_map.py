@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from gadp_stack.core import GripperProfile
+from gadp_stack.data.grasp_labels import _teleport
 from gadp_stack.grasp.ggcnn import GGCNN, GraspPredictor, save_weights
 from gadp_stack.grasp.gstar import gstar
-from gadp_stack.grasp.labels import _teleport
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import BLOCK_HALF_M, SceneConfig

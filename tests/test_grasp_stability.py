@@ -8,9 +8,15 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from gadp_stack.cli import main
+from gadp_stack.experiments.grasp_stability import (
+    HISTOGRAM_BINS,
+    Condition,
+    histogram,
+    kl_divergence,
+    measure,
+)
 from gadp_stack.grasp.ggcnn import GraspPredictor
-from gadp_stack.grasp.stability import HISTOGRAM_BINS, Condition, histogram, kl_divergence, measure
-from gadp_stack.policy.train import GGCNN_WEIGHTS
+from gadp_stack.paths import GGCNN_WEIGHTS
 
 BINS = len(HISTOGRAM_BINS) - 1
 weights = arrays(np.float64, BINS, elements=st.floats(0.0, 1.0)).filter(lambda w: w.sum() > 1e-3)

@@ -9,20 +9,20 @@ import numpy as np
 import pytest
 
 from gadp_stack.core import GripperProfile
-from gadp_stack.grasp import labels
-from gadp_stack.grasp.labels import (
+from gadp_stack.data import grasp_labels as labels
+from gadp_stack.data.grasp_labels import (
     EVAL_SEEDS,
     TRAIN_SEEDS,
     WIDTH_SCALE_M,
     render_eval_set,
     render_training_set,
 )
-from gadp_stack.grasp.train import train
 from gadp_stack.paths import BASE_GRIPPER, GRIPPER_DIR, REPO_ROOT
 from gadp_stack.seeds import COLLECTION_SEEDS, EVALUATION_SEEDS, GRASP_LABEL_SEEDS
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.grippers import build_gripper, lowest_point_z
 from gadp_stack.sim.scene import SHAPE_KINDS, ProceduralShape, SceneConfig, build_scene
+from gadp_stack.training.ggcnn import train
 
 SMALL = SceneConfig(wrist_size=(48, 64))
 

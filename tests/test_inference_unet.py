@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gadp_stack.core import GripperProfile
+from gadp_stack.experiments.bench.policy import random_observations, untrained
 from gadp_stack.paths import GRIPPER_DIR
-from gadp_stack.policy.bench import random_observations, untrained
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.inference_unet import InferenceUnet
 from gadp_stack.policy.networks import ConditionalUnet1D

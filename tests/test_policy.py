@@ -300,7 +300,7 @@ def test_a_spatial_softmax_policy_trains_and_round_trips_its_checkpoint(tmp_path
 @settings(max_examples=30, deadline=None)
 @given(seed=st.integers(0, 2**31), shift=st.floats(0.0, 0.1))
 def test_a_cloud_shift_moves_each_sample_rigidly_in_x_y_within_its_bound(seed, shift):
-    from gadp_stack.policy.data import shift_clouds
+    from gadp_stack.training.policy_data import shift_clouds
 
     points = torch.rand((5, 2, 7, 3), generator=torch.Generator().manual_seed(seed))
     moved = shift_clouds(points, shift, torch.Generator().manual_seed(seed))
@@ -317,8 +317,8 @@ def test_a_cloud_shift_moves_each_sample_rigidly_in_x_y_within_its_bound(seed, s
 
 def test_gstar_maps_are_cached_beside_the_dataset_and_never_read_stale(tmp_path, monkeypatch):
     from gadp_stack.grasp.ggcnn import GraspPredictor
-    from gadp_stack.policy.data import wrist_maps
-    from gadp_stack.policy.train import GGCNN_WEIGHTS
+    from gadp_stack.paths import GGCNN_WEIGHTS
+    from gadp_stack.training.policy_data import wrist_maps
 
     cfg = dataclasses.replace(TINY, wrist_input="gstar")
     pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS))
@@ -350,7 +350,7 @@ def test_gstar_maps_are_cached_beside_the_dataset_and_never_read_stale(tmp_path,
 
 
 def test_dp_reads_two_rgb_views_and_no_point_cloud(tmp_path):
-    from gadp_stack.policy.data import wrist_maps
+    from gadp_stack.training.policy_data import wrist_maps
 
     cfg = method_config("dp")
     assert (cfg.point_input, cfg.wrist_channels, cfg.front_channels) == (False, 3, 3)

@@ -16,13 +16,12 @@ from gadp_stack.core import (
     GripperMapping,
     GripperProfile,
 )
+from gadp_stack.experiments.evaluate import trained_seeds
 from gadp_stack.grasp.ggcnn import GraspPredictor
-from gadp_stack.paths import REPO_ROOT, gripper_profile_path
+from gadp_stack.paths import GGCNN_WEIGHTS, REPO_ROOT, gripper_profile_path
 from gadp_stack.policy.checkpoint import load_policy
-from gadp_stack.policy.evaluate import trained_seeds
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.runner import PolicyRunner
-from gadp_stack.policy.train import GGCNN_WEIGHTS
 from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.sim.env import PandaSim, SimConfig

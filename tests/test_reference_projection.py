@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from gadp_stack.core import Projector, SafetyConstraints
-from gadp_stack.reference_projection import reference_project_z
+from gadp_stack.experiments.reference_projection import reference_project_z
 
 
 def test_reference_reproduces_the_facts_example():

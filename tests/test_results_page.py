@@ -7,8 +7,8 @@ import json
 from pathlib import Path
 
 from gadp_stack.cli import main
+from gadp_stack.experiments.results_page import load, method_label, safety_panels
 from gadp_stack.paths import REPO_ROOT
-from gadp_stack.policy.results_page import load, method_label, safety_panels
 
 PROTOCOL = {
     "checkpoint": "models/policy/cpu.safetensors",

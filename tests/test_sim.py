@@ -12,14 +12,14 @@ import pytest
 import zarr
 
 from gadp_stack.core import ARM_YAW_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD, GripperProfile
+from gadp_stack.data.collect import collect
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
-from gadp_stack.policy.data import provenance
 from gadp_stack.sim.check import measure
-from gadp_stack.sim.collect import collect
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.expert import run_episode
 from gadp_stack.sim.grippers import GripperBuildError
 from gadp_stack.sim.scene import SceneConfig
+from gadp_stack.training.policy_data import provenance
 
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "grippers"
 SHIPPED = sorted(GRIPPER_DIR.glob("G*.yaml"))
@@ -255,7 +255,7 @@ def test_procedural_demonstrations_build_each_episodes_own_shape(tmp_path):
     picks it with the narrow side across the jaws, and the record names the kind and sizes."""
     from dataclasses import asdict
 
-    from gadp_stack.sim.collect import demo_shape
+    from gadp_stack.data.collect import demo_shape
     from gadp_stack.sim.scene import PROCEDURAL_OBJECT, SHAPE_KINDS, ProceduralShape
 
     assert [demo_shape(s).kind for s in range(6)] == [*SHAPE_KINDS, *SHAPE_KINDS]

@@ -19,8 +19,8 @@ from bus_fuzz import Templates, hostile_payload, oversized_payload
 from conftest import free_ports
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
+from gadp_stack.experiments.bench.stack import stack_figures
 from gadp_stack.paths import REPO_ROOT
-from gadp_stack.stack.bench import stack_figures
 from gadp_stack.stack.replay import replay_journal
 from stack_harness import (
     CLI_START_S,

@@ -11,14 +11,15 @@ import pytest
 from rich.console import Console
 
 from conftest import run_gadp
-from gadp_stack import demo, plots, terminal
-from gadp_stack.bench_projection import ProjectionBench, Timing
-from gadp_stack.bench_projection import report_table as projection_table
+from gadp_stack import terminal
 from gadp_stack.cli import profiles
 from gadp_stack.cli.sim import CheckedQuantity, GripperCheck, check_table
+from gadp_stack.experiments import demo, plots
+from gadp_stack.experiments.bench import stack as stack_bench
+from gadp_stack.experiments.bench.projection import ProjectionBench, Timing
+from gadp_stack.experiments.bench.projection import report_table as projection_table
+from gadp_stack.experiments.report import cell_table, success_table, summarize
 from gadp_stack.paths import GRIPPER_DIR
-from gadp_stack.policy.eval_report import cell_table, success_table, summarize
-from gadp_stack.stack import bench as stack_bench
 from gadp_stack.stack.supervisor import outcome_table
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -228,7 +229,7 @@ def fake_evaluate(checkpoint, grippers, objects, trials, out, workers, **_option
 
 def test_eval_json_is_the_whole_of_stdout_and_the_plots_lie_beside_table_md(tmp_path, monkeypatch, capsys):
     from gadp_stack.cli import main
-    from gadp_stack.policy import evaluate
+    from gadp_stack.experiments import evaluate
 
     monkeypatch.setattr(evaluate, "evaluate", fake_evaluate)
     args = ["eval", "--grippers", "G0,G1", "--objects", "block", "--trials", "6", "--out", str(tmp_path)]

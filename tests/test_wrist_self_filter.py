@@ -11,8 +11,7 @@ from hypothesis.extra.numpy import arrays
 from gadp_stack.core import GripperProfile
 from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.grasp.gstar import GStarConfig
-from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
-from gadp_stack.policy.train import GGCNN_WEIGHTS
+from gadp_stack.paths import GGCNN_WEIGHTS, GRIPPER_DIR, REPO_ROOT
 from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.sim.cameras import fill_robot_pixels
 from gadp_stack.sim.env import PandaSim, SimConfig

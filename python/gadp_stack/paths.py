@@ -9,6 +9,7 @@ PROFILE_SCHEMA = SCHEMA_DIR / "gripper-profile.schema.json"
 LAUNCH_SCHEMA = SCHEMA_DIR / "launch-profile.schema.json"
 PROFILE_DIR = REPO_ROOT / "configs" / "profiles"
 BASE_GRIPPER = GRIPPER_DIR / "G0.yaml"
+GGCNN_WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
 
 
 def gripper_profile_path(name_or_path: str) -> Path:

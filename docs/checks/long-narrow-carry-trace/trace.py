@@ -11,10 +11,10 @@ import sys
 
 from gadp_stack.core import GripperProfile
 from gadp_stack.grasp.ggcnn import GraspPredictor
+from gadp_stack.paths import GGCNN_WEIGHTS
 from gadp_stack.policy.checkpoint import load_policy
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.runner import PolicyRunner
-from gadp_stack.policy.train import GGCNN_WEIGHTS
 from gadp_stack.sim.env import PandaSim, SceneConfig, SimConfig
 from gadp_stack.torch_runtime import torch
 

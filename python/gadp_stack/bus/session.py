@@ -9,7 +9,7 @@ import time
 
 import zenoh
 
-from gadp_stack.stack.profile import ZenohSettings
+from gadp_stack.bus.settings import ZenohSettings
 
 # Reconnect a lost link quickly: first retry after 250 ms, then at most every second.
 RETRY_FIRST_MS = 250

@@ -54,14 +54,14 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def _projection(args: argparse.Namespace) -> int:
-    from gadp_stack import bench_projection
+    from gadp_stack.experiments.bench import projection as bench_projection
 
     bench_projection.run(Path(args.gripper), args.calls, args.reference_calls, args.seed, args.json, args.out)
     return 0
 
 
 def _sim(args: argparse.Namespace) -> int:
-    from gadp_stack.sim import bench
+    from gadp_stack.experiments.bench import sim as bench
 
     # The emulator's bench prints its own table: under --json it goes to stderr.
     with terminal.stdout_to_stderr(args.json):
@@ -72,14 +72,14 @@ def _sim(args: argparse.Namespace) -> int:
 
 
 def _stack(args: argparse.Namespace) -> int:
-    from gadp_stack.stack import bench
+    from gadp_stack.experiments.bench import stack as bench
 
     bench.run(args.profile, args.episodes, args.json, args.out)
     return 0
 
 
 def _policy(args: argparse.Namespace) -> int:
-    from gadp_stack.policy import bench
+    from gadp_stack.experiments.bench import policy as bench
 
     bench.run(args.checkpoint, args.calls, args.threads, args.json, args.out, args.preset)
     return 0

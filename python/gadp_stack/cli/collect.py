@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.sim.collect import collect
+    from gadp_stack.data.collect import collect
 
     outcomes = collect(
         load_gripper(args.gripper), args.episodes, args.out, sim_config(args, render=True), args.seed

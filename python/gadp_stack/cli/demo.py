@@ -14,7 +14,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack import demo
+    from gadp_stack.experiments import demo
 
     demo.run(as_json=args.json)
     return 0

@@ -123,9 +123,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.plots import eval_plots
-    from gadp_stack.policy.eval_report import cell_table, success_table, summarize
-    from gadp_stack.policy.evaluate import EvaluationError, evaluate, protocol_header
+    from gadp_stack.experiments.evaluate import EvaluationError, evaluate, protocol_header
+    from gadp_stack.experiments.plots import eval_plots
+    from gadp_stack.experiments.report import cell_table, success_table, summarize
     from gadp_stack.torch_runtime import device
 
     grippers, objects = args.grippers.split(","), args.objects.split(",")
@@ -180,8 +180,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_matrix(args: argparse.Namespace, grippers: list[str], objects: list[str]) -> int:
-    from gadp_stack.policy.evaluate import EvaluationError
-    from gadp_stack.policy.matrix import PAGE_NAME, run_matrix
+    from gadp_stack.experiments.evaluate import EvaluationError
+    from gadp_stack.experiments.matrix import PAGE_NAME, run_matrix
 
     err = Console(stderr=True)
     fixed = [f"--{name}" for name in ("checkpoint", "method") if getattr(args, name) is not None]

@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.sim.lerobot_export import LeRobotExportError, export_lerobot
+    from gadp_stack.data.lerobot_export import LeRobotExportError, export_lerobot
 
     try:
         info = export_lerobot(args.dataset, args.out)

@@ -17,7 +17,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.policy.train import export_checkpoint
+    from gadp_stack.training.policy import export_checkpoint
 
     record = export_checkpoint(args.state, args.out, "gadp " + " ".join(sys.argv[1:]))
     print(f"wrote {args.out}: step {record['steps']} of {record['steps_planned']}")

@@ -1,5 +1,5 @@
 """`gadp grasp-stability`: the paper's Table I, KL divergence of raw GG-CNN maps vs G* across
-objects, grippers and heights (`grasp/stability.py`)."""
+objects, grippers and heights (`experiments/grasp_stability.py`)."""
 
 from __future__ import annotations
 
@@ -26,8 +26,8 @@ def _fmt(value: float | None, spec: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from gadp_stack.experiments.grasp_stability import as_json, figure, measure
     from gadp_stack.grasp.ggcnn import GraspPredictor
-    from gadp_stack.grasp.stability import as_json, figure, measure
 
     if args.poses < 1:
         terminal.console(stderr=True).print(f"[red]refused[/red] --poses {args.poses}: expected >= 1")

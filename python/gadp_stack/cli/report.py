@@ -21,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.policy.results_page import ResultsError, load, render
+    from gadp_stack.experiments.results_page import ResultsError, load, render
 
     err = Console(stderr=True)
     try:

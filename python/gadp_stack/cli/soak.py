@@ -26,7 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.stack.soak import soak
+    from gadp_stack.experiments.soak import soak
 
     if not (args.minutes > 0 and args.swap_every > 0 and args.kill_every > 0):
         terminal.console(stderr=True).print(

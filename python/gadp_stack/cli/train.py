@@ -73,8 +73,8 @@ def run(args: argparse.Namespace) -> int:
         env = {**os.environ, "MALLOC_MMAP_MAX_": "0", "MALLOC_TRIM_THRESHOLD_": str(1 << 40)}
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
     from gadp_stack.policy.config import method_config, shipped_checkpoint
-    from gadp_stack.policy.train import TrainingRefused, train
     from gadp_stack.torch_runtime import device
+    from gadp_stack.training.policy import TrainingRefused, train
 
     try:
         chosen = device(args.device)

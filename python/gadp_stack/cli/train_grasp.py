@@ -20,7 +20,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.grasp.train import train
+    from gadp_stack.training.ggcnn import train
 
     record = train(args.samples, args.epochs, args.batch, args.seed, args.out)
     print(json.dumps(record, indent=2))

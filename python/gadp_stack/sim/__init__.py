@@ -1,2 +1,2 @@
 """MuJoCo emulation of the Franka Panda cell: swappable grippers built from profiles, cameras,
-the pick-and-place scene, the scripted expert and the demonstration dataset."""
+the pick-and-place scene and the scripted expert."""

@@ -19,11 +19,11 @@ from rich.table import Table
 
 from gadp_stack import terminal
 from gadp_stack.core import GripperProfile
+from gadp_stack.experiments.reference_projection import reference_project_z
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.policy.checkpoint import load_policy
 from gadp_stack.policy.config import PolicyConfig, method_config
 from gadp_stack.policy.policy import GADPPolicy, Sampler
-from gadp_stack.reference_projection import reference_project_z
 from gadp_stack.torch_runtime import torch
 
 
@@ -171,7 +171,7 @@ def run(
     else:
         terminal.console().print(report_table(bench))
     if out is not None:
-        from gadp_stack.plots import write_bench_figures
+        from gadp_stack.experiments.plots import write_bench_figures
 
         written = write_bench_figures(out, bench, {"observation -> safe chunk": samples_ms}, "ms per call")
         terminal.console(stderr=True).print(f"wrote {', '.join(map(str, written))}", highlight=False)

@@ -314,7 +314,7 @@ def soak(
         "resources": {n: r.samples for n, r in resources.items()},
     }
     (out / "events.json").write_text(json.dumps(events, indent=1))
-    from gadp_stack.plots import rss_over_time
+    from gadp_stack.experiments.plots import rss_over_time
 
     rss_over_time(
         {n: [(t, rss) for t, _, rss, _ in r.samples] for n, r in resources.items()}, out / "rss.png"

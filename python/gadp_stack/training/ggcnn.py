@@ -1,7 +1,7 @@
 """`gadp train-grasp`: trains GG-CNN on rendered depth images with analytic grasp labels and
 writes the small weights file (safetensors) with a record of how it was made.
 
-Training sees G0 only, on the block and procedural shapes (`grasp/labels.py`); the record holds
+Training sees G0 only, on the block and procedural shapes (`data/grasp_labels.py`); the record holds
 the held-out figures on that distribution and, measured separately, the transfer to every
 shipped gripper on the block and on the banana (mounted only for these evaluation renders)."""
 
@@ -15,14 +15,14 @@ from pathlib import Path
 from rich.progress import Progress
 
 from gadp_stack.core import GripperProfile
-from gadp_stack.grasp.ggcnn import GGCNN, INFERENCE_BATCH, normalise_depth, save_weights
-from gadp_stack.grasp.labels import (
+from gadp_stack.data.grasp_labels import (
     EVAL_SEEDS,
     TRAIN_SEEDS,
     LabelledDepth,
     render_eval_set,
     render_training_set,
 )
+from gadp_stack.grasp.ggcnn import GGCNN, INFERENCE_BATCH, normalise_depth, save_weights
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.progress import training_columns
 from gadp_stack.sim.scene import OBJECTS

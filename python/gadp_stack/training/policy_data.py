@@ -12,12 +12,12 @@ from pathlib import Path
 import numpy as np
 
 from gadp_stack.core import GripperMapping, GripperProfile
+from gadp_stack.data.dataset import open_dataset
 from gadp_stack.grasp import gstar as gstar_module
 from gadp_stack.paths import BASE_GRIPPER, gripper_profile_path
 from gadp_stack.policy import observation as observation_module
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.observation import ObservationPipeline
-from gadp_stack.sim.dataset import open_dataset
 from gadp_stack.torch_runtime import torch
 
 

@@ -44,7 +44,7 @@ import pyarrow.parquet as pq
 import zarr
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 
-from gadp_stack.sim.dataset import open_dataset
+from gadp_stack.data.dataset import open_dataset
 
 CODEBASE_VERSION = "v3.0"
 ROBOT_TYPE = "franka_panda"

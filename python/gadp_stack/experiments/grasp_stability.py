@@ -145,7 +145,7 @@ def measure(
 
 def figure(results: list[ConditionResult], maps: dict, path: Path) -> Path:
     """Depth, raw quality and G* of each condition's first pose, one column per condition."""
-    from gadp_stack.plots import pyplot, save
+    from gadp_stack.experiments.plots import pyplot, save
 
     plt = pyplot()
     fig, axes = plt.subplots(3, len(results), figsize=(2.2 * len(results), 5.4), squeeze=False)

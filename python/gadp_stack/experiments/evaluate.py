@@ -27,10 +27,10 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from gadp_stack.experiments.report import FAILURE_CAUSES, summarize
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.checkpoint import read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
-from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, evaluation_split
 from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
 from gadp_stack.sim.scene import TABLE_HEIGHT_ERROR_MAX_M, TCP_LENGTH_ERROR_MAX_M, SceneConfig
@@ -242,10 +242,10 @@ def _init(
 
     torch.set_num_threads(1)
     from gadp_stack.grasp.ggcnn import GraspPredictor
+    from gadp_stack.paths import GGCNN_WEIGHTS
     from gadp_stack.policy.checkpoint import load_policy
     from gadp_stack.policy.observation import ObservationPipeline
     from gadp_stack.policy.runner import PolicyRunner
-    from gadp_stack.policy.train import GGCNN_WEIGHTS
 
     policy = load_policy(Path(checkpoint)).to(torch.device(device))
     policy.cfg = ablated_config(policy.cfg, ablation, mode, projection_steps)

@@ -23,9 +23,9 @@ from gadp_stack import terminal
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.bus.session import open_session
+from gadp_stack.bus.settings import ZenohSettings
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.stack.controller_node import JOURNAL_NAME
-from gadp_stack.stack.profile import ZenohSettings
 
 OBS_BYTES = 34_000  # points (512 x 3 float32) + G* (84 x 84 float32) + header
 CHUNK_BYTES = 600
@@ -137,7 +137,9 @@ def run(profile_path: Path, episodes: int, as_json: bool, out: Path | None) -> S
     namespace = f"bench-{int(time.time())}"
     run_dir = Path("runs") / namespace
     period = 1.0 / load_profile(profile_path).spec.rates.controller_hz
-    ponger = subprocess.Popen([sys.executable, "-m", "gadp_stack.stack.bench", namespace], cwd=REPO_ROOT)
+    ponger = subprocess.Popen(
+        [sys.executable, "-m", "gadp_stack.experiments.bench.stack", namespace], cwd=REPO_ROOT
+    )
     # The run's own progress and table go to stderr: stdout holds the bench's result.
     stack = subprocess.Popen(
         [
@@ -181,7 +183,7 @@ def run(profile_path: Path, episodes: int, as_json: bool, out: Path | None) -> S
         if bench.p99_ratio is not None:
             console.print(f"stack overhead p99 / raw Zenoh p99 = {bench.p99_ratio:.2f} (target <= 3)")
     if out is not None:
-        from gadp_stack.plots import write_bench_figures
+        from gadp_stack.experiments.plots import write_bench_figures
 
         messaging = {name: [1e3 * x for x in samples_s[name]] for name in (STACK_PATH, RAW_PATH)}
         others = {name: [1e3 * x for x in xs] for name, xs in samples_s.items() if name not in messaging}

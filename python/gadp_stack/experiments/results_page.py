@@ -11,10 +11,10 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from gadp_stack.plots import EVAL_PLOTS, eval_plots, safety_traces
+from gadp_stack.experiments.evaluate import protocol_header, table
+from gadp_stack.experiments.plots import EVAL_PLOTS, eval_plots, safety_traces
+from gadp_stack.experiments.report import FAILURE_CAUSES, summarize
 from gadp_stack.policy.config import ProjectionConfig
-from gadp_stack.policy.eval_report import FAILURE_CAUSES, summarize
-from gadp_stack.policy.evaluate import protocol_header, table
 from gadp_stack.seeds import EVALUATION_SEEDS
 
 COMMAND_FILE = "command.txt"

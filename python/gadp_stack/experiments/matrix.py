@@ -8,9 +8,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from gadp_stack.experiments.evaluate import evaluate
+from gadp_stack.experiments.results_page import load, render
 from gadp_stack.policy.config import shipped_checkpoint
-from gadp_stack.policy.evaluate import evaluate
-from gadp_stack.policy.results_page import load, render
 
 POSES = ("fixed", "randomised")
 

@@ -14,7 +14,7 @@ from rich.table import Table
 
 from gadp_stack import terminal
 from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
-from gadp_stack.reference_projection import reference_project_z
+from gadp_stack.experiments.reference_projection import reference_project_z
 
 HORIZONS = (4, 16, 64)
 # Targets from the issue: >= 500x faster than the reference at T = 4; within 20x of greedy at T = 16.
@@ -165,7 +165,7 @@ def run(
         for line in summary_lines(bench):
             console.print(line, highlight=False)
     if out is not None:
-        from gadp_stack.plots import write_bench_figures
+        from gadp_stack.experiments.plots import write_bench_figures
 
         written = write_bench_figures(out, bench, samples_us, "us per call")
         terminal.console(stderr=True).print(f"wrote {', '.join(map(str, written))}", highlight=False)

@@ -13,18 +13,17 @@ import numpy as np
 from diffusers.training_utils import EMAModel
 from rich.progress import Progress
 
+from gadp_stack.data.dataset import open_dataset
 from gadp_stack.grasp.ggcnn import GraspPredictor
-from gadp_stack.paths import REPO_ROOT
+from gadp_stack.paths import GGCNN_WEIGHTS
 from gadp_stack.policy.checkpoint import save_policy
 from gadp_stack.policy.config import PolicyConfig
-from gadp_stack.policy.data import DemoDataset, provenance, shift_clouds
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy
 from gadp_stack.progress import training_columns
-from gadp_stack.sim.dataset import open_dataset
 from gadp_stack.torch_runtime import torch
+from gadp_stack.training.policy_data import DemoDataset, provenance, shift_clouds
 
-GGCNN_WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
 WARMUP_FRACTION = 0.05
 
 

@@ -1,0 +1,93 @@
+"""The package's layers: a module imports its own package or lower layers only, and nothing in
+the product imports the evidence (`experiments`). Read from the source with `ast`, so an import
+inside a function counts as much as one at the top."""
+
+import ast
+from pathlib import Path
+
+from gadp_stack.paths import REPO_ROOT
+
+PACKAGE = REPO_ROOT / "python" / "gadp_stack"
+
+# Lowest first. Foundation modules need nothing of the project but the Rust core; the bus and the
+# grasp map stand on it; the emulator on those; datasets on the emulator (collection); the policy
+# on the grasp map and the datasets' format; training on the policy; the stack runs the policy in
+# a cell; the experiments measure everything; the CLI fronts all of it.
+LAYERS = (
+    {"core", "paths", "seeds", "terminal", "progress", "torch_runtime"},
+    {"bus", "grasp"},
+    {"sim"},
+    {"data"},
+    {"policy"},
+    {"training"},
+    {"stack"},
+    {"experiments"},
+    {"cli"},
+)
+RANK = {unit: rank for rank, units in enumerate(LAYERS) for unit in units}
+PRODUCT = set().union(*LAYERS) - {"experiments", "cli"}
+
+
+def unit_of(module: str) -> str:
+    """`gadp_stack.policy.runner` -> `policy`; `gadp_stack.paths` -> `paths`."""
+    return module.split(".")[1]
+
+
+def imports_of(path: Path) -> set[str]:
+    """Every `gadp_stack.*` module `path` imports, as `gadp_stack.X[.Y]`."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names if a.name.startswith("gadp_stack.")}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module == "gadp_stack":
+                found |= {f"gadp_stack.{a.name}" for a in node.names}
+            elif node.module.startswith("gadp_stack."):
+                found.add(node.module)
+    return found
+
+
+def modules() -> dict[str, Path]:
+    out = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+        if len(parts) > 1:
+            out[".".join(parts)] = path
+    return out
+
+
+def test_every_unit_of_the_package_has_a_layer():
+    units = {unit_of(m) for m in modules() if m != "gadp_stack.__init__"}
+    assert units - set(RANK) == set()
+
+
+def test_no_module_imports_a_higher_layer_or_a_sibling():
+    offending = []
+    for module, path in modules().items():
+        if module == "gadp_stack.__init__":
+            continue
+        own = unit_of(module)
+        for target in imports_of(path):
+            other = unit_of(target)
+            if other != own and RANK[other] >= RANK[own]:
+                offending.append(f"{module} imports {target}")
+    assert offending == []
+
+
+def test_the_product_never_imports_the_evidence():
+    offending = [
+        f"{module} imports {target}"
+        for module, path in modules().items()
+        if module != "gadp_stack.__init__" and unit_of(module) in PRODUCT
+        for target in imports_of(path)
+        if unit_of(target) == "experiments"
+    ]
+    assert offending == []
+
+
+def test_the_import_reader_sees_imports_inside_functions(tmp_path):
+    source = tmp_path / "m.py"
+    source.write_text(
+        "def f():\n    from gadp_stack.experiments import plots\n    import gadp_stack.sim.env\n"
+    )
+    assert imports_of(source) == {"gadp_stack.experiments.plots", "gadp_stack.sim.env"}
