@@ -5,6 +5,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.checkpoint import read_config
 
@@ -99,3 +101,35 @@ def test_the_extended_mapping_flag_is_on_off_or_the_default_and_the_matrix_refus
     assert (parsed(), parsed("--extended-mapping"), parsed("--no-extended-mapping")) == (None, True, False)
     assert main(["eval", "--matrix", "paper", "--no-extended-mapping", "--out", str(tmp_path / "m")]) == 2
     assert not (tmp_path / "m").exists()
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        (["--objects", "mug"], "--objects 'mug': unknown object"),
+        (["--objects", "procedural"], "--objects procedural: procedural shapes"),
+        (["--grippers", "lab/missing.yaml"], "--grippers lab/missing.yaml"),
+        (["--workers", "0"], "--workers 0"),
+        (["--trials", "0"], "--trials 0: expected at least 1 trial per cell"),
+        (["--ablation", "nope"], "--ablation 'nope'"),
+        (["--seed", "3"], "--seed 3: evaluation seeds 3..3"),
+        (["--calibration-error-mm", "30"], "--calibration-error-mm 30"),
+        (["--table-height-error-mm", "nan"], "--table-height-error-mm nan"),
+        (["--projection-steps", "0"], "--projection-steps 0"),
+        (["--projection-steps", "1000"], "--projection-steps 1000"),
+        (["--videos", "5"], "--videos 5"),
+        (["--checkpoint", "missing.safetensors"], "missing.safetensors: not a readable safetensors file"),
+        (["--method", "dp3", "--checkpoint", "models/policy/cpu.safetensors"], "--method dp3"),
+        (["--no-wrist-self-filter", "--align-jaw"], "--align-jaw needs the wrist self-filter"),
+        (["--device", "tpu"], "--device 'tpu'"),
+    ],
+)
+def test_every_bad_eval_option_is_refused_with_exit_2_before_any_work(tmp_path, capsys, options, named):
+    from gadp_stack.cli import main
+
+    out = tmp_path / "eval"
+    args = ["eval", "--grippers", "G1", "--objects", "block", "--trials", "1", "--out", str(out)]
+    assert main([*args, *options]) == 2
+    err = capsys.readouterr().err
+    assert named in " ".join(err.split()) and "Traceback" not in err
+    assert not (out / "protocol.json").exists()  # refused before the folder was written

@@ -4,6 +4,7 @@ runs each row at both poses, resumably, with the command of each cell and its re
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import secrets
@@ -21,6 +22,7 @@ from conftest import free_port
 from gadp_stack.experiments import matrix
 from gadp_stack.experiments.evaluate import evaluate
 from gadp_stack.experiments.matrix import MatrixRow, run_matrix
+from gadp_stack.experiments.spec import EvalSpec
 from gadp_stack.policy.config import shipped_checkpoint
 
 RAY = Path(sys.executable).with_name("ray")
@@ -67,9 +69,9 @@ def _records(out: Path) -> list[dict]:
 
 
 def test_episodes_run_as_ray_tasks_give_the_records_local_workers_give(tmp_path, ray_head):
-    args = (shipped_checkpoint("ours"), ["G0"], ["block"], 1)
-    evaluate(*args, tmp_path / "ray", workers=1, randomize=True, ray_address=ray_head)
-    evaluate(*args, tmp_path / "local", workers=1, randomize=True)
+    spec = EvalSpec(shipped_checkpoint("ours"), tmp_path / "ray", ("G0",), ("block",), 1, randomize=True)
+    evaluate(dataclasses.replace(spec, ray_address=ray_head))
+    evaluate(dataclasses.replace(spec, out=tmp_path / "local", workers=1))
     ray_records = _records(tmp_path / "ray")
     assert len(ray_records) == 1 and ray_records == _records(tmp_path / "local")
 

@@ -4,20 +4,22 @@ its own log and writes the protocol beside the figures."""
 
 import dataclasses
 import json
+import re
 
 import pytest
 
 from gadp_stack.data.collect import collect
 from gadp_stack.experiments.evaluate import (
-    ABLATIONS,
-    EvaluationError,
     ablated_config,
+    check_cells,
     evaluate,
     protocol_differences,
     protocol_for,
     protocol_header,
     video_label,
 )
+from gadp_stack.experiments.records import SCHEMA_VERSION, RecordVersionError, read_episodes
+from gadp_stack.experiments.spec import ABLATIONS, BuildErrors, EvalSpec, EvaluationError
 from gadp_stack.policy.checkpoint import save_policy
 from gadp_stack.policy.config import METHODS, PolicyConfig, shipped_checkpoint
 from gadp_stack.policy.policy import GADPPolicy
@@ -50,6 +52,20 @@ def checkpoint(tmp_path, seeds=(3, 4), cfg=TINY):
     return path
 
 
+def spec(path, trials=1, randomize=True, first_seed=EVALUATION_SEEDS.start, **options) -> EvalSpec:
+    """An evaluation of G0 on the block; `options` are `EvalSpec`'s other fields."""
+    return EvalSpec(
+        checkpoint=path,
+        out=path.parent / "eval",
+        grippers=("G0",),
+        objects=("block",),
+        trials=trials,
+        first_seed=first_seed,
+        randomize=randomize,
+        **options,
+    )
+
+
 def test_collection_evaluation_and_validation_seed_ranges_are_disjoint():
     ranges = (COLLECTION_SEEDS, EVALUATION_SEEDS, VALIDATION_SEEDS)
     assert all(set(a).isdisjoint(b) for i, a in enumerate(ranges) for b in ranges[i + 1 :])
@@ -60,28 +76,28 @@ def test_collection_evaluation_and_validation_seed_ranges_are_disjoint():
 
 
 def test_eval_refuses_seeds_outside_its_range(tmp_path):
-    with pytest.raises(EvaluationError, match="evaluation seeds 0..19"):
-        protocol_for(checkpoint(tmp_path), ["G0"], ["block"], 20, True, 0, "none", "joint")
+    with pytest.raises(EvaluationError, match="--seed 0: evaluation seeds 0..19"):
+        spec(checkpoint(tmp_path), trials=20, first_seed=0)
 
 
 def test_validation_seeds_are_recorded_as_such_and_may_not_run_into_the_test_seeds(tmp_path):
     path = checkpoint(tmp_path)
-    test = protocol_for(path, ["G0"], ["block"], 2, True, EVALUATION_SEEDS.start, "none", "joint")
-    validation = protocol_for(path, ["G0"], ["block"], 2, True, VALIDATION_SEEDS.start, "none", "joint")
+    test = protocol_for(spec(path, trials=2))
+    validation = protocol_for(spec(path, trials=2, first_seed=VALIDATION_SEEDS.start))
     assert (test["split"], validation["split"]) == ("test", "validation")
     assert protocol_header(validation).count("validation seeds 200000..200001") == 1
     assert "; seeds 100000..100001 " in protocol_header(test)
     with pytest.raises(EvaluationError, match="evaluation seeds 199999..200000"):
-        protocol_for(path, ["G0"], ["block"], 2, True, EVALUATION_SEEDS.stop - 1, "none", "joint")
+        spec(path, trials=2, first_seed=EVALUATION_SEEDS.stop - 1)
     with pytest.raises(EvaluationError, match="validation evaluation seeds 299999..300000"):
-        protocol_for(path, ["G0"], ["block"], 2, True, VALIDATION_SEEDS.stop - 1, "none", "joint")
+        spec(path, trials=2, first_seed=VALIDATION_SEEDS.stop - 1)
 
 
 def test_eval_refuses_a_seed_the_checkpoint_was_trained_on_naming_it(tmp_path):
     path = checkpoint(tmp_path, seeds=(7, EVALUATION_SEEDS.start + 5))
     with pytest.raises(EvaluationError, match=f"seed {EVALUATION_SEEDS.start + 5} is one"):
-        protocol_for(path, ["G0"], ["block"], 10, True, EVALUATION_SEEDS.start, "none", "joint")
-    protocol = protocol_for(path, ["G0"], ["block"], 5, True, EVALUATION_SEEDS.start, "none", "joint")
+        protocol_for(spec(path, trials=10))
+    protocol = protocol_for(spec(path, trials=5))
     assert protocol["seeds"] == [EVALUATION_SEEDS.start, EVALUATION_SEEDS.start + 4]
     assert protocol["train_objects"] == ["block"] and protocol["train_grippers"] == ["G0"]
 
@@ -95,29 +111,26 @@ def test_each_ablation_turns_off_what_it_names(name):
 
 def test_the_projection_steps_default_to_the_checkpoints_and_are_recorded(tmp_path):
     path = checkpoint(tmp_path)
-    default = protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
+    default = protocol_for(spec(path))
     assert default["projection"] == f"on (joint, last {TINY.projection.last_k_steps} DDIM steps)"
-    two = protocol_for(
-        path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", projection_steps=2
-    )
+    two = protocol_for(spec(path, projection_steps=2))
     assert two["projection"] == "on (joint, last 2 DDIM steps)"
     assert ablated_config(TINY, "none", "joint", 3).projection.last_k_steps == 3
     with pytest.raises(EvaluationError, match="--projection-steps 0"):
-        protocol_for(
-            path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", projection_steps=0
-        )
+        spec(path, projection_steps=0)
+    # More steps than the sampler takes: only the checkpoint knows, so protocol_for refuses it.
+    with pytest.raises(EvaluationError, match="--projection-steps 1000"):
+        protocol_for(spec(path, projection_steps=1000))
 
 
 def test_no_gstar_needs_an_rgb_checkpoint_and_an_rgb_checkpoint_needs_it(tmp_path):
     with pytest.raises(EvaluationError, match="no-gstar needs a checkpoint trained on wrist RGB"):
-        protocol_for(
-            checkpoint(tmp_path), ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "no-gstar", "joint"
-        )
+        protocol_for(spec(checkpoint(tmp_path), randomize=False, ablation="no-gstar"))
     rgb = checkpoint(tmp_path, cfg=PolicyConfig(**{**TINY.__dict__, "wrist_input": "rgb"}))
     with pytest.raises(EvaluationError, match="with --ablation no-gstar"):
-        protocol_for(rgb, ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "none", "joint")
+        protocol_for(spec(rgb, randomize=False))
     with pytest.raises(EvaluationError, match="--ablation 'nope'"):
-        protocol_for(rgb, ["G0"], ["block"], 1, False, EVALUATION_SEEDS.start, "nope", "joint")
+        spec(rgb, randomize=False, ablation="nope")
 
 
 def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written(tmp_path):
@@ -140,75 +153,70 @@ def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written
         for s in seeds
     ]
     (out / "episodes.jsonl").write_text("".join(json.dumps(e) + "\n" for e in done))
-    text = evaluate(path, ["G0"], ["block"], 2, out, workers=1, randomize=True)  # nothing left to run
+    text = evaluate(spec(path, trials=2, workers=1))  # nothing left to run
     saved = json.loads((out / "episodes.json").read_text())
+    assert saved["schema_version"] == saved["protocol"]["schema_version"] == SCHEMA_VERSION
     assert saved["protocol"]["pose"] == "randomised" and saved["protocol"]["ablation"] == "none"
     assert [e["seed"] for e in saved["episodes"]] == seeds
     assert "| block | 50 | 50.0 |" in text and "randomised object pose" in text and "ablation `none`" in text
     assert "| block | G0 | 2 | 50 | 0 | 0 | 0 | 1 | 0 |" in (out / "table.md").read_text()
     with pytest.raises(EvaluationError, match="another protocol"):
-        evaluate(path, ["G0"], ["block"], 2, out, workers=1, randomize=False)
+        evaluate(spec(path, trials=2, workers=1, randomize=False))
 
 
 def test_a_calibration_error_is_bounded_and_recorded(tmp_path):
     path = checkpoint(tmp_path)
     with pytest.raises(EvaluationError, match="--calibration-error-mm 30: expected within"):
-        protocol_for(path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", None, 0.03)
-    protocol = protocol_for(
-        path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint", None, -0.002
-    )
+        spec(path, errors=BuildErrors(tcp_length_m=0.03))
+    protocol = protocol_for(spec(path, errors=BuildErrors(tcp_length_m=-0.002)))
     assert protocol["tcp_length_error_m"] == -0.002
 
 
 def test_a_table_height_error_is_bounded_recorded_and_named_in_the_header(tmp_path):
     path = checkpoint(tmp_path)
-    args = (path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
     with pytest.raises(EvaluationError, match="--table-height-error-mm -25: expected within"):
-        protocol_for(*args, table_height_error_m=-0.025)
-    protocol = protocol_for(*args, table_height_error_m=0.002)
+        spec(path, errors=BuildErrors(table_height_m=-0.025))
+    protocol = protocol_for(spec(path, errors=BuildErrors(table_height_m=0.002)))
     assert protocol["table_height_error_m"] == 0.002
     assert "table top truly +2 mm from where the constraints put it" in protocol_header(protocol)
 
 
 def test_a_fingertip_reach_error_is_bounded_recorded_and_named_in_the_header(tmp_path):
     path = checkpoint(tmp_path)
-    args = (path, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
     with pytest.raises(EvaluationError, match="--fingertip-reach-error-mm 12: expected within"):
-        protocol_for(*args, fingertip_reach_error_m=0.012)
-    protocol = protocol_for(*args, fingertip_reach_error_m=-0.002)
+        spec(path, errors=BuildErrors(fingertip_reach_m=0.012))
+    protocol = protocol_for(spec(path, errors=BuildErrors(fingertip_reach_m=-0.002)))
     assert protocol["fingertip_reach_error_m"] == -0.002
     assert "fingertips built reaching -2 mm lower than their profiles say" in protocol_header(protocol)
 
 
 def test_a_baseline_runs_as_trained_and_its_method_is_checked_and_recorded(tmp_path):
     dp3 = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, **METHODS["dp3"], method="dp3"))
-    args = (dp3, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
-    protocol = protocol_for(*args, "none", "joint")
+    protocol = protocol_for(spec(dp3))
     # DP3 was trained without the mapping and the projection: evaluation keeps them off.
     assert protocol["method"] == "dp3" and protocol["mapping"] is False and protocol["projection"] == "off"
     assert "method `dp3`" in protocol_header(protocol)
     with pytest.raises(EvaluationError, match="--ablation no-mapping: ablations switch off parts of ours"):
-        protocol_for(*args, "no-mapping", "joint")
+        protocol_for(spec(dp3, ablation="no-mapping"))
     with pytest.raises(EvaluationError, match="--method ours: .* is a dp3 checkpoint"):
-        protocol_for(*args, "none", "joint", method="ours")
-    ours = protocol_for(checkpoint(tmp_path), *args[1:], "none", "joint", method="ours")
+        protocol_for(spec(dp3, method="ours"))
+    ours = protocol_for(spec(checkpoint(tmp_path), method="ours"))
     assert ours["method"] == "ours" and ours["mapping"] is True and ours["projection"].startswith("on")
 
 
 def test_dp_reads_rgb_as_trained_and_is_evaluated_without_an_ablation(tmp_path):
     dp = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, **METHODS["dp"], method="dp"))
-    args = (dp, ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
-    protocol = protocol_for(*args, "none", "joint", method="dp")
+    protocol = protocol_for(spec(dp, method="dp"))
     assert protocol["method"] == "dp" and protocol["mapping"] is False and protocol["projection"] == "off"
     with pytest.raises(EvaluationError, match="--ablation no-gstar: ablations switch off parts of ours"):
-        protocol_for(*args, "no-gstar", "joint")
+        protocol_for(spec(dp, ablation="no-gstar"))
 
 
 def test_the_protocol_names_a_shipped_checkpoint_relative_to_the_repository(tmp_path):
-    args = (["G0"], ["block"], 1, True, EVALUATION_SEEDS.start, "none", "joint")
-    assert protocol_for(shipped_checkpoint("ours"), *args)["checkpoint"] == "models/policy/cpu.safetensors"
+    shipped = dataclasses.replace(spec(tmp_path / "x"), checkpoint=shipped_checkpoint("ours"))
+    assert protocol_for(shipped)["checkpoint"] == "models/policy/cpu.safetensors"
     outside = checkpoint(tmp_path)
-    assert protocol_for(outside, *args)["checkpoint"] == str(outside)
+    assert protocol_for(spec(outside))["checkpoint"] == str(outside)
 
 
 def test_videos_of_two_profile_files_with_one_name_do_not_overwrite_each_other():
@@ -218,46 +226,93 @@ def test_videos_of_two_profile_files_with_one_name_do_not_overwrite_each_other()
 
 
 def test_the_jaw_alignment_is_recorded_only_when_on_and_needs_the_wrist_self_filter(tmp_path):
-    args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
-    plain = protocol_for(*args, "none", "joint")
-    on = protocol_for(*args, "none", "joint", align_jaw=True)
+    path = checkpoint(tmp_path)
+    plain = protocol_for(spec(path))
+    on = protocol_for(spec(path, align_jaw=True))
     assert "align_jaw" not in plain  # the protocols recorded before the option stay equal
     assert on == {**plain, "align_jaw": True}
     shown = "jaw turned to the object's narrowest yaw"
     assert shown in protocol_header(on) and shown not in protocol_header(plain)
     with pytest.raises(EvaluationError, match="wrist self-filter"):
-        protocol_for(*args, "none", "joint", wrist_self_filter=False, align_jaw=True)
+        spec(path, wrist_self_filter=False, align_jaw=True)
 
 
 def test_the_extended_mapping_is_on_by_default_wherever_it_applies_and_recorded_either_way(tmp_path):
-    args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
-    default = protocol_for(*args, "none", "joint")
-    paper = protocol_for(*args, "none", "joint", extended_mapping=False)
+    path = checkpoint(tmp_path)
+    default = protocol_for(spec(path))
+    paper = protocol_for(spec(path, extended_mapping=False))
     assert default["extended_mapping"] is True and paper == {**default, "extended_mapping": False}
     assert "(mapping extended," in protocol_header(default) and "(mapping on," in protocol_header(paper)
-    assert protocol_for(*args, "no-projection", "joint")["extended_mapping"] is True
+    assert protocol_for(spec(path, ablation="no-projection"))["extended_mapping"] is True
     # Where it cannot run, the default is off and the protocol says so.
     for ablation in ("no-mapping", "paper-no-projection"):
-        assert protocol_for(*args, ablation, "joint")["extended_mapping"] is False
-    assert protocol_for(*args, "none", "joint", wrist_self_filter=False)["extended_mapping"] is False
+        assert protocol_for(spec(path, ablation=ablation))["extended_mapping"] is False
+    assert protocol_for(spec(path, wrist_self_filter=False))["extended_mapping"] is False
     with pytest.raises(EvaluationError, match="wrist self-filter"):
-        protocol_for(*args, "none", "joint", wrist_self_filter=False, extended_mapping=True)
+        spec(path, wrist_self_filter=False, extended_mapping=True)
 
 
 def test_the_extended_mapping_needs_the_mapping_and_the_jaw_alignment_g_star(tmp_path):
-    args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
+    path = checkpoint(tmp_path)
     for ablation in ("no-mapping", "paper-no-projection"):
         with pytest.raises(EvaluationError, match="--extended-mapping"):
-            protocol_for(*args, ablation, "joint", extended_mapping=True)
+            protocol_for(spec(path, ablation=ablation, extended_mapping=True))
     rgb = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, wrist_input="rgb"))
     with pytest.raises(EvaluationError, match="--align-jaw"):
-        protocol_for(rgb, *args[1:], "no-gstar", "joint", align_jaw=True)
+        protocol_for(spec(rgb, ablation="no-gstar", align_jaw=True))
 
 
-def test_a_folder_saved_before_the_extended_mapping_was_recorded_resumes_as_mapping_off(tmp_path):
-    args = (checkpoint(tmp_path), ["G0"], ["block"], 1, True, EVALUATION_SEEDS.start)
-    paper = protocol_for(*args, "none", "joint", extended_mapping=False)
-    older = {k: v for k, v in paper.items() if k != "extended_mapping"}  # as the code before wrote it
+def test_a_folder_saved_before_the_schema_version_resumes_with_what_its_absent_keys_meant(tmp_path):
+    path = checkpoint(tmp_path)
+    paper = protocol_for(spec(path, extended_mapping=False))
+    # As the code before the versions wrote it: no version, no extended mapping key.
+    older = {k: v for k, v in paper.items() if k not in ("extended_mapping", "schema_version")}
     assert protocol_differences(older, paper) == []
-    assert protocol_differences(older, protocol_for(*args, "none", "joint")) == ["extended_mapping"]
+    assert protocol_differences(older, protocol_for(spec(path))) == ["extended_mapping"]
     assert protocol_differences({**paper, "trials": 2}, paper) == ["trials"]
+
+
+def test_a_record_of_an_unknown_schema_version_is_refused_not_guessed(tmp_path):
+    path = checkpoint(tmp_path)
+    newer = {**protocol_for(spec(path)), "schema_version": SCHEMA_VERSION + 1}
+    with pytest.raises(RecordVersionError, match=f"schema_version {SCHEMA_VERSION + 1}"):
+        protocol_differences(newer, protocol_for(spec(path)))
+    document = tmp_path / "episodes.json"
+    document.write_text(json.dumps({"schema_version": "2b", "protocol": {}, "episodes": []}))
+    with pytest.raises(RecordVersionError, match="schema_version '2b'"):
+        read_episodes(document)
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        ({"trials": 0}, "--trials 0: expected at least 1"),
+        ({"workers": 0}, "--workers 0: expected at least 1"),
+        ({"objects": ("procedural",)}, "--objects procedural: procedural shapes"),
+        ({"objects": ("mug",)}, "--objects 'mug': unknown object"),
+        ({"objects": ()}, "--objects ''"),
+        ({"grippers": ("G0", "G0")}, "a gripper is named twice"),
+        ({"grippers": ("",)}, "--grippers ''"),
+        ({"mode": "fast"}, "--mode 'fast'"),
+        ({"videos": 3}, "--videos 3: expected 0..1"),
+        ({"ray_address": " "}, "--ray ''"),
+        ({"errors": BuildErrors(tcp_length_m=float("nan"))}, "--calibration-error-mm nan"),
+    ],
+)
+def test_every_bad_option_is_refused_by_the_spec_naming_it(tmp_path, options, named):
+    fields = {"trials": 1, **options}
+    with pytest.raises(EvaluationError, match=re.escape(named)):
+        EvalSpec(
+            checkpoint=tmp_path / "policy.safetensors",
+            out=tmp_path / "eval",
+            grippers=fields.pop("grippers", ("G0",)),
+            objects=fields.pop("objects", ("block",)),
+            **fields,
+        )
+
+
+def test_a_missing_checkpoint_or_profile_is_refused_naming_it(tmp_path):
+    with pytest.raises(EvaluationError, match="--checkpoint .*missing.safetensors: not a readable"):
+        protocol_for(spec(tmp_path / "missing.safetensors"))
+    with pytest.raises(EvaluationError, match="--grippers lab/G9.yaml"):
+        check_cells(dataclasses.replace(spec(tmp_path / "x"), grippers=("lab/G9.yaml",)))

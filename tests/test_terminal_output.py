@@ -204,15 +204,16 @@ def test_demo_json_is_the_whole_of_stdout():
     assert len(json.loads(r.stdout)["grippers"]) == 6
 
 
-def fake_evaluate(checkpoint, grippers, objects, trials, out, workers, **_options) -> str:
+def fake_evaluate(spec) -> str:
     """What evaluate() leaves in its output folder, without running an episode."""
     print("progress")  # the real one draws a progress bar: under --json it must not reach stdout
-    episodes = [e for e in EPISODES if e["gripper"] in grippers and e["object"] in objects]
+    out = spec.out
+    episodes = [e for e in EPISODES if e["gripper"] in spec.grippers and e["object"] in spec.objects]
     protocol = {
-        "checkpoint": str(checkpoint),
+        "checkpoint": str(spec.checkpoint),
         "pose": "fixed",
         "seeds": [100000, 100005],
-        "trials": trials,
+        "trials": spec.trials,
         "ablation": "none",
         "mapping": True,
         "projection": "on (joint, last 1 DDIM steps)",

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from rich.console import Console
 
@@ -12,6 +12,9 @@ from gadp_stack import terminal
 from gadp_stack.core import PROJECTION_MODES
 from gadp_stack.policy.config import METHOD_NAMES, shipped_checkpoint
 from gadp_stack.seeds import EVALUATION_SEEDS, VALIDATION_SEEDS
+
+if TYPE_CHECKING:
+    from gadp_stack.experiments.spec import EvalSpec
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -122,66 +125,78 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return ev
 
 
+def spec_from(args: argparse.Namespace, device: str) -> EvalSpec:
+    """The spec of `gadp eval`'s options (refused, naming the option, when they are wrong)."""
+    from gadp_stack.experiments.spec import BuildErrors, EvalSpec
+
+    return EvalSpec(
+        checkpoint=args.checkpoint or shipped_checkpoint(args.method or "ours"),
+        out=args.out,
+        grippers=tuple(args.grippers.split(",")),
+        objects=tuple(args.objects.split(",")),
+        trials=args.trials,
+        first_seed=args.seed,
+        randomize=args.randomize,
+        method=args.method,
+        ablation=args.ablation,
+        mode=args.mode,
+        projection_steps=args.projection_steps,
+        wrist_self_filter=not args.no_wrist_self_filter,
+        extended_mapping=args.extended_mapping,
+        align_jaw=args.align_jaw,
+        errors=BuildErrors(
+            tcp_length_m=args.calibration_error_mm / 1e3,
+            table_height_m=args.table_height_error_mm / 1e3,
+            fingertip_reach_m=args.fingertip_reach_error_mm / 1e3,
+        ),
+        videos=args.videos,
+        device=device,
+        workers=args.workers,
+        ray_address=args.ray,
+    )
+
+
 def run(args: argparse.Namespace) -> int:
-    from gadp_stack.experiments.evaluate import EvaluationError, evaluate, protocol_header
+    from gadp_stack.experiments.evaluate import evaluate, protocol_header
     from gadp_stack.experiments.plots import eval_plots
+    from gadp_stack.experiments.records import read_episodes
     from gadp_stack.experiments.report import cell_table, success_table, summarize
+    from gadp_stack.experiments.spec import EvaluationError
     from gadp_stack.torch_runtime import device
 
-    grippers, objects = args.grippers.split(","), args.objects.split(",")
+    err = Console(stderr=True)
     try:
         chosen = str(device(args.device))
     except ValueError as e:
-        Console(stderr=True).print(f"[red]refused[/red] {e}")
+        err.print(f"[red]refused[/red] {e}")
         return 2
     if args.matrix:
-        return _run_matrix(args, grippers, objects)
+        return _run_matrix(args)
     try:
+        spec = spec_from(args, chosen)
         with terminal.stdout_to_stderr(args.json):
-            evaluate(
-                args.checkpoint or shipped_checkpoint(args.method or "ours"),
-                grippers,
-                objects,
-                args.trials,
-                args.out,
-                args.workers,
-                ablation=args.ablation,
-                mode=args.mode,
-                randomize=args.randomize,
-                first_seed=args.seed,
-                videos=args.videos,
-                projection_steps=args.projection_steps,
-                tcp_length_error_m=args.calibration_error_mm / 1e3,
-                device=chosen,
-                wrist_self_filter=not args.no_wrist_self_filter,
-                method=args.method,
-                table_height_error_m=args.table_height_error_mm / 1e3,
-                ray_address=args.ray,
-                fingertip_reach_error_m=args.fingertip_reach_error_mm / 1e3,
-                extended_mapping=args.extended_mapping,
-                align_jaw=args.align_jaw,
-            )
+            evaluate(spec)
     except EvaluationError as e:
-        Console(stderr=True).print(f"[red]refused[/red] {e}")
+        err.print(f"[red]refused[/red] {e}", highlight=False)
         return 2
-    saved = json.loads((args.out / "episodes.json").read_text())
-    plots = eval_plots(saved["episodes"], args.out)
+    protocol, episodes = read_episodes(args.out / "episodes.json")
+    plots = eval_plots(episodes, args.out)
     files = [str(args.out / name) for name in ("table.md", "episodes.json")] + [str(p) for p in plots]
-    report = summarize(saved["protocol"], saved["episodes"], grippers, objects, files)
+    report = summarize(protocol, episodes, list(spec.grippers), list(spec.objects), files)
     if args.json:
         terminal.print_json(report)
         return 0
     console = terminal.console()
-    console.print(protocol_header(saved["protocol"]).strip(), highlight=False)
+    console.print(protocol_header(protocol).strip(), highlight=False)
     console.print(success_table(report))
     console.print(cell_table(report))
     console.print(f"wrote {', '.join(files)}", highlight=False)
     return 0
 
 
-def _run_matrix(args: argparse.Namespace, grippers: list[str], objects: list[str]) -> int:
-    from gadp_stack.experiments.evaluate import EvaluationError
+def _run_matrix(args: argparse.Namespace) -> int:
     from gadp_stack.experiments.matrix import PAGE_NAME, run_matrix
+    from gadp_stack.experiments.spec import EvaluationError
 
     err = Console(stderr=True)
     fixed = [f"--{name}" for name in ("checkpoint", "method") if getattr(args, name) is not None]
@@ -195,7 +210,15 @@ def _run_matrix(args: argparse.Namespace, grippers: list[str], objects: list[str
         return 2
     try:
         with terminal.stdout_to_stderr(args.json):
-            cells = run_matrix(args.matrix, args.out, grippers, objects, args.trials, args.workers, args.ray)
+            cells = run_matrix(
+                args.matrix,
+                args.out,
+                args.grippers.split(","),
+                args.objects.split(","),
+                args.trials,
+                args.workers,
+                args.ray,
+            )
     except EvaluationError as e:
         err.print(f"[red]refused[/red] {e}")
         return 2

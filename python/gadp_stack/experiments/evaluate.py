@@ -4,7 +4,9 @@ safety figures and the cause of every failure.
 
 The protocol is part of the result: fixed or randomised object pose, the seeds (from
 `EVALUATION_SEEDS`, never one the checkpoint was trained on) and the ablation, written into
-`episodes.json` and `table.md`."""
+`episodes.json` and `table.md`. Everything is checked before the first episode starts: the spec
+on its own (`EvalSpec`), against the checkpoint (`protocol_for`) and against the cells it would
+build (`check_cells`)."""
 
 from __future__ import annotations
 
@@ -15,7 +17,6 @@ import multiprocessing as mp
 import os
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 from rich.progress import (
@@ -27,38 +28,24 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
+from gadp_stack.core import GripperProfile, ProfileError
+from gadp_stack.experiments.records import (
+    EPISODE_LOG_FILE,
+    EPISODES_FILE,
+    PROTOCOL_FILE,
+    SCHEMA_VERSION,
+    read_episode_log,
+    read_protocol,
+    upgraded_protocol,
+    write_episodes,
+)
 from gadp_stack.experiments.report import FAILURE_CAUSES, summarize
-from gadp_stack.paths import REPO_ROOT
-from gadp_stack.policy.checkpoint import read_config, read_record
+from gadp_stack.experiments.spec import ABLATIONS, EvalSpec, EvaluationError
+from gadp_stack.paths import REPO_ROOT, gripper_profile_path
+from gadp_stack.policy.checkpoint import CheckpointError, read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
-from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, evaluation_split
-from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
-from gadp_stack.sim.scene import TABLE_HEIGHT_ERROR_MAX_M, TCP_LENGTH_ERROR_MAX_M, SceneConfig
-
-
-@dataclass(frozen=True)
-class Ablation:
-    """What an ablation switches off (the paper's "Ours w/o Projection" turns off both the mapping
-    and the projection: `paper-no-projection`)."""
-
-    mapping: bool = True
-    projection: bool = True
-    needs_rgb_checkpoint: bool = False  # wrist RGB instead of G*: a checkpoint trained that way
-
-
-ABLATIONS = {
-    "none": Ablation(),
-    "no-mapping": Ablation(mapping=False),
-    "no-projection": Ablation(projection=False),
-    "paper-no-projection": Ablation(mapping=False, projection=False),
-    "no-gstar": Ablation(needs_rgb_checkpoint=True),
-}
-
-
-class EvaluationError(ValueError):
-    """An evaluation that would not be evidence (a trained-on seed, a mismatched ablation or
-    output folder); the message names the seed, option or file."""
-
+from gadp_stack.seeds import evaluation_split
+from gadp_stack.sim.scene import SceneConfig
 
 # The methods the ablations switch parts of; the others are baselines, evaluated as trained.
 OURS_METHODS = ("ours", "ours-no-gstar")
@@ -86,82 +73,43 @@ def extended_mapping_applies(cfg: PolicyConfig, wrist_self_filter: bool) -> bool
 
 
 def protocol_differences(saved: dict, protocol: dict) -> list[str]:
-    """The keys in which a folder's saved protocol differs from `protocol` (none: it resumes)."""
-    # Written before the extended mapping was recorded either way: absent reads as off.
-    before = {"extended_mapping": False, **saved}
+    """The keys in which a folder's saved protocol (upgraded to this schema) differs from
+    `protocol` (none: it resumes)."""
+    before = upgraded_protocol(saved, PROTOCOL_FILE)
     return sorted(k for k in before.keys() | protocol.keys() if before.get(k) != protocol.get(k))
 
 
-def protocol_for(
-    checkpoint: Path,
-    grippers: list[str],
-    objects: list[str],
-    trials: int,
-    randomize: bool,
-    first_seed: int,
-    ablation: str,
-    mode: str,
-    projection_steps: int | None = None,
-    tcp_length_error_m: float = 0.0,
-    wrist_self_filter: bool = True,
-    method: str | None = None,
-    table_height_error_m: float = 0.0,
-    fingertip_reach_error_m: float = 0.0,
-    extended_mapping: bool | None = None,
-    align_jaw: bool = False,
-) -> dict:
-    """The protocol, after refusing what would make it no evidence. `projection_steps` (the
-    last K denoising steps that project) defaults to the checkpoint's; `method`, when given, must
-    be the checkpoint's; `extended_mapping` None: on wherever it applies (`extended_mapping_applies`)."""
-    if not abs(tcp_length_error_m) <= TCP_LENGTH_ERROR_MAX_M:
-        raise EvaluationError(
-            f"--calibration-error-mm {1e3 * tcp_length_error_m:g}: expected within "
-            f"+-{1e3 * TCP_LENGTH_ERROR_MAX_M:g} mm"
-        )
-    if not abs(table_height_error_m) <= TABLE_HEIGHT_ERROR_MAX_M:
-        raise EvaluationError(
-            f"--table-height-error-mm {1e3 * table_height_error_m:g}: expected within "
-            f"+-{1e3 * TABLE_HEIGHT_ERROR_MAX_M:g} mm"
-        )
-    if not abs(fingertip_reach_error_m) <= FINGERTIP_REACH_ERROR_MAX_M:
-        raise EvaluationError(
-            f"--fingertip-reach-error-mm {1e3 * fingertip_reach_error_m:g}: expected within "
-            f"+-{1e3 * FINGERTIP_REACH_ERROR_MAX_M:g} mm"
-        )
-    if ablation not in ABLATIONS:
-        raise EvaluationError(f"--ablation {ablation!r}: expected one of {sorted(ABLATIONS)}")
-    cfg = read_config(checkpoint)
+def _checked_config(spec: EvalSpec) -> PolicyConfig:
+    """The checkpoint's config as the spec runs it, after refusing a method, ablation or wrist
+    option the checkpoint cannot run."""
+    checkpoint = spec.checkpoint
     try:
-        cfg = ablated_config(cfg, ablation, mode, projection_steps)
+        cfg = read_config(checkpoint)
+    except CheckpointError as e:
+        raise EvaluationError(f"--checkpoint {e}") from e  # it names the file
+    try:
+        cfg = ablated_config(cfg, spec.ablation, spec.mode, spec.projection_steps)
     except ValueError as e:
-        raise EvaluationError(f"--projection-steps {projection_steps}: {e}") from e
-    if method is not None and cfg.method != method:
-        raise EvaluationError(f"--method {method}: {checkpoint} is a {cfg.method} checkpoint")
-    if cfg.method not in OURS_METHODS and ablation != "none":
+        raise EvaluationError(f"--projection-steps {spec.projection_steps}: {e}") from e
+    if spec.method is not None and cfg.method != spec.method:
+        raise EvaluationError(f"--method {spec.method}: {checkpoint} is a {cfg.method} checkpoint")
+    if cfg.method not in OURS_METHODS and spec.ablation != "none":
         raise EvaluationError(
-            f"--ablation {ablation}: ablations switch off parts of ours; {checkpoint} is the "
+            f"--ablation {spec.ablation}: ablations switch off parts of ours; {checkpoint} is the "
             f"{cfg.method} baseline, evaluated as it was trained"
         )
-    if extended_mapping is None:
-        extended_mapping = extended_mapping_applies(cfg, wrist_self_filter)
-    if extended_mapping and not (cfg.use_mapping and cfg.use_gstar):
+    if spec.extended_mapping and not (cfg.use_mapping and cfg.use_gstar):
         raise EvaluationError(
             f"--extended-mapping maps the wrist depth for G* and extends the gripper mapping: method "
-            f"{cfg.method}, ablation {ablation} reads {cfg.wrist_input} with the mapping "
+            f"{cfg.method}, ablation {spec.ablation} reads {cfg.wrist_input} with the mapping "
             f"{'on' if cfg.use_mapping else 'off'}"
         )
-    if extended_mapping and not wrist_self_filter:
-        # Unfiltered, the fingers nearer the wrist camera than the shift would land behind it.
-        raise EvaluationError("--extended-mapping needs the wrist self-filter (drop --no-wrist-self-filter)")
-    if align_jaw and not cfg.use_gstar:
+    if spec.align_jaw and not cfg.use_gstar:
         raise EvaluationError(
             f"--align-jaw turns the jaw to the object at G*'s centre: method {cfg.method}, ablation "
-            f"{ablation} reads {cfg.wrist_input}, not G*"
+            f"{spec.ablation} reads {cfg.wrist_input}, not G*"
         )
-    if align_jaw and not wrist_self_filter:
-        # Unfiltered, the fingers are the nearest thing around G*'s centre: their width, not the object's.
-        raise EvaluationError("--align-jaw needs the wrist self-filter (drop --no-wrist-self-filter)")
-    if ABLATIONS[ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
+    if ABLATIONS[spec.ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
         raise EvaluationError(
             f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "
             f"{cfg.wrist_input}"
@@ -169,49 +117,84 @@ def protocol_for(
     # Ours trained on wrist RGB is the no-G* ablation (checkpoints from before the methods read as
     # method ours); a baseline reading RGB (DP) runs as trained.
     reads_rgb_as_ours = cfg.wrist_input == "rgb" and cfg.method in OURS_METHODS
-    if not ABLATIONS[ablation].needs_rgb_checkpoint and reads_rgb_as_ours:
+    if not ABLATIONS[spec.ablation].needs_rgb_checkpoint and reads_rgb_as_ours:
         raise EvaluationError(
             f"{checkpoint} reads wrist RGB instead of G*: evaluate it with --ablation no-gstar"
         )
-    try:
-        split, seeds = evaluation_split(first_seed, trials)
-    except SeedRangeError as e:
-        raise EvaluationError(str(e)) from e
-    overlap = sorted(trained_seeds(checkpoint) & set(seeds))
+    return cfg
+
+
+def protocol_for(spec: EvalSpec) -> dict:
+    """The protocol, after refusing what would make it no evidence (`EvalSpec` has refused what
+    is wrong without the checkpoint; this reads it)."""
+    cfg = _checked_config(spec)
+    extended_mapping = spec.extended_mapping
+    if extended_mapping is None:
+        extended_mapping = extended_mapping_applies(cfg, spec.wrist_self_filter)
+    split, seeds = evaluation_split(spec.first_seed, spec.trials)
+    record = read_record(spec.checkpoint)
+    overlap = sorted(trained_seeds(spec.checkpoint) & set(seeds))
     if overlap:
         raise EvaluationError(
-            f"seed {overlap[0]} is one {checkpoint} was trained on ({len(overlap)} such seeds): "
+            f"seed {overlap[0]} is one {spec.checkpoint} was trained on ({len(overlap)} such seeds): "
             "evaluate on seeds it never saw"
         )
-    record = read_record(checkpoint)
-    train_objects = sorted({o for part in record.get("training_data", []) for o in part["objects"]})
-    train_grippers = sorted({g for part in record.get("training_data", []) for g in part["grippers"]})
+    parts = record.get("training_data", [])
     return {
-        "checkpoint": _shown(checkpoint),
-        "pose": "randomised" if randomize else "fixed",
+        "schema_version": SCHEMA_VERSION,
+        "checkpoint": _shown(spec.checkpoint),
+        "pose": "randomised" if spec.randomize else "fixed",
         "seeds": [seeds.start, seeds[-1]],
         "split": split,
-        "trials": trials,
-        "grippers": grippers,
-        "objects": objects,
+        "trials": spec.trials,
+        "grippers": list(spec.grippers),
+        "objects": list(spec.objects),
         "method": cfg.method,
-        "ablation": ablation,
+        "ablation": spec.ablation,
         "mapping": cfg.use_mapping,
-        "projection_steps_override": projection_steps,
-        "projection": f"on ({mode}, last {cfg.projection.last_k_steps} DDIM steps)"
+        "projection_steps_override": spec.projection_steps,
+        "projection": f"on ({spec.mode}, last {cfg.projection.last_k_steps} DDIM steps)"
         if cfg.projection.enabled
         else "off",
         "self_filter": cfg.self_filter,
-        "wrist_self_filter": wrist_self_filter,
-        "tcp_length_error_m": tcp_length_error_m,
-        "table_height_error_m": table_height_error_m,
-        "fingertip_reach_error_m": fingertip_reach_error_m,
-        "train_objects": train_objects,
-        "train_grippers": train_grippers,
-        # Absent from evaluations recorded before the option: read as off.
+        "wrist_self_filter": spec.wrist_self_filter,
+        "tcp_length_error_m": spec.errors.tcp_length_m,
+        "table_height_error_m": spec.errors.table_height_m,
+        "fingertip_reach_error_m": spec.errors.fingertip_reach_m,
+        "train_objects": sorted({o for part in parts for o in part["objects"]}),
+        "train_grippers": sorted({g for part in parts for g in part["grippers"]}),
         "extended_mapping": extended_mapping,
-        **({"align_jaw": True} if align_jaw else {}),
+        **({"align_jaw": True} if spec.align_jaw else {}),
     }
+
+
+def scene_for(spec: EvalSpec, obj: str) -> SceneConfig:
+    """The scene every episode of `obj` runs in, the spec's build errors in it."""
+    return SceneConfig(
+        object=obj,
+        randomize_object=spec.randomize,
+        tcp_length_error_m=spec.errors.tcp_length_m,
+        table_height_error_m=spec.errors.table_height_m,
+        fingertip_reach_error_m=spec.errors.fingertip_reach_m,
+    )
+
+
+def check_cells(spec: EvalSpec) -> None:
+    """Refuses a gripper whose profile does not load, or whose hand the emulator would build
+    otherwise than its profile says (beyond the profile's tolerance, the spec's build errors
+    aside): the policy and the projection would plan for a hand that is not there."""
+    from gadp_stack.sim.check import BuildMismatchError, verify_build
+
+    for gripper in spec.grippers:
+        path = gripper_profile_path(gripper)
+        try:
+            profile = GripperProfile.load(path)
+        except (ProfileError, OSError) as e:
+            raise EvaluationError(f"--grippers {gripper}: {e}") from e
+        try:
+            verify_build(profile, scene_for(spec, spec.objects[0]))
+        except BuildMismatchError as e:
+            raise EvaluationError(f"--grippers {gripper}: {e}") from e
 
 
 # Rollout GIFs: every other pixel of the front camera (160 x 120, a few hundred kB an episode),
@@ -222,22 +205,8 @@ VIDEO_FRAME_MS = 100
 _worker: dict = {}
 
 
-def _init(
-    checkpoint: str,
-    ablation: str,
-    mode: str,
-    projection_steps: int | None,
-    randomize: bool,
-    tcp_length_error_m: float,
-    videos: int,
-    video_dir: str,
-    device: str = "cpu",
-    wrist_self_filter: bool = True,
-    table_height_error_m: float = 0.0,
-    fingertip_reach_error_m: float = 0.0,
-    extended_mapping: bool = False,
-    align_jaw: bool = False,
-) -> None:
+def _init(spec: EvalSpec, extended_mapping: bool) -> None:
+    """A worker's policy and runner, once per process (the emulators are built per cell)."""
     from gadp_stack.torch_runtime import torch
 
     torch.set_num_threads(1)
@@ -247,23 +216,13 @@ def _init(
     from gadp_stack.policy.observation import ObservationPipeline
     from gadp_stack.policy.runner import PolicyRunner
 
-    policy = load_policy(Path(checkpoint)).to(torch.device(device))
-    policy.cfg = ablated_config(policy.cfg, ablation, mode, projection_steps)
+    policy = load_policy(spec.checkpoint).to(torch.device(spec.device))
+    policy.cfg = ablated_config(policy.cfg, spec.ablation, spec.mode, spec.projection_steps)
     pipeline = ObservationPipeline(
         policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
     )
     _worker.update(
-        runner=PolicyRunner(policy, pipeline, extended_mapping, align_jaw),
-        sims={},
-        scene=SceneConfig(
-            randomize_object=randomize,
-            tcp_length_error_m=tcp_length_error_m,
-            table_height_error_m=table_height_error_m,
-            fingertip_reach_error_m=fingertip_reach_error_m,
-        ),
-        videos=(videos, Path(video_dir)),
-        wrist_self_filter=wrist_self_filter,
-        tool_yaw=align_jaw,
+        spec=spec, runner=PolicyRunner(policy, pipeline, extended_mapping, spec.align_jaw), sims={}
     )
 
 
@@ -289,13 +248,11 @@ def video_label(job_gripper: str, name: str) -> str:
 
 
 def _episode(job: tuple[str, str, int, int]) -> dict:
-    from gadp_stack.core import GripperProfile
-    from gadp_stack.paths import gripper_profile_path
     from gadp_stack.sim.env import PandaSim, SimConfig
 
     gripper, obj, trial, seed = job
     key = (gripper, obj)
-    runner = _worker["runner"]
+    runner, spec = _worker["runner"], _worker["spec"]
     if key not in _worker["sims"]:
         for old in _worker["sims"].values():
             old.close()
@@ -306,13 +263,13 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
             self_filter=cfg.self_filter,
             wrist_rgb=cfg.wrist_input == "rgb",
             front_rgb=cfg.front_input == "rgb",
-            wrist_self_filter=_worker["wrist_self_filter"],
-            tool_yaw=_worker["tool_yaw"],
-            scene=dataclasses.replace(_worker["scene"], object=obj),
+            wrist_self_filter=spec.wrist_self_filter,
+            tool_yaw=spec.align_jaw,
+            scene=scene_for(spec, obj),
         )
         _worker["sims"][key] = PandaSim(profile, config)
-    videos, video_dir = _worker["videos"]
-    frames = [] if trial < videos else None
+    video_dir = spec.out / "videos"
+    frames = [] if trial < spec.videos else None
     sim = _worker["sims"][key]
     t0 = time.perf_counter()
     try:
@@ -332,7 +289,7 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
     return outcome
 
 
-def _ray_episode(init: tuple, job: tuple[str, str, int, int]) -> dict:
+def _ray_episode(init: tuple[EvalSpec, bool], job: tuple[str, str, int, int]) -> dict:
     """One episode in a Ray worker process, which keeps its policy and emulators between tasks of
     the same evaluation (as a pool worker does)."""
     if _worker.get("init") != init:
@@ -342,22 +299,24 @@ def _ray_episode(init: tuple, job: tuple[str, str, int, int]) -> dict:
     return _episode(job)
 
 
-def _run(todo: list[tuple], init: tuple, workers: int, ray_address: str | None) -> Iterator[tuple]:
-    """`(job, outcome)` in job order: from `workers` local processes, or from Ray tasks on the
-    cluster at `ray_address` (Ray schedules them, one CPU each; the repository must be at the same
-    path on every node, as the checkpoint path is absolute)."""
-    if ray_address is None:
+def _run(todo: list[tuple], spec: EvalSpec, extended_mapping: bool) -> Iterator[tuple]:
+    """`(job, outcome)` in job order: from `spec.workers` local processes, or from Ray tasks on
+    the cluster at `spec.ray_address` (Ray schedules them, one CPU each; the repository must be at
+    the same path on every node, as the checkpoint path is absolute)."""
+    init = (spec, extended_mapping)
+    if spec.ray_address is None:
         # numpy's OpenBLAS starts a thread per core in each worker, and they spin while the worker
         # renders and steps the physics: an episode alone then took 5.7 s of CPU for 3.1 s of wall
         # time, 2.9 s with one BLAS thread. Each worker gets one, as it gets one torch thread (set
         # before the spawn: a worker reads it when it loads numpy). Ray gives its tasks one already.
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-        with mp.get_context("spawn").Pool(min(workers, len(todo)), initializer=_init, initargs=init) as pool:
+        context = mp.get_context("spawn")
+        with context.Pool(min(spec.workers, len(todo)), initializer=_init, initargs=init) as pool:
             yield from zip(todo, pool.imap(_episode, todo), strict=True)
         return
     import ray
 
-    ray.init(address=ray_address, log_to_driver=False)
+    ray.init(address=spec.ray_address, log_to_driver=False)
     try:
         task = ray.remote(num_cpus=1, max_retries=1)(_ray_episode)
         refs = [task.remote(init, job) for job in todo]
@@ -430,107 +389,49 @@ def protocol_header(protocol: dict) -> str:
     )
 
 
-def evaluate(
-    checkpoint: Path,
-    grippers: list[str],
-    objects: list[str],
-    trials: int,
-    out: Path,
-    workers: int,
-    ablation: str = "none",
-    mode: str = "joint",
-    randomize: bool = False,
-    first_seed: int = EVALUATION_SEEDS.start,
-    videos: int = 0,
-    projection_steps: int | None = None,
-    tcp_length_error_m: float = 0.0,
-    device: str = "cpu",
-    wrist_self_filter: bool = True,
-    method: str | None = None,
-    table_height_error_m: float = 0.0,
-    ray_address: str | None = None,
-    fingertip_reach_error_m: float = 0.0,
-    extended_mapping: bool | None = None,
-    align_jaw: bool = False,
-) -> str:
-    """Runs (or resumes, from `out/episodes.jsonl`) every episode of the protocol. `videos` > 0
-    also writes an animated GIF of the front camera for that many trials per cell.
-    `tcp_length_error_m` builds every gripper that much longer than its profile says (a calibration
-    error the policy and the projection do not know about); `table_height_error_m` puts the table's
-    top that far above where they believe it; `fingertip_reach_error_m` builds the fingertips
-    reaching that much lower below the TCP than the profile says. `ray_address` runs the episodes
-    as tasks on that Ray cluster instead of local worker processes. `wrist_self_filter` off feeds
-    GG-CNN the raw wrist depth, the mounted gripper's body in it (see `SimConfig.wrist_self_filter`).
-    `extended_mapping` maps the wrist view and the closed jaw's width too (None: wherever it
-    applies, `extended_mapping_applies`), `align_jaw` turns the
-    jaw to the object's narrowest yaw before it closes (see `PolicyRunner`)."""
-    protocol = protocol_for(
-        checkpoint,
-        grippers,
-        objects,
-        trials,
-        randomize,
-        first_seed,
-        ablation,
-        mode,
-        projection_steps,
-        tcp_length_error_m,
-        wrist_self_filter,
-        method,
-        table_height_error_m,
-        fingertip_reach_error_m,
-        extended_mapping,
-        align_jaw,
-    )
-    out.mkdir(parents=True, exist_ok=True)
-    saved = out / "protocol.json"
-    if saved.exists():
-        differ = protocol_differences(json.loads(saved.read_text()), protocol)
+def _open_folder(spec: EvalSpec, protocol: dict) -> dict[tuple[str, str, int], dict]:
+    """Writes the protocol into `spec.out` (refused when the folder holds another's) and returns
+    the episodes its log already holds."""
+    spec.out.mkdir(parents=True, exist_ok=True)
+    saved = read_protocol(spec.out)
+    if saved is not None:
+        differ = protocol_differences(saved, protocol)
         if differ:
             raise EvaluationError(
-                f"{out} holds an evaluation of another protocol ({saved}; differs in {', '.join(differ)}): "
-                "use another --out"
+                f"{spec.out} holds an evaluation of another protocol ({spec.out / PROTOCOL_FILE}; "
+                f"differs in {', '.join(differ)}): use another --out"
             )
-    saved.write_text(json.dumps(protocol, indent=1))
-    log = out / "episodes.jsonl"
-    done = {}
-    if log.exists():
-        for line in log.read_text().splitlines():
-            if line.strip():
-                e = json.loads(line)
-                done[(e["job_gripper"], e["object"], e["seed"])] = e
-    jobs = [(g, o, t, first_seed + t) for g in grippers for o in objects for t in range(trials)]
+    (spec.out / PROTOCOL_FILE).write_text(json.dumps(protocol, indent=1))
+    return read_episode_log(spec.out)
+
+
+PROGRESS_COLUMNS = (
+    TextColumn("{task.description}"),
+    BarColumn(),
+    MofNCompleteColumn(),
+    TextColumn("{task.fields[rate]}"),
+    TimeElapsedColumn(),
+    TimeRemainingColumn(),
+)
+
+
+def evaluate(spec: EvalSpec) -> str:
+    """Runs (or resumes, from `out/episodes.jsonl`) every episode of the spec, after checking it
+    whole, and returns table.md's text. `spec.videos` > 0 also writes an animated GIF of the front
+    camera for that many trials per cell."""
+    # Absolute, so that a worker process (or a Ray node) finds them wherever it starts.
+    spec = dataclasses.replace(spec, checkpoint=spec.checkpoint.resolve(), out=spec.out.resolve())
+    protocol = protocol_for(spec)
+    check_cells(spec)
+    done = _open_folder(spec, protocol)
+    jobs = spec.jobs()
     todo = [j for j in jobs if (j[0], j[1], j[3]) not in done]
-    columns = (
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[rate]}"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-    )
     if todo:
-        init = (
-            str(Path(checkpoint).resolve()),
-            ablation,
-            mode,
-            projection_steps,
-            randomize,
-            tcp_length_error_m,
-            videos,
-            str((out / "videos").resolve()),
-            device,
-            wrist_self_filter,
-            table_height_error_m,
-            fingertip_reach_error_m,
-            protocol["extended_mapping"],
-            align_jaw,
-        )
-        with Progress(*columns) as progress, log.open("a") as sink:
+        with Progress(*PROGRESS_COLUMNS) as progress, (spec.out / EPISODE_LOG_FILE).open("a") as sink:
             task = progress.add_task(
-                f"eval {ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate=""
+                f"eval {spec.ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate=""
             )
-            for job, result in _run(todo, init, workers, ray_address):
+            for job, result in _run(todo, spec, protocol["extended_mapping"]):
                 episode = {**result, "job_gripper": job[0]}
                 done[(job[0], job[1], job[3])] = episode
                 sink.write(json.dumps(episode) + "\n")
@@ -538,7 +439,8 @@ def evaluate(
                 wins = sum(e["success"] for e in done.values())
                 progress.update(task, advance=1, rate=f"success {wins}/{len(done)}")
     episodes = [done[(g, o, s)] for g, o, _, s in jobs]
-    (out / "episodes.json").write_text(json.dumps({"protocol": protocol, "episodes": episodes}, indent=1))
+    write_episodes(spec.out / EPISODES_FILE, protocol, episodes)
+    grippers, objects = list(spec.grippers), list(spec.objects)
     text = protocol_header(protocol) + table(episodes, grippers, objects)
-    (out / "table.md").write_text(text)
+    (spec.out / "table.md").write_text(text)
     return text

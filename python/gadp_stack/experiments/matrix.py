@@ -10,6 +10,7 @@ from pathlib import Path
 
 from gadp_stack.experiments.evaluate import evaluate
 from gadp_stack.experiments.results_page import load, render
+from gadp_stack.experiments.spec import EvalSpec
 from gadp_stack.policy.config import shipped_checkpoint
 
 POSES = ("fixed", "randomised")
@@ -76,16 +77,18 @@ def run_matrix(
             )
             continue
         evaluate(
-            checkpoint,
-            grippers,
-            objects,
-            trials,
-            folder,
-            workers,
-            ablation=row.ablation,
-            randomize=pose == "randomised",
-            method=row.method,
-            ray_address=ray_address,
+            EvalSpec(
+                checkpoint=checkpoint,
+                out=folder,
+                grippers=tuple(grippers),
+                objects=tuple(objects),
+                trials=trials,
+                randomize=pose == "randomised",
+                method=row.method,
+                ablation=row.ablation,
+                workers=workers,
+                ray_address=ray_address,
+            )
         )
         (folder / "command.txt").write_text(
             _command(row, pose, grippers, objects, trials, workers, folder) + "\n"

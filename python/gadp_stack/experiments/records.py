@@ -1,0 +1,78 @@
+"""The evaluation records on disk and their schema version. `gadp eval` writes `protocol.json`
+(the protocol alone, which a resumed run must match), `episodes.jsonl` (one episode a line, as
+they finish) and `episodes.json` (the protocol and every episode in job order). The protocol and
+`episodes.json` carry `schema_version`; a reader upgrades what it knows and refuses the rest.
+
+Version 1 is every record written before the version was recorded. Its keys were added one by one
+as options appeared, so a missing key meant the option did not exist yet: `V1_ABSENT_KEYS` says
+what each missing key stood for, and the upgrade writes it out, so that no reader guesses."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+SCHEMA_VERSION = 2
+# Version 1's missing keys and what they stood for when it was written (the option's default).
+V1_ABSENT_KEYS = {
+    "method": "ours",  # before the baselines, every checkpoint was ours
+    "split": "test",  # before the validation seeds, every evaluation was on evaluation seeds
+    "table_height_error_m": 0.0,
+    "fingertip_reach_error_m": 0.0,
+    "extended_mapping": False,
+}
+PROTOCOL_FILE = "protocol.json"
+EPISODE_LOG_FILE = "episodes.jsonl"
+EPISODES_FILE = "episodes.json"
+
+
+class RecordVersionError(ValueError):
+    """A record of a schema version this code does not know (names the file and the version)."""
+
+
+def upgraded_protocol(protocol: dict, source: str) -> dict:
+    """`protocol` as version `SCHEMA_VERSION` says it; refused when its version is unknown."""
+    version = protocol.get("schema_version", 1)
+    if version == 1:
+        return {**V1_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+    if version == SCHEMA_VERSION:
+        return protocol
+    raise RecordVersionError(
+        f"{source}: schema_version {version!r}; this gadp reads versions 1..{SCHEMA_VERSION} "
+        "(a record from a newer gadp: read it with that version)"
+    )
+
+
+def read_protocol(folder: Path) -> dict | None:
+    """The protocol saved in an evaluation folder, upgraded; None when there is none yet."""
+    path = folder / PROTOCOL_FILE
+    if not path.exists():
+        return None
+    return upgraded_protocol(json.loads(path.read_text()), str(path))
+
+
+def read_episode_log(folder: Path) -> dict[tuple[str, str, int], dict]:
+    """The episodes already run, by `(job gripper, object, seed)`, from the folder's log."""
+    path = folder / EPISODE_LOG_FILE
+    done = {}
+    if path.exists():
+        for line in path.read_text().splitlines():
+            if line.strip():
+                e = json.loads(line)
+                done[(e["job_gripper"], e["object"], e["seed"])] = e
+    return done
+
+
+def read_episodes(path: Path) -> tuple[dict, list[dict]]:
+    """`(protocol, episodes)` of an `episodes.json`, its protocol upgraded; refused when the file's
+    version is unknown. Raises KeyError or TypeError for a file of another shape."""
+    saved = json.loads(path.read_text())
+    version = saved.get("schema_version", 1)
+    if version not in (1, SCHEMA_VERSION):
+        raise RecordVersionError(f"{path}: schema_version {version!r}; this gadp reads 1..{SCHEMA_VERSION}")
+    return upgraded_protocol(saved["protocol"], str(path)), saved["episodes"]
+
+
+def write_episodes(path: Path, protocol: dict, episodes: list[dict]) -> None:
+    document = {"schema_version": SCHEMA_VERSION, "protocol": protocol, "episodes": episodes}
+    path.write_text(json.dumps(document, indent=1))
