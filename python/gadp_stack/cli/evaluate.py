@@ -51,6 +51,14 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "(`gadp report` refuses those)",
     )
     ev.add_argument("--videos", type=int, default=0, help="write a GIF of the first N trials of every cell")
+    _add_build_error_args(ev)
+    _add_policy_args(ev)
+    _add_run_args(ev)
+    return ev
+
+
+def _add_build_error_args(ev: argparse.ArgumentParser) -> None:
+    """Cells built otherwise than the profiles and the projection believe (`BuildErrors`)."""
     ev.add_argument(
         "--calibration-error-mm",
         type=float,
@@ -72,6 +80,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="build every gripper's fingertips reaching this much lower below the TCP than its "
         "profile says (policy and projection keep the profile)",
     )
+
+
+def _add_policy_args(ev: argparse.ArgumentParser) -> None:
+    """How the policy runs: the projection, the wrist view, the mapping, the jaw."""
     ev.add_argument(
         "--projection-steps",
         type=int,
@@ -97,6 +109,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="before the jaw closes, turn the tool about its axis to where the object at G*'s centre "
         "is narrowest across the jaw (beyond the paper, whose tool never turns; G* methods only)",
     )
+
+
+def _add_run_args(ev: argparse.ArgumentParser) -> None:
+    """Where and how the episodes run, and what is printed."""
     ev.add_argument(
         "--device",
         default="cpu",
@@ -122,7 +138,6 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         action="store_true",
         help="print the figures per cell as JSON instead of the tables (progress goes to stderr)",
     )
-    return ev
 
 
 def spec_from(args: argparse.Namespace, device: str) -> EvalSpec:
