@@ -177,3 +177,43 @@ def test_a_row_with_the_extended_mapping_says_so_and_keeps_the_papers_figure_of_
     assert method_label({**ours, "extended_mapping": True}) == "Ours (extended mapping)"
     mapped = {"method": "ours", "ablation": "no-projection", "extended_mapping": True}
     assert method_label(mapped) == "Ours w/o projection (mapping on) (extended mapping)"
+
+
+def _grasp_stability(root, command=True):
+    folder = root / "docs" / "grasp-stability"
+    folder.mkdir(parents=True)
+    conditions = [
+        {"name": "G0, block, 20 cm", "poses": 2, "kl_raw": 0.0, "kl_gstar": 0.0,
+         "gstar_present_pct": 100.0, "mean_pixels_above_07": 151.6, "mean_disk_offset_px": 0.41},
+        {"name": "G4, banana, 12 cm", "poses": 2, "kl_raw": 0.1234, "kl_gstar": 0.0,
+         "gstar_present_pct": 50.0, "mean_pixels_above_07": 20.2, "mean_disk_offset_px": None},
+    ]  # fmt: skip
+    (folder / "figures.json").write_text(json.dumps(conditions))
+    if command:
+        (folder / "command.txt").write_text("gadp grasp-stability --poses 2 --out docs/grasp-stability\n")
+    return folder
+
+
+def test_the_page_holds_table_i_from_the_grasp_stability_figures_beside_the_results(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _results(tmp_path)
+    assert main(["report", "docs/results", "--out", "docs/RESULTS.md"]) == 0
+    assert "Table I" not in (tmp_path / "docs" / "RESULTS.md").read_text()  # no figures, no section
+    _grasp_stability(tmp_path)
+    assert main(["report", "docs/results", "--out", "docs/RESULTS.md"]) == 0
+    page = (tmp_path / "docs" / "RESULTS.md").read_text()
+    section = page.split("## Grasp-map stability (the paper's Table I)")[1].split("\n## ")[0]
+    assert "`gadp grasp-stability --poses 2 --out docs/grasp-stability`" in section
+    assert "Data: `grasp-stability/figures.json`" in section and "2 randomised poses per condition" in section
+    assert "| G0, block, 20 cm | 0.000 | 0.000 | 100 % | 152 | 0.4 px |" in section
+    assert "| G4, banana, 12 cm | 0.123 | 0.000 | 50 % | 20 | - |" in section  # no disk: no offset
+    assert page.index("Table I") < page.index("## 01-randomised-block")
+    assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 0
+
+
+def test_grasp_stability_figures_without_their_command_are_refused_naming_the_file(tmp_path, capsys):
+    _results(tmp_path)
+    _grasp_stability(tmp_path, command=False)
+    assert main(["report", str(tmp_path / "docs" / "results"), "--out", str(tmp_path / "R.md")]) == 2
+    assert "grasp-stability/command.txt: missing" in capsys.readouterr().err.replace("\n", "")
+    assert not (tmp_path / "R.md").exists()

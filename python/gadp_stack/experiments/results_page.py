@@ -3,7 +3,9 @@
 A results folder holds one subfolder per evaluation, in the order its name sorts: the
 `episodes.json` that `gadp eval` wrote (the protocol and every episode) and `command.txt`, the
 exact command that produced it. Every number on the page is computed here from those files, so
-the page can be rebuilt byte for byte and checked against the committed one."""
+the page can be rebuilt byte for byte and checked against the committed one. Beside the results
+folder, `grasp-stability/` (what `gadp grasp-stability --out` writes, with its `command.txt`)
+gives the page the paper's Table I."""
 
 from __future__ import annotations
 
@@ -77,6 +79,18 @@ ABLATION_LABELS = {
     "no-gstar": "Ours w/o G*",
 }
 SAFETY_FILE = "safety.png"
+# Table I's figures live beside the results folder (docs/grasp-stability beside docs/results):
+# they come from renders of the grasp map, not from evaluation episodes.
+GRASP_STABILITY_FOLDER = "grasp-stability"
+GRASP_STABILITY_FILE = "figures.json"
+GRASP_STABILITY_KEYS = (
+    "name",
+    "kl_raw",
+    "kl_gstar",
+    "gstar_present_pct",
+    "mean_pixels_above_07",
+    "mean_disk_offset_px",
+)
 SAFETY_GRIPPERS = ("G0", "G1", "G4")
 
 
@@ -129,7 +143,68 @@ def load(folder: Path) -> list[Evaluation]:
         evaluations.append(Evaluation(sub.name, sub, command_file.read_text().strip(), protocol, episodes))
     if not evaluations:
         raise ResultsError(f"{folder}: no evaluation folders")
+    grasp_stability(folder)  # refused here, before anything is written, when it cannot make Table I
     return evaluations
+
+
+@dataclass(frozen=True)
+class GraspStability:
+    folder: Path
+    command: str
+    conditions: list[dict]
+
+
+def grasp_stability(results_folder: Path) -> GraspStability | None:
+    """Table I's figures beside `results_folder`, or None when it has none."""
+    folder = Path(results_folder).parent / GRASP_STABILITY_FOLDER
+    figures_file, command_file = folder / GRASP_STABILITY_FILE, folder / COMMAND_FILE
+    if not figures_file.is_file():
+        return None
+    if not command_file.is_file():
+        raise ResultsError(f"{command_file}: missing (Table I names the command that made its figures)")
+    try:
+        conditions = json.loads(figures_file.read_text())
+        if not isinstance(conditions, list) or not all(isinstance(c, dict) for c in conditions):
+            raise TypeError("expected a list of conditions")
+        missing = sorted({k for c in conditions for k in GRASP_STABILITY_KEYS if k not in c})
+    except (json.JSONDecodeError, TypeError) as e:
+        raise ResultsError(f"{figures_file}: not the figures.json of gadp grasp-stability ({e})") from e
+    if missing or not conditions:
+        raise ResultsError(f"{figures_file}: conditions lack {', '.join(missing) or 'any entry'}")
+    return GraspStability(folder, command_file.read_text().strip(), conditions)
+
+
+def _fixed(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def table_i(stability: GraspStability, page_dir: Path) -> str:
+    """The paper's Table I: per condition, how far the raw map and G* move from the first
+    condition's, and whether G* is there and on the object."""
+    figures = (stability.folder / GRASP_STABILITY_FILE).relative_to(page_dir).as_posix()
+    poses = sorted({c["poses"] for c in stability.conditions if "poses" in c})
+    per_condition = f"{', '.join(map(str, poses))} randomised poses per condition; " if poses else ""
+    lines = [
+        "| condition | KL raw vs first | KL G* vs first | G* present | pixels >= 0.7 "
+        "| G* disk to object centre |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in stability.conditions:
+        offset = _fixed(c["mean_disk_offset_px"], ".1f")
+        lines.append(
+            f"| {c['name']} | {_fixed(c['kl_raw'], '.3f')} | {_fixed(c['kl_gstar'], '.3f')} "
+            f"| {c['gstar_present_pct']:.0f} % | {c['mean_pixels_above_07']:.0f} "
+            f"| {offset}{'' if offset == '-' else ' px'} |"
+        )
+    return (
+        "\n## Grasp-map stability (the paper's Table I)\n\n"
+        f"`{stability.command}`\n\nData: `{figures}`. The TCP held over the object, the wrist "
+        f"self-filter on; {per_condition}KL divergence of each condition's quality histogram (values "
+        "above 0.4) against the first condition's, for GG-CNN's raw map and for G* (one disk wherever "
+        "it is not blank, so 0 by construction); G* present: the poses whose G* holds a disk; pixels "
+        ">= 0.7: mean per pose; the last column: mean distance from the disk's centre to the "
+        "object's pixel centre.\n\n" + "\n".join(lines) + "\n"
+    )
 
 
 def method_label(protocol: dict) -> str:
@@ -283,11 +358,15 @@ def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bo
             "evaluation below (all six grippers, profiles as built, wrist self-filter on), with the "
             "paper's real-robot mean (its Table II) beside it.\n\n" + table_ii,
         )
+    stability = grasp_stability(Path(folder))
+    if stability is not None:
+        # Table I before Table II, as in the paper.
+        parts.insert(1, table_i(stability, page_dir))
     panels = safety_panels(evaluations)
     if panels:
         link = Path(folder, SAFETY_FILE).relative_to(page_dir).as_posix()
         parts.insert(
-            2 if table_ii else 1,
+            1 + (stability is not None) + bool(table_ii),
             "\n## Safety figure\n\nTCP height and the lowest fingertip's clearance above the surface "
             "below it, at each action's end, in the first randomised block episode of each method "
             f"with {', '.join(SAFETY_GRIPPERS)} mounted; the dashed line is eps_safe.\n\n"
