@@ -13,6 +13,9 @@ ARM_TARGET_MIN_M: tuple[float, float, float]
 ARM_TRACKING_MARGIN_M: float
 ARM_YAW_LIMIT_RAD: float
 ARM_YAW_STEP_LIMIT_RAD: float
+CONTROLLER_GRIPPER_CHANNEL_MAX: float
+CONTROLLER_GRIPPER_CHANNEL_MIN: float
+CONTROLLER_ROTATION_STEP_LIMIT_RAD: float
 CONTROLLER_STEP_LIMIT_M: float
 CONTROLLER_WORKSPACE_MAX_M: tuple[float, float, float]
 CONTROLLER_WORKSPACE_MIN_M: tuple[float, float, float]
@@ -172,6 +175,8 @@ class ActionScheduler:
     def queued(self) -> int: ...
     @property
     def is_stopped(self) -> bool: ...
+    @property
+    def clock_s(self) -> float: ...
     def stats(self) -> SchedulerStats: ...
 
 def aggregation_names() -> list[str]: ...

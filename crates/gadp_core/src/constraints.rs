@@ -85,11 +85,15 @@ impl Default for SafetyConstraints {
     }
 }
 
-fn invalid(field: impl Into<String>, value: impl std::fmt::Debug, reason: &str) -> ProjectionError {
+fn invalid(
+    field: impl Into<String>,
+    value: impl std::fmt::Debug,
+    reason: impl Into<String>,
+) -> ProjectionError {
     ProjectionError::InvalidConstraints {
         field: field.into(),
         value: format!("{value:?}"),
-        reason: reason.to_string(),
+        reason: reason.into(),
     }
 }
 
@@ -101,7 +105,7 @@ fn check_coordinates(field: &str, v: &[f64]) -> Result<(), ProjectionError> {
         return Err(invalid(
             field,
             v,
-            "must lie within the cell (|coordinate| <= 10 m)",
+            format!("must lie within the cell (|coordinate| <= {COORDINATE_LIMIT_M} m)"),
         ));
     }
     Ok(())
@@ -112,14 +116,18 @@ impl SafetyConstraints {
     pub fn validate(&self) -> Result<(), ProjectionError> {
         check_coordinates("table_z", &[self.table_z])?;
         if !(self.eps_safe.is_finite() && (0.0..=EPS_SAFE_MAX_M).contains(&self.eps_safe)) {
-            return Err(invalid("eps_safe", self.eps_safe, "must lie in [0, 0.1] m"));
+            return Err(invalid(
+                "eps_safe",
+                self.eps_safe,
+                format!("must lie in [0, {EPS_SAFE_MAX_M}] m"),
+            ));
         }
         let margin = self.tracking_margin_m;
         if !(margin.is_finite() && (0.0..=TRACKING_MARGIN_MAX_M).contains(&margin)) {
             return Err(invalid(
                 "tracking_margin_m",
                 margin,
-                "must lie in [0, 0.01] m",
+                format!("must lie in [0, {TRACKING_MARGIN_MAX_M}] m"),
             ));
         }
         if let Some(min) = &self.workspace_min {
@@ -145,7 +153,7 @@ impl SafetyConstraints {
                 return Err(invalid(
                     "max_step_m",
                     step,
-                    "must be positive and finite on every axis",
+                    format!("must lie in (0, {COORDINATE_LIMIT_M}] m on every axis"),
                 ));
             }
         }

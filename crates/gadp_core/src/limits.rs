@@ -91,6 +91,18 @@ pub const ARM_TARGET_MAX_M: [f64; 3] = [0.8, 0.45, 0.6];
 pub const CONTROLLER_STEP_MARGIN: f64 = 0.9;
 /// How far inside the arm's target box the controller's final check keeps the target, in metres.
 pub const CONTROLLER_WORKSPACE_MARGIN_M: f64 = 0.01;
+/// Fraction of [`ARM_YAW_STEP_LIMIT_RAD`] the controller's final check allows on each rotation
+/// channel (10 % margin, as for the step). Roll and pitch are held by the emulated arm and yaw
+/// is turned only where the cell turns the tool, so only a runaway command comes near it.
+pub const CONTROLLER_ROTATION_STEP_MARGIN: f64 = 0.9;
+/// Lowest value of a gripper channel (the open and close scores, one-hot in the demonstrations)
+/// the policy is trained on.
+pub const GRIPPER_CHANNEL_TRAINED_MIN: f64 = 0.0;
+/// Highest value of a gripper channel the policy is trained on.
+pub const GRIPPER_CHANNEL_TRAINED_MAX: f64 = 1.0;
+/// How far beyond the trained range the controller lets a gripper channel go (a denoised score
+/// overshoots a little); the arm compares the two scores and bounds neither.
+pub const CONTROLLER_GRIPPER_CHANNEL_MARGIN: f64 = 0.5;
 /// How far inside the controller's bounds the projection keeps a chunk, in metres: a certified
 /// chunk then passes the controller's check unchanged despite solver round-off
 /// ([`VERIFY_TOLERANCE_M`] is a thousand times smaller).
@@ -99,6 +111,20 @@ pub const PROJECTION_INSIDE_CONTROLLER_M: f64 = 1e-6;
 /// The controller's largest step per axis, in metres.
 pub fn controller_step_limit_m() -> f64 {
     ARM_STEP_LIMIT_M * CONTROLLER_STEP_MARGIN
+}
+
+/// The controller's largest turn per rotation channel and action, in radians.
+pub fn controller_rotation_step_limit_rad() -> f64 {
+    ARM_YAW_STEP_LIMIT_RAD * CONTROLLER_ROTATION_STEP_MARGIN
+}
+
+/// The range `(min, max)` the controller keeps each gripper channel in.
+pub fn controller_gripper_channel_range() -> (f64, f64) {
+    let m = CONTROLLER_GRIPPER_CHANNEL_MARGIN;
+    (
+        GRIPPER_CHANNEL_TRAINED_MIN - m,
+        GRIPPER_CHANNEL_TRAINED_MAX + m,
+    )
 }
 
 /// The controller's target box `(min, max)`, in metres.

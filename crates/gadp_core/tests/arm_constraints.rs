@@ -5,8 +5,10 @@ mod common;
 
 use common::*;
 use gadp_core::limits::{
-    controller_step_limit_m, controller_workspace_m, ARM_TRACKING_MARGIN_M, EPS_SAFE_MAX_M,
-    TRACKING_MARGIN_MAX_M,
+    controller_gripper_channel_range, controller_rotation_step_limit_rad, controller_step_limit_m,
+    controller_workspace_m, ARM_STEP_LIMIT_M, ARM_TARGET_MAX_M, ARM_TARGET_MIN_M,
+    ARM_TRACKING_MARGIN_M, ARM_YAW_STEP_LIMIT_RAD, EPS_SAFE_MAX_M, GRIPPER_CHANNEL_TRAINED_MAX,
+    GRIPPER_CHANNEL_TRAINED_MIN, TRACKING_MARGIN_MAX_M,
 };
 use gadp_core::{KeepOutBox, Mode, SafetyConstraints, SolverChoice};
 use nalgebra::Vector3;
@@ -21,6 +23,23 @@ fn the_arm_set_lies_inside_the_controller_bounds() {
         assert!(c.workspace_max.unwrap()[a] < max[a]);
         assert!(c.max_step_m.unwrap()[a] < controller_step_limit_m());
     }
+}
+
+#[test]
+fn the_controller_bounds_lie_inside_the_arm_s_own_clamps() {
+    let step = controller_step_limit_m();
+    assert!(0.0 < step && step < ARM_STEP_LIMIT_M);
+    let turn = controller_rotation_step_limit_rad();
+    assert!(0.0 < turn && turn < ARM_YAW_STEP_LIMIT_RAD);
+    let (min, max) = controller_workspace_m();
+    for a in 0..3 {
+        assert!(ARM_TARGET_MIN_M[a] < min[a] && min[a] < max[a] && max[a] < ARM_TARGET_MAX_M[a]);
+    }
+    // The arm bounds neither gripper score; the controller keeps them finite and around the
+    // range the policy was trained on.
+    let (low, high) = controller_gripper_channel_range();
+    assert!(low.is_finite() && high.is_finite());
+    assert!(low < GRIPPER_CHANNEL_TRAINED_MIN && GRIPPER_CHANNEL_TRAINED_MAX < high);
 }
 
 #[test]

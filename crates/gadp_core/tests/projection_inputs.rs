@@ -52,6 +52,8 @@ fn displacements_beyond_the_cell_are_refused() {
         matches!(&err, ProjectionError::InvalidInput { what, .. } if what == "deltas[0][2]"),
         "{err}"
     );
+    let limit = format!("at most {} m", gadp_core::limits::COORDINATE_LIMIT_M);
+    assert!(err.to_string().contains(&limit), "{err}");
 }
 
 #[test]
@@ -61,7 +63,9 @@ fn empty_and_overlong_chunks_are_refused() {
     let start = Vector3::new(0.0, 0.0, 0.2);
     assert!(project_chunk(&start, &[], &g, &c, Mode::Joint).is_err());
     let long = vec![Vector3::zeros(); gadp_core::limits::MAX_HORIZON + 1];
-    assert!(project_chunk(&start, &long, &g, &c, Mode::Joint).is_err());
+    let err = project_chunk(&start, &long, &g, &c, Mode::Joint).unwrap_err();
+    let range = format!("1 to {} displacements", gadp_core::limits::MAX_HORIZON);
+    assert!(err.to_string().contains(&range), "{err}");
 }
 
 #[test]

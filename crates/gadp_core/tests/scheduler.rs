@@ -132,6 +132,11 @@ fn out_of_order_chunks_and_backward_clocks_are_refused() {
         s.tick(0.1),
         Err(SchedulerError::InvalidClock { .. })
     ));
+    assert_eq!(
+        s.clock_s(),
+        0.2,
+        "a refused reading leaves the clock where it was"
+    );
 }
 
 #[test]

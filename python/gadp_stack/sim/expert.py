@@ -8,8 +8,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gadp_stack.core import ARM_STEP_LIMIT_M
 from gadp_stack.sim.env import ACTION_DIM, Observation, PandaSim
 from gadp_stack.sim.scene import BANANA_SEGMENT_RADIUS_M
+
+# Shortest step the expert may take, in metres: a quarter of its default 2 cm.
+MIN_STEP_M = 0.005
 
 
 @dataclass(frozen=True)
@@ -30,8 +34,9 @@ class ExpertConfig:
     max_actions: int = 200
 
     def __post_init__(self) -> None:
-        if not (0.005 <= self.step_m <= 0.05):
-            raise ValueError(f"expert.step_m = {self.step_m}: expected 0.005..0.05 m")
+        # A step longer than the arm's own clamp would not be the step the demonstration records.
+        if not (MIN_STEP_M <= self.step_m <= ARM_STEP_LIMIT_M):
+            raise ValueError(f"expert.step_m = {self.step_m}: expected {MIN_STEP_M}..{ARM_STEP_LIMIT_M} m")
         if not (0.0 <= self.step_jitter < 0.5):
             raise ValueError(f"expert.step_jitter = {self.step_jitter}: expected [0, 0.5)")
         if self.max_actions < 10:

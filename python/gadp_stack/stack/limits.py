@@ -7,6 +7,9 @@ import numpy as np
 
 from gadp_stack.core import (
     ACTION_DIM,
+    CONTROLLER_GRIPPER_CHANNEL_MAX,
+    CONTROLLER_GRIPPER_CHANNEL_MIN,
+    CONTROLLER_ROTATION_STEP_LIMIT_RAD,
     CONTROLLER_STEP_LIMIT_M,
     CONTROLLER_WORKSPACE_MAX_M,
     CONTROLLER_WORKSPACE_MIN_M,
@@ -17,11 +20,12 @@ MAX_STEP_M = CONTROLLER_STEP_LIMIT_M
 # The box the commanded TCP target stays in.
 WORKSPACE_MIN_M = np.array(CONTROLLER_WORKSPACE_MIN_M)
 WORKSPACE_MAX_M = np.array(CONTROLLER_WORKSPACE_MAX_M)
-# Rotation increments are bounded too (the emulator holds the tool orientation, a real arm may not).
-MAX_ROTATION_STEP_RAD = 0.3
-# Gripper channels (open, close scores) are bounded to the range the policy was trained on, with margin.
-GRIPPER_CHANNEL_MIN = -0.5
-GRIPPER_CHANNEL_MAX = 1.5
+# Largest turn one action may command per rotation channel: inside the arm's own yaw step clamp
+# (the emulator holds roll and pitch, a real arm may not).
+MAX_ROTATION_STEP_RAD = CONTROLLER_ROTATION_STEP_LIMIT_RAD
+# Gripper channels (open, close scores): the range the policy was trained on, with margin.
+GRIPPER_CHANNEL_MIN = CONTROLLER_GRIPPER_CHANNEL_MIN
+GRIPPER_CHANNEL_MAX = CONTROLLER_GRIPPER_CHANNEL_MAX
 
 
 def clamp_action(

@@ -151,8 +151,9 @@ impl AxisBounds {
                     let mut row = [None; 6];
                     for a in 0..3 {
                         let x = self.nominal[a][j];
-                        let below = (b.min[a] - c.clearance_m()) + shift[a]; // TCP bound: p_a <= below
-                        let above = (b.max[a] + c.clearance_m()) + shift[a]; // TCP bound: p_a >= above
+                        // TCP bounds: p_a <= below keeps it under the box, p_a >= above over it.
+                        let below = (b.min[a] - c.clearance_m()) + shift[a];
+                        let above = (b.max[a] + c.clearance_m()) + shift[a];
                         if below >= self.lo[a][j].max(start[a] - travel(a)) {
                             row[2 * a] = Some(Face {
                                 axis: a,

@@ -396,31 +396,32 @@ impl Projector {
 }
 
 fn check_input(start: &Vector3<f64>, deltas: &[Vector3<f64>]) -> Result<(), ProjectionError> {
-    let invalid = |what: String, reason: &str| ProjectionError::InvalidInput {
-        what,
-        reason: reason.into(),
-    };
+    let invalid = |what: String, reason: String| ProjectionError::InvalidInput { what, reason };
     if let Some(a) = (0..3).find(|&a| !start[a].is_finite()) {
-        return Err(invalid(format!("start_tcp[{a}]"), "must be finite"));
+        return Err(invalid(format!("start_tcp[{a}]"), "must be finite".into()));
     }
     if let Some(a) = (0..3).find(|&a| start[a].abs() > COORDINATE_LIMIT_M) {
         return Err(invalid(
             format!("start_tcp[{a}]"),
-            "must lie within the cell (|coordinate| <= 10 m)",
+            format!("must lie within the cell (|coordinate| <= {COORDINATE_LIMIT_M} m)"),
         ));
     }
     if deltas.is_empty() || deltas.len() > MAX_HORIZON {
         return Err(invalid(
             "deltas".into(),
-            "must hold 1 to 1024 displacements",
+            format!("must hold 1 to {MAX_HORIZON} displacements"),
         ));
     }
     for (j, d) in deltas.iter().enumerate() {
         if let Some(a) = (0..3).find(|&a| !d[a].is_finite()) {
-            return Err(invalid(format!("deltas[{j}][{a}]"), "must be finite"));
+            return Err(invalid(
+                format!("deltas[{j}][{a}]"),
+                "must be finite".into(),
+            ));
         }
         if let Some(a) = (0..3).find(|&a| d[a].abs() > COORDINATE_LIMIT_M) {
-            return Err(invalid(format!("deltas[{j}][{a}]"), "must be at most 10 m"));
+            let reason = format!("must be at most {COORDINATE_LIMIT_M} m");
+            return Err(invalid(format!("deltas[{j}][{a}]"), reason));
         }
     }
     Ok(())

@@ -5,9 +5,9 @@ use pyo3::prelude::*;
 use super::errors::{projection_err, PyProjectionError};
 use crate::constraints::{HalfSpace, KeepOutBox, SafetyConstraints};
 use crate::limits::{
-    controller_step_limit_m, controller_workspace_m, ARM_STEP_LIMIT_M, ARM_TARGET_MAX_M,
-    ARM_TARGET_MIN_M, ARM_TRACKING_MARGIN_M, ARM_YAW_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD,
-    EPS_SAFE_DEFAULT_M,
+    controller_gripper_channel_range, controller_rotation_step_limit_rad, controller_step_limit_m,
+    controller_workspace_m, ARM_STEP_LIMIT_M, ARM_TARGET_MAX_M, ARM_TARGET_MIN_M,
+    ARM_TRACKING_MARGIN_M, ARM_YAW_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD, EPS_SAFE_DEFAULT_M,
 };
 
 /// A safety constraint set; validated at construction (raises `ProjectionError`).
@@ -158,5 +158,12 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CONTROLLER_STEP_LIMIT_M", controller_step_limit_m())?;
     m.add("CONTROLLER_WORKSPACE_MIN_M", triple(min))?;
     m.add("CONTROLLER_WORKSPACE_MAX_M", triple(max))?;
+    m.add(
+        "CONTROLLER_ROTATION_STEP_LIMIT_RAD",
+        controller_rotation_step_limit_rad(),
+    )?;
+    let (low, high) = controller_gripper_channel_range();
+    m.add("CONTROLLER_GRIPPER_CHANNEL_MIN", low)?;
+    m.add("CONTROLLER_GRIPPER_CHANNEL_MAX", high)?;
     Ok(())
 }

@@ -181,6 +181,11 @@ impl PyActionScheduler {
     fn is_stopped(&self) -> bool {
         self.inner.is_stopped()
     }
+    /// The latest clock reading accepted (-inf before the first); a smaller one is refused.
+    #[getter]
+    fn clock_s(&self) -> f64 {
+        self.inner.clock_s()
+    }
     /// Running totals.
     fn stats(&self) -> PySchedulerStats {
         let s = self.inner.stats();

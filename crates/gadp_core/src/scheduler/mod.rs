@@ -55,16 +55,16 @@ impl Default for SchedulerConfig {
 impl SchedulerConfig {
     /// Checks every field against its limit.
     pub fn validate(&self) -> Result<(), SchedulerError> {
-        let bad = |field: &str, value: String, reason: &str| SchedulerError::InvalidConfig {
+        let bad = |field: &str, value: String, reason: String| SchedulerError::InvalidConfig {
             field: field.into(),
             value,
-            reason: reason.into(),
+            reason,
         };
         if self.action_dim == 0 || self.action_dim > SCHEDULER_MAX_ACTION_DIM {
             return Err(bad(
                 "action_dim",
                 self.action_dim.to_string(),
-                "must lie in [1, 64]",
+                format!("must lie in [1, {SCHEDULER_MAX_ACTION_DIM}]"),
             ));
         }
         if !(self.execution_offset_s.is_finite()
@@ -73,11 +73,15 @@ impl SchedulerConfig {
             return Err(bad(
                 "execution_offset_s",
                 self.execution_offset_s.to_string(),
-                "must lie in [-5, 5] s",
+                format!("must lie in [-{EXECUTION_OFFSET_MAX_S}, {EXECUTION_OFFSET_MAX_S}] s"),
             ));
         }
         if self.max_starved_ticks == 0 {
-            return Err(bad("max_starved_ticks", "0".into(), "must be at least 1"));
+            return Err(bad(
+                "max_starved_ticks",
+                "0".into(),
+                "must be at least 1".into(),
+            ));
         }
         Ok(())
     }
@@ -234,6 +238,12 @@ impl Scheduler {
         &self.config
     }
 
+    /// The latest clock reading accepted, in seconds (minus infinity before the first): every
+    /// later call must pass one at least as large.
+    pub fn clock_s(&self) -> f64 {
+        self.last_now
+    }
+
     fn advance_clock(&mut self, now: f64) -> Result<(), SchedulerError> {
         if !now.is_finite() {
             return Err(SchedulerError::InvalidClock {
@@ -305,7 +315,10 @@ impl Scheduler {
             )));
         }
         if !(c.dt.is_finite() && (ACTION_PERIOD_MIN_S..=ACTION_PERIOD_MAX_S).contains(&c.dt)) {
-            return Err(invalid(format!("dt = {} outside [0.001, 10] s", c.dt)));
+            return Err(invalid(format!(
+                "dt = {} outside [{ACTION_PERIOD_MIN_S}, {ACTION_PERIOD_MAX_S}] s",
+                c.dt
+            )));
         }
         let dim = self.config.action_dim;
         let rows = c.actions.len() / dim;

@@ -18,7 +18,7 @@ import numpy as np
 from rich.table import Table
 
 from gadp_stack import terminal
-from gadp_stack.core import GripperProfile
+from gadp_stack.core import EPS_SAFE_DEFAULT_M, GripperProfile
 from gadp_stack.experiments.reference_projection import reference_project_z
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.policy.checkpoint import load_policy
@@ -30,7 +30,9 @@ from gadp_stack.torch_runtime import torch
 class ReferenceProjector:
     """The reference's per-step IPOPT projection of z, behind the Projector interface."""
 
-    def __init__(self, profile: GripperProfile, eps: float = 0.01, table_z: float = 0.0) -> None:
+    def __init__(
+        self, profile: GripperProfile, eps: float = EPS_SAFE_DEFAULT_M, table_z: float = 0.0
+    ) -> None:
         self.floor = table_z + eps + profile.fingertip_below_tcp_m
 
     def project(self, start: np.ndarray, deltas: np.ndarray):
