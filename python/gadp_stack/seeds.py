@@ -1,10 +1,11 @@
 """Episode seed ranges. A seed fixes an episode's object pose (and, in demonstrations, the start
 pose and the expert's habits), so data and evaluation must never share one: demonstrations draw
 from `COLLECTION_SEEDS`, evaluations and the running stack from `EVALUATION_SEEDS`, and GG-CNN's
-label renders from their own range. Choices made by looking at outcomes (which checkpoint to
-ship, how to calibrate the emulator) are screened on `VALIDATION_SEEDS`, so that the reported
-figures come from seeds no choice was fitted to. `gadp collect` and `gadp eval` refuse seeds
-outside their ranges, and `gadp eval` also refuses any seed its checkpoint was trained on."""
+label renders from their own range. `VALIDATION_SEEDS` are for screening choices made by looking
+at outcomes, so that reported figures can come from seeds no choice was fitted to; which block of
+evaluation seeds served what (some were traced and fitted on) is recorded in docs/seeds.md.
+`gadp collect` and `gadp eval` refuse seeds outside their ranges, and `gadp eval` also refuses any
+seed its checkpoint was trained on."""
 
 from __future__ import annotations
 
