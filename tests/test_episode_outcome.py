@@ -10,9 +10,11 @@ import pytest
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
-from gadp_stack.sim.env import PLACE_REST_S, START_OFFSET_MAX_M, START_OFFSET_MIN_M, PandaSim, SimConfig
+from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.expert import ScriptedExpert, run_episode
+from gadp_stack.sim.motion import START_OFFSET_MAX_M, START_OFFSET_MIN_M
 from gadp_stack.sim.scene import BIN_WALL_THICKNESS_M, SceneConfig
+from gadp_stack.sim.task import PLACE_REST_S
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +66,7 @@ def test_a_closed_gripper_that_loses_the_object_drops_it(sim):
         obs = sim.step(action)
     assert sim.stats.lifted
     # Teleport the object away from the closed fingers: the hand no longer holds it.
-    a = sim.object_qadr
+    a = sim.cell.object_qadr
     sim.data.qpos[a : a + 3] += [0.0, -0.2, 0.0]
     sim.step(np.array([0, 0, 0, 0, 0, 0, 0, 1.0]))
     assert sim.stats.dropped and sim.cause() == "drop" and not sim.success()

@@ -104,7 +104,7 @@ def test_procedural_shapes_build_and_rest_on_the_table(shape):
     sim = PandaSim(GripperProfile.load(BASE_GRIPPER), SimConfig(render=False, scene=scene))
     sim.reset(seed=5)
     m, d = sim.model, sim.data
-    geoms = sorted(sim.object_geoms)
+    geoms = sorted(sim.cell.object_geoms)
     assert m.body(sim.object_body).name == "object" and [m.geom(g).name for g in geoms] == ["object_geom"]
     assert abs(min(lowest_point_z(m, d, g) for g in geoms)) < 2e-3
     pos, _ = sim.object_pose()

@@ -9,12 +9,15 @@ from gadp_stack.paths import REPO_ROOT
 
 PACKAGE = REPO_ROOT / "python" / "gadp_stack"
 
-# Lowest first. Foundation modules need nothing of the project but the Rust core; the bus and the
-# grasp map stand on it; the emulator on those; datasets on the emulator (collection); the policy
-# on the grasp map and the datasets' format; training on the policy; the stack runs the policy in
-# a cell; the experiments measure everything; the CLI fronts all of it.
+# Lowest first. Foundation modules need nothing of the project but the Rust core; the cell
+# interface (the records a cell and the policy exchange) stands on the core's profiles; the bus and
+# the grasp map stand on the foundation; the emulator (a cell) on those; datasets on the emulator
+# (collection); the policy on the grasp map, the cell interface and the datasets' format; training
+# on the policy; the stack runs the policy in a cell; the experiments measure everything; the CLI
+# fronts all of it.
 LAYERS = (
     {"core", "paths", "seeds", "terminal", "progress", "torch_runtime"},
+    {"cell"},
     {"bus", "grasp"},
     {"sim"},
     {"data"},
@@ -85,9 +88,22 @@ def test_the_product_never_imports_the_evidence():
     assert offending == []
 
 
+def test_the_policy_talks_to_the_cell_interface_never_to_the_emulator():
+    # A real arm's driver implements `gadp_stack.cell.Cell` and plugs into the policy unchanged.
+    offending = [
+        f"{module} imports {target}"
+        for module, path in modules().items()
+        if unit_of(module) == "policy"
+        for target in imports_of(path)
+        if unit_of(target) == "sim"
+    ]
+    assert offending == []
+
+
 def test_the_import_reader_sees_imports_inside_functions(tmp_path):
     source = tmp_path / "m.py"
     source.write_text(
         "def f():\n    from gadp_stack.experiments import plots\n    import gadp_stack.sim.env\n"
     )
-    assert imports_of(source) == {"gadp_stack.experiments.plots", "gadp_stack.sim.env"}
+    # `from P import m` counts as importing P: the layer is what matters, and P is in m's layer.
+    assert imports_of(source) == {"gadp_stack.experiments", "gadp_stack.sim.env"}

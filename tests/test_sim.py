@@ -46,7 +46,7 @@ def test_the_fingertip_reach_is_the_deepest_over_the_stroke(tmp_path):
 
     g5 = GripperProfile.load(GRIPPER_DIR / "G5.yaml")
     sim = calibration_sim(g5)
-    tcp_z = float(np.mean([sim.data.geom_xpos[g][2] for side in sim.pads for g in side]))
+    tcp_z = float(np.mean([sim.data.geom_xpos[g][2] for side in sim.cell.pads for g in side]))
     rows = stroke_reach(sim, tcp_z)
     open_reach, deepest = rows[0][2], max(r for _, _, r in rows)
     assert rows[0][1] > rows[-1][1] + 0.05, "the sweep must close the jaw"
@@ -95,13 +95,13 @@ def test_swap_keeps_the_arm_and_object_state_and_the_episode_goes_on(g0_sim):
     )  # positions of the current state (mj_step leaves them one step behind)
     arm, t = sim.data.qpos[:7].copy(), sim.data.time
     obj, _ = sim.object_pose()
-    flange = sim.data.site_xpos[sim.flange_site].copy()
+    flange = sim.data.site_xpos[sim.cell.flange_site].copy()
     sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))
     assert sim.profile.name == "G5"
     np.testing.assert_array_equal(sim.data.qpos[:7], arm)
     assert sim.data.time == t
     np.testing.assert_allclose(sim.object_pose()[0], obj, atol=1e-12)
-    np.testing.assert_allclose(sim.data.site_xpos[sim.flange_site], flange, atol=1e-9)
+    np.testing.assert_allclose(sim.data.site_xpos[sim.cell.flange_site], flange, atol=1e-9)
     before = sim.observe().tcp
     sim.step(np.array([0.0, 0.0, 0.02, 0, 0, 0, 1, 0]))
     assert sim.observe().tcp[2] > before[2] + 0.015 and not sim.stats.reflex
@@ -174,12 +174,12 @@ def test_a_calibration_error_moves_the_controlled_tcp_and_leaves_the_hand_as_bui
         sim.data.qpos[:] = sims[0].data.qpos
         mujoco.mj_forward(sim.model, sim.data)
     nominal, perturbed = sims
-    tcp = [s.data.site_xpos[s.tcp_site] for s in sims]
+    tcp = [s.data.site_xpos[s.cell.tcp_site] for s in sims]
     # The gripper is truly `error` longer than the TCP the arm controls and reports: that TCP
     # sits `error` up the tool axis (which points down) from the nominal one.
-    tool_axis = nominal.data.site_xmat[nominal.flange_site].reshape(3, 3)[:, 2]
+    tool_axis = nominal.data.site_xmat[nominal.cell.flange_site].reshape(3, 3)[:, 2]
     np.testing.assert_allclose(tcp[1] - tcp[0], -error * tool_axis, atol=1e-9)
-    fingers = [s.data.geom_xpos[s.finger_geom_ids] for s in sims]
+    fingers = [s.data.geom_xpos[s.cell.finger_geom_ids] for s in sims]
     np.testing.assert_allclose(fingers[0], fingers[1], atol=1e-12)
     with pytest.raises(ValueError, match="tcp_length_error_m"):
         SceneConfig(tcp_length_error_m=0.05)
@@ -280,7 +280,7 @@ def test_procedural_demonstrations_build_each_episodes_own_shape(tmp_path):
 
 
 def test_a_swap_that_fails_while_mounting_leaves_the_old_cell_whole(monkeypatch):
-    import gadp_stack.sim.env as env
+    import gadp_stack.sim.cells as cells
 
     sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(render=True))
     model = sim.model
@@ -288,7 +288,7 @@ def test_a_swap_that_fails_while_mounting_leaves_the_old_cell_whole(monkeypatch)
     def broken(*_):
         raise RuntimeError("compile failed")
 
-    monkeypatch.setattr(env, "build_scene", broken)
+    monkeypatch.setattr(cells, "build_scene", broken)
     with pytest.raises(RuntimeError, match="compile failed"):
         sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))
     assert sim.model is model and sim.profile.name == "G0"
@@ -302,15 +302,15 @@ def test_a_swap_back_reuses_the_cached_cell_and_the_arm_keeps_its_pose():
     sim.prepare([g3])
     g0_model = sim.model
     sim.step(np.array([0.0, 0.0, -0.03, 0, 0, 0, 1, 0]))
-    flange = sim.data.site_xpos[sim.flange_site].copy()
+    flange = sim.data.site_xpos[sim.cell.flange_site].copy()
     sim.swap_gripper(g3)
-    assert sim.profile.name == "G3" and len(sim._cells) == 2
-    assert np.allclose(sim.data.site_xpos[sim.flange_site], flange, atol=1e-6)
+    assert sim.profile.name == "G3" and len(sim._cells.cells) == 2
+    assert np.allclose(sim.data.site_xpos[sim.cell.flange_site], flange, atol=1e-6)
     sim.step(np.array([0.0, 0.0, 0.02, 0, 0, 0, 1, 0]))
-    flange = sim.data.site_xpos[sim.flange_site].copy()
+    flange = sim.data.site_xpos[sim.cell.flange_site].copy()
     sim.swap_gripper(g0)
     assert sim.model is g0_model, "swapping back rebuilt the cell"
-    assert np.allclose(sim.data.site_xpos[sim.flange_site], flange, atol=1e-6)
+    assert np.allclose(sim.data.site_xpos[sim.cell.flange_site], flange, atol=1e-6)
     obs = sim.step(np.array([0.0, 0.0, -0.02, 0, 0, 0, 1, 0]))
     assert obs.point_cloud is not None and not sim.stats.reflex
     sim.close()
@@ -349,14 +349,16 @@ def test_the_tool_turns_about_its_own_axis_by_the_actions_yaw_only_when_tool_yaw
     sim = PandaSim(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), SimConfig(tool_yaw=True))
     try:
         start = sim.reset(seed=0)
-        jaw, tips = sim.jaw_direction_in_wrist_image(), sim.fingertip_depth_in_wrist_camera()
+        wrist = sim.wrist_camera_geometry()
+        jaw, tips = wrist.jaw_direction_rad, wrist.fingertip_depth_m
         for k in range(1, 4):
             obs = sim.step(turn)
             assert sim.tool_yaw == pytest.approx(k * ARM_YAW_STEP_LIMIT_RAD)
             assert obs.proprio[5] - start.proprio[5] == pytest.approx(sim.tool_yaw, abs=0.005)
             assert np.linalg.norm(obs.tcp - start.tcp) < 0.001
-        assert sim.jaw_direction_in_wrist_image() == pytest.approx(jaw, abs=1e-3)
-        assert sim.fingertip_depth_in_wrist_camera() == pytest.approx(tips, abs=1e-3)
+        wrist = sim.wrist_camera_geometry()
+        assert wrist.jaw_direction_rad == pytest.approx(jaw, abs=1e-3)
+        assert wrist.fingertip_depth_m == pytest.approx(tips, abs=1e-3)
         sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))  # the new hand keeps the yaw
         obs = sim.step(np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]))
         assert obs.proprio[5] - start.proprio[5] == pytest.approx(3 * ARM_YAW_STEP_LIMIT_RAD, abs=0.005)
@@ -391,7 +393,7 @@ def test_the_fingertip_depth_the_alignment_reads_is_where_the_built_fingertips_r
     within the 1 mm a profile may be off its build (`gadp sim check`'s tolerance) for fingers that
     slide straight; a 2F-85's open fingertips sit higher on their arc than their deepest reach,
     so there the profile's depth is the deeper (the tool settles earlier, never later)."""
-    from gadp_stack.sim.env import lowest_points
+    from gadp_stack.sim.geometry import lowest_points
 
     path = GRIPPER_DIR / name if name.startswith("G") else FIXTURES / name
     sim = PandaSim(GripperProfile.load(path), SimConfig())
@@ -399,8 +401,8 @@ def test_the_fingertip_depth_the_alignment_reads_is_where_the_built_fingertips_r
         sim.reset(seed=0)
         cam = sim.cameras["wrist"].cam_id
         rot = sim.data.cam_xmat[cam].reshape(3, 3)
-        tips = (lowest_points(sim.model, sim.data, sim.finger_geom_ids) - sim.data.cam_xpos[cam]) @ rot
-        built, profile = -tips[:, 2].min(), sim.fingertip_depth_in_wrist_camera()
+        tips = (lowest_points(sim.model, sim.data, sim.cell.finger_geom_ids) - sim.data.cam_xpos[cam]) @ rot
+        built, profile = -tips[:, 2].min(), sim.wrist_camera_geometry().fingertip_depth_m
         if sim.profile.kind == "robotiq_2f85":
             assert built < profile
         else:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from rich.table import Table
 
 from gadp_stack import terminal
-from gadp_stack.sim.env import CAUSES
+from gadp_stack.sim.task import CAUSES
 
 FAILURE_CAUSES = (*(c for c in CAUSES if c != "success"), "refused")
 

@@ -1,5 +1,6 @@
-"""Closed-loop rollouts of the policy in the emulator: observation history -> G*/mapping ->
-DDIM with projection -> execute `n_action_steps` actions -> repeat."""
+"""Closed-loop rollouts of the policy in a cell (`gadp_stack.cell.Cell`: the emulator, or a real
+arm's driver): observation history -> G*/mapping -> DDIM with projection -> execute
+`n_action_steps` actions -> repeat."""
 
 from __future__ import annotations
 
@@ -7,13 +8,13 @@ from collections import deque
 
 import numpy as np
 
+from gadp_stack.cell import Cell, Observation
 from gadp_stack.core import PROPRIO_YAW_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.policy import extended_mapping
 from gadp_stack.policy.jaw_alignment import JawAlignment
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
-from gadp_stack.sim.env import Observation, PandaSim
 
 MAX_ACTIONS = 90  # the expert needs about 50
 
@@ -100,43 +101,49 @@ class PolicyRunner:
         sampler.generator.manual_seed(seed)
         return sampler
 
+    def _alignment(self, cell: Cell, obs: Observation, mapping: GripperMapping) -> JawAlignment | None:
+        """The episode's jaw alignment, from the cell's wrist camera geometry; None when off."""
+        if not self.align_jaw:
+            return None
+        if not cell.features.tool_yaw:
+            raise ValueError("the jaw alignment turns the tool: the cell needs tool_yaw on")
+        # The depth it reads is the one G* reads: with the extended mapping, from a camera moved
+        # `-dh` along its axis, towards the fingertips.
+        shift = -mapping.height_offset_m if self.extended_mapping else 0.0
+        wrist = cell.wrist_camera_geometry()
+        return JawAlignment(
+            wrist.jaw_direction_rad,
+            wrist.fingertip_depth_m - shift,
+            wrist.fovy_deg,
+            obs.proprio[PROPRIO_YAW_COLUMN],
+        )
+
     def rollout(
-        self, sim: PandaSim, seed: int, max_actions: int = MAX_ACTIONS, frames: list | None = None
+        self, cell: Cell, seed: int, max_actions: int = MAX_ACTIONS, frames: list | None = None
     ) -> dict:
         """One episode; with `frames`, the front camera's RGB image after every action is appended.
         The cameras render only for the observations the next plan reads (the last `n_obs_steps`
         of each executed chunk)."""
-        if self.cfg.self_filter and not sim.config.self_filter:
+        if self.cfg.self_filter and not cell.features.self_filtered_cloud:
             raise ValueError(
-                "the checkpoint reads the self-filtered point cloud: the emulator needs self_filter on"
+                "the checkpoint reads the self-filtered point cloud: the cell needs self_filter on"
             )
-        obs = sim.reset(seed)
-        mapping = GripperMapping(self.base, sim.profile)
-        alignment = None
-        if self.align_jaw:
-            if not sim.config.tool_yaw:
-                raise ValueError("the jaw alignment turns the tool: the emulator needs tool_yaw on")
-            # The depth it reads is the one G* reads: with the extended mapping, from a camera moved
-            # `-dh` along its axis, towards the fingertips.
-            shift = -mapping.height_offset_m if self.extended_mapping else 0.0
-            alignment = JawAlignment(
-                sim.jaw_direction_in_wrist_image(),
-                sim.fingertip_depth_in_wrist_camera() - shift,
-                sim.cameras["wrist"].fovy,
-                obs.proprio[PROPRIO_YAW_COLUMN],
-            )
+        obs = cell.reset(seed)
+        mapping = GripperMapping(self.base, cell.profile)
+        alignment = self._alignment(cell, obs, mapping)
         history = deque(
-            [self._encode(obs, mapping, False, alignment, sim.tool_yaw)] * self.cfg.n_obs_steps,
+            [self._encode(obs, mapping, False, alignment, cell.tool_yaw)] * self.cfg.n_obs_steps,
             maxlen=self.cfg.n_obs_steps,
         )
-        sampler = self._sampler(sim.profile, seed, list(history), sim.keepout_boxes)
+        sampler = self._sampler(cell.profile, seed, list(history), list(cell.constraints().keepout_boxes))
         statuses: dict[str, int] = {}
         corrections, projection_s = [], []
         # The safety trace at each action's end (2 Hz): time, TCP height, fingertip clearance.
         trace: dict[str, list[float]] = {"t_s": [], "tcp_z_m": [], "clearance_m": []}
-        while sim.stats.actions < max_actions and not sim.stats.reflex and not sim.success():
+        progress = cell.progress()
+        while progress.actions < max_actions and not progress.ended:
             points, state, maps = (np.stack(x) for x in zip(*history, strict=True))
-            result = sampler.sample(points, state, maps, start_tcp=sim.planning_origin())
+            result = sampler.sample(points, state, maps, start_tcp=cell.planning_origin())
             statuses[result.projection_status] = statuses.get(result.projection_status, 0) + 1
             # How far the last projection moved the chunk's translations (the steps executed).
             corrections.append(float(np.linalg.norm(result.actions[:, :3] - result.denoised[:, :3])))
@@ -151,20 +158,23 @@ class PolicyRunner:
                     action[3:6] = 0.0
                     if action[7] > action[6]:
                         alignment.settle()
-                    action[5] = alignment.yaw_step(sim.tool_yaw)
-                obs = sim.step(action, frames=read)
+                    action[5] = alignment.yaw_step(cell.tool_yaw)
+                obs = cell.step(action, frames=read)
                 history.append(
-                    self._encode(obs, mapping, sim.gripper_closed, alignment, sim.tool_yaw) if read else None
+                    self._encode(obs, mapping, cell.gripper_closed, alignment, cell.tool_yaw)
+                    if read
+                    else None
                 )
-                now = (obs.time_s, obs.tcp[2], sim.fingertip_clearance())
+                now = (obs.time_s, obs.tcp[2], cell.fingertip_clearance())
                 for key, value in zip(trace, now, strict=True):
                     trace[key].append(round(float(value), 4))
                 if frames is not None:
-                    frames.append(sim.cameras["front"].render_rgb(sim.data))
-                if sim.stats.reflex or sim.success():
+                    frames.append(cell.render_front_rgb())
+                progress = cell.progress()
+                if progress.ended:
                     break  # the episode ends, so the unrendered history is never read
         return {
-            **sim.outcome(),
+            **cell.outcome(),
             "projection_statuses": statuses,
             "mean_correction_m": float(np.mean(corrections)) if corrections else 0.0,
             "mean_projection_ms": 1e3 * float(np.mean(projection_s)) if projection_s else 0.0,

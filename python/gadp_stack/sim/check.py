@@ -1,5 +1,6 @@
 """`gadp sim check`: build a gripper from its profile, measure it in the compiled model, and
-compare with the profile. This is how a user calibrates a new gripper."""
+compare with the profile. This is how a user calibrates a new gripper, and how the emulator
+refuses a profile that does not describe the hand it builds (`verify_build`)."""
 
 from __future__ import annotations
 
@@ -9,9 +10,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from gadp_stack.core import GripperProfile
-from gadp_stack.sim.env import ACTION_DIM, PandaSim, SimConfig
-from gadp_stack.sim.grippers import lowest_point_z
+from gadp_stack.core import ACTION_DIM, GripperProfile
+from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.grippers import build_gripper, lowest_point_z
 from gadp_stack.sim.scene import SceneConfig
 
 # The gripper is measured in free space: the object and the bin go to the table's far edges, out
@@ -44,20 +45,20 @@ class Measurement:
         return self.measured_m - self.profile_m
 
 
-def calibration_sim(profile: GripperProfile) -> PandaSim:
+def calibration_sim(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SCENE) -> PandaSim:
     """The cell a gripper is measured in: no rendering, nothing within the fingers' reach."""
-    return PandaSim(profile, SimConfig(render=False, scene=CALIBRATION_SCENE))
+    return PandaSim(profile, SimConfig(render=False, scene=scene))
 
 
-def measure(profile: GripperProfile) -> list[Measurement]:
+def measure(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SCENE) -> list[Measurement]:
     """TCP length (flange to the midpoint of the pad centres, along the tool axis) and jaw opening
     (between the pads' inner faces), with the arm at home and the gripper open and settled; and
     the fingertip reach below that TCP, the deepest over the whole stroke (`stroke_reach`)."""
-    sim = calibration_sim(profile)
+    sim = calibration_sim(profile, scene)
     d = sim.data
-    flange = d.site_xpos[sim.flange_site]
-    axis = d.site_xmat[sim.flange_site].reshape(3, 3)[:, 2]
-    pads = [g for side in sim.pads for g in side]
+    flange = d.site_xpos[sim.cell.flange_site]
+    axis = d.site_xmat[sim.cell.flange_site].reshape(3, 3)[:, 2]
+    pads = [g for side in sim.cell.pads for g in side]
     tcp = np.mean([d.geom_xpos[g] for g in pads], axis=0)
     width = sim.jaw_width()
     reach = max(r for _, _, r in stroke_reach(sim, tcp[2]))
@@ -75,12 +76,12 @@ def stroke_reach(sim: PandaSim, tcp_z: float) -> list[tuple[float, float, float]
     m, d = sim.model, sim.data
     rows = []
     for fraction in STROKE_FRACTIONS:
-        d.ctrl[sim.actuator_id] = sim.gripper.ctrl_open + fraction * (
+        d.ctrl[sim.cell.actuator_id] = sim.gripper.ctrl_open + fraction * (
             sim.gripper.ctrl_close - sim.gripper.ctrl_open
         )
         for _ in range(STROKE_SETTLE_TICKS):
             sim.hold_tick()
-        lowest = min(lowest_point_z(m, d, g) for g in sim.finger_geoms)
+        lowest = min(lowest_point_z(m, d, g) for g in sim.cell.finger_geoms)
         rows.append((fraction, sim.jaw_width(), float(tcp_z - lowest)))
     return rows
 
@@ -95,7 +96,7 @@ def measure_squeeze(profile: GripperProfile) -> tuple[float, float]:
     move = np.zeros(ACTION_DIM)
     move[6] = 1.0  # open
     for _ in range(SQUEEZE_APPROACH_ACTIONS):
-        move[:3] = goal - d.site_xpos[sim.tcp_site]
+        move[:3] = goal - d.site_xpos[sim.cell.tcp_site]
         sim.step(move, frames=False)
     close = np.zeros(ACTION_DIM)
     close[7] = 1.0
@@ -105,8 +106,8 @@ def measure_squeeze(profile: GripperProfile) -> tuple[float, float]:
     for i in range(d.ncon):
         c = d.contact[i]
         for pad, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-            side = next((k for k in (0, 1) if pad in sim.pads[k]), None)
-            if side is not None and other in sim.object_geoms:
+            side = next((k for k in (0, 1) if pad in sim.cell.pads[k]), None)
+            if side is not None and other in sim.cell.object_geoms:
                 mujoco.mj_contactForce(m, d, i, force)
                 squeeze[side] += float(force[0])
     return squeeze[0], squeeze[1]
@@ -130,3 +131,39 @@ def mismatches(profile: GripperProfile, measurements: list[Measurement]) -> list
     """The measurements that differ from the profile by more than its calibration tolerance."""
     tolerance = tolerance_m(profile)
     return [m for m in measurements if abs(m.error_m) > tolerance]
+
+
+class BuildMismatchError(ValueError):
+    """A profile that does not describe the hand the emulator builds from it: one measured
+    quantity differs from the profile's value (plus any calibration error the scene asks for) by
+    more than the profile's tolerance."""
+
+    def __init__(
+        self, profile: str, field: str, profile_m: float, measured_m: float, tolerance_m: float
+    ) -> None:
+        self.profile, self.field = profile, field
+        self.profile_m, self.measured_m, self.tolerance_m = profile_m, measured_m, tolerance_m
+        super().__init__(
+            f"{profile}: field `{field}` = {profile_m:.4f} m, but the emulator builds {measured_m:.4f} m "
+            f"({(measured_m - profile_m) * 1e3:+.1f} mm), beyond the profile's tolerance of "
+            f"{tolerance_m * 1e3:.1f} mm (`gadp sim check` measures it)"
+        )
+
+
+def verify_build(profile: GripperProfile, scene: SceneConfig, source: str | None = None) -> None:
+    """Refuses a profile whose hand fails `gadp sim check` beyond the profile's tolerance
+    (`BuildMismatchError`), and a calibration error the hand cannot be built with
+    (`GripperBuildError`). `source` names the profile's file in the message.
+
+    The scene's calibration errors are deviations the emulator adds to the profile's hand on
+    purpose, exactly as asked (the fingertips `fingertip_reach_error_m` longer, the arm's TCP
+    `tcp_length_error_m` off the hand's): they are never held against the profile. The nominal hand
+    is measured against the profile's values, which is the same test as measuring the hand built
+    with the errors against the profile's values plus the errors, without depending on how an error
+    moves the pad centres `gadp sim check` takes for the TCP (half a reach error, on a Franka pad)."""
+    build_gripper(profile, scene.fingertip_reach_error_m)  # refuses a pad shortened to nothing
+    tolerance = tolerance_m(profile)
+    for m in measure(profile):
+        if abs(m.error_m) > tolerance:
+            name = f"{profile.name} ({profile.id}{', ' + source if source else ''})"
+            raise BuildMismatchError(name, m.quantity, m.profile_m, m.measured_m, tolerance)

@@ -1,0 +1,55 @@
+"""Geometry read from the compiled model and its state: lowest points, surfaces, orientations."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+
+def euler_xyz(rot: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (extrinsic x-y-z) of a rotation matrix."""
+    pitch = np.arcsin(-np.clip(rot[2, 0], -1.0, 1.0))
+    return np.array([np.arctan2(rot[2, 1], rot[2, 2]), pitch, np.arctan2(rot[1, 0], rot[0, 0])])
+
+
+def lowest_points(m: mujoco.MjModel, d: mujoco.MjData, geoms: np.ndarray) -> np.ndarray:
+    """`(k, 3)`: for each geom, the centre of its oriented bounding box with z lowered to its
+    lowest point (exact for boxes, conservative for meshes); vectorised `lowest_point_z`."""
+    rot = d.geom_xmat[geoms].reshape(-1, 3, 3)
+    centre = d.geom_xpos[geoms] + np.einsum("kij,kj->ki", rot, m.geom_aabb[geoms, :3])
+    centre[:, 2] -= np.einsum("kj,kj->k", np.abs(rot[:, 2, :]), m.geom_aabb[geoms, 3:])
+    return centre
+
+
+def bin_surfaces(m: mujoco.MjModel, bin_body: int) -> np.ndarray:
+    """Rows `(x0, y0, x1, y1, top_z)` of the horizontal surfaces a finger can be above: the bin's
+    floor and walls (world frame, from the compiled boxes); the table top elsewhere."""
+    rows = []
+    for g in np.flatnonzero(m.geom_bodyid == bin_body):
+        centre = m.body_pos[bin_body] + m.geom_pos[g]
+        half = m.geom_size[g]
+        rows.append(
+            (
+                centre[0] - half[0],
+                centre[1] - half[1],
+                centre[0] + half[0],
+                centre[1] + half[1],
+                centre[2] + half[2],
+            )
+        )
+    return np.array(rows)
+
+
+def pad_centres(d: mujoco.MjData, pads: tuple[list[int], list[int]]) -> tuple[np.ndarray, np.ndarray]:
+    """The left and the right pad's centres (world frame)."""
+    return tuple(np.mean([d.geom_xpos[g] for g in side], axis=0) for side in pads)
+
+
+def jaw_width(m: mujoco.MjModel, d: mujoco.MjData, pads: tuple[list[int], list[int]]) -> float:
+    """The opening between the pads' inner faces, along the pad-to-pad axis (m)."""
+    left, right = pad_centres(d, pads)
+    axis = (right - left) / max(np.linalg.norm(right - left), 1e-9)
+    extent = sum(
+        np.abs(d.geom_xmat[g].reshape(3, 3).T @ axis) @ m.geom_size[g] for g in (pads[0][0], pads[1][0])
+    )
+    return float(max(0.0, np.dot(right - left, axis) - extent))

@@ -1,0 +1,107 @@
+"""Motion: how an action becomes a TCP goal and a tool turn, the servo command, the start pose's
+kinematic IK and the open jaw's joint posture."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from gadp_stack.core import (
+    ACTION_DIM,
+    ARM_STEP_LIMIT_M,
+    ARM_TARGET_MAX_M,
+    ARM_TARGET_MIN_M,
+    ARM_YAW_LIMIT_RAD,
+    ARM_YAW_STEP_LIMIT_RAD,
+)
+from gadp_stack.sim.controller import CartesianController
+from gadp_stack.sim.grippers import GripperBuild
+
+# The arm's own clamps (the core owns them): per-axis step, and the box the target stays in (m).
+TARGET_MIN = np.array(ARM_TARGET_MIN_M)
+TARGET_MAX = np.array(ARM_TARGET_MAX_M)
+# Re-base the commanded target on the measured TCP when they drift this far apart (m).
+RESYNC_DISTANCE_M = 0.01
+# Randomised demonstration starts: TCP offset from the home pose (m). The z range is wider than
+# x, y: the shipped checkpoint's demonstrations were collected while every gripper started from
+# one joint posture, its TCP up to 7 cm above or 6 cm below G0's (TCP lengths 13 to 26 cm).
+START_OFFSET_MIN_M = np.array([-0.05, -0.05, -0.06])
+START_OFFSET_MAX_M = np.array([0.05, 0.05, 0.08])
+START_IK_ITERATIONS = 80
+
+
+def checked_action(action: np.ndarray) -> np.ndarray:
+    """The action as floats, refused before it reaches a motor unless `(ACTION_DIM,)` and finite."""
+    a = np.asarray(action, dtype=float)
+    if a.shape != (ACTION_DIM,):
+        raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action {a.tolist()} is not finite: refused before it reaches a motor")
+    return a
+
+
+def yaw_goal(a: np.ndarray, yaw_start: float, tool_yaw: bool) -> float:
+    """The tool's yaw at the action's end: turned by a[5] within the arm's limits when `tool_yaw`.
+    Roll and pitch (a[3:5]) are accepted but held: the tool keeps pointing down, as in the
+    reference implementation; the yaw too unless `tool_yaw`."""
+    if not tool_yaw:
+        return yaw_start
+    step = np.clip(a[5], -ARM_YAW_STEP_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD)
+    return float(np.clip(yaw_start + step, -ARM_YAW_LIMIT_RAD, ARM_YAW_LIMIT_RAD))
+
+
+def tcp_goal(start: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Where the action's translation leads from `start`, clamped per axis and to the target box."""
+    delta = np.clip(a[:3], -ARM_STEP_LIMIT_M, ARM_STEP_LIMIT_M)
+    return np.clip(start + delta, TARGET_MIN, TARGET_MAX)
+
+
+def smooth_fraction(k: int, ticks: int) -> float:
+    """How far along the action servo tick `k` of `ticks` is (cosine-eased, 0 to 1)."""
+    return 0.5 - 0.5 * np.cos(np.pi * k / ticks)
+
+
+def tool_orientation(yaw: float, home: np.ndarray) -> np.ndarray:
+    """The tool `yaw` rad about the vertical from its `home` orientation."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ home
+
+
+def planning_origin(target: np.ndarray, measured: np.ndarray) -> np.ndarray:
+    """The commanded TCP target, or the measured TCP when the two drifted apart by more than
+    `RESYNC_DISTANCE_M` (e.g. blocked by a contact)."""
+    if np.linalg.norm(target - measured) > RESYNC_DISTANCE_M:
+        return measured.copy()
+    return target.copy()
+
+
+def servo_command(controller: CartesianController, target: np.ndarray, dt: float) -> np.ndarray:
+    """The joint command of one servo tick towards `target`; a non-finite one is refused."""
+    ctrl = controller.servo(target, dt)
+    if not np.all(np.isfinite(ctrl)):
+        raise FloatingPointError("non-finite joint command refused")
+    return ctrl
+
+
+def ik_to_offset(
+    controller: CartesianController, m: mujoco.MjModel, d: mujoco.MjData, offset: np.ndarray
+) -> None:
+    """Moves the arm kinematically (before any physics step) to the commanded TCP plus `offset`."""
+    target = controller.commanded_tcp() + offset
+    for _ in range(START_IK_ITERATIONS):
+        controller.servo(target, 0.05)
+    d.qpos[:7] = controller.q_des
+    mujoco.mj_forward(m, d)
+    controller.reset(d.qpos[:7])
+
+
+def open_fingers(m: mujoco.MjModel, d: mujoco.MjData, gripper: GripperBuild) -> None:
+    """Puts the finger joints where the open jaw has them."""
+    for j in range(m.njnt):
+        name = m.joint(j).name
+        if name.startswith("gripper/") and int(m.jnt_type[j]) in (
+            int(mujoco.mjtJoint.mjJNT_SLIDE),
+            int(mujoco.mjtJoint.mjJNT_HINGE),
+        ):
+            lo, hi = m.jnt_range[j]
+            d.qpos[m.jnt_qposadr[j]] = hi if gripper.open_at_joint_upper else 0.0

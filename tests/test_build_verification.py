@@ -1,0 +1,54 @@
+"""The emulator refuses a gripper profile that does not describe the hand it builds
+(`sim.check.verify_build`): beyond the profile's tolerance, naming the profile, the field, the
+values and the tolerance; unless the scene's calibration error asks for exactly that mismatch."""
+
+import re
+
+import pytest
+
+from gadp_stack.core import GripperProfile
+from gadp_stack.paths import gripper_profile_path
+from gadp_stack.sim.check import BuildMismatchError, verify_build
+from gadp_stack.sim.grippers import GripperBuildError
+from gadp_stack.sim.scene import SceneConfig
+
+
+def test_a_profile_whose_fingertip_reach_is_13_mm_short_of_the_built_hand_is_refused():
+    # The 2F-85's reach measured with the jaw open (18.8 mm) instead of the deepest over its stroke
+    # (32 mm): the projection would keep the fingertips 13 mm too low, 0.3 mm above the table.
+    path = gripper_profile_path("G5")
+    text = re.sub(r"fingertip_below_tcp_m: 0\.032\b", "fingertip_below_tcp_m: 0.019", path.read_text())
+    short = GripperProfile.from_yaml(text, source="short-G5.yaml")
+    assert short.fingertip_below_tcp_m == 0.019
+    with pytest.raises(BuildMismatchError) as refused:
+        verify_build(short, SceneConfig(), source="short-G5.yaml")
+    e = refused.value
+    assert e.field == "fingertip_below_tcp_m" and e.profile_m == 0.019
+    assert e.measured_m == pytest.approx(0.032, abs=0.001) and e.tolerance_m == 0.001
+    message = str(e)
+    for part in ("G5", short.id, "short-G5.yaml", "fingertip_below_tcp_m", "0.0190", "0.032", "1.0 mm"):
+        assert part in message, message
+    assert isinstance(e, ValueError)
+
+
+def test_a_shipped_profile_passes():
+    verify_build(GripperProfile.load(gripper_profile_path("G0")), SceneConfig())
+
+
+@pytest.mark.parametrize(
+    "scene",
+    [SceneConfig(fingertip_reach_error_m=0.005), SceneConfig(tcp_length_error_m=0.01)],
+    ids=["fingertip-reach-error", "tcp-length-error"],
+)
+def test_a_calibration_error_the_scene_asks_for_passes(scene):
+    # The reach error builds fingertips 5 mm longer than the profile says, on purpose; the TCP
+    # error moves only the TCP the arm believes in, never the hand.
+    verify_build(GripperProfile.load(gripper_profile_path("G0")), scene)
+
+
+def test_a_calibration_error_the_hand_cannot_be_built_with_is_refused():
+    # An 8 mm pad shortened by 9 mm is no pad.
+    text = gripper_profile_path("G1").read_text().replace("pad_length_m: 0.017", "pad_length_m: 0.008")
+    text = text.replace("fingertip_below_tcp_m: 0.0085", "fingertip_below_tcp_m: 0.004")
+    with pytest.raises(GripperBuildError, match="fingertip_reach_error_m"):
+        verify_build(GripperProfile.from_yaml(text), SceneConfig(fingertip_reach_error_m=-0.009))
