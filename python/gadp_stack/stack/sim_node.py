@@ -4,7 +4,8 @@ boundary (and once per action period while idle), executes each controller comma
 serves episode resets and gripper swaps between actions. A real arm's driver offers the same keys.
 The frame's point cloud is the one the policy checkpoint was trained on: with the robot's own
 points filtered out (from its geometry and joint state, as a real robot's self-filter does) when
-the checkpoint's `self_filter` says so."""
+the checkpoint's `self_filter` says so. A gripper profile that does not describe the hand the
+emulator builds from it (`sim.check.verify_build`) is refused, at start-up and in a swap."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ import numpy as np
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
+from gadp_stack.sim.check import verify_build
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.stack.node import Node
@@ -37,7 +39,11 @@ class SimNode(Node):
 
         self.cloud_self_filter = read_config(profile.checkpoint_path).self_filter
         ep = self.spec.episode
-        self.sim = PandaSim(GripperProfile.load(profile.gripper_path), self._config(ep.object, ep.randomize))
+        config = self._config(ep.object, ep.randomize)
+        gripper = GripperProfile.load(profile.gripper_path)
+        verify_build(gripper, config.scene, self.gripper_source)  # raises before anything is served
+        self._verified = {gripper.id}  # profile ids whose build was checked (a swap back is free)
+        self.sim = PandaSim(gripper, config)
         self._prepare_shipped()
         self.profile_id = self.sim.profile.id
         self.commands = self.inbox("commands")
@@ -85,10 +91,10 @@ class SimNode(Node):
 
     # -- pacing ------------------------------------------------------------------------------
     def _anchor(self) -> None:
-        self._wall0, self._sim0 = time.monotonic(), self.sim.data.time
+        self._wall0, self._sim0 = time.monotonic(), self.sim.time_s
 
     def _pace(self) -> None:
-        due = self._wall0 + (self.sim.data.time - self._sim0)
+        due = self._wall0 + (self.sim.time_s - self._sim0)
         lag = time.monotonic() - due
         if lag < 0:
             time.sleep(-lag)
@@ -110,14 +116,14 @@ class SimNode(Node):
             self.keys.robot_state,
             msg.RobotState(
                 header=self.header(),
-                sim_time_s=float(s.data.time),
+                sim_time_s=s.time_s,
                 proprio=msg.Array.of(obs.proprio),
                 tcp=msg.Array.of(obs.tcp),
                 planning_origin=msg.Array.of(s.planning_origin()),
                 gripper_closed=s.gripper_closed,
                 idle=idle,
                 last_command_seq=self.last_command_seq,
-                reflex=s.stats.reflex,
+                reflex=s.progress().reflex,
             ),
         )
 
@@ -190,14 +196,14 @@ class SimNode(Node):
             return
         self._idle_ticks = 0
         self._publish_frame("action_end")
-        s = self.sim
+        p = self.sim.progress()
         reason = (
             "success"
-            if s.success()
+            if p.success
             else "reflex"
-            if s.stats.reflex
+            if p.reflex
             else "max_actions"
-            if s.stats.actions >= self.max_actions
+            if p.actions >= self.max_actions
             else None
         )
         if reason:
@@ -238,7 +244,7 @@ class SimNode(Node):
             query.key_expr,
             msg.to_json(
                 msg.EpisodeStarted(
-                    episode=req.episode, profile_id=self.profile_id, sim_time_s=float(self.sim.data.time)
+                    episode=req.episode, profile_id=self.profile_id, sim_time_s=self.sim.time_s
                 )
             ),
         )
@@ -250,6 +256,9 @@ class SimNode(Node):
             try:
                 profile = GripperProfile.from_yaml(req.profile_yaml, req.source)
                 t0 = time.monotonic()
+                if profile.id not in self._verified:
+                    verify_build(profile, self.sim.config.scene, req.source)
+                    self._verified.add(profile.id)
                 self.sim.swap_gripper(profile)
             except Exception as e:  # any failure to build the cell: refused, the mounted gripper stays
                 query.reply_err(f"{type(e).__name__}: {e}")
