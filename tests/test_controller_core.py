@@ -19,6 +19,7 @@ from gadp_stack.stack import limits
 from gadp_stack.stack.controller_core import (
     RESYNC,
     SWAP_WAIT_MAX_S,
+    ClockFault,
     ControllerCore,
     ControllerSettings,
     JournalStart,
@@ -149,6 +150,8 @@ def _journaled(o, mono: float, wall: int) -> tuple:
         return "out:swap", mono, wall, swap_record(o)
     if isinstance(o, SwapExpired):
         return "out:swap_expired", mono, wall, msgspec.json.encode(o)
+    if isinstance(o, ClockFault):
+        return "out:clock_fault", mono, wall, msgspec.json.encode(o)
     return "out:" + o.key, mono, wall, msg.encode(o.message)
 
 
@@ -278,7 +281,7 @@ def test_a_swap_waits_while_the_gripper_is_closed_and_the_chunks_run_on(swap_at)
     rig.run(2.0)
     assert not any(isinstance(o, SwapOrder) for o in rig.outputs), "swapped while the gripper was closed"
     assert len(rig.executed()) == 3, "the chunks stopped while the swap waited"
-    assert rig.core.swap_waited_for == "release"
+    assert rig.core.swap.waited_for == "release"
     rig.gripper_closed = False  # the policy released the object
     rig.run(0.3)
     assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
@@ -296,7 +299,7 @@ def test_a_swap_waits_until_the_longer_gripper_s_fingertips_clear_the_surfaces()
     rig.chunk(1, np.stack([step(dz=0.02)] * 2))
     rig.run(1.2)
     assert not any(isinstance(o, SwapOrder) for o in rig.outputs), "swapped into the surfaces"
-    assert len(rig.executed()) == 2 and rig.core.swap_waited_for == "clearance"
+    assert len(rig.executed()) == 2 and rig.core.swap.waited_for == "clearance"
     rig.origin = np.array([0.5, 0.0, 0.12])  # tips would be at 7.65 cm now
     rig.run(0.3)
     assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
@@ -310,7 +313,7 @@ def test_a_swap_that_waits_too_long_for_the_release_is_refused_and_replays(tmp_p
     rig.run(SWAP_WAIT_MAX_S + 1.0)
     expired = [o for o in rig.outputs if isinstance(o, SwapExpired)]
     assert len(expired) == 1 and "release" in expired[0].reason
-    assert rig.core.pending_swap is None and not any(isinstance(o, SwapOrder) for o in rig.outputs)
+    assert rig.core.swap.request is None and not any(isinstance(o, SwapOrder) for o in rig.outputs)
     rig.gripper_closed = False
     rig.run(1.0)
     assert not any(isinstance(o, SwapOrder) for o in rig.outputs), "an expired swap went after all"
@@ -349,7 +352,7 @@ def test_failed_swap_keeps_the_mounted_gripper():
             {"ok": False, "yaml": G3_YAML, "source": "G3.yaml", "error": "mujoco said no", "request": "r"}
         ).encode(),
     )
-    assert rig.core.profile.id == before and not rig.core.swapping
+    assert rig.core.profile.id == before and not rig.core.swap.in_flight
     rig.chunk(1, np.stack([step()]))
     rig.run(0.3)
     assert len(rig.executed()) == 1

@@ -1,8 +1,10 @@
 """The controller's logic, free of I/O: the Rust action-chunk scheduler on the robot clock, the
 final limit clamp, starvation hold, gripper swaps at action or chunk boundaries, never while the
-gripper is closed (it may hold an object: the swap waits for the release). Every output is a pure
-function of the input events and the clock readings passed in, so a journal of those events
-replays to byte-identical commands (`gadp replay`)."""
+gripper is closed (it may hold an object: the swap waits for the release), in the phases of
+`SwapPhase` (`swap_transition` is the one place they change). A tick clock that runs backwards is
+a `ClockFault`: reported, and no action is sent after it. Every output is a pure function of the
+input events and the clock readings passed in, so a journal of those events replays to
+byte-identical commands (`gadp replay`)."""
 
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import numpy as np
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import ACTION_DIM, ActionScheduler, GripperProfile, ProfileError, SchedulerError
 from gadp_stack.stack.limits import clamp_action
+from gadp_stack.stack.swap_phases import RESYNC, SwapEvent, SwapOrder, SwapPhase, SwapRequest, SwapState
 
 STATUS_PERIOD_S = 0.1  # status is also sent on every change
 # An action starts where its chunk planned it when the controller's origin for it lies within this
@@ -64,18 +67,6 @@ class ControllerSettings:
         )
 
 
-class SwapOrder(msgspec.Struct, frozen=True):
-    """Mount `yaml` on the arm for `request` (journaled as the controller's output); with no
-    YAML, read the mounted gripper back instead."""
-
-    yaml: str
-    source: str
-    request: str
-
-
-RESYNC = SwapOrder(yaml="", source="", request="resync")
-
-
 class SwapExpired(msgspec.Struct, frozen=True):
     """A swap that waited `SWAP_WAIT_MAX_S` for the release or the clearance and was dropped
     (journaled as the controller's output; the node refuses the operator's query with `reason`)."""
@@ -103,6 +94,18 @@ class SwapReply(msgspec.Struct, frozen=True):
     request: str
 
 
+class ClockFault(msgspec.Struct, frozen=True):
+    """The controller's tick clock ran backwards (`mono` below `last_mono`), or the robot clock
+    read from the arm's state is not finite: a fault, not a reading to skip (journaled as the
+    controller's output). From then on the core sends no action: the arm holds its last target,
+    the status reports `stopped`, until the controller restarts."""
+
+    mono: float
+    last_mono: float
+    robot_clock_s: float
+    reason: str
+
+
 @dataclass(frozen=True)
 class _Plan:
     """A chunk as the controller received it: where the projection certified it from."""
@@ -121,8 +124,8 @@ class Publish:
     message: object
 
 
-# What the core emits: messages to publish, and orders for the arm.
-Output = Publish | SwapOrder | SwapExpired
+# What the core emits: messages to publish, orders for the arm, and the faults it reports.
+Output = Publish | SwapOrder | SwapExpired | ClockFault
 
 
 class ControllerCore:
@@ -139,10 +142,12 @@ class ControllerCore:
         self.state = "no_robot"
         self.robot: msg.RobotState | None = None
         self.robot_recv = -np.inf
-        self.pending_swap: SwapOrder | None = None
-        self.swap_waited_for = ""  # what the pending (or last) swap waited for beyond the boundary
-        self.swapping = False
-        self.arm_disagrees = False  # the arm reports another gripper (e.g. the sim restarted)
+        self.swap = SwapState()
+        # The newest state, received while no swap order was with the arm, names another gripper
+        # (e.g. the sim restarted): the next tick reads the arm's gripper back.
+        self.arm_disagrees = False
+        self.fault: ClockFault | None = None  # once set, no action runs
+        self._last_tick_mono = -np.inf
         self.expected_origin: np.ndarray | None = None
         self._last_status: tuple | None = None
         self._next_status = -np.inf
@@ -229,13 +234,19 @@ class ControllerCore:
         self.robot, self.robot_recv = state, mono
         # A restarted controller continues the arm's command numbering (the arm runs only newer ids).
         self.cmd_seq = max(self.cmd_seq, state.last_command_seq)
-        self.arm_disagrees = state.header.profile_id != self.profile.id and not self.swapping
+        self.arm_disagrees = state.header.profile_id != self.profile.id and not self.swap.in_flight
         return []
 
     def on_chunk(self, chunk: msg.ActionChunk, mono: float, wall_ns: int) -> list[Output]:
         self.last_chunk_seq = max(self.last_chunk_seq, chunk.header.seq)
         now = self.robot_now(mono)
-        if self.swapping or now is None or chunk.header.episode != self.episode:
+        if (
+            self.fault is not None
+            or self.swap.in_flight
+            or now is None
+            or not self._robot_clock_readable(now)
+            or chunk.header.episode != self.episode
+        ):
             return self._status(mono, wall_ns, force=True)  # seen (its seq counts) but not accepted
         try:
             if (
@@ -253,15 +264,25 @@ class ControllerCore:
             while len(self._plans) > PLANS_KEPT:
                 self._plans.popitem(last=False)
         except SchedulerError:
-            pass  # counted in the scheduler's stats: foreign profile, stale seq, non-finite...
+            # Counted in the scheduler's stats: foreign profile, stale seq, non-finite... (never
+            # the clock: checked above).
+            pass
         return self._status(mono, wall_ns, force=True)
+
+    def _robot_clock_readable(self, now: float) -> bool:
+        """The scheduler can take `now`: a finite reading not behind the last one it took. The
+        robot clock is extrapolated from the newest state, so a state from an arm that fell
+        behind the wall clock (a slow render, a swap) sets it back a little: the scheduler then
+        waits, taking no chunk and starting no action, until the robot clock passes its last
+        reading again. A clock that is not finite is a fault (`tick` reports it)."""
+        return np.isfinite(now) and now >= self.scheduler.clock_s
 
     def request_swap(self, profile_yaml: str, source: str, request_id: str, mono: float) -> None:
         """A validated profile to mount at the next boundary; a newer request replaces a waiting one."""
-        self.pending_swap = SwapOrder(profile_yaml, source, request_id)
-        self._pending_profile = GripperProfile.from_yaml(profile_yaml, source)
-        self._pending_since = mono
-        self.swap_waited_for = ""
+        order = SwapOrder(profile_yaml, source, request_id)
+        self.swap.step(
+            SwapEvent.REQUEST, SwapRequest(order, GripperProfile.from_yaml(profile_yaml, source), mono)
+        )
 
     def swap_blocker(self, new: GripperProfile) -> str:
         """Why a swap to `new` cannot go now: `release` while the gripper is closed (it may hold
@@ -282,7 +303,7 @@ class ControllerCore:
 
     def swap_done(self, ok: bool, profile_yaml: str, source: str, mono: float, wall_ns: int) -> list[Output]:
         """The arm reports the swap: mount the new profile (clearing the queue) or keep the old one."""
-        self.swapping = False
+        self.swap.step(SwapEvent.REPLY)
         try:
             profile = GripperProfile.from_yaml(profile_yaml, source) if ok else None
         except ProfileError:
@@ -341,40 +362,67 @@ class ControllerCore:
     def _at_boundary(self) -> bool:
         return self._arm_done() and (self.scheduler.queued == 0 or self.settings.swap_at == "action_boundary")
 
+    def _clock_fault(self, mono: float, now: float | None) -> ClockFault | None:
+        """A tick clock that ran backwards, or a robot clock that is not finite: the fault."""
+        clock = float("nan") if now is None else now
+        if mono < self._last_tick_mono:
+            return ClockFault(mono, self._last_tick_mono, clock, "the tick clock ran backwards")
+        if now is not None and not np.isfinite(now):
+            return ClockFault(mono, self._last_tick_mono, clock, "the robot clock is not finite")
+        return None
+
+    def _stop_for_fault(self, fault: ClockFault, mono: float, wall_ns: int) -> list[Output]:
+        """Reports `fault` and stops: no action is sent from here on, so the arm holds its last
+        target (no command carries the broken clock's reading)."""
+        self.fault, self.state = fault, "stopped"
+        return [fault, *self._status(mono, wall_ns, force=True)]
+
+    def _advance_swap(self, mono: float) -> list[Output]:
+        """One tick of the swap: read the arm's gripper back when it disagrees, let a waiting
+        request wait for (or give up on) the release or the clearance, or order it at its
+        boundary."""
+        swap = self.swap
+        if self.arm_disagrees and not swap.in_flight:
+            swap.step(SwapEvent.RESYNC)  # nothing runs until the arm's gripper is read back and mounted
+            return [RESYNC]
+        request = swap.request
+        if request is not None and (blocker := self.swap_blocker(request.profile)):
+            swap.waited_for = blocker  # the chunks run on until the policy releases or rises
+            if mono - request.since > SWAP_WAIT_MAX_S:
+                swap.step(SwapEvent.EXPIRE)
+                return [SwapExpired(request.order.request, f"waited {SWAP_WAIT_MAX_S:g} s for the {blocker}")]
+            return []
+        if swap.phase is SwapPhase.WAITING and self._at_boundary():
+            swap.step(SwapEvent.ORDER)
+            return [request.order]
+        return []
+
     def tick(self, mono: float, wall_ns: int) -> list[Output]:
         now = self.robot_now(mono)
         out: list[Output] = []
         if mono >= self._next_mounted:
             self._next_mounted = mono + MOUNTED_PERIOD_S
             out.append(self.mounted_message(wall_ns))
+        if self.fault is not None:
+            return out + self._status(mono, wall_ns)
+        if (fault := self._clock_fault(mono, now)) is not None:
+            return out + self._stop_for_fault(fault, mono, wall_ns)
+        self._last_tick_mono = mono
         if now is None or mono - self.robot_recv > self.settings.robot_state_timeout_s:
             self.state = "no_robot"
             return out + self._status(mono, wall_ns)
-        if self.arm_disagrees and not self.swapping:
-            self.swapping = True  # nothing runs until the arm's gripper is read back and mounted
-            out.append(RESYNC)
-        elif self.pending_swap is not None and (blocker := self.swap_blocker(self._pending_profile)):
-            self.swap_waited_for = blocker  # the chunks run on until the policy releases or rises
-            if mono - self._pending_since > SWAP_WAIT_MAX_S:
-                out.append(
-                    SwapExpired(self.pending_swap.request, f"waited {SWAP_WAIT_MAX_S:g} s for the {blocker}")
-                )
-                self.pending_swap = None
-        elif self.pending_swap is not None and not self.swapping and self._at_boundary():
-            self.pending_swap, self.swapping, swap = None, True, self.pending_swap
-            out.append(swap)
+        out += self._advance_swap(mono)
+        request = self.swap.request
         held_for_swap = (
-            self.pending_swap is not None
+            request is not None
             and self.settings.swap_at == "action_boundary"
-            and not self.swap_blocker(self._pending_profile)
+            and not self.swap_blocker(request.profile)
         )
-        if self.swapping or held_for_swap:  # action_boundary: no further action of the old chunk starts
+        if self.swap.in_flight or held_for_swap:  # action_boundary: no further action of the old chunk starts
             self.state = "swapping"
             return out + self._status(mono, wall_ns)
-        try:
-            c = self.scheduler.tick(now)
-        except SchedulerError:
-            c = None
+        # The robot clock behind the scheduler's last reading: wait (see `_robot_clock_readable`).
+        c = self.scheduler.tick(now) if self._robot_clock_readable(now) else None
         if c is not None and c.kind == "execute":
             origin = self._origin()
             action, clamped = clamp_action(

@@ -14,6 +14,7 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
 from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.stack.controller_core import (
+    ClockFault,
     ControllerCore,
     ControllerSettings,
     JournalStart,
@@ -86,6 +87,11 @@ class ControllerNode(Node):
 
     def _publish(self, outputs, mono: float, wall_ns: int) -> None:
         for o in outputs:
+            if isinstance(o, ClockFault):
+                # The core holds the arm from here on; the heartbeat's counter reports it.
+                self.journal.write("out:clock_fault", mono, wall_ns, msgspec.json.encode(o))
+                self.count("clock_faults")
+                continue
             if isinstance(o, SwapExpired):
                 self.journal.write("out:swap_expired", mono, wall_ns, msgspec.json.encode(o))
                 waiting = self.waiting_swaps.pop(o.request, None)
@@ -148,7 +154,7 @@ class ControllerNode(Node):
                         profile_id=self.core.profile.id,
                         name=self.core.profile.name,
                         elapsed_s=mono - t0,
-                        boundary=self.core.swap_waited_for or self.settings.swap_at,
+                        boundary=self.core.swap.waited_for or self.settings.swap_at,
                         boundary_wait_s=self.swap_started - t0,
                         swap_s=mono - self.swap_started,
                     )
@@ -174,7 +180,8 @@ class ControllerNode(Node):
             payload = query.payload.to_bytes()
             mono, wall_ns = time.monotonic(), time.time_ns()
             request = str(wall_ns)  # the core names the request by its wall stamp, live and in replay
-            superseded = self.core.pending_swap.request if self.core.pending_swap is not None else None
+            waiting = self.core.swap.request
+            superseded = waiting.order.request if waiting is not None else None
             self._handle("swap_request", mono, wall_ns, payload)
             if superseded in self.waiting_swaps:
                 old, _ = self.waiting_swaps.pop(superseded)
