@@ -16,7 +16,13 @@ from pydantic import BaseModel
 
 from gadp_stack.paths import GRIPPER_DIR, LAUNCH_SCHEMA, PROFILE_DIR, REPO_ROOT
 from gadp_stack.sim.scene import SceneConfig, bin_keepout_boxes
-from gadp_stack.stack.profile import LaunchProfile, LaunchProfileError, json_schema, load_profile
+from gadp_stack.stack.profile import (
+    LaunchProfile,
+    LaunchProfileError,
+    check_stack_checkpoint,
+    json_schema,
+    load_profile,
+)
 
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "profiles"
 VALID = sorted(FIXTURES.glob("valid-*.yaml"))
@@ -50,6 +56,18 @@ def _header(path: Path, tag: str) -> str | None:
         if line.startswith(f"# {tag}: "):
             return line.removeprefix(f"# {tag}: ")
     return None
+
+
+# Refused by the checkpoint check, which runs where the checkpoint is read (`gadp run` before any
+# node starts, the policy node), not by load_profile, which the operator commands run.
+CHECKPOINT_RULES = {"invalid-baseline-checkpoint.yaml"}
+
+
+def checked(path: Path, **options):
+    """What `gadp run` checks before it starts the policy's host: the profile, then its checkpoint."""
+    profile = load_profile(path, **options)
+    check_stack_checkpoint(profile)
+    return profile
 
 
 def expected_key(path: Path) -> str:
@@ -95,7 +113,7 @@ def test_the_fixtures_cover_what_they_claim():
 def test_invalid_fixtures_raise_launch_profile_error_naming_the_key(path):
     key = expected_key(path)
     with pytest.raises(LaunchProfileError) as info:
-        load_profile(path)
+        checked(path)
     err = info.value
     assert isinstance(err, ValueError)
     assert err.file == str(path) and path.name in str(err)
@@ -104,6 +122,34 @@ def test_invalid_fixtures_raise_launch_profile_error_naming_the_key(path):
     message = _header(path, "expect-message")
     if message is not None:
         assert message in str(err)
+
+
+@pytest.mark.parametrize("path", INVALID, ids=lambda p: p.name)
+def test_load_profile_refuses_every_invalid_fixture_but_the_checkpoint_rules(path):
+    if path.name in CHECKPOINT_RULES:
+        profile = load_profile(path)  # the checkpoint is read where it is loaded, not here
+        assert profile.checkpoint_path.is_file()
+    else:
+        with pytest.raises(LaunchProfileError):
+            load_profile(path)
+
+
+def test_valid_profiles_pass_the_checkpoint_check():
+    for path in SHIPPED + VALID:
+        check_stack_checkpoint(load_profile(path))
+
+
+def test_the_checkpoint_check_names_an_unreadable_checkpoint(tmp_path):
+    (tmp_path / "junk.safetensors").write_bytes(b"not a checkpoint")
+    raw = yaml.safe_load((FIXTURES / "valid-minimal.yaml").read_text())
+    raw["checkpoint"] = "junk.safetensors"
+    raw["ggcnn"] = str(REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors")
+    (tmp_path / "junk.yaml").write_text(yaml.safe_dump(raw))
+    profile = load_profile(tmp_path / "junk.yaml")
+    with pytest.raises(LaunchProfileError, match="unreadable policy checkpoint") as info:
+        check_stack_checkpoint(profile)
+    assert info.value.key == "checkpoint" and info.value.value == "junk.safetensors"
+    assert info.value.file == str(tmp_path / "junk.yaml")
 
 
 def test_one_invalid_fixture_per_rule():
@@ -281,10 +327,15 @@ def test_the_extended_mapping_is_refused_for_a_checkpoint_without_the_mapping(tm
     (tmp_path / "paper.yaml").write_text(yaml.safe_dump({**raw, "mapping": {"extended": False}}))
     assert not load_profile(tmp_path / "paper.yaml").spec.mapping.extended
     (tmp_path / "default.yaml").write_text(yaml.safe_dump(raw))  # the default extends the mapping
+    default = load_profile(tmp_path / "default.yaml")  # the checkpoint is checked where it is read
     with pytest.raises(
         LaunchProfileError, match="mapping.extended: the checkpoint runs without the gripper mapping"
     ):
-        load_profile(tmp_path / "default.yaml")
+        check_stack_checkpoint(default)
+    # The policy node checks the config of the policy it loaded, without reading the file again.
+    with pytest.raises(LaunchProfileError, match="mapping.extended"):
+        check_stack_checkpoint(default, unmapped)
+    check_stack_checkpoint(load_profile(tmp_path / "paper.yaml"), unmapped)
 
 
 def test_the_shipped_profiles_run_the_extended_mapping_as_gadp_eval_does():

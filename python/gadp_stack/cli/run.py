@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     from gadp_stack.stack import launch
-    from gadp_stack.stack.profile import LaunchProfileError, load_profile
+    from gadp_stack.stack.profile import LaunchProfileError, check_stack_checkpoint, load_profile
 
     try:
         profile = load_profile(args.profile, args.gripper, args.namespace)
@@ -45,6 +45,12 @@ def run(args: argparse.Namespace) -> int:
             f"[red]refused[/red] --host {host}: the profile defines hosts {sorted(profile.spec.zenoh)}"
         )
         return 2
+    if "policy" in profile.spec.nodes_on(host):  # the host that loads the checkpoint checks it first
+        try:
+            check_stack_checkpoint(profile)
+        except LaunchProfileError as e:
+            Console(stderr=True).print(f"[red]refused[/red] {e}")
+            return 2
     run_dir = args.run_dir or launch.default_run_dir(profile)
     code = launch.run(
         profile,

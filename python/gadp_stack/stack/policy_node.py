@@ -30,8 +30,10 @@ class PolicyNode(Node):
 
         torch.set_num_threads(self.node_spec.threads)
         from gadp_stack.policy.checkpoint import load_policy
+        from gadp_stack.stack.profile import check_stack_checkpoint
 
         self.policy = load_policy(profile.checkpoint_path)
+        check_stack_checkpoint(profile, self.policy.cfg)  # where it is loaded: a G* checkpoint
         self.cfg = self.policy.cfg
         self.base = GripperProfile.load(BASE_GRIPPER)
         self.observations = self.inbox("observations")

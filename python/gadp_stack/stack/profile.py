@@ -5,7 +5,7 @@ the committed JSON schema in step with these models."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import yaml
 from pydantic import (
@@ -30,6 +30,9 @@ from gadp_stack.core import (
 )
 from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.stack.registry import CRITICAL, NODE_NAMES
+
+if TYPE_CHECKING:
+    from gadp_stack.policy.config import PolicyConfig
 
 
 class LaunchProfileError(ValueError):
@@ -339,27 +342,30 @@ def load_profile(
         GripperProfile.load(gripper)
     except ProfileError as e:
         raise LaunchProfileError(str(path), gripper_key, f"refused gripper profile: {e}", str(gripper)) from e
-    checkpoint = resolve("checkpoint", spec.checkpoint)
-    _check_stack_checkpoint(str(path), checkpoint, spec.checkpoint, spec.mapping.extended)
     return ResolvedProfile(
         source=path.resolve(),
         spec=spec,
         gripper_path=gripper,
-        checkpoint_path=checkpoint,
+        checkpoint_path=resolve("checkpoint", spec.checkpoint),
         ggcnn_path=resolve("ggcnn", spec.ggcnn),
     )
 
 
-def _check_stack_checkpoint(file: str, checkpoint: Path, given: str, extended_mapping: bool) -> None:
+def check_stack_checkpoint(profile: ResolvedProfile, cfg: PolicyConfig | None = None) -> None:
     """The stack runs a checkpoint that reads G*: its frames carry the wrist depth GG-CNN reads,
     no wrist RGB, and the baselines run in `gadp eval`; the extended mapping extends a checkpoint's
-    own mapping. Refused here, before any node starts."""
-    from gadp_stack.policy.checkpoint import read_config
+    own mapping. Checked where the checkpoint is read, never by `load_profile` (which an operator
+    command such as `gadp gripper set` runs, and which must not import torch): by `gadp run` before
+    any node starts, and by the policy node with the config of the policy it loaded (`cfg`; None
+    reads it from the file). Raises LaunchProfileError naming the `checkpoint` key."""
+    file, given = str(profile.source), profile.spec.checkpoint
+    if cfg is None:
+        from gadp_stack.policy.checkpoint import read_config
 
-    try:
-        cfg = read_config(checkpoint)
-    except (OSError, ValueError) as e:
-        raise LaunchProfileError(file, "checkpoint", f"unreadable policy checkpoint: {e}", given) from e
+        try:
+            cfg = read_config(profile.checkpoint_path)
+        except (OSError, ValueError) as e:
+            raise LaunchProfileError(file, "checkpoint", f"unreadable policy checkpoint: {e}", given) from e
     if not cfg.use_gstar:
         raise LaunchProfileError(
             file,
@@ -368,7 +374,7 @@ def _check_stack_checkpoint(file: str, checkpoint: Path, given: str, extended_ma
             "G*; evaluate baselines with gadp eval --method",
             given,
         )
-    if extended_mapping and not cfg.use_mapping:
+    if profile.spec.mapping.extended and not cfg.use_mapping:
         raise LaunchProfileError(
             file,
             "mapping.extended",
