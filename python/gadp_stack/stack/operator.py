@@ -41,9 +41,11 @@ def set_gripper(
     keys = Keys(spec.namespace)
     session = open_session(spec.zenoh[host or spec.hosts()[0]])
     first_chunk: list[float] = []
+    # No pause for the declaration to spread: it leaves before the request, and the first chunk for
+    # the new gripper comes only after the request reached the controller, the swap was mounted and
+    # the policy planned a chunk for it (an inference) - a longer way than the declaration's hop.
     session.declare_subscriber(keys.chunk, lambda s: _first_for(s, new.id, first_chunk))
     try:
-        time.sleep(0.3)  # let the subscriber's declaration reach the policy's publisher
         t0 = time.monotonic()
         req = msg.to_json(msg.GripperRequest(profile_yaml=text, source=str(path), defer=defer))
         # Mounting a profile is idempotent, so a controller restarting mid-request is asked again.
