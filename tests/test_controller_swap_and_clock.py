@@ -164,3 +164,19 @@ def test_a_robot_clock_set_back_by_a_newer_state_waits_without_a_fault():
     assert rig.core.scheduler.clock_s == clock and rig.core.state == "running"
     rig.run(1.2)  # the robot clock passes its last reading again: chunk 1 runs on
     assert len(rig.executed()) == 3 and rig.core.fault is None
+
+
+def test_a_journal_holding_a_clock_fault_replays_byte_identical(tmp_path):
+    from gadp_stack.stack.replay import replay_journal
+    from test_controller_core import JOURNAL_NAME
+
+    rig = Rig(tmp_path)
+    rig.run(0.05)
+    rig.chunk(1, np.stack([step()] * 4))
+    rig.run(0.2)
+    rig.mono -= 1.0
+    rig.event("tick")
+    _ticks(rig, 10)
+    rig.journal.close()
+    report = replay_journal(tmp_path / JOURNAL_NAME)
+    assert report.identical and report.outputs > 0

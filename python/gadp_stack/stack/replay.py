@@ -10,6 +10,7 @@ import msgspec
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.stack.controller_core import (
+    ClockFault,
     ControllerCore,
     ControllerSettings,
     JournalStart,
@@ -45,6 +46,8 @@ def _encoded(o) -> tuple[str, bytes]:
         return "out:swap", swap_record(o)
     if isinstance(o, SwapExpired):
         return "out:swap_expired", msgspec.json.encode(o)
+    if isinstance(o, ClockFault):  # journaled as the node journals it
+        return "out:clock_fault", msgspec.json.encode(o)
     return "out:" + o.key, msg.encode(o.message)
 
 
