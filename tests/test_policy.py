@@ -388,3 +388,22 @@ def test_each_methods_shipped_checkpoint_is_that_method_small_and_trained_on_g0_
     assert parts and all(p["grippers"] == ["G0"] and p["objects"] == ["block"] for p in parts)
     seeds = [s for p in parts for s in p["seeds"]]
     assert len(set(seeds)) == len(seeds) == 180 and all(s in COLLECTION_SEEDS for s in seeds)
+
+
+@pytest.mark.parametrize(
+    ("change", "option"),
+    [
+        ({"steps": 0}, "--steps 0"),
+        ({"batch": 0}, "--batch 0"),
+        ({"lr": -1.0}, "--lr -1.0"),
+        ({"data": ()}, "--data"),
+    ],
+)
+def test_a_training_run_is_validated_when_it_is_made(tmp_path, change, option):
+    from gadp_stack.training.policy import TrainConfig, TrainingRefused
+
+    given = {"data": (tmp_path / "d.zarr",), "out": tmp_path / "p.safetensors", "steps": 2, "batch": 8}
+    given.update(lr=3e-4, seed=0, command="gadp train")
+    TrainConfig(**given)
+    with pytest.raises(TrainingRefused, match=option):
+        TrainConfig(**{**given, **change})

@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
     from gadp_stack.policy.config import method_config, shipped_checkpoint
     from gadp_stack.torch_runtime import device
-    from gadp_stack.training.policy import TrainingRefused, train
+    from gadp_stack.training.policy import TrainConfig, TrainingRefused, train
 
     try:
         chosen = device(args.device)
@@ -94,19 +94,18 @@ def run(args: argparse.Namespace) -> int:
         print(f"refused: {e}", file=sys.stderr)
         return 2
     try:
-        record = train(
-            cfg,
-            args.data,
-            args.out or shipped_checkpoint(args.method),
-            args.steps,
-            args.batch,
-            args.lr,
-            args.seed,
-            command,
-            device=chosen,
+        run = TrainConfig(
+            data=tuple(args.data),
+            out=args.out or shipped_checkpoint(args.method),
+            steps=args.steps,
+            batch=args.batch,
+            lr=args.lr,
+            seed=args.seed,
+            command=command,
             mixed_precision=args.mixed_precision,
             fresh=args.overwrite,
         )
+        record = train(cfg, run, device=chosen)
     except TrainingRefused as e:
         print(f"refused: {e}", file=sys.stderr)
         return 2

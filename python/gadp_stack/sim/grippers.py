@@ -131,10 +131,11 @@ def _printed_fingertips(profile: GripperProfile, reach_error_m: float) -> Grippe
     return _franka_fingers(profile, PRINTED_CONTACT, PRINTED_RGBA, reach_error_m)
 
 
-def _franka_fingers(
-    profile: GripperProfile, contact: dict, rgba: list[float], reach_error_m: float
-) -> GripperBuild:
-    finger = json.loads(profile.to_json())["finger"]
+def _franka_finger_lengths(
+    profile: GripperProfile, finger: dict, reach_error_m: float
+) -> tuple[float, float]:
+    """The fingertip end's distance down the finger and the pad's length, with the reach error;
+    refused when the pad vanishes or would sit inside the hand's housing."""
     # A reach error moves the fingertip end and with it the pad's lower edge; the pad's top stays.
     tip_z = finger["length_m"] + reach_error_m  # fingertip end, finger frame (z down the finger)
     pad_len = finger["pad_length_m"] + reach_error_m
@@ -145,10 +146,7 @@ def _franka_fingers(
             reach_error_m,
             f"shortens the {finger['pad_length_m']} m pad to nothing",
         )
-    thick = finger["thickness_m"]
-    half_w = finger["pad_width_m"] / 2.0
-    beam_len = tip_z - pad_len
-    if beam_len < FRANKA_HOUSING_BELOW_JOINT_M:
+    if tip_z - pad_len < FRANKA_HOUSING_BELOW_JOINT_M:
         # The pad hangs from a beam that must clear the housing first (a zero-length beam would
         # also be a box MuJoCo refuses).
         raise GripperBuildError(
@@ -159,6 +157,17 @@ def _franka_fingers(
             f"{finger['pad_length_m'] + FRANKA_HOUSING_BELOW_JOINT_M:.4f} m: a shorter finger puts "
             "its pad inside the Franka hand's housing",
         )
+    return tip_z, pad_len
+
+
+def _franka_fingers(
+    profile: GripperProfile, contact: dict, rgba: list[float], reach_error_m: float
+) -> GripperBuild:
+    finger = json.loads(profile.to_json())["finger"]
+    tip_z, pad_len = _franka_finger_lengths(profile, finger, reach_error_m)
+    thick = finger["thickness_m"]
+    half_w = finger["pad_width_m"] / 2.0
+    beam_len = tip_z - pad_len
     # Travel of each finger: the hand's stroke, or less when the pads meet before it is used up
     # (narrow jaws). The joint is re-based so that 0 is the closed jaw and the rest pose (qpos0,
     # what mj_resetData restores) lies in the joint range. With the stock 0..0.04 coordinate, a
@@ -197,17 +206,7 @@ def _franka_fingers(
         pads[side] = (f"{side}_pad",)
         joint = body.joints[0]
         joint.range = [0.0, stroke]
-    if closed_offset > 0.0:
-        tendon = spec.tendons[0]  # `split`: the mean of the two finger joints
-        tendon.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-        tendon.range = [0.0, 2.0 * stroke]
-        tendon.solref_limit = FRANKA_CLOSED_STOP_SOLREF
-        tendon.solimp_limit = FRANKA_CLOSED_STOP_SOLIMP
-    actuator = spec.actuators[0]
-    actuator.gainprm[0] = FRANKA_FINGER_KP_N_PER_M
-    actuator.biasprm[0:3] = [0.0, -FRANKA_FINGER_KP_N_PER_M, -FRANKA_FINGER_KV]
-    actuator.ctrlrange = [-FRANKA_CLOSE_OVERTRAVEL_M, stroke]
-    actuator.forcerange = [-FRANKA_TENDON_FORCE_LIMIT_N, FRANKA_TENDON_FORCE_LIMIT_N]
+    actuator = _franka_drive(spec, stroke, closed_offset)
     return GripperBuild(
         profile=profile,
         spec=spec,
@@ -220,6 +219,22 @@ def _franka_fingers(
         right_pads=pads["right"],
         open_at_joint_upper=True,
     )
+
+
+def _franka_drive(spec: mujoco.MjSpec, stroke: float, closed_offset: float) -> mujoco.MjsActuator:
+    """Tunes the hand's actuator to the stroke; a narrow jaw's pads stop at the closed jaw."""
+    if closed_offset > 0.0:
+        tendon = spec.tendons[0]  # `split`: the mean of the two finger joints
+        tendon.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        tendon.range = [0.0, 2.0 * stroke]
+        tendon.solref_limit = FRANKA_CLOSED_STOP_SOLREF
+        tendon.solimp_limit = FRANKA_CLOSED_STOP_SOLIMP
+    actuator = spec.actuators[0]
+    actuator.gainprm[0] = FRANKA_FINGER_KP_N_PER_M
+    actuator.biasprm[0:3] = [0.0, -FRANKA_FINGER_KP_N_PER_M, -FRANKA_FINGER_KV]
+    actuator.ctrlrange = [-FRANKA_CLOSE_OVERTRAVEL_M, stroke]
+    actuator.forcerange = [-FRANKA_TENDON_FORCE_LIMIT_N, FRANKA_TENDON_FORCE_LIMIT_N]
+    return actuator
 
 
 def _robotiq(profile: GripperProfile, reach_error_m: float) -> GripperBuild:

@@ -71,6 +71,28 @@ def _pooled(scores: list[dict]) -> dict:
     return {"precision_q07": both / max(1, hits), "recall_q07": both / max(1, true)}
 
 
+def _fit(data: LabelledDepth, epochs: int, batch: int, seed: int, progress: Progress) -> tuple[GGCNN, float]:
+    """A GG-CNN trained on `data` (Adam, weighted MSE), in eval mode, and the seconds it took."""
+    x, y = _tensors(data)
+    net = GGCNN()
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+    generator = torch.Generator().manual_seed(seed)
+    steps = epochs * ((len(x) + batch - 1) // batch)
+    t0 = time.time()
+    task = progress.add_task("train GG-CNN", total=steps, loss="")
+    for _ in range(epochs):
+        order = torch.randperm(len(x), generator=generator)
+        for i in range(0, len(x), batch):
+            idx = order[i : i + batch]
+            loss = weighted_mse(net(x[idx]), y[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            progress.update(task, advance=1, loss=f"loss {loss.item():.4f}")
+    net.eval()
+    return net, time.time() - t0
+
+
 def train(
     samples: int,
     epochs: int,
@@ -88,31 +110,12 @@ def train(
         eval_grippers = sorted(p.stem for p in GRIPPER_DIR.glob("G*.yaml"))
     profiles = [GripperProfile.load(GRIPPER_DIR / f"{name}.yaml") for name in eval_grippers]
     n_held_out = max(1, int(HELD_OUT_FRACTION * samples))
-    columns = training_columns()
-    with Progress(*columns) as progress:
+    with Progress(*training_columns()) as progress:
         t0 = time.time()
         task = progress.add_task("render training set", total=samples, loss="")
         data = render_training_set(samples, seed, on_sample=lambda: progress.advance(task))
         render_seconds = time.time() - t0
-        x, y = _tensors(data)
-        net = GGCNN()
-        opt = torch.optim.Adam(net.parameters(), lr=1e-3)
-        generator = torch.Generator().manual_seed(seed)
-        steps = epochs * ((len(x) + batch - 1) // batch)
-        t0 = time.time()
-        task = progress.add_task("train GG-CNN", total=steps, loss="")
-        for _ in range(epochs):
-            order = torch.randperm(len(x), generator=generator)
-            for i in range(0, len(x), batch):
-                idx = order[i : i + batch]
-                loss = weighted_mse(net(x[idx]), y[idx])
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                progress.update(task, advance=1, loss=f"loss {loss.item():.4f}")
-        train_seconds = time.time() - t0
-        del x, y
-        net.eval()
+        net, train_seconds = _fit(data, epochs, batch, seed, progress)
         total = n_held_out + eval_samples * len(profiles) * len(OBJECTS)
         task = progress.add_task("render evaluation sets", total=total, loss="")
 

@@ -7,6 +7,7 @@ import json
 import math
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,8 @@ from gadp_stack.torch_runtime import torch
 from gadp_stack.training.policy_data import DemoDataset, provenance, shift_clouds
 
 WARMUP_FRACTION = 0.05
+# An unfinished run saves its state this often (steps), and at its end.
+STATE_EVERY_STEPS = 500
 
 
 class TrainingRefused(Exception):
@@ -32,144 +35,216 @@ class TrainingRefused(Exception):
     a finished checkpoint at `out`, or another run's saved state there."""
 
 
-def train(
-    cfg: PolicyConfig,
-    data: list[Path],
-    out: Path,
-    steps: int,
-    batch: int,
-    lr: float,
-    seed: int,
-    command: str,
-    device: torch.device | None = None,
-    mixed_precision: bool = True,
-    fresh: bool = False,
-) -> dict:
-    """Trains on the successful episodes of the `data` datasets; the checkpoint's record lists
-    their seeds, objects, grippers and start poses (`gadp eval` refuses those seeds). On a CUDA
-    `device` with `mixed_precision` the forward pass runs in bfloat16 autocast (the weights and
-    the optimizer stay float32); on the CPU everything is float32. A run resumes from the state it
-    saves beside `out` every 500 steps (only the same run); `fresh` discards that state instead. A
-    finished run removes its state, so a checkpoint at `out` without one is finished: it is
-    replaced only when `fresh` (the default `out` of `gadp train` is the shipped checkpoint)."""
-    state_file = out.with_suffix(".train-state.pt")
-    if out.exists() and not state_file.exists() and not fresh:
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run as `gadp train` asks for it; validated at construction (a bad value is
+    refused with `TrainingRefused`, naming the option). On a CUDA device with `mixed_precision`
+    the forward pass runs in bfloat16 autocast. `fresh` discards a saved state and replaces a
+    finished checkpoint at `out`."""
+
+    data: tuple[Path, ...]
+    out: Path
+    steps: int
+    batch: int
+    lr: float
+    seed: int
+    command: str  # recorded in the checkpoint
+    mixed_precision: bool = True
+    fresh: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.data:
+            raise TrainingRefused("--data: at least one dataset is needed")
+        if self.steps < 1:
+            raise TrainingRefused(f"--steps {self.steps}: expected at least 1")
+        if self.batch < 1:
+            raise TrainingRefused(f"--batch {self.batch}: expected at least 1")
+        if not (math.isfinite(self.lr) and self.lr > 0.0):
+            raise TrainingRefused(f"--lr {self.lr}: expected a positive learning rate")
+
+    @property
+    def state_file(self) -> Path:
+        """Where the unfinished run keeps its state (every `STATE_EVERY_STEPS`)."""
+        return self.out.with_suffix(".train-state.pt")
+
+    def identity(self, policy_cfg: PolicyConfig, samples: int) -> dict:
+        """What makes a saved state this run's: only the same run resumes from it."""
+        return {
+            "config": policy_cfg.to_json(),
+            "data": [str(Path(p).resolve()) for p in self.data],
+            "samples": samples,
+            "steps": self.steps,
+            "batch": self.batch,
+            "lr": self.lr,
+            "seed": self.seed,
+        }
+
+
+def _check_can_start(run: TrainConfig) -> None:
+    """Refuses to replace a finished checkpoint unless `fresh`, and any dataset that cannot be
+    opened (every one is checked before any is loaded); then discards the state when `fresh`."""
+    if run.out.exists() and not run.state_file.exists() and not run.fresh:
         raise TrainingRefused(
-            f"{out} exists and no unfinished run of it ({state_file.name}) is there to resume; "
+            f"{run.out} exists and no unfinished run of it ({run.state_file.name}) is there to resume; "
             "pass another --out, or --overwrite to replace it"
         )
     try:
-        for path in data:  # every dataset is checked before any is loaded
+        for path in run.data:
             open_dataset(path)
     except ValueError as e:
         raise TrainingRefused(str(e)) from e
-    if fresh:
-        state_file.unlink(missing_ok=True)
-    torch.manual_seed(seed)
-    np.random.seed(seed)
-    device = device or torch.device("cpu")
-    autocast = device.type == "cuda" and mixed_precision
-    pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
-    dataset = DemoDataset(data, cfg, pipeline)
-    if len(dataset) < batch:
-        raise TrainingRefused(f"{data}: {len(dataset)} training samples, fewer than one batch of {batch}")
-    policy = GADPPolicy(cfg)
-    policy.state_norm.fit(dataset.state[dataset.rows].numpy())
-    policy.action_norm.fit(dataset.action[dataset.rows].numpy())
-    policy.to(device)
-    opt = torch.optim.AdamW(policy.parameters(), lr=lr, betas=(0.95, 0.999), weight_decay=1e-6)
-    warmup = max(1, int(WARMUP_FRACTION * steps))
-    sched = torch.optim.lr_scheduler.LambdaLR(
-        opt, lambda s: min(1.0, (s + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * min(1.0, s / steps)))
-    )
-    ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
-    run = {
-        "config": cfg.to_json(),
-        "data": [str(Path(p).resolve()) for p in data],
-        "samples": len(dataset),
-        "steps": steps,
-        "batch": batch,
-        "lr": lr,
-        "seed": seed,
-    }
-    step = 0
-    if state_file.exists():  # resume, but only the same run
+    if run.fresh:
+        run.state_file.unlink(missing_ok=True)
+
+
+@dataclass
+class _Trainer:
+    """The optimised parts of a run, saved together and resumed together."""
+
+    policy: GADPPolicy
+    opt: torch.optim.Optimizer
+    sched: torch.optim.lr_scheduler.LambdaLR
+    ema: EMAModel
+
+    @staticmethod
+    def for_policy(policy: GADPPolicy, run: TrainConfig) -> _Trainer:
+        opt = torch.optim.AdamW(policy.parameters(), lr=run.lr, betas=(0.95, 0.999), weight_decay=1e-6)
+        warmup = max(1, int(WARMUP_FRACTION * run.steps))
+        sched = torch.optim.lr_scheduler.LambdaLR(
+            opt,
+            lambda s: min(1.0, (s + 1) / warmup) * 0.5 * (1 + math.cos(math.pi * min(1.0, s / run.steps))),
+        )
+        ema = EMAModel(policy.parameters(), power=0.75, decay=0.9999, use_ema_warmup=True)
+        return _Trainer(policy, opt, sched, ema)
+
+    def resume(self, state_file: Path, identity: dict, device: torch.device) -> int:
+        """The step the run's saved state reached (0 without one); refuses another run's state."""
+        if not state_file.exists():
+            return 0
         saved = torch.load(state_file, map_location=device, weights_only=False)
-        if saved.get("run") != run:
+        if saved.get("run") != identity:
             raise TrainingRefused(
                 f"{state_file} belongs to another run (config, data, steps, batch, lr or seed differ); "
                 "`gadp train --overwrite` starts afresh"
             )
-        policy.load_state_dict(saved["policy"])
-        opt.load_state_dict(saved["opt"])
-        sched.load_state_dict(saved["sched"])
-        ema.load_state_dict(saved["ema"])
-        step = saved["step"]
-    loader_gen = torch.Generator().manual_seed(seed + step)
-    augment_gen = torch.Generator().manual_seed(seed + 1 + step)
-    columns = training_columns()
-    t0, losses = time.time(), []
-    with Progress(*columns) as progress:
-        task = progress.add_task("train policy", total=steps, completed=step, loss="")
-        while step < steps:
-            order = torch.randperm(len(dataset), generator=loader_gen)
-            for k in range(0, len(order) - batch + 1, batch):
-                b = {key: v.to(device) for key, v in dataset.batch(order[k : k + batch]).items()}
-                if cfg.cloud_shift_m > 0:
-                    b["points"] = shift_clouds(b["points"], cfg.cloud_shift_m, augment_gen)
-                with torch.autocast("cuda", dtype=torch.bfloat16, enabled=autocast):
-                    loss = policy.loss(b)
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                sched.step()
-                ema.step(policy.parameters())
-                step += 1
-                losses.append(loss.item())
-                progress.update(task, completed=step, loss=f"loss {np.mean(losses[-50:]):.4f}")
-                if step % 500 == 0 or step == steps:
-                    tmp = state_file.with_suffix(".tmp")
-                    torch.save(
-                        {
-                            "policy": policy.state_dict(),
-                            "opt": opt.state_dict(),
-                            "sched": sched.state_dict(),
-                            "ema": ema.state_dict(),
-                            "step": step,
-                            "run": run,
-                        },
-                        tmp,
-                    )
-                    os.replace(tmp, state_file)  # a crash mid-write never leaves a broken state
-                if step >= steps:
-                    break
+        self.policy.load_state_dict(saved["policy"])
+        self.opt.load_state_dict(saved["opt"])
+        self.sched.load_state_dict(saved["sched"])
+        self.ema.load_state_dict(saved["ema"])
+        return saved["step"]
+
+    def save(self, state_file: Path, identity: dict, step: int) -> None:
+        tmp = state_file.with_suffix(".tmp")
+        torch.save(
+            {
+                "policy": self.policy.state_dict(),
+                "opt": self.opt.state_dict(),
+                "sched": self.sched.state_dict(),
+                "ema": self.ema.state_dict(),
+                "step": step,
+                "run": identity,
+            },
+            tmp,
+        )
+        os.replace(tmp, state_file)  # a crash mid-write never leaves a broken state
+
+
+def train(cfg: PolicyConfig, run: TrainConfig, device: torch.device | None = None) -> dict:
+    """Trains on the successful episodes of the `run.data` datasets; the checkpoint's record
+    lists their seeds, objects, grippers and start poses (`gadp eval` refuses those seeds). On the
+    CPU everything is float32; on CUDA with `run.mixed_precision` the forward pass runs in bfloat16
+    autocast (the weights and the optimizer stay float32). A run resumes from the state it saves
+    beside `run.out` every `STATE_EVERY_STEPS` steps (only the same run); `run.fresh` discards that
+    state instead. A finished run removes its state, so a checkpoint at `out` without one is
+    finished: it is replaced only when `fresh` (the default `out` of `gadp train` is the shipped
+    checkpoint)."""
+    _check_can_start(run)
+    torch.manual_seed(run.seed)
+    np.random.seed(run.seed)
+    device = device or torch.device("cpu")
+    autocast = device.type == "cuda" and run.mixed_precision
+    pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
+    dataset = DemoDataset(list(run.data), cfg, pipeline)
+    if len(dataset) < run.batch:
+        raise TrainingRefused(
+            f"{list(run.data)}: {len(dataset)} training samples, fewer than one batch of {run.batch}"
+        )
+    policy = GADPPolicy(cfg)
+    policy.state_norm.fit(dataset.state[dataset.rows].numpy())
+    policy.action_norm.fit(dataset.action[dataset.rows].numpy())
+    policy.to(device)
+    trainer = _Trainer.for_policy(policy, run)
+    identity = run.identity(cfg, len(dataset))
+    step = trainer.resume(run.state_file, identity, device)
+    t0 = time.time()
+    losses = _optimise(trainer, dataset, run, (step, identity), (device, autocast))
     record = {
-        "command": command,
-        "data": [str(p) for p in data],
+        "command": run.command,
+        "data": [str(p) for p in run.data],
         "training_data": dataset.provenance,
         "episodes_samples": len(dataset),
-        "steps": steps,
-        "batch": batch,
-        "lr": lr,
-        "seed": seed,
+        "steps": run.steps,
+        "batch": run.batch,
+        "lr": run.lr,
+        "seed": run.seed,
         "final_loss_mean_last_100": float(np.mean(losses[-100:])) if losses else None,
         "train_seconds_this_run": round(time.time() - t0, 1),
         "device": str(device),
         "mixed_precision": "bfloat16 autocast" if autocast else "off",
         "torch": torch.__version__,
     }
-    ema.copy_to(policy.parameters())
-    save_policy(policy.cpu(), out, record)
-    out.with_suffix(".json").write_text(
+    trainer.ema.copy_to(policy.parameters())
+    save_policy(policy.cpu(), run.out, record)
+    run.out.with_suffix(".json").write_text(
         json.dumps({"config": json.loads(cfg.to_json()), "record": record}, indent=2) + "\n"
     )
-    state_file.unlink(missing_ok=True)
+    run.state_file.unlink(missing_ok=True)
     return record
+
+
+def _optimise(
+    trainer: _Trainer,
+    dataset: DemoDataset,
+    run: TrainConfig,
+    start: tuple[int, dict],
+    where: tuple[torch.device, bool],
+) -> list[float]:
+    """Steps from `start = (step, identity)` to `run.steps` on `where = (device, autocast)`, saving
+    the state every `STATE_EVERY_STEPS` and at the end; returns this session's losses."""
+    step, identity = start
+    device, autocast = where
+    policy, cfg = trainer.policy, trainer.policy.cfg
+    loader_gen = torch.Generator().manual_seed(run.seed + step)
+    augment_gen = torch.Generator().manual_seed(run.seed + 1 + step)
+    losses: list[float] = []
+    with Progress(*training_columns()) as progress:
+        task = progress.add_task("train policy", total=run.steps, completed=step, loss="")
+        while step < run.steps:
+            order = torch.randperm(len(dataset), generator=loader_gen)
+            for k in range(0, len(order) - run.batch + 1, run.batch):
+                b = {key: v.to(device) for key, v in dataset.batch(order[k : k + run.batch]).items()}
+                if cfg.cloud_shift_m > 0:
+                    b["points"] = shift_clouds(b["points"], cfg.cloud_shift_m, augment_gen)
+                with torch.autocast("cuda", dtype=torch.bfloat16, enabled=autocast):
+                    loss = policy.loss(b)
+                trainer.opt.zero_grad()
+                loss.backward()
+                trainer.opt.step()
+                trainer.sched.step()
+                trainer.ema.step(policy.parameters())
+                step += 1
+                losses.append(loss.item())
+                progress.update(task, completed=step, loss=f"loss {np.mean(losses[-50:]):.4f}")
+                if step % STATE_EVERY_STEPS == 0 or step == run.steps:
+                    trainer.save(run.state_file, identity, step)
+                if step >= run.steps:
+                    break
+    return losses
 
 
 def export_checkpoint(state_file: Path, out: Path, command: str) -> dict:
     """Writes the EMA weights of an unfinished run's last saved state (`*.train-state.pt`, every
-    500 steps) as a checkpoint, recording the step it stopped at."""
+    `STATE_EVERY_STEPS`) as a checkpoint, recording the step it stopped at."""
     saved = torch.load(state_file, map_location="cpu", weights_only=False)
     run = saved["run"]
     policy = GADPPolicy(PolicyConfig.from_json(run["config"]))
