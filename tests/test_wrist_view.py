@@ -12,6 +12,7 @@ from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
+from gadp_stack.sim.sensing import wrist_depth
 
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "grippers"
 
@@ -66,11 +67,11 @@ def test_the_reprojection_matches_the_wrist_camera_moved_to_the_base_grippers_of
         # G0's TCP is 20 cm long: the camera sits 6 cm higher above a 26 cm gripper's TCP, 7 cm lower
         # above a 13 cm one's.
         assert shift == pytest.approx(0.06 if forward else -0.07, abs=0.005)
-        reprojected = shifted_depth(sim._wrist_depth(wrist), shift)
+        reprojected = shifted_depth(wrist_depth(sim.cell, wrist, sim.config.wrist_self_filter), shift)
         camera = sim.model.camera("wrist").id
         sim.model.cam_pos[camera][2] += shift  # the mount's z points down the tool
         mujoco.mj_forward(sim.model, sim.data)
-        moved = sim._wrist_depth(wrist)
+        moved = wrist_depth(sim.cell, wrist, sim.config.wrist_self_filter)
         error = np.abs(reprojected - moved)
         assert np.median(error) < 1e-3
         assert np.mean(error < 5e-3) > 0.9

@@ -21,6 +21,15 @@ def proprio(cell: GripperCell, base_tcp_length_m: float) -> np.ndarray:
     return np.concatenate([base_frame_tcp, euler_xyz(rot), [jaw_width(cell.model, d, cell.pads)]])
 
 
+def wrist_depth(cell: GripperCell, wrist: cam.Camera, self_filtered: bool) -> np.ndarray:
+    """The wrist depth image, with the pixels that see the robot itself filled when
+    `self_filtered` (one render pass either way: the depth pass already draws segment colours)."""
+    if not self_filtered:
+        return wrist.render_depth(cell.data)
+    geom_ids, depth = wrist.render(cell.data, segmentation=True)
+    return cam.fill_robot_pixels(depth, wrist.robot_mask(geom_ids, cell.robot_body_geom))
+
+
 class FrameCapture:
     """The newest camera frames, rendered at most once per camera period."""
 
@@ -42,7 +51,7 @@ class FrameCapture:
         self.frames = {
             "front_depth": depth,
             "point_cloud": cam.crop_and_sample(world, cfg.point_count, seed=seed),
-            "wrist_depth": self._wrist_depth(cell, wrist),
+            "wrist_depth": wrist_depth(cell, wrist, cfg.wrist_self_filter),
             "camera_time_s": d.time,
             "wrist_rgb": wrist.render_rgb(d) if cfg.wrist_rgb else None,
             "front_rgb": front.render_rgb(d) if cfg.front_rgb else None,
@@ -52,11 +61,3 @@ class FrameCapture:
             self.frames["point_cloud_self_filtered"] = cam.crop_and_sample(
                 world[keep], cfg.point_count, seed=seed
             )
-
-    def _wrist_depth(self, cell: GripperCell, wrist: cam.Camera) -> np.ndarray:
-        """The wrist depth image, self-filtered when `wrist_self_filter` (one render pass either
-        way: the depth pass already draws segment colours)."""
-        if not self.config.wrist_self_filter:
-            return wrist.render_depth(cell.data)
-        geom_ids, depth = wrist.render(cell.data, segmentation=True)
-        return cam.fill_robot_pixels(depth, wrist.robot_mask(geom_ids, cell.robot_body_geom))
