@@ -6,6 +6,7 @@ import json
 import os
 import shutil
 import subprocess
+from pathlib import Path
 
 import av
 import numpy as np
@@ -15,8 +16,10 @@ import pytest
 import zarr
 
 from conftest import run_gadp
+from gadp_stack.cli import main
 from gadp_stack.core import GripperProfile
 from gadp_stack.data.collect import collect
+from gadp_stack.data.dataset import DemoWriter
 from gadp_stack.data.lerobot_export import LeRobotExportError, export_lerobot
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.sim.env import SimConfig
@@ -54,6 +57,7 @@ def source_arrays(path) -> dict[str, np.ndarray]:
     return arrays
 
 
+@pytest.mark.slow  # the emulator collects the dataset
 def test_the_export_has_lerobots_files_and_the_sources_frames(collected, exported):
     src = source_arrays(collected)
     ends = src["episode_ends"]
@@ -132,6 +136,7 @@ def test_the_export_has_lerobots_files_and_the_sources_frames(collected, exporte
         assert error < 8, f"{key}: decoded frames differ from the source by {error:.1f} levels on average"
 
 
+@pytest.mark.slow  # the emulator collects the dataset
 def test_a_dataset_without_the_fixed_camera_exports_the_wrist_video_only(collected, tmp_path):
     """Datasets collected before the DP baseline have no data/front_rgb. Exported in this process,
     which keeps its scheduling policy (SVT-AV1 switches a root caller's thread to SCHED_FIFO 99)."""
@@ -143,6 +148,49 @@ def test_a_dataset_without_the_fixed_camera_exports_the_wrist_video_only(collect
     assert (os.sched_getscheduler(0), os.sched_getparam(0)) == scheduling
     assert [k for k, f in info["features"].items() if f["dtype"] == "video"] == ["observation.images.wrist"]
     assert not (tmp_path / "lerobot" / "videos" / "observation.images.front").exists()
+
+
+@pytest.fixture(scope="module")
+def synthetic(tmp_path_factory):
+    """A small dataset written by the collector's own writer from random arrays (no emulator):
+    two episodes of four steps at 2 Hz, both cameras."""
+    out = tmp_path_factory.mktemp("synthetic") / "demos.zarr"
+    write_synthetic(out)
+    return out
+
+
+def write_synthetic(out, image_size=(24, 32), episodes=2, steps=4):
+    writer = DemoWriter(out, 16, image_size, False, front_size=image_size)
+    rng = np.random.default_rng(0)
+    for e in range(episodes):
+        writer.add_episode(
+            [
+                {
+                    "point_cloud": rng.random((16, 3)),
+                    "point_cloud_self_filtered": rng.random((16, 3)),
+                    "wrist_rgb": rng.integers(0, 256, (*image_size, 3)),
+                    "front_rgb": rng.integers(0, 256, (*image_size, 3)),
+                    "wrist_depth": rng.random(image_size),
+                    "state": rng.random(7),
+                    "action": rng.random(8),
+                    "timestamp": 0.5 * i,
+                    "camera_timestamp": 0.5 * i,
+                }
+                for i in range(steps)
+            ],
+            {
+                "seed": e,
+                "success": True,
+                "cause": "success",
+                "collisions": 0,
+                "min_clearance_m": 0.01,
+                "object_pose": [0.5, 0.0, 0.0],
+                "start_offset_m": [0.0, 0.0, 0.0],
+                "object": "block",
+                "gripper": "G0",
+            },
+            "profile-id",
+        )
 
 
 def corrupt_timestamps(root):
@@ -157,27 +205,128 @@ def corrupt_format(root):
     root.attrs["format"] = "something-else"
 
 
-@pytest.mark.parametrize(
-    ("corrupt", "named"),
-    [
-        (corrupt_timestamps, "data/timestamp"),
-        (corrupt_episode_ends, "meta/episode_ends"),
-        (corrupt_format, "attrs.format"),
-    ],
-    ids=["uneven-timestamps", "short-episode-ends", "not-a-gadp-dataset"],
-)
-def test_a_damaged_dataset_is_refused_naming_its_field(collected, tmp_path, corrupt, named):
+def nan_timestamp(root):
+    root["data/timestamp"][1] = np.nan
+
+
+def still_timestamps(root):
+    root["data/timestamp"][:] = 0.0
+
+
+def replace_array(key, values):
+    def replace(root):
+        group, name = key.rsplit("/", 1)
+        data = values(root)
+        del root[group][name]
+        root[group].create_array(name, data=data)
+
+    return replace
+
+
+def set_episodes(value):
+    def change(root):
+        root.attrs["episodes"] = value(root.attrs["episodes"])
+
+    return change
+
+
+def one_record(i, **fields):
+    return set_episodes(lambda records: [({**r, **fields} if k == i else r) for k, r in enumerate(records)])
+
+
+def damaged_chunk(root):
+    folder = Path(root.store.root) / "data" / "state"
+    next(f for f in sorted(folder.iterdir()) if not f.name.startswith(".")).write_bytes(b"not blosc")
+
+
+def broken_attributes(root):
+    (Path(root.store.root) / ".zattrs").write_text("{not json")
+
+
+DAMAGE = {
+    "uneven-timestamps": (corrupt_timestamps, "data/timestamp steps"),
+    "short-episode-ends": (corrupt_episode_ends, "meta/episode_ends ends at 7"),
+    "not-a-gadp-dataset": (corrupt_format, "attrs.format"),
+    "nan-timestamp": (nan_timestamp, "data/timestamp[1] = nan: not finite"),
+    "still-timestamps": (still_timestamps, "data/timestamp[0..1] = 0.0, 0.0: not increasing"),
+    "episode-ends-2d": (
+        replace_array("meta/episode_ends", lambda r: np.stack([r["meta/episode_ends"][:]] * 2, axis=1)),
+        "meta/episode_ends has shape (2, 2)",
+    ),
+    "episode-ends-fractional": (
+        replace_array("meta/episode_ends", lambda r: r["meta/episode_ends"][:] + 0.5),
+        "meta/episode_ends has dtype float64",
+    ),
+    "state-of-strings": (
+        replace_array("data/state", lambda r: np.full(r["data/state"].shape, "x")),
+        "data/state has dtype <U1",
+    ),
+    "camera-of-floats": (
+        replace_array("data/front_rgb", lambda r: np.zeros(r["data/front_rgb"].shape, np.float32)),
+        "data/front_rgb has dtype float32",
+    ),
+    "episodes-not-a-list": (set_episodes(lambda _: 5), "attrs.episodes has type int"),
+    "episodes-a-mapping": (set_episodes(lambda r: {"a": r[0], "b": r[1]}), "attrs.episodes has type dict"),
+    "record-not-a-mapping": (set_episodes(lambda r: [r[0], "seed"]), "attrs.episodes[1] has type str"),
+    "record-missing-fields": (
+        set_episodes(lambda r: [r[0], {"seed": 1}]),
+        "attrs.episodes[1] has no success",
+    ),
+    "record-field-of-another-type": (
+        one_record(1, seed="one"),
+        "attrs.episodes[1].seed = 'one' has type str",
+    ),
+    "damaged-chunk": (damaged_chunk, "data/state: a chunk cannot be read"),
+    "broken-attributes": (broken_attributes, "its zarr metadata is not JSON"),
+}
+
+
+@pytest.mark.parametrize(("damage", "named"), list(DAMAGE.values()), ids=list(DAMAGE))
+def test_a_damaged_dataset_is_refused_naming_its_field(
+    synthetic, tmp_path, damage, named, capsys, monkeypatch
+):
+    monkeypatch.setenv("COLUMNS", "1000")  # the command's messages on one line each, however long
     damaged = tmp_path / "damaged.zarr"
-    shutil.copytree(collected, damaged)
-    corrupt(zarr.open_group(str(damaged), mode="r+"))
+    shutil.copytree(synthetic, damaged)
+    damage(zarr.open_group(str(damaged), mode="r+"))
     out = tmp_path / "lerobot"
-    with pytest.raises(LeRobotExportError, match=named) as refused:
+    with pytest.raises(LeRobotExportError) as refused:
         export_lerobot(damaged, out, show_progress=False)
-    assert str(damaged) in str(refused.value)
+    assert named in str(refused.value) and str(damaged) in str(refused.value)
     assert list(tmp_path.iterdir()) == [damaged], "a refused export leaves nothing behind"
+    # The command: exit 2 and the same message, never a traceback (an exception would end this test).
+    capsys.readouterr()
+    assert main(["export", "lerobot", str(damaged), str(out)]) == 2
+    assert f"refused {refused.value}" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == [damaged]
 
 
-def test_an_export_failing_while_it_writes_leaves_nothing_behind(collected, tmp_path, monkeypatch):
+def test_frames_the_video_encoder_refuses_are_named_with_their_size(tmp_path, capsys):
+    tiny = tmp_path / "tiny.zarr"
+    write_synthetic(tiny, image_size=(2, 2))  # SVT-AV1 refuses 2x2 frames (and 3x2, not 2x3)
+    with pytest.raises(
+        LeRobotExportError, match="data/wrist_rgb: the libsvtav1 encoder refused its 2x2 frames"
+    ):
+        export_lerobot(tiny, tmp_path / "lerobot", show_progress=False)
+    assert main(["export", "lerobot", str(tiny), str(tmp_path / "lerobot")]) == 2
+    assert "refused" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == [tiny]
+
+
+def test_an_output_inside_the_dataset_is_refused(synthetic, tmp_path):
+    before = sorted(p.relative_to(synthetic) for p in synthetic.rglob("*"))
+    with pytest.raises(LeRobotExportError, match="inside the dataset"):
+        export_lerobot(synthetic, synthetic / "lerobot", show_progress=False)
+    assert sorted(p.relative_to(synthetic) for p in synthetic.rglob("*")) == before, "the source is untouched"
+
+
+def test_the_synthetic_dataset_exports(synthetic, tmp_path):
+    """The refusals above are of damage alone: the undamaged dataset exports."""
+    info = export_lerobot(synthetic, tmp_path / "lerobot", show_progress=False)
+    assert (info["total_episodes"], info["total_frames"], info["fps"]) == (2, 8, 2)
+
+
+def test_an_export_failing_while_it_writes_leaves_nothing_behind(synthetic, tmp_path, monkeypatch):
     import gadp_stack.data.lerobot_export as lerobot_export
 
     def fail(*_args, **_kwargs):
@@ -185,33 +334,42 @@ def test_an_export_failing_while_it_writes_leaves_nothing_behind(collected, tmp_
 
     monkeypatch.setattr(lerobot_export, "write_videos", fail)
     with pytest.raises(OSError, match="disk full"):
-        export_lerobot(collected, tmp_path / "lerobot", show_progress=False)
+        export_lerobot(synthetic, tmp_path / "lerobot", show_progress=False)
     assert list(tmp_path.iterdir()) == [], "the partial export is removed"
 
 
-def test_the_command_refuses_bad_input_with_exit_code_2(collected, exported, tmp_path):
+def test_the_command_refuses_bad_input_with_exit_code_2(synthetic, tmp_path, capsys, monkeypatch):
+    """In this process (an exception would end the test: no traceback reaches the user), then one
+    case through a real `gadp` process."""
+    monkeypatch.setenv("COLUMNS", "1000")
     (tmp_path / "plain").mkdir()
     (tmp_path / "file.txt").write_text("not a dataset")
+    (tmp_path / "taken").mkdir()
     cases = {
         (tmp_path / "missing.zarr", tmp_path / "out1"): "no such dataset",
         (tmp_path / "file.txt", tmp_path / "out2"): "not a folder",
         (tmp_path / "plain", tmp_path / "out3"): "not a zarr group",
-        (collected, exported): "already exists",
+        (synthetic, tmp_path / "taken"): "already exists",
     }
     for (dataset, out), message in cases.items():
-        r = run_gadp("export", "lerobot", str(dataset), str(out))
-        assert r.returncode == 2, (dataset, r.stderr)
+        assert main(["export", "lerobot", str(dataset), str(out)]) == 2, dataset
+        err = capsys.readouterr().err
         named = out if message == "already exists" else dataset
-        assert "refused" in r.stderr and message in r.stderr and str(named) in r.stderr, r.stderr
-        assert "Traceback" not in r.stderr
+        assert "refused" in err and message in err and str(named) in err, err
     assert not any((tmp_path / f"out{i}").exists() for i in (1, 2, 3))
+    # A missing argument or an unknown option: argparse's usage error naming it, exit 2.
+    for extra, error in (([], "the following arguments are required: out"), (["b", "--nope"], "--nope")):
+        with pytest.raises(SystemExit) as usage:
+            main(["export", "lerobot", str(synthetic), *extra])
+        assert usage.value.code == 2 and error in capsys.readouterr().err
     # An OUT that cannot be written is named, with the system's reason, and no traceback.
-    r = run_gadp("export", "lerobot", str(collected), str(tmp_path / "file.txt" / "out"))
+    r = run_gadp("export", "lerobot", str(synthetic), str(tmp_path / "file.txt" / "out"))
     assert r.returncode == 2 and "failed" in r.stderr and "[Errno" in r.stderr, r.stderr
     assert str(tmp_path / "file.txt") in r.stderr
     assert "Traceback" not in r.stderr
 
 
+@pytest.mark.slow  # the emulator collects the dataset
 def test_lerobots_own_dataset_class_reads_the_export(collected, exported, tmp_path):
     if not LEROBOT_PYTHON.exists():
         pytest.fail(f"{LEROBOT_PYTHON} is missing: scripts/setup.sh makes it (scripts/setup-lerobot.sh)")

@@ -33,6 +33,11 @@ def run(args: argparse.Namespace) -> int:
     except OSError as e:  # a file it could not read or write (OUT under a file, no permission, disk full)
         Console(stderr=True).print(f"[red]failed[/red] {escape(str(e))}", highlight=False)
         return 2
+    except KeyboardInterrupt:
+        Console(stderr=True).print(
+            f"interrupted: nothing written at {escape(str(args.out))}", highlight=False
+        )
+        return 130
     cameras = [k for k, f in info["features"].items() if f["dtype"] == "video"]
     print(
         f"wrote {args.out}: LeRobot {info['codebase_version']}, {info['total_episodes']} episodes, "

@@ -92,6 +92,30 @@ class LeRobotExportError(ValueError):
     the file and the field."""
 
 
+# What reading a zarr array raises for a chunk it cannot decode (numcodecs: RuntimeError from
+# blosc, ValueError for a wrong size) besides zarr's own errors; OSError is left to the caller
+# (a file that cannot be read at all).
+_UNREADABLE = (RuntimeError, ValueError, zarr.errors.BaseZarrError)
+
+
+def _array(path: Path, root: zarr.Group, key: str, kinds: str, expected: str) -> zarr.Array:
+    """`root[key]`, refused unless it is an array whose dtype kind is one of `kinds`."""
+    array = root[key]
+    if not isinstance(array, zarr.Array):
+        raise LeRobotExportError(f"{path}: {key} is a group, expected an array of {expected}")
+    if array.dtype.kind not in kinds:
+        raise LeRobotExportError(f"{path}: {key} has dtype {array.dtype}, expected {expected}")
+    return array
+
+
+def read_array(path: Path, array: zarr.Array, key: str, start: int | None = None, end: int | None = None):
+    """`array[start:end]`, or a LeRobotExportError naming the array a damaged chunk is in."""
+    try:
+        return np.asarray(array[start:end])
+    except _UNREADABLE as e:
+        raise LeRobotExportError(f"{path}: {key}: a chunk cannot be read ({type(e).__name__}: {e})") from e
+
+
 @dataclass(frozen=True)
 class Source:
     path: Path
@@ -116,16 +140,25 @@ def read_source(path: Path) -> Source:
         root = open_dataset(path)
     except zarr.errors.BaseZarrError as e:
         raise LeRobotExportError(f"{path}: not a zarr group ({e})") from e
+    except json.JSONDecodeError as e:  # a damaged .zattrs or .zgroup
+        raise LeRobotExportError(f"{path}: its zarr metadata is not JSON ({e})") from e
     except ValueError as e:
         raise LeRobotExportError(str(e)) from e
     for key in ("data/state", "data/action", "data/timestamp", "data/wrist_rgb", "meta/episode_ends"):
         if key not in root:
             raise LeRobotExportError(f"{path}: no {key}")
-    ends = np.asarray(root["meta/episode_ends"][:], dtype=np.int64)
+    ends_array = _array(path, root, "meta/episode_ends", "iu", "integer frame ends")
+    if ends_array.ndim != 1:
+        raise LeRobotExportError(f"{path}: meta/episode_ends has shape {ends_array.shape}, expected (E,)")
+    ends = read_array(path, ends_array, "meta/episode_ends").astype(np.int64)
     if len(ends) == 0 or ends[0] <= 0 or np.any(np.diff(ends) <= 0):
         raise LeRobotExportError(f"{path}: meta/episode_ends = {ends.tolist()}: expected increasing ends > 0")
     frames = int(ends[-1])
     cameras = tuple(k for k in CAMERAS if f"data/{k}" in root)
+    for key in ("state", "action", "timestamp"):
+        _array(path, root, f"data/{key}", "iuf", "numbers")
+    for key in cameras:
+        _array(path, root, f"data/{key}", "u", "(N, H, W, 3) uint8 RGB")
     expected = {"state": (len(STATE_NAMES),), "action": (len(ACTION_NAMES),), "timestamp": ()}
     for key in ("state", "action", "timestamp", *cameras):
         shape = root[f"data/{key}"].shape
@@ -137,27 +170,63 @@ def read_source(path: Path) -> Source:
             raise LeRobotExportError(f"{path}: data/{key} has shape {shape}, expected (N, *{expected[key]})")
         if key in cameras and (len(shape) != 4 or shape[3] != 3 or root[f"data/{key}"].dtype != np.uint8):
             raise LeRobotExportError(f"{path}: data/{key} is not (N, H, W, 3) uint8 RGB ({shape})")
-    records = root.attrs.get("episodes", [])
-    if len(records) != len(ends):
+    records = check_records(path, root.attrs.get("episodes", []), len(ends))
+    timestamps = read_array(path, root["data/timestamp"], "data/timestamp").astype(np.float64)
+    fps = frame_rate(path, timestamps, ends)
+    return Source(path, root, ends, fps, cameras, records)
+
+
+def check_records(path: Path, records: object, episodes: int) -> list[dict]:
+    """attrs.episodes: one record per episode, each with the SOURCE_FIELDS, each field of one type
+    across episodes (it becomes one column of the episode metadata)."""
+    if not isinstance(records, list):
         raise LeRobotExportError(
-            f"{path}: attrs.episodes has {len(records)} records for {len(ends)} episodes in meta/episode_ends"
+            f"{path}: attrs.episodes has type {type(records).__name__}, expected a list of episode records"
+        )
+    if len(records) != episodes:
+        raise LeRobotExportError(
+            f"{path}: attrs.episodes has {len(records)} records for {episodes} episodes in meta/episode_ends"
         )
     for i, record in enumerate(records):
+        if not isinstance(record, dict):
+            raise LeRobotExportError(
+                f"{path}: attrs.episodes[{i}] has type {type(record).__name__}, expected a record (a mapping)"
+            )
         missing = [k for k in SOURCE_FIELDS if k not in record]
         if missing:
             raise LeRobotExportError(f"{path}: attrs.episodes[{i}] has no {', '.join(missing)}")
-    fps = frame_rate(path, np.asarray(root["data/timestamp"][:]), ends)
-    return Source(path, root, ends, fps, cameras, records)
+    for field in SOURCE_FIELDS:
+        values = [r[field] for r in records]
+        try:
+            pa.array(values)
+        except (pa.ArrowInvalid, pa.ArrowTypeError) as e:
+            first = type(values[0])
+            i = next((i for i, v in enumerate(values) if type(v) is not first), 0)
+            raise LeRobotExportError(
+                f"{path}: attrs.episodes[{i}].{field} = {values[i]!r} has type {type(values[i]).__name__}, "
+                f"attrs.episodes[0].{field} type {first.__name__}: a field is one column of the export "
+                f"({e})"
+            ) from e
+    return records
 
 
 def frame_rate(path: Path, timestamps: np.ndarray, ends: np.ndarray) -> int:
     """The whole number of frames per second the steps were recorded at (LeRobot's `fps` is an
     int, and its timestamps are frame_index / fps)."""
+    bad = np.flatnonzero(~np.isfinite(timestamps))
+    if len(bad):
+        raise LeRobotExportError(f"{path}: data/timestamp[{bad[0]}] = {timestamps[bad[0]]}: not finite")
     within_episode = np.ones(len(timestamps) - 1, dtype=bool)
     within_episode[ends[:-1] - 1] = False
     steps = np.diff(timestamps)[within_episode]
     if len(steps) == 0:
         raise LeRobotExportError(f"{path}: every episode has one frame; data/timestamp gives no frame rate")
+    if np.any(steps <= 0):
+        i = int(np.flatnonzero(within_episode)[np.argmax(steps <= 0)])
+        raise LeRobotExportError(
+            f"{path}: data/timestamp[{i}..{i + 1}] = {timestamps[i]}, {timestamps[i + 1]}: "
+            "not increasing within an episode"
+        )
     fps = round(1.0 / float(np.median(steps)))
     if fps < 1 or np.max(np.abs(steps - 1.0 / fps)) > TIMESTAMP_TOLERANCE_S:
         raise LeRobotExportError(
@@ -287,6 +356,10 @@ def export_lerobot(dataset: Path, out: Path, show_progress: bool = True) -> dict
     source = read_source(dataset)
     if out.exists():
         raise LeRobotExportError(f"{out}: already exists; the export writes a new folder")
+    if out.resolve().is_relative_to(dataset.resolve()):
+        raise LeRobotExportError(
+            f"{out}: inside the dataset {dataset}; the export writes a folder outside it"
+        )
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:
@@ -354,8 +427,8 @@ def frame_columns(source: Source, episode_task: np.ndarray) -> dict[str, np.ndar
     episode_of_frame = np.repeat(np.arange(len(ends), dtype=np.int64), lengths)
     frame_index = np.arange(frames, dtype=np.int64) - np.repeat(starts, lengths)
     return {
-        "observation.state": np.asarray(data["state"][:], dtype=np.float32),
-        "action": np.asarray(data["action"][:], dtype=np.float32),
+        "observation.state": read_array(source.path, data["state"], "data/state").astype(np.float32),
+        "action": read_array(source.path, data["action"], "data/action").astype(np.float32),
         "timestamp": (frame_index / source.fps).astype(np.float32),
         "frame_index": frame_index,
         "episode_index": episode_of_frame,
@@ -369,26 +442,41 @@ def write_videos(source: Source, root: Path, show_progress: bool) -> dict[str, l
     histogram per episode."""
     data = source.root["data"]
     histograms = {c: [] for c in source.cameras}
-    writers = {
-        c: VideoWriter(
-            root / VIDEO_PATH.format(video_key=CAMERAS[c], chunk_index=0, file_index=0),
-            source.fps,
-            *data[c].shape[1:3],
-        )
-        for c in source.cameras
-    }
+    writers = {}
+    for c in source.cameras:
+        path = root / VIDEO_PATH.format(video_key=CAMERAS[c], chunk_index=0, file_index=0)
+        with encoder_refusal(source, c):
+            writers[c] = VideoWriter(path, source.fps, *data[c].shape[1:3])
     progress_columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
     with Progress(*progress_columns, disable=not show_progress) as progress:
         bar = progress.add_task(f"export {source.path.name} videos", total=len(source.episode_ends))
         for start, end in zip(source.episode_starts, source.episode_ends, strict=True):
             for camera, writer in writers.items():
-                images = np.asarray(data[camera][start:end])
-                writer.append(images)
+                images = read_array(source.path, data[camera], f"data/{camera}", start, end)
+                with encoder_refusal(source, camera):
+                    writer.append(images)
                 histograms[camera].append(channel_histogram(images))
             progress.advance(bar)
-    for writer in writers.values():
-        writer.close()
+    for camera, writer in writers.items():
+        with encoder_refusal(source, camera):
+            writer.close()
     return histograms
+
+
+@contextlib.contextmanager
+def encoder_refusal(source: Source, camera: str) -> Iterator[None]:
+    """An error of the video encoder (SVT-AV1 refuses some frame sizes, 2x2 among them) as a
+    LeRobotExportError naming the camera and its frame size; an error writing the file stays an
+    OSError."""
+    try:
+        yield
+    except av.error.FFmpegError as e:
+        if isinstance(e, OSError):
+            raise
+        h, w = source.root["data"][camera].shape[1:3]
+        raise LeRobotExportError(
+            f"{source.path}: data/{camera}: the {VIDEO_CODEC} encoder refused its {h}x{w} frames ({e})"
+        ) from e
 
 
 def features(source: Source, root: Path) -> dict[str, dict]:
