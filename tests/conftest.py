@@ -14,8 +14,91 @@ import pytest
 
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
+from gadp_stack.stack.registry import NODE_NAMES
 
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "grippers"
+
+
+# The tiers (pyproject.toml's markers): a test that starts what a mark names carries the mark, so
+# that `make check` (none of them) never runs it. Cheap to see at the call: the command line of a
+# process the test starts, and the emulator (PandaSim) built in the test's own process.
+GADP_COMMANDS_MARKED = {
+    "run": "stack",  # starts the stack's nodes
+    "soak": "stack",
+    "view": "stack",  # a viewer server, with rerun's own processes
+    "bench stack": "stack",
+    "collect": "slow",  # emulator episodes
+    "eval": "slow",
+    "sim": "slow",
+    "bench sim": "slow",
+    "bench policy": "slow",  # benches: long runs
+    "bench projection": "slow",
+    "grasp-stability": "slow",
+    "train": "slow",  # training
+    "train-grasp": "slow",
+}
+
+
+def marks_needed(args) -> list[tuple[str, str]]:
+    """The (mark, what) pairs a process started with `args` needs its test to carry."""
+    argv = [str(a) for a in ([args] if isinstance(args, str | os.PathLike) else args)]
+    words = " ".join(argv).split()
+    needed = []
+    if any(Path(w).name == "netns.sh" for w in words) or words[:2] in (["ip", "netns"], ["tc", "qdisc"]):
+        needed.append(("root", "network namespaces"))
+    if any(Path(w).name in ("chromium", "browser_viewer.py") for w in words):
+        needed.append(("browser", "a browser"))
+    if "gadp_stack.stack" in words and set(words[words.index("gadp_stack.stack") + 1 :][:1]) & set(
+        NODE_NAMES
+    ):
+        needed.append(("stack", "a stack node"))
+    if "gadp_stack.cli" in words:
+        command = [w for w in words[words.index("gadp_stack.cli") + 1 :] if not w.startswith("-")][:2]
+        for key in (" ".join(command), command[0] if command else ""):
+            if key in GADP_COMMANDS_MARKED:
+                needed.append((GADP_COMMANDS_MARKED[key], f"gadp {key}"))
+                break
+    return needed
+
+
+@contextlib.contextmanager
+def tier_guard(item: pytest.Item):
+    """Fails a test that starts a stack, a browser or network namespaces, or builds the emulator
+    (a PandaSim: for an episode or to measure a hand), without the mark that keeps it out of
+    `make check`; held over the test's setup (its fixtures, of any scope) and its call."""
+    marks = {m.name for m in item.iter_markers()}
+
+    class MarkedPopen(subprocess.Popen):
+        def __init__(self, args, *rest, **options):
+            for mark, what in marks_needed(args):
+                if mark not in marks:
+                    pytest.fail(f"{item.nodeid} starts {what} ({args}) without @pytest.mark.{mark}", False)
+            super().__init__(args, *rest, **options)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(subprocess, "Popen", MarkedPopen)
+        env = sys.modules.get("gadp_stack.sim.env")  # None: nothing has imported the emulator
+        if "slow" not in marks and env is not None:
+            build = env.PandaSim.__init__
+
+            def unmarked(self, *args, **options):
+                pytest.fail(f"{item.nodeid} builds the emulator (PandaSim) without @pytest.mark.slow", False)
+                build(self, *args, **options)
+
+            patch.setattr(env.PandaSim, "__init__", unmarked)
+        yield
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_setup(item):
+    with tier_guard(item):
+        return (yield)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_call(item):
+    with tier_guard(item):
+        return (yield)
 
 
 def gadp_env(columns: int | None = 250) -> dict[str, str]:

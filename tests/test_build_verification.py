@@ -13,6 +13,7 @@ from gadp_stack.sim.grippers import GripperBuildError
 from gadp_stack.sim.scene import SceneConfig
 
 
+@pytest.mark.slow
 def test_a_profile_whose_fingertip_reach_is_13_mm_short_of_the_built_hand_is_refused():
     # The 2F-85's reach measured with the jaw open (18.8 mm) instead of the deepest over its stroke
     # (32 mm): the projection would keep the fingertips 13 mm too low, 0.3 mm above the table.
@@ -31,10 +32,12 @@ def test_a_profile_whose_fingertip_reach_is_13_mm_short_of_the_built_hand_is_ref
     assert isinstance(e, ValueError)
 
 
+@pytest.mark.slow
 def test_a_shipped_profile_passes():
     verify_build(GripperProfile.load(gripper_profile_path("G0")), SceneConfig())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "scene",
     [SceneConfig(fingertip_reach_error_m=0.005), SceneConfig(tcp_length_error_m=0.01)],

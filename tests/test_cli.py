@@ -3,6 +3,8 @@
 import json
 import subprocess
 
+import pytest
+
 from conftest import FIXTURES, run_gadp
 from gadp_stack.paths import PROFILE_SCHEMA, REPO_ROOT
 
@@ -39,6 +41,7 @@ def test_demo_shows_every_gripper_safe():
         assert name in r.stdout
 
 
+@pytest.mark.slow
 def test_bench_projection_prints_json_and_writes_its_figures_and_cdf(tmp_path):
     out = tmp_path / "bench"
     r = gadp("bench", "projection", "--calls", "20", "--reference-calls", "3", "--json", "--out", str(out))
@@ -54,6 +57,7 @@ def test_bench_projection_prints_json_and_writes_its_figures_and_cdf(tmp_path):
     assert (out / "latency_cdf.png").read_bytes().startswith(b"\x89PNG")
 
 
+@pytest.mark.slow
 def test_bench_policy_times_an_untrained_preset_without_a_checkpoint():
     r = gadp(
         "bench", "policy", "--preset", "cpu", "--calls", "3", "--json", "--checkpoint", "none.safetensors"
@@ -68,3 +72,19 @@ def test_bench_policy_times_an_untrained_preset_without_a_checkpoint():
         "eager + reference IPOPT projection",
     ]
     assert all(v["p50_ms"] > 0 and v["projection_ms"] > 0 for v in printed["variants"])
+
+
+def test_run_refuses_a_baseline_checkpoint_before_it_starts_a_node(monkeypatch, capsys):
+    """`gadp run` checks the checkpoint of the host that runs the policy node, then starts nodes."""
+    from gadp_stack.cli import main
+    from gadp_stack.stack import launch
+
+    def started(*_args, **_kwargs):
+        raise AssertionError("gadp run started the stack")
+
+    monkeypatch.setattr(launch, "run", started)
+    monkeypatch.setenv("COLUMNS", "250")
+    profile = REPO_ROOT / "tests" / "fixtures" / "profiles" / "invalid-baseline-checkpoint.yaml"
+    assert main(["run", str(profile)]) == 2
+    err = capsys.readouterr().err
+    assert f"refused {profile}: checkpoint: a dp3 checkpoint" in err, err

@@ -16,6 +16,8 @@ from gadp_stack.sim.motion import START_OFFSET_MAX_M, START_OFFSET_MIN_M
 from gadp_stack.sim.scene import BIN_WALL_THICKNESS_M, SceneConfig
 from gadp_stack.sim.task import PLACE_REST_S
 
+pytestmark = pytest.mark.slow  # emulator episodes
+
 
 @pytest.fixture(scope="module")
 def sim():

@@ -10,6 +10,8 @@ import pytest
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.checkpoint import read_config
 
+pytestmark = pytest.mark.slow  # evaluation runs in a subprocess
+
 
 def test_eval_writes_episodes_table_and_video(tmp_path):
     out = tmp_path / "eval"

@@ -25,6 +25,8 @@ from gadp_stack.experiments.matrix import MatrixRow, run_matrix
 from gadp_stack.experiments.spec import EvalSpec
 from gadp_stack.policy.config import shipped_checkpoint
 
+pytestmark = pytest.mark.slow  # a Ray head and evaluation runs
+
 RAY = Path(sys.executable).with_name("ray")
 START_TIMEOUT_S = 120.0
 

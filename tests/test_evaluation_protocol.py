@@ -133,6 +133,7 @@ def test_no_gstar_needs_an_rgb_checkpoint_and_an_rgb_checkpoint_needs_it(tmp_pat
         spec(rgb, randomize=False, ablation="nope")
 
 
+@pytest.mark.slow
 def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written(tmp_path):
     path = checkpoint(tmp_path)
     out = tmp_path / "eval"

@@ -23,6 +23,7 @@ def project_to_image(sim, camera, point):
 
 # The register of the shipped weights: in G0's own view (their training conditions) the G* disk
 # lies on the block's top face. An earlier network trained on flipped depth missed it by 10 px.
+@pytest.mark.slow
 @pytest.mark.parametrize("offset", [(0.02, -0.01), (-0.015, 0.01)])
 def test_gstar_disk_lies_on_the_block_in_g0s_wrist_view(offset):
     """In the network's training conditions (G0, the block): the disk's centre falls on the block's

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -35,6 +36,7 @@ def test_the_histogram_keeps_only_values_above_the_floor():
     assert np.isclose(h[0], 1 / 3) and np.isclose(h[-1], 2 / 3)
 
 
+@pytest.mark.slow
 def test_a_small_measurement_compares_each_condition_with_the_first(tmp_path):
     conditions = (
         Condition("G0 block 20", "G0", "block", 0.20),

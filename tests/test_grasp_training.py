@@ -41,6 +41,7 @@ def built_cells(monkeypatch):
     return built
 
 
+@pytest.mark.slow
 def test_training_renders_mount_only_g0_on_the_block_and_procedural_shapes(built_cells):
     data = render_training_set(8, seed=0, scene=SMALL, samples_per_shape=2)
     assert len(data) == 8 and data.depth.shape == (8, 48, 64)
@@ -58,6 +59,7 @@ def test_training_renders_mount_only_g0_on_the_block_and_procedural_shapes(built
     np.testing.assert_allclose(data.cos[positive] ** 2 + data.sin[positive] ** 2, 1.0, atol=1e-5)
 
 
+@pytest.mark.slow
 def test_labels_mark_the_object_where_the_depth_image_shows_it():
     # The block's top face (z = 5 cm) covers the disk around its axis: every labelled pixel must
     # see it in the depth image too, else labels and image are out of register.
@@ -74,6 +76,7 @@ def test_labels_mark_the_object_where_the_depth_image_shows_it():
         cell.close()
 
 
+@pytest.mark.slow
 def test_held_out_and_evaluation_renders_use_seeds_disjoint_from_training(built_cells):
     held_out = render_training_set(4, seed=0, scene=SMALL, held_out=True, samples_per_shape=4)
     train_shapes = render_training_set(4, seed=0, scene=SMALL, samples_per_shape=4).shapes
@@ -98,6 +101,7 @@ SHAPES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shape", SHAPES, ids=lambda s: s.kind)
 def test_procedural_shapes_build_and_rest_on_the_table(shape):
     scene = SceneConfig(object="procedural", shape=shape, randomize_object=True, object_yaw_range_rad=np.pi)
@@ -149,6 +153,7 @@ def test_bad_shape_parameters_are_refused_naming_the_field(make, field):
         make()
 
 
+@pytest.mark.slow
 def test_train_record_names_the_training_set_and_the_transfer_per_gripper(tmp_path):
     out = tmp_path / "ggcnn.safetensors"
     record = train(6, 1, 4, 0, out, eval_samples=1, eval_grippers=["G0", "G4"])

@@ -66,6 +66,7 @@ def test_fixtures_span_the_intended_designs():
     assert profiles["extra-2f85-long"].kind == "robotiq_2f85"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", EXTRA, ids=lambda p: p.stem)
 def test_every_fixture_builds_and_measures_within_its_tolerance(path):
     profile = GripperProfile.load(path)
@@ -85,6 +86,7 @@ def test_franka_rest_pose_is_a_valid_closed_jaw(path):
         assert model.jnt_type[joint.id] == mujoco.mjtJoint.mjJNT_SLIDE
 
 
+@pytest.mark.slow
 def test_long_narrow_hand_opens_to_its_max_width_and_closes_to_its_min_width():
     profile = GripperProfile.load(FIXTURES / "extra-long-narrow.yaml")
     opened = {m.quantity: m for m in measure(profile)}["max_width_m"]
@@ -127,6 +129,7 @@ def test_a_kind_without_a_builder_is_refused_naming_the_field():
 
 
 # Corners of the validator's ranges, the bug case first; hypothesis adds drawn cases on top.
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @example(tcp=0.26, max_width=0.06, thickness=0.012, pad_length=0.017, pad_width=0.018, below_fraction=0.5)
 @example(tcp=0.40, max_width=0.01, thickness=0.1, pad_length=0.1, pad_width=0.1, below_fraction=0.5)
@@ -165,6 +168,7 @@ def test_every_accepted_printed_profile_opens_to_its_max_width_or_is_refused(
         assert not mismatches(profile, list(measured.values())), describe(measured.values())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["G0", "G1", "G5"])  # one of each kind
 def test_a_fingertip_reach_error_builds_fingertips_that_much_lower(name):
     import dataclasses
@@ -198,6 +202,7 @@ def test_a_fingertip_reach_error_out_of_range_is_refused_naming_the_field():
     assert (info.value.profile, info.value.field) == ("G1", "fingertip_reach_error_m")
 
 
+@pytest.mark.slow
 def test_the_2f85_squeezes_within_its_datasheet_range_at_its_low_end_and_no_less_than_the_franka():
     left, right = measure_squeeze(GripperProfile.load(gripper_profile_path("G5")))
     assert abs(left - right) < 0.05 * left  # the jaw is centred on the block

@@ -37,6 +37,7 @@ def _trunk_weights(module: torch.nn.Module) -> int:
     return sum(m.weight.numel() for m in module.modules() if isinstance(m, convs))
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None)
 @given(
     levels=st.integers(2, 3),
@@ -76,6 +77,7 @@ def test_at_the_policys_horizon_the_taps_that_meet_only_padding_are_cut():
     assert unet.mid[0].first[0].kernel_size == (cfg.kernel_size,)
 
 
+@pytest.mark.slow
 def test_a_rewritten_sampler_gives_the_eager_samplers_chunks():
     torch.manual_seed(0)
     policy = untrained(TINY)

@@ -23,6 +23,8 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import read_records
 from gadp_stack.paths import REPO_ROOT
 
+pytestmark = [pytest.mark.root, pytest.mark.stack, pytest.mark.slow]  # network namespaces, a stack in each
+
 PROFILE = REPO_ROOT / "configs" / "profiles" / "multihost.yaml"
 NETNS = ["bash", str(REPO_ROOT / "scripts" / "netns.sh")]
 ROBOT_ENDPOINT = "tcp/10.77.0.2:7447"  # the robot host's address in the profile and netns.sh

@@ -50,6 +50,7 @@ def fitted(cfg=TINY, data=None):
     return policy, data
 
 
+@pytest.mark.slow
 def test_the_policy_overfits_a_tiny_dataset():
     policy, data = fitted()
     opt = torch.optim.AdamW(policy.parameters(), lr=3e-3)
@@ -159,6 +160,7 @@ def test_configs_are_validated():
     assert PolicyConfig.from_json(TINY.to_json()) == TINY
 
 
+@pytest.mark.slow
 def test_the_paper_preset_builds_and_takes_a_training_step():
     from gadp_stack.policy.config import PRESETS
 
@@ -183,6 +185,7 @@ def test_the_device_is_chosen_or_refused_by_name():
         device(missing)
 
 
+@pytest.mark.slow
 def test_gadp_train_refuses_a_device_it_does_not_have(tmp_path):
     import subprocess
     import sys
@@ -198,6 +201,7 @@ def test_gadp_train_refuses_a_device_it_does_not_have(tmp_path):
     assert r.returncode == 2 and missing in r.stderr, r.stderr
 
 
+@pytest.mark.slow
 def test_gadp_train_resumes_only_its_own_run_and_never_replaces_a_finished_checkpoint(tmp_path):
     import subprocess
     import sys

@@ -27,6 +27,8 @@ from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.sim.env import PandaSim, SimConfig
 from gadp_stack.sim.scene import SceneConfig
 
+pytestmark = pytest.mark.slow  # closed-loop emulator episodes
+
 CHECKPOINT = REPO_ROOT / "models" / "policy" / "cpu.safetensors"
 
 

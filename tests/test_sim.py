@@ -21,6 +21,8 @@ from gadp_stack.sim.grippers import GripperBuildError
 from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.training.policy_data import provenance
 
+pytestmark = pytest.mark.slow  # the emulator: cells built, episodes run
+
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "grippers"
 SHIPPED = sorted(GRIPPER_DIR.glob("G*.yaml"))
 

@@ -7,8 +7,12 @@ duplicated command, no node logged a traceback, and the summary and plot are wri
 import json
 import subprocess
 
+import pytest
+
 from gadp_stack.paths import REPO_ROOT
 from stack_harness import GADP
+
+pytestmark = [pytest.mark.stack, pytest.mark.slow]
 
 MINUTES = 2.0
 SWAP_EVERY_S = 15.0

@@ -34,6 +34,8 @@ from stack_harness import (
     stop_run,
 )
 
+pytestmark = [pytest.mark.stack, pytest.mark.slow]
+
 STARTUP_S = 90.0
 # Hostile messages published during the run (GADP_FUZZ_CASES=10000 for the measurement).
 FUZZ_CASES = int(os.environ.get("GADP_FUZZ_CASES", "1500"))

@@ -24,6 +24,8 @@ from gadp_stack.stack.policy_node import PolicyNode
 from gadp_stack.stack.profile import load_profile
 from stack_harness import new_namespace
 
+pytestmark = [pytest.mark.stack, pytest.mark.slow]  # nodes on real Zenoh, emulator episodes
+
 LONG_NARROW = REPO_ROOT / "tests" / "fixtures" / "grippers" / "extra-long-narrow.yaml"
 MOUNT_WAIT_S = 10.0
 

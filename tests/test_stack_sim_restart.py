@@ -11,9 +11,13 @@ import signal
 import subprocess
 import time
 
+import pytest
+
 from gadp_stack.bus import messages as msg
 from gadp_stack.paths import REPO_ROOT
 from stack_harness import CLI_START_S, GADP, SWAP_TIMEOUT_S, BusWatch, new_namespace, start_run, stop_run
+
+pytestmark = [pytest.mark.stack, pytest.mark.slow]
 
 
 def test_sim_killed_after_a_swap(tmp_path):

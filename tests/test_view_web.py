@@ -26,6 +26,8 @@ from conftest import free_ports, gadp_env
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.stack.recorder_node import RERUN_NAME, chunk_path, open_recording
 
+pytestmark = [pytest.mark.browser, pytest.mark.stack]  # Chromium against a gadp view server
+
 RERUN = Path(sys.executable).parent / "rerun"
 STEPS = 25
 START_TIMEOUT_S = 30.0

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -52,6 +53,7 @@ def _passing_pixels(profile: GripperProfile, wrist_self_filter: bool) -> tuple[f
         sim.close()
 
 
+@pytest.mark.slow
 def test_a_long_2f85_body_in_the_wrist_view_hides_the_block_from_ggcnn_unless_filtered():
     base, _ = _passing_pixels(GripperProfile.load(GRIPPER_DIR / "G0.yaml"), wrist_self_filter=False)
     raw, raw_nearest = _passing_pixels(GripperProfile.load(LONG_2F85), wrist_self_filter=False)

@@ -46,6 +46,7 @@ def test_no_shift_is_the_image_itself_and_a_non_finite_shift_is_refused():
         shifted_depth(depth, float("nan"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "fixture, forward",
     [("extra-long-narrow.yaml", True), ("extra-short-wide.yaml", False)],
