@@ -184,6 +184,7 @@ def check_cells(spec: EvalSpec) -> None:
     otherwise than its profile says (beyond the profile's tolerance, the spec's build errors
     aside): the policy and the projection would plan for a hand that is not there."""
     from gadp_stack.sim.check import BuildMismatchError, verify_build
+    from gadp_stack.sim.grippers import GripperBuildError
 
     for gripper in spec.grippers:
         path = gripper_profile_path(gripper)
@@ -192,8 +193,8 @@ def check_cells(spec: EvalSpec) -> None:
         except (ProfileError, OSError) as e:
             raise EvaluationError(f"--grippers {gripper}: {e}") from e
         try:
-            verify_build(profile, scene_for(spec, spec.objects[0]))
-        except BuildMismatchError as e:
+            verify_build(profile, scene_for(spec, spec.objects[0]), source=str(path))
+        except (BuildMismatchError, GripperBuildError) as e:
             raise EvaluationError(f"--grippers {gripper}: {e}") from e
 
 
