@@ -6,8 +6,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from gadp_stack.cli import main
-from gadp_stack.experiments.results_page import load, method_label, safety_panels
+from gadp_stack.experiments.results_page import ResultsError, load, method_label, safety_panels
 from gadp_stack.paths import REPO_ROOT
 
 PROTOCOL = {
@@ -217,3 +219,15 @@ def test_grasp_stability_figures_without_their_command_are_refused_naming_the_fi
     assert main(["report", str(tmp_path / "docs" / "results"), "--out", str(tmp_path / "R.md")]) == 2
     assert "grasp-stability/command.txt: missing" in capsys.readouterr().err.replace("\n", "")
     assert not (tmp_path / "R.md").exists()
+
+
+def test_an_evaluation_of_an_unknown_schema_version_is_refused_naming_its_file(tmp_path):
+    from gadp_stack.experiments.records import SCHEMA_VERSION
+
+    folder = tmp_path / "results" / "01-newer"
+    folder.mkdir(parents=True)
+    (folder / "command.txt").write_text("gadp eval --out DIR\n")
+    document = {"schema_version": SCHEMA_VERSION + 1, "protocol": {}, "episodes": []}
+    (folder / "episodes.json").write_text(json.dumps(document))
+    with pytest.raises(ResultsError, match=f"01-newer/episodes.json: schema_version {SCHEMA_VERSION + 1}"):
+        load(tmp_path / "results")
