@@ -297,7 +297,9 @@ def load_profile(
     path: str | Path, gripper_override: str | None = None, namespace: str | None = None
 ) -> ResolvedProfile:
     """Reads, validates and resolves a launch profile; raises LaunchProfileError. `namespace`
-    replaces the profile's (to run two stacks side by side)."""
+    replaces the profile's (to run two stacks side by side). The checkpoint file must exist; what
+    it holds is checked where it is loaded (check_stack_checkpoint), so that validating a profile
+    never imports torch."""
     from gadp_stack.core import GripperProfile, ProfileError
     from gadp_stack.paths import gripper_profile_path
 
