@@ -98,3 +98,25 @@ def test_validating_a_launch_profile_imports_neither_torch_nor_the_emulator():
     )
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout) == []
+
+
+def test_checking_a_launch_profile_s_checkpoint_reads_its_header_without_torch():
+    """`gadp run` checks the checkpoint before it starts a node: the config is in the file's
+    header, so the check costs no torch import (the policy node pays it, loading the weights)."""
+    sim = str(REPO_ROOT / "configs" / "profiles" / "sim.yaml")
+    r = subprocess.run(
+        [sys.executable, "-c"]
+        + [
+            "import json, sys\n"
+            "from gadp_stack.stack.profile import check_stack_checkpoint, load_profile\n"
+            f"check_stack_checkpoint(load_profile({sim!r}))\n"
+            f"print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r})))"
+        ],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        env=gadp_env(),
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout) == []

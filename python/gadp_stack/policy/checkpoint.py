@@ -1,16 +1,22 @@
 """Policy checkpoints: EMA weights (and normalisers) as safetensors with the full config in its
-metadata, so that a checkpoint never loads into a model of another shape silently."""
+metadata, so that a checkpoint never loads into a model of another shape silently.
+
+Reading a checkpoint's config or record reads the file's header alone and imports neither torch
+nor the networks (`gadp run` checks the checkpoint before it starts a node); saving and loading
+the weights import them."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from safetensors import SafetensorError, safe_open
-from safetensors.torch import save_file
 
 from gadp_stack.policy.config import PolicyConfig
-from gadp_stack.policy.policy import GADPPolicy
+
+if TYPE_CHECKING:
+    from gadp_stack.policy.policy import GADPPolicy
 
 
 class CheckpointError(ValueError):
@@ -26,6 +32,8 @@ def _stored(key: str, value):
 
 
 def save_policy(policy: GADPPolicy, path: Path, record: dict) -> None:
+    from safetensors.torch import save_file
+
     path.parent.mkdir(parents=True, exist_ok=True)
     tensors = {k: _stored(k, v) for k, v in policy.state_dict().items()}
     save_file(tensors, str(path), metadata={"config": policy.cfg.to_json(), "record": json.dumps(record)})
@@ -33,7 +41,7 @@ def save_policy(policy: GADPPolicy, path: Path, record: dict) -> None:
 
 def _metadata(path: Path) -> dict:
     try:
-        with safe_open(str(path), framework="pt") as f:
+        with safe_open(str(path), framework="numpy") as f:  # the header only: no torch
             return f.metadata() or {}
     except (SafetensorError, OSError) as e:
         raise CheckpointError(f"{path}: not a readable safetensors file ({e})") from None
@@ -57,6 +65,8 @@ def load_policy(path: Path, expect: PolicyConfig | None = None) -> GADPPolicy:
         saved, wanted = json.loads(cfg.to_json()), json.loads(expect.to_json())
         diff = {k: (saved.get(k), wanted.get(k)) for k in wanted if saved.get(k) != wanted.get(k)}
         raise CheckpointError(f"{path}: config mismatch (field: checkpoint vs requested): {diff}")
+    from gadp_stack.policy.policy import GADPPolicy
+
     policy = GADPPolicy(cfg)
     with safe_open(str(path), framework="pt") as f:
         state = {}
