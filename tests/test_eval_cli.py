@@ -135,3 +135,20 @@ def test_every_bad_eval_option_is_refused_with_exit_2_before_any_work(tmp_path, 
     err = capsys.readouterr().err
     assert named in " ".join(err.split()) and "Traceback" not in err
     assert not (out / "protocol.json").exists()  # refused before the folder was written
+
+
+def test_a_profile_the_emulator_would_build_otherwise_is_refused_with_exit_2(tmp_path, capsys):
+    """The 2F-85's reach as measured with the jaw open (18.8 mm), not the deepest over its stroke
+    (32 mm): the projection would keep its fingertips 13 mm too low, 0.3 mm above the table."""
+    from gadp_stack.cli import main
+
+    short = tmp_path / "short-G5.yaml"
+    text = (REPO_ROOT / "configs" / "grippers" / "G5.yaml").read_text()
+    short.write_text(text.replace("fingertip_below_tcp_m: 0.032", "fingertip_below_tcp_m: 0.019"))
+    assert short.read_text() != text
+    out = tmp_path / "eval"
+    args = ["eval", "--grippers", f"G1,{short}", "--objects", "block", "--trials", "1", "--out", str(out)]
+    assert main(args) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert f"--grippers {short}" in err and "fingertip_below_tcp_m" in err and "Traceback" not in err
+    assert not (out / "protocol.json").exists()
