@@ -78,18 +78,15 @@ def test_a_light_command_imports_neither_torch_nor_the_emulator(argv, code):
     assert "Traceback" not in r.stderr
 
 
-def test_validating_a_launch_profile_imports_neither_torch_nor_the_emulator():
-    """load_profile validates every key and file; the checkpoint is read only where it is loaded."""
+def heavy_modules_after(code: str) -> list[str]:
+    """The heavy modules a fresh interpreter holds after running `code`."""
+    report = (
+        "import json, sys\n"
+        f"print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r}"
+        " or m.startswith('gadp_stack.sim.'))))"
+    )
     r = subprocess.run(
-        [sys.executable, "-c"]
-        + [
-            "import json, sys\n"
-            "from gadp_stack.stack.profile import load_profile\n"
-            f"for p in {[str(p) for p in sorted((REPO_ROOT / 'configs' / 'profiles').glob('*.yaml'))]!r}:\n"
-            "    load_profile(p)\n"
-            f"print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r}"
-            " or m.startswith('gadp_stack.sim.'))))"
-        ],
+        [sys.executable, "-c", f"{code}\n{report}"],
         capture_output=True,
         text=True,
         cwd=REPO_ROOT,
@@ -97,26 +94,22 @@ def test_validating_a_launch_profile_imports_neither_torch_nor_the_emulator():
         timeout=120,
     )
     assert r.returncode == 0, r.stderr
-    assert json.loads(r.stdout) == []
+    return json.loads(r.stdout)
+
+
+def test_validating_a_launch_profile_imports_neither_torch_nor_the_emulator():
+    """load_profile validates every key and file; the checkpoint is read only where it is loaded."""
+    profiles = [str(p) for p in sorted((REPO_ROOT / "configs" / "profiles").glob("*.yaml"))]
+    code = f"from gadp_stack.stack.profile import load_profile\nfor p in {profiles!r}:\n    load_profile(p)"
+    assert heavy_modules_after(code) == []
 
 
 def test_checking_a_launch_profile_s_checkpoint_reads_its_header_without_torch():
     """`gadp run` checks the checkpoint before it starts a node: the config is in the file's
     header, so the check costs no torch import (the policy node pays it, loading the weights)."""
     sim = str(REPO_ROOT / "configs" / "profiles" / "sim.yaml")
-    r = subprocess.run(
-        [sys.executable, "-c"]
-        + [
-            "import json, sys\n"
-            "from gadp_stack.stack.profile import check_stack_checkpoint, load_profile\n"
-            f"check_stack_checkpoint(load_profile({sim!r}))\n"
-            f"print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r})))"
-        ],
-        capture_output=True,
-        text=True,
-        cwd=REPO_ROOT,
-        env=gadp_env(),
-        timeout=120,
+    code = (
+        "from gadp_stack.stack.profile import check_stack_checkpoint, load_profile\n"
+        f"check_stack_checkpoint(load_profile({sim!r}))"
     )
-    assert r.returncode == 0, r.stderr
-    assert json.loads(r.stdout) == []
+    assert heavy_modules_after(code) == []
