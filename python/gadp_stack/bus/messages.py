@@ -324,7 +324,9 @@ class GripperOnArm(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     name: str
     profile_yaml: str
     source: str
-    swap_s: float  # time the arm took to mount it (0 when only read back)
+    # Time the arm took to mount it (0 when only read back), without the build check the sim runs
+    # once per profile before its first mount (`sim.check.verify_build`).
+    swap_s: float
 
 
 class GripperSwapped(msgspec.Struct, frozen=True, forbid_unknown_fields=True):

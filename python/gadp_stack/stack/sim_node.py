@@ -255,10 +255,10 @@ class SimNode(Node):
                 return
             try:
                 profile = GripperProfile.from_yaml(req.profile_yaml, req.source)
-                t0 = time.monotonic()
-                if profile.id not in self._verified:
+                if profile.id not in self._verified:  # the first mount of a profile: checked once
                     verify_build(profile, self.sim.config.scene, req.source)
                     self._verified.add(profile.id)
+                t0 = time.monotonic()  # the swap's time leaves the build check out
                 self.sim.swap_gripper(profile)
             except Exception as e:  # any failure to build the cell: refused, the mounted gripper stays
                 query.reply_err(f"{type(e).__name__}: {e}")
