@@ -4,6 +4,7 @@ stops the controller; a robot clock set back by a newer state only waits."""
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -25,43 +26,61 @@ from test_controller_core import G3_YAML, PERIOD, Rig, step
 IDLE, WAITING, ORDERED, RESYNCING = SwapPhase
 REQUEST, ORDER, EXPIRE, RESYNC_EVENT, REPLY = SwapEvent
 
-# (phase, event, a request waits) -> phase after
+# Every (phase, event, a request waits) is in exactly one of ALLOWED (-> the phase after) and
+# REFUSED (swap_transition raises SwapRefused): a change to swap_transition fails one of these.
 ALLOWED = {
     (IDLE, REQUEST, False): WAITING,
     (WAITING, REQUEST, True): WAITING,  # a newer request replaces the waiting one
     (ORDERED, REQUEST, False): ORDERED,  # it waits for the arm's answer
+    (ORDERED, REQUEST, True): ORDERED,  # it replaces the one that came meanwhile
+    (RESYNCING, REQUEST, False): RESYNCING,
     (RESYNCING, REQUEST, True): RESYNCING,
     (WAITING, ORDER, True): ORDERED,
     (IDLE, RESYNC_EVENT, False): RESYNCING,
     (WAITING, RESYNC_EVENT, True): RESYNCING,  # the request waits on, for after the read-back
     (WAITING, EXPIRE, True): IDLE,
     (ORDERED, EXPIRE, True): ORDERED,  # the order runs on, the request behind it is dropped
+    (RESYNCING, EXPIRE, True): RESYNCING,  # the read-back runs on, the request is dropped
     (ORDERED, REPLY, False): IDLE,
     (ORDERED, REPLY, True): WAITING,  # the request that came meanwhile waits for its boundary
     (RESYNCING, REPLY, False): IDLE,
     (RESYNCING, REPLY, True): WAITING,
     (IDLE, REPLY, False): IDLE,  # a late answer, after the node stopped waiting
+    (WAITING, REPLY, True): WAITING,  # a late answer: the waiting request waits on
 }
-REFUSED = [
+# States SwapState never holds, by construction: IDLE means no request waits, WAITING that one does
+# (a request always goes to WAITING or behind an order; an order or an expiry takes it away). Every
+# event in them is refused.
+IMPOSSIBLE = {(IDLE, event, True) for event in SwapEvent} | {(WAITING, event, False) for event in SwapEvent}
+REFUSED = IMPOSSIBLE | {
     (IDLE, ORDER, False),  # nothing to order
-    (ORDERED, ORDER, True),  # an order is already with the arm
+    (ORDERED, ORDER, False),  # an order is already with the arm
+    (ORDERED, ORDER, True),
+    (RESYNCING, ORDER, False),
     (RESYNCING, ORDER, True),
     (ORDERED, RESYNC_EVENT, False),  # the arm answers with what it mounted
+    (ORDERED, RESYNC_EVENT, True),
     (RESYNCING, RESYNC_EVENT, False),
+    (RESYNCING, RESYNC_EVENT, True),
     (IDLE, EXPIRE, False),  # nothing waits
     (ORDERED, EXPIRE, False),
-]
+    (RESYNCING, EXPIRE, False),
+}
+EVERY = list(itertools.product(SwapPhase, SwapEvent, (False, True)))
 
 
-@pytest.mark.parametrize(("phase", "event", "waits"), list(ALLOWED))
-def test_each_allowed_swap_transition(phase, event, waits):
-    assert swap_transition(phase, event, waits) is ALLOWED[phase, event, waits]
+def test_the_swap_table_names_every_combination_once():
+    assert not set(ALLOWED) & REFUSED
+    assert set(ALLOWED) | REFUSED == set(EVERY) and len(EVERY) == 40
 
 
-@pytest.mark.parametrize(("phase", "event", "waits"), REFUSED)
-def test_a_refused_swap_transition_raises(phase, event, waits):
-    with pytest.raises(SwapRefused, match=f"{event.value} refused in phase {phase.value}"):
-        swap_transition(phase, event, waits)
+@pytest.mark.parametrize(("phase", "event", "waits"), EVERY)
+def test_each_swap_transition(phase, event, waits):
+    if (phase, event, waits) in REFUSED:
+        with pytest.raises(SwapRefused, match=f"{event.value} refused in phase {phase.value}"):
+            swap_transition(phase, event, waits)
+    else:
+        assert swap_transition(phase, event, waits) is ALLOWED[phase, event, waits]
 
 
 def test_a_refused_step_leaves_the_swap_as_it_was():

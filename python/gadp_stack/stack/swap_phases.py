@@ -54,7 +54,11 @@ def swap_transition(phase: SwapPhase, event: SwapEvent, request_waits: bool) -> 
     """The phase after `event` in `phase`; `request_waits`: a request is waiting (before the
     event). Refused (SwapRefused): an order with no request waiting or one already with the arm,
     a resync while an order is with the arm (it answers with what it mounted), an expiry with no
-    request waiting."""
+    request waiting; and any event in a state `SwapState` never holds (a request waiting in IDLE,
+    none in WAITING)."""
+    if (phase is SwapPhase.IDLE and request_waits) or (phase is SwapPhase.WAITING and not request_waits):
+        waits = "a request" if request_waits else "no request"
+        raise SwapRefused(f"swap event {event.value} refused in phase {phase.value} ({waits} waiting)")
     if event is SwapEvent.REQUEST:
         # A request while an order is with the arm waits for its answer.
         return phase if phase in IN_FLIGHT else SwapPhase.WAITING
