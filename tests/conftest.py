@@ -1,6 +1,8 @@
 """Shared fixtures of the Python test suite."""
 
 import contextlib
+import importlib.abc
+import importlib.machinery
 import os
 import socket
 import subprocess
@@ -77,16 +79,54 @@ def tier_guard(item: pytest.Item):
 
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(subprocess, "Popen", MarkedPopen)
-        env = sys.modules.get("gadp_stack.sim.env")  # None: nothing has imported the emulator
-        if "slow" not in marks and env is not None:
-            build = env.PandaSim.__init__
+        RUNNING.append((item.nodeid, marks))
+        try:
+            yield
+        finally:
+            RUNNING.pop()
 
-            def unmarked(self, *args, **options):
-                pytest.fail(f"{item.nodeid} builds the emulator (PandaSim) without @pytest.mark.slow", False)
-                build(self, *args, **options)
 
-            patch.setattr(env.PandaSim, "__init__", unmarked)
-        yield
+# The test whose setup or call runs now, (node id, marks): what the emulator's guard reads.
+RUNNING: list[tuple[str, set[str]]] = []
+EMULATOR = "gadp_stack.sim.env"
+
+
+def guard_emulator(env) -> None:
+    """Makes building a PandaSim fail the running test unless it is marked slow (once, for the
+    whole session: the guard reads RUNNING)."""
+    build = env.PandaSim.__init__
+
+    def guarded(self, *args, **options):
+        if RUNNING and "slow" not in RUNNING[-1][1]:
+            pytest.fail(f"{RUNNING[-1][0]} builds the emulator (PandaSim) without @pytest.mark.slow", False)
+        build(self, *args, **options)
+
+    env.PandaSim.__init__ = guarded
+
+
+class EmulatorImport(importlib.abc.MetaPathFinder):
+    """Guards the emulator as it is first imported, whenever that is (a test module, a fixture,
+    or a test's own lazy import), without importing it (and mujoco) into a run that never does."""
+
+    def find_spec(self, fullname, path, target=None):
+        if fullname != EMULATOR:
+            return None
+        spec = importlib.machinery.PathFinder.find_spec(fullname, path)
+        if spec is not None and spec.loader is not None:
+            exec_module = spec.loader.exec_module
+
+            def exec_and_guard(module):
+                exec_module(module)
+                guard_emulator(module)
+
+            spec.loader.exec_module = exec_and_guard
+        return spec
+
+
+if EMULATOR in sys.modules:
+    guard_emulator(sys.modules[EMULATOR])
+else:
+    sys.meta_path.insert(0, EmulatorImport())
 
 
 @pytest.hookimpl(wrapper=True)
