@@ -1,7 +1,11 @@
 """The emulator refuses a gripper profile that does not describe the hand it builds
 (`sim.check.verify_build`): beyond the profile's tolerance, naming the profile, the field, the
-values and the tolerance; unless the scene's calibration error asks for exactly that mismatch."""
+values and the tolerance. It measures the nominal hand, built without the scene's calibration
+errors, against the profile's values: the errors the scene asks for are deliberate deviations the
+emulator adds on top, never refused, but the hand must be buildable with them (a pad shortened to
+nothing is a GripperBuildError). Both refusals pickle with their fields (a worker's refusal)."""
 
+import pickle
 import re
 
 import pytest
@@ -55,3 +59,17 @@ def test_a_calibration_error_the_hand_cannot_be_built_with_is_refused():
     text = text.replace("fingertip_below_tcp_m: 0.0085", "fingertip_below_tcp_m: 0.004")
     with pytest.raises(GripperBuildError, match="fingertip_reach_error_m"):
         verify_build(GripperProfile.from_yaml(text), SceneConfig(fingertip_reach_error_m=-0.009))
+
+
+def test_the_refusals_pickle_with_their_fields_and_message():
+    mismatch = BuildMismatchError(
+        "Robotiq 2F-85 (G5, short-G5.yaml)", "fingertip_below_tcp_m", 0.019, 0.032, 0.001
+    )
+    build = GripperBuildError("G1", "fingertip_reach_error_m", -0.009, "the pad is shortened to nothing")
+    for e, fields in (
+        (mismatch, ("profile", "field", "profile_m", "measured_m", "tolerance_m")),
+        (build, ("profile", "field", "value", "reason")),
+    ):
+        back = pickle.loads(pickle.dumps(e))
+        assert type(back) is type(e) and str(back) == str(e) and back.args == e.args
+        assert all(getattr(back, f) == getattr(e, f) for f in fields)

@@ -134,9 +134,10 @@ def mismatches(profile: GripperProfile, measurements: list[Measurement]) -> list
 
 
 class BuildMismatchError(ValueError):
-    """A profile that does not describe the hand the emulator builds from it: one measured
-    quantity differs from the profile's value (plus any calibration error the scene asks for) by
-    more than the profile's tolerance."""
+    """A profile that does not describe the hand the emulator builds from it: one quantity
+    measured on the nominal hand (without the scene's calibration errors) differs from the
+    profile's value by more than the profile's tolerance. Pickles with its fields (a worker
+    process's refusal reaches the user as itself)."""
 
     def __init__(
         self, profile: str, field: str, profile_m: float, measured_m: float, tolerance_m: float
@@ -148,6 +149,9 @@ class BuildMismatchError(ValueError):
             f"({(measured_m - profile_m) * 1e3:+.1f} mm), beyond the profile's tolerance of "
             f"{tolerance_m * 1e3:.1f} mm (`gadp sim check` measures it)"
         )
+
+    def __reduce__(self):
+        return type(self), (self.profile, self.field, self.profile_m, self.measured_m, self.tolerance_m)
 
 
 def verify_build(profile: GripperProfile, scene: SceneConfig, source: str | None = None) -> None:

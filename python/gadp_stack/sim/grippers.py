@@ -79,11 +79,15 @@ FINGERTIP_REACH_ERROR_MAX_M = 0.01
 
 
 class GripperBuildError(ValueError):
-    """A valid profile that this simulator cannot build; names the profile, the field and its value."""
+    """A valid profile that this simulator cannot build; names the profile, the field and its value.
+    Pickles with its fields (a worker process's refusal reaches the user as itself)."""
 
     def __init__(self, profile: str, field: str, value: float | str, reason: str) -> None:
         self.profile, self.field, self.value, self.reason = profile, field, value, reason
         super().__init__(f"{profile}: field `{field}` = {value}: {reason}")
+
+    def __reduce__(self):
+        return type(self), (self.profile, self.field, self.value, self.reason)
 
 
 @dataclass
