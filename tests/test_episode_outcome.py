@@ -10,7 +10,8 @@ import pytest
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import GRIPPER_DIR
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.expert import ScriptedExpert, run_episode
 from gadp_stack.sim.motion import START_OFFSET_MAX_M, START_OFFSET_MIN_M
 from gadp_stack.sim.scene import BIN_WALL_THICKNESS_M, SceneConfig

@@ -22,7 +22,7 @@ from gadp_stack.data.collect import collect
 from gadp_stack.data.dataset import DemoWriter
 from gadp_stack.data.lerobot_export import LeRobotExportError, export_lerobot
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
-from gadp_stack.sim.env import SimConfig
+from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.scene import SceneConfig
 
 LEROBOT_PYTHON = REPO_ROOT / ".venv-lerobot" / "bin" / "python"

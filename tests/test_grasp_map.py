@@ -8,7 +8,8 @@ from gadp_stack.data.grasp_labels import _teleport
 from gadp_stack.grasp.ggcnn import GGCNN, GraspPredictor, save_weights
 from gadp_stack.grasp.gstar import gstar
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import BLOCK_HALF_M, SceneConfig
 
 WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"

@@ -19,7 +19,8 @@ from gadp_stack.data.grasp_labels import (
 )
 from gadp_stack.paths import BASE_GRIPPER, GRIPPER_DIR, REPO_ROOT
 from gadp_stack.seeds import COLLECTION_SEEDS, EVALUATION_SEEDS, GRASP_LABEL_SEEDS
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.grippers import build_gripper, lowest_point_z
 from gadp_stack.sim.scene import SHAPE_KINDS, ProceduralShape, SceneConfig, build_scene
 from gadp_stack.training.ggcnn import train

@@ -175,7 +175,8 @@ def test_a_fingertip_reach_error_builds_fingertips_that_much_lower(name):
 
     from gadp_stack.paths import gripper_profile_path
     from gadp_stack.sim.check import CALIBRATION_SCENE, stroke_reach
-    from gadp_stack.sim.env import PandaSim, SimConfig
+    from gadp_stack.sim.config import SimConfig
+    from gadp_stack.sim.env import PandaSim
 
     profile = GripperProfile.load(gripper_profile_path(name))
 

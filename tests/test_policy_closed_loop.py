@@ -24,7 +24,8 @@ from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.runner import PolicyRunner
 from gadp_stack.policy.wrist_view import shifted_depth
 from gadp_stack.seeds import EVALUATION_SEEDS
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import SceneConfig
 
 pytestmark = pytest.mark.slow  # closed-loop emulator episodes

@@ -15,7 +15,8 @@ from gadp_stack.core import ARM_YAW_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD, GripperPr
 from gadp_stack.data.collect import collect
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.sim.check import measure
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.expert import run_episode
 from gadp_stack.sim.grippers import GripperBuildError
 from gadp_stack.sim.scene import SceneConfig

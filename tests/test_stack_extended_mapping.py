@@ -17,7 +17,8 @@ from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.runner import PolicyRunner
 from gadp_stack.seeds import EVALUATION_SEEDS
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.stack.perception_node import PerceptionNode
 from gadp_stack.stack.policy_node import PolicyNode

@@ -15,7 +15,8 @@ from gadp_stack.grasp.gstar import GStarConfig
 from gadp_stack.paths import GGCNN_WEIGHTS, GRIPPER_DIR, REPO_ROOT
 from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.sim.cameras import fill_robot_pixels
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import SceneConfig
 
 LONG_2F85 = REPO_ROOT / "tests" / "fixtures" / "grippers" / "extra-2f85-long.yaml"

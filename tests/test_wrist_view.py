@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from gadp_stack.core import GripperProfile
 from gadp_stack.paths import REPO_ROOT
 from gadp_stack.policy.wrist_view import shifted_depth
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.sim.sensing import wrist_depth
 

@@ -15,7 +15,9 @@ from gadp_stack.paths import GGCNN_WEIGHTS
 from gadp_stack.policy.checkpoint import load_policy
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.runner import PolicyRunner
-from gadp_stack.sim.env import PandaSim, SceneConfig, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
+from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.torch_runtime import torch
 
 torch.set_num_threads(1)

@@ -31,7 +31,7 @@ def add_scene_args(p: argparse.ArgumentParser, objects: tuple[str, ...] = ("bloc
 
 
 def sim_config(args: argparse.Namespace, render: bool):
-    from gadp_stack.sim.env import SimConfig
+    from gadp_stack.sim.config import SimConfig
     from gadp_stack.sim.scene import PROCEDURAL_OBJECT, ProceduralShape, SceneConfig
 
     # `gadp collect --object procedural` builds each episode's own shape; this one stands for them.

@@ -8,10 +8,12 @@ from pathlib import Path
 import numpy as np
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
+from gadp_stack.cell import Observation
 from gadp_stack.core import GripperProfile
 from gadp_stack.data.dataset import DemoWriter
 from gadp_stack.seeds import COLLECTION_SEEDS, check_range
-from gadp_stack.sim.env import Observation, PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.expert import run_episode
 from gadp_stack.sim.scene import PROCEDURAL_OBJECT, SHAPE_KINDS, ProceduralShape, ShapeRanges
 

@@ -27,7 +27,8 @@ from gadp_stack.core import GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.seeds import GRASP_LABEL_SEEDS
 from gadp_stack.sim.cameras import Camera
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import (
     BLOCK_HALF_M,
     OBJECTS,

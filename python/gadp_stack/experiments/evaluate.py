@@ -249,7 +249,8 @@ def video_label(job_gripper: str, name: str) -> str:
 
 
 def _episode(job: tuple[str, str, int, int]) -> dict:
-    from gadp_stack.sim.env import PandaSim, SimConfig
+    from gadp_stack.sim.config import SimConfig
+    from gadp_stack.sim.env import PandaSim
 
     gripper, obj, trial, seed = job
     key = (gripper, obj)

@@ -11,7 +11,8 @@ import mujoco
 import numpy as np
 
 from gadp_stack.core import ACTION_DIM, GripperProfile
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.grippers import build_gripper, lowest_point_z
 from gadp_stack.sim.scene import SceneConfig
 

@@ -20,7 +20,7 @@ from gadp_stack.cell import (
     Observation,
     WristCameraGeometry,
 )
-from gadp_stack.core import ACTION_DIM, GripperProfile
+from gadp_stack.core import GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.sim import cameras as cam
 from gadp_stack.sim import motion, task
@@ -36,9 +36,6 @@ from gadp_stack.sim.sensing import FrameCapture, proprio
 from gadp_stack.sim.stats import EpisodeStats
 from gadp_stack.sim.swap import transfer_state
 from gadp_stack.sim.wrist_geometry import wrist_camera_geometry
-
-# Re-exported: the emulator's records and settings are imported from here across the project.
-__all__ = ["ACTION_DIM", "EpisodeStats", "Observation", "PandaSim", "SimConfig"]
 
 
 class PandaSim:

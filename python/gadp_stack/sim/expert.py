@@ -8,8 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gadp_stack.core import ARM_STEP_LIMIT_M
-from gadp_stack.sim.env import ACTION_DIM, Observation, PandaSim
+from gadp_stack.cell import Observation
+from gadp_stack.core import ACTION_DIM, ARM_STEP_LIMIT_M
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import BANANA_SEGMENT_RADIUS_M
 
 # Shortest step the expert may take, in metres: a quarter of its default 2 cm.

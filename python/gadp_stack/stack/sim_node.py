@@ -17,7 +17,8 @@ import numpy as np
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
 from gadp_stack.sim.check import verify_build
-from gadp_stack.sim.env import PandaSim, SimConfig
+from gadp_stack.sim.config import SimConfig
+from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.stack.node import Node
 
