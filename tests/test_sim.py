@@ -330,6 +330,9 @@ def test_a_table_height_error_raises_the_table_object_and_bin_and_the_clearance_
         sim.reset(0)
     nominal, raised = sims
     assert raised.table_top_z == error
+    # What the cell declares to the planner is the calibrated geometry, not the true table.
+    assert raised.constraints() == nominal.constraints()
+    assert not hasattr(raised.constraints(), "table_top_z")
     # The object rests on the true table and the bin stands on it: both sit `error` higher.
     np.testing.assert_allclose(raised.object_pose()[0][2] - nominal.object_pose()[0][2], error, atol=2e-4)
     bin_body = raised.model.body("bin").id

@@ -51,9 +51,11 @@ class CellFeatures:
 @dataclass(frozen=True)
 class CellConstraints:
     """The cell's fixed safety geometry, what the projection keeps the fingertips out of. Where
-    the next action starts from changes every action: `Cell.planning_origin()`."""
+    the next action starts from changes every action: `Cell.planning_origin()`. The table is not
+    here: the projection keeps the fingertips above the table its checkpoint's projection config
+    names (`table_z_m`, the calibrated table), never the emulator's true table, which a scene's
+    `table_height_error_m` moves on purpose."""
 
-    table_top_z: float  # where the table's top truly is (m)
     keepout_boxes: tuple[Box, ...]  # the bin's walls and floor
 
 

@@ -111,7 +111,7 @@ class PandaSim:
         return bin_keepout_boxes(self.config.scene.bin_xy)
 
     def constraints(self) -> CellConstraints:
-        return CellConstraints(table_top_z=self.table_top_z, keepout_boxes=tuple(self.keepout_boxes))
+        return CellConstraints(keepout_boxes=tuple(self.keepout_boxes))
 
     def wrist_camera_geometry(self) -> WristCameraGeometry:
         return wrist_camera_geometry(self.cell)
