@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"refused: {e}", file=sys.stderr)
         return 2
     try:
-        run = TrainConfig(
+        training = TrainConfig(
             data=tuple(args.data),
             out=args.out or shipped_checkpoint(args.method),
             steps=args.steps,
@@ -105,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
             mixed_precision=args.mixed_precision,
             fresh=args.overwrite,
         )
-        record = train(cfg, run, device=chosen)
+        record = train(cfg, training, device=chosen)
     except TrainingRefused as e:
         print(f"refused: {e}", file=sys.stderr)
         return 2
