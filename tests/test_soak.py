@@ -48,3 +48,14 @@ def test_a_short_soak_survives_swaps_and_kills(tmp_path):
     assert summary["command_ledger"]["commands_duplicated"] == 0
     assert summary["tracebacks"] == 0
     assert (out / "rss.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_profile_with_a_baseline_checkpoint_is_refused_before_the_stack_starts(tmp_path):
+    from gadp_stack.experiments.soak import soak
+    from gadp_stack.stack.profile import LaunchProfileError
+
+    baseline = REPO_ROOT / "tests/fixtures/profiles/invalid-baseline-checkpoint.yaml"
+    with pytest.raises(LaunchProfileError) as refused:
+        soak(baseline, 1.0, 15.0, 40.0, tmp_path)
+    assert refused.value.key == "checkpoint" and "gadp eval --method" in str(refused.value)
+    assert not (tmp_path / "run.log").exists()  # refused before the stack's log was opened

@@ -24,7 +24,7 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.bus.keys import Keys
 from gadp_stack.bus.session import open_session, query_until_answered
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
-from gadp_stack.stack.profile import load_profile
+from gadp_stack.stack.profile import check_stack_checkpoint, load_profile
 
 KILLABLE = ("perception", "policy", "controller", "recorder")  # the sim holds the episode's world
 # The arm's command ledger (sim heartbeat counters), reported whether or not they ever counted.
@@ -196,6 +196,7 @@ def soak(
 
     namespace = f"soak-{os.getpid()}-{int(time.time())}"
     launched = load_profile(profile_path, namespace=namespace)
+    check_stack_checkpoint(launched)  # a baseline checkpoint: refused here, not as gadp run's exit 2
     spec, profile_gripper = launched.spec, launched.gripper_path
     host = spec.hosts()[0]
     rng = random.Random(seed)
