@@ -106,6 +106,23 @@ def test_the_extended_mapping_flag_is_on_off_or_the_default_and_the_matrix_refus
 
 
 @pytest.mark.parametrize(
+    "option",
+    [
+        ["--seed", "150000"],
+        ["--videos", "1"],
+        ["--align-jaw"],
+        ["--calibration-error-mm", "2"],
+        ["--randomize"],
+    ],
+)
+def test_the_matrix_refuses_every_option_it_would_not_apply(tmp_path, capsys, option):
+    from gadp_stack.cli import main
+
+    assert main(["eval", "--matrix", "paper", *option, "--out", str(tmp_path / "m")]) == 2
+    assert option[0] in capsys.readouterr().err and not (tmp_path / "m").exists()
+
+
+@pytest.mark.parametrize(
     ("options", "named"),
     [
         (["--objects", "mug"], "--objects 'mug': unknown object"),

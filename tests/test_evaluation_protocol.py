@@ -18,7 +18,7 @@ from gadp_stack.experiments.evaluate import (
     protocol_header,
     video_label,
 )
-from gadp_stack.experiments.records import SCHEMA_VERSION, RecordVersionError, read_episodes
+from gadp_stack.experiments.records import SCHEMA_VERSION, RecordVersionError, read_episode_log, read_episodes
 from gadp_stack.experiments.spec import ABLATIONS, BuildErrors, EvalSpec, EvaluationError
 from gadp_stack.policy.checkpoint import save_policy
 from gadp_stack.policy.config import METHODS, PolicyConfig, shipped_checkpoint
@@ -30,7 +30,7 @@ from gadp_stack.seeds import (
     SeedRangeError,
     check_range,
 )
-from gadp_stack.sim.env import SimConfig
+from gadp_stack.sim.config import SimConfig
 from tiny_policy import TINY
 
 
@@ -226,12 +226,11 @@ def test_videos_of_two_profile_files_with_one_name_do_not_overwrite_each_other()
     assert video_label("G1", "G1") == "G1"  # a shipped gripper keeps its plain name
 
 
-def test_the_jaw_alignment_is_recorded_only_when_on_and_needs_the_wrist_self_filter(tmp_path):
+def test_the_jaw_alignment_is_recorded_either_way_and_needs_the_wrist_self_filter(tmp_path):
     path = checkpoint(tmp_path)
     plain = protocol_for(spec(path))
     on = protocol_for(spec(path, align_jaw=True))
-    assert "align_jaw" not in plain  # the protocols recorded before the option stay equal
-    assert on == {**plain, "align_jaw": True}
+    assert plain["align_jaw"] is False and on == {**plain, "align_jaw": True}
     shown = "jaw turned to the object's narrowest yaw"
     assert shown in protocol_header(on) and shown not in protocol_header(plain)
     with pytest.raises(EvaluationError, match="wrist self-filter"):
@@ -266,11 +265,63 @@ def test_the_extended_mapping_needs_the_mapping_and_the_jaw_alignment_g_star(tmp
 def test_a_folder_saved_before_the_schema_version_resumes_with_what_its_absent_keys_meant(tmp_path):
     path = checkpoint(tmp_path)
     paper = protocol_for(spec(path, extended_mapping=False))
-    # As the code before the versions wrote it: no version, no extended mapping key.
-    older = {k: v for k, v in paper.items() if k not in ("extended_mapping", "schema_version")}
-    assert protocol_differences(older, paper) == []
-    assert protocol_differences(older, protocol_for(spec(path))) == ["extended_mapping"]
+    # As the code before the versions wrote it: no version, and none of the keys added since.
+    added = ("schema_version", "extended_mapping", "align_jaw", "projection_steps_override", "device")
+    older = {k: v for k, v in paper.items() if k not in added}
+    assert protocol_differences({**older, "device": "cpu"}, paper) == []
+    assert protocol_differences(older, paper) == ["device"]  # where it ran was not recorded
+    assert protocol_differences({**older, "device": "cpu"}, protocol_for(spec(path))) == ["extended_mapping"]
     assert protocol_differences({**paper, "trials": 2}, paper) == ["trials"]
+
+
+def test_the_device_is_recorded_and_a_folder_is_not_resumed_on_another(tmp_path):
+    path = checkpoint(tmp_path)
+    assert protocol_for(spec(path))["device"] == "cpu"
+    assert protocol_differences(protocol_for(spec(path)), protocol_for(spec(path, device="cuda:1"))) == [
+        "device"
+    ]
+
+
+@pytest.mark.slow  # check_cells builds the emulator to measure the hand
+def test_a_log_cut_short_by_a_kill_resumes_and_a_damaged_record_is_refused(tmp_path):
+    path = checkpoint(tmp_path)
+    out = tmp_path / "eval"
+    out.mkdir()
+    first = {"job_gripper": "G0", "gripper": "G0", "object": "block", "seed": EVALUATION_SEEDS.start}
+    first |= {"success": True, "cause": "success", "collisions": 0, "reflex": False, "min_clearance_m": 0.02}
+    log = out / "episodes.jsonl"
+    log.write_text(json.dumps(first) + "\n" + '{"job_gripper": "G0", "obj')  # killed mid-line
+    assert read_episode_log(out) == {("G0", "block", EVALUATION_SEEDS.start): first}
+    log.write_text('{"job_gripper": "G0", "obj\n' + json.dumps(first) + "\n")
+    with pytest.raises(EvaluationError, match="episodes.jsonl:1: not an episode record"):
+        evaluate(spec(path, workers=1))
+    log.unlink()
+    (out / "protocol.json").write_text("{not json")
+    with pytest.raises(EvaluationError, match="protocol.json: not a protocol record"):
+        evaluate(spec(path, workers=1))
+    (out / "protocol.json").write_text(json.dumps({"schema_version": 99}))
+    with pytest.raises(EvaluationError, match="schema_version 99"):
+        evaluate(spec(path, workers=1))
+
+
+def test_a_worker_that_cannot_set_up_its_policy_fails_the_evaluation_naming_why(tmp_path):
+    from gadp_stack.experiments import evaluate as evaluation
+
+    missing = dataclasses.replace(spec(tmp_path / "x"), checkpoint=tmp_path / "gone.safetensors")
+    evaluation._init(missing, False)
+    try:
+        with pytest.raises(EvaluationError, match="could not set up the policy: CheckpointError"):
+            evaluation._episode(("G0", "block", 0, EVALUATION_SEEDS.start))
+    finally:
+        evaluation._worker.clear()
+
+
+@pytest.mark.slow  # check_cells builds the emulator to measure the hand
+def test_an_unreachable_ray_cluster_is_refused_before_the_folder_is_written(tmp_path):
+    path = checkpoint(tmp_path)
+    with pytest.raises(EvaluationError, match="--ray 127.0.0.1:1: no Ray cluster joined"):
+        evaluate(spec(path, ray_address="127.0.0.1:1"))
+    assert not (tmp_path / "eval" / "protocol.json").exists()
 
 
 def test_a_record_of_an_unknown_schema_version_is_refused_not_guessed(tmp_path):
@@ -298,6 +349,7 @@ def test_a_record_of_an_unknown_schema_version_is_refused_not_guessed(tmp_path):
         ({"videos": 3}, "--videos 3: expected 0..1"),
         ({"ray_address": " "}, "--ray ''"),
         ({"errors": BuildErrors(tcp_length_m=float("nan"))}, "--calibration-error-mm nan"),
+        ({"device": "tpu"}, "--device 'tpu'"),
     ],
 )
 def test_every_bad_option_is_refused_by_the_spec_naming_it(tmp_path, options, named):

@@ -209,18 +209,41 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+# What `--matrix` sets for each of its rows itself (or runs at its default): any other value is refused.
+MATRIX_SETS = (
+    "checkpoint",
+    "method",
+    "ablation",
+    "extended_mapping",
+    "randomize",
+    "seed",
+    "videos",
+    "mode",
+    "projection_steps",
+    "no_wrist_self_filter",
+    "align_jaw",
+    "calibration_error_mm",
+    "table_height_error_mm",
+    "fingertip_reach_error_mm",
+    "device",
+)
+
+
 def _run_matrix(args: argparse.Namespace) -> int:
     from gadp_stack.experiments.matrix import PAGE_NAME, run_matrix
     from gadp_stack.experiments.spec import EvaluationError
 
     err = Console(stderr=True)
-    fixed = [f"--{name}" for name in ("checkpoint", "method") if getattr(args, name) is not None]
-    fixed += ["--ablation"] if args.ablation != "none" else []
-    fixed += ["--extended-mapping / --no-extended-mapping"] if args.extended_mapping is not None else []
+    defaults = register(argparse.ArgumentParser().add_subparsers())
+    fixed = [
+        f"--{name.replace('_', '-')}"
+        for name in MATRIX_SETS
+        if getattr(args, name) != defaults.get_default(name)
+    ]
     if fixed:
         err.print(
-            f"[red]refused[/red] --matrix chooses each row's method, ablation and mapping: drop "
-            f"{', '.join(fixed)}"
+            f"[red]refused[/red] --matrix chooses each row's method, ablation, mapping and pose, on "
+            f"the default seeds, device and cell: drop {', '.join(fixed)}"
         )
         return 2
     try:

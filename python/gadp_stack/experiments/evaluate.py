@@ -34,6 +34,8 @@ from gadp_stack.experiments.records import (
     EPISODES_FILE,
     PROTOCOL_FILE,
     SCHEMA_VERSION,
+    RecordError,
+    RecordVersionError,
     read_episode_log,
     read_protocol,
     upgraded_protocol,
@@ -164,7 +166,8 @@ def protocol_for(spec: EvalSpec) -> dict:
         "train_objects": sorted({o for part in parts for o in part["objects"]}),
         "train_grippers": sorted({g for part in parts for g in part["grippers"]}),
         "extended_mapping": extended_mapping,
-        **({"align_jaw": True} if spec.align_jaw else {}),
+        "align_jaw": spec.align_jaw,
+        "device": spec.device,
     }
 
 
@@ -207,7 +210,16 @@ _worker: dict = {}
 
 
 def _init(spec: EvalSpec, extended_mapping: bool) -> None:
-    """A worker's policy and runner, once per process (the emulators are built per cell)."""
+    """A worker's policy and runner, once per process (the emulators are built per cell). A
+    failure is kept for the worker's first episode to raise: a pool whose initializer raises
+    starts the worker again, forever, and the user would see nothing."""
+    try:
+        _worker.update(spec=spec, runner=_runner(spec, extended_mapping), sims={})
+    except Exception as e:  # whatever it is, it must reach the user as itself
+        _worker.update(init_error=f"{type(e).__name__}: {e}")
+
+
+def _runner(spec: EvalSpec, extended_mapping: bool):
     from gadp_stack.torch_runtime import torch
 
     torch.set_num_threads(1)
@@ -222,9 +234,7 @@ def _init(spec: EvalSpec, extended_mapping: bool) -> None:
     pipeline = ObservationPipeline(
         policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
     )
-    _worker.update(
-        spec=spec, runner=PolicyRunner(policy, pipeline, extended_mapping, spec.align_jaw), sims={}
-    )
+    return PolicyRunner(policy, pipeline, extended_mapping, spec.align_jaw)
 
 
 def ablated_config(
@@ -252,6 +262,8 @@ def _episode(job: tuple[str, str, int, int]) -> dict:
     from gadp_stack.sim.config import SimConfig
     from gadp_stack.sim.env import PandaSim
 
+    if "init_error" in _worker:
+        raise EvaluationError(f"a worker could not set up the policy: {_worker['init_error']}")
     gripper, obj, trial, seed = job
     key = (gripper, obj)
     runner, spec = _worker["runner"], _worker["spec"]
@@ -303,8 +315,8 @@ def _ray_episode(init: tuple[EvalSpec, bool], job: tuple[str, str, int, int]) ->
 
 def _run(todo: list[tuple], spec: EvalSpec, extended_mapping: bool) -> Iterator[tuple]:
     """`(job, outcome)` in job order: from `spec.workers` local processes, or from Ray tasks on
-    the cluster at `spec.ray_address` (Ray schedules them, one CPU each; the repository must be at
-    the same path on every node, as the checkpoint path is absolute)."""
+    the cluster at `spec.ray_address`, joined by `_connect_ray` (Ray schedules them, one CPU each;
+    the repository must be at the same path on every node, as the checkpoint path is absolute)."""
     init = (spec, extended_mapping)
     if spec.ray_address is None:
         # numpy's OpenBLAS starts a thread per core in each worker, and they spin while the worker
@@ -318,19 +330,25 @@ def _run(todo: list[tuple], spec: EvalSpec, extended_mapping: bool) -> Iterator[
         return
     import ray
 
-    ray.init(address=spec.ray_address, log_to_driver=False)
+    task = ray.remote(num_cpus=1, max_retries=1)(_ray_episode)
+    refs = [task.remote(init, job) for job in todo]
+    for job, ref in zip(todo, refs, strict=True):
+        yield job, ray.get(ref)
+
+
+def _connect_ray(address: str) -> None:
+    """Joins the Ray cluster at `address` before anything is written (refused when it cannot)."""
+    import ray
+
     try:
-        task = ray.remote(num_cpus=1, max_retries=1)(_ray_episode)
-        refs = [task.remote(init, job) for job in todo]
-        for job, ref in zip(todo, refs, strict=True):
-            yield job, ray.get(ref)
-    finally:
-        ray.shutdown()
+        ray.init(address=address, log_to_driver=False)
+    except (ConnectionError, RuntimeError, ValueError, TimeoutError) as e:
+        raise EvaluationError(f"--ray {address}: no Ray cluster joined ({e})") from e
 
 
 def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
     """table.md's Markdown: success % per object x gripper (the paper's Table II), then per cell
-    the failures by cause and the safety figures (the cells of `eval_report.summarize`)."""
+    the failures by cause and the safety figures (the cells of `report.summarize`)."""
     cells = summarize({}, episodes, grippers, objects, []).cells
     names = [next((c.gripper for c in cells if c.job_gripper == g), g) for g in grippers]
     lines = ["| object | " + " | ".join(names) + " | mean |", "|---" * (len(grippers) + 2) + "|"]
@@ -360,28 +378,27 @@ def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
 
 
 def protocol_header(protocol: dict) -> str:
-    p = protocol
-    mapping = ("extended" if p.get("extended_mapping") else "on") if p["mapping"] else "off"
+    p = protocol  # upgraded to this schema (`records.upgraded_protocol`): every key is there
+    mapping = ("extended" if p["extended_mapping"] else "on") if p["mapping"] else "off"
     cloud = "self-filtered" if p["self_filter"] else "raw"
     wrist = "self-filtered" if p["wrist_self_filter"] else "raw"
     error_mm = 1e3 * p["tcp_length_error_m"]
-    # Evaluations written before the baselines existed are of ours.
-    method = f"method `{p['method']}`; " if p.get("method", "ours") != "ours" else ""
+    method = f"method `{p['method']}`; " if p["method"] != "ours" else ""
     calibration = f"; grippers built {error_mm:+g} mm longer than their profiles" if error_mm else ""
-    table_mm = 1e3 * p.get("table_height_error_m", 0.0)  # absent from evaluations before the option
+    table_mm = 1e3 * p["table_height_error_m"]
     if table_mm:
         calibration += f"; table top truly {table_mm:+g} mm from where the constraints put it"
-    reach_mm = 1e3 * p.get("fingertip_reach_error_m", 0.0)
+    reach_mm = 1e3 * p["fingertip_reach_error_m"]
     if reach_mm:
         calibration += f"; fingertips built reaching {reach_mm:+g} mm lower than their profiles say"
-    if p.get("align_jaw"):
+    if p["align_jaw"]:
         calibration += "; jaw turned to the object's narrowest yaw before it closes"
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",
     )
     # Validation seeds screen choices; the header says so, lest the table pass for a result.
-    seeds = "validation seeds" if p.get("split") == "validation" else "seeds"
+    seeds = "validation seeds" if p["split"] == "validation" else "seeds"
     return (
         f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; {seeds} {p['seeds'][0]}..{p['seeds'][1]} "
         f"({p['trials']} trials per cell); {method}ablation `{p['ablation']}` (mapping {mapping}, "
@@ -395,7 +412,11 @@ def _open_folder(spec: EvalSpec, protocol: dict) -> dict[tuple[str, str, int], d
     """Writes the protocol into `spec.out` (refused when the folder holds another's) and returns
     the episodes its log already holds."""
     spec.out.mkdir(parents=True, exist_ok=True)
-    saved = read_protocol(spec.out)
+    try:
+        saved = read_protocol(spec.out)
+        done = read_episode_log(spec.out)
+    except (RecordError, RecordVersionError) as e:
+        raise EvaluationError(f"--out {spec.out}: {e}") from e
     if saved is not None:
         differ = protocol_differences(saved, protocol)
         if differ:
@@ -404,7 +425,7 @@ def _open_folder(spec: EvalSpec, protocol: dict) -> dict[tuple[str, str, int], d
                 f"differs in {', '.join(differ)}): use another --out"
             )
     (spec.out / PROTOCOL_FILE).write_text(json.dumps(protocol, indent=1))
-    return read_episode_log(spec.out)
+    return done
 
 
 PROGRESS_COLUMNS = (
@@ -425,24 +446,41 @@ def evaluate(spec: EvalSpec) -> str:
     spec = dataclasses.replace(spec, checkpoint=spec.checkpoint.resolve(), out=spec.out.resolve())
     protocol = protocol_for(spec)
     check_cells(spec)
-    done = _open_folder(spec, protocol)
+    if spec.ray_address is not None:
+        _connect_ray(spec.ray_address)
+    try:
+        done = _run_jobs(spec, protocol)
+    finally:
+        if spec.ray_address is not None:
+            import ray
+
+            ray.shutdown()
     jobs = spec.jobs()
-    todo = [j for j in jobs if (j[0], j[1], j[3]) not in done]
-    if todo:
-        with Progress(*PROGRESS_COLUMNS) as progress, (spec.out / EPISODE_LOG_FILE).open("a") as sink:
-            task = progress.add_task(
-                f"eval {spec.ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate=""
-            )
-            for job, result in _run(todo, spec, protocol["extended_mapping"]):
-                episode = {**result, "job_gripper": job[0]}
-                done[(job[0], job[1], job[3])] = episode
-                sink.write(json.dumps(episode) + "\n")
-                sink.flush()  # an interrupted run resumes from here
-                wins = sum(e["success"] for e in done.values())
-                progress.update(task, advance=1, rate=f"success {wins}/{len(done)}")
     episodes = [done[(g, o, s)] for g, o, _, s in jobs]
     write_episodes(spec.out / EPISODES_FILE, protocol, episodes)
     grippers, objects = list(spec.grippers), list(spec.objects)
     text = protocol_header(protocol) + table(episodes, grippers, objects)
     (spec.out / "table.md").write_text(text)
     return text
+
+
+def _run_jobs(spec: EvalSpec, protocol: dict) -> dict[tuple[str, str, int], dict]:
+    """Every episode of the spec, by `(job gripper, object, seed)`: those the folder's log holds,
+    and the others run now, each logged as it finishes (an interrupted run resumes from there)."""
+    done = _open_folder(spec, protocol)
+    jobs = spec.jobs()
+    todo = [j for j in jobs if (j[0], j[1], j[3]) not in done]
+    if not todo:
+        return done
+    with Progress(*PROGRESS_COLUMNS) as progress, (spec.out / EPISODE_LOG_FILE).open("a") as sink:
+        task = progress.add_task(
+            f"eval {spec.ablation}", total=len(jobs), completed=len(jobs) - len(todo), rate=""
+        )
+        for job, result in _run(todo, spec, protocol["extended_mapping"]):
+            episode = {**result, "job_gripper": job[0]}
+            done[(job[0], job[1], job[3])] = episode
+            sink.write(json.dumps(episode) + "\n")
+            sink.flush()
+            wins = sum(e["success"] for e in done.values())
+            progress.update(task, advance=1, rate=f"success {wins}/{len(done)}")
+    return done

@@ -20,6 +20,9 @@ V1_ABSENT_KEYS = {
     "table_height_error_m": 0.0,
     "fingertip_reach_error_m": 0.0,
     "extended_mapping": False,
+    "projection_steps_override": None,  # before the option, the checkpoint's steps ran
+    "align_jaw": False,
+    "device": "unrecorded",  # where the networks ran was not written down
 }
 PROTOCOL_FILE = "protocol.json"
 EPISODE_LOG_FILE = "episodes.jsonl"
@@ -48,18 +51,37 @@ def read_protocol(folder: Path) -> dict | None:
     path = folder / PROTOCOL_FILE
     if not path.exists():
         return None
-    return upgraded_protocol(json.loads(path.read_text()), str(path))
+    try:
+        saved = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise RecordError(f"{path}: not a protocol record ({e})") from e
+    if not isinstance(saved, dict):
+        raise RecordError(f"{path}: not a protocol record (a JSON {type(saved).__name__})")
+    return upgraded_protocol(saved, str(path))
+
+
+class RecordError(ValueError):
+    """A record that cannot be read (names the file and line)."""
 
 
 def read_episode_log(folder: Path) -> dict[tuple[str, str, int], dict]:
-    """The episodes already run, by `(job gripper, object, seed)`, from the folder's log."""
+    """The episodes already run, by `(job gripper, object, seed)`, from the folder's log. A last
+    line cut short (the run was killed while writing it) is dropped: that episode runs again."""
     path = folder / EPISODE_LOG_FILE
     done = {}
-    if path.exists():
-        for line in path.read_text().splitlines():
-            if line.strip():
-                e = json.loads(line)
-                done[(e["job_gripper"], e["object"], e["seed"])] = e
+    if not path.exists():
+        return done
+    lines = path.read_text().splitlines()
+    for number, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            e = json.loads(line)
+            done[(e["job_gripper"], e["object"], e["seed"])] = e
+        except (json.JSONDecodeError, KeyError, TypeError) as error:
+            if number == len(lines) and not path.read_bytes().endswith(b"\n"):
+                break
+            raise RecordError(f"{path}:{number}: not an episode record ({error})") from error
     return done
 
 

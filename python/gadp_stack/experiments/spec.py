@@ -8,6 +8,7 @@ their builds are checked by `experiments.evaluate.check_cells`, all before the f
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -135,6 +136,8 @@ class EvalSpec:
                 out.append("--align-jaw needs the wrist self-filter (drop --no-wrist-self-filter)")
         if not 0 <= self.videos <= self.trials:
             out.append(f"--videos {self.videos}: expected 0..{max(self.trials, 0)} (trials per cell)")
+        if not re.fullmatch(r"auto|cpu|cuda(:[0-9]+)?", self.device):
+            out.append(f"--device {self.device!r}: expected auto, cpu, cuda or cuda:N")
         if self.ray_address is None and self.workers < 1:
             out.append(f"--workers {self.workers}: expected at least 1 worker process")
         if self.ray_address is not None and not self.ray_address.strip():
