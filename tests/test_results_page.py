@@ -84,6 +84,15 @@ def test_the_page_holds_the_figures_of_the_episode_files_and_rebuilds_byte_for_b
     assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 1
 
 
+def test_a_page_written_outside_the_results_folder_links_to_its_files_from_there(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _results(tmp_path)
+    assert main(["report", "docs/results", "--out", "elsewhere/page.md"]) == 0
+    page = (tmp_path / "elsewhere" / "page.md").read_text()
+    link = "../docs/results/01-randomised-block/videos/G4_block_seed100001.gif"
+    assert f"({link})" in page and (tmp_path / "elsewhere" / link).is_file()
+
+
 def test_a_folder_without_its_command_or_with_an_old_protocol_is_refused_naming_the_file(tmp_path, capsys):
     folder = _results(tmp_path)
     (folder / "command.txt").unlink()

@@ -10,6 +10,7 @@ gives the page the paper's Table I."""
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -182,7 +183,7 @@ def _fixed(value: float | None, spec: str) -> str:
 def table_i(stability: GraspStability, page_dir: Path) -> str:
     """The paper's Table I: per condition, how far the raw map and G* move from the first
     condition's, and whether G* is there and on the object."""
-    figures = (stability.folder / GRASP_STABILITY_FILE).relative_to(page_dir).as_posix()
+    figures = _link(stability.folder / GRASP_STABILITY_FILE, page_dir)
     poses = sorted({c["poses"] for c in stability.conditions if "poses" in c})
     per_condition = f"{', '.join(map(str, poses))} randomised poses per condition; " if poses else ""
     lines = [
@@ -331,6 +332,11 @@ def _videos(e: Evaluation, section: Path) -> str:
     return f"\nRollout videos (front camera): {', '.join(links)}\n" if links else ""
 
 
+def _link(path: Path, page_dir: Path) -> str:
+    """`path` as a link from a page in `page_dir`, wherever the two lie."""
+    return Path(os.path.relpath(path, page_dir)).as_posix()
+
+
 def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bool) -> str:
     """The page, its plot links relative to the page's folder. `draw_plots` also (re)draws each
     evaluation's plots beside its episodes.json; the page's text does not depend on it."""
@@ -339,8 +345,7 @@ def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bo
     for e in evaluations:
         p = e.protocol
         links = " ".join(
-            f"![{Path(name).stem}]({Path(folder, e.name, name).relative_to(page_dir).as_posix()})"
-            for name in EVAL_PLOTS
+            f"![{Path(name).stem}]({_link(Path(folder, e.name, name), page_dir)})" for name in EVAL_PLOTS
         )
         parts.append(
             f"\n## {e.name}\n\n`{e.command}`\n\nData: `{folder}/{e.name}/{EPISODES_FILE}`. "
@@ -349,7 +354,7 @@ def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bo
             + "\n"
             + _summary(e)
             + f"\n{links}\n"
-            + _videos(e, Path(folder, e.name).relative_to(page_dir))
+            + _videos(e, Path(_link(Path(folder, e.name), page_dir)))
         )
     table_ii = comparison(evaluations)
     if table_ii:
@@ -365,7 +370,7 @@ def render(evaluations: list[Evaluation], folder: str, page: str, draw_plots: bo
         parts.insert(1, table_i(stability, page_dir))
     panels = safety_panels(evaluations)
     if panels:
-        link = Path(folder, SAFETY_FILE).relative_to(page_dir).as_posix()
+        link = _link(Path(folder, SAFETY_FILE), page_dir)
         parts.insert(
             1 + (stability is not None) + bool(table_ii),
             "\n## Safety figure\n\nTCP height and the lowest fingertip's clearance above the surface "
