@@ -319,7 +319,7 @@ def test_a_worker_that_cannot_set_up_its_policy_fails_the_evaluation_naming_why(
 @pytest.mark.slow  # check_cells builds the emulator to measure the hand
 def test_an_unreachable_ray_cluster_is_refused_before_the_folder_is_written(tmp_path):
     path = checkpoint(tmp_path)
-    with pytest.raises(EvaluationError, match="--ray 127.0.0.1:1: no Ray cluster joined"):
+    with pytest.raises(EvaluationError, match="--ray 127.0.0.1:1: no Ray head answers there"):
         evaluate(spec(path, ray_address="127.0.0.1:1"))
     assert not (tmp_path / "eval" / "protocol.json").exists()
 

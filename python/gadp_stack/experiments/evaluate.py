@@ -15,6 +15,7 @@ import hashlib
 import json
 import multiprocessing as mp
 import os
+import socket
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -207,6 +208,8 @@ VIDEO_STRIDE = 2
 VIDEO_FRAME_MS = 100
 
 _worker: dict = {}
+# How long the Ray head's port may take to accept a connection before the address is refused.
+RAY_PROBE_TIMEOUT_S = 5.0
 
 
 def _init(spec: EvalSpec, extended_mapping: bool) -> None:
@@ -337,9 +340,16 @@ def _run(todo: list[tuple], spec: EvalSpec, extended_mapping: bool) -> Iterator[
 
 
 def _connect_ray(address: str) -> None:
-    """Joins the Ray cluster at `address` before anything is written (refused when it cannot)."""
+    """Joins the Ray cluster at `address` before anything is written. A `host:port` is probed
+    first: Ray's own connect waits long for a head that is not there."""
     import ray
 
+    host, _, port = address.rpartition(":")
+    if address != "auto":
+        try:
+            socket.create_connection((host, int(port)), timeout=RAY_PROBE_TIMEOUT_S).close()
+        except (OSError, ValueError) as e:
+            raise EvaluationError(f"--ray {address}: no Ray head answers there ({e})") from e
     try:
         ray.init(address=address, log_to_driver=False)
     except (ConnectionError, RuntimeError, ValueError, TimeoutError) as e:
