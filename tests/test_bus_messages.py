@@ -286,6 +286,48 @@ def test_hostile_payloads_are_schema_errors_never_crashes(payload):
         msg.decode(payload, "fuzz")
 
 
+@settings(max_examples=200)
+@given(hostile_payload(TEMPLATES))
+def test_a_header_peek_reads_exactly_what_decoding_reads_or_nothing(payload):
+    """peek_header never raises; on a payload that decodes it gives that message's header for its
+    own type and None for any other; it is None whenever the tag or schema version is not ours."""
+    try:
+        whole = msg.decode(payload, "fuzz")
+    except msg.SchemaError:
+        whole = None
+    for kind in (msg.ActionChunk, msg.Heartbeat, msg.Command):
+        peeked = msg.peek_header(payload, kind)
+        if whole is not None:
+            assert peeked == (whole.header if type(whole) is kind else None)
+        if peeked is not None:
+            assert peeked.schema == msg.SCHEMA_VERSION
+
+
+def test_a_header_peek_leaves_the_arrays_unchecked():
+    """An observer timing chunks by their gripper reads the header of a chunk whose actions the
+    bus refuses (NaN): the peek is for bookkeeping, never for acting on the chunk."""
+    h = msg.header("policy", 3, "G3@x", 1)
+    bad = msg.Array.of(np.full((2, 8), np.nan))
+    chunk = msg.ActionChunk(
+        header=h,
+        obs_seq=1,
+        obs_stamp_ns=2,
+        t_obs=0.5,
+        dt=0.5,
+        start_tcp=msg.Array.of(np.zeros(3)),
+        actions=bad,
+        denoised=bad,
+        projection_status="solved",
+        compute_s=0.01,
+        wait_s=0.0,
+    )
+    payload = msg.encode(chunk)
+    with pytest.raises(msg.SchemaError, match="non-finite"):
+        msg.decode(payload)
+    assert msg.peek_header(payload, msg.ActionChunk) == h
+    assert msg.peek_header(payload, msg.Heartbeat) is None
+
+
 def test_an_oversized_payload_is_refused_before_decoding():
     limit = 2**16
     payload = oversized_payload(TEMPLATES[0], limit)

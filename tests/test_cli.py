@@ -88,3 +88,24 @@ def test_run_refuses_a_baseline_checkpoint_before_it_starts_a_node(monkeypatch, 
     assert main(["run", str(profile)]) == 2
     err = capsys.readouterr().err
     assert f"refused {profile}: checkpoint: a dp3 checkpoint" in err, err
+
+
+def _command_names(parser) -> list[str]:
+    (subparsers,) = [a for a in parser._actions if a.dest == "command"]
+    return list(subparsers.choices)
+
+
+def test_each_command_module_registers_the_command_it_is_listed_under():
+    """A command's module is imported only when that command runs: the table's name must be the
+    one its module registers, or `gadp NAME` would fall back to the whole parser."""
+    from gadp_stack.cli import COMMANDS, build_parser
+
+    assert _command_names(build_parser()) == list(COMMANDS)
+    for name in COMMANDS:
+        assert _command_names(build_parser(name)) == [name]
+
+
+def test_an_unknown_command_is_refused_with_the_list_of_commands():
+    r = gadp("gripperz", "set", "G3")
+    assert r.returncode == 2
+    assert "invalid choice: 'gripperz'" in r.stderr and "gripper" in r.stderr and "eval" in r.stderr

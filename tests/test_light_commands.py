@@ -113,3 +113,29 @@ def test_checking_a_launch_profile_s_checkpoint_reads_its_header_without_torch()
         f"check_stack_checkpoint(load_profile({sim!r}))"
     )
     assert heavy_modules_after(code) == []
+
+
+def test_an_operator_swap_imports_no_array_or_terminal_library():
+    """`gadp gripper set` is what an operator types on a running stack: beyond the swap it reports
+    it pays only for the interpreter, the launch profile and a Zenoh session (`gadp bench
+    operator`). It reads the chunks' headers, never their arrays, and prints plain lines."""
+    argv = ["gripper", "set", "G3", "--timeout", "0.2", "--namespace", no_stack_namespace()]
+    code = (
+        "import sys\nfrom gadp_stack.cli import main\n"
+        f"try:\n    main({argv!r})\nexcept SystemExit:\n    pass\n"
+    )
+    report = (
+        "import json, sys\n"
+        "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'rich', 'torch'})))"
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", f"{code}\n{report}"],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        env=gadp_env(),
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == []
+    assert "no controller answered" in r.stderr

@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Annotated, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import msgspec
-import numpy as np
 
+if TYPE_CHECKING:
+    import numpy as np
 from gadp_stack.core import ACTION_DIM
 
 SCHEMA_VERSION = 1
@@ -34,12 +35,16 @@ class Array(msgspec.Struct, array_like=True, frozen=True):
 
     @classmethod
     def of(cls, a: np.ndarray) -> Array:
+        import numpy as np  # here, not at the top: an observer that reads only headers needs no numpy
+
         a = np.asarray(a)
         if a.dtype.byteorder == ">":
             a = a.astype(a.dtype.newbyteorder("<"))
         return cls(a.dtype.str, tuple(int(n) for n in a.shape), a.tobytes(order="C"))
 
     def numpy(self) -> np.ndarray:
+        import numpy as np
+
         try:
             dtype = np.dtype(self.dtype)
         except TypeError as e:
@@ -248,6 +253,8 @@ _SHAPES: dict[type, dict[str, tuple]] = {
 def _check_arrays(m, key: str) -> None:
     """Shapes as the schema says, and every value finite: NaN or Inf in a pose, a cloud, a depth
     image or an action is refused at the bus, before any node computes with it."""
+    import numpy as np
+
     for field, want in _SHAPES.get(type(m), {}).items():
         a = getattr(m, field)
         if a is None:
@@ -288,6 +295,28 @@ def decode_sample(sample, kind: type):
     except SchemaError:
         return None
     return m if isinstance(m, kind) else None
+
+
+class _Stamped(msgspec.Struct, frozen=True):
+    """Any message's tag and header, its other fields (arrays included) left unread."""
+
+    type: str
+    header: Header
+
+
+_stamped_decoder = msgspec.msgpack.Decoder(_Stamped)
+
+
+def peek_header(payload: bytes, kind: type) -> Header | None:
+    """The header of a payload that is a `kind` of this schema version, its arrays neither read
+    nor checked, else None: for an observer that only needs who sent what for which gripper (the
+    operator timing its swap) and never acts on the rest."""
+    try:
+        m = _stamped_decoder.decode(payload)
+    except (msgspec.ValidationError, msgspec.DecodeError):
+        return None
+    ok = m.type == kind.__struct_config__.tag and m.header.schema == SCHEMA_VERSION
+    return m.header if ok else None
 
 
 # Request/reply payloads of the queryables (JSON: small, human-typed by outside clients).

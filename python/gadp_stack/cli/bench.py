@@ -1,4 +1,4 @@
-"""`gadp bench projection|sim|stack|policy`: the benchmarks. Each prints a table, or with `--json`
+"""`gadp bench projection|sim|stack|operator|policy`: the benchmarks. Each prints a table, or with `--json`
 its figures as one JSON document; `--out DIR` also writes figures.json and latency CDF PNGs."""
 
 from __future__ import annotations
@@ -39,6 +39,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     stack.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"))
     stack.add_argument("--episodes", type=int, default=2)
     _add_output_args(stack)
+    operator = commands.add_parser(
+        "operator", help="`gadp gripper set` wall time beyond the swap it reports, on a running stack"
+    )
+    operator.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"))
+    operator.add_argument("--swaps", type=int, default=10)
+    _add_output_args(operator, plots=False)
     policy = commands.add_parser("policy", help="observation -> safe chunk latency")
     policy.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
     policy.add_argument("--calls", type=int, default=200)
@@ -78,6 +84,13 @@ def _stack(args: argparse.Namespace) -> int:
     return 0
 
 
+def _operator(args: argparse.Namespace) -> int:
+    from gadp_stack.experiments.bench import operator as bench
+
+    bench.run(args.profile, args.swaps, args.json)
+    return 0
+
+
 def _policy(args: argparse.Namespace) -> int:
     from gadp_stack.experiments.bench import policy as bench
 
@@ -86,5 +99,11 @@ def _policy(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    handlers = {"projection": _projection, "sim": _sim, "stack": _stack, "policy": _policy}
+    handlers = {
+        "projection": _projection,
+        "sim": _sim,
+        "stack": _stack,
+        "operator": _operator,
+        "policy": _policy,
+    }
     return handlers[args.bench_command](args)

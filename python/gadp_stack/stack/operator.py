@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
-
-from rich.console import Console
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.keys import Keys
@@ -25,17 +24,16 @@ def set_gripper(
 ) -> int:
     """`gadp gripper set`: validates locally, asks the controller, then waits for the first chunk
     planned for the new gripper. Exit 0 swapped, 2 refused, 1 no answer."""
-    err = Console(stderr=True)
     path = gripper_profile_path(name_or_path)
     try:
         text = path.read_text()
         new = GripperProfile.from_yaml(text, str(path))
         launch = load_profile(profile_path, namespace=namespace)
     except OSError as e:
-        err.print(f"[red]refused[/red] {path}: cannot read: {e.strerror}")
+        _say(f"refused {path}: cannot read: {e.strerror}")
         return 2
     except (ProfileError, LaunchProfileError) as e:
-        err.print(f"[red]refused[/red] {e}")
+        _say(f"refused {e}")
         return 2
     spec = launch.spec
     keys = Keys(spec.namespace)
@@ -51,35 +49,43 @@ def set_gripper(
         # Mounting a profile is idempotent, so a controller restarting mid-request is asked again.
         replies = query_until_answered(session, keys.gripper_set, req, timeout_s)
         if not replies:
-            err.print(f"no controller answered on {keys.gripper_set} within {timeout_s} s")
+            _say(f"no controller answered on {keys.gripper_set} within {timeout_s} s")
             return 1
         r = replies[0]
         if r.ok is None:
-            err.print(f"[red]refused[/red] {r.err.payload.to_string()}")
+            _say(f"refused {r.err.payload.to_string()}")
             return 2
         answer = msg.from_json(r.ok.payload.to_bytes(), msg.GripperSwapped, keys.gripper_set)
         mounted_s = time.monotonic() - t0
         deadline = time.monotonic() + timeout_s
         while not first_chunk and time.monotonic() < deadline:
             time.sleep(0.005)
-        chunk = (
-            f", first chunk for it after {first_chunk[0] - t0:.3f} s"
-            if first_chunk
-            else ", no chunk for it yet"
-        )
-        print(
-            f"mounted {answer.name} ({answer.profile_id}) after {mounted_s:.3f} s "
-            f"(waited {answer.boundary_wait_s:.3f} s "
-            f"for the {answer.boundary.replace('_', ' ')}, swap {answer.swap_s:.3f} s){chunk}"
-        )
+        print(swap_report(answer, mounted_s, first_chunk[0] - t0 if first_chunk else None))
         return 0
     finally:
         session.close()
 
 
+def swap_report(answer: msg.GripperSwapped, mounted_s: float, first_chunk_s: float | None) -> str:
+    """The line a swap ends with; times from the request (`gadp bench operator` reads them)."""
+    chunk = (
+        "no chunk for it yet" if first_chunk_s is None else f"first chunk for it after {first_chunk_s:.3f} s"
+    )
+    return (
+        f"mounted {answer.name} ({answer.profile_id}) after {mounted_s:.3f} s "
+        f"(waited {answer.boundary_wait_s:.3f} s "
+        f"for the {answer.boundary.replace('_', ' ')}, swap {answer.swap_s:.3f} s), {chunk}"
+    )
+
+
+def _say(line: str) -> None:
+    # Plain stderr: an operator command stays light (no terminal library to import).
+    print(line, file=sys.stderr)
+
+
 def _first_for(sample, profile_id: str, out: list[float]) -> None:
     if out:
         return
-    m = msg.decode_sample(sample, msg.ActionChunk)
-    if m is not None and m.header.profile_id == profile_id:
+    header = msg.peek_header(sample.payload.to_bytes(), msg.ActionChunk)
+    if header is not None and header.profile_id == profile_id:
         out.append(time.monotonic())
