@@ -29,6 +29,7 @@ GADP_COMMANDS_MARKED = {
     "soak": "stack",
     "view": "stack",  # a viewer server, with rerun's own processes
     "bench stack": "stack",
+    "bench operator": "stack",
     "collect": "slow",  # emulator episodes
     "eval": "slow",
     "sim": "slow",

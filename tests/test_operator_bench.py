@@ -1,8 +1,12 @@
 """`gadp bench operator` reads the figures `gadp gripper set` prints: the swap's own report."""
 
+import json
+
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from conftest import run_gadp
 from gadp_stack.bus import messages as msg
 from gadp_stack.experiments.bench.operator import reported_s
 from gadp_stack.stack.operator import swap_report
@@ -28,3 +32,18 @@ def test_the_bench_reads_the_last_time_the_swap_reports(mounted, waited, first_c
 def test_a_call_that_reports_no_mount_has_no_reported_time():
     assert reported_s("") is None
     assert reported_s("no controller answered on gadp/gripper/set within 3.0 s") is None
+
+
+@pytest.mark.stack
+def test_the_bench_swaps_a_running_stack_and_reports_each_call():
+    """Two swaps on a live stack: each call mounts its gripper (exit 0), reports its time, and its
+    wall time holds that report (no figure is asserted: speed is the bench's to show)."""
+    r = run_gadp("bench", "operator", "--swaps", "2", "--json", timeout_s=600)
+    assert r.returncode == 0, r.stderr
+    bench = json.loads(r.stdout)
+    assert [c["gripper"] for c in bench["calls"]] == ["G3", "G0"]
+    for call in bench["calls"]:
+        assert call["exit_code"] == 0
+        assert 0 < call["reported_s"] < call["wall_s"]
+    assert bench["beyond_max_s"] >= bench["beyond_p50_s"] > 0
+    assert bench["interpreter_p50_s"] > 0
