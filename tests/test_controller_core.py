@@ -13,6 +13,7 @@ from hypothesis.extra import numpy as hnp
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
+from gadp_stack.cell_profile import default_cell
 from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.stack import limits
@@ -44,6 +45,7 @@ SETTINGS = ControllerSettings(
     swap_floor_z_m=0.07,  # the bin's 6 cm walls + eps_safe
 )
 G0_YAML = (GRIPPER_DIR / "G0.yaml").read_text()
+BOUNDS = limits.CommandBounds.of(default_cell())
 G3_YAML = (GRIPPER_DIR / "G3.yaml").read_text()
 ORIGIN = np.array([0.5, 0.0, 0.2])
 
@@ -368,28 +370,28 @@ wild = st.one_of(
 @given(hnp.arrays(np.float64, 8, elements=wild), hnp.arrays(np.float64, 3, elements=st.floats(-1, 1)))
 def test_clamp_never_lets_a_bad_action_through(action, origin):
     floor = 0.02
-    out, changed = limits.clamp_action(action, origin, floor)
+    out, changed = limits.clamp_action(action, origin, floor, BOUNDS)
     if not np.all(np.isfinite(action)):
         assert out is None and changed
         return
     assert np.all(np.isfinite(out))
-    assert np.all(np.abs(out[3:6]) <= limits.MAX_ROTATION_STEP_RAD)
+    assert np.all(np.abs(out[3:6]) <= BOUNDS.rotation_step_rad)
     goal = origin + out[:3]
-    assert np.all(goal >= np.maximum(limits.WORKSPACE_MIN_M, [-np.inf, -np.inf, floor]) - 1e-12)
-    assert np.all(goal <= limits.WORKSPACE_MAX_M + 1e-12)
+    assert np.all(goal >= np.maximum(np.array(BOUNDS.workspace_min_m), [-np.inf, -np.inf, floor]) - 1e-12)
+    assert np.all(goal <= np.array(BOUNDS.workspace_max_m) + 1e-12)
     inside = (
-        np.all(origin >= limits.WORKSPACE_MIN_M)
-        and np.all(origin <= limits.WORKSPACE_MAX_M)
+        np.all(origin >= np.array(BOUNDS.workspace_min_m))
+        and np.all(origin <= np.array(BOUNDS.workspace_max_m))
         and origin[2] >= floor
     )
     if inside:
-        assert np.all(np.abs(out[:3]) <= limits.MAX_STEP_M + 1e-12)
+        assert np.all(np.abs(out[:3]) <= BOUNDS.step_m + 1e-12)
 
 
 @given(hnp.arrays(np.float64, 8, elements=st.floats(-0.01, 0.01)))
 def test_clamp_leaves_a_safe_action_alone(action):
     action[6:8] = [0.0, 1.0]
-    out, changed = limits.clamp_action(action, ORIGIN, 0.02)
+    out, changed = limits.clamp_action(action, ORIGIN, 0.02, BOUNDS)
     assert not changed and np.array_equal(out, action)
 
 
@@ -404,15 +406,15 @@ BIN_WALLS = [((0.57, 0.1, 0.0), (0.58, 0.3, 0.06)), ((0.38, 0.1, 0.0), (0.39, 0.
 )
 def test_a_chunk_the_projection_certified_passes_the_final_check_unchanged(name, where, deltas):
     profile = GripperProfile.load(GRIPPER_DIR / f"{name}.yaml")
-    constraints = SafetyConstraints.for_arm(0.0, 0.01, BIN_WALLS)
+    constraints = SafetyConstraints.for_arm(default_cell(), 0.0, 0.01, BIN_WALLS)
     floor = constraints.table_z + constraints.eps_safe + profile.fingertip_below_tcp_m
-    lo = np.maximum(limits.WORKSPACE_MIN_M, [-np.inf, -np.inf, floor + 0.06])  # above the walls
-    origin = lo + where * (limits.WORKSPACE_MAX_M - lo)
+    lo = np.maximum(np.array(BOUNDS.workspace_min_m), [-np.inf, -np.inf, floor + 0.06])  # above the walls
+    origin = lo + where * (np.array(BOUNDS.workspace_max_m) - lo)
     safe, result = Projector(profile, constraints).project(origin, deltas)
     assert result.status in ("unchanged", "solved")
     for step in safe:
         action = np.concatenate([step, np.zeros(3), [0.0, 1.0]])
-        out, changed = limits.clamp_action(action, origin, floor)
+        out, changed = limits.clamp_action(action, origin, floor, BOUNDS)
         assert not changed, (step, origin)
         origin = origin + out[:3]
 
@@ -427,7 +429,7 @@ def test_commands_stay_in_limits_for_a_wild_chunk():
     floor = SETTINGS.table_z_m + SETTINGS.eps_safe_m + rig.core.profile.fingertip_below_tcp_m
     for c in cmds:
         a = c.action.numpy()
-        assert np.all(np.abs(a[:3]) <= limits.MAX_STEP_M + 1e-12) and (ORIGIN + a[:3])[2] >= floor - 1e-12
+        assert np.all(np.abs(a[:3]) <= BOUNDS.step_m + 1e-12) and (ORIGIN + a[:3])[2] >= floor - 1e-12
     assert rig.core.clamped == 2
     # The first started where the chunk planned it; once it was clamped, the second started
     # elsewhere than planned.

@@ -14,7 +14,7 @@ from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.expert import ScriptedExpert, run_episode
 from gadp_stack.sim.motion import START_OFFSET_MAX_M, START_OFFSET_MIN_M
-from gadp_stack.sim.scene import BIN_WALL_THICKNESS_M, SceneConfig
+from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.sim.task import PLACE_REST_S
 
 pytestmark = pytest.mark.slow  # emulator episodes
@@ -77,9 +77,9 @@ def test_a_closed_gripper_that_loses_the_object_drops_it(sim):
 
 def test_clearance_is_measured_above_the_bin_floor_when_the_fingers_are_over_it(sim):
     sim.reset(seed=0)
-    bin_x, bin_y = sim.config.scene.bin_xy
+    bin_x, bin_y = sim.config.scene.layout().bin_xy
     # Hover the fingers over the bin's floor, 3 cm above it: clearance is to the floor, not the table.
-    target_z = BIN_WALL_THICKNESS_M + 0.03 + sim.profile.fingertip_below_tcp_m
+    target_z = sim.config.scene.spec.bin.wall_thickness_m + 0.03 + sim.profile.fingertip_below_tcp_m
     for _ in range(30):
         tcp = sim.planning_origin()
         sim.step(

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from pydantic import BaseModel
 
 from gadp_stack.paths import GRIPPER_DIR, LAUNCH_SCHEMA, PROFILE_DIR, REPO_ROOT
-from gadp_stack.sim.scene import SceneConfig, bin_keepout_boxes
+from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.stack.profile import (
     LaunchProfile,
     LaunchProfileError,
@@ -189,7 +189,7 @@ def test_shipped_keepout_boxes_are_the_bin_the_emulator_builds(path):
     """The shipped profiles run the emulated cell: their keep-out boxes are its bin's walls and
     floor (to float rounding: the YAML gives centimetres in decimal)."""
     boxes = load_profile(path).spec.constraints.keepout_boxes_m()
-    expected = bin_keepout_boxes(SceneConfig().bin_xy)
+    expected = SceneConfig().bin_keepout_boxes()
     assert len(boxes) == len(expected)
     for (lo, hi), (elo, ehi) in zip(boxes, expected, strict=True):
         assert lo == pytest.approx(elo, abs=1e-9) and hi == pytest.approx(ehi, abs=1e-9)

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from gadp_stack.core import (
-    ARM_YAW_STEP_LIMIT_RAD,
     PROPRIO_WIDTH_COLUMN,
     PROPRIO_YAW_COLUMN,
     GripperMapping,
@@ -176,7 +175,8 @@ def test_the_jaw_alignment_turns_the_tool_to_the_blocks_yaw_and_the_policy_sees_
         assert all(state[PROPRIO_YAW_COLUMN] == pytest.approx(home_yaw, abs=0.01) for _, state, _ in seen)
         assert all(a[3] == 0.0 and a[4] == 0.0 for a in executed)  # roll and pitch: none of the policy's
         # The turn is the alignment's, as the arm bounds each action's.
-        bounded = [np.clip(a[5], -ARM_YAW_STEP_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD) for a in executed]
+        yaw_step = sim.config.scene.spec.arm.limits.yaw_step_rad
+        bounded = [np.clip(a[5], -yaw_step, yaw_step) for a in executed]
         assert sum(bounded) == pytest.approx(sim.tool_yaw)
     finally:
         sim.close()

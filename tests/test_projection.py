@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from gadp_stack.cell_profile import default_cell, spec_of
 from gadp_stack.core import (
-    ARM_TRACKING_MARGIN_M,
     ProjectionError,
     Projector,
     SafetyConstraints,
@@ -137,8 +137,9 @@ def test_every_output_keeps_the_fingertips_above_the_table(profiles, deltas, hei
 
 
 def test_the_arm_set_carries_the_arms_tracking_margin():
-    c = SafetyConstraints.for_arm(0.0, 0.01, [])
-    assert c.tracking_margin_m == ARM_TRACKING_MARGIN_M > 0
+    cell = default_cell()
+    c = SafetyConstraints.for_arm(cell, 0.0, 0.01, [])
+    assert c.tracking_margin_m == spec_of(cell).arm.limits.tracking_margin_m > 0
     assert SafetyConstraints().tracking_margin_m == 0.0
 
 

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 import zarr
 
-from gadp_stack.core import ARM_YAW_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD, GripperProfile
+from gadp_stack.cell_profile import default_cell, spec_of
+from gadp_stack.core import GripperProfile
 from gadp_stack.data.collect import collect
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.sim.check import measure
@@ -26,6 +27,8 @@ pytestmark = pytest.mark.slow  # the emulator: cells built, episodes run
 
 FIXTURES = REPO_ROOT / "tests" / "fixtures" / "grippers"
 SHIPPED = sorted(GRIPPER_DIR.glob("G*.yaml"))
+
+ARM_LIMITS = spec_of(default_cell()).arm.limits  # the Panda cell's clamps
 
 
 @pytest.fixture(scope="module")
@@ -359,7 +362,7 @@ def test_the_tool_turns_about_its_own_axis_by_the_actions_yaw_only_when_tool_yaw
         jaw, tips = wrist.jaw_direction_rad, wrist.fingertip_depth_m
         for k in range(1, 4):
             obs = sim.step(turn)
-            assert sim.tool_yaw == pytest.approx(k * ARM_YAW_STEP_LIMIT_RAD)
+            assert sim.tool_yaw == pytest.approx(k * ARM_LIMITS.yaw_step_rad)
             assert obs.proprio[5] - start.proprio[5] == pytest.approx(sim.tool_yaw, abs=0.005)
             assert np.linalg.norm(obs.tcp - start.tcp) < 0.001
         wrist = sim.wrist_camera_geometry()
@@ -367,10 +370,10 @@ def test_the_tool_turns_about_its_own_axis_by_the_actions_yaw_only_when_tool_yaw
         assert wrist.fingertip_depth_m == pytest.approx(tips, abs=1e-3)
         sim.swap_gripper(GripperProfile.load(GRIPPER_DIR / "G5.yaml"))  # the new hand keeps the yaw
         obs = sim.step(np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]))
-        assert obs.proprio[5] - start.proprio[5] == pytest.approx(3 * ARM_YAW_STEP_LIMIT_RAD, abs=0.005)
-        for _ in range(int(ARM_YAW_LIMIT_RAD / ARM_YAW_STEP_LIMIT_RAD) + 2):
+        assert obs.proprio[5] - start.proprio[5] == pytest.approx(3 * ARM_LIMITS.yaw_step_rad, abs=0.005)
+        for _ in range(int(ARM_LIMITS.yaw_rad / ARM_LIMITS.yaw_step_rad) + 2):
             sim.step(turn)
-        assert sim.tool_yaw == ARM_YAW_LIMIT_RAD
+        assert sim.tool_yaw == ARM_LIMITS.yaw_rad
         assert sim.reset(seed=0) is not None and sim.tool_yaw == 0.0
     finally:
         sim.close()

@@ -12,7 +12,7 @@ from typing import Protocol, TypedDict
 
 import numpy as np
 
-from gadp_stack.core import GripperProfile
+from gadp_stack.core import CellProfile, GripperProfile
 
 # An axis-aligned box, `((x0, y0, z0), (x1, y1, z1))` in the world frame (m).
 Box = tuple[tuple[float, ...], tuple[float, ...]]
@@ -57,6 +57,7 @@ class CellConstraints:
     `table_height_error_m` moves on purpose."""
 
     keepout_boxes: tuple[Box, ...]  # the bin's walls and floor
+    cell: CellProfile  # the cell profile: its arm's clamps bound the projection too
 
 
 @dataclass(frozen=True)

@@ -7,18 +7,8 @@ import numpy as np
 import numpy.typing as npt
 
 ACTION_DIM: int
-ARM_STEP_LIMIT_M: float
-ARM_TARGET_MAX_M: tuple[float, float, float]
-ARM_TARGET_MIN_M: tuple[float, float, float]
-ARM_TRACKING_MARGIN_M: float
-ARM_YAW_LIMIT_RAD: float
-ARM_YAW_STEP_LIMIT_RAD: float
 CONTROLLER_GRIPPER_CHANNEL_MAX: float
 CONTROLLER_GRIPPER_CHANNEL_MIN: float
-CONTROLLER_ROTATION_STEP_LIMIT_RAD: float
-CONTROLLER_STEP_LIMIT_M: float
-CONTROLLER_WORKSPACE_MAX_M: tuple[float, float, float]
-CONTROLLER_WORKSPACE_MIN_M: tuple[float, float, float]
 EPS_SAFE_DEFAULT_M: float
 MAX_HORIZON: int
 PROJECTION_MODES: list[str]
@@ -28,6 +18,11 @@ PROPRIO_YAW_COLUMN: int
 class GadpError(ValueError): ...
 
 class ProfileError(GadpError):
+    file: str
+    field: str | None
+    value: str | None
+
+class CellError(GadpError):
     file: str
     field: str | None
     value: str | None
@@ -58,6 +53,31 @@ class GripperProfile:
     def id(self) -> str: ...
     def to_json(self) -> str: ...
 
+_Box = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+class ControllerLimits:
+    step_m: float
+    rotation_step_rad: float
+    workspace_min_m: tuple[float, float, float]
+    workspace_max_m: tuple[float, float, float]
+    gripper_channel_min: float
+    gripper_channel_max: float
+
+class CellProfile:
+    @staticmethod
+    def load(path: str | PathLike[str]) -> CellProfile: ...
+    @staticmethod
+    def from_yaml(text: str, source: str = "<string>") -> CellProfile: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def id(self) -> str: ...
+    def to_json(self) -> str: ...
+    def keepout_boxes(self) -> list[_Box]: ...
+    def bin_keepout_boxes(self) -> list[_Box]: ...
+    def safety_constraints(self, table_z: float = 0.0) -> SafetyConstraints: ...
+    def controller_limits(self) -> ControllerLimits: ...
+
 class GripperMapping:
     def __init__(self, base: GripperProfile, mounted: GripperProfile) -> None: ...
     @property
@@ -87,7 +107,10 @@ class SafetyConstraints:
     ) -> None: ...
     @staticmethod
     def for_arm(
-        table_z: float, eps_safe: float, keepout_boxes: Sequence[tuple[_Vec3, _Vec3]] = ()
+        cell: CellProfile,
+        table_z: float,
+        eps_safe: float,
+        keepout_boxes: Sequence[tuple[_Vec3, _Vec3]] = (),
     ) -> SafetyConstraints: ...
     @staticmethod
     def from_json(text: str) -> SafetyConstraints: ...
@@ -181,3 +204,4 @@ class ActionScheduler:
 
 def aggregation_names() -> list[str]: ...
 def profile_json_schema() -> str: ...
+def cell_json_schema() -> str: ...

@@ -4,10 +4,11 @@ use nalgebra::Vector3;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use crate::cell::ArmLimits;
 use crate::error::ProjectionError;
 use crate::limits::{
-    controller_step_limit_m, controller_workspace_m, ARM_TRACKING_MARGIN_M, COORDINATE_LIMIT_M,
-    EPS_SAFE_DEFAULT_M, EPS_SAFE_MAX_M, PROJECTION_INSIDE_CONTROLLER_M, TRACKING_MARGIN_MAX_M,
+    COORDINATE_LIMIT_M, EPS_SAFE_DEFAULT_M, EPS_SAFE_MAX_M, PROJECTION_INSIDE_CONTROLLER_M,
+    TRACKING_MARGIN_MAX_M,
 };
 
 /// An axis-aligned box the fingertips must stay out of (world frame, metres); the projection
@@ -182,25 +183,26 @@ impl SafetyConstraints {
         Ok(())
     }
 
-    /// The set the arm executes as certified: the table, `eps_safe` and `keepout_boxes` with the
-    /// controller's target box and step bound, each [`PROJECTION_INSIDE_CONTROLLER_M`] inside,
-    /// so that no clamp after the projection changes a certified chunk, and the arm's tracking
-    /// margin ([`ARM_TRACKING_MARGIN_M`]), which keeps the path it executes nearer `eps_safe`.
-    /// Validated.
+    /// The set an arm with `limits` executes as certified: the table, `eps_safe` and
+    /// `keepout_boxes` with the controller's target box and step bound for that arm, each
+    /// [`PROJECTION_INSIDE_CONTROLLER_M`] inside, so that no clamp after the projection changes
+    /// a certified chunk, and the arm's tracking margin, which keeps the path it executes nearer
+    /// `eps_safe`. Validated.
     pub fn for_arm(
+        limits: &ArmLimits,
         table_z: f64,
         eps_safe: f64,
         keepout_boxes: Vec<KeepOutBox>,
     ) -> Result<Self, ProjectionError> {
         let inside = PROJECTION_INSIDE_CONTROLLER_M;
-        let (min, max) = controller_workspace_m();
+        let (min, max) = limits.controller_workspace_m();
         let set = SafetyConstraints {
             table_z,
             eps_safe,
-            tracking_margin_m: ARM_TRACKING_MARGIN_M,
+            tracking_margin_m: limits.tracking_margin_m,
             workspace_min: Some(min.map(|v| v + inside)),
             workspace_max: Some(max.map(|v| v - inside)),
-            max_step_m: Some([controller_step_limit_m() - inside; 3]),
+            max_step_m: Some([limits.controller_step_m() - inside; 3]),
             keepout_boxes,
             planes: Vec::new(),
         };

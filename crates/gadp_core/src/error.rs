@@ -49,6 +49,51 @@ impl ProfileError {
     }
 }
 
+/// Why a cell profile was refused. A refused cell is never partly applied.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CellError {
+    /// The file could not be read.
+    #[error("{file}: cannot read cell profile: {reason}")]
+    Io {
+        /// Path of the cell file.
+        file: String,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// The YAML did not match the cell format (unknown, missing or mistyped field).
+    #[error("{file}: field `{field}`: {reason}")]
+    Format {
+        /// Path of the cell file (or `<string>` for in-memory YAML).
+        file: String,
+        /// Dotted path of the offending field (`.` for the document itself).
+        field: String,
+        /// What the parser reported.
+        reason: String,
+    },
+    /// A field parsed but its value breaks a rule.
+    #[error("{file}: field `{field}` = {value}: {reason}")]
+    Invalid {
+        /// Path of the cell file (or `<string>` for in-memory YAML).
+        file: String,
+        /// Dotted path of the offending field.
+        field: String,
+        /// The refused value, as written.
+        value: String,
+        /// The rule it breaks.
+        reason: String,
+    },
+}
+
+impl CellError {
+    /// Dotted path of the field the error is about, if it is about one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            CellError::Io { .. } => None,
+            CellError::Format { field, .. } | CellError::Invalid { field, .. } => Some(field),
+        }
+    }
+}
+
 /// Why a projection request was refused (as opposed to solved or found infeasible, which are
 /// statuses of a [`crate::projection::ProjectionOutcome`]).
 #[derive(Debug, Clone, PartialEq, Error)]

@@ -1,10 +1,11 @@
 //! # gadp_core
 //!
-//! The real-time core of gadp-stack: gripper profiles ([`profile`]), the gripper mapping of the
-//! observation ([`mapping`]), the exact safety projection of action chunks ([`projection`]) and
-//! the action-chunk scheduler ([`scheduler`]). With the `python` feature it builds the
-//! `gadp_stack.core` extension module.
+//! The real-time core of gadp-stack: gripper profiles ([`profile`]), cell profiles ([`cell`]),
+//! the gripper mapping of the observation ([`mapping`]), the exact safety projection of action
+//! chunks ([`projection`]) and the action-chunk scheduler ([`scheduler`]). With the `python`
+//! feature it builds the `gadp_stack.core` extension module.
 
+pub mod cell;
 pub mod constraints;
 pub mod error;
 pub mod limits;
@@ -12,8 +13,9 @@ pub mod mapping;
 pub mod profile;
 pub mod projection;
 
+pub use cell::{cell_json_schema, ArmLimits, ArmModel, CellProfile};
 pub use constraints::{HalfSpace, KeepOutBox, SafetyConstraints};
-pub use error::{ProfileError, ProjectionError, SchedulerError};
+pub use error::{CellError, ProfileError, ProjectionError, SchedulerError};
 pub use mapping::GripperMapping;
 pub use profile::{profile_json_schema, GripperKind, GripperProfile};
 pub use projection::{project_chunk, Mode, ProjectionOutcome, Projector, SolverChoice, Status};

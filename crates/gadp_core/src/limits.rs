@@ -31,14 +31,6 @@ pub const PROFILE_NAME_MAX_LEN: usize = 64;
 pub const EPS_SAFE_DEFAULT_M: f64 = 0.01;
 /// Largest clearance accepted for `eps_safe`, in metres.
 pub const EPS_SAFE_MAX_M: f64 = 0.10;
-/// How far below its commanded path the emulated Panda's fingertips pass where the projection
-/// holds them at its floor, in metres: 1.1 mm at the deepest measured (the results' "ours w/o
-/// G*" section, its lowest clearance 8.9 mm against eps_safe 10 mm: the TCP settles 0.2-0.3 mm
-/// under each commanded waypoint and dips 0.7 mm more within an action), plus 0.4 mm of margin.
-/// The arm's constraint set keeps the commanded path this much higher; with it that episode's
-/// lowest point is 9.5 mm (the arm dips further along the higher floor). A real cell measures its
-/// own arm.
-pub const ARM_TRACKING_MARGIN_M: f64 = 0.0015;
 /// Largest tracking margin a constraint set accepts, in metres.
 pub const TRACKING_MARGIN_MAX_M: f64 = 0.01;
 /// Largest coordinate magnitude accepted for any constraint, in metres: a tabletop cell is
@@ -72,28 +64,67 @@ pub const OBSERVATION_FUTURE_TOLERANCE_S: f64 = 0.01;
 /// Largest latency offset accepted between observation time and execution, in seconds.
 pub const EXECUTION_OFFSET_MAX_S: f64 = 5.0;
 
-/// The arm's own clamp on one action's TCP displacement per axis, in metres (the emulated
-/// Panda cell clamps every larger step; a real cell sets its own).
-pub const ARM_STEP_LIMIT_M: f64 = 0.05;
-/// The emulated arm's clamp on one action's turn of the tool about its downward axis, in radians
-/// (used only where the cell turns the tool at all): 0.1 rad per 0.5 s action is 0.2 rad/s, under
-/// a tenth of the Panda's wrist joint speed limit (2.61 rad/s, datasheet).
-pub const ARM_YAW_STEP_LIMIT_RAD: f64 = 0.1;
-/// How far the emulated arm turns the tool from its home orientation at most, in radians: a
-/// quarter turn either way keeps joint 7 (home 0.785 rad) inside its +-2.90 rad range (datasheet).
-pub const ARM_YAW_LIMIT_RAD: f64 = std::f64::consts::FRAC_PI_2;
-/// Lower corner of the box the arm keeps its commanded TCP target in, in metres (world frame of
-/// the emulated cell: the Panda's base at the origin, the table top at z = 0).
-pub const ARM_TARGET_MIN_M: [f64; 3] = [0.2, -0.45, 0.0];
-/// Upper corner of that box, in metres.
-pub const ARM_TARGET_MAX_M: [f64; 3] = [0.8, 0.45, 0.6];
-/// Fraction of [`ARM_STEP_LIMIT_M`] the controller's final check allows (10 % margin).
+/// Cell profile format version this core reads.
+pub const CELL_FORMAT_VERSION: u32 = 1;
+/// Smallest per-action TCP step a cell's arm may clamp to, in metres (a finer clamp could not
+/// follow the demonstrations' 2.5 cm steps at all).
+pub const ARM_STEP_LIMIT_MIN_M: f64 = 0.005;
+/// Largest per-action TCP step a cell's arm may clamp to, in metres: 0.2 m per 0.5 s action is
+/// 0.4 m/s, under a quarter of the Panda's Cartesian speed limit (1.7 m/s, datasheet).
+pub const ARM_STEP_LIMIT_MAX_M: f64 = 0.2;
+/// Smallest per-action turn of the tool a cell's arm may clamp to, in radians.
+pub const ARM_YAW_STEP_LIMIT_MIN_RAD: f64 = 0.01;
+/// Largest per-action turn of the tool a cell's arm may clamp to, in radians (0.5 rad per 0.5 s
+/// action is 1 rad/s, under a wrist joint's speed limit on the arms of this class).
+pub const ARM_YAW_STEP_LIMIT_MAX_RAD: f64 = 0.5;
+/// Largest joint angle a home posture may state, in radians (one turn either way).
+pub const JOINT_ANGLE_MAX_RAD: f64 = 2.0 * std::f64::consts::PI;
+/// Smallest joint position gain of a cell's servo, in N m / rad.
+pub const SERVO_KP_MIN: f64 = 1.0;
+/// Largest joint position gain of a cell's servo, in N m / rad.
+pub const SERVO_KP_MAX: f64 = 1.0e5;
+/// Smallest velocity-to-position gain ratio of a cell's servo, in s.
+pub const SERVO_KV_PER_KP_MIN_S: f64 = 1e-3;
+/// Largest velocity-to-position gain ratio of a cell's servo, in s.
+pub const SERVO_KV_PER_KP_MAX_S: f64 = 1.0;
+/// Smallest joint torque limit of a cell's arm, in N m.
+pub const JOINT_TORQUE_MIN_NM: f64 = 0.1;
+/// Largest joint torque limit of a cell's arm, in N m (the iiwa 14's base joints: 320 N m,
+/// datasheet; a tabletop arm of this class stays below this).
+pub const JOINT_TORQUE_MAX_NM: f64 = 500.0;
+/// Smallest table half extent, in metres.
+pub const TABLE_HALF_SIZE_MIN_M: f64 = 0.005;
+/// Largest table half extent, in metres.
+pub const TABLE_HALF_SIZE_MAX_M: f64 = 3.0;
+/// Smallest bin dimension (inner half width, wall height), in metres.
+pub const BIN_DIMENSION_MIN_M: f64 = 0.01;
+/// Largest bin dimension, in metres.
+pub const BIN_DIMENSION_MAX_M: f64 = 0.5;
+/// Narrowest vertical field of view of a cell's camera, in degrees.
+pub const CAMERA_FOVY_MIN_DEG: f64 = 10.0;
+/// Widest vertical field of view of a cell's camera, in degrees (a pinhole model past this is
+/// a fisheye the point cloud's rays do not describe).
+pub const CAMERA_FOVY_MAX_DEG: f64 = 150.0;
+/// Shortest distance between a camera and the point it looks at, in metres.
+pub const CAMERA_AXIS_MIN_M: f64 = 0.05;
+/// Least horizontal part of the fixed camera's viewing direction (sine of its tilt from the
+/// vertical): its image's up is towards +z, which a straight-down view does not define.
+pub const CAMERA_AXIS_MIN_TILT: f64 = 0.01;
+/// Smallest image side, in pixels.
+pub const IMAGE_SIDE_MIN_PX: u32 = 16;
+/// Largest image height, in pixels.
+pub const IMAGE_HEIGHT_MAX_PX: u32 = 1080;
+/// Largest image width, in pixels.
+pub const IMAGE_WIDTH_MAX_PX: u32 = 1920;
+/// How far from 1 a stated unit quaternion's norm may be (rounding of written decimals).
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+/// Fraction of a cell's per-action step clamp the controller's final check allows (10 % margin).
 pub const CONTROLLER_STEP_MARGIN: f64 = 0.9;
-/// How far inside the arm's target box the controller's final check keeps the target, in metres.
+/// How far inside a cell's target box the controller's final check keeps the target, in metres.
 pub const CONTROLLER_WORKSPACE_MARGIN_M: f64 = 0.01;
-/// Fraction of [`ARM_YAW_STEP_LIMIT_RAD`] the controller's final check allows on each rotation
-/// channel (10 % margin, as for the step). Roll and pitch are held by the emulated arm and yaw
-/// is turned only where the cell turns the tool, so only a runaway command comes near it.
+/// Fraction of a cell's per-action turn clamp the controller's final check allows on each
+/// rotation channel (10 % margin, as for the step). Roll and pitch are held by the emulated arm
+/// and yaw is turned only where the cell turns the tool, so only a runaway command comes near it.
 pub const CONTROLLER_ROTATION_STEP_MARGIN: f64 = 0.9;
 /// Lowest value of a gripper channel (the open and close scores, one-hot in the demonstrations)
 /// the policy is trained on.
@@ -108,30 +139,11 @@ pub const CONTROLLER_GRIPPER_CHANNEL_MARGIN: f64 = 0.5;
 /// ([`VERIFY_TOLERANCE_M`] is a thousand times smaller).
 pub const PROJECTION_INSIDE_CONTROLLER_M: f64 = 1e-6;
 
-/// The controller's largest step per axis, in metres.
-pub fn controller_step_limit_m() -> f64 {
-    ARM_STEP_LIMIT_M * CONTROLLER_STEP_MARGIN
-}
-
-/// The controller's largest turn per rotation channel and action, in radians.
-pub fn controller_rotation_step_limit_rad() -> f64 {
-    ARM_YAW_STEP_LIMIT_RAD * CONTROLLER_ROTATION_STEP_MARGIN
-}
-
 /// The range `(min, max)` the controller keeps each gripper channel in.
 pub fn controller_gripper_channel_range() -> (f64, f64) {
     let m = CONTROLLER_GRIPPER_CHANNEL_MARGIN;
     (
         GRIPPER_CHANNEL_TRAINED_MIN - m,
         GRIPPER_CHANNEL_TRAINED_MAX + m,
-    )
-}
-
-/// The controller's target box `(min, max)`, in metres.
-pub fn controller_workspace_m() -> ([f64; 3], [f64; 3]) {
-    let m = CONTROLLER_WORKSPACE_MARGIN_M;
-    (
-        ARM_TARGET_MIN_M.map(|v| v + m),
-        ARM_TARGET_MAX_M.map(|v| v - m),
     )
 }

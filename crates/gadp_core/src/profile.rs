@@ -248,7 +248,7 @@ impl GripperProfile {
     /// ids, so a chunk computed for one is never executed with the other.
     pub fn id(&self) -> String {
         let canonical = serde_json::to_string(self).expect("a validated profile always serialises");
-        format!("{}@{:016x}", self.name, fnv1a64(canonical.as_bytes()))
+        format!("{}@{}", self.name, content_hash(&canonical))
     }
 }
 
@@ -303,6 +303,16 @@ fn check_name(name: &str) -> Result<(), RuleViolation> {
         ));
     }
     Ok(())
+}
+
+/// 16 hex digits of a hash of `canonical`: a content id's suffix.
+pub(crate) fn content_hash(canonical: &str) -> String {
+    format!("{:016x}", content_hash_u64(canonical))
+}
+
+/// The same hash as a number.
+pub(crate) fn content_hash_u64(canonical: &str) -> u64 {
+    fnv1a64(canonical.as_bytes())
 }
 
 /// FNV-1a, 64 bit: stable across runs and platforms, unlike std's randomly seeded hasher.

@@ -1,13 +1,12 @@
-//! Problem class: the arm's constraint set (`SafetyConstraints::for_arm`): every chunk it
-//! certifies stays inside the controller's final bounds, so no later clamp changes it.
+//! Problem class: the arm's constraint set (`SafetyConstraints::for_arm`, here the emulated
+//! Panda cell's arm): every chunk it certifies stays inside the controller's final bounds, so no
+//! later clamp changes it.
 
 mod common;
 
 use common::*;
 use gadp_core::limits::{
-    controller_gripper_channel_range, controller_rotation_step_limit_rad, controller_step_limit_m,
-    controller_workspace_m, ARM_STEP_LIMIT_M, ARM_TARGET_MAX_M, ARM_TARGET_MIN_M,
-    ARM_TRACKING_MARGIN_M, ARM_YAW_STEP_LIMIT_RAD, EPS_SAFE_MAX_M, GRIPPER_CHANNEL_TRAINED_MAX,
+    controller_gripper_channel_range, EPS_SAFE_MAX_M, GRIPPER_CHANNEL_TRAINED_MAX,
     GRIPPER_CHANNEL_TRAINED_MIN, TRACKING_MARGIN_MAX_M,
 };
 use gadp_core::{KeepOutBox, Mode, SafetyConstraints, SolverChoice};
@@ -16,24 +15,27 @@ use proptest::prelude::*;
 
 #[test]
 fn the_arm_set_lies_inside_the_controller_bounds() {
-    let c = SafetyConstraints::for_arm(0.0, 0.01, vec![]).unwrap();
-    let (min, max) = controller_workspace_m();
+    let c = SafetyConstraints::for_arm(&panda_arm(), 0.0, 0.01, vec![]).unwrap();
+    let arm = panda_arm();
+    let (min, max) = arm.controller_workspace_m();
     for a in 0..3 {
         assert!(c.workspace_min.unwrap()[a] > min[a]);
         assert!(c.workspace_max.unwrap()[a] < max[a]);
-        assert!(c.max_step_m.unwrap()[a] < controller_step_limit_m());
+        assert!(c.max_step_m.unwrap()[a] < arm.controller_step_m());
     }
 }
 
 #[test]
 fn the_controller_bounds_lie_inside_the_arm_s_own_clamps() {
-    let step = controller_step_limit_m();
-    assert!(0.0 < step && step < ARM_STEP_LIMIT_M);
-    let turn = controller_rotation_step_limit_rad();
-    assert!(0.0 < turn && turn < ARM_YAW_STEP_LIMIT_RAD);
-    let (min, max) = controller_workspace_m();
+    let arm = panda_arm();
+    let step = arm.controller_step_m();
+    assert!(0.0 < step && step < arm.step_m);
+    let turn = arm.controller_rotation_step_rad();
+    assert!(0.0 < turn && turn < arm.yaw_step_rad);
+    let (min, max) = arm.controller_workspace_m();
+    let (lo, hi) = (arm.target_min_m, arm.target_max_m);
     for a in 0..3 {
-        assert!(ARM_TARGET_MIN_M[a] < min[a] && min[a] < max[a] && max[a] < ARM_TARGET_MAX_M[a]);
+        assert!(lo[a] < min[a] && min[a] < max[a] && max[a] < hi[a]);
     }
     // The arm bounds neither gripper score; the controller keeps them finite and around the
     // range the policy was trained on.
@@ -44,21 +46,23 @@ fn the_controller_bounds_lie_inside_the_arm_s_own_clamps() {
 
 #[test]
 fn the_arm_set_refuses_what_the_core_refuses() {
-    let err = SafetyConstraints::for_arm(0.0, EPS_SAFE_MAX_M * 1.5, vec![]).unwrap_err();
+    let err =
+        SafetyConstraints::for_arm(&panda_arm(), 0.0, EPS_SAFE_MAX_M * 1.5, vec![]).unwrap_err();
     assert!(err.to_string().contains("eps_safe"), "{err}");
     let inverted = KeepOutBox {
         min: [0.5, 0.1, 0.0],
         max: [0.4, 0.2, 0.06],
     };
-    let err = SafetyConstraints::for_arm(0.0, 0.01, vec![inverted]).unwrap_err();
+    let err = SafetyConstraints::for_arm(&panda_arm(), 0.0, 0.01, vec![inverted]).unwrap_err();
     assert!(err.to_string().contains("keepout_boxes[0].max"), "{err}");
 }
 
 #[test]
 fn the_arm_set_keeps_its_tracking_margin_and_a_bad_margin_is_refused_by_name() {
-    let c = SafetyConstraints::for_arm(0.0, 0.01, vec![]).unwrap();
-    assert_eq!(c.tracking_margin_m, ARM_TRACKING_MARGIN_M);
-    assert_eq!(c.clearance_m(), 0.01 + ARM_TRACKING_MARGIN_M);
+    let c = SafetyConstraints::for_arm(&panda_arm(), 0.0, 0.01, vec![]).unwrap();
+    let margin = panda_arm().tracking_margin_m;
+    assert_eq!(c.tracking_margin_m, margin);
+    assert_eq!(c.clearance_m(), 0.01 + margin);
     for bad in [-1e-4, TRACKING_MARGIN_MAX_M * 1.5, f64::NAN, f64::INFINITY] {
         let set = SafetyConstraints {
             tracking_margin_m: bad,
@@ -76,10 +80,10 @@ proptest! {
         deltas in prop::collection::vec(vec3(-0.05..0.05, -0.05..0.05), 1..6),
     ) {
         let g = profile("G1");
-        let c = SafetyConstraints::for_arm(0.0, 0.01, vec![]).unwrap();
+        let c = SafetyConstraints::for_arm(&panda_arm(), 0.0, 0.01, vec![]).unwrap();
         let out = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
         prop_assume!(!out.status.is_hold());
-        let floor = 0.01 + ARM_TRACKING_MARGIN_M + g.fingertip_below_tcp_m;
+        let floor = 0.01 + panda_arm().tracking_margin_m + g.fingertip_below_tcp_m;
         for p in path(&start, &out.corrected) {
             prop_assert!(p.z >= floor - 1e-9, "waypoint {p:?} under the floor {floor}");
         }
@@ -91,11 +95,11 @@ proptest! {
         deltas in prop::collection::vec(vec3(-0.12..0.12, -0.12..0.12), 1..6),
     ) {
         let g = profile("G1");
-        let c = SafetyConstraints::for_arm(0.0, 0.01, vec![]).unwrap();
+        let c = SafetyConstraints::for_arm(&panda_arm(), 0.0, 0.01, vec![]).unwrap();
         let out = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
         prop_assume!(!out.status.is_hold());
-        let (min, max) = controller_workspace_m();
-        let step = controller_step_limit_m();
+        let (min, max) = panda_arm().controller_workspace_m();
+        let step = panda_arm().controller_step_m();
         for (p, d) in path(&start, &out.corrected).iter().zip(&out.corrected) {
             for a in 0..3 {
                 prop_assert!(d[a].abs() <= step, "step {d:?}");

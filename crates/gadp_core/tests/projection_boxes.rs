@@ -325,7 +325,7 @@ fn a_chunk_heading_out_through_a_wall_it_cannot_jump_is_still_solved() {
             max: [0.39, 0.3, 0.06],
         },
     ];
-    let c = SafetyConstraints::for_arm(0.0, 0.01, walls).unwrap();
+    let c = SafetyConstraints::for_arm(&panda_arm(), 0.0, 0.01, walls).unwrap();
     let start = Vector3::new(0.46375, 0.22, 0.08);
     let deltas = vec![Vector3::new(-0.0625, -0.0625, -0.0625); 4];
     for solver in [SolverChoice::Chain, SolverChoice::Clarabel] {

@@ -12,7 +12,14 @@ from dataclasses import dataclass
 import numpy as np
 from diffusers import DDIMScheduler
 
-from gadp_stack.core import PROPRIO_WIDTH_COLUMN, GripperProfile, Projector, SafetyConstraints
+from gadp_stack.cell_profile import default_cell
+from gadp_stack.core import (
+    PROPRIO_WIDTH_COLUMN,
+    CellProfile,
+    GripperProfile,
+    Projector,
+    SafetyConstraints,
+)
 from gadp_stack.policy.config import PolicyConfig, ProjectionConfig
 from gadp_stack.policy.inference_unet import InferenceUnet
 from gadp_stack.policy.networks import ConditionalUnet1D, PointEncoder, map_encoder, mlp
@@ -131,10 +138,12 @@ class Sampler:
         seed: int = 0,
         keepout_boxes: Sequence[tuple[Sequence[float], Sequence[float]]] = (),
         projection: ProjectionConfig | None = None,
+        cell: CellProfile | None = None,
     ) -> None:
         """`keepout_boxes` are the cell's (the bin's walls and floor); `projection` replaces the
         checkpoint's settings (a launch profile's). The projection keeps every chunk inside the
-        arm's own limits too (`SafetyConstraints.for_arm`), so the arm executes it as certified."""
+        cell arm's own limits too (`SafetyConstraints.for_arm`), so the arm executes it as
+        certified; `cell` is the cell profile (None: the demonstrations' cell)."""
         self.policy = policy.eval()
         # The networks run where the policy's weights are (a CUDA device with `gadp eval
         # --device`); noise is drawn on the CPU so a seed gives the same chunks on any device.
@@ -146,10 +155,12 @@ class Sampler:
         self.scheduler.set_timesteps(self.cfg.inference_steps)
         self.generator = torch.Generator().manual_seed(seed)
         self._traced: _Traced | None = None  # see optimize()
-        p = self.cfg.projection
+        p, cell = self.cfg.projection, cell or default_cell()
         self.projector = (
             Projector(
-                profile, SafetyConstraints.for_arm(p.table_z_m, p.eps_safe_m, list(keepout_boxes)), p.mode
+                profile,
+                SafetyConstraints.for_arm(cell, p.table_z_m, p.eps_safe_m, list(keepout_boxes)),
+                p.mode,
             )
             if p.enabled
             else None

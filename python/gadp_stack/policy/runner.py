@@ -8,7 +8,7 @@ from collections import deque
 
 import numpy as np
 
-from gadp_stack.cell import Cell, Observation
+from gadp_stack.cell import Cell, CellConstraints, Observation
 from gadp_stack.core import PROPRIO_YAW_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.policy import extended_mapping
@@ -84,14 +84,17 @@ class PolicyRunner:
             )[0],
         )
 
-    def _sampler(self, profile: GripperProfile, seed: int, history: list, keepout_boxes: list) -> Sampler:
+    def _sampler(
+        self, profile: GripperProfile, seed: int, history: list, constraints: CellConstraints
+    ) -> Sampler:
         """One sampler per mounted gripper, re-seeded per episode. The networks are traced once per
         runner, for the first gripper, and shared by every other: they depend on the policy and the
         observation shapes only, and a trace costs more than an episode's worth of eager calls would
         save (about 5 s here, half of it the trace's check)."""
         sampler = self._samplers.get(profile.id)
         if sampler is None:
-            sampler = Sampler(self.policy, profile, seed=seed, keepout_boxes=keepout_boxes)
+            boxes = list(constraints.keepout_boxes)
+            sampler = Sampler(self.policy, profile, seed=seed, keepout_boxes=boxes, cell=constraints.cell)
             traced = next(iter(self._samplers.values()), None)
             if traced is None:
                 sampler.optimize(*(np.stack(x) for x in zip(*history, strict=True)))
@@ -135,7 +138,7 @@ class PolicyRunner:
             [self._encode(obs, mapping, False, alignment, cell.tool_yaw)] * self.cfg.n_obs_steps,
             maxlen=self.cfg.n_obs_steps,
         )
-        sampler = self._sampler(cell.profile, seed, list(history), list(cell.constraints().keepout_boxes))
+        sampler = self._sampler(cell.profile, seed, list(history), cell.constraints())
         statuses: dict[str, int] = {}
         corrections, projection_s = [], []
         # The safety trace at each action's end (2 Hz): time, TCP height, fingertip clearance.

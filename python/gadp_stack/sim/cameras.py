@@ -6,10 +6,6 @@ import fpsample
 import mujoco
 import numpy as np
 
-# Points kept for the policy: above the table (drops the table plane) and inside the cell.
-CROP_MIN = np.array([0.2, -0.4, 0.004])
-CROP_MAX = np.array([0.85, 0.45, 0.45])
-
 
 class Camera:
     """One named camera with a renderer of its own resolution (RGB and depth share it)."""
@@ -122,10 +118,13 @@ def fill_robot_pixels(depth: np.ndarray, robot: np.ndarray) -> np.ndarray:
     return filled
 
 
-def crop_and_sample(points: np.ndarray, count: int, seed: int = 0) -> np.ndarray:
-    """Workspace crop, then farthest-point sampling to `count` points (float32, (count, 3)).
+def crop_and_sample(
+    points: np.ndarray, crop: tuple[np.ndarray, np.ndarray], count: int, seed: int = 0
+) -> np.ndarray:
+    """The points inside the cell's crop box `(min, max)` (above the table, which drops its plane,
+    and inside the cell), then farthest-point sampling to `count` points (float32, (count, 3)).
     With fewer points than `count` after the crop, points repeat (a near-empty view)."""
-    keep = np.all((points >= CROP_MIN) & (points <= CROP_MAX), axis=1)
+    keep = np.all((points >= crop[0]) & (points <= crop[1]), axis=1)
     cropped = points[keep].astype(np.float32)
     if len(cropped) == 0:
         return np.zeros((count, 3), dtype=np.float32)

@@ -14,7 +14,7 @@ from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.controller import CartesianController
 from gadp_stack.sim.geometry import bin_surfaces
 from gadp_stack.sim.grippers import GripperBuild, build_gripper
-from gadp_stack.sim.scene import ARM_HOME_Q, build_scene
+from gadp_stack.sim.scene import build_scene
 
 # Gripper cells kept built for swaps (each holds a compiled model and two renderers).
 MAX_CACHED_CELLS = 8
@@ -96,10 +96,10 @@ def build_cell(gripper: GripperBuild, config: SimConfig, base: GripperProfile) -
     object_body = m.body("object").id
     cameras = {}
     if config.render:
-        sc = config.scene
+        layout = config.scene.layout()
         cameras = {
-            "front": cam.Camera(m, "front", sc.front_size),
-            "wrist": cam.Camera(m, "wrist", sc.wrist_size),
+            "front": cam.Camera(m, "front", layout.front_size),
+            "wrist": cam.Camera(m, "wrist", layout.wrist_size),
         }
     return GripperCell(
         gripper=gripper,
@@ -107,7 +107,7 @@ def build_cell(gripper: GripperBuild, config: SimConfig, base: GripperProfile) -
         model=m,
         data=mujoco.MjData(m),
         mapping=GripperMapping(base, gripper.profile),
-        controller=CartesianController(m, "tcp", np.array(ARM_HOME_Q)),
+        controller=CartesianController(m, "tcp", np.array(config.scene.spec.arm.home_joints_rad)),
         flange_site=m.site("attachment_site").id,
         tcp_site=m.site("tcp").id,
         actuator_id=m.actuator("gripper/" + gripper.actuator).id,

@@ -31,7 +31,7 @@ from gadp_stack.sim.geometry import jaw_width, lowest_points
 from gadp_stack.sim.grippers import GripperBuild, lowest_point_z
 from gadp_stack.sim.motion import START_OFFSET_MAX_M, START_OFFSET_MIN_M
 from gadp_stack.sim.safety import SafetyMonitor, fingertip_clearance
-from gadp_stack.sim.scene import ARM_HOME_Q, PROCEDURAL_OBJECT, bin_keepout_boxes
+from gadp_stack.sim.scene import PROCEDURAL_OBJECT
 from gadp_stack.sim.sensing import FrameCapture, proprio
 from gadp_stack.sim.stats import EpisodeStats
 from gadp_stack.sim.swap import transfer_state
@@ -108,10 +108,10 @@ class PandaSim:
     @property
     def keepout_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
         """The scene's keep-out boxes for the safety projection: the bin's walls and floor."""
-        return bin_keepout_boxes(self.config.scene.bin_xy)
+        return self.config.scene.bin_keepout_boxes()
 
     def constraints(self) -> CellConstraints:
-        return CellConstraints(keepout_boxes=tuple(self.keepout_boxes))
+        return CellConstraints(keepout_boxes=tuple(self.keepout_boxes), cell=self.config.scene.cell)
 
     def wrist_camera_geometry(self) -> WristCameraGeometry:
         return wrist_camera_geometry(self.cell)
@@ -124,7 +124,7 @@ class PandaSim:
         self.rng = np.random.default_rng(seed)
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
-        d.qpos[:7] = ARM_HOME_Q
+        d.qpos[:7] = self.config.scene.spec.arm.home_joints_rad
         object_xy, object_yaw, start_offset = self._draw_start(object_xy)
         self._place_object(object_xy, object_yaw)
         d.ctrl[self.cell.actuator_id] = self.gripper.ctrl_open
@@ -157,15 +157,15 @@ class PandaSim:
     ) -> tuple[tuple[float, float], float, np.ndarray]:
         """The object's position and yaw and the TCP's start offset, drawn from the episode's
         generator in a fixed order (the seeds' poses depend on it)."""
-        sc = self.config.scene
+        sc, layout = self.config.scene, self.config.scene.layout()
         if object_xy is None:
             if sc.randomize_object:
-                (x0, y0), (x1, y1) = sc.object_region
+                (x0, y0), (x1, y1) = layout.object_region
                 object_xy = (self.rng.uniform(x0, x1), self.rng.uniform(y0, y1))
             else:
-                object_xy = sc.object_xy
+                object_xy = layout.object_xy
         yaw = (
-            self.rng.uniform(-sc.object_yaw_range_rad, sc.object_yaw_range_rad)
+            self.rng.uniform(-layout.object_yaw_range_rad, layout.object_yaw_range_rad)
             if sc.randomize_object
             else 0.0
         )
@@ -215,13 +215,14 @@ class PandaSim:
         `on_tick(k)` runs after servo tick k (the stack's sim node paces and publishes there)."""
         a = motion.checked_action(action)
         yaw_start = self.tool_yaw
-        yaw_goal = motion.yaw_goal(a, yaw_start, self.config.tool_yaw)
+        limits = self.config.scene.spec.arm.limits
+        yaw_goal = motion.yaw_goal(a, yaw_start, self.config.tool_yaw, limits)
         self.gripper_closed = bool(a[7] > a[6])
         g = self.gripper
         self.data.ctrl[self.cell.actuator_id] = g.ctrl_close if self.gripper_closed else g.ctrl_open
         self.target = self.planning_origin()
         start = self.target.copy()
-        goal = motion.tcp_goal(start, a)
+        goal = motion.tcp_goal(start, a, limits)
         ticks = int(round(self.config.action_period_s * self.config.servo_hz))
         for k in range(1, ticks + 1):
             s = motion.smooth_fraction(k, ticks)
@@ -289,7 +290,7 @@ class PandaSim:
         return float(np.linalg.norm(self.data.qvel[dof : dof + 3]))
 
     def in_bin(self) -> bool:
-        return task.in_bin(self.data.xpos[self.object_body], self.config.scene.bin_xy, self.table_top_z)
+        return task.in_bin(self.data.xpos[self.object_body], self.config.scene, self.table_top_z)
 
     def touching_object(self) -> bool:
         d = self.data

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gadp_stack.cell import Observation
-from gadp_stack.core import ACTION_DIM, ARM_STEP_LIMIT_M
+from gadp_stack.core import ACTION_DIM
 from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import BANANA_SEGMENT_RADIUS_M
 
@@ -35,9 +35,8 @@ class ExpertConfig:
     max_actions: int = 200
 
     def __post_init__(self) -> None:
-        # A step longer than the arm's own clamp would not be the step the demonstration records.
-        if not (MIN_STEP_M <= self.step_m <= ARM_STEP_LIMIT_M):
-            raise ValueError(f"expert.step_m = {self.step_m}: expected {MIN_STEP_M}..{ARM_STEP_LIMIT_M} m")
+        if not (self.step_m >= MIN_STEP_M):
+            raise ValueError(f"expert.step_m = {self.step_m}: expected at least {MIN_STEP_M} m")
         if not (0.0 <= self.step_jitter < 0.5):
             raise ValueError(f"expert.step_jitter = {self.step_jitter}: expected [0, 0.5)")
         if self.max_actions < 10:
@@ -56,11 +55,17 @@ class ScriptedExpert:
 
     def __init__(self, sim: PandaSim, rng: np.random.Generator, config: ExpertConfig | None = None) -> None:
         self.cfg = config or ExpertConfig()
+        # A step longer than the arm's own clamp would not be the step the demonstration records.
+        arm_step = sim.config.scene.spec.arm.limits.step_m
+        if self.cfg.step_m > arm_step:
+            raise ValueError(
+                f"expert.step_m = {self.cfg.step_m}: above the cell arm's step clamp {arm_step} m"
+            )
         self.rng = rng
         pos, _ = sim.object_pose()
         grasp_z = max(pos[2], BANANA_SEGMENT_RADIUS_M) + rng.uniform(0.0, 0.003)
         xy = pos[:2] + rng.uniform(-self.cfg.waypoint_noise_m, self.cfg.waypoint_noise_m, 2)
-        bin_xy = np.asarray(sim.config.scene.bin_xy) + rng.uniform(-0.01, 0.01, 2)
+        bin_xy = np.asarray(sim.config.scene.layout().bin_xy) + rng.uniform(-0.01, 0.01, 2)
         hover = rng.uniform(*self.cfg.hover_z_m)
         c = self.cfg
         # (target TCP position or None to stay, gripper closed, number of stationary actions)

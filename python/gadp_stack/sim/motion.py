@@ -6,20 +6,11 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from gadp_stack.core import (
-    ACTION_DIM,
-    ARM_STEP_LIMIT_M,
-    ARM_TARGET_MAX_M,
-    ARM_TARGET_MIN_M,
-    ARM_YAW_LIMIT_RAD,
-    ARM_YAW_STEP_LIMIT_RAD,
-)
+from gadp_stack.cell_profile import ArmLimits
+from gadp_stack.core import ACTION_DIM
 from gadp_stack.sim.controller import CartesianController
 from gadp_stack.sim.grippers import GripperBuild
 
-# The arm's own clamps (the core owns them): per-axis step, and the box the target stays in (m).
-TARGET_MIN = np.array(ARM_TARGET_MIN_M)
-TARGET_MAX = np.array(ARM_TARGET_MAX_M)
 # Re-base the commanded target on the measured TCP when they drift this far apart (m).
 RESYNC_DISTANCE_M = 0.01
 # Randomised demonstration starts: TCP offset from the home pose (m). The z range is wider than
@@ -40,20 +31,21 @@ def checked_action(action: np.ndarray) -> np.ndarray:
     return a
 
 
-def yaw_goal(a: np.ndarray, yaw_start: float, tool_yaw: bool) -> float:
-    """The tool's yaw at the action's end: turned by a[5] within the arm's limits when `tool_yaw`.
+def yaw_goal(a: np.ndarray, yaw_start: float, tool_yaw: bool, limits: ArmLimits) -> float:
+    """The tool's yaw at the action's end: turned by a[5] within the cell arm's clamps when `tool_yaw`.
     Roll and pitch (a[3:5]) are accepted but held: the tool keeps pointing down, as in the
     reference implementation; the yaw too unless `tool_yaw`."""
     if not tool_yaw:
         return yaw_start
-    step = np.clip(a[5], -ARM_YAW_STEP_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD)
-    return float(np.clip(yaw_start + step, -ARM_YAW_LIMIT_RAD, ARM_YAW_LIMIT_RAD))
+    step = np.clip(a[5], -limits.yaw_step_rad, limits.yaw_step_rad)
+    return float(np.clip(yaw_start + step, -limits.yaw_rad, limits.yaw_rad))
 
 
-def tcp_goal(start: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Where the action's translation leads from `start`, clamped per axis and to the target box."""
-    delta = np.clip(a[:3], -ARM_STEP_LIMIT_M, ARM_STEP_LIMIT_M)
-    return np.clip(start + delta, TARGET_MIN, TARGET_MAX)
+def tcp_goal(start: np.ndarray, a: np.ndarray, limits: ArmLimits) -> np.ndarray:
+    """Where the action's translation leads from `start`, clamped per axis and to the target box
+    (the cell arm's own clamps)."""
+    delta = np.clip(a[:3], -limits.step_m, limits.step_m)
+    return np.clip(start + delta, np.array(limits.target_min_m), np.array(limits.target_max_m))
 
 
 def smooth_fraction(k: int, ticks: int) -> float:

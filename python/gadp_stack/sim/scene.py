@@ -1,22 +1,20 @@
-"""The pick-and-place cell: table, Panda arm with the mounted gripper, the object (pink block, an
-unseen banana, or a procedural training shape for GG-CNN), the bin to place it in, a fixed depth
-camera (stands for the D455) and a wrist RGB-D camera (stands for the Kinect)."""
+"""The pick-and-place scene built from a cell profile (`configs/cells/`): the table, the arm with
+the mounted gripper, the bin, both cameras, and the object (pink block, an unseen banana, or a
+procedural training shape for GG-CNN)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
+from gadp_stack.cell_profile import CellSpec, default_cell, spec_of
+from gadp_stack.core import CellProfile
 from gadp_stack.sim.assets import panda_arm_xml
 from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, FINGERTIP_REACH_ERROR_MAX_M, GripperBuild
 
 PHYSICS_TIMESTEP_S = 0.002  # 500 Hz
-# Menagerie's Panda joint servo gains; kv = kp / 10. Torque limits: 87 N m (joints 1-4), 12 N m (5-7).
-ARM_KP = (4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0)
-ARM_FORCE_LIMIT_NM = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
-ARM_HOME_Q = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853)
 OBJECTS = ("block", "banana")
 # A box, cylinder or capsule described by `SceneConfig.shape`: GG-CNN's training objects, so that
 # the evaluation objects (the banana above all) stay unseen by the grasp network.
@@ -34,11 +32,6 @@ BANANA_SEGMENT_RADIUS_M = 0.02
 BANANA_SEGMENTS = 5
 BANANA_ARC_RAD = 1.6
 BANANA_MASS_KG = 0.12
-BIN_INNER_HALF_M = 0.09
-BIN_WALL_HEIGHT_M = 0.06
-BIN_WALL_THICKNESS_M = 0.01
-TABLE_HALF = (0.7, 0.7, 0.02)
-TABLE_CENTER_XY = (0.45, 0.0)
 # Largest calibration error of a gripper's TCP length the emulator models (2 cm: a wrong adapter).
 TCP_LENGTH_ERROR_MAX_M = 0.02
 # A table calibrated more than 2 cm off is a set-up fault, not a calibration error.
@@ -121,22 +114,36 @@ class ProceduralShape:
             raise ValueError(f"shape.length_m = {length}: a capsule must be longer than its width_m ({w})")
 
 
+Box = tuple[tuple[float, ...], tuple[float, ...]]
+
+
+@dataclass(frozen=True)
+class SceneLayout:
+    """Where things stand in one scene: the cell's, or a scene's own override of it."""
+
+    object_xy: tuple[float, float]
+    object_region: tuple[tuple[float, float], tuple[float, float]]
+    object_yaw_range_rad: float
+    bin_xy: tuple[float, float]
+    front_size: tuple[int, int]
+    wrist_size: tuple[int, int]
+
+
 @dataclass(frozen=True)
 class SceneConfig:
-    """Scene layout; validated at construction."""
+    """One scene in a cell: which object, how it is placed, the calibration errors the emulator
+    builds in, and (for tools and tests) overrides of the cell's layout and image sizes, None
+    meaning the cell's (`layout()` resolves them). Validated at construction."""
 
     object: str = "block"
     randomize_object: bool = False
-    object_xy: tuple[float, float] = (0.5, -0.08)
-    object_region: tuple[tuple[float, float], tuple[float, float]] = ((0.44, -0.15), (0.58, -0.02))
-    object_yaw_range_rad: float = 0.3
-    bin_xy: tuple[float, float] = (0.48, 0.2)
-    front_camera_pos: tuple[float, float, float] = (1.15, 0.05, 0.6)
-    front_camera_target: tuple[float, float, float] = (0.5, 0.05, 0.0)
-    front_camera_fovy_deg: float = 50.0
-    wrist_camera_fovy_deg: float = 70.0
-    front_size: tuple[int, int] = (240, 320)
-    wrist_size: tuple[int, int] = (120, 160)
+    cell: CellProfile = field(default_factory=default_cell)
+    object_xy: tuple[float, float] | None = None
+    object_region: tuple[tuple[float, float], tuple[float, float]] | None = None
+    object_yaw_range_rad: float | None = None
+    bin_xy: tuple[float, float] | None = None
+    front_size: tuple[int, int] | None = None
+    wrist_size: tuple[int, int] | None = None
     shape: ProceduralShape | None = None  # only with object = PROCEDURAL_OBJECT
     # Calibration error: how much longer the mounted gripper truly is than its profile says. The
     # arm controls and reports the TCP its profile states, so with an error e the real fingertips
@@ -150,6 +157,33 @@ class SceneConfig:
     # bin stand on the true table.
     table_height_error_m: float = 0.0
 
+    @property
+    def spec(self) -> CellSpec:
+        return spec_of(self.cell)
+
+    def layout(self) -> SceneLayout:
+        c = self.spec
+        o, cams = c.objects, c.cameras
+        pick = lambda override, cell_value: cell_value if override is None else override  # noqa: E731
+        return SceneLayout(
+            object_xy=pick(self.object_xy, o.fixed_xy_m),
+            object_region=pick(self.object_region, (o.region_min_xy_m, o.region_max_xy_m)),
+            object_yaw_range_rad=pick(self.object_yaw_range_rad, o.yaw_range_rad),
+            bin_xy=pick(self.bin_xy, c.bin.center_xy_m),
+            front_size=pick(self.front_size, cams.front.size_px),
+            wrist_size=pick(self.wrist_size, cams.wrist.size_px),
+        )
+
+    def bin_keepout_boxes(self) -> list[Box]:
+        """The bin as the scene builds it and as the safety constraints keep the fingers out of it:
+        its four walls, then its floor (the core's boxes, moved with an overridden bin)."""
+        boxes = self.cell.bin_keepout_boxes()
+        if self.bin_xy is None:
+            return boxes
+        dx, dy = (a - b for a, b in zip(self.bin_xy, self.spec.bin.center_xy_m, strict=True))
+        move = lambda c: (c[0] + dx, c[1] + dy, c[2])  # noqa: E731
+        return [(move(lo), move(hi)) for lo, hi in boxes]
+
     def __post_init__(self) -> None:
         known = (*OBJECTS, PROCEDURAL_OBJECT)
         if self.object not in known:
@@ -158,9 +192,12 @@ class SceneConfig:
             raise ValueError(f"scene.shape = {self.shape!r}: object {PROCEDURAL_OBJECT!r} needs a shape")
         if self.object != PROCEDURAL_OBJECT and self.shape is not None:
             raise ValueError(f"scene.shape = {self.shape!r}: only object {PROCEDURAL_OBJECT!r} takes a shape")
-        (x0, y0), (x1, y1) = self.object_region
-        if not (x0 < x1 and y0 < y1):
-            raise ValueError(f"scene.object_region = {self.object_region}: min must be below max")
+        if not isinstance(self.cell, CellProfile):
+            raise ValueError(f"scene.cell = {self.cell!r}: expected a CellProfile (gadp_stack.cell_profile)")
+        if self.object_region is not None:
+            (x0, y0), (x1, y1) = self.object_region
+            if not (x0 < x1 and y0 < y1):
+                raise ValueError(f"scene.object_region = {self.object_region}: min must be below max")
         if not (abs(self.tcp_length_error_m) <= TCP_LENGTH_ERROR_MAX_M):
             raise ValueError(
                 f"scene.tcp_length_error_m = {self.tcp_length_error_m}: expected within "
@@ -176,7 +213,10 @@ class SceneConfig:
                 f"scene.table_height_error_m = {self.table_height_error_m}: expected within "
                 f"+-{TABLE_HEIGHT_ERROR_MAX_M} m"
             )
-        for name, (h, w) in (("front_size", self.front_size), ("wrist_size", self.wrist_size)):
+        for name, size in (("front_size", self.front_size), ("wrist_size", self.wrist_size)):
+            if size is None:
+                continue
+            h, w = size
             if not (16 <= h <= 1080 and 16 <= w <= 1920):
                 raise ValueError(f"scene.{name} = {(h, w)}: expected 16..1080 x 16..1920 pixels")
 
@@ -249,81 +289,38 @@ def _add_object(world: mujoco.MjsBody, kind: str, shape: ProceduralShape | None 
         )
 
 
-def bin_floor_box(bin_xy: tuple[float, float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """World-frame `(min, max)` corners of the bin's floor slab (it spans the walls' outer edges)."""
-    t, r = BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
-    x, y = bin_xy
-    return (x - r - t, y - r - t, 0.0), (x + r + t, y + r + t, t)
-
-
-def bin_wall_boxes(bin_xy: tuple[float, float]) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
-    """World-frame `(min, max)` corners of the bin's four walls."""
-    h, t, r = BIN_WALL_HEIGHT_M, BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
-    walls = (  # centre offset and half sizes in the bin's frame: the x walls span the y walls' ends
-        (r + t / 2, 0, t / 2, r + t),
-        (-r - t / 2, 0, t / 2, r + t),
-        (0, r + t / 2, r, t / 2),
-        (0, -r - t / 2, r, t / 2),
-    )
-    x, y = bin_xy
-    return [((x + px - sx, y + py - sy, 0.0), (x + px + sx, y + py + sy, h)) for px, py, sx, sy in walls]
-
-
-def bin_keepout_boxes(bin_xy: tuple[float, float]) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
-    """The bin as the scene builds it, and as the cell's safety constraints keep the fingers out of
-    it: its four walls, then its floor (without the floor, a finger above the bin could come down
-    to the floor's top, 1 cm above the table, and miss eps_safe above the surface below it)."""
-    return [*bin_wall_boxes(bin_xy), bin_floor_box(bin_xy)]
-
-
-def _add_bin(world: mujoco.MjsBody, xy: tuple[float, float], table_top_z: float) -> None:
-    # The boxes are in the nominal world frame (table top at z = 0); the body sits on the true top.
-    body = world.add_body(name="bin", pos=[xy[0], xy[1], table_top_z])
-    t, r = BIN_WALL_THICKNESS_M, BIN_INNER_HALF_M
+def _add_bin(world: mujoco.MjsBody, cfg: SceneConfig) -> None:
+    """The bin's floor and walls as the core's keep-out boxes describe them (nominal frame, table
+    top at z = 0), in a body standing on the true top."""
+    bin_xy = cfg.layout().bin_xy
+    body = world.add_body(name="bin", pos=[bin_xy[0], bin_xy[1], cfg.table_height_error_m])
+    t, r = cfg.spec.bin.wall_thickness_m, cfg.spec.bin.inner_half_m
     rgba = [0.2, 0.4, 0.85, 1.0]
-    body.add_geom(  # `bin_floor_box`, centred on the body
+    body.add_geom(  # the floor box, centred on the body (its corners span the walls' outer edges)
         name="bin_floor",
         type=mujoco.mjtGeom.mjGEOM_BOX,
         size=[r + t, r + t, t / 2],
         pos=[0, 0, t / 2],
         rgba=rgba,
     )
-    for i, (lo, hi) in enumerate(bin_wall_boxes(xy)):
+    for i, (lo, hi) in enumerate(cfg.bin_keepout_boxes()[:-1]):  # the walls; the floor is last
         body.add_geom(
             name=f"bin_wall{i}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[(b - a) / 2 for a, b in zip(lo, hi, strict=True)],
-            pos=[(a + b) / 2 - o for a, b, o in zip(lo, hi, (*xy, 0.0), strict=True)],
+            pos=[(a + b) / 2 - o for a, b, o in zip(lo, hi, (*bin_xy, 0.0), strict=True)],
             rgba=rgba,
         )
 
 
-def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
-    spec = mujoco.MjSpec.from_file(str(panda_arm_xml()))
-    spec.option.timestep = PHYSICS_TIMESTEP_S
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10.0
-    spec.visual.global_.offwidth = max(cfg.front_size[1], cfg.wrist_size[1], 640)
-    spec.visual.global_.offheight = max(cfg.front_size[0], cfg.wrist_size[0], 480)
-    spec.visual.quality.shadowsize = 0
-    world = spec.worldbody
-    world.add_light(
-        name="sun",
-        pos=[0.5, 0.0, 2.0],
-        dir=[0.0, 0.0, -1.0],
-        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
-        diffuse=[0.6, 0.6, 0.6],
-        castshadow=False,
-    )
-    world.add_geom(
-        name="table",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=list(TABLE_HALF),
-        pos=[TABLE_CENTER_XY[0], TABLE_CENTER_XY[1], cfg.table_height_error_m - TABLE_HALF[2]],
-        rgba=[0.55, 0.45, 0.35, 1.0],
-    )
-    for i, (kp, limit) in enumerate(zip(ARM_KP, ARM_FORCE_LIMIT_NM, strict=True), start=1):
+def _add_arm(spec: mujoco.MjSpec, arm) -> None:
+    """The cell's arm where it stands, its joints driven by position servos with the cell's gains
+    and torque limits, gravity compensated (as the real arm's controller does)."""
+    base = spec.body("link0")
+    base.pos = list(arm.base_xyz_m)
+    base.quat = [np.cos(arm.base_yaw_rad / 2), 0.0, 0.0, np.sin(arm.base_yaw_rad / 2)]
+    servo = arm.servo
+    for i, (kp, limit) in enumerate(zip(servo.kp, servo.force_limit_nm, strict=True), start=1):
         joint = spec.joint(f"joint{i}")
         joint.actgravcomp = True
         spec.add_actuator(
@@ -333,20 +330,26 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
             gaintype=mujoco.mjtGain.mjGAIN_FIXED,
             biastype=mujoco.mjtBias.mjBIAS_AFFINE,
             gainprm=[kp] + [0.0] * 9,
-            biasprm=[0.0, -kp, -kp / 10.0] + [0.0] * 7,
+            biasprm=[0.0, -kp, -kp * servo.kv_per_kp] + [0.0] * 7,
             ctrlrange=list(joint.range),
             forcerange=[-limit, limit],
         )
     for body in spec.bodies:
         if body.name.startswith("link") or body.name == "attachment":
             body.gravcomp = 1.0
+
+
+def _mount_gripper(spec: mujoco.MjSpec, gripper: GripperBuild, cfg: SceneConfig) -> None:
+    """The TCP site, the wrist camera and the hand (on an adapter where the profile needs one) on
+    the arm's flange."""
     mount = spec.body("attachment")
     # The hand is built to the profile (the truth); the TCP the arm controls sits the calibration
     # error above the true one.
     believed_tcp_m = gripper.profile.tcp_length_m - cfg.tcp_length_error_m
     mount.add_site(name="tcp", pos=[0.0, 0.0, believed_tcp_m], size=[0.004, 0, 0], group=4)
+    wrist = cfg.spec.cameras.wrist
     mount.add_camera(
-        name="wrist", pos=[0.075, 0.0, 0.03], quat=[0.0, 1.0, 0.0, 0.0], fovy=cfg.wrist_camera_fovy_deg
+        name="wrist", pos=list(wrist.position_m), quat=list(wrist.quat_wxyz), fovy=wrist.fovy_deg
     )
     if gripper.mount_offset_m > 0:
         adapter = mount.add_body(name="adapter")
@@ -368,13 +371,43 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     for body in spec.bodies:
         if body.name.startswith("gripper/"):
             body.gravcomp = 1.0
+
+
+def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
+    """The scene of `cfg`'s cell with `gripper` mounted."""
+    spec = mujoco.MjSpec.from_file(str(panda_arm_xml()))
+    spec.option.timestep = PHYSICS_TIMESTEP_S
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 10.0
+    layout, cell = cfg.layout(), cfg.spec
+    spec.visual.global_.offwidth = max(layout.front_size[1], layout.wrist_size[1], 640)
+    spec.visual.global_.offheight = max(layout.front_size[0], layout.wrist_size[0], 480)
+    spec.visual.quality.shadowsize = 0
+    world = spec.worldbody
+    world.add_light(
+        name="sun",
+        pos=[0.5, 0.0, 2.0],
+        dir=[0.0, 0.0, -1.0],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.6, 0.6, 0.6],
+        castshadow=False,
+    )
+    table = cell.table
+    world.add_geom(
+        name="table",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=list(table.half_size_m),
+        pos=[*table.center_xy_m, cfg.table_height_error_m - table.half_size_m[2]],
+        rgba=[0.55, 0.45, 0.35, 1.0],
+    )
+    _add_arm(spec, cell.arm)
+    _mount_gripper(spec, gripper, cfg)
     _add_object(world, cfg.object, cfg.shape)
-    _add_bin(world, cfg.bin_xy, cfg.table_height_error_m)
-    pos = np.array(cfg.front_camera_pos)
+    _add_bin(world, cfg)
+    front = cell.cameras.front
+    pos = np.array(front.position_m)
     world.add_camera(
-        name="front",
-        pos=list(pos),
-        xyaxes=_look_at(pos, np.array(cfg.front_camera_target)),
-        fovy=cfg.front_camera_fovy_deg,
+        name="front", pos=list(pos), xyaxes=_look_at(pos, np.array(front.target_m)), fovy=front.fovy_deg
     )
     return spec

@@ -48,9 +48,11 @@ class FrameCapture:
         front, wrist = cell.cameras["front"], cell.cameras["wrist"]
         geom_ids, depth = front.render(d, segmentation=True)
         world = front.points_world(d, depth)
+        cams = cfg.scene.spec.cameras
+        crop = (np.array(cams.crop_min_m), np.array(cams.crop_max_m))
         self.frames = {
             "front_depth": depth,
-            "point_cloud": cam.crop_and_sample(world, cfg.point_count, seed=seed),
+            "point_cloud": cam.crop_and_sample(world, crop, cfg.point_count, seed=seed),
             "wrist_depth": wrist_depth(cell, wrist, cfg.wrist_self_filter),
             "camera_time_s": d.time,
             "wrist_rgb": wrist.render_rgb(d) if cfg.wrist_rgb else None,
@@ -59,5 +61,5 @@ class FrameCapture:
         if cfg.self_filter:
             keep = ~front.robot_mask(geom_ids, cell.robot_body_geom).reshape(-1)
             self.frames["point_cloud_self_filtered"] = cam.crop_and_sample(
-                world[keep], cfg.point_count, seed=seed
+                world[keep], crop, cfg.point_count, seed=seed
             )

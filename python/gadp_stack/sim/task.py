@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from gadp_stack.sim.scene import BIN_INNER_HALF_M, BIN_WALL_HEIGHT_M
+from gadp_stack.sim.scene import SceneConfig
 from gadp_stack.sim.stats import EpisodeStats
 
 # The object counts as picked once its lowest point rose this far above the table (m) while the
@@ -39,11 +39,13 @@ class TaskScene(Protocol):
     def in_bin(self) -> bool: ...
 
 
-def in_bin(position, bin_xy: tuple[float, float], table_top_z: float) -> bool:
-    """Whether an object at `position` lies inside the bin (within its walls, below their top)."""
-    bx, by = bin_xy
-    inside = abs(position[0] - bx) < BIN_INNER_HALF_M and abs(position[1] - by) < BIN_INNER_HALF_M
-    return bool(inside and position[2] < table_top_z + BIN_WALL_HEIGHT_M)
+def in_bin(position, scene: SceneConfig, table_top_z: float) -> bool:
+    """Whether an object at `position` lies inside the scene's bin (within its walls, below their
+    top)."""
+    bx, by = scene.layout().bin_xy
+    half, height = scene.spec.bin.inner_half_m, scene.spec.bin.wall_height_m
+    inside = abs(position[0] - bx) < half and abs(position[1] - by) < half
+    return bool(inside and position[2] < table_top_z + height)
 
 
 class PickAndPlace:

@@ -9,14 +9,22 @@ byte-identical commands (`gadp replay`)."""
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import msgspec
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.core import ACTION_DIM, ActionScheduler, GripperProfile, ProfileError, SchedulerError
-from gadp_stack.stack.limits import clamp_action
+from gadp_stack.cell_profile import default_cell
+from gadp_stack.core import (
+    ACTION_DIM,
+    ActionScheduler,
+    CellProfile,
+    GripperProfile,
+    ProfileError,
+    SchedulerError,
+)
+from gadp_stack.stack.limits import CommandBounds, clamp_action
 from gadp_stack.stack.swap_phases import RESYNC, SwapEvent, SwapOrder, SwapPhase, SwapRequest, SwapState
 
 STATUS_PERIOD_S = 0.1  # status is also sent on every change
@@ -47,9 +55,20 @@ class ControllerSettings:
     # the new ones: it waits until they would stay this high (the highest surface, table or
     # keep-out box top, plus eps_safe).
     swap_floor_z_m: float = float("-inf")  # journals written before the field replay without it
+    # The final bounds of the cell's arm; journals written before cells were files replay with
+    # the Panda cell's, which every journal then ran with.
+    bounds: CommandBounds = field(default_factory=lambda: CommandBounds.of(default_cell()))
+
+    def __post_init__(self) -> None:
+        if isinstance(self.bounds, dict):  # read back from a journal (JSON: lists for tuples)
+            b = self.bounds
+            bounds = CommandBounds(
+                b["step_m"], tuple(b["workspace_min_m"]), tuple(b["workspace_max_m"]), b["rotation_step_rad"]
+            )
+            object.__setattr__(self, "bounds", bounds)
 
     @classmethod
-    def from_profile(cls, spec) -> ControllerSettings:
+    def from_profile(cls, spec, cell: CellProfile) -> ControllerSettings:
         period = 1.0 / spec.rates.controller_hz
         s = spec.scheduler
         return cls(
@@ -64,6 +83,7 @@ class ControllerSettings:
             spec.constraints.eps_safe_m,
             max([spec.constraints.table_z_m, *(b.max_m[2] for b in spec.constraints.keepout_boxes)])
             + spec.constraints.eps_safe_m,
+            CommandBounds.of(cell),
         )
 
 
@@ -429,6 +449,7 @@ class ControllerCore:
                 c.action,
                 origin,
                 self.settings.table_z_m + self.settings.eps_safe_m + self.profile.fingertip_below_tcp_m,
+                self.settings.bounds,
             )
             self.clamped += clamped
             planned = self._planned_start(int(c.seq), float(c.due), c.action)

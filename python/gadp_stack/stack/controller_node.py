@@ -33,7 +33,7 @@ class ControllerNode(Node):
 
     def __init__(self, profile, host, run_dir) -> None:
         super().__init__(profile, host, run_dir)
-        self.settings = ControllerSettings.from_profile(self.spec)
+        self.settings = ControllerSettings.from_profile(self.spec, self.profile.cell)
         yaml_text, source = self._mounted_on_arm()
         self.core = ControllerCore(self.settings, yaml_text, source)
         self.profile_id = self.core.profile.id

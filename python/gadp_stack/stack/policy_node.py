@@ -70,7 +70,7 @@ class PolicyNode(Node):
             np.zeros((c.n_obs_steps, 7), np.float32),
             np.zeros((c.n_obs_steps, channels, c.map_size, c.map_size), np.float32),
         )
-        sampler = Sampler(self.policy, self.base, seed=0)
+        sampler = Sampler(self.policy, self.base, seed=0, cell=self.profile.cell)
         sampler.optimize(*inputs)
         self.traced_sampler = sampler
         for _ in range(WARMUP_SAMPLES):  # TorchScript optimises a frozen graph on its first runs
@@ -116,6 +116,7 @@ class PolicyNode(Node):
                 max(episode, 0),
                 keepout_boxes=c.keepout_boxes_m(),
                 projection=projection,
+                cell=self.profile.cell,
             )
             sampler.share_traced(self.traced_sampler)
             self.sampler, self.sampler_key = sampler, (profile_id, episode)

@@ -23,6 +23,8 @@ from gadp_stack.core import (
     EPS_SAFE_DEFAULT_M,
     PROJECTION_MODES,
     ActionScheduler,
+    CellError,
+    CellProfile,
     ProjectionError,
     SafetyConstraints,
     SchedulerError,
@@ -130,8 +132,9 @@ class Constraints(_Strict):
 
     @model_validator(mode="after")
     def _core_accepts(self) -> Constraints:
+        # The arm's own bounds come from the cell (checked with it in load_profile).
         try:
-            SafetyConstraints.for_arm(self.table_z_m, self.eps_safe_m, self.keepout_boxes_m())
+            SafetyConstraints(self.table_z_m, self.eps_safe_m, keepout_boxes=self.keepout_boxes_m())
         except ProjectionError as e:
             raise ValueError(str(e)) from None
         return self
@@ -231,6 +234,10 @@ class LaunchProfile(_Strict):
     name: str = Field(min_length=1)
     namespace: str = Field(default="gadp", pattern=r"^[A-Za-z0-9_\-]+$")
     gripper: str = Field(description="gripper name (G3) or profile path, relative to this file")
+    cell: str = Field(
+        default="panda",
+        description="cell profile name (panda: configs/cells/panda.yaml) or path, relative to this file",
+    )
     checkpoint: str = Field(description="policy checkpoint, relative to this file")
     ggcnn: str = Field(description="GG-CNN weights, relative to this file")
     zenoh: dict[str, ZenohSettings] = Field(
@@ -285,6 +292,7 @@ class ResolvedProfile(BaseModel):
     source: Path
     spec: LaunchProfile
     gripper_path: Path
+    cell: CellProfile
     checkpoint_path: Path
     ggcnn_path: Path
 
@@ -301,7 +309,7 @@ def load_profile(
     it holds is checked where it is loaded (check_stack_checkpoint), so that validating a profile
     never imports torch."""
     from gadp_stack.core import GripperProfile, ProfileError
-    from gadp_stack.paths import gripper_profile_path
+    from gadp_stack.paths import cell_profile_path, gripper_profile_path
 
     path = Path(path)
     try:
@@ -323,10 +331,10 @@ def load_profile(
             value = None
         raise LaunchProfileError(str(path), _key(err["loc"]), err["msg"], value) from e
 
-    def resolve(key: str, given: str, named: bool = False, base: Path = path.parent) -> Path:
+    def resolve(key: str, given: str, named=None, base: Path = path.parent) -> Path:
         """Paths in the profile are relative to its file, a command-line path to the working
-        folder; a bare gripper name (G3) is one of configs/grippers/."""
-        p = gripper_profile_path(given) if named else Path(given)
+        folder; a bare name (G3, panda) is resolved by `named` (configs/grippers/, configs/cells/)."""
+        p = named(given) if named else Path(given)
         if not p.is_absolute() and not (named and p != Path(given)):
             p = (base / p).resolve()
         if not p.is_file():
@@ -337,17 +345,27 @@ def load_profile(
     gripper = resolve(
         gripper_key,
         gripper_override or spec.gripper,
-        named=True,
+        named=gripper_profile_path,
         base=path.parent if gripper_override is None else Path.cwd(),
     )
     try:
         GripperProfile.load(gripper)
     except ProfileError as e:
         raise LaunchProfileError(str(path), gripper_key, f"refused gripper profile: {e}", str(gripper)) from e
+    cell_path = resolve("cell", spec.cell, named=cell_profile_path)
+    try:
+        cell = CellProfile.load(cell_path)
+        c = spec.constraints
+        SafetyConstraints.for_arm(cell, c.table_z_m, c.eps_safe_m, c.keepout_boxes_m())
+    except CellError as e:
+        raise LaunchProfileError(str(path), "cell", f"refused cell profile: {e}", str(cell_path)) from e
+    except ProjectionError as e:
+        raise LaunchProfileError(str(path), "constraints", str(e)) from e
     return ResolvedProfile(
         source=path.resolve(),
         spec=spec,
         gripper_path=gripper,
+        cell=cell,
         checkpoint_path=resolve("checkpoint", spec.checkpoint),
         ggcnn_path=resolve("ggcnn", spec.ggcnn),
     )

@@ -10,13 +10,13 @@ import numpy as np
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.bus.recordlog import RecordWriter
+from gadp_stack.cell_profile import spec_of
 from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.stack.node import Node
 
 BUS_LOG_NAME = "bus.log"
 BYTES_PER_MB = 1_000_000
 RERUN_NAME = "recording.rrd"
-TABLE_HALF_SIZE_M = (0.5, 0.6)
 
 
 def chunk_path(start_tcp: np.ndarray, actions: np.ndarray) -> np.ndarray:
@@ -71,12 +71,15 @@ class RecorderNode(Node):
         self.samples.put((time.time_ns(), str(sample.key_expr), payload))
 
     def _log_table(self) -> None:
+        """The cell as the projection sees it: the table's top, the safety floor eps_safe above it,
+        and every keep-out box (the bin's walls and floor, the cell's own)."""
         rr, c = self.rr, self.spec.constraints
-        hx, hy = TABLE_HALF_SIZE_M
+        table = spec_of(self.profile.cell).table
+        center, (hx, hy, _) = table.center_xy_m, table.half_size_m
         self.rec.log(
             "world/table",
             rr.Boxes3D(
-                centers=[[0.5, 0.0, c.table_z_m - 0.005]],
+                centers=[[*center, c.table_z_m - 0.005]],
                 half_sizes=[[hx, hy, 0.005]],
                 colors=[[120, 100, 80]],
                 fill_mode="solid",
@@ -86,7 +89,17 @@ class RecorderNode(Node):
         floor = c.table_z_m + c.eps_safe_m
         self.rec.log(
             "world/safety_floor",
-            rr.Boxes3D(centers=[[0.5, 0.0, floor]], half_sizes=[[hx, hy, 0.0]], colors=[[255, 60, 60, 80]]),
+            rr.Boxes3D(centers=[[*center, floor]], half_sizes=[[hx, hy, 0.0]], colors=[[255, 60, 60, 80]]),
+            static=True,
+        )
+        boxes = c.keepout_boxes_m()
+        self.rec.log(
+            "world/keepout_boxes",
+            rr.Boxes3D(
+                mins=[b[0] for b in boxes],
+                sizes=[[hi - lo for lo, hi in zip(*b, strict=True)] for b in boxes],
+                colors=[[255, 140, 0, 120]],
+            ),
             static=True,
         )
 

@@ -77,6 +77,7 @@ class SimNode(Node):
         scene = SceneConfig(
             object=obj,
             randomize_object=randomize,
+            cell=self.profile.cell,
             front_size=tuple(r.front_size),
             wrist_size=tuple(r.wrist_size),
         )

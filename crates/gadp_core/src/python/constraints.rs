@@ -2,13 +2,10 @@
 
 use pyo3::prelude::*;
 
+use super::cell::PyCellProfile;
 use super::errors::{projection_err, PyProjectionError};
 use crate::constraints::{HalfSpace, KeepOutBox, SafetyConstraints};
-use crate::limits::{
-    controller_gripper_channel_range, controller_rotation_step_limit_rad, controller_step_limit_m,
-    controller_workspace_m, ARM_STEP_LIMIT_M, ARM_TARGET_MAX_M, ARM_TARGET_MIN_M,
-    ARM_TRACKING_MARGIN_M, ARM_YAW_LIMIT_RAD, ARM_YAW_STEP_LIMIT_RAD, EPS_SAFE_DEFAULT_M,
-};
+use crate::limits::{controller_gripper_channel_range, EPS_SAFE_DEFAULT_M};
 
 /// A safety constraint set; validated at construction (raises `ProjectionError`).
 #[pyclass(name = "SafetyConstraints", module = "gadp_stack.core", frozen)]
@@ -71,11 +68,12 @@ impl PySafetyConstraints {
         Ok(Self { inner })
     }
 
-    /// The set the arm executes as certified: the table, `eps_safe` and `keepout_boxes`
-    /// (`(min, max)` corners) with the controller's target box and step bound.
+    /// The set `cell`'s arm executes as certified: the table, `eps_safe` and `keepout_boxes`
+    /// (`(min, max)` corners) with the controller's target box and step bound for that arm.
     #[staticmethod]
-    #[pyo3(signature = (table_z, eps_safe, keepout_boxes = Vec::new()))]
+    #[pyo3(signature = (cell, table_z, eps_safe, keepout_boxes = Vec::new()))]
     fn for_arm(
+        cell: &PyCellProfile,
         table_z: f64,
         eps_safe: f64,
         keepout_boxes: Vec<([f64; 3], [f64; 3])>,
@@ -84,7 +82,9 @@ impl PySafetyConstraints {
             .into_iter()
             .map(|(min, max)| KeepOutBox { min, max })
             .collect();
-        let inner = SafetyConstraints::for_arm(table_z, eps_safe, boxes).map_err(projection_err)?;
+        let limits = &cell.inner.arm.limits;
+        let inner =
+            SafetyConstraints::for_arm(limits, table_z, eps_safe, boxes).map_err(projection_err)?;
         Ok(Self { inner })
     }
 
@@ -148,20 +148,7 @@ impl PySafetyConstraints {
 pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySafetyConstraints>()?;
     m.add("EPS_SAFE_DEFAULT_M", EPS_SAFE_DEFAULT_M)?;
-    m.add("ARM_STEP_LIMIT_M", ARM_STEP_LIMIT_M)?;
-    m.add("ARM_YAW_STEP_LIMIT_RAD", ARM_YAW_STEP_LIMIT_RAD)?;
-    m.add("ARM_YAW_LIMIT_RAD", ARM_YAW_LIMIT_RAD)?;
-    m.add("ARM_TRACKING_MARGIN_M", ARM_TRACKING_MARGIN_M)?;
-    m.add("ARM_TARGET_MIN_M", triple(ARM_TARGET_MIN_M))?;
-    m.add("ARM_TARGET_MAX_M", triple(ARM_TARGET_MAX_M))?;
-    let (min, max) = controller_workspace_m();
-    m.add("CONTROLLER_STEP_LIMIT_M", controller_step_limit_m())?;
-    m.add("CONTROLLER_WORKSPACE_MIN_M", triple(min))?;
-    m.add("CONTROLLER_WORKSPACE_MAX_M", triple(max))?;
-    m.add(
-        "CONTROLLER_ROTATION_STEP_LIMIT_RAD",
-        controller_rotation_step_limit_rad(),
-    )?;
+    // The gripper channels' bounds hold for every cell (the policy's trained range, with margin).
     let (low, high) = controller_gripper_channel_range();
     m.add("CONTROLLER_GRIPPER_CHANNEL_MIN", low)?;
     m.add("CONTROLLER_GRIPPER_CHANNEL_MAX", high)?;

@@ -2,7 +2,7 @@
 
 use pyo3::prelude::*;
 
-use crate::error::{ProfileError, ProjectionError, SchedulerError};
+use crate::error::{CellError, ProfileError, ProjectionError, SchedulerError};
 
 /// Python exception classes (their own module so that their names match the Rust enums').
 mod exceptions {
@@ -21,6 +21,7 @@ mod exceptions {
         GadpError,
         "A gripper profile was refused."
     );
+    create_exception!(core, CellError, GadpError, "A cell profile was refused.");
     create_exception!(
         core,
         ProjectionError,
@@ -35,7 +36,7 @@ mod exceptions {
     );
 }
 pub(super) use exceptions::{
-    ProfileError as PyProfileError, ProjectionError as PyProjectionError,
+    CellError as PyCellError, ProfileError as PyProfileError, ProjectionError as PyProjectionError,
     SchedulerError as PySchedulerError,
 };
 
@@ -57,6 +58,23 @@ pub(super) fn profile_err(py: Python<'_>, e: ProfileError) -> PyErr {
     err
 }
 
+/// A `CellError` carrying the refused `file`, `field` and `value` as attributes.
+pub(super) fn cell_err(py: Python<'_>, e: CellError) -> PyErr {
+    let err = PyCellError::new_err(e.to_string());
+    let value = err.value(py);
+    let (file, field, bad) = match &e {
+        CellError::Io { file, .. } => (file.clone(), None, None),
+        CellError::Format { file, field, .. } => (file.clone(), Some(field.clone()), None),
+        CellError::Invalid {
+            file, field, value, ..
+        } => (file.clone(), Some(field.clone()), Some(value.clone())),
+    };
+    let _ = value.setattr("file", file);
+    let _ = value.setattr("field", field);
+    let _ = value.setattr("value", bad);
+    err
+}
+
 pub(super) fn projection_err(e: ProjectionError) -> PyErr {
     PyProjectionError::new_err(e.to_string())
 }
@@ -69,6 +87,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("GadpError", py.get_type::<exceptions::GadpError>())?;
     m.add("ProfileError", py.get_type::<PyProfileError>())?;
+    m.add("CellError", py.get_type::<PyCellError>())?;
     m.add("ProjectionError", py.get_type::<PyProjectionError>())?;
     m.add("SchedulerError", py.get_type::<PySchedulerError>())?;
     Ok(())

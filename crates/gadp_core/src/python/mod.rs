@@ -2,11 +2,13 @@
 //! concept, each registering its classes, functions and constants.
 //!
 //! Errors map to exception classes under `GadpError` (a `ValueError`): `ProfileError` (with
-//! `file`, `field` and `value` attributes), `ProjectionError` and `SchedulerError`.
+//! `file`, `field` and `value` attributes), `CellError` (the same), `ProjectionError` and
+//! `SchedulerError`.
 
 use pyo3::prelude::*;
 
 mod arrays;
+mod cell;
 mod constraints;
 mod errors;
 mod mapping;
@@ -20,6 +22,7 @@ mod scheduler;
 fn python_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     profile::register(m)?;
+    cell::register(m)?;
     mapping::register(m)?;
     constraints::register(m)?;
     projection::register(m)?;

@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use gadp_core::{
-    GripperProfile, Mode, ProjectionOutcome, Projector, SafetyConstraints, SolverChoice,
+    ArmLimits, CellProfile, GripperProfile, Mode, ProjectionOutcome, Projector, SafetyConstraints,
+    SolverChoice,
 };
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -16,6 +17,18 @@ pub fn profile(name: &str) -> GripperProfile {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/grippers/{name}.yaml"));
     GripperProfile::load(path).unwrap()
+}
+
+/// A shipped cell profile (`configs/cells/{name}.yaml`).
+pub fn cell(name: &str) -> CellProfile {
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/cells/{name}.yaml"));
+    CellProfile::load(path).unwrap()
+}
+
+/// The emulated Panda cell's arm clamps.
+pub fn panda_arm() -> ArmLimits {
+    cell("panda").arm.limits
 }
 
 pub fn project(

@@ -1,0 +1,196 @@
+//! Cell profiles: one YAML file per robot cell (the arm, the table, the bin, the object region,
+//! both cameras and the safety set), parsed into a typed struct and validated as a whole, as
+//! gripper profiles are. Everything that differs between cells is here; `limits` keeps only
+//! what holds for every cell (plausibility ranges, tolerances, the controller's margins).
+
+mod arm;
+mod cameras;
+mod layout;
+mod rules;
+
+use std::path::Path;
+
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+
+pub use arm::{ArmLimits, ArmModel, ArmSpec, Servo};
+pub use cameras::{Cameras, FrontCamera, WristCamera};
+pub use layout::{Bin, ObjectRegion, Table};
+pub use rules::CellViolation;
+
+use crate::constraints::{KeepOutBox, SafetyConstraints};
+use crate::error::{CellError, ProjectionError};
+use crate::limits::*;
+use rules::{in_range, inside, Checked};
+
+/// What the projection keeps the fingertips away from, beyond the table and the bin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CellSafety {
+    /// Clearance kept between the lowest fingertip point and every surface, in metres (the
+    /// paper's epsilon_safe).
+    #[schemars(range(min = 0.0, max = EPS_SAFE_MAX_M))]
+    pub eps_safe_m: f64,
+    /// Boxes the fingertips stay out of besides the bin's (fixtures, a wall), cell frame.
+    #[serde(default)]
+    pub keepout_boxes: Vec<KeepOutBox>,
+}
+
+/// A validated cell profile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CellProfile {
+    /// Format version; this core reads [`CELL_FORMAT_VERSION`].
+    pub version: u32,
+    /// Short identifier: letters, digits, `_`, `-`, `.`.
+    #[schemars(length(min = 1, max = PROFILE_NAME_MAX_LEN))]
+    pub name: String,
+    /// Free text for people.
+    #[serde(default)]
+    pub description: String,
+    /// The arm.
+    pub arm: ArmSpec,
+    /// The table (its top is z = 0).
+    pub table: Table,
+    /// The bin objects are placed in.
+    pub bin: Bin,
+    /// Where objects are put.
+    pub objects: ObjectRegion,
+    /// Cameras and the point cloud's crop.
+    pub cameras: Cameras,
+    /// The safety set.
+    pub safety: CellSafety,
+}
+
+impl CellProfile {
+    /// Reads, parses and validates a cell file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, CellError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| CellError::Io {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
+        Self::from_yaml_str(&text, &file)
+    }
+
+    /// Parses and validates cell YAML; `source` names it in errors.
+    pub fn from_yaml_str(text: &str, source: &str) -> Result<Self, CellError> {
+        let deserializer = serde_yaml_ng::Deserializer::from_str(text);
+        let cell: CellProfile =
+            serde_path_to_error::deserialize(deserializer).map_err(|e| CellError::Format {
+                file: source.to_string(),
+                field: e.path().to_string(),
+                reason: e.inner().to_string(),
+            })?;
+        cell.validate().map_err(|v| CellError::Invalid {
+            file: source.to_string(),
+            field: v.field,
+            value: v.value,
+            reason: v.reason,
+        })?;
+        Ok(cell)
+    }
+
+    /// Checks every rule; the first broken rule is returned.
+    pub fn validate(&self) -> Result<(), CellViolation> {
+        if self.version != CELL_FORMAT_VERSION {
+            return Err(CellViolation::new(
+                "version",
+                self.version,
+                format!("this core reads cell format version {CELL_FORMAT_VERSION}"),
+            ));
+        }
+        check_name(&self.name)?;
+        self.arm.validate()?;
+        layout::validate_layout(&self.table, &self.bin, &self.objects)?;
+        self.cameras.validate()?;
+        in_range(
+            "safety.eps_safe_m",
+            self.safety.eps_safe_m,
+            0.0,
+            EPS_SAFE_MAX_M,
+            "m",
+        )?;
+        self.check_reach()?;
+        self.safety_constraints(0.0)
+            .map(|_| ())
+            .map_err(|e| match e {
+                ProjectionError::InvalidConstraints {
+                    field,
+                    value,
+                    reason,
+                } => CellViolation {
+                    field: format!("safety.{field}"),
+                    value,
+                    reason,
+                },
+                other => CellViolation::new("safety", "", other.to_string()),
+            })
+    }
+
+    /// The object region and the bin inside the arm's target box and the cloud's crop: the arm
+    /// can be commanded over all of them, and the policy sees them.
+    fn check_reach(&self) -> Checked {
+        let limits = &self.arm.limits;
+        let (lo, hi) = limits.controller_workspace_m();
+        let box_xy = (&lo[..2], &hi[..2]);
+        let crop = (&self.cameras.crop_min_m[..2], &self.cameras.crop_max_m[..2]);
+        let o = &self.objects;
+        let region = (&o.region_min_xy_m[..], &o.region_max_xy_m[..]);
+        let target = "the controller's target box";
+        inside("objects.region_min_xy_m", region, box_xy, target)?;
+        inside("objects.region_min_xy_m", region, crop, "the cloud's crop")?;
+        let foot = self.bin.footprint_xy_m();
+        inside("bin.center_xy_m", (&foot.0, &foot.1), box_xy, target)?;
+        inside(
+            "bin.center_xy_m",
+            (&foot.0, &foot.1),
+            crop,
+            "the cloud's crop",
+        )
+    }
+
+    /// Every box the fingertips stay out of: the bin's walls and floor, then the safety set's.
+    pub fn keepout_boxes(&self) -> Vec<KeepOutBox> {
+        let mut boxes = self.bin.keepout_boxes();
+        boxes.extend(self.safety.keepout_boxes.iter().copied());
+        boxes
+    }
+
+    /// The constraint set the arm executes as certified, with the table's top at `table_z`.
+    pub fn safety_constraints(&self, table_z: f64) -> Result<SafetyConstraints, ProjectionError> {
+        SafetyConstraints::for_arm(
+            &self.arm.limits,
+            table_z,
+            self.safety.eps_safe_m,
+            self.keepout_boxes(),
+        )
+    }
+
+    /// A stable id of this exact cell content: `name@` + 16 hex digits (as profile ids).
+    pub fn id(&self) -> String {
+        let canonical = serde_json::to_string(self).expect("a validated cell always serialises");
+        format!("{}@{}", self.name, crate::profile::content_hash(&canonical))
+    }
+}
+
+fn check_name(name: &str) -> Checked {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
+    if name.is_empty() || name.len() > PROFILE_NAME_MAX_LEN || !name.chars().all(allowed) {
+        return Err(CellViolation::new(
+            "name",
+            name,
+            format!(
+                "must be 1-{PROFILE_NAME_MAX_LEN} characters of letters, digits, '_', '-', '.'"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The JSON schema of the cell format, as committed under `configs/schema/`.
+pub fn cell_json_schema() -> String {
+    let schema = schemars::schema_for!(CellProfile);
+    serde_json::to_string_pretty(&schema).expect("a schema always serialises") + "\n"
+}

@@ -1,0 +1,89 @@
+//! The checks a cell profile's fields go through, each naming the field it refused.
+
+/// One broken rule of a cell profile, before the file name is attached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CellViolation {
+    /// Dotted path of the field (`arm.home_joints_rad[3]`).
+    pub field: String,
+    /// The refused value, formatted.
+    pub value: String,
+    /// The rule.
+    pub reason: String,
+}
+
+impl CellViolation {
+    pub(crate) fn new(
+        field: impl Into<String>,
+        value: impl std::fmt::Debug,
+        reason: impl Into<String>,
+    ) -> Self {
+        CellViolation {
+            field: field.into(),
+            value: format!("{value:?}"),
+            reason: reason.into(),
+        }
+    }
+}
+
+pub(crate) type Checked = Result<(), CellViolation>;
+
+/// `value` finite and within `[min, max]` (in `unit`).
+pub(crate) fn in_range(field: &str, value: f64, min: f64, max: f64, unit: &str) -> Checked {
+    if !value.is_finite() {
+        return Err(CellViolation::new(field, value, "must be a finite number"));
+    }
+    if value < min || value > max {
+        return Err(CellViolation::new(
+            field,
+            value,
+            format!("must lie in [{min}, {max}] {unit}"),
+        ));
+    }
+    Ok(())
+}
+
+/// Every element of `values` within `[min, max]`, named `field[i]`.
+pub(crate) fn each_in_range(
+    field: &str,
+    values: &[f64],
+    min: f64,
+    max: f64,
+    unit: &str,
+) -> Checked {
+    for (i, v) in values.iter().enumerate() {
+        in_range(&format!("{field}[{i}]"), *v, min, max, unit)?;
+    }
+    Ok(())
+}
+
+/// `min < max` on every axis of a box given by two corners (both already finite).
+pub(crate) fn ordered(field_max: &str, min: &[f64], max: &[f64]) -> Checked {
+    if min.iter().zip(max).any(|(a, b)| a >= b) {
+        return Err(CellViolation::new(
+            field_max,
+            max,
+            format!("must exceed the lower corner {min:?} on every axis"),
+        ));
+    }
+    Ok(())
+}
+
+/// The box `[inner_min, inner_max]` inside `[outer_min, outer_max]` (on the axes given).
+pub(crate) fn inside(
+    field: &str,
+    inner: (&[f64], &[f64]),
+    outer: (&[f64], &[f64]),
+    what: &str,
+) -> Checked {
+    let (lo, hi) = inner;
+    let (olo, ohi) = outer;
+    let fits = (0..lo.len()).all(|a| olo[a] <= lo[a] && hi[a] <= ohi[a]);
+    if !fits {
+        return Err(CellViolation::new(
+            field,
+            (lo, hi),
+            format!("must lie inside {what} {olo:?}..{ohi:?}"),
+        ));
+    }
+    Ok(())
+}
