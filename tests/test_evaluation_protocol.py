@@ -8,6 +8,7 @@ import re
 
 import pytest
 
+from gadp_stack.cell_profile import default_cell
 from gadp_stack.data.collect import collect
 from gadp_stack.experiments.evaluate import (
     ablated_config,
@@ -20,6 +21,7 @@ from gadp_stack.experiments.evaluate import (
 )
 from gadp_stack.experiments.records import SCHEMA_VERSION, RecordVersionError, read_episode_log, read_episodes
 from gadp_stack.experiments.spec import ABLATIONS, BuildErrors, EvalSpec, EvaluationError
+from gadp_stack.paths import CELL_DIR
 from gadp_stack.policy.checkpoint import save_policy
 from gadp_stack.policy.config import METHODS, PolicyConfig, shipped_checkpoint
 from gadp_stack.policy.policy import GADPPolicy
@@ -267,11 +269,32 @@ def test_a_folder_saved_before_the_schema_version_resumes_with_what_its_absent_k
     paper = protocol_for(spec(path, extended_mapping=False))
     # As the code before the versions wrote it: no version, and none of the keys added since.
     added = ("schema_version", "extended_mapping", "align_jaw", "projection_steps_override", "device")
+    added += ("cell", "cell_id")
     older = {k: v for k, v in paper.items() if k not in added}
-    assert protocol_differences({**older, "device": "cpu"}, paper) == []
-    assert protocol_differences(older, paper) == ["device"]  # where it ran was not recorded
-    assert protocol_differences({**older, "device": "cpu"}, protocol_for(spec(path))) == ["extended_mapping"]
+    # What the old code did not record (where it ran, the cell's content): recorded, it resumes.
+    recorded = {**older, "device": "cpu", "cell_id": paper["cell_id"]}
+    assert protocol_differences(recorded, paper) == []
+    assert protocol_differences(older, paper) == ["cell_id", "device"]
+    assert protocol_differences(recorded, protocol_for(spec(path))) == ["extended_mapping"]
     assert protocol_differences({**paper, "trials": 2}, paper) == ["trials"]
+
+
+def test_a_version_2_record_ran_in_the_panda_cell_whose_content_it_did_not_record(tmp_path):
+    path = checkpoint(tmp_path)
+    now = protocol_for(spec(path))
+    assert (now["cell"], now["cell_id"]) == ("panda-tabletop", default_cell().id)
+    version_2 = {k: v for k, v in now.items() if k not in ("cell", "cell_id")} | {"schema_version": 2}
+    assert protocol_differences(version_2, now) == ["cell_id"]
+    assert protocol_differences({**version_2, "cell_id": now["cell_id"]}, now) == []
+
+
+def test_a_cell_the_core_refuses_is_refused_before_any_work_naming_the_field(tmp_path):
+    bad = tmp_path / "cell.yaml"
+    bad.write_text((CELL_DIR / "panda.yaml").read_text().replace("eps_safe_m: 0.01", "eps_safe_m: -0.01"))
+    with pytest.raises(EvaluationError, match="--cell .*safety.eps_safe_m"):
+        spec(checkpoint(tmp_path), cell=str(bad))
+    with pytest.raises(EvaluationError, match="--cell nowhere: .*cannot read cell profile"):
+        spec(checkpoint(tmp_path), cell="nowhere")
 
 
 def test_the_device_is_recorded_and_a_folder_is_not_resumed_on_another(tmp_path):

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from gadp_stack.core import GripperProfile
+from gadp_stack.core import CellError, CellProfile, GripperProfile
 
 
 def write_or_print(text: str, path: Path, write: bool) -> int:
@@ -24,7 +24,25 @@ def load_gripper(name_or_path: str) -> GripperProfile:
     return GripperProfile.load(gripper_profile_path(name_or_path))
 
 
+def load_cell_or_exit(name_or_path: str) -> CellProfile:
+    """The cell `--cell` names, or exit 2 with the core's refusal (file, field, value)."""
+    from gadp_stack.cell_profile import load_cell
+
+    try:
+        return load_cell(name_or_path)
+    except CellError as e:
+        print(f"refused --cell {name_or_path}: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def add_cell_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--cell", default="panda", help="cell profile: a name under configs/cells/ (default panda) or a path"
+    )
+
+
 def add_scene_args(p: argparse.ArgumentParser, objects: tuple[str, ...] = ("block", "banana")) -> None:
+    add_cell_arg(p)
     p.add_argument("--object", default="block", choices=objects)
     p.add_argument("--randomize", action="store_true", help="randomise the object pose from the seed")
     p.add_argument("--seed", type=int, default=0, help="seed of the first episode")
@@ -40,5 +58,10 @@ def sim_config(args: argparse.Namespace, render: bool):
     return SimConfig(
         render=render,
         randomize_start=args.randomize and getattr(args, "randomize_start", False),
-        scene=SceneConfig(object=args.object, randomize_object=args.randomize, shape=shape),
+        scene=SceneConfig(
+            object=args.object,
+            randomize_object=args.randomize,
+            shape=shape,
+            cell=load_cell_or_exit(args.cell),
+        ),
     )

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 from rich.console import Console
 
 from gadp_stack import terminal
+from gadp_stack.cli.common import add_cell_arg
 from gadp_stack.core import PROJECTION_MODES
 from gadp_stack.policy.config import METHOD_NAMES, shipped_checkpoint
 from gadp_stack.seeds import EVALUATION_SEEDS, VALIDATION_SEEDS
@@ -42,6 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--randomize", action="store_true", help="randomise the object's x, y and yaw over the scene region"
     )
     ev.add_argument("--mode", default="joint", choices=PROJECTION_MODES)
+    add_cell_arg(ev)
     ev.add_argument(
         "--seed",
         type=int,
@@ -168,6 +170,7 @@ def spec_from(args: argparse.Namespace, device: str) -> EvalSpec:
         device=device,
         workers=args.workers,
         ray_address=args.ray,
+        cell=args.cell,
     )
 
 

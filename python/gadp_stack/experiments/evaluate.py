@@ -143,8 +143,11 @@ def protocol_for(spec: EvalSpec) -> dict:
             "evaluate on seeds it never saw"
         )
     parts = record.get("training_data", [])
+    cell = spec.load_cell()
     return {
         "schema_version": SCHEMA_VERSION,
+        "cell": cell.name,
+        "cell_id": cell.id,
         "checkpoint": _shown(spec.checkpoint),
         "pose": "randomised" if spec.randomize else "fixed",
         "seeds": [seeds.start, seeds[-1]],
@@ -177,6 +180,7 @@ def scene_for(spec: EvalSpec, obj: str) -> SceneConfig:
     return SceneConfig(
         object=obj,
         randomize_object=spec.randomize,
+        cell=spec.load_cell(),
         tcp_length_error_m=spec.errors.tcp_length_m,
         table_height_error_m=spec.errors.table_height_m,
         fingertip_reach_error_m=spec.errors.fingertip_reach_m,

@@ -5,14 +5,16 @@ they finish) and `episodes.json` (the protocol and every episode in job order). 
 
 Version 1 is every record written before the version was recorded. Its keys were added one by one
 as options appeared, so a missing key meant the option did not exist yet: `V1_ABSENT_KEYS` says
-what each missing key stood for, and the upgrade writes it out, so that no reader guesses."""
+what each missing key stood for, and the upgrade writes it out, so that no reader guesses.
+Version 3 names the cell (`configs/cells/`); versions 1 and 2 ran in the one cell there was,
+the Panda cell, while it was code (`V2_ABSENT_KEYS`)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 # Version 1's missing keys and what they stood for when it was written (the option's default).
 V1_ABSENT_KEYS = {
     "method": "ours",  # before the baselines, every checkpoint was ours
@@ -24,6 +26,8 @@ V1_ABSENT_KEYS = {
     "align_jaw": False,
     "device": "unrecorded",  # where the networks ran was not written down
 }
+# Version 2's missing keys: the cell, which was code then (no content id to record).
+V2_ABSENT_KEYS = {"cell": "panda-tabletop", "cell_id": "unrecorded"}
 PROTOCOL_FILE = "protocol.json"
 EPISODE_LOG_FILE = "episodes.jsonl"
 EPISODES_FILE = "episodes.json"
@@ -37,7 +41,9 @@ def upgraded_protocol(protocol: dict, source: str) -> dict:
     """`protocol` as version `SCHEMA_VERSION` says it; refused when its version is unknown."""
     version = protocol.get("schema_version", 1)
     if version == 1:
-        return {**V1_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+        return {**V1_ABSENT_KEYS, **V2_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+    if version == 2:
+        return {**V2_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
     if version == SCHEMA_VERSION:
         return protocol
     raise RecordVersionError(

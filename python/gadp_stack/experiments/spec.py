@@ -12,7 +12,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gadp_stack.core import PROJECTION_MODES
+from gadp_stack.cell_profile import load_cell
+from gadp_stack.core import PROJECTION_MODES, CellError, CellProfile
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, evaluation_split
 from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
 from gadp_stack.sim.scene import (
@@ -97,6 +98,7 @@ class EvalSpec:
     device: str = "cpu"
     workers: int = 2
     ray_address: str | None = None
+    cell: str = "panda"  # a cell profile's name (configs/cells/) or path
 
     def __post_init__(self) -> None:
         refused = self._refusals()
@@ -142,7 +144,15 @@ class EvalSpec:
             out.append(f"--workers {self.workers}: expected at least 1 worker process")
         if self.ray_address is not None and not self.ray_address.strip():
             out.append("--ray '': expected a cluster address (host:port or auto)")
+        try:
+            self.load_cell()
+        except CellError as e:
+            out.append(f"--cell {self.cell}: {e}")
         return out
+
+    def load_cell(self) -> CellProfile:
+        """The cell every episode runs in, validated by the core."""
+        return load_cell(self.cell)
 
     @property
     def seeds(self) -> range:
