@@ -96,7 +96,7 @@ def read_episodes(path: Path) -> tuple[dict, list[dict]]:
     version is unknown. Raises KeyError or TypeError for a file of another shape."""
     saved = json.loads(path.read_text())
     version = saved.get("schema_version", 1)
-    if version not in (1, SCHEMA_VERSION):
+    if version not in range(1, SCHEMA_VERSION + 1):
         raise RecordVersionError(f"{path}: schema_version {version!r}; this gadp reads 1..{SCHEMA_VERSION}")
     return upgraded_protocol(saved["protocol"], str(path)), saved["episodes"]
 
