@@ -11,7 +11,8 @@ arm:
   base_yaw_rad: 0.0
   # Menagerie's ready posture, joint 7 turned a quarter of its range (0.785 rad of +-2.90, datasheet).
   home_joints_rad: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853]
-  home_tcp_m: [0.5, 0.0, 0.3]
+  # Measured by `gadp sim check --cell` (G0 mounted, the posture above): 0.4635, 0, 0.3062.
+  home_tcp_m: [0.4635, 0.0, 0.3062]
   servo:
     # Menagerie's Panda joint servo gains; its torque limits: 87 N m (joints 1-4), 12 N m (5-7),
     # the datasheet's.

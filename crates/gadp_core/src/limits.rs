@@ -116,6 +116,10 @@ pub const IMAGE_SIDE_MIN_PX: u32 = 16;
 pub const IMAGE_HEIGHT_MAX_PX: u32 = 1080;
 /// Largest image width, in pixels.
 pub const IMAGE_WIDTH_MAX_PX: u32 = 1920;
+/// How far a built cell may lie from what its profile states for `gadp sim check --cell` to pass
+/// it (the home TCP, the reach of the object region and the bin), in metres: the gripper
+/// profiles' default calibration tolerance.
+pub const CELL_CHECK_TOLERANCE_M: f64 = 0.001;
 /// How far from 1 a stated unit quaternion's norm may be (rounding of written decimals).
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
 /// Fraction of a cell's per-action step clamp the controller's final check allows (10 % margin).

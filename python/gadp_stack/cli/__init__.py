@@ -12,6 +12,7 @@ import sys
 # set` does not pay for the imports of the evaluation's tables or the emulator's.
 COMMANDS: dict[str, str] = {
     "profiles": "profiles",
+    "cells": "cells",
     "schema": "schema",
     "launch-schema": "launch_schema",
     "demo": "demo",

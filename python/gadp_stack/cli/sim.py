@@ -37,8 +37,15 @@ class GripperCheck:
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     sim = subparsers.add_parser("sim", help="the MuJoCo emulator")
     commands = sim.add_subparsers(dest="sim_command", required=True)
-    check = commands.add_parser("check", help="measure grippers built from profiles against the profiles")
-    check.add_argument("profiles", nargs="+", help="gripper names (G3) or profile paths")
+    check = commands.add_parser(
+        "check", help="measure grippers (or a cell, --cell) built from profiles against the profiles"
+    )
+    check.add_argument("profiles", nargs="*", help="gripper names (G3) or profile paths")
+    check.add_argument(
+        "--cell",
+        default=None,
+        help="also check a cell profile (name under configs/cells/ or path), G0 mounted",
+    )
     check.add_argument("--json", action="store_true", help="print the measurements as JSON instead of tables")
     expert = commands.add_parser("expert", help="success rate of the scripted expert")
     expert.add_argument("--gripper", default="G0")
@@ -87,7 +94,33 @@ def check_table(check: GripperCheck) -> Table:
     return table
 
 
+def _check_cell(given: str, as_json: bool) -> int:
+    from gadp_stack.cli.common import load_cell_or_exit
+    from gadp_stack.sim.cell_check import check_cell
+
+    rows = check_cell(load_cell_or_exit(given))
+    if as_json:
+        terminal.print_json(rows)
+    else:
+        table = terminal.table(f"cell {given}", ["check", "profile / demanded", "built", "verdict"])
+        for r in rows:
+            table.add_row(r.quantity, r.expected, r.measured, "ok" if r.ok else "[red]MISMATCH[/red]")
+        terminal.console().print(table)
+    return 0 if all(r.ok for r in rows) else 1
+
+
 def _check(args: argparse.Namespace) -> int:
+    if not args.profiles and args.cell is None:
+        terminal.console(stderr=True).print("[red]refused[/red] name gripper profiles, --cell, or both")
+        return 2
+    if args.json and args.profiles and args.cell is not None:
+        terminal.console(stderr=True).print(
+            "[red]refused[/red] --json prints one document: check one at a time"
+        )
+        return 2
+    cell_code = _check_cell(args.cell, args.json) if args.cell is not None else 0
+    if not args.profiles:
+        return cell_code
     checks = [check_gripper(given) for given in args.profiles]
     if args.json:
         terminal.print_json(checks)
@@ -95,7 +128,7 @@ def _check(args: argparse.Namespace) -> int:
         console = terminal.console()
         for c in checks:
             console.print(f"[red]refused[/red] {c.error}" if c.error else check_table(c))
-    return 1 if any(c.error or not all(q.ok for q in c.quantities) for c in checks) else 0
+    return max(cell_code, 1 if any(c.error or not all(q.ok for q in c.quantities) for c in checks) else 0)
 
 
 def _expert(args: argparse.Namespace) -> int:

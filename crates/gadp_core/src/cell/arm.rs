@@ -80,7 +80,8 @@ impl ArmLimits {
         )
     }
 
-    pub(crate) fn validate(&self) -> Checked {
+    /// Checks every clamp; the first broken rule is returned.
+    pub fn validate(&self) -> Checked {
         in_range(
             "arm.limits.step_m",
             self.step_m,

@@ -25,7 +25,8 @@ impl CellViolation {
     }
 }
 
-pub(crate) type Checked = Result<(), CellViolation>;
+/// A check's result: nothing, or the first broken rule.
+pub type Checked = Result<(), CellViolation>;
 
 /// `value` finite and within `[min, max]` (in `unit`).
 pub(crate) fn in_range(field: &str, value: f64, min: f64, max: f64, unit: &str) -> Checked {
