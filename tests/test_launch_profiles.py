@@ -34,6 +34,7 @@ SCHEMA = json.loads(LAUNCH_SCHEMA.read_text())
 # (files on disk, cross-field rules) and so conform to the schema.
 SCHEMA_VIOLATIONS = {
     "invalid-unknown-top-level-key.yaml",
+    "invalid-constraints-block.yaml",  # an unknown key to the schema; load_profile says where it went
     "invalid-unknown-nested-key.yaml",
     "invalid-unknown-zenoh-key.yaml",
     "invalid-wrong-type.yaml",
@@ -185,14 +186,13 @@ def test_committed_schema_is_current():
 
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.name)
-def test_shipped_keepout_boxes_are_the_bin_the_emulator_builds(path):
-    """The shipped profiles run the emulated cell: their keep-out boxes are its bin's walls and
-    floor (to float rounding: the YAML gives centimetres in decimal)."""
-    boxes = load_profile(path).spec.constraints.keepout_boxes_m()
-    expected = SceneConfig().bin_keepout_boxes()
-    assert len(boxes) == len(expected)
-    for (lo, hi), (elo, ehi) in zip(boxes, expected, strict=True):
-        assert lo == pytest.approx(elo, abs=1e-9) and hi == pytest.approx(ehi, abs=1e-9)
+def test_the_stack_s_safety_set_is_its_cell_s_the_one_the_emulator_builds(path):
+    """No second copy: the keep-out boxes and eps_safe the stack's nodes use are the cell's, the
+    bin the emulator builds first."""
+    resolved = load_profile(path)
+    scene = SceneConfig(cell=resolved.cell)
+    assert resolved.keepout_boxes_m()[: len(scene.bin_keepout_boxes())] == scene.bin_keepout_boxes()
+    assert resolved.eps_safe_m == scene.spec.safety.eps_safe_m
 
 
 def test_gripper_override_resolves_a_shipped_name():

@@ -429,6 +429,7 @@ def test_recording_written_and_readable_by_rerun(session_run, tmp_path):
         "/world/chunk/denoised",
         "/world/chunk/projected",
         "/world/table",
+        "/world/keepout_boxes",  # the cell's, as the projection keeps the fingers out of them
         "/world/fingertip",
         "/safety/fingertip_above_table_m",
     ):

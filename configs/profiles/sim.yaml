@@ -9,19 +9,10 @@ ggcnn: ../../models/ggcnn/ggcnn.safetensors
 zenoh:
   local: {mode: peer, lease_ms: 3000}
 rates: {action_period_s: 0.5, servo_hz: 100, state_hz: 50, controller_hz: 50, camera_hz: 5, heartbeat_hz: 5}
-constraints:
-  table_z_m: 0.0
-  eps_safe_m: 0.01
-  # The bin's four walls and its floor (the emulated cell's bin at (0.48, 0.2): 1 cm walls 6 cm
-  # tall on a 1 cm floor).
-  keepout_boxes:
-    - {min_m: [0.57, 0.1, 0.0], max_m: [0.58, 0.3, 0.06]}
-    - {min_m: [0.38, 0.1, 0.0], max_m: [0.39, 0.3, 0.06]}
-    - {min_m: [0.39, 0.29, 0.0], max_m: [0.57, 0.3, 0.06]}
-    - {min_m: [0.39, 0.1, 0.0], max_m: [0.57, 0.11, 0.06]}
-    - {min_m: [0.38, 0.1, 0.0], max_m: [0.58, 0.3, 0.01]}
-  mode: joint
-  enabled: true
+# The safety set (eps_safe, the bin's and the cell's keep-out boxes, the arm's bounds) is the
+# cell's: configs/cells/panda.yaml.
+cell: panda
+projection: {mode: joint, enabled: true}
 scheduler: {aggregation: latest_only, execution_offset_s: 0.25, max_starved_s: 2.0, resume_on_fresh_chunk: true, swap_at: action_boundary}
 episode: {object: block, randomize: false, first_seed: 100000, max_actions: 90, timeout_s: 120}
 render: {front_size: [240, 320], wrist_size: [120, 160], point_count: 2048}

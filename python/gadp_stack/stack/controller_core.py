@@ -15,7 +15,7 @@ import msgspec
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.cell_profile import default_cell
+from gadp_stack.cell_profile import default_cell, spec_of
 from gadp_stack.core import (
     ACTION_DIM,
     ActionScheduler,
@@ -69,8 +69,10 @@ class ControllerSettings:
 
     @classmethod
     def from_profile(cls, spec, cell: CellProfile) -> ControllerSettings:
+        """From a launch profile's spec and its cell (the table's top is the cell frame's z = 0)."""
         period = 1.0 / spec.rates.controller_hz
         s = spec.scheduler
+        eps_safe = spec_of(cell).safety.eps_safe_m
         return cls(
             period,
             s.execution_offset_s,
@@ -79,10 +81,9 @@ class ControllerSettings:
             s.resume_on_fresh_chunk,
             s.swap_at,
             spec.node("controller").inputs.robot_state_timeout_s,
-            spec.constraints.table_z_m,
-            spec.constraints.eps_safe_m,
-            max([spec.constraints.table_z_m, *(b.max_m[2] for b in spec.constraints.keepout_boxes)])
-            + spec.constraints.eps_safe_m,
+            0.0,
+            eps_safe,
+            max([0.0, *(hi[2] for _, hi in cell.keepout_boxes())]) + eps_safe,
             CommandBounds.of(cell),
         )
 

@@ -102,19 +102,19 @@ class PolicyNode(Node):
                 profile = GripperProfile.from_yaml(m.profile_yaml, m.source)
             except ProfileError:
                 return None  # the controller validated it; a corrupted announcement is ignored
-            c = self.spec.constraints
+            c = self.spec.projection
             projection = dataclasses.replace(
                 self.cfg.projection,
                 enabled=c.enabled,
                 mode=c.mode,
-                eps_safe_m=c.eps_safe_m,
-                table_z_m=c.table_z_m,
+                eps_safe_m=self.profile.eps_safe_m,
+                table_z_m=0.0,  # the cell frame's table top
             )
             sampler = Sampler(
                 self.policy,
                 profile,
                 max(episode, 0),
-                keepout_boxes=c.keepout_boxes_m(),
+                keepout_boxes=self.profile.keepout_boxes_m(),
                 projection=projection,
                 cell=self.profile.cell,
             )

@@ -19,14 +19,12 @@ from pydantic import (
 )
 
 from gadp_stack.bus.settings import ZenohSettings
+from gadp_stack.cell_profile import spec_of
 from gadp_stack.core import (
-    EPS_SAFE_DEFAULT_M,
     PROJECTION_MODES,
     ActionScheduler,
     CellError,
     CellProfile,
-    ProjectionError,
-    SafetyConstraints,
     SchedulerError,
     aggregation_names,
 )
@@ -107,37 +105,13 @@ class Rates(_Strict):
     heartbeat_hz: float = Field(default=5.0, ge=0.5, le=100.0)
 
 
-class KeepOutBox(_Strict):
-    """An axis-aligned box the fingers stay out of (world frame): a wall or the floor of the bin."""
+class Projection(_Strict):
+    """How the policy's safety projection runs. What it keeps the fingertips from (the table, the
+    bin, eps_safe, the cell's keep-out boxes and the arm's bounds) is the cell's: its profile
+    (`cell:`), one set from the cell file to the motor."""
 
-    min_m: tuple[float, float, float]
-    max_m: tuple[float, float, float]
-
-
-class Constraints(_Strict):
-    """The cell's safety constraints, one set from the profile to the motor: the policy's
-    projection keeps every chunk inside it and inside the arm's own limits, which the
-    controller's final check and the arm then apply unchanged. The core owns the limits: the
-    block is validated by building the Rust `SafetyConstraints.for_arm` it describes, so a
-    profile the policy node could not build is refused here."""
-
-    table_z_m: float = 0.0
-    eps_safe_m: float = EPS_SAFE_DEFAULT_M
-    keepout_boxes: list[KeepOutBox] = Field(default_factory=list)
     mode: Literal[tuple(PROJECTION_MODES)] = "joint"
     enabled: bool = True
-
-    def keepout_boxes_m(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
-        return [(b.min_m, b.max_m) for b in self.keepout_boxes]
-
-    @model_validator(mode="after")
-    def _core_accepts(self) -> Constraints:
-        # The arm's own bounds come from the cell (checked with it in load_profile).
-        try:
-            SafetyConstraints(self.table_z_m, self.eps_safe_m, keepout_boxes=self.keepout_boxes_m())
-        except ProjectionError as e:
-            raise ValueError(str(e)) from None
-        return self
 
 
 class SchedulerSettings(_Strict):
@@ -244,7 +218,7 @@ class LaunchProfile(_Strict):
         default_factory=lambda: {"local": ZenohSettings()}, description="Zenoh session per host"
     )
     rates: Rates = Field(default_factory=Rates)
-    constraints: Constraints = Field(default_factory=Constraints)
+    projection: Projection = Field(default_factory=Projection)
     scheduler: SchedulerSettings = Field(default_factory=SchedulerSettings)
     mapping: MappingSettings = Field(default_factory=MappingSettings)
     episode: EpisodeSettings = Field(default_factory=EpisodeSettings)
@@ -252,6 +226,16 @@ class LaunchProfile(_Strict):
     record: Recording = Field(default_factory=Recording)
     processes: Processes = Field(default_factory=Processes)
     startup_timeout_s: float = Field(default=60.0, gt=0.0, le=600.0)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_constraint_copy(cls, raw):
+        if isinstance(raw, dict) and "constraints" in raw:
+            raise ValueError(
+                "the safety constraints are the cell's: eps_safe_m and keepout_boxes go in its profile "
+                "(`cell:`, configs/cells/, under safety:), mode and enabled under projection:"
+            )
+        return raw
 
     @field_validator("rates")
     @classmethod
@@ -293,6 +277,15 @@ class ResolvedProfile(BaseModel):
     spec: LaunchProfile
     gripper_path: Path
     cell: CellProfile
+
+    @property
+    def eps_safe_m(self) -> float:
+        return spec_of(self.cell).safety.eps_safe_m
+
+    def keepout_boxes_m(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+        """The bin's walls and floor, then the cell's own boxes."""
+        return self.cell.keepout_boxes()
+
     checkpoint_path: Path
     ggcnn_path: Path
 
@@ -355,12 +348,8 @@ def load_profile(
     cell_path = resolve("cell", spec.cell, named=cell_profile_path)
     try:
         cell = CellProfile.load(cell_path)
-        c = spec.constraints
-        SafetyConstraints.for_arm(cell, c.table_z_m, c.eps_safe_m, c.keepout_boxes_m())
     except CellError as e:
         raise LaunchProfileError(str(path), "cell", f"refused cell profile: {e}", str(cell_path)) from e
-    except ProjectionError as e:
-        raise LaunchProfileError(str(path), "constraints", str(e)) from e
     return ResolvedProfile(
         source=path.resolve(),
         spec=spec,

@@ -73,26 +73,26 @@ class RecorderNode(Node):
     def _log_table(self) -> None:
         """The cell as the projection sees it: the table's top, the safety floor eps_safe above it,
         and every keep-out box (the bin's walls and floor, the cell's own)."""
-        rr, c = self.rr, self.spec.constraints
+        rr, eps_safe = self.rr, self.profile.eps_safe_m
         table = spec_of(self.profile.cell).table
         center, (hx, hy, _) = table.center_xy_m, table.half_size_m
         self.rec.log(
             "world/table",
             rr.Boxes3D(
-                centers=[[*center, c.table_z_m - 0.005]],
+                centers=[[*center, -0.005]],  # the top at the cell frame's z = 0
                 half_sizes=[[hx, hy, 0.005]],
                 colors=[[120, 100, 80]],
                 fill_mode="solid",
             ),
             static=True,
         )
-        floor = c.table_z_m + c.eps_safe_m
+        floor = eps_safe
         self.rec.log(
             "world/safety_floor",
             rr.Boxes3D(centers=[[*center, floor]], half_sizes=[[hx, hy, 0.0]], colors=[[255, 60, 60, 80]]),
             static=True,
         )
-        boxes = c.keepout_boxes_m()
+        boxes = self.profile.keepout_boxes_m()
         self.rec.log(
             "world/keepout_boxes",
             rr.Boxes3D(
@@ -112,9 +112,8 @@ class RecorderNode(Node):
             if self.mounted is not None:  # the lowest fingertip point of the mounted gripper
                 tip = tcp - [0.0, 0.0, self.mounted.fingertip_below_tcp_m]
                 rec.log("world/fingertip", rr.Points3D([tip], radii=0.004, colors=[[255, 60, 60]]))
-                c = self.spec.constraints
-                rec.log("safety/fingertip_above_table_m", rr.Scalars(float(tip[2] - c.table_z_m)))
-                rec.log("safety/eps_safe_m", rr.Scalars(c.eps_safe_m))
+                rec.log("safety/fingertip_above_table_m", rr.Scalars(float(tip[2])))
+                rec.log("safety/eps_safe_m", rr.Scalars(self.profile.eps_safe_m))
         elif isinstance(m, msg.Observation):
             rec.set_time("robot_time", duration=m.sim_time_s)
             rec.log("world/point_cloud", rr.Points3D(m.points.numpy(), radii=0.003))
