@@ -13,6 +13,8 @@ arm:
   home_joints_rad: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.7853]
   # Measured by `gadp sim check --cell` (G0 mounted, the posture above): 0.4635, 0, 0.3062.
   home_tcp_m: [0.4635, 0.0, 0.3062]
+  # The tool points down (a half turn about y), its jaw closing along y.
+  home_tool_quat_wxyz: [0.0, 0.0, 1.0, 0.0]
   servo:
     # Menagerie's Panda joint servo gains; its torque limits: 87 N m (joints 1-4), 12 N m (5-7),
     # the datasheet's.

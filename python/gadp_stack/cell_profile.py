@@ -38,6 +38,7 @@ class Arm(_Record):
     base_yaw_rad: float
     home_joints_rad: tuple[float, ...]
     home_tcp_m: tuple[float, float, float]
+    home_tool_quat_wxyz: tuple[float, float, float, float]
     servo: Servo
     limits: ArmLimits
 

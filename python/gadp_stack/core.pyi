@@ -7,6 +7,7 @@ import numpy as np
 import numpy.typing as npt
 
 ACTION_DIM: int
+CELL_CHECK_ANGLE_TOLERANCE_RAD: float
 CELL_CHECK_TOLERANCE_M: float
 CONTROLLER_GRIPPER_CHANNEL_MAX: float
 CONTROLLER_GRIPPER_CHANNEL_MIN: float

@@ -120,6 +120,10 @@ pub const IMAGE_WIDTH_MAX_PX: u32 = 1920;
 /// it (the home TCP, the reach of the object region and the bin), in metres: the gripper
 /// profiles' default calibration tolerance.
 pub const CELL_CHECK_TOLERANCE_M: f64 = 0.001;
+/// How far the built flange may be turned from a cell profile's stated home orientation for
+/// `gadp sim check --cell` to pass it, in radians (about 0.6 degrees: the wrist camera's view of
+/// a point 30 cm below it moves 3 mm).
+pub const CELL_CHECK_ANGLE_TOLERANCE_RAD: f64 = 0.01;
 /// How far from 1 a stated unit quaternion's norm may be (rounding of written decimals).
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
 /// Fraction of a cell's per-action step clamp the controller's final check allows (10 % margin).

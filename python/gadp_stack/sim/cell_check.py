@@ -11,7 +11,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from gadp_stack.core import CELL_CHECK_TOLERANCE_M, CellProfile, GripperProfile
+from gadp_stack.core import (
+    CELL_CHECK_ANGLE_TOLERANCE_RAD,
+    CELL_CHECK_TOLERANCE_M,
+    CellProfile,
+    GripperProfile,
+)
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
@@ -82,9 +87,22 @@ def check_cell(cell: CellProfile) -> list[CellMeasurement]:
     d.qpos[:7] = spec.arm.home_joints_rad
     mujoco.mj_forward(m, d)
     home = d.site_xpos[sim.cell.tcp_site].copy()
+    stated = np.zeros(9)
+    mujoco.mju_quat2Mat(stated, np.array(spec.arm.home_tool_quat_wxyz))
+    built = d.site_xmat[sim.cell.flange_site].reshape(3, 3)
+    turn = float(np.arccos(np.clip((np.trace(stated.reshape(3, 3).T @ built) - 1) / 2, -1.0, 1.0)))
     error = float(np.linalg.norm(home - spec.arm.home_tcp_m))
     shown = lambda v: "[" + ", ".join(f"{x:.4f}" for x in v) + "]"  # noqa: E731
     out.append(CellMeasurement("arm.home_tcp_m (G0)", shown(spec.arm.home_tcp_m), shown(home), error <= tol))
+    angle_tol = CELL_CHECK_ANGLE_TOLERANCE_RAD
+    out.append(
+        CellMeasurement(
+            "arm.home_tool_quat_wxyz (turn from it)",
+            f"<= {angle_tol} rad",
+            f"{turn:.5f} rad",
+            turn <= angle_tol,
+        )
+    )
     (x0, y0), (x1, y1) = spec.objects.region_min_xy_m, spec.objects.region_max_xy_m
     corners = [np.array([x, y, GRASP_TCP_Z_M]) for x in (x0, x1) for y in (y0, y1)]
     over_bin = np.array([*spec.bin.center_xy_m, CARRY_TCP_Z_M])

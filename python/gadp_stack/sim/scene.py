@@ -11,7 +11,7 @@ import numpy as np
 
 from gadp_stack.cell_profile import CellSpec, default_cell, spec_of
 from gadp_stack.core import CellProfile
-from gadp_stack.sim.assets import panda_arm_xml
+from gadp_stack.sim.arms import load_arm
 from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, FINGERTIP_REACH_ERROR_MAX_M, GripperBuild
 
 PHYSICS_TIMESTEP_S = 0.002  # 500 Hz
@@ -375,7 +375,7 @@ def _mount_gripper(spec: mujoco.MjSpec, gripper: GripperBuild, cfg: SceneConfig)
 
 def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     """The scene of `cfg`'s cell with `gripper` mounted."""
-    spec = mujoco.MjSpec.from_file(str(panda_arm_xml()))
+    spec = load_arm(cfg.spec.arm.model)
     spec.option.timestep = PHYSICS_TIMESTEP_S
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC

@@ -4,7 +4,9 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::rules::{each_in_range, in_range, ordered, CellViolation, Checked};
+use super::rules::{
+    check_unit_quaternion, each_in_range, in_range, ordered, CellViolation, Checked,
+};
 use crate::limits::*;
 
 /// An arm model the emulator can build from packaged assets.
@@ -13,13 +15,15 @@ use crate::limits::*;
 pub enum ArmModel {
     /// Franka Emika Panda (MuJoCo Menagerie's model), 7 joints.
     FrankaPanda,
+    /// KUKA LBR iiwa 7 R800 (robosuite's model), 7 joints.
+    KukaIiwa7,
 }
 
 impl ArmModel {
     /// Number of arm joints (the servo and posture vectors' length).
     pub fn joints(self) -> usize {
         match self {
-            ArmModel::FrankaPanda => 7,
+            ArmModel::FrankaPanda | ArmModel::KukaIiwa7 => 7,
         }
     }
 }
@@ -135,9 +139,13 @@ pub struct ArmSpec {
     pub base_yaw_rad: f64,
     /// Joint posture at home, in radians; the base gripper's TCP then lies at `home_tcp_m`.
     pub home_joints_rad: Vec<f64>,
-    /// Where the base gripper G0's TCP lies at home, tool pointing down (cell frame), in
-    /// metres: the demonstrations' start, which the policy's first observation is measured from.
+    /// Where the base gripper G0's TCP lies at home (cell frame), in metres: the
+    /// demonstrations' start, which the policy's first observation is measured from.
     pub home_tcp_m: [f64; 3],
+    /// The flange's orientation at home (cell frame), a unit quaternion (w, x, y, z): the tool
+    /// pointing down and the jaw turned as in the demonstrations, so that the wrist camera sees
+    /// what it saw there.
+    pub home_tool_quat_wxyz: [f64; 4],
     /// Joint servos.
     pub servo: Servo,
     /// The arm's action clamps and tracking margin.
@@ -160,6 +168,7 @@ impl ArmSpec {
             "rad",
         )?;
         each_in_range("arm.home_tcp_m", &self.home_tcp_m, -c, c, "m")?;
+        check_unit_quaternion("arm.home_tool_quat_wxyz", &self.home_tool_quat_wxyz)?;
         self.check_len("arm.servo.kp", &self.servo.kp, n)?;
         each_in_range(
             "arm.servo.kp",

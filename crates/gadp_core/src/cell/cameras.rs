@@ -4,7 +4,9 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::rules::{each_in_range, in_range, ordered, CellViolation, Checked};
+use super::rules::{
+    check_unit_quaternion, each_in_range, in_range, ordered, CellViolation, Checked,
+};
 use crate::limits::*;
 
 /// The fixed camera: a pinhole at `position_m` looking at `target_m` (cell frame, image up
@@ -94,15 +96,7 @@ impl Cameras {
         in_range("cameras.front.fovy_deg", f.fovy_deg, lo, hi, "degrees")?;
         check_size("cameras.front.size_px", f.size_px)?;
         each_in_range("cameras.wrist.position_m", &w.position_m, -1.0, 1.0, "m")?;
-        each_in_range("cameras.wrist.quat_wxyz", &w.quat_wxyz, -1.0, 1.0, "")?;
-        let norm = w.quat_wxyz.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
-            return Err(CellViolation::new(
-                "cameras.wrist.quat_wxyz",
-                w.quat_wxyz,
-                format!("must be a unit quaternion (its norm is {norm})"),
-            ));
-        }
+        check_unit_quaternion("cameras.wrist.quat_wxyz", &w.quat_wxyz)?;
         in_range("cameras.wrist.fovy_deg", w.fovy_deg, lo, hi, "degrees")?;
         check_size("cameras.wrist.size_px", w.size_px)?;
         each_in_range("cameras.crop_min_m", &self.crop_min_m, -c, c, "m")?;

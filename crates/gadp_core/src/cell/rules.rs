@@ -1,5 +1,7 @@
 //! The checks a cell profile's fields go through, each naming the field it refused.
 
+use crate::limits::QUATERNION_NORM_TOLERANCE;
+
 /// One broken rule of a cell profile, before the file name is attached.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CellViolation {
@@ -84,6 +86,20 @@ pub(crate) fn inside(
             field,
             (lo, hi),
             format!("must lie inside {what} {olo:?}..{ohi:?}"),
+        ));
+    }
+    Ok(())
+}
+
+/// A unit quaternion (w, x, y, z), to the rounding of written decimals.
+pub(crate) fn check_unit_quaternion(field: &str, q: &[f64; 4]) -> Checked {
+    each_in_range(field, q, -1.0, 1.0, "")?;
+    let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+        return Err(CellViolation::new(
+            field,
+            q,
+            format!("must be a unit quaternion (its norm is {norm})"),
         ));
     }
     Ok(())

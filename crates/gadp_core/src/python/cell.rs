@@ -6,7 +6,9 @@ use pyo3::types::PyTuple;
 use super::constraints::PySafetyConstraints;
 use super::errors::{cell_err, projection_err};
 use crate::cell::CellProfile;
-use crate::limits::{controller_gripper_channel_range, CELL_CHECK_TOLERANCE_M};
+use crate::limits::{
+    controller_gripper_channel_range, CELL_CHECK_ANGLE_TOLERANCE_RAD, CELL_CHECK_TOLERANCE_M,
+};
 
 /// Three coordinates as a Python tuple.
 type Triple = (f64, f64, f64);
@@ -148,5 +150,9 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyControllerLimits>()?;
     m.add_function(wrap_pyfunction!(cell_json_schema, m)?)?;
     m.add("CELL_CHECK_TOLERANCE_M", CELL_CHECK_TOLERANCE_M)?;
+    m.add(
+        "CELL_CHECK_ANGLE_TOLERANCE_RAD",
+        CELL_CHECK_ANGLE_TOLERANCE_RAD,
+    )?;
     Ok(())
 }

@@ -1,0 +1,62 @@
+"""The arms a cell can hold, from packaged assets: each model's MJCF loaded and brought to the
+emulator's names (joints `joint1`..`joint7`, links `link0` (the base, which never moves) ..
+`link7`, the flange body `attachment` with its `attachment_site`), without the model's own
+actuators: the scene adds the cell profile's joint servos."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+
+from gadp_stack.sim.assets import panda_arm_xml, robosuite_robot_xml
+
+ARM_JOINTS = 7
+
+
+@dataclass(frozen=True)
+class ArmAsset:
+    """One packaged arm: where its MJCF is, and which of its names are the emulator's."""
+
+    xml: Path
+    renamed_bodies: dict[str, str] = field(default_factory=dict)  # the asset's name -> the emulator's
+    renamed_joints: dict[str, str] = field(default_factory=dict)
+    flange_site_missing: bool = False  # add `attachment_site` at the flange body's origin
+    flange_quat_wxyz: tuple[float, float, float, float] | None = None  # the flange's turn on the last link
+
+
+def _asset(model: str) -> ArmAsset:
+    if model == "franka_panda":  # Menagerie's Panda without a hand already uses these names
+        return ArmAsset(panda_arm_xml())
+    if model == "kuka_iiwa7":
+        # robosuite's iiwa: `fixed_base_link` holds link 0's meshes, `right_hand` is the flange, 4.4
+        # cm out along link 7's axis. robosuite turns it a half turn about that axis; here it is not
+        # turned (how an adapter clocks a gripper on the flange is the cell's choice), so that the
+        # demonstrations' tool orientation lies mid-way in joint 7's range, not at its end.
+        links = {f"link_{i}": f"link{i}" for i in range(1, ARM_JOINTS + 1)}
+        return ArmAsset(
+            robosuite_robot_xml("iiwa"),
+            renamed_bodies={"fixed_base_link": "link0", **links, "right_hand": "attachment"},
+            renamed_joints={f"joint_{i}": f"joint{i}" for i in range(1, ARM_JOINTS + 1)},
+            flange_site_missing=True,
+            flange_quat_wxyz=(1.0, 0.0, 0.0, 0.0),
+        )
+    raise ValueError(f"arm.model = {model!r}: no packaged asset for it")
+
+
+def load_arm(model: str) -> mujoco.MjSpec:
+    """The arm of `model` (a cell profile's `arm.model`) as a fresh MjSpec in the emulator's names."""
+    asset = _asset(model)
+    spec = mujoco.MjSpec.from_file(str(asset.xml))
+    for actuator in list(spec.actuators):  # torque motors or servos of its own: the scene's replace them
+        spec.delete(actuator)
+    for old, new in asset.renamed_bodies.items():
+        spec.body(old).name = new
+    for old, new in asset.renamed_joints.items():
+        spec.joint(old).name = new
+    if asset.flange_quat_wxyz is not None:
+        spec.body("attachment").quat = list(asset.flange_quat_wxyz)
+    if asset.flange_site_missing:
+        spec.body("attachment").add_site(name="attachment_site")
+    return spec
