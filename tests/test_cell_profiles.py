@@ -89,7 +89,11 @@ def test_the_bin_s_boxes_come_first_then_the_cell_s_own():
 def test_cells_check_lists_the_shipped_cells_and_refuses_an_invalid_one_with_exit_2():
     r = run_gadp("cells", "check", "--json")
     assert r.returncode == 0, r.stderr
-    assert [c["name"] for c in json.loads(r.stdout)["valid"]] == ["panda-tabletop"]
+    assert [c["name"] for c in json.loads(r.stdout)["valid"]] == [
+        "gen3-tabletop",
+        "iiwa-tabletop",
+        "panda-tabletop",
+    ]
     bad = FIXTURES / "invalid-step-limit.yaml"
     r = run_gadp("cells", "check", "--json", str(bad))
     assert r.returncode == 2

@@ -17,8 +17,8 @@ arm:
   # The tool points down (a half turn about y), its jaw closing along y.
   home_tool_quat_wxyz: [0.0, 0.0, 1.0, 0.0]
   servo:
-    # The Panda cell's gains (links of like mass); the torque limits are the iiwa 7's (176, 110 and
-    # 40 N m: KUKA's brochure, as robosuite's model cites it).
+    # The Panda cell's gains (links of like mass); the torque limits are robosuite's model's motor
+    # limits (176, 110 and 40 N m, which it takes from KUKA's brochure).
     kp: [4500.0, 4500.0, 3500.0, 3500.0, 2000.0, 2000.0, 2000.0]
     kv_per_kp: 0.1
     force_limit_nm: [176.0, 176.0, 110.0, 110.0, 110.0, 40.0, 40.0]

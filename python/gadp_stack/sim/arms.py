@@ -42,6 +42,21 @@ def _asset(model: str) -> ArmAsset:
             flange_site_missing=True,
             flange_quat_wxyz=(1.0, 0.0, 0.0, 0.0),
         )
+    if model == "kinova_gen3":
+        # robosuite's Kinova Gen3 (7 joints, 1, 3, 5 and 7 continuous): its links by their own
+        # names, `fixed_base_link` the base, `right_hand` the flange on the bracelet.
+        links = ("shoulder_link", "HalfArm1_Link", "HalfArm2_Link", "forearm_link")
+        links += ("SphericalWrist1_Link", "SphericalWrist2_Link", "Bracelet_Link")
+        return ArmAsset(
+            robosuite_robot_xml("kinova3"),
+            renamed_bodies={
+                "fixed_base_link": "link0",
+                **{name: f"link{i}" for i, name in enumerate(links, start=1)},
+                "right_hand": "attachment",
+            },
+            renamed_joints={f"Actuator{i}": f"joint{i}" for i in range(1, ARM_JOINTS + 1)},
+            flange_site_missing=True,
+        )
     raise ValueError(f"arm.model = {model!r}: no packaged asset for it")
 
 

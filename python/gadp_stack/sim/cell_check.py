@@ -69,13 +69,14 @@ def _in_front_image(sim: PandaSim, point: np.ndarray) -> bool:
 
 
 def _wrist_sees_table(sim: PandaSim) -> float:
-    """Depth along the wrist camera's axis to the first thing it sees at home (m; inf: none)."""
+    """Depth along the wrist camera's axis to the table at home (m); inf when it sees something
+    else first (the arm's own links in its way) or nothing."""
     m, d = sim.model, sim.data
     cam = m.camera("wrist").id
     axis = -d.cam_xmat[cam].reshape(3, 3)[:, 2]
     geom = np.zeros(1, dtype=np.int32)
     depth = mujoco.mj_ray(m, d, d.cam_xpos[cam], axis, None, 1, -1, geom)
-    return float(depth) if depth >= 0 else float("inf")
+    return float(depth) if depth >= 0 and geom[0] == m.geom("table").id else float("inf")
 
 
 def check_cell(cell: CellProfile) -> list[CellMeasurement]:

@@ -44,7 +44,9 @@ class CartesianController:
         self.site_id = model.site(tcp_site).id
         self.kin = mujoco.MjData(model)
         self.home_q = np.asarray(home_q, dtype=float)
-        self.q_range = model.jnt_range[:7].copy()
+        # A continuous joint (no range) is bounded by nothing.
+        limited = model.jnt_limited[:7].astype(bool)
+        self.q_range = np.where(limited[:, None], model.jnt_range[:7], [-np.inf, np.inf])
         self.jacp = np.zeros((3, model.nv))
         self.jacr = np.zeros((3, model.nv))
         self.q_des = self.home_q.copy()

@@ -323,7 +323,7 @@ def _add_arm(spec: mujoco.MjSpec, arm) -> None:
     for i, (kp, limit) in enumerate(zip(servo.kp, servo.force_limit_nm, strict=True), start=1):
         joint = spec.joint(f"joint{i}")
         joint.actgravcomp = True
-        spec.add_actuator(
+        servo_of_joint = spec.add_actuator(
             name=f"actuator{i}",
             target=f"joint{i}",
             trntype=mujoco.mjtTrn.mjTRN_JOINT,
@@ -334,6 +334,8 @@ def _add_arm(spec: mujoco.MjSpec, arm) -> None:
             ctrlrange=list(joint.range),
             forcerange=[-limit, limit],
         )
+        if not joint.range[0] < joint.range[1]:  # a continuous joint: no range to command within
+            servo_of_joint.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
     for body in spec.bodies:
         if body.name.startswith("link") or body.name == "attachment":
             body.gravcomp = 1.0

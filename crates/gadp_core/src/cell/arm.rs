@@ -17,13 +17,15 @@ pub enum ArmModel {
     FrankaPanda,
     /// KUKA LBR iiwa 7 R800 (robosuite's model), 7 joints.
     KukaIiwa7,
+    /// Kinova Gen3 (robosuite's model), 7 joints.
+    KinovaGen3,
 }
 
 impl ArmModel {
     /// Number of arm joints (the servo and posture vectors' length).
     pub fn joints(self) -> usize {
         match self {
-            ArmModel::FrankaPanda | ArmModel::KukaIiwa7 => 7,
+            ArmModel::FrankaPanda | ArmModel::KukaIiwa7 | ArmModel::KinovaGen3 => 7,
         }
     }
 }
