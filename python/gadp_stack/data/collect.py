@@ -56,8 +56,9 @@ def collect(
     config = replace(config, self_filter=True, front_rgb=True)
     procedural = config.scene.object == PROCEDURAL_OBJECT
     sim = None if procedural else PandaSim(profile, config)
+    layout = config.scene.layout()
     writer = DemoWriter(
-        out, config.point_count, config.scene.wrist_size, config.wrist_self_filter, config.scene.front_size
+        out, config.point_count, layout.wrist_size, config.wrist_self_filter, layout.front_size
     )
     outcomes = []
     columns = (

@@ -117,7 +117,7 @@ class _LabelCell:
     def __init__(self, profile: GripperProfile, scene: SceneConfig) -> None:
         self.profile, self.scene = profile, scene
         self.sim = PandaSim(profile, SimConfig(render=False, scene=scene))
-        self.wrist = Camera(self.sim.model, "wrist", scene.wrist_size)
+        self.wrist = Camera(self.sim.model, "wrist", scene.layout().wrist_size)
         if scene.object == PROCEDURAL_OBJECT:
             shape = scene.shape
             self.name, self.width_m, self.height_m = shape.kind, shape.width_m, shape.height_m
@@ -162,7 +162,7 @@ def _render(
 ) -> LabelledDepth:
     """Renders `count` samples of each `(gripper, scene, count)` group, one cell built at a time."""
     total = sum(count for *_, count in groups)
-    h, w = groups[0][1].wrist_size
+    h, w = groups[0][1].layout().wrist_size
     maps = {k: np.zeros((total, h, w), dtype=np.float32) for k in ("depth", "quality", "cos", "sin", "width")}
     grippers, objects, shapes = [], [], []
     reset_seeds = rng.integers(*seeds, size=total)
