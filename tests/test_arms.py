@@ -1,0 +1,54 @@
+"""The arms a cell can hold: each packaged model loads in the emulator's names, without actuators
+of its own, and each shipped cell passes `gadp sim check --cell` (its home TCP and tool
+orientation, the reach of its object region and bin, both cameras' views)."""
+
+import numpy as np
+import pytest
+
+from gadp_stack.cell_profile import load_cell, spec_of
+from gadp_stack.paths import CELL_DIR
+from gadp_stack.sim.arms import ARM_JOINTS, load_arm
+from gadp_stack.sim.controller import CartesianController
+
+MODELS = ("franka_panda", "kuka_iiwa7", "kinova_gen3")
+SHIPPED = sorted(p.stem for p in CELL_DIR.glob("*.yaml"))
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_every_model_loads_in_the_emulator_s_names_without_its_own_actuators(model):
+    m = load_arm(model).compile()
+    assert m.nu == 0
+    assert [m.joint(j).name for j in range(ARM_JOINTS)] == [f"joint{i}" for i in range(1, ARM_JOINTS + 1)]
+    for body in ("link0", *(f"link{i}" for i in range(1, ARM_JOINTS + 1)), "attachment"):
+        m.body(body)  # raises KeyError when missing
+    assert m.site_bodyid[m.site("attachment_site").id] == m.body("attachment").id
+
+
+def test_every_shipped_cell_names_a_model_this_emulator_builds():
+    assert {spec_of(load_cell(name)).arm.model for name in SHIPPED} <= set(MODELS)
+    assert {"panda", "iiwa", "gen3"} <= set(SHIPPED)
+
+
+def test_a_continuous_joint_is_not_clamped_by_the_ik():
+    """The Gen3's joints 1, 3, 5 and 7 have no range: the IK must not clamp them to [0, 0]."""
+    spec = load_arm("kinova_gen3")
+    spec.body("attachment").add_site(name="tcp", pos=[0.0, 0.0, 0.2])
+    m = spec.compile()
+    assert not m.jnt_limited[0] and m.jnt_limited[1]
+    controller = CartesianController(m, "tcp", np.zeros(ARM_JOINTS))
+    assert np.isinf(controller.q_range[0]).all() and np.isfinite(controller.q_range[1]).all()
+    home = np.array(spec_of(load_cell("gen3")).arm.home_joints_rad)
+    controller.reset(home)
+    start = controller.commanded_tcp()
+    for _ in range(200):
+        controller.servo(start + [0.0, 0.05, 0.0], 0.05)
+    assert np.linalg.norm(controller.commanded_tcp() - start - [0.0, 0.05, 0.0]) < 1e-3
+
+
+@pytest.mark.slow  # builds each cell in the emulator
+@pytest.mark.parametrize("name", SHIPPED)
+def test_every_shipped_cell_passes_its_check(name):
+    from gadp_stack.sim.cell_check import check_cell
+
+    rows = check_cell(load_cell(name))
+    assert all(r.ok for r in rows), [r for r in rows if not r.ok]
