@@ -31,8 +31,10 @@ arm:
     yaw_rad: 1.5707963267948966
     target_min_m: [0.2, -0.45, 0.0]
     target_max_m: [0.8, 0.45, 0.6]
-    # To be measured on this arm (the Panda cell's 1.5 mm until then).
-    tracking_margin_m: 0.0015
+    # Measured on this arm as for the Panda: with no margin, ours w/o G* (G0..G5, block, 5
+    # validation seeds from 200000) passed its fingertips 1.8 mm under the floor at the deepest
+    # (lowest clearance 8.2 mm against eps_safe 10 mm); plus 0.4 mm of margin.
+    tracking_margin_m: 0.0022
 table:
   center_xy_m: [0.45, 0.0]
   half_size_m: [0.7, 0.7, 0.02]
