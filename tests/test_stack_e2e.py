@@ -331,13 +331,15 @@ def test_policy_killed_controller_holds_and_supervisor_restarts(session_run):
         if isinstance(m, msg.Command) and m.kind == "execute" and t_kill + 2.0 < t < first_new_chunk
     ]
     assert not gap, f"commands {[c.cmd_seq for c in gap]} ran while the policy (now pid {new_pid}) was down"
-    # Every command is finite and within the arm's step limit, also while the policy was down.
-    from gadp_stack.stack.limits import MAX_STEP_M
+    # Every command is finite and within the cell arm's step limit, also while the policy was down.
+    from gadp_stack.cell_profile import default_cell
+    from gadp_stack.stack.limits import CommandBounds
 
+    step = CommandBounds.of(default_cell()).step_m
     for c in watch.of(msg.Command):
         if c.kind == "execute":
             a = c.action.numpy()
-            assert all(abs(x) <= MAX_STEP_M + 1e-12 for x in a[:3])
+            assert all(abs(x) <= step + 1e-12 for x in a[:3])
     ends = [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 0]
     # Episode 0 ends one way or another; on a loaded machine the supervisor's wall-clock timeout
     # (`episode.timeout_s`) may end it first, and the sim then reports it superseded.
