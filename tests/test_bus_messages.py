@@ -37,10 +37,16 @@ def test_big_endian_arrays_travel_little_endian():
     hnp.arrays(np.float64, (3, 8), elements=st.floats(-1, 1)),
 )
 def test_every_message_round_trips(seq, episode, profile_id, actions):
-    h = msg.header("policy", seq, profile_id, episode)
+    chunk = _chunk(msg.header("policy", seq, profile_id, episode), actions)
+    back = msg.decode(msg.encode(chunk))
+    assert back == chunk
+    assert type(back) is msg.ActionChunk
+
+
+def _chunk(header: msg.Header, actions: np.ndarray) -> msg.ActionChunk:
     a = msg.Array.of(actions)
-    chunk = msg.ActionChunk(
-        header=h,
+    return msg.ActionChunk(
+        header=header,
         obs_seq=1,
         obs_stamp_ns=2,
         t_obs=0.5,
@@ -52,9 +58,6 @@ def test_every_message_round_trips(seq, episode, profile_id, actions):
         compute_s=0.01,
         wait_s=0.0,
     )
-    back = msg.decode(msg.encode(chunk))
-    assert back == chunk
-    assert type(back) is msg.ActionChunk
 
 
 def test_type_tag_is_snake_case():
@@ -307,20 +310,7 @@ def test_a_header_peek_leaves_the_arrays_unchecked():
     """An observer timing chunks by their gripper reads the header of a chunk whose actions the
     bus refuses (NaN): the peek is for bookkeeping, never for acting on the chunk."""
     h = msg.header("policy", 3, "G3@x", 1)
-    bad = msg.Array.of(np.full((2, 8), np.nan))
-    chunk = msg.ActionChunk(
-        header=h,
-        obs_seq=1,
-        obs_stamp_ns=2,
-        t_obs=0.5,
-        dt=0.5,
-        start_tcp=msg.Array.of(np.zeros(3)),
-        actions=bad,
-        denoised=bad,
-        projection_status="solved",
-        compute_s=0.01,
-        wait_s=0.0,
-    )
+    chunk = _chunk(h, np.full((2, 8), np.nan))
     payload = msg.encode(chunk)
     with pytest.raises(msg.SchemaError, match="non-finite"):
         msg.decode(payload)

@@ -85,16 +85,21 @@ def heavy_modules_after(code: str) -> list[str]:
         f"print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] in {HEAVY!r}"
         " or m.startswith('gadp_stack.sim.'))))"
     )
-    r = subprocess.run(
-        [sys.executable, "-c", f"{code}\n{report}"],
+    r = run_python(f"{code}\n{report}")
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def run_python(code: str) -> subprocess.CompletedProcess:
+    """`code` in a fresh interpreter, as a user's command would run."""
+    return subprocess.run(
+        [sys.executable, "-c", code],
         capture_output=True,
         text=True,
         cwd=REPO_ROOT,
         env=gadp_env(),
         timeout=120,
     )
-    assert r.returncode == 0, r.stderr
-    return json.loads(r.stdout)
 
 
 def test_validating_a_launch_profile_imports_neither_torch_nor_the_emulator():
@@ -128,14 +133,7 @@ def test_an_operator_swap_imports_no_array_or_terminal_library():
         "import json, sys\n"
         "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'rich', 'torch'})))"
     )
-    r = subprocess.run(
-        [sys.executable, "-c", f"{code}\n{report}"],
-        capture_output=True,
-        text=True,
-        cwd=REPO_ROOT,
-        env=gadp_env(),
-        timeout=120,
-    )
+    r = run_python(f"{code}\n{report}")
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout.strip().splitlines()[-1]) == []
     assert "no controller answered" in r.stderr

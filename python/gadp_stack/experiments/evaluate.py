@@ -414,7 +414,8 @@ def protocol_header(protocol: dict) -> str:
     # Validation seeds screen choices; the header says so, lest the table pass for a result.
     seeds = "validation seeds" if p["split"] == "validation" else "seeds"
     return (
-        f"checkpoint `{p['checkpoint']}`; {p['pose']} object pose; {seeds} {p['seeds'][0]}..{p['seeds'][1]} "
+        f"cell `{p['cell']}`; checkpoint `{p['checkpoint']}`; {p['pose']} object pose; "
+        f"{seeds} {p['seeds'][0]}..{p['seeds'][1]} "
         f"({p['trials']} trials per cell); {method}ablation `{p['ablation']}` (mapping {mapping}, "
         f"projection {p['projection']}); point cloud {cloud}; wrist depth {wrist}; "
         f"trained on {grippers} x {objects}"

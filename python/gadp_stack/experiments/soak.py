@@ -156,6 +156,19 @@ def load_gripper_id(text: str, path: Path) -> str:
     return GripperProfile.from_yaml(text, str(path)).id
 
 
+def stop_stack(stack: subprocess.Popen) -> None:
+    """Stops a `gadp run` started in its own session: Ctrl-C (it writes its outcomes), then, past a
+    minute, SIGKILL to its whole process group."""
+    if stack.poll() is not None:
+        return
+    stack.send_signal(signal.SIGINT)
+    try:
+        stack.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        os.killpg(stack.pid, signal.SIGKILL)
+        stack.wait()
+
+
 def _runs_node(pid: int, node: str) -> bool:
     """Whether process `pid` is still `python -m gadp_stack.stack NODE` (a pid can be reused)."""
     try:
@@ -267,13 +280,7 @@ def soak(
         counters = client.counters("sim")
         ledger = {k: counters.get(k, 0) for k in LEDGER}
     finally:
-        if stack.poll() is None:
-            stack.send_signal(signal.SIGINT)
-            try:
-                stack.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                os.killpg(stack.pid, signal.SIGKILL)
-                stack.wait()
+        stop_stack(stack)
         if client is not None:
             client.close()
         log.close()

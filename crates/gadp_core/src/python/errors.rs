@@ -40,39 +40,44 @@ pub(super) use exceptions::{
     SchedulerError as PySchedulerError,
 };
 
+/// `err` with the refused `file`, `field` and `value` as attributes of its exception.
+fn located(
+    py: Python<'_>,
+    err: PyErr,
+    file: &str,
+    field: Option<&str>,
+    value: Option<&str>,
+) -> PyErr {
+    let exception = err.value(py);
+    // Attribute setting on a fresh exception instance cannot fail in practice; ignore if it does.
+    let _ = exception.setattr("file", file);
+    let _ = exception.setattr("field", field);
+    let _ = exception.setattr("value", value);
+    err
+}
+
 /// A `ProfileError` carrying the refused `file`, `field` and `value` as attributes.
 pub(super) fn profile_err(py: Python<'_>, e: ProfileError) -> PyErr {
     let err = PyProfileError::new_err(e.to_string());
-    let value = err.value(py);
-    let (file, field, bad) = match &e {
-        ProfileError::Io { file, .. } => (file.clone(), None, None),
-        ProfileError::Format { file, field, .. } => (file.clone(), Some(field.clone()), None),
+    match &e {
+        ProfileError::Io { file, .. } => located(py, err, file, None, None),
+        ProfileError::Format { file, field, .. } => located(py, err, file, Some(field), None),
         ProfileError::Invalid {
             file, field, value, ..
-        } => (file.clone(), Some(field.clone()), Some(value.clone())),
-    };
-    // Attribute setting on a fresh exception instance cannot fail in practice; ignore if it does.
-    let _ = value.setattr("file", file);
-    let _ = value.setattr("field", field);
-    let _ = value.setattr("value", bad);
-    err
+        } => located(py, err, file, Some(field), Some(value)),
+    }
 }
 
 /// A `CellError` carrying the refused `file`, `field` and `value` as attributes.
 pub(super) fn cell_err(py: Python<'_>, e: CellError) -> PyErr {
     let err = PyCellError::new_err(e.to_string());
-    let value = err.value(py);
-    let (file, field, bad) = match &e {
-        CellError::Io { file, .. } => (file.clone(), None, None),
-        CellError::Format { file, field, .. } => (file.clone(), Some(field.clone()), None),
+    match &e {
+        CellError::Io { file, .. } => located(py, err, file, None, None),
+        CellError::Format { file, field, .. } => located(py, err, file, Some(field), None),
         CellError::Invalid {
             file, field, value, ..
-        } => (file.clone(), Some(field.clone()), Some(value.clone())),
-    };
-    let _ = value.setattr("file", file);
-    let _ = value.setattr("field", field);
-    let _ = value.setattr("value", bad);
-    err
+        } => located(py, err, file, Some(field), Some(value)),
+    }
 }
 
 pub(super) fn projection_err(e: ProjectionError) -> PyErr {

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import os
 import re
-import signal
 import statistics
 import subprocess
 import sys
@@ -82,6 +81,8 @@ def _wait_for_chunks(profile_path: Path, namespace: str, stack: subprocess.Popen
 
 
 def measure(profile_path: Path, swaps: int) -> OperatorBench:
+    from gadp_stack.experiments.soak import stop_stack
+
     namespace = f"bench-operator-{os.getpid()}-{int(time.time())}"
     Path("runs").mkdir(exist_ok=True)
     with open(Path("runs") / f"{namespace}.log", "w") as log:
@@ -103,12 +104,7 @@ def measure(profile_path: Path, swaps: int) -> OperatorBench:
                 calls.append(OperatorCall(gripper, wall, reported_s(out), code))
                 floor.append(timed_call([sys.executable, "-c", "pass"])[0])
         finally:
-            stack.send_signal(signal.SIGINT)
-            try:
-                stack.wait(timeout=60)
-            except subprocess.TimeoutExpired:
-                os.killpg(stack.pid, signal.SIGKILL)
-                stack.wait()
+            stop_stack(stack)
     beyond = [c.wall_s - c.reported_s for c in calls if c.reported_s is not None]
     return OperatorBench(
         calls,
