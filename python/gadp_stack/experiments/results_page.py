@@ -55,6 +55,8 @@ PROTOCOL_KEYS = (
 
 
 PAPER_GRIPPERS = ("G0", "G1", "G2", "G3", "G4", "G5")
+# The cell the paper's comparison ran in: the Panda's (records before cells were files say so).
+PAPER_CELL = "panda-tabletop"
 # The paper's Table II (real robot, 5 trials per cell, mean over G0..G5), beside ours: its rows
 # by (method label, object).
 PAPER_TABLE_II = {
@@ -220,9 +222,11 @@ def method_label(protocol: dict) -> str:
 
 
 def _nominal_cell(p: dict) -> bool:
-    """Profiles as built, the table where it is believed, the wrist self-filter on."""
+    """The paper's cell (the Panda's: other arms have sections of their own), profiles as built,
+    the table where it is believed, the wrist self-filter on."""
     return (
-        not p["tcp_length_error_m"]
+        p["cell"] == PAPER_CELL
+        and not p["tcp_length_error_m"]
         and not p.get("table_height_error_m", 0.0)
         and not p.get("fingertip_reach_error_m", 0.0)
         and p["wrist_self_filter"]
