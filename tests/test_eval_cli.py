@@ -113,6 +113,7 @@ def test_the_extended_mapping_flag_is_on_off_or_the_default_and_the_matrix_refus
         ["--align-jaw"],
         ["--calibration-error-mm", "2"],
         ["--randomize"],
+        ["--cell", "iiwa"],
     ],
 )
 def test_the_matrix_refuses_every_option_it_would_not_apply(tmp_path, capsys, option):

@@ -229,6 +229,7 @@ MATRIX_SETS = (
     "table_height_error_mm",
     "fingertip_reach_error_mm",
     "device",
+    "cell",  # the paper's comparison runs in the paper's cell
 )
 
 
