@@ -35,10 +35,10 @@ def test_a_continuous_joint_is_not_clamped_by_the_ik():
     spec.body("attachment").add_site(name="tcp", pos=[0.0, 0.0, 0.2])
     m = spec.compile()
     assert not m.jnt_limited[0] and m.jnt_limited[1]
-    controller = CartesianController(m, "tcp", np.zeros(ARM_JOINTS))
+    arm = spec_of(load_cell("gen3")).arm
+    controller = CartesianController(m, "tcp", arm)
     assert np.isinf(controller.q_range[0]).all() and np.isfinite(controller.q_range[1]).all()
-    home = np.array(spec_of(load_cell("gen3")).arm.home_joints_rad)
-    controller.reset(home)
+    controller.reset(np.array(arm.home_joints_rad))
     start = controller.commanded_tcp()
     for _ in range(200):
         controller.servo(start + [0.0, 0.05, 0.0], 0.05)

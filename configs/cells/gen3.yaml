@@ -17,6 +17,9 @@ arm:
   home_tcp_m: [0.4635, 0.0, 0.3062]
   # The tool points down (a half turn about y), its jaw closing along y.
   home_tool_quat_wxyz: [0.0, 0.0, 1.0, 0.0]
+  # The Gen3's joint speed limits: 1.39 rad/s (large actuators, joints 1-4), 1.22 rad/s (small, 5-7)
+  # (Kinova's user guide).
+  joint_speed_limit_rad_s: [1.39, 1.39, 1.39, 1.39, 1.22, 1.22, 1.22]
   servo:
     # The Panda cell's gains; the torque limits are robosuite's model's motor limits (32 N m joints
     # 1-5, 13 N m joints 6-7).

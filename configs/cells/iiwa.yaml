@@ -16,6 +16,8 @@ arm:
   home_tcp_m: [0.4635, 0.0, 0.3062]
   # The tool points down (a half turn about y), its jaw closing along y.
   home_tool_quat_wxyz: [0.0, 0.0, 1.0, 0.0]
+  # The iiwa 7 R800's joint speed limits: 98, 98, 100, 130, 140, 180, 180 deg/s (KUKA's data sheet).
+  joint_speed_limit_rad_s: [1.710, 1.710, 1.745, 2.269, 2.443, 3.142, 3.142]
   servo:
     # The Panda cell's gains (links of like mass); the torque limits are robosuite's model's motor
     # limits (176, 110 and 40 N m, which it takes from KUKA's brochure).

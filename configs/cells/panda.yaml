@@ -15,6 +15,8 @@ arm:
   home_tcp_m: [0.4635, 0.0, 0.3062]
   # The tool points down (a half turn about y), its jaw closing along y.
   home_tool_quat_wxyz: [0.0, 0.0, 1.0, 0.0]
+  # The Panda's joint speed limits (datasheet).
+  joint_speed_limit_rad_s: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]
   servo:
     # Menagerie's Panda joint servo gains; its torque limits: 87 N m (joints 1-4), 12 N m (5-7),
     # the datasheet's.

@@ -39,6 +39,7 @@ class Arm(_Record):
     home_joints_rad: tuple[float, ...]
     home_tcp_m: tuple[float, float, float]
     home_tool_quat_wxyz: tuple[float, float, float, float]
+    joint_speed_limit_rad_s: tuple[float, ...]
     servo: Servo
     limits: ArmLimits
 

@@ -79,6 +79,10 @@ pub const ARM_YAW_STEP_LIMIT_MIN_RAD: f64 = 0.01;
 pub const ARM_YAW_STEP_LIMIT_MAX_RAD: f64 = 0.5;
 /// Largest joint angle a home posture may state, in radians (one turn either way).
 pub const JOINT_ANGLE_MAX_RAD: f64 = 2.0 * std::f64::consts::PI;
+/// Slowest joint speed limit a cell's arm may state, in rad/s.
+pub const JOINT_SPEED_MIN_RAD_S: f64 = 0.1;
+/// Fastest joint speed limit a cell's arm may state, in rad/s (the arms of this class: 1.2 to 3.1).
+pub const JOINT_SPEED_MAX_RAD_S: f64 = 10.0;
 /// Smallest joint position gain of a cell's servo, in N m / rad.
 pub const SERVO_KP_MIN: f64 = 1.0;
 /// Largest joint position gain of a cell's servo, in N m / rad.

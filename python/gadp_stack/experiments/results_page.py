@@ -14,6 +14,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from gadp_stack.cell_profile import default_cell
 from gadp_stack.experiments.evaluate import protocol_header, table
 from gadp_stack.experiments.plots import EVAL_PLOTS, eval_plots, safety_traces
 from gadp_stack.experiments.records import EPISODES_FILE, RecordVersionError, read_episodes
@@ -55,8 +56,6 @@ PROTOCOL_KEYS = (
 
 
 PAPER_GRIPPERS = ("G0", "G1", "G2", "G3", "G4", "G5")
-# The cell the paper's comparison ran in: the Panda's (records before cells were files say so).
-PAPER_CELL = "panda-tabletop"
 # The paper's Table II (real robot, 5 trials per cell, mean over G0..G5), beside ours: its rows
 # by (method label, object).
 PAPER_TABLE_II = {
@@ -221,11 +220,16 @@ def method_label(protocol: dict) -> str:
     return f"{label}{EXTENDED_MAPPING_SUFFIX}" if protocol.get("extended_mapping") else label
 
 
+def _in_paper_cell(p: dict) -> bool:
+    """The Panda cell as shipped (by content id; a record from before cells were files ran in it)."""
+    return p["cell_id"] in ("unrecorded", default_cell().id)
+
+
 def _nominal_cell(p: dict) -> bool:
     """The paper's cell (the Panda's: other arms have sections of their own), profiles as built,
     the table where it is believed, the wrist self-filter on."""
     return (
-        p["cell"] == PAPER_CELL
+        _in_paper_cell(p)
         and not p["tcp_length_error_m"]
         and not p.get("table_height_error_m", 0.0)
         and not p.get("fingertip_reach_error_m", 0.0)

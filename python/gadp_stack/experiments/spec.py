@@ -99,6 +99,7 @@ class EvalSpec:
     workers: int = 2
     ray_address: str | None = None
     cell: str = "panda"  # a cell profile's name (configs/cells/) or path
+    cell_profile: CellProfile | None = field(default=None, compare=False, repr=False)  # read from `cell`
 
     def __post_init__(self) -> None:
         refused = self._refusals()
@@ -145,14 +146,16 @@ class EvalSpec:
         if self.ray_address is not None and not self.ray_address.strip():
             out.append("--ray '': expected a cluster address (host:port or auto)")
         try:
-            self.load_cell()
+            # Read once: workers (and Ray nodes, whose folders differ) get the cell itself, and a
+            # file edited mid-run changes no episode of this one.
+            object.__setattr__(self, "cell_profile", load_cell(self.cell))
         except CellError as e:
             out.append(f"--cell {self.cell}: {e}")
         return out
 
     def load_cell(self) -> CellProfile:
-        """The cell every episode runs in, validated by the core."""
-        return load_cell(self.cell)
+        """The cell every episode runs in, as read (and validated by the core) when the spec was built."""
+        return self.cell_profile
 
     @property
     def seeds(self) -> range:

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from diffusers import DDIMScheduler
 
-from gadp_stack.cell_profile import default_cell
+from gadp_stack.cell_profile import default_cell, spec_of
 from gadp_stack.core import (
     PROPRIO_WIDTH_COLUMN,
     CellProfile,
@@ -143,7 +143,8 @@ class Sampler:
         """`keepout_boxes` are the cell's (the bin's walls and floor); `projection` replaces the
         checkpoint's settings (a launch profile's). The projection keeps every chunk inside the
         cell arm's own limits too (`SafetyConstraints.for_arm`), so the arm executes it as
-        certified; `cell` is the cell profile (None: the demonstrations' cell)."""
+        certified, with the cell's eps_safe; `cell` is the cell profile (None: the demonstrations'
+        cell, with the checkpoint's eps_safe)."""
         self.policy = policy.eval()
         # The networks run where the policy's weights are (a CUDA device with `gadp eval
         # --device`); noise is drawn on the CPU so a seed gives the same chunks on any device.
@@ -155,11 +156,14 @@ class Sampler:
         self.scheduler.set_timesteps(self.cfg.inference_steps)
         self.generator = torch.Generator().manual_seed(seed)
         self._traced: _Traced | None = None  # see optimize()
-        p, cell = self.cfg.projection, cell or default_cell()
+        p = self.cfg.projection
+        # A cell's eps_safe is the one it certifies with; without one, the checkpoint's (the
+        # demonstrations' cell).
+        eps_safe = p.eps_safe_m if cell is None else spec_of(cell).safety.eps_safe_m
         self.projector = (
             Projector(
                 profile,
-                SafetyConstraints.for_arm(cell, p.table_z_m, p.eps_safe_m, list(keepout_boxes)),
+                SafetyConstraints.for_arm(cell or default_cell(), p.table_z_m, eps_safe, list(keepout_boxes)),
                 p.mode,
             )
             if p.enabled

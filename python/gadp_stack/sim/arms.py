@@ -60,6 +60,12 @@ def _asset(model: str) -> ArmAsset:
     raise ValueError(f"arm.model = {model!r}: no packaged asset for it")
 
 
+def _named(element, asset: ArmAsset, kind: str, name: str):
+    if element is None:  # MjSpec answers None for a name it does not hold
+        raise ValueError(f"{asset.xml}: no {kind} {name!r} (this asset is not the model sim/arms.py knows)")
+    return element
+
+
 def load_arm(model: str) -> mujoco.MjSpec:
     """The arm of `model` (a cell profile's `arm.model`) as a fresh MjSpec in the emulator's names."""
     asset = _asset(model)
@@ -67,9 +73,9 @@ def load_arm(model: str) -> mujoco.MjSpec:
     for actuator in list(spec.actuators):  # torque motors or servos of its own: the scene's replace them
         spec.delete(actuator)
     for old, new in asset.renamed_bodies.items():
-        spec.body(old).name = new
+        _named(spec.body(old), asset, "body", old).name = new
     for old, new in asset.renamed_joints.items():
-        spec.joint(old).name = new
+        _named(spec.joint(old), asset, "joint", old).name = new
     if asset.flange_quat_wxyz is not None:
         spec.body("attachment").quat = list(asset.flange_quat_wxyz)
     if asset.flange_site_missing:

@@ -104,6 +104,16 @@ def check_cell(cell: CellProfile) -> list[CellMeasurement]:
             turn <= angle_tol,
         )
     )
+    q, limited, ranges = np.array(spec.arm.home_joints_rad), m.jnt_limited[:7], m.jnt_range[:7]
+    outside = [i + 1 for i in range(len(q)) if limited[i] and not ranges[i, 0] <= q[i] <= ranges[i, 1]]
+    out.append(
+        CellMeasurement(
+            "arm.home_joints_rad inside the model's joint ranges",
+            "every limited joint",
+            "all inside" if not outside else f"outside: joints {outside}",
+            not outside,
+        )
+    )
     (x0, y0), (x1, y1) = spec.objects.region_min_xy_m, spec.objects.region_max_xy_m
     corners = [np.array([x, y, GRASP_TCP_Z_M]) for x in (x0, x1) for y in (y0, y1)]
     over_bin = np.array([*spec.bin.center_xy_m, CARRY_TCP_Z_M])

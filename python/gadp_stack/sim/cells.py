@@ -107,7 +107,7 @@ def build_cell(gripper: GripperBuild, config: SimConfig, base: GripperProfile) -
         model=m,
         data=mujoco.MjData(m),
         mapping=GripperMapping(base, gripper.profile),
-        controller=CartesianController(m, "tcp", np.array(config.scene.spec.arm.home_joints_rad)),
+        controller=CartesianController(m, "tcp", config.scene.spec.arm),
         flange_site=m.site("attachment_site").id,
         tcp_site=m.site("tcp").id,
         actuator_id=m.actuator("gripper/" + gripper.actuator).id,

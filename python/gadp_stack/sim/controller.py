@@ -12,14 +12,14 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from gadp_stack.cell_profile import Arm
+
 IK_DAMPING = 0.05
 NULLSPACE_GAIN = 0.05
-# Panda joint speed limits (rad/s) with a 10 % margin.
-JOINT_SPEED_LIMIT = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]) * 0.9
+# The IK keeps each joint under this fraction of the arm's speed limit (its cell profile's).
+JOINT_SPEED_MARGIN = 0.9
 # Commanded joint positions stay this far inside the joint ranges (rad).
 JOINT_RANGE_MARGIN_RAD = 0.02
-# kv / kp of the joint servos: the position servo lags by this times the velocity.
-SERVO_LAG_S = 0.1
 _DAMPING_6 = IK_DAMPING**2 * np.eye(6)
 _EYE_7 = np.eye(7)
 
@@ -39,11 +39,15 @@ def orientation_error(current: np.ndarray, desired: np.ndarray) -> np.ndarray:
 class CartesianController:
     """Servo-rate IK from a TCP target to joint position commands."""
 
-    def __init__(self, model: mujoco.MjModel, tcp_site: str, home_q: np.ndarray) -> None:
+    def __init__(self, model: mujoco.MjModel, tcp_site: str, arm: Arm) -> None:
         self.model = model
         self.site_id = model.site(tcp_site).id
         self.kin = mujoco.MjData(model)
-        self.home_q = np.asarray(home_q, dtype=float)
+        self.home_q = np.asarray(arm.home_joints_rad, dtype=float)
+        self.joint_speed_limit = np.array(arm.joint_speed_limit_rad_s) * JOINT_SPEED_MARGIN
+        # The joint servos damp with kv = kp * kv_per_kp: a position servo lags by that times the
+        # velocity, which the command leads by.
+        self.servo_lag_s = arm.servo.kv_per_kp
         # A continuous joint (no range) is bounded by nothing.
         limited = model.jnt_limited[:7].astype(bool)
         self.q_range = np.where(limited[:, None], model.jnt_range[:7], [-np.inf, np.inf])
@@ -74,7 +78,7 @@ class CartesianController:
         err = np.concatenate([target - pos, orientation_error(rot, self.orientation)])
         pinv = jac.T @ np.linalg.inv(jac @ jac.T + _DAMPING_6)  # damped pseudo-inverse, one 6x6 inverse
         dq = pinv @ err + (_EYE_7 - pinv @ jac) @ (NULLSPACE_GAIN * (self.home_q - self.q_des))
-        dq = np.clip(dq, -JOINT_SPEED_LIMIT * dt, JOINT_SPEED_LIMIT * dt)
+        dq = np.clip(dq, -self.joint_speed_limit * dt, self.joint_speed_limit * dt)
         q_new = np.clip(
             self.q_des + dq,
             self.q_range[:, 0] + JOINT_RANGE_MARGIN_RAD,
@@ -82,4 +86,4 @@ class CartesianController:
         )
         qdot = (q_new - self.q_des) / dt
         self.q_des = q_new
-        return q_new + SERVO_LAG_S * qdot
+        return q_new + self.servo_lag_s * qdot

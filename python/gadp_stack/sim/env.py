@@ -107,8 +107,10 @@ class PandaSim:
 
     @property
     def keepout_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
-        """The scene's keep-out boxes for the safety projection: the bin's walls and floor."""
-        return self.config.scene.bin_keepout_boxes()
+        """The scene's keep-out boxes for the safety projection: the bin's walls and floor, then the
+        cell's own (`safety.keepout_boxes`)."""
+        own = [(b.min, b.max) for b in self.config.scene.spec.safety.keepout_boxes]
+        return [*self.config.scene.bin_keepout_boxes(), *own]
 
     def constraints(self) -> CellConstraints:
         return CellConstraints(keepout_boxes=tuple(self.keepout_boxes), cell=self.config.scene.cell)

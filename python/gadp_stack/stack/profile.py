@@ -180,11 +180,13 @@ class EpisodeSettings(_Strict):
 
 
 class Render(_Strict):
-    front_size: tuple[int, int] = Field(
-        default=(240, 320), description="(height, width) px; the policy was trained on 240x320"
+    front_size: tuple[int, int] | None = Field(
+        default=None,
+        description="(height, width) px; default: the cell's (the policy was trained on 240x320)",
     )
-    wrist_size: tuple[int, int] = Field(
-        default=(120, 160), description="(height, width) px; GG-CNN was trained on 120x160"
+    wrist_size: tuple[int, int] | None = Field(
+        default=None,
+        description="(height, width) px; default: the cell's (GG-CNN was trained on 120x160)",
     )
     point_count: int = Field(default=2048, ge=16, le=16384)
 

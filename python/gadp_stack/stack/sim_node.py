@@ -78,8 +78,8 @@ class SimNode(Node):
             object=obj,
             randomize_object=randomize,
             cell=self.profile.cell,
-            front_size=tuple(r.front_size),
-            wrist_size=tuple(r.wrist_size),
+            front_size=None if r.front_size is None else tuple(r.front_size),  # None: the cell's
+            wrist_size=None if r.wrist_size is None else tuple(r.wrist_size),
         )
         return SimConfig(
             action_period_s=rates.action_period_s,

@@ -37,7 +37,7 @@ pub struct Servo {
     /// Position gain per joint, in N m / rad.
     pub kp: Vec<f64>,
     /// Velocity gain as a fraction of the position gain, in s.
-    #[schemars(range(min = 0.0, max = SERVO_KV_PER_KP_MAX_S))]
+    #[schemars(range(min = SERVO_KV_PER_KP_MIN_S, max = SERVO_KV_PER_KP_MAX_S))]
     pub kv_per_kp: f64,
     /// Torque limit per joint, in N m.
     pub force_limit_nm: Vec<f64>,
@@ -48,10 +48,10 @@ pub struct Servo {
 #[serde(deny_unknown_fields)]
 pub struct ArmLimits {
     /// Largest TCP displacement per action along each axis, in metres.
-    #[schemars(range(min = 0.0, max = ARM_STEP_LIMIT_MAX_M))]
+    #[schemars(range(min = ARM_STEP_LIMIT_MIN_M, max = ARM_STEP_LIMIT_MAX_M))]
     pub step_m: f64,
     /// Largest turn of the tool about its downward axis per action, in radians.
-    #[schemars(range(min = 0.0, max = ARM_YAW_STEP_LIMIT_MAX_RAD))]
+    #[schemars(range(min = ARM_YAW_STEP_LIMIT_MIN_RAD, max = ARM_YAW_STEP_LIMIT_MAX_RAD))]
     pub yaw_step_rad: f64,
     /// Largest turn of the tool from its home orientation, in radians.
     #[schemars(range(min = 0.0, max = std::f64::consts::PI))]
@@ -148,6 +148,9 @@ pub struct ArmSpec {
     /// pointing down and the jaw turned as in the demonstrations, so that the wrist camera sees
     /// what it saw there.
     pub home_tool_quat_wxyz: [f64; 4],
+    /// Joint speed limits, in rad/s (the datasheet's): the IK keeps each joint under this less
+    /// the controller's margin.
+    pub joint_speed_limit_rad_s: Vec<f64>,
     /// Joint servos.
     pub servo: Servo,
     /// The arm's action clamps and tracking margin.
@@ -171,6 +174,18 @@ impl ArmSpec {
         )?;
         each_in_range("arm.home_tcp_m", &self.home_tcp_m, -c, c, "m")?;
         check_unit_quaternion("arm.home_tool_quat_wxyz", &self.home_tool_quat_wxyz)?;
+        self.check_len(
+            "arm.joint_speed_limit_rad_s",
+            &self.joint_speed_limit_rad_s,
+            n,
+        )?;
+        each_in_range(
+            "arm.joint_speed_limit_rad_s",
+            &self.joint_speed_limit_rad_s,
+            JOINT_SPEED_MIN_RAD_S,
+            JOINT_SPEED_MAX_RAD_S,
+            "rad/s",
+        )?;
         self.check_len("arm.servo.kp", &self.servo.kp, n)?;
         each_in_range(
             "arm.servo.kp",

@@ -113,20 +113,16 @@ impl CellProfile {
             "m",
         )?;
         self.check_reach()?;
+        // The cell's own boxes alone first, so that an error names the file's index.
+        let own = SafetyConstraints {
+            eps_safe: self.safety.eps_safe_m,
+            keepout_boxes: self.safety.keepout_boxes.clone(),
+            ..SafetyConstraints::default()
+        };
+        own.validate().map_err(|e| safety_violation(e, "safety."))?;
         self.safety_constraints(0.0)
             .map(|_| ())
-            .map_err(|e| match e {
-                ProjectionError::InvalidConstraints {
-                    field,
-                    value,
-                    reason,
-                } => CellViolation {
-                    field: format!("safety.{field}"),
-                    value,
-                    reason,
-                },
-                other => CellViolation::new("safety", "", other.to_string()),
-            })
+            .map_err(|e| safety_violation(e, "arm.limits / safety: "))
     }
 
     /// The object region and the bin inside the arm's target box and the cloud's crop: the arm
@@ -172,6 +168,22 @@ impl CellProfile {
     pub fn id(&self) -> String {
         let canonical = serde_json::to_string(self).expect("a validated cell always serialises");
         format!("{}@{}", self.name, crate::profile::content_hash(&canonical))
+    }
+}
+
+/// A constraint-set refusal as the cell field it is about (`prefix` + the set's field).
+fn safety_violation(e: ProjectionError, prefix: &str) -> CellViolation {
+    match e {
+        ProjectionError::InvalidConstraints {
+            field,
+            value,
+            reason,
+        } => CellViolation {
+            field: format!("{prefix}{field}"),
+            value,
+            reason,
+        },
+        other => CellViolation::new("safety", "", other.to_string()),
     }
 }
 

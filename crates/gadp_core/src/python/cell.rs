@@ -105,8 +105,9 @@ impl PyCellProfile {
         let args = PyTuple::new(py, [slf.get().to_json(), "<pickled cell>".to_string()])?;
         Ok((rebuild, args))
     }
+    /// Equal by content id, as the hash: the canonical JSON (so 0.0 and -0.0 differ in both).
     fn __eq__(&self, other: &Self) -> bool {
-        self.inner == other.inner
+        self.inner.id() == other.inner.id()
     }
     /// Equal cells have equal content ids.
     fn __hash__(&self) -> u64 {

@@ -84,11 +84,13 @@ def measure(profile_path: Path, swaps: int) -> OperatorBench:
     from gadp_stack.experiments.soak import stop_stack
 
     namespace = f"bench-operator-{os.getpid()}-{int(time.time())}"
-    Path("runs").mkdir(exist_ok=True)
-    with open(Path("runs") / f"{namespace}.log", "w") as log:
+    # The stack and the calls run in the repository: paths given here are resolved here first.
+    profile_path, runs = profile_path.resolve(), REPO_ROOT / "runs"
+    runs.mkdir(exist_ok=True)
+    with open(runs / f"{namespace}.log", "w") as log:
         stack = subprocess.Popen(
             [sys.executable, "-m", "gadp_stack.cli", "run", str(profile_path), "--episodes", "1000000"]
-            + ["--namespace", namespace, "--run-dir", str(Path("runs") / namespace)],
+            + ["--namespace", namespace, "--run-dir", str(runs / namespace)],
             stdout=log,
             stderr=subprocess.STDOUT,
             cwd=REPO_ROOT,
