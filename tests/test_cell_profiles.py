@@ -116,3 +116,29 @@ def test_the_shipped_cell_passes_its_check_and_a_wrong_home_tcp_is_named(tmp_pat
     assert not home.ok and "0.3062" in home.measured
     r = run_gadp("sim", "check", "--cell", str(wrong))
     assert r.returncode == 1 and "MISMATCH" in r.stdout
+
+
+def test_the_policy_certifies_with_the_cell_s_eps_safe_and_its_own_boxes(tmp_path):
+    """`gadp eval` and the stack alike: a Sampler given a cell projects with that cell's eps_safe
+    (not the checkpoint's) and the keep-out boxes it is handed, the cell's own among them."""
+    import numpy as np
+
+    from gadp_stack.core import GripperProfile
+    from gadp_stack.paths import GRIPPER_DIR
+    from gadp_stack.policy.policy import GADPPolicy, Sampler
+    from tiny_policy import TINY
+
+    text = (CELL_DIR / "panda.yaml").read_text().replace("eps_safe_m: 0.01", "eps_safe_m: 0.03")
+    strict = CellProfile.from_yaml(text, "strict.yaml")
+    g0 = GripperProfile.load(GRIPPER_DIR / "G0.yaml")
+    sampler = Sampler(GADPPolicy(TINY), g0, cell=strict)
+    start, down = np.array([0.5, -0.1, 0.06]), np.array([[0.0, 0.0, -0.02]] * 4)
+    safe, _ = sampler.projector.project(start, down)
+    lowest = start[2] + np.cumsum(safe[:, 2]) - g0.fingertip_below_tcp_m
+    assert lowest.min() >= 0.03 - 1e-9
+    fixture = CellProfile.load(FIXTURES / "valid-extra-keepout.yaml")
+    boxed = Sampler(GADPPolicy(TINY), g0, keepout_boxes=fixture.keepout_boxes(), cell=fixture)
+    over_the_bracket = np.array([0.25, 0.0, 0.1])  # the fixture's own box: x 0.2..0.3, top 2 cm
+    safe, _ = boxed.projector.project(over_the_bracket, np.array([[0.0, 0.0, -0.03]] * 4))
+    lowest = over_the_bracket[2] + np.cumsum(safe[:, 2]) - g0.fingertip_below_tcp_m
+    assert lowest.min() >= 0.02 + 0.01 - 1e-9  # its top plus eps_safe
