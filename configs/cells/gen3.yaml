@@ -36,9 +36,10 @@ arm:
     target_min_m: [0.2, -0.45, 0.0]
     target_max_m: [0.8, 0.45, 0.6]
     # Not measurable yet: with no margin, ours w/o G* (G0..G5, block, 5 validation seeds from
-    # 200000) passed the fingertips up to 11.3 mm under the floor (a pad on the table, at the far
-    # corner of the object region), more than any margin a cell may state (10 mm). The Panda
-    # cell's 1.5 mm stands in; the cell is not yet safe to rely on.
+    # 200000) passed the fingertips up to 10.7 mm under the floor (a pad on the table in 5 of 30
+    # episodes, all on seed 200000's far-corner pose; 11.3 mm in 3 before the IK took this arm's
+    # joint speeds), more than any margin a cell may state (10 mm). The Panda cell's 1.5 mm stands
+    # in; the cell is not yet safe to rely on.
     tracking_margin_m: 0.0015
 table:
   center_xy_m: [0.45, 0.0]

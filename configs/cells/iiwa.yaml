@@ -35,7 +35,9 @@ arm:
     target_max_m: [0.8, 0.45, 0.6]
     # Measured on this arm as for the Panda: with no margin, ours w/o G* (G0..G5, block, 5
     # validation seeds from 200000) passed its fingertips 1.8 mm under the floor at the deepest
-    # (lowest clearance 8.2 mm against eps_safe 10 mm); plus 0.4 mm of margin.
+    # (lowest clearance 8.2 mm against eps_safe 10 mm), with the IK then held to the Panda's joint
+    # speeds; plus 0.4 mm of margin. With this arm's own speeds the same screen dips 0.9 mm (9.1 mm):
+    # the margin stands, 1.3 mm more than it needs.
     tracking_margin_m: 0.0022
 table:
   center_xy_m: [0.45, 0.0]
