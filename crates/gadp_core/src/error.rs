@@ -4,6 +4,43 @@
 
 use thiserror::Error;
 
+use crate::document::Fault;
+
+/// The two kinds of validated document share their faults; each says which kind it was.
+macro_rules! from_fault {
+    ($error:ident) => {
+        impl From<Fault> for $error {
+            fn from(fault: Fault) -> Self {
+                match fault {
+                    Fault::Io { file, reason } => $error::Io { file, reason },
+                    Fault::Format {
+                        file,
+                        field,
+                        reason,
+                    } => $error::Format {
+                        file,
+                        field,
+                        reason,
+                    },
+                    Fault::Invalid {
+                        file,
+                        field,
+                        value,
+                        reason,
+                    } => $error::Invalid {
+                        file,
+                        field,
+                        value,
+                        reason,
+                    },
+                }
+            }
+        }
+    };
+}
+from_fault!(ProfileError);
+from_fault!(CellError);
+
 /// Why a gripper profile was refused. A refused profile is never partly applied.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ProfileError {

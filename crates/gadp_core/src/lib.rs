@@ -7,6 +7,7 @@
 
 pub mod cell;
 pub mod constraints;
+mod document;
 pub mod error;
 pub mod limits;
 pub mod mapping;

@@ -6,6 +6,7 @@ use std::path::Path;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+use crate::document;
 use crate::error::ProfileError;
 use crate::limits::*;
 
@@ -128,31 +129,17 @@ impl GripperProfile {
 
     /// Reads, parses and validates a profile file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ProfileError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ProfileError::Io {
-            file: file.clone(),
-            reason: e.to_string(),
-        })?;
-        Self::from_yaml_str(&text, &file)
+        document::load(path.as_ref(), Self::broken_rule).map_err(ProfileError::from)
     }
 
     /// Parses and validates profile YAML; `source` names it in errors.
     pub fn from_yaml_str(text: &str, source: &str) -> Result<Self, ProfileError> {
-        let deserializer = serde_yaml_ng::Deserializer::from_str(text);
-        let profile: GripperProfile =
-            serde_path_to_error::deserialize(deserializer).map_err(|e| ProfileError::Format {
-                file: source.to_string(),
-                field: e.path().to_string(),
-                reason: e.inner().to_string(),
-            })?;
-        profile.validate().map_err(|v| ProfileError::Invalid {
-            file: source.to_string(),
-            field: v.field.to_string(),
-            value: v.value,
-            reason: v.reason,
-        })?;
-        Ok(profile)
+        document::parse(text, source, Self::broken_rule).map_err(ProfileError::from)
+    }
+
+    fn broken_rule(&self) -> Result<(), document::Broken> {
+        self.validate()
+            .map_err(|v| (v.field.to_string(), v.value, v.reason))
     }
 
     /// Checks every rule; the first broken rule is returned.

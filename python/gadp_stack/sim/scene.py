@@ -5,6 +5,7 @@ procedural training shape for GG-CNN)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -157,11 +158,16 @@ class SceneConfig:
     # bin stand on the true table.
     table_height_error_m: float = 0.0
 
-    @property
+    @cached_property
     def spec(self) -> CellSpec:
+        """The cell's typed fields (read once: the servo loop asks for them)."""
         return spec_of(self.cell)
 
     def layout(self) -> SceneLayout:
+        return self._layout
+
+    @cached_property
+    def _layout(self) -> SceneLayout:
         c = self.spec
         o, cams = c.objects, c.cameras
         pick = lambda override, cell_value: cell_value if override is None else override  # noqa: E731

@@ -19,6 +19,7 @@ pub use layout::{Bin, ObjectRegion, Table};
 pub use rules::CellViolation;
 
 use crate::constraints::{KeepOutBox, SafetyConstraints};
+use crate::document;
 use crate::error::{CellError, ProjectionError};
 use crate::limits::*;
 use rules::{in_range, inside, Checked};
@@ -65,31 +66,16 @@ pub struct CellProfile {
 impl CellProfile {
     /// Reads, parses and validates a cell file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, CellError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| CellError::Io {
-            file: file.clone(),
-            reason: e.to_string(),
-        })?;
-        Self::from_yaml_str(&text, &file)
+        document::load(path.as_ref(), Self::broken_rule).map_err(CellError::from)
     }
 
     /// Parses and validates cell YAML; `source` names it in errors.
     pub fn from_yaml_str(text: &str, source: &str) -> Result<Self, CellError> {
-        let deserializer = serde_yaml_ng::Deserializer::from_str(text);
-        let cell: CellProfile =
-            serde_path_to_error::deserialize(deserializer).map_err(|e| CellError::Format {
-                file: source.to_string(),
-                field: e.path().to_string(),
-                reason: e.inner().to_string(),
-            })?;
-        cell.validate().map_err(|v| CellError::Invalid {
-            file: source.to_string(),
-            field: v.field,
-            value: v.value,
-            reason: v.reason,
-        })?;
-        Ok(cell)
+        document::parse(text, source, Self::broken_rule).map_err(CellError::from)
+    }
+
+    fn broken_rule(&self) -> Result<(), document::Broken> {
+        self.validate().map_err(|v| (v.field, v.value, v.reason))
     }
 
     /// Checks every rule; the first broken rule is returned.

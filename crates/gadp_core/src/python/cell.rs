@@ -23,6 +23,15 @@ fn triple(v: [f64; 3]) -> Triple {
 #[derive(Clone)]
 pub struct PyCellProfile {
     pub(super) inner: CellProfile,
+    /// The content id, computed once: equality and hashing read it on the emulator's hot paths.
+    id: String,
+}
+
+impl PyCellProfile {
+    fn new(inner: CellProfile) -> Self {
+        let id = inner.id();
+        Self { inner, id }
+    }
 }
 
 #[pymethods]
@@ -31,7 +40,7 @@ impl PyCellProfile {
     #[staticmethod]
     fn load(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Self> {
         CellProfile::load(&path)
-            .map(|inner| Self { inner })
+            .map(Self::new)
             .map_err(|e| cell_err(py, e))
     }
 
@@ -40,7 +49,7 @@ impl PyCellProfile {
     #[pyo3(signature = (text, source = "<string>"))]
     fn from_yaml(py: Python<'_>, text: &str, source: &str) -> PyResult<Self> {
         CellProfile::from_yaml_str(text, source)
-            .map(|inner| Self { inner })
+            .map(Self::new)
             .map_err(|e| cell_err(py, e))
     }
 
@@ -51,7 +60,7 @@ impl PyCellProfile {
     /// Content id `name@hash`.
     #[getter]
     fn id(&self) -> String {
-        self.inner.id()
+        self.id.clone()
     }
     /// The whole cell as JSON (every field, defaults filled in).
     fn to_json(&self) -> String {
@@ -107,18 +116,14 @@ impl PyCellProfile {
     }
     /// Equal by content id, as the hash: the canonical JSON (so 0.0 and -0.0 differ in both).
     fn __eq__(&self, other: &Self) -> bool {
-        self.inner.id() == other.inner.id()
+        self.id == other.id
     }
     /// Equal cells have equal content ids.
     fn __hash__(&self) -> u64 {
-        crate::profile::content_hash_u64(&self.inner.id())
+        crate::profile::content_hash_u64(&self.id)
     }
     fn __repr__(&self) -> String {
-        format!(
-            "CellProfile(name={:?}, id={:?})",
-            self.inner.name,
-            self.inner.id()
-        )
+        format!("CellProfile(name={:?}, id={:?})", self.inner.name, self.id)
     }
 }
 
