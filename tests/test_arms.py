@@ -52,3 +52,44 @@ def test_every_shipped_cell_passes_its_check(name):
 
     rows = check_cell(load_cell(name))
     assert all(r.ok for r in rows), [r for r in rows if not r.ok]
+
+
+@pytest.mark.parametrize("model", ("kuka_iiwa7", "kinova_gen3"))
+def test_a_robosuite_arm_gets_the_joint_drive_properties_robosuite_s_loader_gives_it(model):
+    """robosuite's files leave armature and friction loss unset; its loader sets them (an arm
+    without armature made the Gen3's wrist oscillate under stiff servos)."""
+    from gadp_stack.sim.arms import ROBOSUITE_JOINT_DEFAULTS
+
+    m = load_arm(model).compile()
+    for i in range(ARM_JOINTS):
+        assert m.dof_armature[i] == pytest.approx(ROBOSUITE_JOINT_DEFAULTS["armature"](i))
+        assert m.dof_frictionloss[i] == pytest.approx(ROBOSUITE_JOINT_DEFAULTS["frictionloss"](i))
+        assert m.dof_damping[i] > 0  # the file's own damping (the Gen3's wrist: 0.01) is kept
+    assert m.dof_armature[0] == pytest.approx(5.0) and m.dof_armature[6] == pytest.approx(5.0 / 7)
+
+
+def test_the_panda_keeps_menagerie_s_own_joint_properties():
+    m = load_arm("franka_panda").compile()
+    assert np.allclose(m.dof_armature[:ARM_JOINTS], 0.1) and np.allclose(m.dof_frictionloss[:ARM_JOINTS], 0.0)
+
+
+@pytest.mark.slow  # the IK to every corner of two cells' boxes
+@pytest.mark.parametrize("name", ("iiwa", "gen3"))
+def test_the_new_arms_reach_every_corner_of_their_target_box(name):
+    from gadp_stack.sim.cell_check import check_cell
+
+    rows = [r for r in check_cell(load_cell(name), target_box=True) if "target box" in r.quantity]
+    assert len(rows) == 8
+    assert all(r.ok for r in rows), [r for r in rows if not r.ok]
+
+
+@pytest.mark.slow
+def test_the_target_box_check_fails_a_box_beyond_the_arm(tmp_path):
+    """The Panda cell's box (kept as the demonstrations had it) reaches past a Gen3: refused."""
+    from gadp_stack.sim.cell_check import check_cell
+
+    text = (CELL_DIR / "gen3.yaml").read_text()
+    text = text.replace("target_max_m: [0.62, 0.32, 0.32]", "target_max_m: [0.8, 0.45, 0.6]")
+    (tmp_path / "wide.yaml").write_text(text)
+    rows = check_cell(load_cell(tmp_path / "wide.yaml"), target_box=True)
+    assert any(not r.ok for r in rows if "target box" in r.quantity)

@@ -118,6 +118,12 @@ def test_the_shipped_cell_passes_its_check_and_a_wrong_home_tcp_is_named(tmp_pat
     assert r.returncode == 1 and "MISMATCH" in r.stdout
 
 
+@pytest.mark.slow  # starts `gadp sim`
+def test_the_target_box_check_needs_a_cell():
+    r = run_gadp("sim", "check", "--target-box", "G0")
+    assert r.returncode == 2 and "--target-box" in r.stderr
+
+
 def test_the_policy_certifies_with_the_cell_s_eps_safe_and_its_own_boxes(tmp_path):
     """`gadp eval` and the stack alike: a Sampler given a cell projects with that cell's eps_safe
     (not the checkpoint's) and the keep-out boxes it is handed, the cell's own among them."""

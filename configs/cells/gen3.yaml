@@ -7,12 +7,16 @@ name: gen3-tabletop
 description: "Kinova Gen3 in the Panda cell's layout (the policy runs zero-shot)."
 arm:
   model: kinova_gen3
-  base_xyz_m: [0.0, 0.0, 0.0]
+  # 10 cm nearer the work than the Panda's: with the tool pointing down the Gen3's IK reaches
+  # 0.6 m (carry height) to 0.7 m (grasp height) out from its base, the Panda's box (0.8 m) far
+  # beyond it (the emulator's IK on a grid of targets; the target box below is checked by
+  # `gadp sim check --cell gen3 --target-box`).
+  base_xyz_m: [0.1, 0.0, 0.0]
   base_yaw_rad: 0.0
   # Solved by IK for the home TCP and tool orientation below (the demonstrations' start), from
-  # the seed [0, 0.361, 0, 1.225, 0, 1.556, 1.571]: joints 2, 4, 6 inside their +-2.41, +-2.66,
+  # the seed [0, 0.6, 0, 1.7, 0, 1.0, 1.571]: joints 2, 4, 6 inside their +-2.41, +-2.66,
   # +-2.23 rad; 1, 3, 5 and 7 are continuous.
-  home_joints_rad: [-0.04647, 0.36085, -0.01113, 1.22521, 0.00394, 1.55555, 1.51387]
+  home_joints_rad: [-0.0429, 0.11904, -0.02931, 1.54475, 0.00349, 1.47781, 1.49848]
   # Measured by `gadp sim check --cell` (G0 mounted, the posture above): 0.4635, 0, 0.3062.
   home_tcp_m: [0.4635, 0.0, 0.3062]
   # The tool points down (a half turn about y), its jaw closing along y.
@@ -33,13 +37,18 @@ arm:
     yaw_step_rad: 0.1
     # A quarter turn either way from home (joint 7 is continuous).
     yaw_rad: 1.5707963267948966
-    target_min_m: [0.2, -0.45, 0.0]
-    target_max_m: [0.8, 0.45, 0.6]
-    # Not measurable yet: with no margin, ours w/o G* (G0..G5, block, 5 validation seeds from
-    # 200000) passed the fingertips up to 10.7 mm under the floor (a pad on the table in 5 of 30
-    # episodes, all on seed 200000's far-corner pose; 11.3 mm in 3 before the IK took this arm's
-    # joint speeds), more than any margin a cell may state (10 mm). The Panda cell's 1.5 mm stands
-    # in; the cell is not yet safe to rely on.
+    # What the Gen3 reaches with the tool down from this base (the object region, the bin and
+    # home inside): its IK settles within 0.9 mm of every corner but the two far top ones
+    # (4.1 mm). Outside it the wrist nears a singularity and the servos lose the tool (a screen
+    # that commanded the fingertips to 0.6, -0.42 in the Panda's box put a pad on the table).
+    target_min_m: [0.3, -0.32, 0.0]
+    target_max_m: [0.62, 0.32, 0.32]
+    # Measured on this arm as for the Panda: with no margin, ours w/o G* (G0..G5, block, 5
+    # validation seeds from 200000) kept the fingertips at the floor at the deepest (lowest
+    # clearance 10.0 mm against eps_safe 10 mm), with robosuite's joint drive properties
+    # (`sim/arms.py`) and the target box above: it needs 0.4 mm (the dip plus the Panda's 0.4 mm);
+    # the Panda cell's 1.5 mm stands, 1.1 mm more. (Before both, the wrist oscillated with these
+    # gains and a pad touched the table in 5 of 30 episodes: no margin covered it.)
     tracking_margin_m: 0.0015
 table:
   center_xy_m: [0.45, 0.0]

@@ -31,13 +31,18 @@ arm:
     yaw_step_rad: 0.1
     # A quarter turn either way from home keeps joint 7 (home 0 rad) inside its +-3.05 rad.
     yaw_rad: 1.5707963267948966
-    target_min_m: [0.2, -0.45, 0.0]
-    target_max_m: [0.8, 0.45, 0.6]
+    # What the iiwa tracks with the tool down (the object region, the bin and home inside; the
+    # Panda's box reaches 0.8 m, where the iiwa 7's elbow straightens and the fingertips dipped
+    # under the projection's floor in a screen). `gadp sim check --cell iiwa --target-box`: the
+    # IK settles within 1.8 mm of every corner.
+    target_min_m: [0.37, -0.32, 0.0]
+    target_max_m: [0.62, 0.32, 0.34]
     # Measured on this arm as for the Panda: with no margin, ours w/o G* (G0..G5, block, 5
     # validation seeds from 200000) passed its fingertips 1.8 mm under the floor at the deepest
     # (lowest clearance 8.2 mm against eps_safe 10 mm), with the IK then held to the Panda's joint
     # speeds; plus 0.4 mm of margin. With this arm's own speeds the same screen dips 0.9 mm (9.1 mm):
-    # the margin stands, 1.3 mm more than it needs.
+    # the margin stands, 1.3 mm more than it needs. With robosuite's joint drive properties
+    # (`sim/arms.py`) and the target box above, it dips 0.2 mm (9.8 mm): 1.6 mm more than it needs.
     tracking_margin_m: 0.0022
 table:
   center_xy_m: [0.45, 0.0]

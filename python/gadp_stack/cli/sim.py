@@ -46,6 +46,11 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         default=None,
         help="also check a cell profile (name under configs/cells/ or path), G0 mounted",
     )
+    check.add_argument(
+        "--target-box",
+        action="store_true",
+        help="with --cell: also the arm's reach of every corner of the controller's target box",
+    )
     check.add_argument("--json", action="store_true", help="print the measurements as JSON instead of tables")
     expert = commands.add_parser("expert", help="success rate of the scripted expert")
     expert.add_argument("--gripper", default="G0")
@@ -94,11 +99,11 @@ def check_table(check: GripperCheck) -> Table:
     return table
 
 
-def _check_cell(given: str, as_json: bool) -> int:
+def _check_cell(given: str, as_json: bool, target_box: bool) -> int:
     from gadp_stack.cli.common import load_cell_or_exit
     from gadp_stack.sim.cell_check import check_cell
 
-    rows = check_cell(load_cell_or_exit(given))
+    rows = check_cell(load_cell_or_exit(given), target_box=target_box)
     if as_json:
         terminal.print_json(rows)
     else:
@@ -113,12 +118,17 @@ def _check(args: argparse.Namespace) -> int:
     if not args.profiles and args.cell is None:
         terminal.console(stderr=True).print("[red]refused[/red] name gripper profiles, --cell, or both")
         return 2
+    if args.target_box and args.cell is None:
+        terminal.console(stderr=True).print(
+            "[red]refused[/red] --target-box checks a cell: name one with --cell"
+        )
+        return 2
     if args.json and args.profiles and args.cell is not None:
         terminal.console(stderr=True).print(
             "[red]refused[/red] --json prints one document: check one at a time"
         )
         return 2
-    cell_code = _check_cell(args.cell, args.json) if args.cell is not None else 0
+    cell_code = _check_cell(args.cell, args.json, args.target_box) if args.cell is not None else 0
     if not args.profiles:
         return cell_code
     checks = [check_gripper(given) for given in args.profiles]

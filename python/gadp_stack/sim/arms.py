@@ -1,7 +1,9 @@
 """The arms a cell can hold, from packaged assets: each model's MJCF loaded and brought to the
 emulator's names (joints `joint1`..`joint7`, links `link0` (the base, which never moves) ..
 `link7`, the flange body `attachment` with its `attachment_site`), without the model's own
-actuators: the scene adds the cell profile's joint servos."""
+actuators: the scene adds the cell profile's joint servos. robosuite's MJCF files leave the
+joints' drive properties to robosuite's loader, which sets them where a file does not; they are
+set here as it sets them (`ROBOSUITE_JOINT_DEFAULTS`)."""
 
 from __future__ import annotations
 
@@ -9,10 +11,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
 from gadp_stack.sim.assets import panda_arm_xml, robosuite_robot_xml
 
 ARM_JOINTS = 7
+# What robosuite's `RobotModel` gives every joint its robot's file leaves unset (robosuite 1.5.2,
+# `models/robots/robot_model.py`): friction loss 0.1 N m, damping 0.1 N m s/rad, and armature (the
+# drive's reflected rotor inertia) 5 / (i + 1) kg m^2 on the i-th joint from the base (i from 0).
+# Without the armature the light wrist links under stiff servos are numerically stiff at the
+# emulator's 2 ms step: the Gen3's wrist oscillated through tens of degrees with the Panda's gains.
+ROBOSUITE_JOINT_DEFAULTS = {
+    "frictionloss": lambda i: 0.1,
+    "damping": lambda i: 0.1,
+    "armature": lambda i: 5.0 / (i + 1),
+}
 
 
 @dataclass(frozen=True)
@@ -24,6 +37,7 @@ class ArmAsset:
     renamed_joints: dict[str, str] = field(default_factory=dict)
     flange_site_missing: bool = False  # add `attachment_site` at the flange body's origin
     flange_quat_wxyz: tuple[float, float, float, float] | None = None  # the flange's turn on the last link
+    robosuite: bool = False  # a robosuite file: its loader's joint defaults apply
 
 
 def _asset(model: str) -> ArmAsset:
@@ -41,6 +55,7 @@ def _asset(model: str) -> ArmAsset:
             renamed_joints={f"joint_{i}": f"joint{i}" for i in range(1, ARM_JOINTS + 1)},
             flange_site_missing=True,
             flange_quat_wxyz=(1.0, 0.0, 0.0, 0.0),
+            robosuite=True,
         )
     if model == "kinova_gen3":
         # robosuite's Kinova Gen3 (7 joints, 1, 3, 5 and 7 continuous): its links by their own
@@ -56,6 +71,7 @@ def _asset(model: str) -> ArmAsset:
             },
             renamed_joints={f"Actuator{i}": f"joint{i}" for i in range(1, ARM_JOINTS + 1)},
             flange_site_missing=True,
+            robosuite=True,
         )
     raise ValueError(f"arm.model = {model!r}: no packaged asset for it")
 
@@ -76,6 +92,13 @@ def load_arm(model: str) -> mujoco.MjSpec:
         _named(spec.body(old), asset, "body", old).name = new
     for old, new in asset.renamed_joints.items():
         _named(spec.joint(old), asset, "joint", old).name = new
+    if asset.robosuite:
+        for i in range(ARM_JOINTS):
+            joint = spec.joint(f"joint{i + 1}")
+            for attribute, default in ROBOSUITE_JOINT_DEFAULTS.items():
+                value = np.asarray(getattr(joint, attribute))  # MjSpec holds an unset one as 0
+                if not value.any():
+                    setattr(joint, attribute, np.full_like(value, default(i)) if value.ndim else default(i))
     if asset.flange_quat_wxyz is not None:
         spec.body("attachment").quat = list(asset.flange_quat_wxyz)
     if asset.flange_site_missing:

@@ -2,7 +2,9 @@
 as `gadp sim check` measures a gripper against its profile. With the base gripper G0 mounted:
 the home TCP the posture gives, whether the arm reaches every corner of the object region and the
 bin from home (kinematic IK, the emulator's own controller), whether the fixed camera sees them,
-whether the wrist camera sees the table, and the built model's servo gains and table top."""
+whether the wrist camera sees the table, and the built model's servo gains and table top. With
+`target_box`, also whether it reaches the corners of the controller's target box (a cell whose
+arm must track wherever a command may go)."""
 
 from __future__ import annotations
 
@@ -31,6 +33,9 @@ REACH_IK_STEPS = 600
 REACH_IK_DT_S = 0.05
 # The wrist camera at home must see the table within this depth along its optical axis (m).
 WRIST_VIEW_MAX_DEPTH_M = 1.0
+# How far the IK may settle from a corner of the target box (m): past this the clamp lets a command
+# go where the arm does not follow it (the wrist near a singularity, the servos losing the tool).
+TARGET_BOX_REACH_TOLERANCE_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -79,7 +84,12 @@ def _wrist_sees_table(sim: PandaSim) -> float:
     return float(depth) if depth >= 0 and geom[0] == m.geom("table").id else float("inf")
 
 
-def check_cell(cell: CellProfile) -> list[CellMeasurement]:
+def _target_box_corners(limits) -> list[np.ndarray]:
+    lo, hi = limits.target_min_m, limits.target_max_m
+    return [np.array([x, y, z]) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+
+
+def check_cell(cell: CellProfile, target_box: bool = False) -> list[CellMeasurement]:
     sim = PandaSim(GripperProfile.load(BASE_GRIPPER), SimConfig(render=False, scene=SceneConfig(cell=cell)))
     spec, m, d = sim.config.scene.spec, sim.model, sim.data
     tol = CELL_CHECK_TOLERANCE_M
@@ -130,6 +140,18 @@ def check_cell(cell: CellProfile) -> list[CellMeasurement]:
                 f"front camera sees {name} {shown(target[:2])}", "in the image", "yes" if seen else "no", seen
             )
         )
+    if target_box:
+        box_tol = TARGET_BOX_REACH_TOLERANCE_M
+        for corner in _target_box_corners(spec.arm.limits):
+            miss = _reach(sim, corner)
+            out.append(
+                CellMeasurement(
+                    f"reach target box corner {shown(corner)}",
+                    f"<= {box_tol * 1e3:.1f} mm",
+                    f"{miss * 1e3:.2f} mm",
+                    miss <= box_tol,
+                )
+            )
     depth = _wrist_sees_table(sim)
     out.append(
         CellMeasurement(
