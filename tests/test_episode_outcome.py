@@ -146,3 +146,17 @@ def test_every_gripper_starts_with_its_tcp_where_g0s_starts(name):
     np.testing.assert_allclose(obs.tcp, g0.tcp, atol=0.004)
     mapped = mounted.cell.mapping.map_proprio(obs.proprio[None])[0]
     np.testing.assert_allclose(mapped[:3], g0.proprio[:3], atol=0.004)
+
+
+def test_the_grasp_height_is_the_tcp_s_where_the_closed_jaw_first_touched_the_object(sim):
+    """The expert grasps the 5 cm block at its centre height (2.5 - 2.8 cm)."""
+    out = run_episode(sim, seed=4)
+    assert out["success"]
+    assert 0.024 <= out["grasp_height_m"] <= 0.029, out["grasp_height_m"]
+
+
+def test_a_jaw_that_never_closes_on_the_object_records_no_grasp_height(sim):
+    obs = sim.reset(seed=5)
+    for _ in range(3):
+        obs = sim.step(np.array([0.0, 0.0, 0.02, 0, 0, 0, 0, 1.0]))  # closed, rising, far from it
+    assert sim.outcome()["grasp_height_m"] is None and obs.tcp[2] > 0.3

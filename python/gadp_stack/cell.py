@@ -87,6 +87,8 @@ class EpisodeProgress:
 class EpisodeOutcome(TypedDict):
     """The record an episode leaves (episode records store it as is, plus the runner's figures).
     `cause` is one of `sim.task.CAUSES`; contacts count onsets per surface (`table`, `bin`);
+    `grasp_height_m` is the TCP's height above the table when the closed jaw first touched the
+    object (None when it never did);
     poses are `(x, y, yaw)` of the object at the start and the TCP's start offset (m)."""
 
     gripper: str
@@ -103,6 +105,7 @@ class EpisodeOutcome(TypedDict):
     lifted: bool
     released: bool
     dropped: bool
+    grasp_height_m: float | None
     actions: int
     sim_time_s: float
     object_pose: list[float]

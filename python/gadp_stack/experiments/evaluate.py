@@ -42,7 +42,7 @@ from gadp_stack.experiments.records import (
     upgraded_protocol,
     write_episodes,
 )
-from gadp_stack.experiments.report import FAILURE_CAUSES, summarize
+from gadp_stack.experiments.report import FAILURE_CAUSES, grasp_mm, summarize
 from gadp_stack.experiments.spec import ABLATIONS, EvalSpec, EvaluationError
 from gadp_stack.paths import REPO_ROOT, gripper_profile_path
 from gadp_stack.policy.checkpoint import CheckpointError, read_config, read_record
@@ -378,15 +378,17 @@ def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
         "",
         "| object | gripper | trials | success % | "
         + " | ".join(FAILURE_CAUSES)
-        + " | episodes with a contact | reflex stops | min clearance m | wall s per episode |",
-        "|---" * (len(FAILURE_CAUSES) + 8) + "|",
+        + " | episodes with a contact | reflex stops | min clearance m"
+        + " | grasp height mm, placed / dropped (median) | wall s per episode |",
+        "|---" * (len(FAILURE_CAUSES) + 9) + "|",
     ]
     for c in cells:
         causes = " | ".join(str(c.failures[f]) for f in FAILURE_CAUSES)
         wall = "-" if c.mean_wall_s is None else f"{c.mean_wall_s:.1f}"
         lines.append(
             f"| {c.object} | {c.gripper} | {c.trials} | {c.success_pct:.0f} | {causes} | "
-            f"{c.episodes_with_contact} | {c.reflex_stops} | {c.min_clearance_m:.4f} | {wall} |"
+            f"{c.episodes_with_contact} | {c.reflex_stops} | {c.min_clearance_m:.4f} | "
+            f"{grasp_mm(c.placed_grasp_height_m)} / {grasp_mm(c.dropped_grasp_height_m)} | {wall} |"
         )
     return "\n".join(lines) + "\n"
 

@@ -7,14 +7,16 @@ Version 1 is every record written before the version was recorded. Its keys were
 as options appeared, so a missing key meant the option did not exist yet: `V1_ABSENT_KEYS` says
 what each missing key stood for, and the upgrade writes it out, so that no reader guesses.
 Version 3 names the cell (`configs/cells/`); versions 1 and 2 ran in the one cell there was,
-the Panda cell, while it was code (`V2_ABSENT_KEYS`)."""
+the Panda cell, while it was code (`V2_ABSENT_KEYS`). Version 4 adds each episode's
+`grasp_height_m` (`cell.EpisodeOutcome`); episodes of earlier versions lack it, and a reader
+takes a missing one as not recorded (`episode_grasp_height`)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 # Version 1's missing keys and what they stood for when it was written (the option's default).
 V1_ABSENT_KEYS = {
     "method": "ours",  # before the baselines, every checkpoint was ours
@@ -44,6 +46,8 @@ def upgraded_protocol(protocol: dict, source: str) -> dict:
         return {**V1_ABSENT_KEYS, **V2_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
     if version == 2:
         return {**V2_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+    if version == 3:  # the protocol is unchanged; its episodes lack `grasp_height_m`
+        return {**protocol, "schema_version": SCHEMA_VERSION}
     if version == SCHEMA_VERSION:
         return protocol
     raise RecordVersionError(
@@ -99,6 +103,12 @@ def read_episodes(path: Path) -> tuple[dict, list[dict]]:
     if version not in range(1, SCHEMA_VERSION + 1):
         raise RecordVersionError(f"{path}: schema_version {version!r}; this gadp reads 1..{SCHEMA_VERSION}")
     return upgraded_protocol(saved["protocol"], str(path)), saved["episodes"]
+
+
+def episode_grasp_height(episode: dict) -> float | None:
+    """The episode's grasp height (m), None when the jaw never closed on the object or the record
+    predates version 4."""
+    return episode.get("grasp_height_m")
 
 
 def write_episodes(path: Path, protocol: dict, episodes: list[dict]) -> None:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from rich.table import Table
 
 from gadp_stack import terminal
+from gadp_stack.experiments.records import episode_grasp_height
 from gadp_stack.sim.task import CAUSES
 
 FAILURE_CAUSES = (*(c for c in CAUSES if c != "success"), "refused")
@@ -28,6 +29,25 @@ class CellSummary:
     reflex_stops: int
     min_clearance_m: float | None
     mean_wall_s: float | None
+    # Median grasp height (`cell.EpisodeOutcome.grasp_height_m`) of the placed and of the dropped
+    # episodes; None where there are none (or the records predate it).
+    placed_grasp_height_m: float | None = None
+    dropped_grasp_height_m: float | None = None
+
+
+def median(values: list[float]) -> float | None:
+    if not values:
+        return None
+    s = sorted(values)
+    return (s[(len(s) - 1) // 2] + s[len(s) // 2]) / 2
+
+
+def grasp_heights(episodes: list[dict]) -> list[float]:
+    return [h for e in episodes if (h := episode_grasp_height(e)) is not None]
+
+
+def grasp_mm(height_m: float | None) -> str:
+    return "-" if height_m is None else f"{1e3 * height_m:.0f}"
 
 
 @dataclass(frozen=True)
@@ -62,6 +82,10 @@ def summarize(
                     reflex_stops=sum(e.get("reflex", 0) for e in cell),
                     min_clearance_m=min(clearances) if clearances else None,
                     mean_wall_s=sum(walls) / len(walls) if walls else None,
+                    placed_grasp_height_m=median(grasp_heights([e for e in cell if e["success"]])),
+                    dropped_grasp_height_m=median(
+                        grasp_heights([e for e in cell if e.get("cause") == "drop"])
+                    ),
                 )
             )
     return EvalReport(protocol, cells, files)
@@ -83,7 +107,8 @@ def success_table(report: EvalReport) -> Table:
 def cell_table(report: EvalReport) -> Table:
     table = terminal.table(
         "Per cell (n: trials; contacts: episodes with a table contact; reflex: reflex stops; "
-        "gap: the closest a fingertip came to the table; wall: mean per episode)",
+        "gap: the closest a fingertip came to the table; grasp: median TCP height where the jaw "
+        "closed, placed / dropped; wall: mean per episode)",
         [
             "object",
             "gripper",
@@ -93,6 +118,7 @@ def cell_table(report: EvalReport) -> Table:
             terminal.number("contacts"),
             terminal.number("reflex"),
             terminal.number("gap mm"),
+            terminal.number("grasp mm"),
             terminal.number("wall s"),
         ],
     )
@@ -107,6 +133,7 @@ def cell_table(report: EvalReport) -> Table:
             str(c.episodes_with_contact),
             str(c.reflex_stops),
             "-" if c.min_clearance_m is None else f"{1e3 * c.min_clearance_m:.1f}",
+            f"{grasp_mm(c.placed_grasp_height_m)}/{grasp_mm(c.dropped_grasp_height_m)}",
             "-" if c.mean_wall_s is None else f"{c.mean_wall_s:.1f}",
         )
     return table

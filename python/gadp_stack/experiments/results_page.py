@@ -18,7 +18,7 @@ from gadp_stack.cell_profile import default_cell
 from gadp_stack.experiments.evaluate import protocol_header, table
 from gadp_stack.experiments.plots import EVAL_PLOTS, eval_plots, safety_traces
 from gadp_stack.experiments.records import EPISODES_FILE, RecordVersionError, read_episodes
-from gadp_stack.experiments.report import FAILURE_CAUSES, summarize
+from gadp_stack.experiments.report import FAILURE_CAUSES, grasp_heights, grasp_mm, median, summarize
 from gadp_stack.policy.config import ProjectionConfig
 from gadp_stack.seeds import EVALUATION_SEEDS
 
@@ -315,6 +315,14 @@ def _summary(e: Evaluation) -> str:
         + (f"; min clearance {1e3 * min(clearances):.1f} mm" if clearances else "")
         + (f"; mean wall time per episode {sum(walls) / len(walls):.1f} s" if walls else "")
     )
+    placed = grasp_heights([x for x in e.episodes if x["success"]])
+    dropped = grasp_heights([x for x in e.episodes if x.get("cause") == "drop"])
+    if placed or dropped:
+        lines.append(
+            "grasp height (the TCP's above the table where the jaw closed on the object), median: "
+            f"placed {grasp_mm(median(placed))} mm ({len(placed)}), "
+            f"dropped {grasp_mm(median(dropped))} mm ({len(dropped)})"
+        )
     if e.protocol["projection"] != "off":
         # Each episode records its chunks' means: how far the last projection moved the executed
         # steps, and what the projections of a chunk took (the K projections together).

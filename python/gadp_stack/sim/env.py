@@ -284,6 +284,9 @@ class PandaSim:
         yaw = 2.0 * np.arctan2(q[3], q[0])
         return d.xpos[self.object_body].copy(), float(yaw)
 
+    def tcp_z(self) -> float:
+        return float(self.data.site_xpos[self.cell.tcp_site][2])
+
     def object_lowest_z(self) -> float:
         return float(np.min(lowest_points(self.model, self.data, self.cell.object_geom_ids)[:, 2]))
 
@@ -330,6 +333,7 @@ class PandaSim:
             "lifted": s.lifted,
             "released": s.released,
             "dropped": s.dropped,
+            "grasp_height_m": s.grasp_height_m,
             "actions": s.actions,
             "sim_time_s": float(self.data.time),
             "object_pose": list(s.object_pose),

@@ -32,6 +32,8 @@ class TaskScene(Protocol):
 
     def touching_object(self) -> bool: ...
 
+    def tcp_z(self) -> float: ...
+
     def object_lowest_z(self) -> float: ...
 
     def object_speed(self) -> float: ...
@@ -56,8 +58,11 @@ class PickAndPlace:
 
     def grade_tick(self, s: EpisodeStats, scene: TaskScene, dt: float) -> None:
         """Picked (lifted while touched), dropped (left a closed gripper in transit), released
-        (the gripper opened while holding it) and resting in the bin after the release."""
+        (the gripper opened while holding it) and resting in the bin after the release; the grasp
+        height where the closed jaw first touched it."""
         touched = scene.touching_object()
+        if s.grasp_height_m is None and touched and scene.gripper_closed:
+            s.grasp_height_m = scene.tcp_z() - scene.table_top_z
         if not s.lifted and touched and scene.object_lowest_z() > scene.table_top_z + LIFT_HEIGHT_M:
             s.lifted = True
         if s.lifted and not s.released and not s.dropped:
