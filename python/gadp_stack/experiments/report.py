@@ -107,8 +107,7 @@ def success_table(report: EvalReport) -> Table:
 def cell_table(report: EvalReport) -> Table:
     table = terminal.table(
         "Per cell (n: trials; contacts: episodes with a table contact; reflex: reflex stops; "
-        "gap: the closest a fingertip came to the table; grasp: median TCP height where the jaw "
-        "closed, placed / dropped; wall: mean per episode)",
+        "gap: the closest a fingertip came to the table; wall: mean per episode)",
         [
             "object",
             "gripper",
@@ -118,7 +117,6 @@ def cell_table(report: EvalReport) -> Table:
             terminal.number("contacts"),
             terminal.number("reflex"),
             terminal.number("gap mm"),
-            terminal.number("grasp mm"),
             terminal.number("wall s"),
         ],
     )
@@ -133,7 +131,6 @@ def cell_table(report: EvalReport) -> Table:
             str(c.episodes_with_contact),
             str(c.reflex_stops),
             "-" if c.min_clearance_m is None else f"{1e3 * c.min_clearance_m:.1f}",
-            f"{grasp_mm(c.placed_grasp_height_m)}/{grasp_mm(c.dropped_grasp_height_m)}",
             "-" if c.mean_wall_s is None else f"{c.mean_wall_s:.1f}",
         )
     return table

@@ -84,9 +84,22 @@ def _wrist_sees_table(sim: PandaSim) -> float:
     return float(depth) if depth >= 0 and geom[0] == m.geom("table").id else float("inf")
 
 
-def _target_box_corners(limits) -> list[np.ndarray]:
+def _target_box_reach(sim: PandaSim, limits, shown) -> list[CellMeasurement]:
+    """How near the IK from home comes to each corner of the controller's target box."""
     lo, hi = limits.target_min_m, limits.target_max_m
-    return [np.array([x, y, z]) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    corners = [np.array([x, y, z]) for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    rows = []
+    for corner in corners:
+        miss = _reach(sim, corner)
+        rows.append(
+            CellMeasurement(
+                f"reach target box corner {shown(corner)}",
+                f"<= {TARGET_BOX_REACH_TOLERANCE_M * 1e3:.1f} mm",
+                f"{miss * 1e3:.2f} mm",
+                miss <= TARGET_BOX_REACH_TOLERANCE_M,
+            )
+        )
+    return rows
 
 
 def check_cell(cell: CellProfile, target_box: bool = False) -> list[CellMeasurement]:
@@ -141,17 +154,7 @@ def check_cell(cell: CellProfile, target_box: bool = False) -> list[CellMeasurem
             )
         )
     if target_box:
-        box_tol = TARGET_BOX_REACH_TOLERANCE_M
-        for corner in _target_box_corners(spec.arm.limits):
-            miss = _reach(sim, corner)
-            out.append(
-                CellMeasurement(
-                    f"reach target box corner {shown(corner)}",
-                    f"<= {box_tol * 1e3:.1f} mm",
-                    f"{miss * 1e3:.2f} mm",
-                    miss <= box_tol,
-                )
-            )
+        out += _target_box_reach(sim, spec.arm.limits, shown)
     depth = _wrist_sees_table(sim)
     out.append(
         CellMeasurement(
