@@ -56,16 +56,18 @@ def test_every_shipped_cell_passes_its_check(name):
 
 @pytest.mark.parametrize("model", ("kuka_iiwa7", "kinova_gen3"))
 def test_a_robosuite_arm_gets_the_joint_drive_properties_robosuite_s_loader_gives_it(model):
-    """robosuite's files leave armature and friction loss unset; its loader sets them (an arm
-    without armature made the Gen3's wrist oscillate under stiff servos)."""
-    from gadp_stack.sim.arms import ROBOSUITE_JOINT_DEFAULTS
+    """robosuite's files leave armature and friction loss out; its loader sets them (an arm
+    without armature made the Gen3's wrist oscillate under stiff servos). The files' own damping
+    stays."""
+    from gadp_stack.sim.arms import ROBOSUITE_JOINT_FRICTIONLOSS_NM, robosuite_joint_armature
 
     m = load_arm(model).compile()
     for i in range(ARM_JOINTS):
-        assert m.dof_armature[i] == pytest.approx(ROBOSUITE_JOINT_DEFAULTS["armature"](i))
-        assert m.dof_frictionloss[i] == pytest.approx(ROBOSUITE_JOINT_DEFAULTS["frictionloss"](i))
-        assert m.dof_damping[i] > 0  # the file's own damping (the Gen3's wrist: 0.01) is kept
+        assert m.dof_armature[i] == pytest.approx(robosuite_joint_armature(i))
+        assert m.dof_frictionloss[i] == pytest.approx(ROBOSUITE_JOINT_FRICTIONLOSS_NM)
     assert m.dof_armature[0] == pytest.approx(5.0) and m.dof_armature[6] == pytest.approx(5.0 / 7)
+    wrist_damping = [0.01, 0.01] if model == "kinova_gen3" else [0.1, 0.1]  # as the files state
+    assert np.allclose(m.dof_damping[5:7], wrist_damping) and np.allclose(m.dof_damping[:5], 0.1)
 
 
 def test_the_panda_keeps_menagerie_s_own_joint_properties():

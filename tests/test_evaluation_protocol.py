@@ -152,6 +152,7 @@ def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written
             "collisions": 0,
             "reflex": False,
             "min_clearance_m": 0.02,
+            "grasp_height_m": 0.025 if s == seeds[0] else None,
         }
         for s in seeds
     ]
@@ -165,6 +166,18 @@ def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written
     assert "| block | G0 | 2 | 50 | 0 | 0 | 0 | 1 | 0 |" in (out / "table.md").read_text()
     with pytest.raises(EvaluationError, match="another protocol"):
         evaluate(spec(path, trials=2, workers=1, randomize=False))
+
+
+@pytest.mark.slow  # the spec's check builds G0's hand in the emulator
+def test_a_log_of_an_earlier_record_schema_is_not_resumed(tmp_path):
+    """Episodes without `grasp_height_m` (schema 3) would mix into the new tables: refused."""
+    path = checkpoint(tmp_path)
+    out = tmp_path / "eval"
+    out.mkdir()
+    old = {"job_gripper": "G0", "gripper": "G0", "object": "block", "seed": EVALUATION_SEEDS.start}
+    (out / "episodes.jsonl").write_text(json.dumps({**old, "success": True, "cause": "success"}) + "\n")
+    with pytest.raises(EvaluationError, match="earlier record schema"):
+        evaluate(spec(path, trials=2, workers=1))
 
 
 def test_a_calibration_error_is_bounded_and_recorded(tmp_path):

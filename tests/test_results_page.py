@@ -240,30 +240,3 @@ def test_an_evaluation_of_an_unknown_schema_version_is_refused_naming_its_file(t
     (folder / "episodes.json").write_text(json.dumps(document))
     with pytest.raises(ResultsError, match=f"01-newer/episodes.json: schema_version {SCHEMA_VERSION + 1}"):
         load(tmp_path / "results")
-
-
-def test_the_grasp_heights_summarised_are_the_medians_of_placed_and_dropped_episodes():
-    from gadp_stack.experiments.report import summarize
-
-    def episode(cause, height):
-        return {
-            "job_gripper": "G0",
-            "gripper": "G0",
-            "object": "banana",
-            "success": cause == "success",
-            "cause": cause,
-            "grasp_height_m": height,
-        }
-
-    episodes = [
-        episode("success", 0.022),
-        episode("success", 0.026),
-        episode("drop", 0.033),
-        episode("drop", None),
-        episode("missed_grasp", None),
-        {**episode("success", 0.0), "grasp_height_m": None},
-    ]
-    episodes[-1].pop("grasp_height_m")  # a record from before version 4
-    (cell,) = summarize({}, episodes, ["G0"], ["banana"], []).cells
-    assert cell.placed_grasp_height_m == pytest.approx(0.024)
-    assert cell.dropped_grasp_height_m == pytest.approx(0.033)

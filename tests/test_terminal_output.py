@@ -245,3 +245,26 @@ def test_eval_json_is_the_whole_of_stdout_and_the_plots_lie_beside_table_md(tmp_
     monkeypatch.delenv("COLUMNS", raising=False)
     assert main(args) == 0
     assert_fits_80(capsys.readouterr().out)
+
+
+def test_the_grasp_heights_summarised_are_the_medians_of_placed_and_dropped_episodes():
+    """Per cell: the median over placed and over dropped episodes; episodes whose hand never closed
+    on the object (None) and records from before schema 4 (no key) are left out."""
+    from gadp_stack.experiments.report import summarize
+
+    def episode(cause, **height):
+        success = cause == "success"
+        base = {"job_gripper": "G0", "gripper": "G0", "object": "banana", "success": success, "cause": cause}
+        return {**base, **height}
+
+    episodes = [
+        episode("success", grasp_height_m=0.022),
+        episode("success", grasp_height_m=0.026),
+        episode("success"),  # a schema-3 record
+        episode("drop", grasp_height_m=0.033),
+        episode("drop", grasp_height_m=None),
+        episode("missed_grasp", grasp_height_m=0.040),
+    ]
+    (cell,) = summarize({}, episodes, ["G0"], ["banana"], []).cells
+    assert cell.placed_grasp_height_m == pytest.approx(0.024)
+    assert cell.dropped_grasp_height_m == pytest.approx(0.033)

@@ -7,17 +7,18 @@ name: gen3-tabletop
 description: "Kinova Gen3 in the Panda cell's layout (the policy runs zero-shot)."
 arm:
   model: kinova_gen3
-  # 10 cm nearer the work than the Panda's: with the tool pointing down the Gen3's IK reaches
-  # 0.6 m (carry height) to 0.7 m (grasp height) out from its base, the Panda's box (0.8 m) far
-  # beyond it (the emulator's IK on a grid of targets; the target box below is checked by
-  # `gadp sim check --cell gen3 --target-box`).
+  # 10 cm nearer the work than the Panda's: from the Panda's base position no target box that
+  # holds the object region, the bin and home lies within the Gen3's tool-down reach (its far top
+  # corners are missed by centimetres); from here the box below does (`gadp sim check --cell gen3
+  # --target-box`).
   base_xyz_m: [0.1, 0.0, 0.0]
   base_yaw_rad: 0.0
   # Solved by IK for the home TCP and tool orientation below (the demonstrations' start), from
   # the seed [0, 0.6, 0, 1.7, 0, 1.0, 1.571]: joints 2, 4, 6 inside their +-2.41, +-2.66,
   # +-2.23 rad; 1, 3, 5 and 7 are continuous.
   home_joints_rad: [-0.0429, 0.11904, -0.02931, 1.54475, 0.00349, 1.47781, 1.49848]
-  # Measured by `gadp sim check --cell` (G0 mounted, the posture above): 0.4635, 0, 0.3062.
+  # The Panda cell's home TCP; the posture above gives 0.4636, 0, 0.3059 (`gadp sim check --cell
+  # gen3`, G0 mounted: 0.3 mm off, inside its 1 mm).
   home_tcp_m: [0.4635, 0.0, 0.3062]
   # The tool points down (a half turn about y), its jaw closing along y.
   home_tool_quat_wxyz: [0.0, 0.0, 1.0, 0.0]

@@ -87,8 +87,8 @@ class EpisodeProgress:
 class EpisodeOutcome(TypedDict):
     """The record an episode leaves (episode records store it as is, plus the runner's figures).
     `cause` is one of `sim.task.CAUSES`; contacts count onsets per surface (`table`, `bin`);
-    `grasp_height_m` is the TCP's height above the table when the closed jaw first touched the
-    object (None when it never did);
+    `grasp_height_m` is the TCP's height above the table on the first tick with the close
+    commanded and the hand touching the object (None when that never came);
     poses are `(x, y, yaw)` of the object at the start and the TCP's start offset (m)."""
 
     gripper: str

@@ -434,6 +434,11 @@ def _open_folder(spec: EvalSpec, protocol: dict) -> dict[tuple[str, str, int], d
         done = read_episode_log(spec.out)
     except (RecordError, RecordVersionError) as e:
         raise EvaluationError(f"--out {spec.out}: {e}") from e
+    if any("grasp_height_m" not in e for e in done.values()):
+        raise EvaluationError(
+            f"{spec.out} holds episodes of an earlier record schema (without grasp_height_m, "
+            f"schema < {SCHEMA_VERSION}): its tables would mix them; use another --out"
+        )
     if saved is not None:
         differ = protocol_differences(saved, protocol)
         if differ:

@@ -3,7 +3,7 @@ emulator's names (joints `joint1`..`joint7`, links `link0` (the base, which neve
 `link7`, the flange body `attachment` with its `attachment_site`), without the model's own
 actuators: the scene adds the cell profile's joint servos. robosuite's MJCF files leave the
 joints' drive properties to robosuite's loader, which sets them where a file does not; they are
-set here as it sets them (`ROBOSUITE_JOINT_DEFAULTS`)."""
+set here as it sets them (`robosuite_joint_armature`, `ROBOSUITE_JOINT_FRICTIONLOSS_NM`)."""
 
 from __future__ import annotations
 
@@ -11,21 +11,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
-import numpy as np
 
 from gadp_stack.sim.assets import panda_arm_xml, robosuite_robot_xml
 
 ARM_JOINTS = 7
 # What robosuite's `RobotModel` gives every joint its robot's file leaves unset (robosuite 1.5.2,
-# `models/robots/robot_model.py`): friction loss 0.1 N m, damping 0.1 N m s/rad, and armature (the
-# drive's reflected rotor inertia) 5 / (i + 1) kg m^2 on the i-th joint from the base (i from 0).
-# Without the armature the light wrist links under stiff servos are numerically stiff at the
-# emulator's 2 ms step: the Gen3's wrist oscillated through tens of degrees with the Panda's gains.
-ROBOSUITE_JOINT_DEFAULTS = {
-    "frictionloss": lambda i: 0.1,
-    "damping": lambda i: 0.1,
-    "armature": lambda i: 5.0 / (i + 1),
-}
+# `models/robots/robot_model.py`): friction loss 0.1 N m and armature (the drive's reflected rotor
+# inertia) 5 / (i + 1) kg m^2 on the i-th joint from the base (i from 0). The iiwa's and the Gen3's
+# files state neither (their damping they state, and keep). Without the armature the light wrist
+# links under stiff servos are numerically stiff at the emulator's 2 ms step: the Gen3's wrist
+# oscillated through tens of degrees with the Panda's gains.
+ROBOSUITE_JOINT_FRICTIONLOSS_NM = 0.1
+
+
+def robosuite_joint_armature(i: int) -> float:
+    """robosuite's loader's armature of the i-th joint from the base (kg m^2)."""
+    return 5.0 / (i + 1)
 
 
 @dataclass(frozen=True)
@@ -92,13 +93,11 @@ def load_arm(model: str) -> mujoco.MjSpec:
         _named(spec.body(old), asset, "body", old).name = new
     for old, new in asset.renamed_joints.items():
         _named(spec.joint(old), asset, "joint", old).name = new
-    if asset.robosuite:
+    if asset.robosuite:  # the drive properties robosuite's loader adds to its files
         for i in range(ARM_JOINTS):
             joint = spec.joint(f"joint{i + 1}")
-            for attribute, default in ROBOSUITE_JOINT_DEFAULTS.items():
-                value = np.asarray(getattr(joint, attribute))  # MjSpec holds an unset one as 0
-                if not value.any():
-                    setattr(joint, attribute, np.full_like(value, default(i)) if value.ndim else default(i))
+            joint.armature = robosuite_joint_armature(i)
+            joint.frictionloss = ROBOSUITE_JOINT_FRICTIONLOSS_NM
     if asset.flange_quat_wxyz is not None:
         spec.body("attachment").quat = list(asset.flange_quat_wxyz)
     if asset.flange_site_missing:

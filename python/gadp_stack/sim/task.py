@@ -59,7 +59,7 @@ class PickAndPlace:
     def grade_tick(self, s: EpisodeStats, scene: TaskScene, dt: float) -> None:
         """Picked (lifted while touched), dropped (left a closed gripper in transit), released
         (the gripper opened while holding it) and resting in the bin after the release; the grasp
-        height where the closed jaw first touched it."""
+        height: where the TCP was on the first tick with the close commanded and the hand touching it."""
         touched = scene.touching_object()
         if s.grasp_height_m is None and touched and scene.gripper_closed:
             s.grasp_height_m = scene.tcp_z() - scene.table_top_z
