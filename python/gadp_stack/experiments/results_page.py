@@ -319,7 +319,7 @@ def _summary(e: Evaluation) -> str:
     dropped = grasp_heights([x for x in e.episodes if x.get("cause") == "drop"])
     if placed or dropped:
         lines.append(
-            "grasp height (the TCP's above the table where the jaw closed on the object: close commanded, hand touching), median: "
+            "grasp height (the TCP above the table as the jaw closed on the object), median: "
             f"placed {grasp_mm(median(placed))} mm ({len(placed)}), "
             f"dropped {grasp_mm(median(dropped))} mm ({len(dropped)})"
         )

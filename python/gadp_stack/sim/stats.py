@@ -21,7 +21,8 @@ class EpisodeStats:
     released: bool = False  # the gripper opened while holding the lifted object
     dropped: bool = False  # the lifted object left a closed gripper
     # The TCP's height above the table on the first tick with the close commanded and the hand
-    # touching the object (None until then): a jaw closing high on a low round object grips it above its widest line.
+    # touching the object (None until then): a jaw closing high on a low round object grips it
+    # above its widest line.
     grasp_height_m: float | None = None
     rest_in_bin_s: float = 0.0  # after the release: how long it has rested inside the bin
     actions: int = 0
