@@ -164,6 +164,7 @@ def test_a_finished_log_is_resumed_without_rerunning_and_the_protocol_is_written
     assert [e["seed"] for e in saved["episodes"]] == seeds
     assert "| block | 50 | 50.0 |" in text and "randomised object pose" in text and "ablation `none`" in text
     assert "| block | G0 | 2 | 50 | 0 | 0 | 0 | 1 | 0 |" in (out / "table.md").read_text()
+    assert "| 0.0200 | 25 / - |" in (out / "table.md").read_text()  # the placed episode's grasp height
     with pytest.raises(EvaluationError, match="another protocol"):
         evaluate(spec(path, trials=2, workers=1, randomize=False))
 
