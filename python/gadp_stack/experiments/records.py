@@ -9,7 +9,7 @@ what each missing key stood for, and the upgrade writes it out, so that no reade
 Version 3 names the cell (`configs/cells/`); versions 1 and 2 ran in the one cell there was,
 the Panda cell, while it was code (`V2_ABSENT_KEYS`). Version 4 adds each episode's
 `grasp_height_m` (`cell.EpisodeOutcome`); episodes of earlier versions lack it, and a reader
-takes a missing one as not recorded (`episode_grasp_height`)."""
+takes a missing one as not recorded (`report.grasp_heights`)."""
 
 from __future__ import annotations
 
@@ -103,12 +103,6 @@ def read_episodes(path: Path) -> tuple[dict, list[dict]]:
     if version not in range(1, SCHEMA_VERSION + 1):
         raise RecordVersionError(f"{path}: schema_version {version!r}; this gadp reads 1..{SCHEMA_VERSION}")
     return upgraded_protocol(saved["protocol"], str(path)), saved["episodes"]
-
-
-def episode_grasp_height(episode: dict) -> float | None:
-    """The episode's grasp height (m), None when the jaw never closed on the object or the record
-    predates version 4."""
-    return episode.get("grasp_height_m")
 
 
 def write_episodes(path: Path, protocol: dict, episodes: list[dict]) -> None:

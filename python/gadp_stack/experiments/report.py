@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from rich.table import Table
 
 from gadp_stack import terminal
-from gadp_stack.experiments.records import episode_grasp_height
 from gadp_stack.sim.task import CAUSES
 
 FAILURE_CAUSES = (*(c for c in CAUSES if c != "success"), "refused")
@@ -43,7 +42,9 @@ def median(values: list[float]) -> float | None:
 
 
 def grasp_heights(episodes: list[dict]) -> list[float]:
-    return [h for e in episodes if (h := episode_grasp_height(e)) is not None]
+    """The recorded grasp heights: None (the hand never closed on the object) and records from
+    before schema 4 (no key) left out."""
+    return [h for e in episodes if (h := e.get("grasp_height_m")) is not None]
 
 
 def grasp_mm(height_m: float | None) -> str:
