@@ -23,7 +23,7 @@ from gadp_stack.experiments.records import SCHEMA_VERSION, RecordVersionError, r
 from gadp_stack.experiments.spec import ABLATIONS, BuildErrors, EvalSpec, EvaluationError
 from gadp_stack.paths import CELL_DIR
 from gadp_stack.policy.checkpoint import save_policy
-from gadp_stack.policy.config import METHODS, PolicyConfig, shipped_checkpoint
+from gadp_stack.policy.config import METHODS, PolicyConfig, ProjectionConfig, shipped_checkpoint
 from gadp_stack.policy.policy import GADPPolicy
 from gadp_stack.seeds import (
     COLLECTION_SEEDS,
@@ -276,6 +276,26 @@ def test_the_extended_mapping_needs_the_mapping_and_the_jaw_alignment_g_star(tmp
     rgb = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, wrist_input="rgb"))
     with pytest.raises(EvaluationError, match="--align-jaw"):
         protocol_for(spec(rgb, ablation="no-gstar", align_jaw=True))
+
+
+def test_the_grasp_descent_is_recorded_and_refused_where_no_projection_certifies_it(tmp_path):
+    path = checkpoint(tmp_path)
+    plain, descent = protocol_for(spec(path)), protocol_for(spec(path, grasp_descent=True))
+    assert plain["grasp_descent"] is False and descent == {**plain, "grasp_descent": True}
+    assert "projection's floor" in protocol_header(descent) and "floor" not in protocol_header(plain)
+    for ablation in ("no-projection", "paper-no-projection"):
+        with pytest.raises(EvaluationError, match=f"--grasp-descent with --ablation {ablation}"):
+            spec(path, ablation=ablation, grasp_descent=True)
+    off = checkpoint(tmp_path, cfg=dataclasses.replace(TINY, projection=ProjectionConfig(enabled=False)))
+    with pytest.raises(EvaluationError, match="--grasp-descent is certified by the safety projection"):
+        protocol_for(spec(off, grasp_descent=True))
+
+
+def test_a_version_4_record_ran_without_the_grasp_descent(tmp_path):
+    now = protocol_for(spec(checkpoint(tmp_path)))
+    version_4 = {k: v for k, v in now.items() if k != "grasp_descent"} | {"schema_version": 4}
+    assert protocol_differences(version_4, now) == []
+    assert protocol_differences(version_4, {**now, "grasp_descent": True}) == ["grasp_descent"]
 
 
 def test_a_folder_saved_before_the_schema_version_resumes_with_what_its_absent_keys_meant(tmp_path):

@@ -111,6 +111,12 @@ def _add_policy_args(ev: argparse.ArgumentParser) -> None:
         help="before the jaw closes, turn the tool about its axis to where the object at G*'s centre "
         "is narrowest across the jaw (beyond the paper, whose tool never turns; G* methods only)",
     )
+    ev.add_argument(
+        "--grasp-descent",
+        action="store_true",
+        help="before the jaw first closes, lower the open jaw to 3 mm above the safety projection's "
+        "floor, the step certified by the projection (beyond the paper; the projection must be on)",
+    )
 
 
 def _add_run_args(ev: argparse.ArgumentParser) -> None:
@@ -161,6 +167,7 @@ def spec_from(args: argparse.Namespace, device: str) -> EvalSpec:
         wrist_self_filter=not args.no_wrist_self_filter,
         extended_mapping=args.extended_mapping,
         align_jaw=args.align_jaw,
+        grasp_descent=args.grasp_descent,
         errors=BuildErrors(
             tcp_length_m=args.calibration_error_mm / 1e3,
             table_height_m=args.table_height_error_mm / 1e3,
@@ -225,6 +232,7 @@ MATRIX_SETS = (
     "projection_steps",
     "no_wrist_self_filter",
     "align_jaw",
+    "grasp_descent",
     "calibration_error_mm",
     "table_height_error_mm",
     "fingertip_reach_error_mm",

@@ -112,6 +112,10 @@ def _checked_config(spec: EvalSpec) -> PolicyConfig:
             f"--align-jaw turns the jaw to the object at G*'s centre: method {cfg.method}, ablation "
             f"{spec.ablation} reads {cfg.wrist_input}, not G*"
         )
+    if spec.grasp_descent and not cfg.projection.enabled:
+        raise EvaluationError(
+            f"--grasp-descent is certified by the safety projection: {checkpoint} was trained with it off"
+        )
     if ABLATIONS[spec.ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
         raise EvaluationError(
             f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "
@@ -171,6 +175,7 @@ def protocol_for(spec: EvalSpec) -> dict:
         "train_grippers": sorted({g for part in parts for g in part["grippers"]}),
         "extended_mapping": extended_mapping,
         "align_jaw": spec.align_jaw,
+        "grasp_descent": spec.grasp_descent,
         "device": spec.device,
     }
 
@@ -241,7 +246,7 @@ def _runner(spec: EvalSpec, extended_mapping: bool):
     pipeline = ObservationPipeline(
         policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
     )
-    return PolicyRunner(policy, pipeline, extended_mapping, spec.align_jaw)
+    return PolicyRunner(policy, pipeline, extended_mapping, spec.align_jaw, spec.grasp_descent)
 
 
 def ablated_config(
@@ -409,6 +414,8 @@ def protocol_header(protocol: dict) -> str:
         calibration += f"; fingertips built reaching {reach_mm:+g} mm lower than their profiles say"
     if p["align_jaw"]:
         calibration += "; jaw turned to the object's narrowest yaw before it closes"
+    if p["grasp_descent"]:
+        calibration += "; open jaw lowered to 3 mm above the projection's floor before it closes"
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",

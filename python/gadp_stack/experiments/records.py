@@ -9,14 +9,15 @@ what each missing key stood for, and the upgrade writes it out, so that no reade
 Version 3 names the cell (`configs/cells/`); versions 1 and 2 ran in the one cell there was,
 the Panda cell, while it was code (`V2_ABSENT_KEYS`). Version 4 adds each episode's
 `grasp_height_m` (`cell.EpisodeOutcome`); episodes of earlier versions lack it, and a reader
-takes a missing one as not recorded (`report.grasp_heights`)."""
+takes a missing one as not recorded (`report.grasp_heights`). Version 5 adds the protocol's
+`grasp_descent` (`--grasp-descent`), which did not exist before (`V4_ABSENT_KEYS`)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 # Version 1's missing keys and what they stood for when it was written (the option's default).
 V1_ABSENT_KEYS = {
     "method": "ours",  # before the baselines, every checkpoint was ours
@@ -30,6 +31,8 @@ V1_ABSENT_KEYS = {
 }
 # Version 2's missing keys: the cell, which was code then (no content id to record).
 V2_ABSENT_KEYS = {"cell": "panda-tabletop", "cell_id": "unrecorded"}
+# Version 4's missing keys: options added since, at the value every earlier run had.
+V4_ABSENT_KEYS = {"grasp_descent": False}
 PROTOCOL_FILE = "protocol.json"
 EPISODE_LOG_FILE = "episodes.jsonl"
 EPISODES_FILE = "episodes.json"
@@ -43,11 +46,17 @@ def upgraded_protocol(protocol: dict, source: str) -> dict:
     """`protocol` as version `SCHEMA_VERSION` says it; refused when its version is unknown."""
     version = protocol.get("schema_version", 1)
     if version == 1:
-        return {**V1_ABSENT_KEYS, **V2_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+        return {
+            **V1_ABSENT_KEYS,
+            **V2_ABSENT_KEYS,
+            **V4_ABSENT_KEYS,
+            **protocol,
+            "schema_version": SCHEMA_VERSION,
+        }
     if version == 2:
-        return {**V2_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
-    if version == 3:  # the protocol is unchanged; its episodes lack `grasp_height_m`
-        return {**protocol, "schema_version": SCHEMA_VERSION}
+        return {**V2_ABSENT_KEYS, **V4_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+    if version in (3, 4):  # version 3's episodes lack `grasp_height_m` too
+        return {**V4_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
     if version == SCHEMA_VERSION:
         return protocol
     raise RecordVersionError(

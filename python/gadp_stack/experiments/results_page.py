@@ -245,6 +245,7 @@ def _nominal(p: dict) -> bool:
         and _nominal_cell(p)
         and p.get("projection_steps_override") is None
         and not p.get("align_jaw")  # beyond the paper's fixed tool orientation: a variant too
+        and not p.get("grasp_descent")  # beyond the paper's learned descent: a variant too
     )
 
 

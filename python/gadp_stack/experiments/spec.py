@@ -93,6 +93,7 @@ class EvalSpec:
     wrist_self_filter: bool = True
     extended_mapping: bool | None = None
     align_jaw: bool = False
+    grasp_descent: bool = False
     errors: BuildErrors = field(default_factory=BuildErrors)
     videos: int = 0
     device: str = "cpu"
@@ -129,6 +130,11 @@ class EvalSpec:
             out.append(f"--mode {self.mode!r}: expected one of {list(PROJECTION_MODES)}")
         if self.projection_steps is not None and self.projection_steps < 1:
             out.append(f"--projection-steps {self.projection_steps}: expected at least 1 DDIM step")
+        if self.grasp_descent and not ABLATIONS[self.ablation].projection:
+            out.append(
+                f"--grasp-descent with --ablation {self.ablation}: the descent is certified by the "
+                "safety projection, which that ablation turns off"
+            )
         out += self.errors.refusals()
         if not self.wrist_self_filter:
             # Unfiltered, the fingers nearer the wrist camera than the shift would land behind it,

@@ -17,6 +17,7 @@ from gadp_stack.core import (
     PROPRIO_WIDTH_COLUMN,
     CellProfile,
     GripperProfile,
+    ProjectionResult,
     Projector,
     SafetyConstraints,
 )
@@ -108,6 +109,7 @@ class SampleResult:
     denoised: np.ndarray  # the same steps before the last projection
     projection_status: str
     projection_seconds: float
+    projection_held: bool = False  # the last projection replaced the chunk by its hold fallback
 
 
 class _Encoder(torch.nn.Module):
@@ -160,25 +162,23 @@ class Sampler:
         # A cell's eps_safe is the one it certifies with; without one, the checkpoint's (the
         # demonstrations' cell).
         eps_safe = p.eps_safe_m if cell is None else spec_of(cell).safety.eps_safe_m
-        self.projector = (
-            Projector(
-                profile,
-                SafetyConstraints.for_arm(cell or default_cell(), p.table_z_m, eps_safe, list(keepout_boxes)),
-                p.mode,
-            )
-            if p.enabled
-            else None
+        self.profile = profile
+        self.constraints = SafetyConstraints.for_arm(
+            cell or default_cell(), p.table_z_m, eps_safe, list(keepout_boxes)
         )
+        self.projector = Projector(profile, self.constraints, p.mode) if p.enabled else None
 
-    def _project(self, sample: torch.Tensor, start_tcp: np.ndarray) -> tuple[torch.Tensor, np.ndarray, str]:
+    def _project(
+        self, sample: torch.Tensor, start_tcp: np.ndarray
+    ) -> tuple[torch.Tensor, np.ndarray, ProjectionResult]:
         """Projects the executed steps of a normalised chunk; returns it renormalised, the raw
-        projected steps and the status."""
+        projected steps and the projection's result."""
         norm = self.policy.action_norm
         raw = norm.unnormalize(sample[0]).double().cpu().numpy()
         s, e = self.cfg.action_start, self.cfg.action_start + self.cfg.n_action_steps
         safe, result = self.projector.project(start_tcp, raw[s:e, TRANSLATION])
         raw[s:e, TRANSLATION] = safe
-        return norm.normalize(torch.from_numpy(raw).float().to(self.device))[None], raw[s:e], result.status
+        return norm.normalize(torch.from_numpy(raw).float().to(self.device))[None], raw[s:e], result
 
     def _inputs(
         self, points: np.ndarray, state: np.ndarray, grasp_map: np.ndarray
@@ -232,7 +232,7 @@ class Sampler:
         denoise = self._denoiser(encode(*self._inputs(points, state, grasp_map)))
         x = torch.randn((1, self.cfg.horizon, self.cfg.action_dim), generator=self.generator).to(self.device)
         steps = self.scheduler.timesteps
-        status, spent = "off", 0.0
+        projected, spent = None, 0.0
         s, e = self.cfg.action_start, self.cfg.action_start + self.cfg.n_action_steps
         executed = None
         for i, t in enumerate(steps):
@@ -241,10 +241,14 @@ class Sampler:
             if self.projector is not None and i >= len(steps) - self.cfg.projection.last_k_steps:
                 denoised = self.policy.action_norm.unnormalize(x[0]).double().cpu().numpy()[s:e]
                 t0 = time.perf_counter()
-                x, executed, status = self._project(x, start_tcp)
+                x, executed, projected = self._project(x, start_tcp)
                 spent += time.perf_counter() - t0
         if executed is None:  # projection off
             executed = denoised = self.policy.action_norm.unnormalize(x[0]).double().cpu().numpy()[s:e]
         return SampleResult(
-            actions=executed, denoised=denoised, projection_status=status, projection_seconds=spent
+            actions=executed,
+            denoised=denoised,
+            projection_status="off" if projected is None else projected.status,
+            projection_seconds=spent,
+            projection_held=projected is not None and projected.is_hold,
         )

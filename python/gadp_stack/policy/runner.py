@@ -12,6 +12,7 @@ from gadp_stack.cell import Cell, CellConstraints, Observation
 from gadp_stack.core import PROPRIO_YAW_COLUMN, GripperMapping, GripperProfile
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.policy import extended_mapping
+from gadp_stack.policy.grasp_descent import GraspDescent
 from gadp_stack.policy.jaw_alignment import JawAlignment
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.policy.policy import GADPPolicy, Sampler
@@ -27,7 +28,9 @@ class PolicyRunner:
     reads 6.7 cm, a width the demonstrations show only while the jaw moves.
 
     `align_jaw` turns the tool until the object at G*'s centre is narrowest across the jaw, before
-    the jaw closes (`jaw_alignment`); the emulator must turn the tool (`SimConfig.tool_yaw`)."""
+    the jaw closes (`jaw_alignment`); the emulator must turn the tool (`SimConfig.tool_yaw`).
+    `grasp_descent` lowers the open jaw to just above the projection's floor before it first
+    closes (`grasp_descent`)."""
 
     def __init__(
         self,
@@ -35,6 +38,7 @@ class PolicyRunner:
         pipeline: ObservationPipeline,
         extended_mapping: bool = False,
         align_jaw: bool = False,
+        grasp_descent: bool = False,
     ) -> None:
         self.policy = policy
         self.cfg = policy.cfg
@@ -45,8 +49,11 @@ class PolicyRunner:
             raise ValueError(
                 "the jaw alignment turns to the object at G*'s centre: it needs G* as the wrist input"
             )
+        if grasp_descent and not policy.cfg.projection.enabled:
+            raise ValueError("the grasp descent is certified by the safety projection: it needs it on")
         self.extended_mapping = extended_mapping
         self.align_jaw = align_jaw
+        self.grasp_descent = grasp_descent
         self.base = GripperProfile.load(BASE_GRIPPER)
         self._samplers: dict[str, Sampler] = {}
 
@@ -139,6 +146,8 @@ class PolicyRunner:
             maxlen=self.cfg.n_obs_steps,
         )
         sampler = self._sampler(cell.profile, seed, list(history), cell.constraints())
+        descent = GraspDescent.of(sampler) if self.grasp_descent else None
+        descents_m, descents_refused = [], 0
         statuses: dict[str, int] = {}
         corrections, projection_s = [], []
         # The safety trace at each action's end (2 Hz): time, TCP height, fingertip clearance.
@@ -146,13 +155,21 @@ class PolicyRunner:
         progress = cell.progress()
         while progress.actions < max_actions and not progress.ended:
             points, state, maps = (np.stack(x) for x in zip(*history, strict=True))
-            result = sampler.sample(points, state, maps, start_tcp=cell.planning_origin())
-            statuses[result.projection_status] = statuses.get(result.projection_status, 0) + 1
+            start_tcp = cell.planning_origin()
+            result = sampler.sample(points, state, maps, start_tcp=start_tcp)
+            actions, denoised, status = result.actions, result.denoised, result.projection_status
+            if descent is not None:
+                d = descent.apply(result, start_tcp, cell.gripper_closed)
+                actions, denoised, status = d.actions, d.denoised, d.status
+                descents_refused += d.refused
+                if d.descent_m:
+                    descents_m.append(round(d.descent_m, 4))
+            statuses[status] = statuses.get(status, 0) + 1
             # How far the last projection moved the chunk's translations (the steps executed).
-            corrections.append(float(np.linalg.norm(result.actions[:, :3] - result.denoised[:, :3])))
+            corrections.append(float(np.linalg.norm(actions[:, :3] - denoised[:, :3])))
             projection_s.append(result.projection_seconds)
-            n = len(result.actions)
-            for j, action in enumerate(result.actions):
+            n = len(actions)
+            for j, action in enumerate(actions):
                 read = j >= n - self.cfg.n_obs_steps
                 if alignment is not None:
                     # The policy never learned to turn: its rotations are dropped. The tool turns
@@ -182,4 +199,9 @@ class PolicyRunner:
             "mean_correction_m": float(np.mean(corrections)) if corrections else 0.0,
             "mean_projection_ms": 1e3 * float(np.mean(projection_s)) if projection_s else 0.0,
             "trace": trace,
+            **(
+                {"grasp_descents_m": descents_m, "grasp_descents_refused": descents_refused}
+                if descent is not None
+                else {}
+            ),
         }

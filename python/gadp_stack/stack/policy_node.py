@@ -15,6 +15,7 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperMapping, GripperProfile, ProfileError, ProjectionError
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.policy import extended_mapping
+from gadp_stack.policy.grasp_descent import GraspDescent
 from gadp_stack.stack.node import Node
 
 POLL_S = 0.002
@@ -40,6 +41,7 @@ class PolicyNode(Node):
         self.status: msg.ControllerStatus | None = None
         self.mounted: msg.GripperMounted | None = None
         self.sampler = None
+        self.descent: GraspDescent | None = None  # the mounted gripper's, with grasp.descent on
         self.sampler_key: tuple[str, int] | None = None
         self.mapping: GripperMapping | None = None
         self.history: deque = deque(maxlen=self.cfg.n_obs_steps)  # of the sampler's (gripper, episode)
@@ -119,6 +121,7 @@ class PolicyNode(Node):
                 cell=self.profile.cell,
             )
             sampler.share_traced(self.traced_sampler)
+            self.descent = GraspDescent.of(sampler) if self.spec.grasp.descent else None
             self.sampler, self.sampler_key = sampler, (profile_id, episode)
             self.mapping = GripperMapping(self.base, profile)
         return self.sampler
@@ -178,6 +181,14 @@ class PolicyNode(Node):
             self.count("chunks_refused_by_projection")
             self.used_obs_seq = o.header.seq
             return
+        actions, denoised, status = result.actions, result.denoised, result.projection_status
+        if self.descent is not None:
+            d = self.descent.apply(result, o.planning_origin.numpy(), o.gripper_closed)
+            actions, denoised, status = d.actions, d.denoised, d.status
+            if d.descent_m:
+                self.count("grasp_descents")
+            if d.refused:
+                self.count("grasp_descents_refused_by_projection")
         seq = max(self.status.last_chunk_seq, self.last_sent_seq or 0) + 1
         self.profile_id, self.episode = o.header.profile_id, o.header.episode
         h = self.header()
@@ -190,9 +201,9 @@ class PolicyNode(Node):
             t_obs=o.sim_time_s,
             dt=self.spec.rates.action_period_s,
             start_tcp=o.planning_origin,
-            actions=msg.Array.of(result.actions),
-            denoised=msg.Array.of(result.denoised),
-            projection_status=result.projection_status,
+            actions=msg.Array.of(actions),
+            denoised=msg.Array.of(denoised),
+            projection_status=status,
             compute_s=time.perf_counter() - started,
             wait_s=started - self.latest_received_at,
         )

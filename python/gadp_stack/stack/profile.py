@@ -161,6 +161,17 @@ class MappingSettings(_Strict):
     )
 
 
+class GraspSettings(_Strict):
+    """How the jaw closes beyond the policy's own plan (`gadp eval --grasp-descent`,
+    `policy/grasp_descent.py`). Off by default: the paper's policy closes where it learned to."""
+
+    descent: bool = Field(
+        default=False,
+        description="before the jaw first closes, lower the open jaw to 3 mm above the safety "
+        "projection's floor (the step certified by the projection, which must be enabled)",
+    )
+
+
 class EpisodeSettings(_Strict):
     object: Literal["block", "banana"] = "block"
     randomize: bool = False
@@ -223,6 +234,7 @@ class LaunchProfile(_Strict):
     projection: Projection = Field(default_factory=Projection)
     scheduler: SchedulerSettings = Field(default_factory=SchedulerSettings)
     mapping: MappingSettings = Field(default_factory=MappingSettings)
+    grasp: GraspSettings = Field(default_factory=GraspSettings)
     episode: EpisodeSettings = Field(default_factory=EpisodeSettings)
     render: Render = Field(default_factory=Render)
     record: Recording = Field(default_factory=Recording)
@@ -258,6 +270,11 @@ class LaunchProfile(_Strict):
         for name in CRITICAL:
             if not self.node(name).enabled:
                 raise ValueError(f"processes.{name}.enabled = false: the stack cannot run without it")
+        if self.grasp.descent and not self.projection.enabled:
+            raise ValueError(
+                "grasp.descent = true with projection.enabled = false: the descent is certified by "
+                "the safety projection"
+            )
         return self
 
     def hosts(self) -> list[str]:
