@@ -7,10 +7,11 @@ from gadp_stack.core import GripperProfile
 from gadp_stack.data.grasp_labels import _teleport
 from gadp_stack.grasp.ggcnn import GGCNN, GraspPredictor, save_weights
 from gadp_stack.grasp.gstar import gstar
+from gadp_stack.object_profile import load_object
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
-from gadp_stack.sim.scene import BLOCK_HALF_M, SceneConfig
+from gadp_stack.sim.scene import SceneConfig
 
 WEIGHTS = REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"
 
@@ -37,11 +38,11 @@ def test_gstar_disk_lies_on_the_block_in_g0s_wrist_view(offset):
     g = gstar(GraspPredictor(WEIGHTS).quality(wrist.render_depth(sim.data)))
     assert g.sum() > 0, "blank map with the object in view"
     centre = np.argwhere(g > 0).mean(axis=0)
-    top = pos + np.array([0.0, 0.0, BLOCK_HALF_M])
+    half = load_object("block").extent_m()[1][2]  # the cube's half side
+    top = pos + np.array([0.0, 0.0, half])
     expected = project_to_image(sim, wrist, top)
     half_face_px = min(
-        np.linalg.norm(project_to_image(sim, wrist, top + d) - expected)
-        for d in ([BLOCK_HALF_M, 0, 0], [0, BLOCK_HALF_M, 0])
+        np.linalg.norm(project_to_image(sim, wrist, top + d) - expected) for d in ([half, 0, 0], [0, half, 0])
     )
     assert np.linalg.norm(centre - expected) < half_face_px, (centre, expected, half_face_px)
     sim.close()

@@ -40,6 +40,7 @@ macro_rules! from_fault {
 }
 from_fault!(ProfileError);
 from_fault!(CellError);
+from_fault!(ObjectError);
 
 /// Why a gripper profile was refused. A refused profile is never partly applied.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -127,6 +128,51 @@ impl CellError {
         match self {
             CellError::Io { .. } => None,
             CellError::Format { field, .. } | CellError::Invalid { field, .. } => Some(field),
+        }
+    }
+}
+
+/// Why an object profile was refused. A refused object is never partly applied.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ObjectError {
+    /// The file could not be read.
+    #[error("{file}: cannot read object profile: {reason}")]
+    Io {
+        /// Path of the object file.
+        file: String,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// The YAML did not match the object format (unknown, missing or mistyped field).
+    #[error("{file}: field `{field}`: {reason}")]
+    Format {
+        /// Path of the object file (or `<string>` for in-memory YAML).
+        file: String,
+        /// Dotted path of the offending field (`.` for the document itself).
+        field: String,
+        /// What the parser reported.
+        reason: String,
+    },
+    /// A field parsed but its value breaks a rule.
+    #[error("{file}: field `{field}` = {value}: {reason}")]
+    Invalid {
+        /// Path of the object file (or `<string>` for in-memory YAML).
+        file: String,
+        /// Dotted path of the offending field.
+        field: String,
+        /// The refused value, as written.
+        value: String,
+        /// The rule it breaks.
+        reason: String,
+    },
+}
+
+impl ObjectError {
+    /// Dotted path of the field the error is about, if it is about one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            ObjectError::Io { .. } => None,
+            ObjectError::Format { field, .. } | ObjectError::Invalid { field, .. } => Some(field),
         }
     }
 }

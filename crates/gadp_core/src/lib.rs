@@ -1,6 +1,7 @@
 //! # gadp_core
 //!
 //! The real-time core of gadp-stack: gripper profiles ([`profile`]), cell profiles ([`cell`]),
+//! object profiles ([`object`]),
 //! the gripper mapping of the observation ([`mapping`]), the exact safety projection of action
 //! chunks ([`projection`]) and the action-chunk scheduler ([`scheduler`]). With the `python`
 //! feature it builds the `gadp_stack.core` extension module.
@@ -11,13 +12,16 @@ mod document;
 pub mod error;
 pub mod limits;
 pub mod mapping;
+pub mod object;
 pub mod profile;
 pub mod projection;
+mod rules;
 
 pub use cell::{cell_json_schema, ArmLimits, ArmModel, CellProfile};
 pub use constraints::{HalfSpace, KeepOutBox, SafetyConstraints};
-pub use error::{CellError, ProfileError, ProjectionError, SchedulerError};
+pub use error::{CellError, ObjectError, ProfileError, ProjectionError, SchedulerError};
 pub use mapping::GripperMapping;
+pub use object::{object_json_schema, ObjectProfile};
 pub use profile::{profile_json_schema, GripperKind, GripperProfile};
 pub use projection::{project_chunk, Mode, ProjectionOutcome, Projector, SolverChoice, Status};
 pub mod scheduler;

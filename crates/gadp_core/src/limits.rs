@@ -66,6 +66,29 @@ pub const EXECUTION_OFFSET_MAX_S: f64 = 5.0;
 
 /// Cell profile format version this core reads.
 pub const CELL_FORMAT_VERSION: u32 = 1;
+
+/// The object profile format this core reads (`configs/objects/`).
+pub const OBJECT_FORMAT_VERSION: u32 = 1;
+/// Lightest object accepted, in kilograms (robosuite's meshes at its densities weigh from 3 g).
+pub const OBJECT_MASS_MIN_KG: f64 = 0.001;
+/// Heaviest object accepted, in kilograms: the smallest payload of the cells' arms (the Panda's
+/// 3 kg, Franka's datasheet).
+pub const OBJECT_MASS_MAX_KG: f64 = 3.0;
+/// Smallest geom dimension (half size, radius) accepted, in metres: below it MuJoCo's contacts at
+/// this scale are unreliable and no camera of the cells resolves it.
+pub const OBJECT_DIMENSION_MIN_M: f64 = 0.002;
+/// Largest distance of any part of an object from its body origin, in metres: a tabletop object
+/// a two-finger jaw picks fits in a 30 cm cube.
+pub const OBJECT_EXTENT_MAX_M: f64 = 0.15;
+/// Most geoms one object may have (the banana has 5 capsules).
+pub const OBJECT_GEOMS_MAX: usize = 64;
+/// Smallest sliding friction coefficient accepted: near-frictionless (PTFE on steel is about
+/// 0.04); a jaw holds an object by this friction.
+pub const OBJECT_SLIDING_FRICTION_MIN: f64 = 0.01;
+/// Largest sliding friction coefficient accepted (rubber on wood is about 1).
+pub const OBJECT_SLIDING_FRICTION_MAX: f64 = 5.0;
+/// Largest torsional or rolling friction coefficient accepted (MuJoCo's are metres).
+pub const OBJECT_SPIN_FRICTION_MAX: f64 = 0.1;
 /// Smallest per-action TCP step a cell's arm may clamp to, in metres (a finer clamp could not
 /// follow the demonstrations' 2.5 cm steps at all).
 pub const ARM_STEP_LIMIT_MIN_M: f64 = 0.005;

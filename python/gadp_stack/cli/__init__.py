@@ -13,6 +13,7 @@ import sys
 COMMANDS: dict[str, str] = {
     "profiles": "profiles",
     "cells": "cells",
+    "objects": "objects",
     "schema": "schema",
     "launch-schema": "launch_schema",
     "demo": "demo",

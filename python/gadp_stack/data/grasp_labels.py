@@ -30,8 +30,6 @@ from gadp_stack.sim.cameras import Camera
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.scene import (
-    BLOCK_HALF_M,
-    OBJECTS,
     PROCEDURAL_OBJECT,
     SHAPE_KINDS,
     ProceduralShape,
@@ -41,8 +39,11 @@ from gadp_stack.sim.scene import (
 
 GRASP_RADIUS_M = 0.025
 WIDTH_SCALE_M = 0.15
+# The objects GG-CNN's transfer is scored on (it trains on procedural shapes only), in the order
+# that seeds their label streams, and their widths across the jaws where the labels put them: the
+# block's side, the banana's middle capsule's diameter (configs/objects/).
+TRANSFER_OBJECTS = ("block", "banana")
 OBJECT_WIDTH_M = {"block": 0.05, "banana": 0.04}
-OBJECT_HEIGHT_M = {"block": 2 * BLOCK_HALF_M, "banana": 0.04}
 IK_ITERATIONS = 60
 # Reset seeds (they place the object), [start, stop): the label renders' own range (apart from
 # demonstrations and policy evaluations), split so that training and evaluation never share one.
@@ -122,8 +123,8 @@ class _LabelCell:
             shape = scene.shape
             self.name, self.width_m, self.height_m = shape.kind, shape.width_m, shape.height_m
         else:
-            self.name = scene.object
-            self.width_m, self.height_m = OBJECT_WIDTH_M[scene.object], OBJECT_HEIGHT_M[scene.object]
+            (_, _, bottom), (_, _, top) = scene.object_profile.extent_m()
+            self.name, self.width_m, self.height_m = scene.object, OBJECT_WIDTH_M[scene.object], top - bottom
         # The block is labelled with the jaws across its body y; the banana (turned by pi/2 in
         # `PandaSim.reset`) and the procedural shapes have their width along body x.
         self.jaw_offset_rad = np.pi / 2 if scene.object == "block" else 0.0
@@ -230,11 +231,11 @@ def render_eval_set(
 ) -> LabelledDepth:
     """`count` samples with `gripper` mounted on `obj` (the block or the banana), reset seeds
     from `EVAL_SEEDS`: the transfer to grippers and objects the network never saw."""
-    if obj not in OBJECTS:
-        raise ValueError(f"obj = {obj!r}: expected one of {OBJECTS}")
+    if obj not in TRANSFER_OBJECTS:
+        raise ValueError(f"obj = {obj!r}: expected one of {TRANSFER_OBJECTS}")
     if count < 1:
         raise ValueError(f"count = {count}: expected at least 1 sample")
     # One stream per (gripper, object): sets do not repeat each other's poses.
-    stream = [seed, EVAL_STREAM, int.from_bytes(gripper.name.encode(), "little"), OBJECTS.index(obj)]
+    stream = [seed, EVAL_STREAM, int.from_bytes(gripper.name.encode(), "little"), TRANSFER_OBJECTS.index(obj)]
     region = replace(scene, object=obj, shape=None, randomize_object=True, object_region=LABEL_OBJECT_REGION)
     return _render([(gripper, region, count)], np.random.default_rng(stream), EVAL_SEEDS, on_sample)

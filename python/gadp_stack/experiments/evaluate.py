@@ -147,6 +147,13 @@ def protocol_for(spec: EvalSpec) -> dict:
             "evaluate on seeds it never saw"
         )
     parts = record.get("training_data", [])
+    trained_on = {o for part in parts for o in part["objects"]}
+    for obj in spec.object_profiles:
+        if obj.split == "evaluation" and obj.name in trained_on:
+            raise EvaluationError(
+                f"--objects {obj.name}: its profile keeps it for evaluation only (split: evaluation), "
+                f"but {spec.checkpoint} was trained on it: it cannot be reported as unseen"
+            )
     cell = spec.load_cell()
     return {
         "schema_version": SCHEMA_VERSION,

@@ -13,11 +13,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from gadp_stack.cell_profile import load_cell
-from gadp_stack.core import PROJECTION_MODES, CellError, CellProfile
+from gadp_stack.core import PROJECTION_MODES, CellError, CellProfile, ObjectError, ObjectProfile
+from gadp_stack.object_profile import load_object
+from gadp_stack.paths import OBJECT_DIR, object_profile_path
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, evaluation_split
 from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
 from gadp_stack.sim.scene import (
-    OBJECTS,
     PROCEDURAL_OBJECT,
     TABLE_HEIGHT_ERROR_MAX_M,
     TCP_LENGTH_ERROR_MAX_M,
@@ -101,6 +102,8 @@ class EvalSpec:
     ray_address: str | None = None
     cell: str = "panda"  # a cell profile's name (configs/cells/) or path
     cell_profile: CellProfile | None = field(default=None, compare=False, repr=False)  # read from `cell`
+    # The objects as read from `objects` (names under configs/objects/ or paths), in order.
+    object_profiles: tuple[ObjectProfile, ...] = field(default=(), compare=False, repr=False)
 
     def __post_init__(self) -> None:
         refused = self._refusals()
@@ -114,9 +117,7 @@ class EvalSpec:
             out.append(f"--grippers {','.join(self.grippers)!r}: expected names or profile paths")
         if len(set(self.grippers)) != len(self.grippers):
             out.append(f"--grippers {','.join(self.grippers)}: a gripper is named twice")
-        out += [_object_refusal(o) for o in self.objects if o not in OBJECTS]
-        if not self.objects or len(set(self.objects)) != len(self.objects):
-            out.append(f"--objects {','.join(self.objects)!r}: expected distinct names of {OBJECTS}")
+        out += self._object_refusals()
         if self.trials < 1:
             out.append(f"--trials {self.trials}: expected at least 1 trial per cell")
         else:
@@ -159,6 +160,29 @@ class EvalSpec:
             out.append(f"--cell {self.cell}: {e}")
         return out
 
+    def _object_refusals(self) -> list[str]:
+        """Each object that is not a readable, valid object profile, named with the core's reason."""
+        if not self.objects or len(set(self.objects)) != len(self.objects):
+            return [f"--objects {','.join(self.objects)!r}: expected distinct object names or paths"]
+        out, profiles = [], []
+        for name in self.objects:
+            if name == PROCEDURAL_OBJECT:
+                out.append(
+                    f"--objects {name}: procedural shapes are GG-CNN's label objects, drawn per render "
+                    "(`gadp train-grasp`); an evaluation takes object profiles (`gadp objects list`)"
+                )
+                continue
+            if "/" not in name and not object_profile_path(name).exists():
+                shipped = ", ".join(sorted(p.stem for p in OBJECT_DIR.glob("*.yaml")))
+                out.append(f"--objects {name!r}: unknown object, expected one of {shipped} or an object file")
+                continue
+            try:
+                profiles.append(load_object(name))
+            except ObjectError as e:
+                out.append(f"--objects {name}: {e}")
+        object.__setattr__(self, "object_profiles", tuple(profiles))
+        return out
+
     def load_cell(self) -> CellProfile:
         """The cell every episode runs in, as read (and validated by the core) when the spec was built."""
         return self.cell_profile
@@ -170,12 +194,3 @@ class EvalSpec:
     def jobs(self) -> list[tuple[str, str, int, int]]:
         """`(gripper, object, trial, seed)` of every episode, in the order the records keep."""
         return [(g, o, t, s) for g in self.grippers for o in self.objects for t, s in enumerate(self.seeds)]
-
-
-def _object_refusal(name: str) -> str:
-    if name == PROCEDURAL_OBJECT:
-        return (
-            f"--objects {name}: procedural shapes are GG-CNN's label objects, drawn per render "
-            f"(`gadp train-grasp`); an evaluation takes {', '.join(OBJECTS)}"
-        )
-    return f"--objects {name!r}: unknown object, expected one of {', '.join(OBJECTS)}"

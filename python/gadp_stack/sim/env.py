@@ -21,6 +21,7 @@ from gadp_stack.cell import (
     WristCameraGeometry,
 )
 from gadp_stack.core import GripperProfile
+from gadp_stack.object_profile import spec_of as object_spec_of
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.sim import cameras as cam
 from gadp_stack.sim import motion, task
@@ -180,10 +181,11 @@ class PandaSim:
 
     def _place_object(self, object_xy: tuple[float, float], yaw: float) -> None:
         """The object at `object_xy`, turned `yaw`, resting on the (true) table."""
-        if self.config.scene.object in ("banana", PROCEDURAL_OBJECT):
-            # The jaws close along world y: the banana's middle and a shape's width (body x) lie
-            # across them.
-            yaw += np.pi / 2
+        scene = self.config.scene
+        if scene.object == PROCEDURAL_OBJECT:
+            yaw += np.pi / 2  # the jaws close along world y: a shape's width (body x) lies across them
+        else:
+            yaw += object_spec_of(scene.object_profile).placement_yaw_rad
         m, d, a = self.model, self.data, self.cell.object_qadr
         d.qpos[a : a + 3] = [object_xy[0], object_xy[1], 0.1]
         d.qpos[a + 3 : a + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]

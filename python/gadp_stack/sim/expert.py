@@ -11,10 +11,12 @@ import numpy as np
 from gadp_stack.cell import Observation
 from gadp_stack.core import ACTION_DIM
 from gadp_stack.sim.env import PandaSim
-from gadp_stack.sim.scene import BANANA_SEGMENT_RADIUS_M
 
 # Shortest step the expert may take, in metres: a quarter of its default 2 cm.
 MIN_STEP_M = 0.005
+# Lowest TCP height the expert grasps at, in metres, whatever the object: 2 cm, the radius of the
+# banana it was first set for (an object's centre lower than that is gripped there).
+LOWEST_GRASP_TCP_Z_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -63,7 +65,7 @@ class ScriptedExpert:
             )
         self.rng = rng
         pos, _ = sim.object_pose()
-        grasp_z = max(pos[2], BANANA_SEGMENT_RADIUS_M) + rng.uniform(0.0, 0.003)
+        grasp_z = max(pos[2], LOWEST_GRASP_TCP_Z_M) + rng.uniform(0.0, 0.003)
         xy = pos[:2] + rng.uniform(-self.cfg.waypoint_noise_m, self.cfg.waypoint_noise_m, 2)
         bin_xy = np.asarray(sim.config.scene.layout().bin_xy) + rng.uniform(-0.01, 0.01, 2)
         hover = rng.uniform(*self.cfg.hover_z_m)

@@ -1,6 +1,6 @@
 """The pick-and-place scene built from a cell profile (`configs/cells/`): the table, the arm with
-the mounted gripper, the bin, both cameras, and the object (pink block, an unseen banana, or a
-procedural training shape for GG-CNN)."""
+the mounted gripper, the bin, both cameras, and the object (an object profile, `configs/objects/`,
+or a procedural training shape for GG-CNN)."""
 
 from __future__ import annotations
 
@@ -10,13 +10,13 @@ from functools import cached_property
 import mujoco
 import numpy as np
 
+from gadp_stack import object_profile as objects
 from gadp_stack.cell_profile import CellSpec, default_cell, spec_of
-from gadp_stack.core import CellProfile
+from gadp_stack.core import CellProfile, ObjectError, ObjectProfile
 from gadp_stack.sim.arms import load_arm
 from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, FINGERTIP_REACH_ERROR_MAX_M, GripperBuild
 
 PHYSICS_TIMESTEP_S = 0.002  # 500 Hz
-OBJECTS = ("block", "banana")
 # A box, cylinder or capsule described by `SceneConfig.shape`: GG-CNN's training objects, so that
 # the evaluation objects (the banana above all) stay unseen by the grasp network.
 PROCEDURAL_OBJECT = "procedural"
@@ -26,13 +26,9 @@ SHAPE_WIDTH_RANGE_M = (0.01, 0.07)
 SHAPE_LENGTH_MAX_M = 0.15
 SHAPE_HEIGHT_RANGE_M = (0.01, 0.1)
 SHAPE_MASS_KG = 0.1
-BLOCK_HALF_M = 0.025
-BLOCK_MASS_KG = 0.1
-BANANA_ARC_RADIUS_M = 0.08
-BANANA_SEGMENT_RADIUS_M = 0.02
-BANANA_SEGMENTS = 5
-BANANA_ARC_RAD = 1.6
-BANANA_MASS_KG = 0.12
+# Every object's contacts: MuJoCo's elliptic cone with torsional friction (condim 4), so that a
+# jaw's squeeze resists the object turning about the squeeze axis.
+OBJECT_CONDIM = 4
 # Largest calibration error of a gripper's TCP length the emulator models (2 cm: a wrong adapter).
 TCP_LENGTH_ERROR_MAX_M = 0.02
 # A table calibrated more than 2 cm off is a set-up fault, not a calibration error.
@@ -136,6 +132,7 @@ class SceneConfig:
     builds in, and (for tools and tests) overrides of the cell's layout and image sizes, None
     meaning the cell's (`layout()` resolves them). Validated at construction."""
 
+    # An object profile's name (`configs/objects/`) or path, or PROCEDURAL_OBJECT with `shape`.
     object: str = "block"
     randomize_object: bool = False
     cell: CellProfile = field(default_factory=default_cell)
@@ -157,6 +154,8 @@ class SceneConfig:
     # constraints, the point cloud's crop and the bin's keep-out boxes put it. The object and the
     # bin stand on the true table.
     table_height_error_m: float = 0.0
+    # The object's profile as read from `object` when the scene was made (None: procedural).
+    object_profile: ObjectProfile | None = field(default=None, init=False, compare=False, repr=False)
 
     @cached_property
     def spec(self) -> CellSpec:
@@ -191,9 +190,11 @@ class SceneConfig:
         return [(move(lo), move(hi)) for lo, hi in boxes]
 
     def __post_init__(self) -> None:
-        known = (*OBJECTS, PROCEDURAL_OBJECT)
-        if self.object not in known:
-            raise ValueError(f"scene.object = {self.object!r}: expected one of {known}")
+        if self.object != PROCEDURAL_OBJECT:
+            try:
+                object.__setattr__(self, "object_profile", objects.load_object(self.object))
+            except ObjectError as e:
+                raise ValueError(f"scene.object = {self.object!r}: {e}") from None
         if self.object == PROCEDURAL_OBJECT and not isinstance(self.shape, ProceduralShape):
             raise ValueError(f"scene.shape = {self.shape!r}: object {PROCEDURAL_OBJECT!r} needs a shape")
         if self.object != PROCEDURAL_OBJECT and self.shape is not None:
@@ -241,7 +242,7 @@ def _add_shape(body: mujoco.MjsBody, shape: ProceduralShape) -> None:
         mass=SHAPE_MASS_KG,
         rgba=[0.3, 0.75, 0.55, 1.0],
         friction=[1.0, 0.02, 0.001],
-        condim=4,
+        condim=OBJECT_CONDIM,
     )
     w, length, h = shape.width_m / 2, shape.length_m / 2, shape.height_m / 2
     if shape.kind == "box":
@@ -257,42 +258,41 @@ def _add_shape(body: mujoco.MjsBody, shape: ProceduralShape) -> None:
         )
 
 
-def _add_object(world: mujoco.MjsBody, kind: str, shape: ProceduralShape | None = None) -> None:
+def _add_profile_geoms(body: mujoco.MjsBody, obj: ObjectProfile) -> None:
+    """The object profile's geoms, its mass shared equally among them."""
+    spec = objects.spec_of(obj)
+    for i, geom in enumerate(spec.geoms):
+        common = dict(
+            name="object_geom" if len(spec.geoms) == 1 else f"object_geom{i}",
+            mass=spec.mass_kg / len(spec.geoms),
+            rgba=list(spec.rgba),
+            friction=list(spec.friction),
+            condim=OBJECT_CONDIM,
+        )
+        if isinstance(geom, objects.Box):
+            body.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_BOX, size=list(geom.half_size_m), pos=list(geom.pos_m), **common
+            )
+        elif isinstance(geom, objects.Cylinder):
+            size = [geom.radius_m, geom.half_height_m, 0]
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=size, pos=list(geom.pos_m), **common)
+        elif isinstance(geom, objects.Capsule):
+            fromto = [*geom.from_m, *geom.to_m]
+            body.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=fromto, size=[geom.radius_m, 0, 0], **common
+            )
+        else:  # a sphere (`objects.Geom` is the closed union of the four)
+            size = [geom.radius_m, 0, 0]
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=size, pos=list(geom.pos_m), **common)
+
+
+def _add_object(world: mujoco.MjsBody, cfg: SceneConfig) -> None:
     body = world.add_body(name="object", pos=[0.5, 0.0, 0.1])
     body.add_freejoint(name="object_free")
-    if kind == PROCEDURAL_OBJECT:
-        _add_shape(body, shape)
-        return
-    if kind == "block":
-        body.add_geom(
-            name="object_geom",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[BLOCK_HALF_M] * 3,
-            mass=BLOCK_MASS_KG,
-            rgba=[1.0, 0.45, 0.7, 1.0],
-            friction=[1.0, 0.02, 0.001],
-            condim=4,
-        )
-        return
-    # The banana: a curved chain of capsules along an arc in the horizontal plane.
-    angles = np.linspace(-BANANA_ARC_RAD / 2, BANANA_ARC_RAD / 2, BANANA_SEGMENTS + 1)
-    points = np.stack(
-        [BANANA_ARC_RADIUS_M * (np.cos(angles) - 1.0), BANANA_ARC_RADIUS_M * np.sin(angles)], axis=1
-    )
-    points[:, 0] -= points[:, 0].mean()  # centre the arc on the body origin
-    for i in range(BANANA_SEGMENTS):
-        a, b = points[i], points[i + 1]
-        taper = 1.0 - 0.25 * abs(i - (BANANA_SEGMENTS - 1) / 2) / ((BANANA_SEGMENTS - 1) / 2)
-        body.add_geom(
-            name=f"object_geom{i}",
-            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-            fromto=[a[0], a[1], 0.0, b[0], b[1], 0.0],
-            size=[BANANA_SEGMENT_RADIUS_M * taper, 0, 0],
-            mass=BANANA_MASS_KG / BANANA_SEGMENTS,
-            rgba=[0.95, 0.85, 0.2, 1.0],
-            friction=[1.0, 0.02, 0.001],
-            condim=4,
-        )
+    if cfg.object == PROCEDURAL_OBJECT:
+        _add_shape(body, cfg.shape)
+    else:
+        _add_profile_geoms(body, cfg.object_profile)
 
 
 def _add_bin(world: mujoco.MjsBody, cfg: SceneConfig) -> None:
@@ -411,7 +411,7 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     )
     _add_arm(spec, cell.arm)
     _mount_gripper(spec, gripper, cfg)
-    _add_object(world, cfg.object, cfg.shape)
+    _add_object(world, cfg)
     _add_bin(world, cfg)
     front = cell.cameras.front
     pos = np.array(front.position_m)

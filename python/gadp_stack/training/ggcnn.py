@@ -18,6 +18,7 @@ from gadp_stack.core import GripperProfile
 from gadp_stack.data.grasp_labels import (
     EVAL_SEEDS,
     TRAIN_SEEDS,
+    TRANSFER_OBJECTS,
     LabelledDepth,
     render_eval_set,
     render_training_set,
@@ -25,7 +26,6 @@ from gadp_stack.data.grasp_labels import (
 from gadp_stack.grasp.ggcnn import GGCNN, INFERENCE_BATCH, normalise_depth, save_weights
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.progress import training_columns
-from gadp_stack.sim.scene import OBJECTS
 from gadp_stack.torch_runtime import torch
 
 # Held-out in-distribution renders (G0, block and new shapes), as a share of `samples`.
@@ -116,7 +116,7 @@ def train(
         data = render_training_set(samples, seed, on_sample=lambda: progress.advance(task))
         render_seconds = time.time() - t0
         net, train_seconds = _fit(data, epochs, batch, seed, progress)
-        total = n_held_out + eval_samples * len(profiles) * len(OBJECTS)
+        total = n_held_out + eval_samples * len(profiles) * len(TRANSFER_OBJECTS)
         task = progress.add_task("render evaluation sets", total=total, loss="")
 
         def advance() -> None:
@@ -128,7 +128,7 @@ def train(
                 p.name: score(net, render_eval_set(eval_samples, seed, p, obj, on_sample=advance))
                 for p in profiles
             }
-            for obj in OBJECTS
+            for obj in TRANSFER_OBJECTS
         }
     pooled = _pooled([s for per_gripper in transfer.values() for s in per_gripper.values()])
     command = (

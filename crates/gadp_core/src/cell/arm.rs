@@ -4,10 +4,8 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::rules::{
-    check_unit_quaternion, each_in_range, in_range, ordered, CellViolation, Checked,
-};
 use crate::limits::*;
+use crate::rules::{check_unit_quaternion, each_in_range, in_range, ordered, Checked, Violation};
 
 /// An arm model the emulator can build from packaged assets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
@@ -212,7 +210,7 @@ impl ArmSpec {
         self.limits.validate()?;
         let (lo, hi) = (&self.limits.target_min_m, &self.limits.target_max_m);
         if (0..3).any(|a| self.home_tcp_m[a] < lo[a] || self.home_tcp_m[a] > hi[a]) {
-            return Err(CellViolation::new(
+            return Err(Violation::new(
                 "arm.home_tcp_m",
                 self.home_tcp_m,
                 format!("must lie inside the arm's target box {lo:?}..{hi:?}"),
@@ -223,7 +221,7 @@ impl ArmSpec {
 
     fn check_len(&self, field: &str, values: &[f64], n: usize) -> Checked {
         if values.len() != n {
-            return Err(CellViolation::new(
+            return Err(Violation::new(
                 field,
                 values,
                 format!("must hold {n} values, one per joint of {:?}", self.model),

@@ -4,10 +4,8 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::rules::{
-    check_unit_quaternion, each_in_range, in_range, ordered, CellViolation, Checked,
-};
 use crate::limits::*;
+use crate::rules::{check_unit_quaternion, each_in_range, in_range, ordered, Checked, Violation};
 
 /// The fixed camera: a pinhole at `position_m` looking at `target_m` (cell frame, image up
 /// towards +z).
@@ -60,7 +58,7 @@ fn check_size(field: &str, size: [u32; 2]) -> Checked {
     let [h, w] = size;
     let (lo, hi_h, hi_w) = (IMAGE_SIDE_MIN_PX, IMAGE_HEIGHT_MAX_PX, IMAGE_WIDTH_MAX_PX);
     if !(lo..=hi_h).contains(&h) || !(lo..=hi_w).contains(&w) {
-        return Err(CellViolation::new(
+        return Err(Violation::new(
             field,
             size,
             format!("must be [height, width] within {lo}..{hi_h} x {lo}..{hi_w} pixels"),
@@ -78,7 +76,7 @@ impl Cameras {
         let axis: Vec<f64> = (0..3).map(|a| f.target_m[a] - f.position_m[a]).collect();
         let length = axis.iter().map(|v| v * v).sum::<f64>().sqrt();
         if length < CAMERA_AXIS_MIN_M {
-            return Err(CellViolation::new(
+            return Err(Violation::new(
                 "cameras.front.target_m",
                 f.target_m,
                 format!("must lie at least {CAMERA_AXIS_MIN_M} m from position_m"),
@@ -86,7 +84,7 @@ impl Cameras {
         }
         // Image up is towards +z: a camera looking straight up or down has no such direction.
         if (axis[0].hypot(axis[1]) / length) < CAMERA_AXIS_MIN_TILT {
-            return Err(CellViolation::new(
+            return Err(Violation::new(
                 "cameras.front.target_m",
                 f.target_m,
                 "must not lie straight above or below position_m (image up is towards +z)",
@@ -103,7 +101,7 @@ impl Cameras {
         each_in_range("cameras.crop_max_m", &self.crop_max_m, -c, c, "m")?;
         ordered("cameras.crop_max_m", &self.crop_min_m, &self.crop_max_m)?;
         if self.crop_min_m[2] <= 0.0 {
-            return Err(CellViolation::new(
+            return Err(Violation::new(
                 "cameras.crop_min_m",
                 self.crop_min_m,
                 "its z must lie above the table's top (z = 0), or the table's plane fills it",

@@ -4,9 +4,9 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-use super::rules::{each_in_range, in_range, inside, ordered, CellViolation, Checked};
 use crate::constraints::KeepOutBox;
 use crate::limits::*;
+use crate::rules::{each_in_range, in_range, inside, ordered, Checked, Violation};
 
 /// The table: a slab whose top is the cell frame's z = 0.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -183,7 +183,7 @@ pub(crate) fn validate_layout(table: &Table, bin: &Bin, objects: &ObjectRegion) 
     )?;
     let apart = (0..2).any(|a| region.1[a] <= foot.0[a] || foot.1[a] <= region.0[a]);
     if !apart {
-        return Err(CellViolation::new(
+        return Err(Violation::new(
             "objects.region_min_xy_m",
             (region.0, region.1),
             format!(

@@ -6,23 +6,22 @@
 mod arm;
 mod cameras;
 mod layout;
-mod rules;
 
 use std::path::Path;
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+pub use crate::rules::Violation;
 pub use arm::{ArmLimits, ArmModel, ArmSpec, Servo};
 pub use cameras::{Cameras, FrontCamera, WristCamera};
 pub use layout::{Bin, ObjectRegion, Table};
-pub use rules::CellViolation;
 
 use crate::constraints::{KeepOutBox, SafetyConstraints};
 use crate::document;
 use crate::error::{CellError, ProjectionError};
 use crate::limits::*;
-use rules::{in_range, inside, Checked};
+use crate::rules::{check_name, in_range, inside, Checked};
 
 /// What the projection keeps the fingertips away from, beyond the table and the bin.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -79,9 +78,9 @@ impl CellProfile {
     }
 
     /// Checks every rule; the first broken rule is returned.
-    pub fn validate(&self) -> Result<(), CellViolation> {
+    pub fn validate(&self) -> Result<(), Violation> {
         if self.version != CELL_FORMAT_VERSION {
-            return Err(CellViolation::new(
+            return Err(Violation::new(
                 "version",
                 self.version,
                 format!("this core reads cell format version {CELL_FORMAT_VERSION}"),
@@ -158,33 +157,19 @@ impl CellProfile {
 }
 
 /// A constraint-set refusal as the cell field it is about (`prefix` + the set's field).
-fn safety_violation(e: ProjectionError, prefix: &str) -> CellViolation {
+fn safety_violation(e: ProjectionError, prefix: &str) -> Violation {
     match e {
         ProjectionError::InvalidConstraints {
             field,
             value,
             reason,
-        } => CellViolation {
+        } => Violation {
             field: format!("{prefix}{field}"),
             value,
             reason,
         },
-        other => CellViolation::new("safety", "", other.to_string()),
+        other => Violation::new("safety", "", other.to_string()),
     }
-}
-
-fn check_name(name: &str) -> Checked {
-    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
-    if name.is_empty() || name.len() > PROFILE_NAME_MAX_LEN || !name.chars().all(allowed) {
-        return Err(CellViolation::new(
-            "name",
-            name,
-            format!(
-                "must be 1-{PROFILE_NAME_MAX_LEN} characters of letters, digits, '_', '-', '.'"
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// The JSON schema of the cell format, as committed under `configs/schema/`.

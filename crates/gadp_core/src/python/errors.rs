@@ -2,7 +2,7 @@
 
 use pyo3::prelude::*;
 
-use crate::error::{CellError, ProfileError, ProjectionError, SchedulerError};
+use crate::error::{CellError, ObjectError, ProfileError, ProjectionError, SchedulerError};
 
 /// Python exception classes (their own module so that their names match the Rust enums').
 mod exceptions {
@@ -24,6 +24,12 @@ mod exceptions {
     create_exception!(core, CellError, GadpError, "A cell profile was refused.");
     create_exception!(
         core,
+        ObjectError,
+        GadpError,
+        "An object profile was refused."
+    );
+    create_exception!(
+        core,
         ProjectionError,
         GadpError,
         "A projection request was refused."
@@ -36,8 +42,8 @@ mod exceptions {
     );
 }
 pub(super) use exceptions::{
-    CellError as PyCellError, ProfileError as PyProfileError, ProjectionError as PyProjectionError,
-    SchedulerError as PySchedulerError,
+    CellError as PyCellError, ObjectError as PyObjectError, ProfileError as PyProfileError,
+    ProjectionError as PyProjectionError, SchedulerError as PySchedulerError,
 };
 
 /// `err` with the refused `file`, `field` and `value` as attributes of its exception.
@@ -80,6 +86,18 @@ pub(super) fn cell_err(py: Python<'_>, e: CellError) -> PyErr {
     }
 }
 
+/// An `ObjectError` carrying the refused `file`, `field` and `value` as attributes.
+pub(super) fn object_err(py: Python<'_>, e: ObjectError) -> PyErr {
+    let err = PyObjectError::new_err(e.to_string());
+    match &e {
+        ObjectError::Io { file, .. } => located(py, err, file, None, None),
+        ObjectError::Format { file, field, .. } => located(py, err, file, Some(field), None),
+        ObjectError::Invalid {
+            file, field, value, ..
+        } => located(py, err, file, Some(field), Some(value)),
+    }
+}
+
 pub(super) fn projection_err(e: ProjectionError) -> PyErr {
     PyProjectionError::new_err(e.to_string())
 }
@@ -93,6 +111,7 @@ pub(super) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GadpError", py.get_type::<exceptions::GadpError>())?;
     m.add("ProfileError", py.get_type::<PyProfileError>())?;
     m.add("CellError", py.get_type::<PyCellError>())?;
+    m.add("ObjectError", py.get_type::<PyObjectError>())?;
     m.add("ProjectionError", py.get_type::<PyProjectionError>())?;
     m.add("SchedulerError", py.get_type::<PySchedulerError>())?;
     Ok(())

@@ -2,8 +2,8 @@
 //! concept, each registering its classes, functions and constants.
 //!
 //! Errors map to exception classes under `GadpError` (a `ValueError`): `ProfileError` (with
-//! `file`, `field` and `value` attributes), `CellError` (the same), `ProjectionError` and
-//! `SchedulerError`.
+//! `file`, `field` and `value` attributes), `CellError` and `ObjectError` (the same),
+//! `ProjectionError` and `SchedulerError`.
 
 use pyo3::prelude::*;
 
@@ -12,6 +12,7 @@ mod cell;
 mod constraints;
 mod errors;
 mod mapping;
+mod object;
 mod profile;
 mod projection;
 mod scheduler;
@@ -23,6 +24,7 @@ fn python_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     profile::register(m)?;
     cell::register(m)?;
+    object::register(m)?;
     mapping::register(m)?;
     constraints::register(m)?;
     projection::register(m)?;

@@ -1,10 +1,10 @@
-//! The checks a cell profile's fields go through, each naming the field it refused.
+//! The checks a cell or object profile's fields go through, each naming the field it refused.
 
-use crate::limits::QUATERNION_NORM_TOLERANCE;
+use crate::limits::{PROFILE_NAME_MAX_LEN, QUATERNION_NORM_TOLERANCE};
 
-/// One broken rule of a cell profile, before the file name is attached.
+/// One broken rule of a cell or object profile, before the file name is attached.
 #[derive(Debug, Clone, PartialEq)]
-pub struct CellViolation {
+pub struct Violation {
     /// Dotted path of the field (`arm.home_joints_rad[3]`).
     pub field: String,
     /// The refused value, formatted.
@@ -13,13 +13,13 @@ pub struct CellViolation {
     pub reason: String,
 }
 
-impl CellViolation {
+impl Violation {
     pub(crate) fn new(
         field: impl Into<String>,
         value: impl std::fmt::Debug,
         reason: impl Into<String>,
     ) -> Self {
-        CellViolation {
+        Violation {
             field: field.into(),
             value: format!("{value:?}"),
             reason: reason.into(),
@@ -28,15 +28,15 @@ impl CellViolation {
 }
 
 /// A check's result: nothing, or the first broken rule.
-pub type Checked = Result<(), CellViolation>;
+pub type Checked = Result<(), Violation>;
 
 /// `value` finite and within `[min, max]` (in `unit`).
 pub(crate) fn in_range(field: &str, value: f64, min: f64, max: f64, unit: &str) -> Checked {
     if !value.is_finite() {
-        return Err(CellViolation::new(field, value, "must be a finite number"));
+        return Err(Violation::new(field, value, "must be a finite number"));
     }
     if value < min || value > max {
-        return Err(CellViolation::new(
+        return Err(Violation::new(
             field,
             value,
             format!("must lie in [{min}, {max}] {unit}"),
@@ -62,7 +62,7 @@ pub(crate) fn each_in_range(
 /// `min < max` on every axis of a box given by two corners (both already finite).
 pub(crate) fn ordered(field_max: &str, min: &[f64], max: &[f64]) -> Checked {
     if min.iter().zip(max).any(|(a, b)| a >= b) {
-        return Err(CellViolation::new(
+        return Err(Violation::new(
             field_max,
             max,
             format!("must exceed the lower corner {min:?} on every axis"),
@@ -82,7 +82,7 @@ pub(crate) fn inside(
     let (olo, ohi) = outer;
     let fits = (0..lo.len()).all(|a| olo[a] <= lo[a] && hi[a] <= ohi[a]);
     if !fits {
-        return Err(CellViolation::new(
+        return Err(Violation::new(
             field,
             (lo, hi),
             format!("must lie inside {what} {olo:?}..{ohi:?}"),
@@ -96,10 +96,25 @@ pub(crate) fn check_unit_quaternion(field: &str, q: &[f64; 4]) -> Checked {
     each_in_range(field, q, -1.0, 1.0, "")?;
     let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
     if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
-        return Err(CellViolation::new(
+        return Err(Violation::new(
             field,
             q,
             format!("must be a unit quaternion (its norm is {norm})"),
+        ));
+    }
+    Ok(())
+}
+
+/// A profile name: 1 to `PROFILE_NAME_MAX_LEN` letters, digits, `_`, `-`, `.`.
+pub(crate) fn check_name(name: &str) -> Checked {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.');
+    if name.is_empty() || name.len() > PROFILE_NAME_MAX_LEN || !name.chars().all(allowed) {
+        return Err(Violation::new(
+            "name",
+            name,
+            format!(
+                "must be 1-{PROFILE_NAME_MAX_LEN} characters of letters, digits, '_', '-', '.'"
+            ),
         ));
     }
     Ok(())

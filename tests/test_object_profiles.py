@@ -1,0 +1,137 @@
+"""Object profiles through the Python API, the CLI and the evaluation: the shipped objects, one
+invalid fixture per rule (each refused by the core naming the field), the committed schema, the
+typed view, and what `gadp eval` accepts and refuses."""
+
+import json
+import pickle
+import re
+from pathlib import Path
+
+import jsonschema
+import msgspec
+import pytest
+import yaml
+
+from conftest import run_gadp
+from gadp_stack.core import ObjectError, ObjectProfile, object_json_schema
+from gadp_stack.experiments.evaluate import protocol_for
+from gadp_stack.experiments.spec import EvalSpec, EvaluationError
+from gadp_stack.object_profile import ObjectSpec, load_object, shipped_objects, spec_of
+from gadp_stack.paths import OBJECT_DIR, OBJECT_SCHEMA, REPO_ROOT
+from gadp_stack.policy.config import shipped_checkpoint
+from gadp_stack.seeds import EVALUATION_SEEDS
+from gadp_stack.sim.scene import SceneConfig
+
+FIXTURES = REPO_ROOT / "tests" / "fixtures" / "objects"
+INVALID = sorted(FIXTURES.glob("invalid-*.yaml"))
+VALID = sorted(OBJECT_DIR.glob("*.yaml")) + sorted(FIXTURES.glob("valid-*.yaml"))
+SCHEMA = json.loads(OBJECT_SCHEMA.read_text())
+
+
+def refused_field(path: Path) -> str:
+    return re.search(r"^# refused-field: (\S+)$", path.read_text(), re.M).group(1)
+
+
+def test_the_committed_schema_is_the_core_s():
+    assert OBJECT_SCHEMA.read_text() == object_json_schema()
+
+
+@pytest.mark.parametrize("path", VALID, ids=lambda p: p.name)
+def test_valid_objects_load_and_conform_to_the_committed_schema(path):
+    obj = ObjectProfile.load(path)
+    jsonschema.validate(yaml.safe_load(path.read_text()), SCHEMA)
+    assert spec_of(obj).name == obj.name and obj.split in ("training", "evaluation")
+
+
+@pytest.mark.parametrize("path", INVALID, ids=lambda p: p.name)
+def test_each_invalid_fixture_is_refused_naming_its_field(path):
+    with pytest.raises(ObjectError) as refused:
+        ObjectProfile.load(path)
+    assert refused.value.field == refused_field(path), str(refused.value)
+    assert refused.value.file == str(path) and str(path) in str(refused.value)
+
+
+def test_there_is_an_invalid_fixture_for_every_rule_the_core_checks():
+    assert len(INVALID) >= 20
+    assert len({refused_field(p) for p in INVALID}) >= 15
+
+
+def test_the_typed_view_reads_every_field_and_round_trips():
+    for obj in shipped_objects():
+        assert isinstance(spec_of(obj), ObjectSpec)
+        assert json.loads(obj.to_json()) == json.loads(msgspec.json.encode(spec_of(obj)))
+        back = ObjectProfile.from_yaml(obj.to_json())  # JSON is YAML: the same object, the same id
+        assert back == obj and back.id == obj.id
+        pickled = pickle.loads(pickle.dumps(obj))
+        assert pickled == obj and hash(pickled) == hash(obj)
+
+
+def test_the_block_is_for_training_and_the_banana_for_evaluation_only():
+    splits = {o.name: o.split for o in shipped_objects()}
+    assert splits["block"] == "training" and splits["banana"] == "evaluation"
+
+
+def test_a_name_resolves_under_configs_objects_and_a_path_as_itself(tmp_path):
+    copy = tmp_path / "mine.yaml"
+    copy.write_text((OBJECT_DIR / "banana.yaml").read_text())
+    assert load_object(str(copy)) == load_object("banana")
+    with pytest.raises(ObjectError, match="cannot read object profile"):
+        load_object("no-such-object")
+
+
+def test_a_scene_reads_its_object_file_and_refuses_a_bad_one_naming_the_field():
+    assert SceneConfig(object="banana").object_profile == load_object("banana")
+    with pytest.raises(ValueError, match=r"scene.object = .*invalid-mass.yaml.*mass_kg"):
+        SceneConfig(object=str(FIXTURES / "invalid-mass.yaml"))
+
+
+def test_objects_list_and_check_and_exit_2_on_a_refused_file():
+    r = run_gadp("objects", "list", "--json")
+    assert r.returncode == 0, r.stderr
+    listed = {o["name"]: o for o in json.loads(r.stdout)["valid"]}
+    assert listed["block"]["split"] == "training" and listed["block"]["size_mm"] == [50.0, 50.0, 50.0]
+    r = run_gadp("objects", "check", "--json", str(FIXTURES / "invalid-rgba.yaml"))
+    assert r.returncode == 2
+    (refused,) = json.loads(r.stdout)["refused"]
+    assert refused["field"] == "rgba[0]"
+
+
+def spec(objects, **options):
+    return EvalSpec(
+        checkpoint=shipped_checkpoint("ours"),
+        out=Path("/nonexistent"),
+        grippers=("G0",),
+        objects=tuple(objects),
+        trials=1,
+        first_seed=EVALUATION_SEEDS.start,
+        **options,
+    )
+
+
+def test_gadp_eval_takes_object_names_and_paths_and_refuses_others_naming_them():
+    path = str(OBJECT_DIR / "banana.yaml")
+    assert [o.name for o in spec(["block", path]).object_profiles] == ["block", "banana"]
+    with pytest.raises(EvaluationError, match=r"--objects .*invalid-mass.yaml: .*mass_kg"):
+        spec([str(FIXTURES / "invalid-mass.yaml")])
+    with pytest.raises(EvaluationError, match="--objects 'mug': unknown object, expected one of banana, b"):
+        spec(["mug"])
+    with pytest.raises(EvaluationError, match="--objects /no/mug.yaml: .*cannot read object profile"):
+        spec(["/no/mug.yaml"])
+    with pytest.raises(EvaluationError, match="--objects procedural: procedural shapes"):
+        spec(["procedural"])
+    with pytest.raises(EvaluationError, match="distinct"):
+        spec(["block", "block"])
+
+
+def test_an_evaluation_object_the_checkpoint_trained_on_is_refused_as_unseen(tmp_path):
+    """The shipped checkpoint trained on the block; a copy of the block's file kept for evaluation
+    cannot be reported as an object it never saw."""
+    claimed = tmp_path / "block.yaml"
+    claimed.write_text(
+        (OBJECT_DIR / "block.yaml").read_text().replace("split: training", "split: evaluation")
+    )
+    assert protocol_for(spec(["block", "banana"]))["train_objects"] == ["block"]
+    with pytest.raises(
+        EvaluationError, match="--objects block: .*split: evaluation.*cannot be reported as unseen"
+    ):
+        protocol_for(spec([str(claimed)]))
