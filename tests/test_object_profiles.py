@@ -113,7 +113,9 @@ def test_gadp_eval_takes_object_names_and_paths_and_refuses_others_naming_them()
     assert [o.name for o in spec(["block", path]).object_profiles] == ["block", "banana"]
     with pytest.raises(EvaluationError, match=r"--objects .*invalid-mass.yaml: .*mass_kg"):
         spec([str(FIXTURES / "invalid-mass.yaml")])
-    with pytest.raises(EvaluationError, match="--objects 'mug': unknown object, expected one of banana, b"):
+    with pytest.raises(
+        EvaluationError, match="--objects 'mug': unknown object, expected one of ball, banana, "
+    ):
         spec(["mug"])
     with pytest.raises(EvaluationError, match="--objects /no/mug.yaml: .*cannot read object profile"):
         spec(["/no/mug.yaml"])

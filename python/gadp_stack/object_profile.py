@@ -20,6 +20,7 @@ class _Geom(msgspec.Struct, frozen=True, forbid_unknown_fields=True, tag_field="
 class Box(_Geom, tag="box"):
     half_size_m: tuple[float, float, float]
     pos_m: tuple[float, float, float]
+    quat_wxyz: tuple[float, float, float, float]
 
 
 class Cylinder(_Geom, tag="cylinder"):
@@ -39,7 +40,16 @@ class Sphere(_Geom, tag="sphere"):
     pos_m: tuple[float, float, float]
 
 
-Geom = Box | Cylinder | Capsule | Sphere
+class Mesh(_Geom, tag="mesh"):
+    asset: str  # `robosuite:PATH` or a path relative to the object file (`sim.assets.object_mesh_path`)
+    scale: tuple[float, float, float]
+    pos_m: tuple[float, float, float]
+    quat_wxyz: tuple[float, float, float, float]
+    extent_min_m: tuple[float, float, float]
+    extent_max_m: tuple[float, float, float]
+
+
+Geom = Box | Cylinder | Capsule | Sphere | Mesh
 
 
 class ObjectSpec(msgspec.Struct, frozen=True, forbid_unknown_fields=True):

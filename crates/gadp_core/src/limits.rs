@@ -80,6 +80,11 @@ pub const OBJECT_DIMENSION_MIN_M: f64 = 0.002;
 /// Largest distance of any part of an object from its body origin, in metres: a tabletop object
 /// a two-finger jaw picks fits in a 30 cm cube.
 pub const OBJECT_EXTENT_MAX_M: f64 = 0.15;
+/// Smallest scale accepted for an object's mesh: robosuite's meshes are in metres, and a file in
+/// other units is converted once rather than scaled by orders of magnitude here.
+pub const OBJECT_MESH_SCALE_MIN: f64 = 0.1;
+/// Largest scale accepted for an object's mesh.
+pub const OBJECT_MESH_SCALE_MAX: f64 = 10.0;
 /// Most geoms one object may have (the banana has 5 capsules).
 pub const OBJECT_GEOMS_MAX: usize = 64;
 /// Smallest sliding friction coefficient accepted: near-frictionless (PTFE on steel is about

@@ -82,10 +82,27 @@ fn point() -> impl Strategy<Value = [f64; 3]> {
     prop::array::uniform3(-0.05..0.05f64)
 }
 
+fn unit_quaternion() -> impl Strategy<Value = [f64; 4]> {
+    prop::array::uniform4(-1.0..1.0f64)
+        .prop_filter("a turn", |q| q.iter().map(|v| v * v).sum::<f64>() > 0.01)
+        .prop_map(|q| {
+            let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+            q.map(|v| v / n)
+        })
+}
+
 fn geom() -> impl Strategy<Value = Geom> {
     prop_oneof![
-        (prop::array::uniform3(0.002..0.05f64), point())
-            .prop_map(|(half_size_m, pos_m)| Geom::Box { half_size_m, pos_m }),
+        (
+            prop::array::uniform3(0.002..0.05f64),
+            point(),
+            unit_quaternion()
+        )
+            .prop_map(|(half_size_m, pos_m, quat_wxyz)| Geom::Box {
+                half_size_m,
+                pos_m,
+                quat_wxyz
+            }),
         (0.002..0.05f64, 0.002..0.05f64, point()).prop_map(|(radius_m, half_height_m, pos_m)| {
             Geom::Cylinder {
                 radius_m,
@@ -115,6 +132,38 @@ proptest! {
             prop_assert!(ext.iter().all(|(a, b)| lo[axis] <= a[axis] && b[axis] <= hi[axis]));
             prop_assert!(ext.iter().any(|(a, _)| a[axis] == lo[axis]));
             prop_assert!(ext.iter().any(|(_, b)| b[axis] == hi[axis]));
+        }
+    }
+}
+
+proptest! {
+    /// A turned box's extent holds its eight corners, and touches one on every face.
+    #[test]
+    fn a_turned_boxs_extent_is_the_box_around_its_corners(
+        h in prop::array::uniform3(0.002..0.05f64),
+        q in unit_quaternion(),
+    ) {
+        let [w, x, y, z] = q;
+        let turn = |v: [f64; 3]| {
+            // v' = v + 2 w (u x v) + 2 u x (u x v), u = (x, y, z)
+            let u = [x, y, z];
+            let cross = |a: [f64; 3], b: [f64; 3]| {
+                [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+            };
+            let t = cross(u, v);
+            let tt = cross(u, t);
+            [0, 1, 2].map(|a| v[a] + 2.0 * w * t[a] + 2.0 * tt[a])
+        };
+        let corners: Vec<[f64; 3]> = (0..8)
+            .map(|i| turn([0, 1, 2].map(|a| if i >> a & 1 == 1 { h[a] } else { -h[a] })))
+            .collect();
+        let geom = Geom::Box { half_size_m: h, pos_m: [0.0; 3], quat_wxyz: q };
+        let (lo, hi) = geom.extent_m();
+        for axis in 0..3 {
+            let (cmin, cmax) = corners.iter().fold((f64::MAX, f64::MIN), |(a, b), c| {
+                (a.min(c[axis]), b.max(c[axis]))
+            });
+            prop_assert!((lo[axis] - cmin).abs() < 1e-12 && (hi[axis] - cmax).abs() < 1e-12);
         }
     }
 }

@@ -47,6 +47,17 @@ def robosuite_robot_xml(name: str) -> Path:
     return robosuite_dir() / "models" / "assets" / "robots" / name / "robot.xml"
 
 
+ROBOSUITE_ASSET_PREFIX = "robosuite:"
+
+
+def object_mesh_path(asset: str, object_dir: Path) -> Path:
+    """An object profile's mesh: `robosuite:PATH` under robosuite's `models/assets/`, else a path
+    relative to the object file's folder `object_dir`."""
+    if asset.startswith(ROBOSUITE_ASSET_PREFIX):
+        return robosuite_dir() / "models" / "assets" / asset.removeprefix(ROBOSUITE_ASSET_PREFIX)
+    return object_dir / asset
+
+
 def license_files() -> list[Path]:
     root = menagerie_dir()
     robosuite_license = next(robosuite_dir().parent.glob("robosuite-*.dist-info/licenses/LICENSE"))

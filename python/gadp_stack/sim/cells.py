@@ -14,7 +14,7 @@ from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.controller import CartesianController
 from gadp_stack.sim.geometry import bin_surfaces
 from gadp_stack.sim.grippers import GripperBuild, build_gripper
-from gadp_stack.sim.scene import build_scene
+from gadp_stack.sim.scene import build_scene, check_object_extent
 
 # Gripper cells kept built for swaps (each holds a compiled model and two renderers).
 MAX_CACHED_CELLS = 8
@@ -93,6 +93,7 @@ def build_cell(gripper: GripperBuild, config: SimConfig, base: GripperProfile) -
     nothing."""
     spec = build_scene(gripper, config.scene)
     m = spec.compile()
+    check_object_extent(m, config.scene)
     object_body = m.body("object").id
     cameras = {}
     if config.render:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -13,7 +14,9 @@ import numpy as np
 from gadp_stack import object_profile as objects
 from gadp_stack.cell_profile import CellSpec, default_cell, spec_of
 from gadp_stack.core import CellProfile, ObjectError, ObjectProfile
+from gadp_stack.paths import object_profile_path
 from gadp_stack.sim.arms import load_arm
+from gadp_stack.sim.assets import object_mesh_path
 from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, FINGERTIP_REACH_ERROR_MAX_M, GripperBuild
 
 PHYSICS_TIMESTEP_S = 0.002  # 500 Hz
@@ -29,6 +32,9 @@ SHAPE_MASS_KG = 0.1
 # Every object's contacts: MuJoCo's elliptic cone with torsional friction (condim 4), so that a
 # jaw's squeeze resists the object turning about the squeeze axis.
 OBJECT_CONDIM = 4
+# How far an object's built mesh may lie from the extent its profile states (m): the rounding of
+# written millimetres.
+MESH_EXTENT_TOLERANCE_M = 0.001
 # Largest calibration error of a gripper's TCP length the emulator models (2 cm: a wrong adapter).
 TCP_LENGTH_ERROR_MAX_M = 0.02
 # A table calibrated more than 2 cm off is a set-up fault, not a calibration error.
@@ -258,8 +264,9 @@ def _add_shape(body: mujoco.MjsBody, shape: ProceduralShape) -> None:
         )
 
 
-def _add_profile_geoms(body: mujoco.MjsBody, obj: ObjectProfile) -> None:
-    """The object profile's geoms, its mass shared equally among them."""
+def _add_profile_geoms(mj: mujoco.MjSpec, body: mujoco.MjsBody, obj: ObjectProfile, folder: Path) -> None:
+    """The object profile's geoms, its mass shared equally among them; mesh files resolve
+    against `folder`, the object file's."""
     spec = objects.spec_of(obj)
     for i, geom in enumerate(spec.geoms):
         common = dict(
@@ -270,9 +277,8 @@ def _add_profile_geoms(body: mujoco.MjsBody, obj: ObjectProfile) -> None:
             condim=OBJECT_CONDIM,
         )
         if isinstance(geom, objects.Box):
-            body.add_geom(
-                type=mujoco.mjtGeom.mjGEOM_BOX, size=list(geom.half_size_m), pos=list(geom.pos_m), **common
-            )
+            placed = dict(pos=list(geom.pos_m), quat=list(geom.quat_wxyz))
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(geom.half_size_m), **placed, **common)
         elif isinstance(geom, objects.Cylinder):
             size = [geom.radius_m, geom.half_height_m, 0]
             body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=size, pos=list(geom.pos_m), **common)
@@ -281,18 +287,53 @@ def _add_profile_geoms(body: mujoco.MjsBody, obj: ObjectProfile) -> None:
             body.add_geom(
                 type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=fromto, size=[geom.radius_m, 0, 0], **common
             )
-        else:  # a sphere (`objects.Geom` is the closed union of the four)
+        elif isinstance(geom, objects.Sphere):
             size = [geom.radius_m, 0, 0]
             body.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=size, pos=list(geom.pos_m), **common)
+        else:  # a mesh (`objects.Geom` is the closed union of the five)
+            mesh = f"object_mesh{i}"
+            mj.add_mesh(name=mesh, file=str(object_mesh_path(geom.asset, folder)), scale=list(geom.scale))
+            placed = dict(pos=list(geom.pos_m), quat=list(geom.quat_wxyz))
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh, **placed, **common)
 
 
-def _add_object(world: mujoco.MjsBody, cfg: SceneConfig) -> None:
-    body = world.add_body(name="object", pos=[0.5, 0.0, 0.1])
+def check_object_extent(m: mujoco.MjModel, cfg: SceneConfig) -> None:
+    """Each mesh of the object as built lies where its profile says (`extent_min_m`,
+    `extent_max_m`, within `MESH_EXTENT_TOLERANCE_M`): the core reads no mesh files, so a wrong
+    file, scale or turn shows here. Raises ValueError naming the object file and the geom."""
+    if cfg.object_profile is None:
+        return
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    body = m.body("object").id
+    origin, turn = d.xpos[body], d.xmat[body].reshape(3, 3)
+    for i, geom in enumerate(objects.spec_of(cfg.object_profile).geoms):
+        if not isinstance(geom, objects.Mesh):
+            continue
+        g = m.geom(f"object_geom{i}" if m.body_geomnum[body] > 1 else "object_geom").id
+        mesh = m.geom_dataid[g]
+        start, count = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
+        world = m.mesh_vert[start : start + count] @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+        local = (world - origin) @ turn
+        built = (local.min(axis=0), local.max(axis=0))
+        stated = (np.array(geom.extent_min_m), np.array(geom.extent_max_m))
+        off = max(float(np.abs(b - s).max()) for b, s in zip(built, stated, strict=True))
+        if off > MESH_EXTENT_TOLERANCE_M:
+            raise ValueError(
+                f"{object_profile_path(cfg.object)}: geoms[{i}] ({geom.asset}) is built spanning "
+                f"{np.round(built[0], 4).tolist()}..{np.round(built[1], 4).tolist()} m, its "
+                f"extent_min_m/extent_max_m say {list(geom.extent_min_m)}..{list(geom.extent_max_m)} "
+                f"({1e3 * off:.1f} mm off, tolerance {1e3 * MESH_EXTENT_TOLERANCE_M:g} mm)"
+            )
+
+
+def _add_object(mj: mujoco.MjSpec, cfg: SceneConfig) -> None:
+    body = mj.worldbody.add_body(name="object", pos=[0.5, 0.0, 0.1])
     body.add_freejoint(name="object_free")
     if cfg.object == PROCEDURAL_OBJECT:
         _add_shape(body, cfg.shape)
     else:
-        _add_profile_geoms(body, cfg.object_profile)
+        _add_profile_geoms(mj, body, cfg.object_profile, object_profile_path(cfg.object).parent)
 
 
 def _add_bin(world: mujoco.MjsBody, cfg: SceneConfig) -> None:
@@ -411,7 +452,7 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     )
     _add_arm(spec, cell.arm)
     _mount_gripper(spec, gripper, cfg)
-    _add_object(world, cfg)
+    _add_object(spec, cfg)
     _add_bin(world, cfg)
     front = cell.cameras.front
     pos = np.array(front.position_m)
