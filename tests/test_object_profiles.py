@@ -3,6 +3,7 @@ invalid fixture per rule (each refused by the core naming the field), the commit
 typed view, and what `gadp eval` accepts and refuses."""
 
 import json
+import math
 import pickle
 import re
 from pathlib import Path
@@ -11,6 +12,8 @@ import jsonschema
 import msgspec
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import run_gadp
 from gadp_stack.core import ObjectError, ObjectProfile, object_json_schema
@@ -137,3 +140,83 @@ def test_an_evaluation_object_the_checkpoint_trained_on_is_refused_as_unseen(tmp
         EvaluationError, match="--objects block: .*split: evaluation.*cannot be reported as unseen"
     ):
         protocol_for(spec([str(claimed)]))
+
+
+def test_the_jaw_width_an_object_needs_is_its_section_at_the_worst_yaw_plus_the_clearance():
+    from gadp_stack.cell_profile import default_cell
+    from gadp_stack.cell_profile import spec_of as cell_spec_of
+    from gadp_stack.sim.object_check import JAW_CLEARANCE_M, jaw_fits, jaw_width_needed_m
+
+    yaw = cell_spec_of(default_cell()).objects.yaw_range_rad
+    block = jaw_width_needed_m(load_object("block"), yaw)
+    assert block == pytest.approx(0.05 / math.cos(yaw) + 2 * JAW_CLEARANCE_M)
+    # The banana lies turned a quarter: its body x (5.8 cm, the arc's depth) lies across the jaw.
+    lo, hi = load_object("banana").extent_m()
+    assert jaw_width_needed_m(load_object("banana"), yaw) == pytest.approx(
+        (hi[0] - lo[0]) / math.cos(yaw) + 2 * JAW_CLEARANCE_M
+    )
+    fits = {j.gripper: j.fits for j in jaw_fits(load_object("bowl"), default_cell())}
+    assert fits["G4"] is False and fits["G1"] is True  # 6.4 cm across: G4's 7.5 cm jaw is too narrow
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    kind=st.sampled_from(["capsule", "cylinder", "box", "sphere"]),
+    quat=st.tuples(*[st.floats(-1, 1)] * 4).filter(lambda q: sum(v * v for v in q) > 0.1),
+)
+def test_the_exact_lowest_point_is_the_lowest_point_of_the_surface(kind, quat):
+    """Law: `exact_lowest_z` equals the lowest of many points sampled on the geom's surface, to the
+    sampling's resolution, whatever its turn."""
+    import mujoco
+    import numpy as np
+
+    from gadp_stack.sim.geometry import exact_lowest_z
+
+    spec = mujoco.MjSpec()
+    body = spec.worldbody.add_body(name="b", pos=[0, 0, 0.5], quat=list(quat))
+    sizes = {
+        "capsule": [0.02, 0.05, 0],
+        "cylinder": [0.03, 0.04, 0],
+        "box": [0.01, 0.02, 0.03],
+        "sphere": [0.03, 0, 0],
+    }
+    body.add_geom(type=getattr(mujoco.mjtGeom, f"mjGEOM_{kind.upper()}"), size=sizes[kind])
+    m = spec.compile()
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    rng = np.random.default_rng(0)
+    r, h = sizes[kind][0], sizes[kind][1]
+    if kind == "box":
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * sizes[kind]
+        local = corners
+    else:
+        u = rng.normal(size=(20000, 3))
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        if kind == "sphere":
+            local = r * u
+        elif kind == "capsule":
+            local = r * u + np.array([0, 0, h]) * np.sign(u[:, 2:3])
+        else:  # the cylinder's rims
+            a = rng.uniform(0, 2 * np.pi, 20000)
+            local = np.stack([r * np.cos(a), r * np.sin(a), h * np.sign(rng.uniform(-1, 1, 20000))], axis=1)
+    world_z = local @ d.geom_xmat[0].reshape(3, 3)[2] + d.geom_xpos[0][2]
+    exact = exact_lowest_z(m, d, np.array([0]))
+    assert exact <= world_z.min() + 1e-12
+    assert world_z.min() - exact < 2e-4
+
+
+@pytest.mark.slow  # builds the emulator
+def test_sim_check_passes_a_suite_object_and_refuses_a_mesh_built_off_its_stated_extent(tmp_path):
+    r = run_gadp("sim", "check", "--object", "bottle", "--json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    (check,) = json.loads(r.stdout)
+    assert all(c["ok"] for c in check["checks"]) and all(j["fits"] for j in check["jaws"])
+    wrong = tmp_path / "bottle.yaml"
+    wrong.write_text(
+        (OBJECT_DIR / "bottle.yaml").read_text().replace("scale: [1.0, 1.0, 0.75]", "scale: [1.0, 1.0, 1.0]")
+    )
+    r = run_gadp("sim", "check", "--object", str(wrong), "--json")
+    assert r.returncode == 1
+    (check,) = json.loads(r.stdout)
+    builds = check["checks"][0]
+    assert not builds["ok"] and str(wrong) in builds["measured"] and "geoms[0]" in builds["measured"]

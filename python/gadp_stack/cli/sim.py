@@ -47,6 +47,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="also check a cell profile (name under configs/cells/ or path), G0 mounted",
     )
     check.add_argument(
+        "--object",
+        action="append",
+        default=[],
+        help="also check an object profile (name under configs/objects/ or path) in the cell (--cell, "
+        "default panda): it builds, rests where put, fits the bin, a shipped jaw takes it; repeatable",
+    )
+    check.add_argument(
         "--target-box",
         action="store_true",
         help="with --cell: also the arm's reach of every corner of the controller's target box",
@@ -114,15 +121,59 @@ def _check_cell(given: str, as_json: bool, target_box: bool) -> int:
     return 0 if all(r.ok for r in rows) else 1
 
 
+def _check_objects(given: list[str], cell_given: str | None, as_json: bool) -> int:
+    from gadp_stack.cli.common import load_cell_or_exit
+    from gadp_stack.core import ObjectError
+    from gadp_stack.object_profile import load_object
+    from gadp_stack.sim.object_check import check_object
+
+    cell = load_cell_or_exit(cell_given or "panda")
+    try:
+        objects = [(load_object(g), g) for g in given]
+    except ObjectError as e:
+        terminal.console(stderr=True).print(f"[red]refused[/red] {e}", highlight=False)
+        return 2
+    checks = [check_object(obj, g, cell) for obj, g in objects]
+    if as_json:
+        terminal.print_json(checks)
+    else:
+        console = terminal.console()
+        for c in checks:
+            table = terminal.table(
+                f"object {c.object} in {c.cell}", ["check", "demanded", "built", "verdict"]
+            )
+            for r in c.checks:
+                table.add_row(r.quantity, r.expected, r.measured, "ok" if r.ok else "[red]FAILED[/red]")
+            for j in c.jaws:
+                verdict = "takes it" if j.fits else "[yellow]too narrow: left out[/yellow]"
+                table.add_row(
+                    f"{j.gripper}'s jaw", f"{j.needed_mm:g} mm", f"opens {j.opens_mm:g} mm", verdict
+                )
+            console.print(table)
+    return 0 if all(c.ok for c in checks) else 1
+
+
 def _check(args: argparse.Namespace) -> int:
-    if not args.profiles and args.cell is None:
-        terminal.console(stderr=True).print("[red]refused[/red] name gripper profiles, --cell, or both")
+    if not args.profiles and args.cell is None and not args.object:
+        terminal.console(stderr=True).print(
+            "[red]refused[/red] name gripper profiles, --cell or --object (any of them)"
+        )
         return 2
     if args.target_box and args.cell is None:
         terminal.console(stderr=True).print(
             "[red]refused[/red] --target-box checks a cell: name one with --cell"
         )
         return 2
+    if args.object:
+        if args.json and (args.profiles or args.target_box):
+            terminal.console(stderr=True).print(
+                "[red]refused[/red] --json prints one document: check one at a time"
+            )
+            return 2
+        code = _check_objects(args.object, args.cell, args.json)
+        if not args.profiles and not args.target_box:
+            return code
+        return max(code, _check(argparse.Namespace(**{**vars(args), "object": []})))
     if args.json and args.profiles and args.cell is not None:
         terminal.console(stderr=True).print(
             "[red]refused[/red] --json prints one document: check one at a time"

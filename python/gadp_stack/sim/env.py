@@ -28,7 +28,7 @@ from gadp_stack.sim import motion, task
 from gadp_stack.sim.cells import CellCache, GripperCell
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.controller import CartesianController
-from gadp_stack.sim.geometry import jaw_width, lowest_points
+from gadp_stack.sim.geometry import jaw_width, lowest_z, mesh_lowest_z
 from gadp_stack.sim.grippers import GripperBuild, lowest_point_z
 from gadp_stack.sim.motion import START_OFFSET_MAX_M, START_OFFSET_MIN_M
 from gadp_stack.sim.safety import SafetyMonitor, fingertip_clearance
@@ -190,7 +190,12 @@ class PandaSim:
         d.qpos[a : a + 3] = [object_xy[0], object_xy[1], 0.1]
         d.qpos[a + 3 : a + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
         mujoco.mj_forward(m, d)
-        lowest = min(lowest_point_z(m, d, g) for g in self.cell.object_geoms)
+        lowest = min(
+            mesh_lowest_z(m, d, g)
+            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
+            else lowest_point_z(m, d, g)
+            for g in self.cell.object_geoms
+        )
         d.qpos[a + 2] += self.table_top_z - lowest
 
     def _settle(self, seconds: float) -> None:
@@ -290,7 +295,7 @@ class PandaSim:
         return float(self.data.site_xpos[self.cell.tcp_site][2])
 
     def object_lowest_z(self) -> float:
-        return float(np.min(lowest_points(self.model, self.data, self.cell.object_geom_ids)[:, 2]))
+        return lowest_z(self.model, self.data, self.cell.object_geom_ids)
 
     def object_speed(self) -> float:
         dof = self.cell.object_dof

@@ -21,6 +21,44 @@ def lowest_points(m: mujoco.MjModel, d: mujoco.MjData, geoms: np.ndarray) -> np.
     return centre
 
 
+def lowest_z(m: mujoco.MjModel, d: mujoco.MjData, geoms: np.ndarray) -> float:
+    """World z of the lowest point of `geoms`: a mesh's lowest vertex (its convex hull, which MuJoCo
+    collides with, is as low), any other geom's oriented bounding box (exact for boxes, spheres and
+    upright or lying cylinders and capsules)."""
+    is_mesh = m.geom_type[geoms] == mujoco.mjtGeom.mjGEOM_MESH
+    others = geoms[~is_mesh]
+    low = float(lowest_points(m, d, others)[:, 2].min()) if len(others) else np.inf
+    return min([low, *(mesh_lowest_z(m, d, g) for g in geoms[is_mesh])])
+
+
+def exact_lowest_z(m: mujoco.MjModel, d: mujoco.MjData, geoms: np.ndarray) -> float:
+    """World z of the lowest point of `geoms`, exact for every geom type an object profile builds
+    (the bounding box of a turned sphere, cylinder or capsule lies below it)."""
+    low = np.inf
+    for g in geoms:
+        rot, z, size = d.geom_xmat[g].reshape(3, 3), d.geom_xpos[g][2], m.geom_size[g]
+        kind = m.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_MESH:
+            low = min(low, mesh_lowest_z(m, d, g))
+        elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            low = min(low, z - size[0])
+        elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # the lower end of its axis, less the radius
+            low = min(low, z - abs(rot[2, 2]) * size[1] - size[0])
+        elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:  # the lower rim: the axis end, then the disk
+            tilt = abs(rot[2, 2])
+            low = min(low, z - tilt * size[1] - size[0] * np.sqrt(max(0.0, 1.0 - tilt**2)))
+        else:  # a box: its corners are its bounding box's
+            low = min(low, z - float(np.abs(rot[2]) @ size[:3]))
+    return float(low)
+
+
+def mesh_lowest_z(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
+    """World z of a mesh geom's lowest vertex."""
+    start, count = m.mesh_vertadr[m.geom_dataid[g]], m.mesh_vertnum[m.geom_dataid[g]]
+    rot = d.geom_xmat[g].reshape(3, 3)
+    return float((m.mesh_vert[start : start + count] @ rot[2]).min() + d.geom_xpos[g][2])
+
+
 def bin_surfaces(m: mujoco.MjModel, bin_body: int) -> np.ndarray:
     """Rows `(x0, y0, x1, y1, top_z)` of the horizontal surfaces a finger can be above: the bin's
     floor and walls (world frame, from the compiled boxes); the table top elsewhere."""
