@@ -220,3 +220,29 @@ def test_sim_check_passes_a_suite_object_and_refuses_a_mesh_built_off_its_stated
     (check,) = json.loads(r.stdout)
     builds = check["checks"][0]
     assert not builds["ok"] and str(wrong) in builds["measured"] and "geoms[0]" in builds["measured"]
+
+
+def test_a_cell_whose_jaw_is_too_narrow_is_left_out_with_its_reason_and_never_run():
+    from gadp_stack.experiments.evaluate import protocol_header, runnable_jobs
+
+    s = EvalSpec(
+        checkpoint=shipped_checkpoint("ours"),
+        out=Path("/nonexistent"),
+        grippers=("G1", "G4"),
+        objects=("block", "bowl"),
+        trials=2,
+        first_seed=EVALUATION_SEEDS.start,
+    )
+    protocol = protocol_for(s)
+    (left,) = protocol["left_out"]
+    assert (left["gripper"], left["object"]) == ("G4", "bowl")
+    assert "opens 75 mm" in left["reason"] and "needs 77.1 mm" in left["reason"]
+    jobs = runnable_jobs(s, protocol)
+    assert len(jobs) == len(s.jobs()) - 2 and not [j for j in jobs if j[:2] == ("G4", "bowl")]
+    assert "left out: G4 x bowl (the jaw opens 75 mm" in protocol_header(protocol)
+
+
+def test_a_version_5_record_left_nothing_out():
+    from gadp_stack.experiments.records import upgraded_protocol
+
+    assert upgraded_protocol({"schema_version": 5, "trials": 1}, "x")["left_out"] == []

@@ -183,6 +183,7 @@ def protocol_for(spec: EvalSpec) -> dict:
         "extended_mapping": extended_mapping,
         "align_jaw": spec.align_jaw,
         "grasp_descent": spec.grasp_descent,
+        "left_out": left_out_cells(spec),
         "device": spec.device,
     }
 
@@ -423,6 +424,8 @@ def protocol_header(protocol: dict) -> str:
         calibration += "; jaw turned to the object's narrowest yaw before it closes"
     if p["grasp_descent"]:
         calibration += "; open jaw lowered to 3 mm above the projection's floor before it closes"
+    for c in p["left_out"]:
+        calibration += f"; left out: {c['gripper']} x {c['object']} ({c['reason']})"
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",
@@ -451,7 +454,7 @@ def _open_folder(spec: EvalSpec, protocol: dict) -> dict[tuple[str, str, int], d
     if any("grasp_height_m" not in e for e in done.values()):
         raise EvaluationError(
             f"{spec.out} holds episodes of an earlier record schema (without grasp_height_m, "
-            f"schema < {SCHEMA_VERSION}): its tables would mix them; use another --out"
+            "schema < 4): its tables would mix them; use another --out"
         )
     if saved is not None:
         differ = protocol_differences(saved, protocol)
@@ -491,7 +494,7 @@ def evaluate(spec: EvalSpec) -> str:
             import ray
 
             ray.shutdown()
-    jobs = spec.jobs()
+    jobs = runnable_jobs(spec, protocol)
     episodes = [done[(g, o, s)] for g, o, _, s in jobs]
     write_episodes(spec.out / EPISODES_FILE, protocol, episodes)
     grippers, objects = list(spec.grippers), list(spec.objects)
@@ -500,11 +503,40 @@ def evaluate(spec: EvalSpec) -> str:
     return text
 
 
+def left_out_cells(spec: EvalSpec) -> list[dict]:
+    """The (gripper, object) cells whose jaw cannot open wide enough for the object at the cell's
+    yaws (`gadp sim check --object`): left out of the evaluation, each with its reason, never run
+    and counted as a failure or dropped unseen."""
+    from gadp_stack.sim.object_check import JAW_CLEARANCE_M, jaw_fit
+
+    cell, out = spec.load_cell(), []
+    for g in spec.grippers:
+        try:
+            gripper = GripperProfile.load(gripper_profile_path(g))
+        except (ProfileError, OSError) as e:
+            raise EvaluationError(f"--grippers {g}: {e}") from e
+        for name, obj in zip(spec.objects, spec.object_profiles, strict=True):
+            fit = jaw_fit(obj, gripper, cell)
+            if not fit.fits:
+                reason = (
+                    f"the jaw opens {fit.opens_mm:g} mm; the object needs {fit.needed_mm:g} mm at the "
+                    f"cell's worst yaw ({1e3 * JAW_CLEARANCE_M:g} mm a side)"
+                )
+                out.append({"gripper": g, "object": name, "reason": reason})
+    return out
+
+
+def runnable_jobs(spec: EvalSpec, protocol: dict) -> list[tuple[str, str, int, int]]:
+    """The spec's jobs less the cells its protocol leaves out."""
+    left = {(c["gripper"], c["object"]) for c in protocol["left_out"]}
+    return [j for j in spec.jobs() if (j[0], j[1]) not in left]
+
+
 def _run_jobs(spec: EvalSpec, protocol: dict) -> dict[tuple[str, str, int], dict]:
     """Every episode of the spec, by `(job gripper, object, seed)`: those the folder's log holds,
     and the others run now, each logged as it finishes (an interrupted run resumes from there)."""
     done = _open_folder(spec, protocol)
-    jobs = spec.jobs()
+    jobs = runnable_jobs(spec, protocol)
     todo = [j for j in jobs if (j[0], j[1], j[3]) not in done]
     if not todo:
         return done

@@ -10,14 +10,16 @@ Version 3 names the cell (`configs/cells/`); versions 1 and 2 ran in the one cel
 the Panda cell, while it was code (`V2_ABSENT_KEYS`). Version 4 adds each episode's
 `grasp_height_m` (`cell.EpisodeOutcome`); episodes of earlier versions lack it, and a reader
 takes a missing one as not recorded (`report.grasp_heights`). Version 5 adds the protocol's
-`grasp_descent` (`--grasp-descent`), which did not exist before (`V4_ABSENT_KEYS`)."""
+`grasp_descent` (`--grasp-descent`), which did not exist before (`V4_ABSENT_KEYS`); version 6 its
+`left_out` cells (a jaw too narrow for an object), of which there were none before: every object
+then fitted every jaw (`V5_ABSENT_KEYS`)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 # Version 1's missing keys and what they stood for when it was written (the option's default).
 V1_ABSENT_KEYS = {
     "method": "ours",  # before the baselines, every checkpoint was ours
@@ -33,6 +35,7 @@ V1_ABSENT_KEYS = {
 V2_ABSENT_KEYS = {"cell": "panda-tabletop", "cell_id": "unrecorded"}
 # Version 4's missing keys: options added since, at the value every earlier run had.
 V4_ABSENT_KEYS = {"grasp_descent": False}
+V5_ABSENT_KEYS = {"left_out": []}
 PROTOCOL_FILE = "protocol.json"
 EPISODE_LOG_FILE = "episodes.jsonl"
 EPISODES_FILE = "episodes.json"
@@ -50,13 +53,17 @@ def upgraded_protocol(protocol: dict, source: str) -> dict:
             **V1_ABSENT_KEYS,
             **V2_ABSENT_KEYS,
             **V4_ABSENT_KEYS,
+            **V5_ABSENT_KEYS,
             **protocol,
             "schema_version": SCHEMA_VERSION,
         }
     if version == 2:
-        return {**V2_ABSENT_KEYS, **V4_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+        absent = {**V2_ABSENT_KEYS, **V4_ABSENT_KEYS, **V5_ABSENT_KEYS}
+        return {**absent, **protocol, "schema_version": SCHEMA_VERSION}
     if version in (3, 4):  # version 3's episodes lack `grasp_height_m` too
-        return {**V4_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+        return {**V4_ABSENT_KEYS, **V5_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
+    if version == 5:
+        return {**V5_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
     if version == SCHEMA_VERSION:
         return protocol
     raise RecordVersionError(

@@ -93,16 +93,16 @@ class ObjectCheck:
         return all(c.ok for c in self.checks)
 
 
-def jaw_fits(obj: ObjectProfile, cell: CellProfile) -> list[JawFit]:
-    """Per shipped gripper: whether its jaw opens wide enough for the object."""
+def jaw_fit(obj: ObjectProfile, gripper: GripperProfile, cell: CellProfile) -> JawFit:
+    """Whether `gripper`'s jaw opens wide enough for the object at `cell`'s yaws."""
     needed = jaw_width_needed_m(obj, cell_spec_of(cell).objects.yaw_range_rad)
-    fits = []
-    for path in sorted(GRIPPER_DIR.glob("G*.yaml")):
-        g = GripperProfile.load(path)
-        fits.append(
-            JawFit(g.name, needed <= g.max_width_m, round(1e3 * needed, 1), round(1e3 * g.max_width_m, 1))
-        )
-    return fits
+    opens = gripper.max_width_m
+    return JawFit(gripper.name, needed <= opens, round(1e3 * needed, 1), round(1e3 * opens, 1))
+
+
+def jaw_fits(obj: ObjectProfile, cell: CellProfile) -> list[JawFit]:
+    """`jaw_fit` for every shipped gripper."""
+    return [jaw_fit(obj, GripperProfile.load(p), cell) for p in sorted(GRIPPER_DIR.glob("G*.yaml"))]
 
 
 def check_object(obj: ObjectProfile, given: str, cell: CellProfile) -> ObjectCheck:
