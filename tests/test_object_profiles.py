@@ -246,3 +246,12 @@ def test_a_version_5_record_left_nothing_out():
     from gadp_stack.experiments.records import upgraded_protocol
 
     assert upgraded_protocol({"schema_version": 5, "trials": 1}, "x")["left_out"] == []
+
+
+def test_an_evaluation_object_the_grasp_network_trained_on_is_refused_as_unseen(tmp_path):
+    """GG-CNN's record lists its training objects too (the block and procedural boxes, cylinders,
+    capsules): an evaluation object of one of those names is refused for a G* checkpoint."""
+    named_box = tmp_path / "box.yaml"
+    named_box.write_text((OBJECT_DIR / "bar.yaml").read_text().replace("name: bar", "name: box"))
+    with pytest.raises(EvaluationError, match="--objects box: .*models/ggcnn/ggcnn.json was trained on it"):
+        protocol_for(spec([str(named_box)]))

@@ -44,7 +44,7 @@ from gadp_stack.experiments.records import (
 )
 from gadp_stack.experiments.report import FAILURE_CAUSES, grasp_mm, summarize
 from gadp_stack.experiments.spec import ABLATIONS, EvalSpec, EvaluationError
-from gadp_stack.paths import REPO_ROOT, gripper_profile_path
+from gadp_stack.paths import GGCNN_WEIGHTS, REPO_ROOT, gripper_profile_path
 from gadp_stack.policy.checkpoint import CheckpointError, read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.seeds import evaluation_split
@@ -147,12 +147,17 @@ def protocol_for(spec: EvalSpec) -> dict:
             "evaluate on seeds it never saw"
         )
     parts = record.get("training_data", [])
-    trained_on = {o for part in parts for o in part["objects"]}
+    # What any model of the pipeline trained on: the policy's record and, where G* is read,
+    # GG-CNN's (`gadp train-grasp` writes its objects beside its weights).
+    trained_on = {o: spec.checkpoint for part in parts for o in part["objects"]}
+    if cfg.use_gstar:
+        grasp_record = GGCNN_WEIGHTS.with_suffix(".json")
+        trained_on |= {o: grasp_record for o in json.loads(grasp_record.read_text())["train_objects"]}
     for obj in spec.object_profiles:
         if obj.split == "evaluation" and obj.name in trained_on:
             raise EvaluationError(
                 f"--objects {obj.name}: its profile keeps it for evaluation only (split: evaluation), "
-                f"but {spec.checkpoint} was trained on it: it cannot be reported as unseen"
+                f"but {_shown(trained_on[obj.name])} was trained on it: it cannot be reported as unseen"
             )
     cell = spec.load_cell()
     return {
@@ -244,7 +249,6 @@ def _runner(spec: EvalSpec, extended_mapping: bool):
 
     torch.set_num_threads(1)
     from gadp_stack.grasp.ggcnn import GraspPredictor
-    from gadp_stack.paths import GGCNN_WEIGHTS
     from gadp_stack.policy.checkpoint import load_policy
     from gadp_stack.policy.observation import ObservationPipeline
     from gadp_stack.policy.runner import PolicyRunner
