@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -201,6 +203,13 @@ def test_chunk_with_wrong_action_width_refused():
 def test_negative_seed_refused():
     with pytest.raises(msg.SchemaError):
         msg.from_json(b'{"episode": 0, "seed": -1}', msg.EpisodeRequest)
+
+
+@pytest.mark.parametrize("name", ["../../etc/passwd", "/abs/mug.yaml", "", "a" * 65, "mug yaml"])
+def test_an_episode_request_names_an_object_never_a_path(name):
+    with pytest.raises(msg.SchemaError, match="object"):
+        msg.from_json(json.dumps({"episode": 0, "seed": 1, "object": name}).encode(), msg.EpisodeRequest)
+    assert msg.from_json(b'{"episode": 0, "seed": 1, "object": "cup"}', msg.EpisodeRequest).object == "cup"
 
 
 @settings(max_examples=60)

@@ -1,6 +1,7 @@
 """The grasp descent in the stack (`grasp.descent` in a launch profile): the policy node sends the
 chunk `gadp eval --grasp-descent` would execute, one open step down inserted before the jaw first
-closes, and the controller runs it as it runs any chunk (its final check included)."""
+closes, and the controller runs it as it runs any chunk (its final check included). Then the sim
+refuses an episode of an object it does not ship."""
 
 import json
 import time
@@ -10,7 +11,7 @@ import pytest
 import yaml
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.paths import PROFILE_DIR
+from gadp_stack.paths import OBJECT_DIR, PROFILE_DIR
 from gadp_stack.policy.grasp_descent import OPEN_CHANNELS, closes_at
 from stack_harness import BusWatch, new_namespace, start_run, stop_run
 
@@ -18,6 +19,7 @@ pytestmark = [pytest.mark.stack, pytest.mark.slow]  # the whole stack on real Ze
 
 EPISODE_S = 150.0
 N_ACTION_STEPS = 3  # the shipped checkpoint's chunk
+SHIPPED_OBJECTS = [p.stem for p in OBJECT_DIR.glob("*.yaml")]
 
 
 @pytest.fixture
@@ -60,6 +62,12 @@ def test_the_policy_node_sends_the_descent_and_the_episode_runs_it(descent_profi
         assert beats[-1].get("grasp_descents", 0) >= len(longer)
         outcome = json.loads(end.outcome_json)
         assert outcome["collisions"] == 0 and outcome["min_clearance_m"] >= 0.009
+        # An object the sim does not ship is refused with its reason; the cell stays as it was.
+        unknown = json.dumps({"episode": 5, "seed": 100000, "object": "mug"})
+        replies = list(watch.session.get(watch.keys.episode_start, payload=unknown, timeout=10.0))
+        assert [r.err.payload.to_string() for r in replies if r.ok is None] == [
+            "object 'mug': not an object this sim ships (" + ", ".join(sorted(SHIPPED_OBJECTS)) + ")"
+        ]
     finally:
         stop_run(proc)
         watch.close()

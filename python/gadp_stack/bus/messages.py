@@ -319,11 +319,17 @@ def peek_header(payload: bytes, kind: type) -> Header | None:
     return m.header if ok else None
 
 
+# An object profile's name (the core's rule: 1-64 letters, digits, `_`, `-`, `.`).
+OBJECT_NAME_PATTERN = r"^[A-Za-z0-9_.\-]{1,64}$"
+
+
 # Request/reply payloads of the queryables (JSON: small, human-typed by outside clients).
 class EpisodeRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     episode: Annotated[int, msgspec.Meta(ge=0)]
     seed: Annotated[int, msgspec.Meta(ge=0, le=2**32 - 1)]  # numpy seeds
-    object: Literal["block", "banana"] = "block"
+    # A shipped object's name (configs/objects/ on the sim's host), never a path: a client does not
+    # choose which files the sim host reads. The sim refuses a name it does not ship.
+    object: Annotated[str, msgspec.Meta(pattern=OBJECT_NAME_PATTERN)] = "block"
     randomize: bool = False
     max_actions: Annotated[int, msgspec.Meta(ge=1, le=10000)] = 90
 

@@ -18,6 +18,7 @@ from pydantic import (
     model_validator,
 )
 
+from gadp_stack.bus.messages import OBJECT_NAME_PATTERN
 from gadp_stack.bus.settings import ZenohSettings
 from gadp_stack.cell_profile import spec_of
 from gadp_stack.core import (
@@ -28,6 +29,7 @@ from gadp_stack.core import (
     SchedulerError,
     aggregation_names,
 )
+from gadp_stack.paths import OBJECT_DIR
 from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.stack.registry import CRITICAL, NODE_NAMES
 
@@ -173,7 +175,11 @@ class GraspSettings(_Strict):
 
 
 class EpisodeSettings(_Strict):
-    object: Literal["block", "banana"] = "block"
+    object: str = Field(
+        default="block",
+        pattern=OBJECT_NAME_PATTERN,
+        description="a shipped object's name (configs/objects/NAME.yaml; `gadp objects list`)",
+    )
     randomize: bool = False
     first_seed: int = Field(
         default=EVALUATION_SEEDS.start,
@@ -188,6 +194,14 @@ class EpisodeSettings(_Strict):
         le=3600.0,
         description="wall-clock limit: past it the episode is reported failed",
     )
+
+    @field_validator("object")
+    @classmethod
+    def _shipped_object(cls, name: str) -> str:
+        if not (OBJECT_DIR / f"{name}.yaml").is_file():
+            shipped = ", ".join(sorted(p.stem for p in OBJECT_DIR.glob("*.yaml")))
+            raise ValueError(f"{name!r} is not a shipped object (configs/objects/: {shipped})")
+        return name
 
 
 class Render(_Strict):

@@ -16,6 +16,7 @@ import numpy as np
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
+from gadp_stack.paths import OBJECT_DIR
 from gadp_stack.sim.check import verify_build
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
@@ -231,9 +232,19 @@ class SimNode(Node):
             return
         cfg = self.sim.config.scene
         if (cfg.object, cfg.randomize_object) != (req.object, req.randomize):
-            profile = self.sim.profile
+            if not (OBJECT_DIR / f"{req.object}.yaml").is_file():
+                self._refused(str(query.key_expr))
+                shipped = ", ".join(sorted(p.stem for p in OBJECT_DIR.glob("*.yaml")))
+                query.reply_err(f"object {req.object!r}: not an object this sim ships ({shipped})")
+                return
+            try:  # built before the running cell is closed: a refused object leaves it as it was
+                sim = PandaSim(self.sim.profile, self._config(req.object, req.randomize))
+            except ValueError as e:
+                self._refused(str(query.key_expr))
+                query.reply_err(str(e))
+                return
             self.sim.close()
-            self.sim = PandaSim(profile, self._config(req.object, req.randomize))
+            self.sim = sim
             self._prepare_shipped()
         if self.in_episode:
             self._end_episode("superseded")
