@@ -4,6 +4,7 @@ import contextlib
 import importlib.abc
 import importlib.machinery
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -150,6 +151,11 @@ def gadp_env(columns: int | None = 250) -> dict[str, str]:
     if columns is not None:
         env["COLUMNS"] = str(columns)
     return env
+
+
+def refused_field(path: Path) -> str:
+    """The field an invalid profile fixture's `# refused-field:` header says the core refuses."""
+    return re.search(r"^# refused-field: (\S+)$", path.read_text(), re.M).group(1)
 
 
 def run_gadp(*args: str, columns: int | None = 250, timeout_s: float = 300) -> subprocess.CompletedProcess:

@@ -2,14 +2,12 @@
 rule (each refused by the core naming the field), the committed schema, the typed view."""
 
 import json
-import re
-from pathlib import Path
 
 import jsonschema
 import pytest
 import yaml
 
-from conftest import run_gadp
+from conftest import refused_field, run_gadp
 from gadp_stack.cell_profile import CellSpec, default_cell, load_cell, spec_of
 from gadp_stack.core import CellError, CellProfile, cell_json_schema
 from gadp_stack.paths import CELL_DIR, CELL_SCHEMA, REPO_ROOT
@@ -18,11 +16,6 @@ FIXTURES = REPO_ROOT / "tests" / "fixtures" / "cells"
 INVALID = sorted(FIXTURES.glob("invalid-*.yaml"))
 VALID = sorted(CELL_DIR.glob("*.yaml")) + sorted(FIXTURES.glob("valid-*.yaml"))
 SCHEMA = json.loads(CELL_SCHEMA.read_text())
-
-
-def refused_field(path: Path) -> str:
-    """The field an invalid fixture's header says the core refuses."""
-    return re.search(r"^# refused-field: (\S+)$", path.read_text(), re.M).group(1)
 
 
 def test_the_committed_schema_is_the_core_s():

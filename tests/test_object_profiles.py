@@ -5,7 +5,6 @@ typed view, and what `gadp eval` accepts and refuses."""
 import json
 import math
 import pickle
-import re
 from pathlib import Path
 
 import jsonschema
@@ -15,7 +14,7 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import run_gadp
+from conftest import refused_field, run_gadp
 from gadp_stack.core import ObjectError, ObjectProfile, object_json_schema
 from gadp_stack.experiments.evaluate import protocol_for
 from gadp_stack.experiments.spec import EvalSpec, EvaluationError
@@ -29,10 +28,6 @@ FIXTURES = REPO_ROOT / "tests" / "fixtures" / "objects"
 INVALID = sorted(FIXTURES.glob("invalid-*.yaml"))
 VALID = sorted(OBJECT_DIR.glob("*.yaml")) + sorted(FIXTURES.glob("valid-*.yaml"))
 SCHEMA = json.loads(OBJECT_SCHEMA.read_text())
-
-
-def refused_field(path: Path) -> str:
-    return re.search(r"^# refused-field: (\S+)$", path.read_text(), re.M).group(1)
 
 
 def test_the_committed_schema_is_the_core_s():

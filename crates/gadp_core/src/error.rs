@@ -6,9 +6,64 @@ use thiserror::Error;
 
 use crate::document::Fault;
 
-/// The two kinds of validated document share their faults; each says which kind it was.
-macro_rules! from_fault {
-    ($error:ident) => {
+/// Every kind of validated document (gripper, cell, object profile) is refused for the same
+/// faults ([`Fault`]); each has its own error type, so that the message and the Python exception
+/// say which kind of file it was.
+macro_rules! document_error {
+    ($error:ident, $kind:literal) => {
+        #[doc = concat!("Why a ", $kind, " was refused. A refused one is never partly applied.")]
+        #[derive(Debug, Clone, PartialEq, Error)]
+        pub enum $error {
+            /// The file could not be read.
+            #[error("{file}: cannot read {}: {reason}", $kind)]
+            Io {
+                /// Path of the file.
+                file: String,
+                /// The operating system's reason.
+                reason: String,
+            },
+            /// The YAML did not match the format (unknown, missing or mistyped field).
+            #[error("{file}: field `{field}`: {reason}")]
+            Format {
+                /// Path of the file (or `<string>` for in-memory YAML).
+                file: String,
+                /// Dotted path of the offending field (`.` for the document itself).
+                field: String,
+                /// What the parser reported.
+                reason: String,
+            },
+            /// A field parsed but its value breaks a rule.
+            #[error("{file}: field `{field}` = {value}: {reason}")]
+            Invalid {
+                /// Path of the file (or `<string>` for in-memory YAML).
+                file: String,
+                /// Dotted path of the offending field.
+                field: String,
+                /// The refused value, as written.
+                value: String,
+                /// The rule it breaks.
+                reason: String,
+            },
+        }
+
+        impl $error {
+            /// The refused file, and the dotted field and value where the error is about one.
+            pub fn location(&self) -> (&str, Option<&str>, Option<&str>) {
+                match self {
+                    $error::Io { file, .. } => (file, None, None),
+                    $error::Format { file, field, .. } => (file, Some(field), None),
+                    $error::Invalid {
+                        file, field, value, ..
+                    } => (file, Some(field), Some(value)),
+                }
+            }
+
+            /// Dotted path of the field the error is about, if it is about one.
+            pub fn field(&self) -> Option<&str> {
+                self.location().1
+            }
+        }
+
         impl From<Fault> for $error {
             fn from(fault: Fault) -> Self {
                 match fault {
@@ -38,144 +93,9 @@ macro_rules! from_fault {
         }
     };
 }
-from_fault!(ProfileError);
-from_fault!(CellError);
-from_fault!(ObjectError);
-
-/// Why a gripper profile was refused. A refused profile is never partly applied.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum ProfileError {
-    /// The file could not be read.
-    #[error("{file}: cannot read gripper profile: {reason}")]
-    Io {
-        /// Path of the profile file.
-        file: String,
-        /// The operating system's reason.
-        reason: String,
-    },
-    /// The YAML did not match the profile format (unknown, missing or mistyped field).
-    #[error("{file}: field `{field}`: {reason}")]
-    Format {
-        /// Path of the profile file (or `<string>` for in-memory YAML).
-        file: String,
-        /// Dotted path of the offending field (`.` for the document itself).
-        field: String,
-        /// What the parser reported.
-        reason: String,
-    },
-    /// A field parsed but its value breaks a rule.
-    #[error("{file}: field `{field}` = {value}: {reason}")]
-    Invalid {
-        /// Path of the profile file (or `<string>` for in-memory YAML).
-        file: String,
-        /// Dotted path of the offending field.
-        field: String,
-        /// The refused value, as written.
-        value: String,
-        /// The rule it breaks.
-        reason: String,
-    },
-}
-
-impl ProfileError {
-    /// Dotted path of the field the error is about, if it is about one.
-    pub fn field(&self) -> Option<&str> {
-        match self {
-            ProfileError::Io { .. } => None,
-            ProfileError::Format { field, .. } | ProfileError::Invalid { field, .. } => Some(field),
-        }
-    }
-}
-
-/// Why a cell profile was refused. A refused cell is never partly applied.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum CellError {
-    /// The file could not be read.
-    #[error("{file}: cannot read cell profile: {reason}")]
-    Io {
-        /// Path of the cell file.
-        file: String,
-        /// The operating system's reason.
-        reason: String,
-    },
-    /// The YAML did not match the cell format (unknown, missing or mistyped field).
-    #[error("{file}: field `{field}`: {reason}")]
-    Format {
-        /// Path of the cell file (or `<string>` for in-memory YAML).
-        file: String,
-        /// Dotted path of the offending field (`.` for the document itself).
-        field: String,
-        /// What the parser reported.
-        reason: String,
-    },
-    /// A field parsed but its value breaks a rule.
-    #[error("{file}: field `{field}` = {value}: {reason}")]
-    Invalid {
-        /// Path of the cell file (or `<string>` for in-memory YAML).
-        file: String,
-        /// Dotted path of the offending field.
-        field: String,
-        /// The refused value, as written.
-        value: String,
-        /// The rule it breaks.
-        reason: String,
-    },
-}
-
-impl CellError {
-    /// Dotted path of the field the error is about, if it is about one.
-    pub fn field(&self) -> Option<&str> {
-        match self {
-            CellError::Io { .. } => None,
-            CellError::Format { field, .. } | CellError::Invalid { field, .. } => Some(field),
-        }
-    }
-}
-
-/// Why an object profile was refused. A refused object is never partly applied.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum ObjectError {
-    /// The file could not be read.
-    #[error("{file}: cannot read object profile: {reason}")]
-    Io {
-        /// Path of the object file.
-        file: String,
-        /// The operating system's reason.
-        reason: String,
-    },
-    /// The YAML did not match the object format (unknown, missing or mistyped field).
-    #[error("{file}: field `{field}`: {reason}")]
-    Format {
-        /// Path of the object file (or `<string>` for in-memory YAML).
-        file: String,
-        /// Dotted path of the offending field (`.` for the document itself).
-        field: String,
-        /// What the parser reported.
-        reason: String,
-    },
-    /// A field parsed but its value breaks a rule.
-    #[error("{file}: field `{field}` = {value}: {reason}")]
-    Invalid {
-        /// Path of the object file (or `<string>` for in-memory YAML).
-        file: String,
-        /// Dotted path of the offending field.
-        field: String,
-        /// The refused value, as written.
-        value: String,
-        /// The rule it breaks.
-        reason: String,
-    },
-}
-
-impl ObjectError {
-    /// Dotted path of the field the error is about, if it is about one.
-    pub fn field(&self) -> Option<&str> {
-        match self {
-            ObjectError::Io { .. } => None,
-            ObjectError::Format { field, .. } | ObjectError::Invalid { field, .. } => Some(field),
-        }
-    }
-}
+document_error!(ProfileError, "gripper profile");
+document_error!(CellError, "cell profile");
+document_error!(ObjectError, "object profile");
 
 /// Why a projection request was refused (as opposed to solved or found infeasible, which are
 /// statuses of a [`crate::projection::ProjectionOutcome`]).

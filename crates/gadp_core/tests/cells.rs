@@ -4,32 +4,16 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use common::cell;
+use common::{cell, files, refused_field};
 use gadp_core::cell::ArmLimits;
 use gadp_core::limits::{ARM_STEP_LIMIT_MAX_M, ARM_STEP_LIMIT_MIN_M};
 use gadp_core::CellProfile;
 use proptest::prelude::*;
 
 fn fixtures(prefix: &str) -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/cells");
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with(prefix))
-        .collect();
-    paths.sort();
-    paths
-}
-
-fn refused_field(path: &Path) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    let line = text
-        .lines()
-        .find_map(|l| l.strip_prefix("# refused-field: "))
-        .unwrap_or_else(|| panic!("{}: no refused-field header", path.display()));
-    line.trim().to_string()
+    files("tests/fixtures/cells", prefix)
 }
 
 #[test]

@@ -1,7 +1,11 @@
 //! Problem class: object profiles. The shipped objects and the valid fixtures load; each invalid
 //! fixture is refused naming the field its header names; an object's extent holds every geom.
 
+mod common;
+
 use std::path::{Path, PathBuf};
+
+use common::{files, refused_field};
 
 use gadp_core::object::{Geom, Split};
 use gadp_core::ObjectProfile;
@@ -11,25 +15,6 @@ fn repo(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../..")
         .join(path)
-}
-
-fn files(dir: &str, prefix: &str) -> Vec<PathBuf> {
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(repo(dir))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with(prefix))
-        .collect();
-    paths.sort();
-    paths
-}
-
-fn refused_field(path: &Path) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    let line = text
-        .lines()
-        .find_map(|l| l.strip_prefix("# refused-field: "))
-        .unwrap_or_else(|| panic!("{}: no refused-field header", path.display()));
-    line.trim().to_string()
 }
 
 #[test]

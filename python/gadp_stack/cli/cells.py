@@ -7,7 +7,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from gadp_stack.cli.common import write_or_print
+from gadp_stack.cli.common import profile_files, write_or_print
 from gadp_stack.core import CellError, CellProfile, cell_json_schema
 from gadp_stack.paths import CELL_DIR, CELL_SCHEMA
 
@@ -65,20 +65,12 @@ def check(paths: list[Path]) -> CellReport:
     return CellReport(valid, refused)
 
 
-def _files(given: list[str]) -> list[Path]:
-    paths: list[Path] = []
-    for g in given or [str(CELL_DIR)]:
-        p = Path(g)
-        paths.extend(sorted(p.glob("*.yaml")) if p.is_dir() else [p])
-    return paths
-
-
 def run(args: argparse.Namespace) -> int:
     from gadp_stack import terminal
 
     if args.cells_command == "schema":
         return write_or_print(cell_json_schema(), CELL_SCHEMA, args.write)
-    report = check(_files(getattr(args, "paths", [])))
+    report = check(profile_files(getattr(args, "paths", []), CELL_DIR))
     if args.json:
         terminal.print_json(report)
     else:

@@ -18,6 +18,16 @@ def write_or_print(text: str, path: Path, write: bool) -> int:
     return 0
 
 
+def profile_files(given: list[str], default_dir: Path) -> list[Path]:
+    """The YAML files a `list`/`check` command reads: each file given, each folder's `*.yaml`,
+    or `default_dir`'s when none is given."""
+    paths: list[Path] = []
+    for g in given or [str(default_dir)]:
+        p = Path(g)
+        paths.extend(sorted(p.glob("*.yaml")) if p.is_dir() else [p])
+    return paths
+
+
 def load_gripper(name_or_path: str) -> GripperProfile:
     from gadp_stack.paths import gripper_profile_path
 

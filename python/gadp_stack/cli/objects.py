@@ -7,7 +7,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from gadp_stack.cli.common import write_or_print
+from gadp_stack.cli.common import profile_files, write_or_print
 from gadp_stack.core import ObjectError, ObjectProfile, object_json_schema
 from gadp_stack.paths import OBJECT_DIR, OBJECT_SCHEMA
 
@@ -63,20 +63,12 @@ def check(paths: list[Path]) -> ObjectReport:
     return ObjectReport(valid, refused)
 
 
-def _files(given: list[str]) -> list[Path]:
-    paths: list[Path] = []
-    for g in given or [str(OBJECT_DIR)]:
-        p = Path(g)
-        paths.extend(sorted(p.glob("*.yaml")) if p.is_dir() else [p])
-    return paths
-
-
 def run(args: argparse.Namespace) -> int:
     from gadp_stack import terminal
 
     if args.objects_command == "schema":
         return write_or_print(object_json_schema(), OBJECT_SCHEMA, args.write)
-    report = check(_files(getattr(args, "paths", [])))
+    report = check(profile_files(getattr(args, "paths", []), OBJECT_DIR))
     if args.json:
         terminal.print_json(report)
     else:

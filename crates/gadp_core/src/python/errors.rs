@@ -50,9 +50,7 @@ pub(super) use exceptions::{
 fn located(
     py: Python<'_>,
     err: PyErr,
-    file: &str,
-    field: Option<&str>,
-    value: Option<&str>,
+    (file, field, value): (&str, Option<&str>, Option<&str>),
 ) -> PyErr {
     let exception = err.value(py);
     // Attribute setting on a fresh exception instance cannot fail in practice; ignore if it does.
@@ -64,38 +62,17 @@ fn located(
 
 /// A `ProfileError` carrying the refused `file`, `field` and `value` as attributes.
 pub(super) fn profile_err(py: Python<'_>, e: ProfileError) -> PyErr {
-    let err = PyProfileError::new_err(e.to_string());
-    match &e {
-        ProfileError::Io { file, .. } => located(py, err, file, None, None),
-        ProfileError::Format { file, field, .. } => located(py, err, file, Some(field), None),
-        ProfileError::Invalid {
-            file, field, value, ..
-        } => located(py, err, file, Some(field), Some(value)),
-    }
+    located(py, PyProfileError::new_err(e.to_string()), e.location())
 }
 
 /// A `CellError` carrying the refused `file`, `field` and `value` as attributes.
 pub(super) fn cell_err(py: Python<'_>, e: CellError) -> PyErr {
-    let err = PyCellError::new_err(e.to_string());
-    match &e {
-        CellError::Io { file, .. } => located(py, err, file, None, None),
-        CellError::Format { file, field, .. } => located(py, err, file, Some(field), None),
-        CellError::Invalid {
-            file, field, value, ..
-        } => located(py, err, file, Some(field), Some(value)),
-    }
+    located(py, PyCellError::new_err(e.to_string()), e.location())
 }
 
 /// An `ObjectError` carrying the refused `file`, `field` and `value` as attributes.
 pub(super) fn object_err(py: Python<'_>, e: ObjectError) -> PyErr {
-    let err = PyObjectError::new_err(e.to_string());
-    match &e {
-        ObjectError::Io { file, .. } => located(py, err, file, None, None),
-        ObjectError::Format { file, field, .. } => located(py, err, file, Some(field), None),
-        ObjectError::Invalid {
-            file, field, value, ..
-        } => located(py, err, file, Some(field), Some(value)),
-    }
+    located(py, PyObjectError::new_err(e.to_string()), e.location())
 }
 
 pub(super) fn projection_err(e: ProjectionError) -> PyErr {

@@ -1,7 +1,7 @@
 //! Shared helpers of the projection tests.
 #![allow(dead_code)] // each test binary uses a different subset
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use gadp_core::{
     ArmLimits, CellProfile, GripperProfile, Mode, ProjectionOutcome, Projector, SafetyConstraints,
@@ -102,4 +102,28 @@ pub fn start_and_chunk(max_len: usize) -> impl Strategy<Value = (Vector3<f64>, V
         vec3(-0.3..0.3, 0.02..0.35),
         prop::collection::vec(vec3(-0.04..0.04, -0.08..0.03), 1..=max_len),
     )
+}
+
+/// The files under `dir` (relative to the repository) whose names start with `prefix`, sorted.
+pub fn files(dir: &str, prefix: &str) -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(dir);
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with(prefix))
+        .collect();
+    paths.sort();
+    paths
+}
+
+/// The field an invalid fixture's `# refused-field:` header says the core refuses.
+pub fn refused_field(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix("# refused-field: "))
+        .unwrap_or_else(|| panic!("{}: no refused-field header", path.display()));
+    line.trim().to_string()
 }
