@@ -293,7 +293,9 @@ def test_the_grasp_descent_is_recorded_and_refused_where_no_projection_certifies
 
 def test_a_version_4_record_ran_without_the_grasp_descent(tmp_path):
     now = protocol_for(spec(checkpoint(tmp_path)))
-    version_4 = {k: v for k, v in now.items() if k != "grasp_descent"} | {"schema_version": 4}
+    version_4 = {k: v for k, v in now.items() if k not in ("grasp_descent", "left_out")} | {
+        "schema_version": 4
+    }
     assert protocol_differences(version_4, now) == []
     assert protocol_differences(version_4, {**now, "grasp_descent": True}) == ["grasp_descent"]
 

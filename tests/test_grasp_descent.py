@@ -32,6 +32,7 @@ def sampled(actions, status="unchanged", held=False):
 
 
 def floor_tcp_z(profile, c):
+    assert c.clearance_m == c.eps_safe + c.tracking_margin_m
     return c.table_z + c.eps_safe + c.tracking_margin_m + profile.fingertip_below_tcp_m
 
 

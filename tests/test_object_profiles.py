@@ -5,6 +5,7 @@ typed view, and what `gadp eval` accepts and refuses."""
 import json
 import math
 import pickle
+import re
 from pathlib import Path
 
 import jsonschema
@@ -138,20 +139,40 @@ def test_an_evaluation_object_the_checkpoint_trained_on_is_refused_as_unseen(tmp
 
 
 def test_the_jaw_width_an_object_needs_is_its_section_at_the_worst_yaw_plus_the_clearance():
+    """A ball needs its diameter at any yaw; a long bar lying across the jaw needs its slice, which
+    grows with the yaw as a rotated rectangle's does within the pads' band (w / cos + 2 b tan);
+    both with 5 mm a side."""
     from gadp_stack.cell_profile import default_cell
-    from gadp_stack.cell_profile import spec_of as cell_spec_of
-    from gadp_stack.sim.object_check import JAW_CLEARANCE_M, jaw_fits, jaw_width_needed_m
-
-    yaw = cell_spec_of(default_cell()).objects.yaw_range_rad
-    block = jaw_width_needed_m(load_object("block"), yaw)
-    assert block == pytest.approx(0.05 / math.cos(yaw) + 2 * JAW_CLEARANCE_M)
-    # The banana lies turned a quarter: its body x (5.8 cm, the arc's depth) lies across the jaw.
-    lo, hi = load_object("banana").extent_m()
-    assert jaw_width_needed_m(load_object("banana"), yaw) == pytest.approx(
-        (hi[0] - lo[0]) / math.cos(yaw) + 2 * JAW_CLEARANCE_M
+    from gadp_stack.sim.object_check import (
+        JAW_BAND_HALF_WIDTH_M,
+        JAW_CLEARANCE_M,
+        jaw_fits,
+        jaw_width_needed_m,
     )
-    fits = {j.gripper: j.fits for j in jaw_fits(load_object("bowl"), default_cell())}
-    assert fits["G4"] is False and fits["G1"] is True  # 6.4 cm across: G4's 7.5 cm jaw is too narrow
+
+    ball = load_object("ball")
+    for yaw in (0.0, 0.3, 1.2):
+        assert jaw_width_needed_m(ball, OBJECT_DIR, yaw) == pytest.approx(
+            0.06 + 2 * JAW_CLEARANCE_M, abs=1e-9
+        )
+    bar = ObjectProfile.from_yaml(
+        (FIXTURES / "valid-every-geom.yaml")
+        .read_text()
+        .split("geoms:")[0]
+        .replace("placement_yaw_rad: -3.14", "")
+        + "geoms:\n  - {type: box, half_size_m: [0.01, 0.1, 0.02]}\n"
+    )  # 2 cm wide along body x, 20 cm long along body y: turned a quarter, it lies across the jaw
+    bar_across = ObjectProfile.from_yaml(
+        bar.to_json().replace('"placement_yaw_rad":0.0', '"placement_yaw_rad":1.5707963267948966')
+    )
+    b, w = JAW_BAND_HALF_WIDTH_M, 0.02
+    for yaw in (0.0, 0.3):
+        slice_m = w / math.cos(yaw) + 2 * b * math.tan(yaw)
+        assert jaw_width_needed_m(bar_across, OBJECT_DIR, yaw) == pytest.approx(
+            slice_m + 2 * JAW_CLEARANCE_M, abs=2e-3
+        )
+    fits = {j.gripper: j.fits for j in jaw_fits(load_object("bowl"), OBJECT_DIR, default_cell())}
+    assert fits["G4"] is False and fits["G1"] is True  # the bowl's 16 walls span 65 mm: G4 opens 75
 
 
 @settings(max_examples=100, deadline=None)
@@ -196,7 +217,7 @@ def test_the_exact_lowest_point_is_the_lowest_point_of_the_surface(kind, quat):
             local = np.stack([r * np.cos(a), r * np.sin(a), h * np.sign(rng.uniform(-1, 1, 20000))], axis=1)
     world_z = local @ d.geom_xmat[0].reshape(3, 3)[2] + d.geom_xpos[0][2]
     exact = exact_lowest_z(m, d, np.array([0]))
-    assert exact <= world_z.min() + 1e-12
+    assert exact <= world_z.min() + 1e-9  # the model keeps sizes to float precision
     assert world_z.min() - exact < 2e-4
 
 
@@ -231,7 +252,7 @@ def test_a_cell_whose_jaw_is_too_narrow_is_left_out_with_its_reason_and_never_ru
     protocol = protocol_for(s)
     (left,) = protocol["left_out"]
     assert (left["gripper"], left["object"]) == ("G4", "bowl")
-    assert "opens 75 mm" in left["reason"] and "needs 77.1 mm" in left["reason"]
+    assert "opens 75 mm" in left["reason"] and "needs 75.3 mm" in left["reason"]
     jobs = runnable_jobs(s, protocol)
     assert len(jobs) == len(s.jobs()) - 2 and not [j for j in jobs if j[:2] == ("G4", "bowl")]
     assert "left out: G4 x bowl (the jaw opens 75 mm" in protocol_header(protocol)
@@ -250,3 +271,34 @@ def test_an_evaluation_object_the_grasp_network_trained_on_is_refused_as_unseen(
     named_box.write_text((OBJECT_DIR / "bar.yaml").read_text().replace("name: bar", "name: box"))
     with pytest.raises(EvaluationError, match="--objects box: .*models/ggcnn/ggcnn.json was trained on it"):
         protocol_for(spec([str(named_box)]))
+
+
+def test_a_left_out_cell_shows_a_dash_and_stays_out_of_the_mean():
+    from gadp_stack.experiments.evaluate import table
+
+    def episode(gripper, obj, success):
+        e = {"job_gripper": gripper, "gripper": gripper, "object": obj, "seed": EVALUATION_SEEDS.start}
+        cause = "success" if success else "drop"
+        return e | {
+            "success": success,
+            "cause": cause,
+            "collisions": 0,
+            "reflex": False,
+            "min_clearance_m": 0.02,
+        }
+
+    episodes = [episode("G1", "bowl", True), episode("G1", "block", False), episode("G4", "block", True)]
+    lines = table(episodes, ["G1", "G4"], ["block", "bowl"]).splitlines()
+    assert "| block | 0 | 100 | 50.0 |" in lines and "| bowl | 100 | - | 100.0 |" in lines
+
+
+@pytest.mark.slow  # builds the emulator
+def test_an_object_whose_mesh_file_is_missing_is_refused_before_any_episode(tmp_path):
+    from gadp_stack.experiments.evaluate import check_cells
+
+    missing = tmp_path / "can.yaml"
+    missing.write_text(
+        (OBJECT_DIR / "can.yaml").read_text().replace("meshes/can.stl", "meshes/no-such-can.stl")
+    )
+    with pytest.raises(EvaluationError, match=f"--objects {re.escape(str(missing))}: .*no-such-can.stl"):
+        check_cells(spec(["block", str(missing)]))

@@ -140,6 +140,7 @@ class SafetyConstraints:
     table_z: float
     eps_safe: float
     tracking_margin_m: float  # kept above eps_safe by the projection (for_arm: the arm's)
+    clearance_m: float  # eps_safe + tracking_margin_m: the fingertip path's floor above table_z
     workspace_min: tuple[float, float, float] | None
     workspace_max: tuple[float, float, float] | None
     max_step_m: tuple[float, float, float] | None

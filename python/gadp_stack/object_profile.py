@@ -72,6 +72,11 @@ def load_object(name_or_path: str | Path) -> ObjectProfile:
     return ObjectProfile.load(object_profile_path(str(name_or_path)))
 
 
+def shipped_object_names() -> list[str]:
+    """The names of the objects under `configs/objects/` (a file's name is its object's)."""
+    return sorted(p.stem for p in OBJECT_DIR.glob("*.yaml"))
+
+
 def shipped_objects() -> list[ObjectProfile]:
     """Every object under `configs/objects/`, by file name."""
     return [ObjectProfile.load(p) for p in sorted(OBJECT_DIR.glob("*.yaml"))]

@@ -50,8 +50,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--object",
         action="append",
         default=[],
-        help="also check an object profile (name under configs/objects/ or path) in the cell (--cell, "
-        "default panda): it builds, rests where put, fits the bin, a shipped jaw takes it; repeatable",
+        help="also check an object profile (name under configs/objects/ or path) in the cell that --cell "
+        "names (default panda; with --object, --cell names where, it is not checked itself): it "
+        "builds, rests where put, fits the bin, a shipped jaw takes it; repeatable",
     )
     check.add_argument(
         "--target-box",

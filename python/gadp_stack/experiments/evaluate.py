@@ -44,7 +44,7 @@ from gadp_stack.experiments.records import (
 )
 from gadp_stack.experiments.report import FAILURE_CAUSES, grasp_mm, summarize
 from gadp_stack.experiments.spec import ABLATIONS, EvalSpec, EvaluationError
-from gadp_stack.paths import GGCNN_WEIGHTS, REPO_ROOT, gripper_profile_path
+from gadp_stack.paths import BASE_GRIPPER, GGCNN_WEIGHTS, REPO_ROOT, gripper_profile_path, object_profile_path
 from gadp_stack.policy.checkpoint import CheckpointError, read_config, read_record
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.seeds import evaluation_split
@@ -152,7 +152,13 @@ def protocol_for(spec: EvalSpec) -> dict:
     trained_on = {o: spec.checkpoint for part in parts for o in part["objects"]}
     if cfg.use_gstar:
         grasp_record = GGCNN_WEIGHTS.with_suffix(".json")
-        trained_on |= {o: grasp_record for o in json.loads(grasp_record.read_text())["train_objects"]}
+        try:
+            grasp_objects = json.loads(grasp_record.read_text())["train_objects"]
+        except (OSError, ValueError, KeyError) as e:
+            raise EvaluationError(
+                f"{grasp_record}: GG-CNN's record, which lists its training objects: {e!r}"
+            ) from e
+        trained_on |= {o: grasp_record for o in grasp_objects}
     for obj in spec.object_profiles:
         if obj.split == "evaluation" and obj.name in trained_on:
             raise EvaluationError(
@@ -208,9 +214,12 @@ def scene_for(spec: EvalSpec, obj: str) -> SceneConfig:
 def check_cells(spec: EvalSpec) -> None:
     """Refuses a gripper whose profile does not load, or whose hand the emulator would build
     otherwise than its profile says (beyond the profile's tolerance, the spec's build errors
-    aside): the policy and the projection would plan for a hand that is not there."""
+    aside): the policy and the projection would plan for a hand that is not there. Refuses an
+    object the emulator cannot build as its profile says (a mesh file missing or off its stated
+    extent)."""
     from gadp_stack.sim.check import BuildMismatchError, verify_build
-    from gadp_stack.sim.grippers import GripperBuildError
+    from gadp_stack.sim.grippers import GripperBuildError, build_gripper
+    from gadp_stack.sim.scene import build_scene, check_object_extent
 
     for gripper in spec.grippers:
         path = gripper_profile_path(gripper)
@@ -222,6 +231,13 @@ def check_cells(spec: EvalSpec) -> None:
             verify_build(profile, scene_for(spec, spec.objects[0]), source=str(path))
         except (BuildMismatchError, GripperBuildError) as e:
             raise EvaluationError(f"--grippers {gripper}: {e}") from e
+    base = GripperProfile.load(BASE_GRIPPER)
+    for obj in spec.objects:  # each object built once, G0 mounted: a mesh off its stated extent
+        scene = scene_for(spec, obj)
+        try:
+            check_object_extent(build_scene(build_gripper(base), scene).compile(), scene)
+        except ValueError as e:
+            raise EvaluationError(f"--objects {obj}: {e}") from e
 
 
 # Rollout GIFs: every other pixel of the front camera (160 x 120, a few hundred kB an episode),
@@ -378,19 +394,22 @@ def _connect_ray(address: str) -> None:
 
 
 def table(episodes: list[dict], grippers: list[str], objects: list[str]) -> str:
-    """table.md's Markdown: success % per object x gripper (the paper's Table II), then per cell
-    the failures by cause and the safety figures (the cells of `report.summarize`)."""
+    """table.md's Markdown: success % per object x gripper (the paper's Table II; a cell left out
+    shows "-" and is outside the mean), then per cell the failures by cause and the safety figures
+    (the cells of `report.summarize`)."""
     cells = summarize({}, episodes, grippers, objects, []).cells
     names = [next((c.gripper for c in cells if c.job_gripper == g), g) for g in grippers]
     lines = ["| object | " + " | ".join(names) + " | mean |", "|---" * (len(grippers) + 2) + "|"]
     for obj in objects:
+        # A cell with no episodes was left out (the protocol says why): "-", outside the mean.
         rates = [
-            next((c.success_pct for c in cells if c.job_gripper == g and c.object == obj), 0.0)
+            next((c.success_pct for c in cells if c.job_gripper == g and c.object == obj), None)
             for g in grippers
         ]
-        lines.append(
-            f"| {obj} | " + " | ".join(f"{r:.0f}" for r in rates) + f" | {sum(rates) / len(rates):.1f} |"
-        )
+        ran = [r for r in rates if r is not None]
+        mean = f"{sum(ran) / len(ran):.1f}" if ran else "-"
+        shown = ["-" if r is None else f"{r:.0f}" for r in rates]
+        lines.append(f"| {obj} | " + " | ".join(shown) + f" | {mean} |")
     lines += [
         "",
         "| object | gripper | trials | success % | "
@@ -520,7 +539,7 @@ def left_out_cells(spec: EvalSpec) -> list[dict]:
         except (ProfileError, OSError) as e:
             raise EvaluationError(f"--grippers {g}: {e}") from e
         for name, obj in zip(spec.objects, spec.object_profiles, strict=True):
-            fit = jaw_fit(obj, gripper, cell)
+            fit = jaw_fit(obj, object_profile_path(name).parent, gripper, cell)
             if not fit.fits:
                 reason = (
                     f"the jaw opens {fit.opens_mm:g} mm; the object needs {fit.needed_mm:g} mm at the "

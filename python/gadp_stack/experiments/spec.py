@@ -14,8 +14,8 @@ from pathlib import Path
 
 from gadp_stack.cell_profile import load_cell
 from gadp_stack.core import PROJECTION_MODES, CellError, CellProfile, ObjectError, ObjectProfile
-from gadp_stack.object_profile import load_object
-from gadp_stack.paths import OBJECT_DIR, object_profile_path
+from gadp_stack.object_profile import load_object, shipped_object_names
+from gadp_stack.paths import object_profile_path
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, evaluation_split
 from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
 from gadp_stack.sim.scene import (
@@ -103,7 +103,7 @@ class EvalSpec:
     cell: str = "panda"  # a cell profile's name (configs/cells/) or path
     cell_profile: CellProfile | None = field(default=None, compare=False, repr=False)  # read from `cell`
     # The objects as read from `objects` (names under configs/objects/ or paths), in order.
-    object_profiles: tuple[ObjectProfile, ...] = field(default=(), compare=False, repr=False)
+    object_profiles: tuple[ObjectProfile, ...] = field(default=(), init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         refused = self._refusals()
@@ -173,7 +173,7 @@ class EvalSpec:
                 )
                 continue
             if "/" not in name and not object_profile_path(name).exists():
-                shipped = ", ".join(sorted(p.stem for p in OBJECT_DIR.glob("*.yaml")))
+                shipped = ", ".join(shipped_object_names())
                 out.append(f"--objects {name!r}: unknown object, expected one of {shipped} or an object file")
                 continue
             try:

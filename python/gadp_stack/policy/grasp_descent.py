@@ -7,7 +7,8 @@ fingers on the way to the bin (traced in docs/experiments/banana-drops.md: with 
 banana, 43 of 46 grasps closed at most 28.5 mm above the table were placed, 2 of 54 higher ones).
 So, before the chunk's action that first closes the jaw, one more action lowers the tool with the
 jaw open to `CLEARANCE_ABOVE_FLOOR_M` above the projection's floor (the table, plus eps_safe and the
-arm's tracking margin, plus the mounted gripper's fingertip depth below its TCP).
+arm's tracking margin, plus the mounted gripper's fingertip depth below its TCP). The closing action
+keeps its own motion: where it moves down too, the projection stops it at the floor.
 
 The inserted step is part of the chunk: the whole chunk is projected again (the table, the cell's
 keep-out boxes, the arm's per-step and workspace limits) and the controller's final check reads it
@@ -54,9 +55,9 @@ class Descent:
     """What `GraspDescent.apply` did to one chunk."""
 
     actions: np.ndarray  # the chunk to execute
-    denoised: np.ndarray  # the chunk before its last projection, the inserted row included
+    denoised: np.ndarray  # the sampled rows before any projection, the inserted row as asked
     status: str  # the projection status of `actions`
-    descent_m: float  # how far the inserted action lowers the tool (0: none inserted)
+    descent_m: float  # how far the inserted action asks to lower the tool (0: none inserted)
     refused: bool  # a descent was due and the second projection did not certify it
 
 
@@ -69,7 +70,7 @@ class GraspDescent:
             raise ValueError("the grasp descent needs the arm's per-step limit in the safety constraints")
         self.projector = projector
         self.step_m = float(constraints.max_step_m[2])
-        floor = constraints.table_z + constraints.eps_safe + constraints.tracking_margin_m
+        floor = constraints.table_z + constraints.clearance_m
         self.target_tcp_z = floor + profile.fingertip_below_tcp_m + CLEARANCE_ABOVE_FLOOR_M
 
     @classmethod

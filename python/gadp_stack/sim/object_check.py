@@ -6,20 +6,22 @@ at (a gripper whose jaw cannot is left out of that object's evaluation, with thi
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from pathlib import Path
 
+import mujoco
 import numpy as np
 
+from gadp_stack import object_profile as objects
 from gadp_stack.cell_profile import spec_of as cell_spec_of
 from gadp_stack.core import CellProfile, GripperProfile, ObjectProfile
 from gadp_stack.object_profile import spec_of
-from gadp_stack.paths import BASE_GRIPPER, GRIPPER_DIR
+from gadp_stack.paths import BASE_GRIPPER, GRIPPER_DIR, object_profile_path
 from gadp_stack.sim.cell_check import CellMeasurement
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.geometry import exact_lowest_z
-from gadp_stack.sim.scene import SceneConfig
+from gadp_stack.sim.scene import SceneConfig, add_profile_geoms
 
 # Room the jaw needs beyond the object's width, a side (m): the policy's placement error across
 # the jaw is a few millimetres (`policy/jaw_alignment.py`: 5 mm a side at yaw 0 took the block).
@@ -32,15 +34,88 @@ REST_SPEED_M_S = 0.01
 REST_DRIFT_M = 0.01
 
 
-def jaw_width_needed_m(obj: ObjectProfile, yaw_range_rad: float) -> float:
-    """The widest the object lies across the jaw at the cell's worst yaw, plus the clearance both
-    sides. The jaw closes along the world y of the placed object (after its placement yaw): across
-    the body axis that lies along y; turned by `yaw_range_rad`, a straight object's section across
-    the jaw grows by 1 / cos(yaw)."""
-    lo, hi = (np.array(c) for c in obj.extent_m())
-    turn = spec_of(obj).placement_yaw_rad
-    across = abs(math.cos(turn)) * (hi[1] - lo[1]) + abs(math.sin(turn)) * (hi[0] - lo[0])
-    return float(across / math.cos(yaw_range_rad) + 2 * JAW_CLEARANCE_M)
+# The band of the object a jaw closes on (m, across the jaw's travel): the pads' width, 2 cm on the
+# shipped grippers (G0's `finger.pad_width_m`), centred on the object.
+JAW_BAND_HALF_WIDTH_M = 0.01
+# Yaws tried across the cell's range, and the spacing of the points that fill each primitive (and
+# cover each mesh's surface) (m): the section's width is read from them.
+JAW_YAW_SAMPLES = 31
+GRID_SPACING_M = 0.0025
+
+
+def _grid(half: np.ndarray) -> np.ndarray:
+    """Points filling the box `[-half, half]`, `GRID_SPACING_M` apart or closer, corners included."""
+    axes = [np.linspace(-h, h, int(np.ceil(2 * h / GRID_SPACING_M)) + 1) for h in half]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
+
+
+def _mesh_surface_points(obj: ObjectProfile, folder: Path) -> dict[int, np.ndarray]:
+    """Per mesh geom (by index), points covering its built surface, `GRID_SPACING_M` apart or
+    closer, in the body frame: the object alone is compiled for them."""
+    mj = mujoco.MjSpec()
+    add_profile_geoms(mj, mj.worldbody.add_body(name="object"), obj, folder)
+    m = mj.compile()
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    out = {}
+    for i, geom in enumerate(spec_of(obj).geoms):
+        if not isinstance(geom, objects.Mesh):
+            continue
+        g = i if m.ngeom > 1 else 0
+        mesh = m.geom_dataid[g]
+        verts = m.mesh_vert[m.mesh_vertadr[mesh] : m.mesh_vertadr[mesh] + m.mesh_vertnum[mesh]]
+        verts = verts @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+        faces = m.mesh_face[m.mesh_faceadr[mesh] : m.mesh_faceadr[mesh] + m.mesh_facenum[mesh]]
+        points = [verts]
+        for a, b, c in verts[faces]:
+            n = int(np.ceil(max(np.linalg.norm(b - a), np.linalg.norm(c - a)) / GRID_SPACING_M))
+            u, v = np.meshgrid(np.linspace(0, 1, n + 1), np.linspace(0, 1, n + 1))
+            inside = u + v <= 1.0
+            points.append(a + u[inside, None] * (b - a) + v[inside, None] * (c - a))
+        out[i] = np.concatenate(points)
+    return out
+
+
+def _geom_points(geom) -> np.ndarray:
+    """Points filling one primitive geom of an object profile, in the body frame."""
+    if isinstance(geom, objects.Box):
+        turn = np.zeros(9)
+        mujoco.mju_quat2Mat(turn, np.array(geom.quat_wxyz))
+        return _grid(np.array(geom.half_size_m)) @ turn.reshape(3, 3).T + geom.pos_m
+    if isinstance(geom, objects.Sphere):
+        cube = _grid(np.full(3, geom.radius_m))
+        return cube[np.linalg.norm(cube, axis=1) <= geom.radius_m] + geom.pos_m
+    if isinstance(geom, objects.Cylinder):
+        r = geom.radius_m
+        block = _grid(np.array([r, r, geom.half_height_m]))
+        return block[np.hypot(block[:, 0], block[:, 1]) <= r] + geom.pos_m
+    a, b, r = np.array(geom.from_m), np.array(geom.to_m), geom.radius_m  # a capsule
+    cube = _grid(np.full(3, r))
+    ball = cube[np.linalg.norm(cube, axis=1) <= r]
+    steps = int(np.ceil(np.linalg.norm(b - a) / GRID_SPACING_M)) + 1
+    along = a + np.linspace(0.0, 1.0, steps)[:, None] * (b - a)
+    return (along[:, None, :] + ball[None]).reshape(-1, 3)
+
+
+def jaw_width_needed_m(obj: ObjectProfile, folder: Path, yaw_range_rad: float) -> float:
+    """The widest the object lies across the jaw, at any yaw the cell places it at, plus the
+    clearance both sides. The jaw closes along world y over a band as wide as its pads, centred on
+    the object: the width is that section's, so a long object turned is as wide as its slice (a
+    bottle lying across the jaw), a round one as wide as it is. Mesh files resolve against
+    `folder`, the object file's."""
+    spec = spec_of(obj)
+    meshes = _mesh_surface_points(obj, folder) if any(isinstance(g, objects.Mesh) for g in spec.geoms) else {}
+    points = np.concatenate([meshes[i] if i in meshes else _geom_points(g) for i, g in enumerate(spec.geoms)])
+    centre = (points.min(axis=0) + points.max(axis=0)) / 2
+    widest = 0.0
+    for yaw in spec.placement_yaw_rad + np.linspace(-yaw_range_rad, yaw_range_rad, JAW_YAW_SAMPLES):
+        c, s = np.cos(yaw), np.sin(yaw)
+        x = (points[:, 0] - centre[0]) * c - (points[:, 1] - centre[1]) * s  # along the jaw's travel
+        y = (points[:, 0] - centre[0]) * s + (points[:, 1] - centre[1]) * c  # across: the jaw axis
+        band = y[np.abs(x) <= JAW_BAND_HALF_WIDTH_M]
+        if band.size:
+            widest = max(widest, float(band.max() - band.min()))
+    return widest + 2 * JAW_CLEARANCE_M
 
 
 def _fits_bin(obj: ObjectProfile, cell: CellProfile) -> CellMeasurement:
@@ -93,22 +168,24 @@ class ObjectCheck:
         return all(c.ok for c in self.checks)
 
 
-def jaw_fit(obj: ObjectProfile, gripper: GripperProfile, cell: CellProfile) -> JawFit:
-    """Whether `gripper`'s jaw opens wide enough for the object at `cell`'s yaws."""
-    needed = jaw_width_needed_m(obj, cell_spec_of(cell).objects.yaw_range_rad)
+def jaw_fit(obj: ObjectProfile, folder: Path, gripper: GripperProfile, cell: CellProfile) -> JawFit:
+    """Whether `gripper`'s jaw opens wide enough for the object (its file in `folder`) at `cell`'s
+    yaws."""
+    needed = jaw_width_needed_m(obj, folder, cell_spec_of(cell).objects.yaw_range_rad)
     opens = gripper.max_width_m
     return JawFit(gripper.name, needed <= opens, round(1e3 * needed, 1), round(1e3 * opens, 1))
 
 
-def jaw_fits(obj: ObjectProfile, cell: CellProfile) -> list[JawFit]:
+def jaw_fits(obj: ObjectProfile, folder: Path, cell: CellProfile) -> list[JawFit]:
     """`jaw_fit` for every shipped gripper."""
-    return [jaw_fit(obj, GripperProfile.load(p), cell) for p in sorted(GRIPPER_DIR.glob("G*.yaml"))]
+    shipped = sorted(GRIPPER_DIR.glob("G*.yaml"))
+    return [jaw_fit(obj, folder, GripperProfile.load(p), cell) for p in shipped]
 
 
 def check_object(obj: ObjectProfile, given: str, cell: CellProfile) -> ObjectCheck:
     """Every check of the object in `cell`, G0 mounted; a build the emulator refuses is one failed
     check naming why."""
-    jaws = jaw_fits(obj, cell)
+    jaws = jaw_fits(obj, object_profile_path(given).parent, cell)
     try:
         scene = SceneConfig(given, cell=cell)
         sim = PandaSim(GripperProfile.load(BASE_GRIPPER), SimConfig(render=False, scene=scene))

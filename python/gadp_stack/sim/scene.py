@@ -264,7 +264,7 @@ def _add_shape(body: mujoco.MjsBody, shape: ProceduralShape) -> None:
         )
 
 
-def _add_profile_geoms(mj: mujoco.MjSpec, body: mujoco.MjsBody, obj: ObjectProfile, folder: Path) -> None:
+def add_profile_geoms(mj: mujoco.MjSpec, body: mujoco.MjsBody, obj: ObjectProfile, folder: Path) -> None:
     """The object profile's geoms, its mass shared equally among them; mesh files resolve
     against `folder`, the object file's."""
     spec = objects.spec_of(obj)
@@ -333,7 +333,7 @@ def _add_object(mj: mujoco.MjSpec, cfg: SceneConfig) -> None:
     if cfg.object == PROCEDURAL_OBJECT:
         _add_shape(body, cfg.shape)
     else:
-        _add_profile_geoms(mj, body, cfg.object_profile, object_profile_path(cfg.object).parent)
+        add_profile_geoms(mj, body, cfg.object_profile, object_profile_path(cfg.object).parent)
 
 
 def _add_bin(world: mujoco.MjsBody, cfg: SceneConfig) -> None:

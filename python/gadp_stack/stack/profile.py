@@ -29,7 +29,7 @@ from gadp_stack.core import (
     SchedulerError,
     aggregation_names,
 )
-from gadp_stack.paths import OBJECT_DIR
+from gadp_stack.object_profile import shipped_object_names
 from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.stack.registry import CRITICAL, NODE_NAMES
 
@@ -198,9 +198,8 @@ class EpisodeSettings(_Strict):
     @field_validator("object")
     @classmethod
     def _shipped_object(cls, name: str) -> str:
-        if not (OBJECT_DIR / f"{name}.yaml").is_file():
-            shipped = ", ".join(sorted(p.stem for p in OBJECT_DIR.glob("*.yaml")))
-            raise ValueError(f"{name!r} is not a shipped object (configs/objects/: {shipped})")
+        if name not in (shipped := shipped_object_names()):
+            raise ValueError(f"{name!r} is not a shipped object (configs/objects/: {', '.join(shipped)})")
         return name
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
-from gadp_stack.paths import OBJECT_DIR
+from gadp_stack.object_profile import shipped_object_names
 from gadp_stack.sim.check import verify_build
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
@@ -232,10 +232,9 @@ class SimNode(Node):
             return
         cfg = self.sim.config.scene
         if (cfg.object, cfg.randomize_object) != (req.object, req.randomize):
-            if not (OBJECT_DIR / f"{req.object}.yaml").is_file():
+            if req.object not in (shipped := shipped_object_names()):
                 self._refused(str(query.key_expr))
-                shipped = ", ".join(sorted(p.stem for p in OBJECT_DIR.glob("*.yaml")))
-                query.reply_err(f"object {req.object!r}: not an object this sim ships ({shipped})")
+                query.reply_err(f"object {req.object!r}: not an object this sim ships ({', '.join(shipped)})")
                 return
             try:  # built before the running cell is closed: a refused object leaves it as it was
                 sim = PandaSim(self.sim.profile, self._config(req.object, req.randomize))

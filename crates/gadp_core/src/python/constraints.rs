@@ -109,6 +109,12 @@ impl PySafetyConstraints {
     fn tracking_margin_m(&self) -> f64 {
         self.inner.tracking_margin_m
     }
+    /// The clearance the projection keeps the commanded fingertip path at: eps_safe plus the
+    /// tracking margin (m).
+    #[getter]
+    fn clearance_m(&self) -> f64 {
+        self.inner.clearance_m()
+    }
     #[getter]
     fn workspace_min(&self) -> Option<Triple> {
         self.inner.workspace_min.map(triple)
