@@ -182,6 +182,27 @@ def test_the_comparison_puts_each_method_in_the_papers_table_ii_beside_the_paper
     assert main(["report", "docs/results", "--out", "docs/RESULTS.md", "--check"]) == 0
 
 
+def test_the_comparison_keeps_to_the_papers_objects_and_a_suite_with_a_left_out_cell_gets_its_own_table(
+    tmp_path, monkeypatch
+):
+    monkeypatch.chdir(tmp_path)
+    _six_gripper_results(tmp_path, "02-ours", "ours")
+    folder = tmp_path / "docs" / "results" / "02-ours"
+    document = json.loads((folder / "episodes.json").read_text())
+    document["protocol"] |= {
+        "objects": ["block", "bowl"],
+        "left_out": [{"gripper": "G4", "object": "bowl", "reason": "x"}],
+    }
+    bowl = [e | {"object": "bowl"} for e in document["episodes"] if e["gripper"] != "G4"]
+    document["episodes"] += bowl
+    (folder / "episodes.json").write_text(json.dumps(document))
+    assert main(["report", "docs/results", "--out", "docs/RESULTS.md"]) == 0
+    page = (tmp_path / "docs" / "RESULTS.md").read_text()
+    table = page.split("## The comparison")[1].split("\n## ")[0]
+    assert "| Ours | randomised | block |" in table and "bowl" not in table
+    assert "| bowl | 100 | 67 | 33 | 100 | - | 100 | 80.0 |" in page  # its section: G4 left out
+
+
 def test_a_row_with_the_extended_mapping_says_so_and_keeps_the_papers_figure_of_its_method():
     ours = {"method": "ours", "ablation": "none"}
     assert method_label(ours) == method_label({**ours, "extended_mapping": False}) == "Ours"

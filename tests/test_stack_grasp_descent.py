@@ -37,9 +37,10 @@ def descent_profile(tmp_path):
 def test_the_policy_node_sends_the_descent_and_the_episode_runs_it(descent_profile, tmp_path):
     ns = new_namespace("descent")
     watch = BusWatch(ns)
-    proc = start_run(ns, tmp_path / "run", "--episodes", "1", profile=descent_profile)
+    # Two episodes: the sim still serves while the second runs, for the refused request below.
+    proc = start_run(ns, tmp_path / "run", "--episodes", "2", profile=descent_profile)
     try:
-        end = watch.wait_for(lambda: watch.of(msg.EpisodeEnd), EPISODE_S, "the episode's end")[-1]
+        end = watch.wait_for(lambda: watch.of(msg.EpisodeEnd), EPISODE_S, "the first episode's end")[-1]
         chunks = [c for c in watch.of(msg.ActionChunk) if c.header.node == "policy"]
         longer = [c for c in chunks if len(c.actions.numpy()) == N_ACTION_STEPS + 1]
         assert longer, f"no chunk with a descent among {len(chunks)}"
@@ -62,12 +63,23 @@ def test_the_policy_node_sends_the_descent_and_the_episode_runs_it(descent_profi
         assert beats[-1].get("grasp_descents", 0) >= len(longer)
         outcome = json.loads(end.outcome_json)
         assert outcome["collisions"] == 0 and outcome["min_clearance_m"] >= 0.009
-        # An object the sim does not ship is refused with its reason; the cell stays as it was.
+        # An object the sim does not ship is refused with its reason; the running episode goes on.
+        watch.wait_for(
+            lambda: [c for c in watch.of(msg.Command) if c.kind == "execute" and c.header.episode == 1],
+            60,
+            "the second episode running",
+        )
         unknown = json.dumps({"episode": 5, "seed": 100000, "object": "mug"})
         replies = list(watch.session.get(watch.keys.episode_start, payload=unknown, timeout=10.0))
         assert [r.err.payload.to_string() for r in replies if r.ok is None] == [
             "object 'mug': not an object this sim ships (" + ", ".join(sorted(SHIPPED_OBJECTS)) + ")"
         ]
+        second = watch.wait_for(
+            lambda: [e for e in watch.of(msg.EpisodeEnd) if e.header.episode == 1],
+            EPISODE_S,
+            "the second end",
+        )[-1]
+        assert second.reason != "superseded"
     finally:
         stop_run(proc)
         watch.close()

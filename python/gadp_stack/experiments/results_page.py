@@ -56,6 +56,8 @@ PROTOCOL_KEYS = (
 
 
 PAPER_GRIPPERS = ("G0", "G1", "G2", "G3", "G4", "G5")
+# The paper's objects: Table II compares methods on them (the object suite has tables of its own).
+PAPER_OBJECTS = ("block", "banana")
 # The paper's Table II (real robot, 5 trials per cell, mean over G0..G5), beside ours: its rows
 # by (method label, object).
 PAPER_TABLE_II = {
@@ -260,7 +262,7 @@ def comparison(evaluations: list[Evaluation]) -> str:
             continue
         cells = summarize(p, e.episodes, p["grippers"], p["objects"], []).cells
         label = method_label(p)
-        for obj in p["objects"]:
+        for obj in [o for o in p["objects"] if o in PAPER_OBJECTS]:
             rates = [
                 next(c.success_pct for c in cells if c.job_gripper == g and c.object == obj)
                 for g in PAPER_GRIPPERS

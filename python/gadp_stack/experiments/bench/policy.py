@@ -38,7 +38,7 @@ class ReferenceProjector:
     def project(self, start: np.ndarray, deltas: np.ndarray):
         out = np.array(deltas, dtype=float)
         out[:, 2] = reference_project_z(float(start[2]), out[:, 2], self.floor)
-        return out, SimpleNamespace(status="reference")
+        return out, SimpleNamespace(status="reference", is_hold=False)  # the reference never holds
 
 
 @dataclass(frozen=True)
