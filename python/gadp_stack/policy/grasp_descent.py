@@ -55,7 +55,7 @@ class Descent:
     """What `GraspDescent.apply` did to one chunk."""
 
     actions: np.ndarray  # the chunk to execute
-    denoised: np.ndarray  # the sampled rows before any projection, the inserted row as asked
+    denoised: np.ndarray  # the sampler's rows before its last projection; the inserted row as asked
     status: str  # the projection status of `actions`
     descent_m: float  # how far the inserted action asks to lower the tool (0: none inserted)
     refused: bool  # a descent was due and the second projection did not certify it
