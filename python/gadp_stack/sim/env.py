@@ -190,6 +190,8 @@ class PandaSim:
         d.qpos[a : a + 3] = [object_xy[0], object_xy[1], 0.1]
         d.qpos[a + 3 : a + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
         mujoco.mj_forward(m, d)
+        # Per geom, not `geometry.lowest_z`: its vectorised sums differ from these in the last bit
+        # for about one placement in twelve, and every recorded episode was placed this way.
         lowest = min(
             mesh_lowest_z(m, d, g)
             if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
