@@ -37,6 +37,39 @@ def test_a_profile_whose_fingertip_reach_is_13_mm_short_of_the_built_hand_is_ref
 
 
 @pytest.mark.slow
+def test_a_2f85_profile_without_its_follower_links_reach_is_refused():
+    # Without `reach.finger_m` the pads and fingers' thickness give 53.6 mm; the follower links the
+    # emulator builds stand 75 mm from the axis open, and the projection would let them meet a wall.
+    text = gripper_profile_path("G5").read_text()
+    text = re.sub(r"\n  finger_m: [0-9.]+", "", text)
+    derived = GripperProfile.from_yaml(text, source="derived-G5.yaml")
+    assert derived.footprint_radius_m == pytest.approx(0.0536, abs=1e-4)
+    with pytest.raises(BuildMismatchError) as refused:
+        verify_build(derived, SceneConfig(), source="derived-G5.yaml")
+    assert refused.value.field == "reach.finger_m"
+    assert refused.value.measured_m == pytest.approx(0.075, abs=0.001)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("height", ["0.05", "0.02"], ids=["higher", "lower"])
+def test_a_stated_body_reach_is_one_sided(height):
+    # A body stated nearer the TCP than the built one is conservative and passes; one stated
+    # further up than it stands would let it meet a box, and is refused.
+    text = (
+        gripper_profile_path("G5")
+        .read_text()
+        .replace("body_above_tcp_m: 0.0409", f"body_above_tcp_m: {height}")
+    )
+    profile = GripperProfile.from_yaml(text, source=f"G5-body-{height}.yaml")
+    if height == "0.02":
+        verify_build(profile, SceneConfig())
+        return
+    with pytest.raises(BuildMismatchError) as refused:
+        verify_build(profile, SceneConfig())
+    assert refused.value.field == "reach.body_above_tcp_m"
+
+
+@pytest.mark.slow
 def test_a_shipped_profile_passes():
     verify_build(GripperProfile.load(gripper_profile_path("G0")), SceneConfig())
 

@@ -183,8 +183,8 @@ def test_a_fingertip_reach_error_builds_fingertips_that_much_lower(name):
     def reach(error_m: float) -> float:
         scene = dataclasses.replace(CALIBRATION_SCENE, fingertip_reach_error_m=error_m)
         sim = PandaSim(profile, SimConfig(render=False, scene=scene))
-        tcp_z = sim.data.site_xpos[sim.cell.tcp_site][2]
-        return max(r for _, _, r in stroke_reach(sim, tcp_z))
+        tcp = sim.data.site_xpos[sim.cell.tcp_site].copy()
+        return max(r.below_m for r in stroke_reach(sim, tcp))
 
     nominal = reach(0.0)
     assert reach(0.005) == pytest.approx(nominal + 0.005, abs=2e-4)

@@ -52,10 +52,10 @@ def test_the_fingertip_reach_is_the_deepest_over_the_stroke(tmp_path):
 
     g5 = GripperProfile.load(GRIPPER_DIR / "G5.yaml")
     sim = calibration_sim(g5)
-    tcp_z = float(np.mean([sim.data.geom_xpos[g][2] for side in sim.cell.pads for g in side]))
-    rows = stroke_reach(sim, tcp_z)
-    open_reach, deepest = rows[0][2], max(r for _, _, r in rows)
-    assert rows[0][1] > rows[-1][1] + 0.05, "the sweep must close the jaw"
+    tcp = np.mean([sim.data.geom_xpos[g] for side in sim.cell.pads for g in side], axis=0)
+    rows = stroke_reach(sim, tcp)
+    open_reach, deepest = rows[0].below_m, max(r.below_m for r in rows)
+    assert rows[0].width_m > rows[-1].width_m + 0.05, "the sweep must close the jaw"
     assert deepest > open_reach + 0.005
     open_hand = tmp_path / "G5-open-hand.yaml"
     text = (GRIPPER_DIR / "G5.yaml").read_text()

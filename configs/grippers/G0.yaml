@@ -12,6 +12,11 @@ finger:
   thickness_m: 0.02
   pad_length_m: 0.02
   pad_width_m: 0.02
+# The Franka hand's body, measured by `gadp sim check` (its mesh's hull): its reach rounded up, its
+# height rounded down. The fingers are boxes, so `finger` and the jaw give their reach.
+reach:
+  body_m: 0.104
+  body_above_tcp_m: 0.134
 calibration:
   source: nominal
   tolerance_m: 0.001

@@ -12,6 +12,12 @@ finger:
   thickness_m: 0.01
   pad_length_m: 0.0375
   pad_width_m: 0.022
+# The 2F-85's follower links stand outboard of its pads (75 mm from the axis open, 53.6 mm is
+# all the pads and fingers' thickness give); measured by `gadp sim check`, rounded up.
+reach:
+  finger_m: 0.075
+  body_m: 0.05  # the 2F-85's base on its adapter
+  body_above_tcp_m: 0.0409
 calibration:
   source: measured
   tolerance_m: 0.001

@@ -18,6 +18,9 @@ pub const FINGERTIP_BELOW_TCP_MAX_M: f64 = 0.05;
 pub const FINGER_DIMENSION_MIN_M: f64 = 0.001;
 /// Largest finger thickness or pad dimension accepted, in metres.
 pub const FINGER_DIMENSION_MAX_M: f64 = 0.10;
+/// Farthest reach of a hand from its tool axis, seen from above, accepted in a profile, in metres:
+/// the widest jaw accepted (`JAW_WIDTH_MAX_MAX_M`) open, with its fingers, stays inside it.
+pub const HAND_REACH_MAX_M: f64 = 0.25;
 /// Tightest calibration tolerance a profile may ask for, in metres (below MuJoCo's geometry
 /// resolution at this scale a check would only measure noise).
 pub const CALIBRATION_TOLERANCE_MIN_M: f64 = 1e-5;

@@ -41,6 +41,27 @@ pub struct FingerGeometry {
     pub pad_width_m: f64,
 }
 
+/// How far the hand reaches out from its tool axis, seen from above with the tool pointing down:
+/// the keep-out boxes of the projection grow by these reaches, so that keeping one point out of
+/// a grown box keeps the whole hand out of the box at any yaw. `gadp sim check` measures them on
+/// the built hand.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct HandReach {
+    /// The farthest point of the fingers (and the links that carry them) from the tool axis at
+    /// any opening, in metres; absent: as `finger` and the jaw give it (fingers built as boxes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = FINGER_DIMENSION_MIN_M, max = HAND_REACH_MAX_M))]
+    pub finger_m: Option<f64>,
+    /// The farthest point of the rest of the hand (its body, the adapter) from the tool axis, in
+    /// metres.
+    #[schemars(range(min = 0.0, max = HAND_REACH_MAX_M))]
+    pub body_m: f64,
+    /// How far that rest lies above the TCP (its lowest point), in metres.
+    #[schemars(range(min = 0.0, max = TCP_LENGTH_MAX_M))]
+    pub body_above_tcp_m: f64,
+}
+
 /// Where the mapping's numbers come from and how closely a simulator check must match them.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -112,6 +133,10 @@ pub struct GripperProfile {
     pub fingertip_below_tcp_m: f64,
     /// Finger geometry for the simulator.
     pub finger: FingerGeometry,
+    /// The hand's reach from its tool axis (absent: the fingers' as `finger` and the jaw give
+    /// it, `footprint_radius_m`, and the hand's body is not kept out of keep-out boxes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reach: Option<HandReach>,
     /// Calibration provenance and tolerance.
     #[serde(default)]
     pub calibration: Calibration,
@@ -121,10 +146,21 @@ pub struct GripperProfile {
 pub const IN_MEMORY_SOURCE: &str = "<string>";
 
 impl GripperProfile {
-    /// Radius of the open hand's footprint around the TCP seen from above, in metres: half the
-    /// widest jaw plus a finger's thickness across the jaw, half a pad's width along it.
+    /// Radius of the open fingers' footprint around the TCP seen from above, in metres: the
+    /// stated `reach.finger_m`, else half the widest jaw plus a finger's thickness across the
+    /// jaw, half a pad's width along it.
     pub fn footprint_radius_m(&self) -> f64 {
-        (self.max_width_m / 2.0 + self.finger.thickness_m).hypot(self.finger.pad_width_m / 2.0)
+        match self.reach.as_ref().and_then(|r| r.finger_m) {
+            Some(reach) => reach,
+            None => (self.max_width_m / 2.0 + self.finger.thickness_m)
+                .hypot(self.finger.pad_width_m / 2.0),
+        }
+    }
+
+    /// The hand's body above the fingers as `(reach from the tool axis, height of its lowest
+    /// point above the TCP)`, in metres, when the profile states it.
+    pub fn body_footprint_m(&self) -> Option<(f64, f64)> {
+        self.reach.as_ref().map(|r| (r.body_m, r.body_above_tcp_m))
     }
 
     /// Reads, parses and validates a profile file.
@@ -199,6 +235,9 @@ impl GripperProfile {
         for (field, value, min, max) in lengths {
             check_range(field, value, min, max)?;
         }
+        if let Some(reach) = &self.reach {
+            self.check_reach(reach)?;
+        }
         if self.min_width_m >= self.max_width_m {
             return Err(RuleViolation::new(
                 "min_width_m",
@@ -224,6 +263,37 @@ impl GripperProfile {
                     "the TCP lies on the pads, so the fingertip cannot reach further below it than \
                      finger.pad_length_m = {}",
                     self.finger.pad_length_m
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_reach(&self, reach: &HandReach) -> Result<(), RuleViolation> {
+        check_range("reach.body_m", reach.body_m, 0.0, HAND_REACH_MAX_M)?;
+        check_range(
+            "reach.body_above_tcp_m",
+            reach.body_above_tcp_m,
+            0.0,
+            self.tcp_length_m,
+        )?;
+        let Some(finger) = reach.finger_m else {
+            return Ok(());
+        };
+        check_range(
+            "reach.finger_m",
+            finger,
+            FINGER_DIMENSION_MIN_M,
+            HAND_REACH_MAX_M,
+        )?;
+        // The pads' inner faces stand half the opening from the axis: the fingers reach further.
+        if finger < self.max_width_m / 2.0 {
+            return Err(RuleViolation::new(
+                "reach.finger_m",
+                finger,
+                format!(
+                    "the open pads alone stand max_width_m / 2 = {} from the tool axis",
+                    self.max_width_m / 2.0
                 ),
             ));
         }

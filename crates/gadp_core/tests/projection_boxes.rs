@@ -230,8 +230,10 @@ proptest! {
 
 #[test]
 fn a_keepout_box_flush_with_a_workspace_wall_stays_feasible() {
-    // Found by review: hi == lo on a band made the chain solver report a false infeasible.
-    let g = profile("G0");
+    // Found by review: hi == lo on a band made the chain solver report a false infeasible. The
+    // fingers alone: the hand's body, 10 cm wide, would not fit between box and wall.
+    let mut g = profile("G0");
+    g.reach = None;
     let wall = 0.344_032_280_245_574_03;
     let c = SafetyConstraints {
         workspace_min: Some([wall, -1.0, -1.0]),
@@ -281,6 +283,80 @@ fn the_fingers_stay_out_of_a_box_beside_the_tcp() {
             clear_side || fingertip_z >= b.max[2] + c.eps_safe - 1e-9,
             "{p:?}"
         );
+    }
+}
+
+#[test]
+fn the_hand_body_stays_out_of_a_tall_box_the_fingers_pass() {
+    // A box 30 cm tall beside the descending TCP: the fingers (6.1 cm from the axis) clear it, the
+    // Franka hand's body (10.4 cm from the axis, 13.4 cm above the TCP) would meet it.
+    let g = profile("G0");
+    let (body, above) = g.body_footprint_m().expect("G0 states its body");
+    let b = KeepOutBox {
+        min: [0.0, -0.2, 0.0],
+        max: [0.1, 0.2, 0.3],
+    };
+    let c = constraints(0.05, vec![b]);
+    let gap = (g.footprint_radius_m() + body) / 2.0 + c.eps_safe;
+    let start = Vector3::new(b.min[0] - gap, 0.0, 0.3);
+    let deltas = vec![Vector3::new(0.0, 0.0, -0.05); 3];
+    let out = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+    assert_eq!(out.status, Status::Solved);
+    for p in path(&start, &out.corrected) {
+        let body_clear_side = p.x + body + c.eps_safe <= b.min[0] + 1e-9;
+        assert!(
+            body_clear_side || p.z + above >= b.max[2] + c.eps_safe - 1e-9,
+            "{p:?}"
+        );
+    }
+    // Without the body stated, only the fingers are kept out: the chunk passes unchanged.
+    let mut fingers_only = g.clone();
+    fingers_only.reach = None;
+    let out = project(
+        &fingers_only,
+        &c,
+        Mode::Joint,
+        SolverChoice::Auto,
+        &start,
+        &deltas,
+    );
+    assert_eq!(out.status, Status::Unchanged);
+}
+
+#[test]
+fn a_stated_finger_reach_replaces_the_one_the_boxes_give() {
+    // The 2F-85's follower links reach past its pads: a box the derived footprint passes is kept
+    // the stated reach away.
+    let g = profile("G5");
+    let stated = g.footprint_radius_m();
+    let mut derived = g.clone();
+    derived.reach = None;
+    assert!(stated > derived.footprint_radius_m() + 0.01);
+    let b = KeepOutBox {
+        min: [0.0, -0.05, 0.0],
+        max: [0.1, 0.05, 0.06],
+    };
+    let c = constraints(0.05, vec![b]);
+    let between = (stated + derived.footprint_radius_m()) / 2.0 + c.eps_safe;
+    let start = Vector3::new(b.min[0] - between, 0.0, 0.25);
+    let deltas = vec![Vector3::new(0.0, 0.0, -0.05); 3];
+    let kept = project(&g, &c, Mode::Joint, SolverChoice::Auto, &start, &deltas);
+    let passed = project(
+        &derived,
+        &c,
+        Mode::Joint,
+        SolverChoice::Auto,
+        &start,
+        &deltas,
+    );
+    assert_eq!(
+        (kept.status, passed.status),
+        (Status::Solved, Status::Unchanged)
+    );
+    for p in path(&start, &kept.corrected) {
+        let clear_side = p.x + stated + c.eps_safe <= b.min[0] + 1e-9;
+        let over = p.z - g.fingertip_below_tcp_m >= b.max[2] + c.eps_safe - 1e-9;
+        assert!(clear_side || over, "{p:?}");
     }
 }
 

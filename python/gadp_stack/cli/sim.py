@@ -79,7 +79,7 @@ def check_gripper(given: str) -> GripperCheck:
         return GripperCheck(given, None, None, [], error=str(e))
     tolerance = json.loads(profile.to_json())["calibration"]["tolerance_m"]
     quantities = [
-        CheckedQuantity(m.quantity, m.profile_m, m.measured_m, m.error_m, abs(m.error_m) <= tolerance)
+        CheckedQuantity(m.quantity, m.profile_m, m.measured_m, m.error_m, m.within(tolerance))
         for m in measured
     ]
     return GripperCheck(given, profile.name, tolerance, quantities)

@@ -13,6 +13,7 @@ import numpy as np
 from gadp_stack.core import ACTION_DIM, GripperProfile
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
+from gadp_stack.sim.geometry import geom_points
 from gadp_stack.sim.grippers import build_gripper, lowest_point_z
 from gadp_stack.sim.scene import SceneConfig
 
@@ -35,15 +36,26 @@ SQUEEZE_APPROACH_ACTIONS = 12
 
 @dataclass(frozen=True)
 class Measurement:
-    """One measured quantity beside the profile's value (metres)."""
+    """One measured quantity beside the profile's value (metres). `bound`: `equal` (within the
+    tolerance either way), `at_least` (the profile may state more than the built hand, never less
+    by more than the tolerance: a reach the projection keeps boxes away by), `at_most` (the
+    profile may state less: a height above the TCP)."""
 
     quantity: str
     profile_m: float
     measured_m: float
+    bound: str = "equal"
 
     @property
     def error_m(self) -> float:
         return self.measured_m - self.profile_m
+
+    def within(self, tolerance_m: float) -> bool:
+        if self.bound == "at_least":
+            return self.error_m <= tolerance_m
+        if self.bound == "at_most":
+            return self.error_m >= -tolerance_m
+        return abs(self.error_m) <= tolerance_m
 
 
 def calibration_sim(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SCENE) -> PandaSim:
@@ -62,19 +74,45 @@ def measure(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SCENE) -> 
     pads = [g for side in sim.cell.pads for g in side]
     tcp = np.mean([d.geom_xpos[g] for g in pads], axis=0)
     width = sim.jaw_width()
-    reach = max(r for _, _, r in stroke_reach(sim, tcp[2]))
-    return [
-        Measurement("tcp_length_m", profile.tcp_length_m, float(np.dot(tcp - flange, axis))),
+    tcp_length = float(np.dot(tcp - flange, axis))
+    rows = stroke_reach(sim, tcp)
+    measured = [
+        Measurement("tcp_length_m", profile.tcp_length_m, tcp_length),
         Measurement("max_width_m", profile.max_width_m, width),
-        Measurement("fingertip_below_tcp_m", profile.fingertip_below_tcp_m, reach),
+        Measurement("fingertip_below_tcp_m", profile.fingertip_below_tcp_m, max(r.below_m for r in rows)),
+        Measurement("reach.finger_m", profile.footprint_radius_m, max(r.finger_m for r in rows), "at_least"),
     ]
+    body = profile.body_footprint_m
+    if body is not None:
+        measured += [
+            Measurement("reach.body_m", body[0], max(r.body_m for r in rows), "at_least"),
+            Measurement("reach.body_above_tcp_m", body[1], min(r.body_above_m for r in rows), "at_most"),
+        ]
+    return measured
 
 
-def stroke_reach(sim: PandaSim, tcp_z: float) -> list[tuple[float, float, float]]:
-    """`(stroke fraction, jaw width, reach)` over the stroke, open to closed, in free space: the
-    reach is how far the lowest finger point lies below the open hand's TCP. The profile's
-    `fingertip_below_tcp_m` is the deepest of them, the point the projection keeps above the table."""
+@dataclass(frozen=True)
+class StrokeSample:
+    """The hand at one opening, in free space, against the open hand's TCP (metres): the lowest
+    finger point's depth below it, the fingers' and the rest of the hand's farthest points from
+    the tool axis, and the height of the rest's lowest point above the TCP."""
+
+    fraction: float
+    width_m: float
+    below_m: float
+    finger_m: float
+    body_m: float
+    body_above_m: float
+
+
+def stroke_reach(sim: PandaSim, tcp: np.ndarray) -> list[StrokeSample]:
+    """The hand over its stroke, open to closed, in free space, the tool pointing down (its axis
+    vertical through `tcp`, the open hand's TCP). The profile's `fingertip_below_tcp_m` is the
+    deepest finger point, the point the projection keeps above the table; its `reach` the farthest
+    points from the axis, by which the projection grows keep-out boxes."""
     m, d = sim.model, sim.data
+    fingers = set(sim.cell.finger_geoms)
+    body = [g for g in sorted(sim.cell.gripper_geoms) if g not in fingers]
     rows = []
     for fraction in STROKE_FRACTIONS:
         d.ctrl[sim.cell.actuator_id] = sim.gripper.ctrl_open + fraction * (
@@ -83,7 +121,21 @@ def stroke_reach(sim: PandaSim, tcp_z: float) -> list[tuple[float, float, float]
         for _ in range(STROKE_SETTLE_TICKS):
             sim.hold_tick()
         lowest = min(lowest_point_z(m, d, g) for g in sim.cell.finger_geoms)
-        rows.append((fraction, sim.jaw_width(), float(tcp_z - lowest)))
+
+        def points(geoms: list[int]) -> np.ndarray:
+            return np.vstack([geom_points(m, d, g) for g in geoms]) - tcp
+
+        finger_points, body_points = points(sorted(fingers)), points(body)
+        rows.append(
+            StrokeSample(
+                fraction,
+                sim.jaw_width(),
+                float(tcp[2] - lowest),
+                float(np.hypot(finger_points[:, 0], finger_points[:, 1]).max()),
+                float(np.hypot(body_points[:, 0], body_points[:, 1]).max()),
+                float(body_points[:, 2].min()),
+            )
+        )
     return rows
 
 
@@ -131,7 +183,7 @@ def tolerance_m(profile: GripperProfile) -> float:
 def mismatches(profile: GripperProfile, measurements: list[Measurement]) -> list[Measurement]:
     """The measurements that differ from the profile by more than its calibration tolerance."""
     tolerance = tolerance_m(profile)
-    return [m for m in measurements if abs(m.error_m) > tolerance]
+    return [m for m in measurements if not m.within(tolerance)]
 
 
 class BuildMismatchError(ValueError):
@@ -169,6 +221,6 @@ def verify_build(profile: GripperProfile, scene: SceneConfig, source: str | None
     build_gripper(profile, scene.fingertip_reach_error_m)  # refuses a pad shortened to nothing
     tolerance = tolerance_m(profile)
     for m in measure(profile):
-        if abs(m.error_m) > tolerance:
+        if not m.within(tolerance):
             name = f"{profile.name} ({profile.id}{', ' + source if source else ''})"
             raise BuildMismatchError(name, m.quantity, m.profile_m, m.measured_m, tolerance)

@@ -59,6 +59,17 @@ def mesh_lowest_z(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
     return float((m.mesh_vert[start : start + count] @ rot[2]).min() + d.geom_xpos[g][2])
 
 
+def geom_points(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> np.ndarray:
+    """`(k, 3)` world points whose convex hull holds geom `g`: a mesh's vertices (its convex hull is
+    what MuJoCo collides with), any other geom's oriented bounding box corners (exact for boxes)."""
+    rot = d.geom_xmat[g].reshape(3, 3)
+    if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+        start, count = m.mesh_vertadr[m.geom_dataid[g]], m.mesh_vertnum[m.geom_dataid[g]]
+        return m.mesh_vert[start : start + count] @ rot.T + d.geom_xpos[g]
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=float)
+    return d.geom_xpos[g] + (m.geom_aabb[g, :3] + signs * m.geom_aabb[g, 3:]) @ rot.T
+
+
 def bin_surfaces(m: mujoco.MjModel, bin_body: int) -> np.ndarray:
     """Rows `(x0, y0, x1, y1, top_z)` of the horizontal surfaces a finger can be above: the bin's
     floor and walls (world frame, from the compiled boxes); the table top elsewhere."""

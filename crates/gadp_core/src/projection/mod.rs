@@ -29,7 +29,7 @@ use std::str::FromStr;
 
 use nalgebra::Vector3;
 
-use crate::constraints::SafetyConstraints;
+use crate::constraints::{KeepOutBox, SafetyConstraints};
 use crate::error::ProjectionError;
 use crate::limits::{COORDINATE_LIMIT_M, FEASIBILITY_TOLERANCE_M, MAX_HORIZON, VERIFY_TOLERANCE_M};
 use crate::profile::GripperProfile;
@@ -160,16 +160,34 @@ pub struct Projector {
     qp: Option<QpCache>,
 }
 
-/// Keep-out boxes grown horizontally by the radius of the open hand's footprint, so that
-/// protecting the one fingertip point keeps both fingers out of a box at any yaw.
+/// Keep-out boxes grown horizontally by the open fingers' footprint radius, so that protecting
+/// the one fingertip point keeps both fingers out of a box at any yaw; and, where the profile
+/// states the hand's body, each box once more grown by the body's reach and lowered so that the
+/// fingertip point's bound keeps the body's lowest point (that far above the TCP) out of it.
 fn with_hand_footprint(mut c: SafetyConstraints, profile: &GripperProfile) -> SafetyConstraints {
-    let radius = profile.footprint_radius_m();
-    for b in &mut c.keepout_boxes {
+    let grown = |b: &KeepOutBox, radius: f64, lower: f64| {
+        let mut g = *b;
         for a in 0..2 {
-            b.min[a] -= radius;
-            b.max[a] += radius;
+            g.min[a] -= radius;
+            g.max[a] += radius;
         }
+        g.min[2] -= lower;
+        g.max[2] -= lower;
+        g
+    };
+    let fingers = profile.footprint_radius_m();
+    let mut boxes: Vec<KeepOutBox> = c
+        .keepout_boxes
+        .iter()
+        .map(|b| grown(b, fingers, 0.0))
+        .collect();
+    if let Some((body, above_tcp)) = profile.body_footprint_m() {
+        // The fingertip point lies `fingertip_below_tcp_m` under the TCP, the body's lowest point
+        // `above_tcp` over it: the box moves down by their sum.
+        let lower = above_tcp + profile.fingertip_below_tcp_m;
+        boxes.extend(c.keepout_boxes.iter().map(|b| grown(b, body, lower)));
     }
+    c.keepout_boxes = boxes;
     c
 }
 

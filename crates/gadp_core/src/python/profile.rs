@@ -62,6 +62,18 @@ impl PyGripperProfile {
     fn fingertip_below_tcp_m(&self) -> f64 {
         self.inner.fingertip_below_tcp_m
     }
+    /// Radius of the open fingers' footprint around the tool axis (stated or derived), in metres:
+    /// the projection grows keep-out boxes by it.
+    #[getter]
+    fn footprint_radius_m(&self) -> f64 {
+        self.inner.footprint_radius_m()
+    }
+    /// `(reach from the tool axis, height above the TCP)` of the hand's body, in metres, when the
+    /// profile states its `reach`.
+    #[getter]
+    fn body_footprint_m(&self) -> Option<(f64, f64)> {
+        self.inner.body_footprint_m()
+    }
     /// Content id `name@hash`: chunks carry it, and the scheduler refuses chunks for another.
     #[getter]
     fn id(&self) -> String {
