@@ -291,11 +291,30 @@ def test_the_grasp_descent_is_recorded_and_refused_where_no_projection_certifies
         protocol_for(spec(off, grasp_descent=True))
 
 
+def test_the_held_width_cap_is_the_training_objects_widest_and_needs_the_extended_mapping(tmp_path):
+    path = checkpoint(tmp_path)
+    plain, capped = protocol_for(spec(path)), protocol_for(spec(path, cap_held_width=True))
+    # The record's one training object is the 5 cm block.
+    assert plain["held_width_cap_m"] is None and capped == {**plain, "held_width_cap_m": pytest.approx(0.05)}
+    assert "at most 50 mm" in protocol_header(capped) and "at most" not in protocol_header(plain)
+    with pytest.raises(EvaluationError, match="--cap-held-width with --no-extended-mapping"):
+        spec(path, cap_held_width=True, extended_mapping=False)
+    with pytest.raises(EvaluationError, match="--cap-held-width holds the extended mapping"):
+        protocol_for(spec(path, cap_held_width=True, ablation="no-mapping"))
+
+
+def test_a_version_6_record_ran_without_the_held_width_cap(tmp_path):
+    now = protocol_for(spec(checkpoint(tmp_path)))
+    version_6 = {k: v for k, v in now.items() if k != "held_width_cap_m"} | {"schema_version": 6}
+    assert protocol_differences(version_6, now) == []
+    assert protocol_differences(version_6, {**now, "held_width_cap_m": 0.05}) == ["held_width_cap_m"]
+
+
 def test_a_version_4_record_ran_without_the_grasp_descent(tmp_path):
     now = protocol_for(spec(checkpoint(tmp_path)))
-    version_4 = {k: v for k, v in now.items() if k not in ("grasp_descent", "left_out")} | {
-        "schema_version": 4
-    }
+    version_4 = {
+        k: v for k, v in now.items() if k not in ("grasp_descent", "left_out", "held_width_cap_m")
+    } | {"schema_version": 4}
     assert protocol_differences(version_4, now) == []
     assert protocol_differences(version_4, {**now, "grasp_descent": True}) == ["grasp_descent"]
 

@@ -117,6 +117,12 @@ def _add_policy_args(ev: argparse.ArgumentParser) -> None:
         help="before the jaw first closes, lower the open jaw to 3 mm above the safety projection's "
         "floor, the step certified by the projection (beyond the paper; the projection must be on)",
     )
+    ev.add_argument(
+        "--cap-held-width",
+        action="store_true",
+        help="while the jaw is closed, the policy reads its width as at most the widest object the "
+        "checkpoint's record says it was trained on (beyond the paper; needs the extended mapping)",
+    )
 
 
 def _add_run_args(ev: argparse.ArgumentParser) -> None:
@@ -168,6 +174,7 @@ def spec_from(args: argparse.Namespace, device: str) -> EvalSpec:
         extended_mapping=args.extended_mapping,
         align_jaw=args.align_jaw,
         grasp_descent=args.grasp_descent,
+        cap_held_width=args.cap_held_width,
         errors=BuildErrors(
             tcp_length_m=args.calibration_error_mm / 1e3,
             table_height_m=args.table_height_error_mm / 1e3,
@@ -233,6 +240,7 @@ MATRIX_SETS = (
     "no_wrist_self_filter",
     "align_jaw",
     "grasp_descent",
+    "cap_held_width",
     "calibration_error_mm",
     "table_height_error_mm",
     "fingertip_reach_error_mm",

@@ -116,6 +116,11 @@ def _checked_config(spec: EvalSpec) -> PolicyConfig:
         raise EvaluationError(
             f"--grasp-descent is certified by the safety projection: {checkpoint} was trained with it off"
         )
+    if spec.cap_held_width and not extended_mapping_applies(cfg, spec.wrist_self_filter):
+        raise EvaluationError(
+            f"--cap-held-width holds the extended mapping's closed-jaw width reading: method {cfg.method}, "
+            f"ablation {spec.ablation} runs without it"
+        )
     if ABLATIONS[spec.ablation].needs_rgb_checkpoint and cfg.wrist_input != "rgb":
         raise EvaluationError(
             f"--ablation no-gstar needs a checkpoint trained on wrist RGB; {checkpoint} reads "
@@ -194,6 +199,7 @@ def protocol_for(spec: EvalSpec) -> dict:
         "extended_mapping": extended_mapping,
         "align_jaw": spec.align_jaw,
         "grasp_descent": spec.grasp_descent,
+        "held_width_cap_m": _held_width_cap(spec),
         "left_out": left_out_cells(spec),
         "device": spec.device,
     }
@@ -260,6 +266,19 @@ def _init(spec: EvalSpec, extended_mapping: bool) -> None:
         _worker.update(init_error=f"{type(e).__name__}: {e}")
 
 
+def _held_width_cap(spec: EvalSpec) -> float | None:
+    """The closed jaw's width cap in metres with `--cap-held-width` (from the checkpoint's training
+    objects), else None."""
+    if not spec.cap_held_width:
+        return None
+    from gadp_stack.policy.held_width import HeldWidthError, held_width_cap_m
+
+    try:
+        return held_width_cap_m(spec.checkpoint)
+    except HeldWidthError as e:
+        raise EvaluationError(f"--cap-held-width: {e}") from e
+
+
 def _runner(spec: EvalSpec, extended_mapping: bool):
     from gadp_stack.torch_runtime import torch
 
@@ -274,7 +293,9 @@ def _runner(spec: EvalSpec, extended_mapping: bool):
     pipeline = ObservationPipeline(
         policy.cfg, GraspPredictor(GGCNN_WEIGHTS) if policy.cfg.use_gstar else None
     )
-    return PolicyRunner(policy, pipeline, extended_mapping, spec.align_jaw, spec.grasp_descent)
+    return PolicyRunner(
+        policy, pipeline, extended_mapping, spec.align_jaw, spec.grasp_descent, _held_width_cap(spec)
+    )
 
 
 def ablated_config(
@@ -447,6 +468,9 @@ def protocol_header(protocol: dict) -> str:
         calibration += "; jaw turned to the object's narrowest yaw before it closes"
     if p["grasp_descent"]:
         calibration += "; open jaw lowered to 3 mm above the projection's floor before it closes"
+    if p["held_width_cap_m"] is not None:
+        cap_mm = 1e3 * p["held_width_cap_m"]
+        calibration += f"; closed jaw's width read as at most {cap_mm:g} mm (the training objects' widest)"
     for c in p["left_out"]:
         calibration += f"; left out: {c['gripper']} x {c['object']} ({c['reason']})"
     grippers, objects = (

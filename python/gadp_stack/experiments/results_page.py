@@ -248,6 +248,7 @@ def _nominal(p: dict) -> bool:
         and p.get("projection_steps_override") is None
         and not p.get("align_jaw")  # beyond the paper's fixed tool orientation: a variant too
         and not p.get("grasp_descent")  # beyond the paper's learned descent: a variant too
+        and p.get("held_width_cap_m") is None  # beyond the paper's width mapping: a variant too
     )
 
 

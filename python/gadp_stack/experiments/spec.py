@@ -95,6 +95,7 @@ class EvalSpec:
     extended_mapping: bool | None = None
     align_jaw: bool = False
     grasp_descent: bool = False
+    cap_held_width: bool = False
     errors: BuildErrors = field(default_factory=BuildErrors)
     videos: int = 0
     device: str = "cpu"
@@ -135,6 +136,11 @@ class EvalSpec:
             out.append(
                 f"--grasp-descent with --ablation {self.ablation}: the descent is certified by the "
                 "safety projection, which that ablation turns off"
+            )
+        if self.cap_held_width and self.extended_mapping is False:
+            out.append(
+                "--cap-held-width with --no-extended-mapping: the cap holds the extended mapping's "
+                "closed-jaw width reading"
             )
         out += self.errors.refusals()
         if not self.wrist_self_filter:

@@ -17,13 +17,17 @@ def wrist_depth(depth: np.ndarray, mapping: GripperMapping) -> np.ndarray:
     return shifted_depth(depth, -mapping.height_offset_m)
 
 
-def closed_jaw_state(state: np.ndarray, proprio: np.ndarray, closed: bool) -> np.ndarray:
+def closed_jaw_state(
+    state: np.ndarray, proprio: np.ndarray, closed: bool, held_width_cap_m: float | None = None
+) -> np.ndarray:
     """The mapped `state` with the jaw's width read unscaled from `proprio` while the jaw is commanded
     closed: closed on an object it measures that object's width, which G0 would measure too. While
     the jaw still moves, the policy's hold (`GADPPolicy._normalized_state`) keeps that reading
-    inside G0's range."""
+    inside G0's range. With `held_width_cap_m` (`policy/held_width.py`), a closed reading wider than
+    it reads as the cap."""
     if not closed:
         return state
     out = state.copy()
-    out[PROPRIO_WIDTH_COLUMN] = proprio[PROPRIO_WIDTH_COLUMN]
+    width = proprio[PROPRIO_WIDTH_COLUMN]
+    out[PROPRIO_WIDTH_COLUMN] = width if held_width_cap_m is None else min(width, held_width_cap_m)
     return out

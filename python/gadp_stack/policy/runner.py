@@ -30,7 +30,8 @@ class PolicyRunner:
     `align_jaw` turns the tool until the object at G*'s centre is narrowest across the jaw, before
     the jaw closes (`jaw_alignment`); the emulator must turn the tool (`SimConfig.tool_yaw`).
     `grasp_descent` lowers the open jaw to just above the projection's floor before it first
-    closes (`grasp_descent`)."""
+    closes (`grasp_descent`). `held_width_cap_m` holds the closed jaw's width reading to at most it
+    (`held_width`); it needs the extended mapping, whose reading it holds."""
 
     def __init__(
         self,
@@ -39,6 +40,7 @@ class PolicyRunner:
         extended_mapping: bool = False,
         align_jaw: bool = False,
         grasp_descent: bool = False,
+        held_width_cap_m: float | None = None,
     ) -> None:
         self.policy = policy
         self.cfg = policy.cfg
@@ -51,7 +53,12 @@ class PolicyRunner:
             )
         if grasp_descent and not policy.cfg.projection.enabled:
             raise ValueError("the grasp descent is certified by the safety projection: it needs it on")
+        if held_width_cap_m is not None and not extended_mapping:
+            raise ValueError(
+                "the held-width cap holds the extended mapping's closed-jaw reading: it needs it on"
+            )
         self.extended_mapping = extended_mapping
+        self.held_width_cap_m = held_width_cap_m
         self.align_jaw = align_jaw
         self.grasp_descent = grasp_descent
         self.base = GripperProfile.load(BASE_GRIPPER)
@@ -72,7 +79,7 @@ class PolicyRunner:
         wrist_depth = obs.wrist_depth
         if self.extended_mapping:
             wrist_depth = extended_mapping.wrist_depth(wrist_depth, mapping)
-            state = extended_mapping.closed_jaw_state(state, obs.proprio, closed)
+            state = extended_mapping.closed_jaw_state(state, obs.proprio, closed, self.held_width_cap_m)
         quality = None
         if alignment is not None:
             quality = self.pipeline.grasp.quality(wrist_depth)

@@ -16,6 +16,7 @@ from gadp_stack.core import GripperMapping, GripperProfile, ProfileError, Projec
 from gadp_stack.paths import BASE_GRIPPER
 from gadp_stack.policy import extended_mapping
 from gadp_stack.policy.grasp_descent import GraspDescent
+from gadp_stack.policy.held_width import held_width_cap_m
 from gadp_stack.stack.node import Node
 
 POLL_S = 0.002
@@ -36,6 +37,9 @@ class PolicyNode(Node):
         self.policy = load_policy(profile.checkpoint_path)
         check_stack_checkpoint(profile, self.policy.cfg)  # where it is loaded: a G* checkpoint
         self.cfg = self.policy.cfg
+        self.held_width_cap_m = (
+            held_width_cap_m(profile.checkpoint_path) if profile.spec.mapping.cap_held_width else None
+        )
         self.base = GripperProfile.load(BASE_GRIPPER)
         self.observations = self.inbox("observations")
         self.status: msg.ControllerStatus | None = None
@@ -130,7 +134,7 @@ class PolicyNode(Node):
         rows = o.proprio.numpy().reshape(1, 7).astype(np.float64)
         state = (self.mapping.map_proprio(rows) if self.cfg.use_mapping else rows).astype(np.float32)[0]
         if self.spec.mapping.extended:
-            state = extended_mapping.closed_jaw_state(state, rows[0], o.gripper_closed)
+            state = extended_mapping.closed_jaw_state(state, rows[0], o.gripper_closed, self.held_width_cap_m)
         return o.points.numpy(), state, o.grasp_map.numpy()
 
     def _absorb(self, received_at: float, o: msg.Observation) -> None:

@@ -161,6 +161,11 @@ class MappingSettings(_Strict):
         description="also map the wrist camera's view and the closed jaw's width (false: the paper's "
         "height and width mapping alone)",
     )
+    cap_held_width: bool = Field(
+        default=False,
+        description="read the closed jaw's width as at most the widest object the checkpoint's record "
+        "says it was trained on (`gadp eval --cap-held-width`, policy/held_width.py; needs extended)",
+    )
 
 
 class GraspSettings(_Strict):
@@ -287,6 +292,11 @@ class LaunchProfile(_Strict):
             raise ValueError(
                 "grasp.descent = true with projection.enabled = false: the descent is certified by "
                 "the safety projection"
+            )
+        if self.mapping.cap_held_width and not self.mapping.extended:
+            raise ValueError(
+                "mapping.cap_held_width = true with mapping.extended = false: the cap holds the extended "
+                "mapping's closed-jaw width reading"
             )
         return self
 
@@ -422,6 +432,13 @@ def check_stack_checkpoint(profile: ResolvedProfile, cfg: PolicyConfig | None = 
             "the checkpoint runs without the gripper mapping: nothing to extend",
             given,
         )
+    if profile.spec.mapping.cap_held_width:
+        from gadp_stack.policy.held_width import HeldWidthError, held_width_cap_m
+
+        try:
+            held_width_cap_m(profile.checkpoint_path)
+        except HeldWidthError as e:
+            raise LaunchProfileError(file, "mapping.cap_held_width", str(e), given) from e
 
 
 def json_schema() -> dict:
