@@ -338,6 +338,32 @@ def test_the_extended_mapping_is_refused_for_a_checkpoint_without_the_mapping(tm
     check_stack_checkpoint(load_profile(tmp_path / "paper.yaml"), unmapped)
 
 
+def test_the_held_width_cap_needs_training_objects_in_the_checkpoint_s_record(tmp_path):
+    """`mapping.cap_held_width` takes the cap from the record's training objects: a record without
+    them is refused naming the key, where the checkpoint is read; the shipped one caps at 5 cm."""
+    from gadp_stack.policy.checkpoint import save_policy
+    from gadp_stack.policy.held_width import held_width_cap_m
+    from gadp_stack.policy.policy import GADPPolicy
+    from tiny_policy import TINY
+
+    save_policy(GADPPolicy(TINY), tmp_path / "bare.safetensors", {"training_data": []})
+    raw = {
+        "name": "capped",
+        "gripper": "G0",
+        "ggcnn": str(REPO_ROOT / "models" / "ggcnn" / "ggcnn.safetensors"),
+        "mapping": {"cap_held_width": True},
+    }
+    (tmp_path / "bare.yaml").write_text(yaml.safe_dump({**raw, "checkpoint": "bare.safetensors"}))
+    with pytest.raises(LaunchProfileError, match="lists no training object") as info:
+        check_stack_checkpoint(load_profile(tmp_path / "bare.yaml"))
+    assert info.value.key == "mapping.cap_held_width"
+    shipped = str(REPO_ROOT / "models" / "policy" / "cpu.safetensors")
+    (tmp_path / "shipped.yaml").write_text(yaml.safe_dump({**raw, "checkpoint": shipped}))
+    profile = load_profile(tmp_path / "shipped.yaml")
+    check_stack_checkpoint(profile)
+    assert held_width_cap_m(profile.checkpoint_path) == pytest.approx(0.05)
+
+
 def test_the_shipped_profiles_run_the_extended_mapping_as_gadp_eval_does():
     for name in ("sim.yaml", "multihost.yaml"):
         assert load_profile(REPO_ROOT / "configs" / "profiles" / name).spec.mapping.extended
