@@ -92,13 +92,23 @@ class GADPPolicy(torch.nn.Module):
         w = PROPRIO_WIDTH_COLUMN
         return torch.cat([x[..., :w], x[..., w : w + 1].clamp(-1.0, 1.0), x[..., w + 1 :]], dim=-1)
 
-    def loss(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
+    def loss(
+        self, batch: dict[str, torch.Tensor], noise: torch.Tensor | None = None, t: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """The denoising loss of a batch; `noise` and timesteps `t` are drawn here unless given (a
+        data-parallel rank is given its rows of the global batch's, `training/distributed.py`)."""
         cond = self.encode(batch["points"], batch["state"], batch["map"])
         clean = self.action_norm.normalize(batch["action"])
-        noise = torch.randn_like(clean)
-        t = torch.randint(0, self.cfg.train_timesteps, (clean.shape[0],), device=clean.device)
+        noise, t = draw_noise(clean, self.cfg.train_timesteps) if noise is None else (noise, t)
         noisy = self.scheduler.add_noise(clean, noise, t)
         return torch.nn.functional.mse_loss(self.unet(noisy, t, cond), clean)
+
+
+def draw_noise(clean: torch.Tensor, train_timesteps: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """A batch's diffusion noise and timesteps from the global generator, in this order."""
+    noise = torch.randn_like(clean)
+    t = torch.randint(0, train_timesteps, (clean.shape[0],), device=clean.device)
+    return noise, t
 
 
 @dataclass

@@ -20,9 +20,11 @@ from gadp_stack.paths import GGCNN_WEIGHTS
 from gadp_stack.policy.checkpoint import save_policy
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.observation import ObservationPipeline
-from gadp_stack.policy.policy import GADPPolicy
+from gadp_stack.policy.policy import GADPPolicy, draw_noise
 from gadp_stack.progress import training_columns
 from gadp_stack.torch_runtime import torch
+from gadp_stack.training import distributed
+from gadp_stack.training.distributed import BatchLoss, DistributedError, Ranks
 from gadp_stack.training.policy_data import DemoDataset, provenance, shift_clouds
 
 WARMUP_FRACTION = 0.05
@@ -80,9 +82,10 @@ class TrainConfig:
         }
 
 
-def _check_can_start(run: TrainConfig) -> None:
+def _check_can_start(run: TrainConfig, ranks: Ranks) -> None:
     """Refuses to replace a finished checkpoint unless `fresh`, and any dataset that cannot be
-    opened (every one is checked before any is loaded); then discards the state when `fresh`."""
+    opened (every one is checked before any is loaded); then the main rank discards the state when
+    `fresh`."""
     if run.out.exists() and not run.state_file.exists() and not run.fresh:
         raise TrainingRefused(
             f"{run.out} exists and no unfinished run of it ({run.state_file.name}) is there to resume; "
@@ -93,7 +96,7 @@ def _check_can_start(run: TrainConfig) -> None:
             open_dataset(path)
     except ValueError as e:
         raise TrainingRefused(str(e)) from e
-    if run.fresh:
+    if run.fresh and ranks.main:
         run.state_file.unlink(missing_ok=True)
 
 
@@ -157,14 +160,33 @@ def train(cfg: PolicyConfig, run: TrainConfig, device: torch.device | None = Non
     beside `run.out` every `STATE_EVERY_STEPS` steps (only the same run); `run.fresh` discards that
     state instead. A finished run removes its state, so a checkpoint at `out` without one is
     finished: it is replaced only when `fresh` (the default `out` of `gadp train` is the shipped
-    checkpoint)."""
-    _check_can_start(run)
+    checkpoint). Under torchrun it trains data-parallel (`training/distributed.py`)."""
+    ranks = distributed.from_environment()
+    try:
+        ranks.rows(run.batch)
+    except DistributedError as e:
+        raise TrainingRefused(str(e)) from e
+    device = distributed.rank_device(ranks, device or torch.device("cpu"))
+    distributed.start(ranks, device)
+    try:
+        return _train(cfg, run, device, ranks)
+    finally:
+        distributed.stop(ranks)
+
+
+def _train(cfg: PolicyConfig, run: TrainConfig, device: torch.device, ranks: Ranks) -> dict:
+    _check_can_start(run, ranks)
+    distributed.barrier(ranks)  # the main rank has discarded a state it was told to
     torch.manual_seed(run.seed)
     np.random.seed(run.seed)
-    device = device or torch.device("cpu")
     autocast = device.type == "cuda" and run.mixed_precision
     pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
-    dataset = DemoDataset(list(run.data), cfg, pipeline)
+    # The main rank computes and caches G* beside the datasets; the others then read the cache.
+    if ranks.main:
+        dataset = DemoDataset(list(run.data), cfg, pipeline)
+    distributed.barrier(ranks)
+    if not ranks.main:
+        dataset = DemoDataset(list(run.data), cfg, pipeline)
     if len(dataset) < run.batch:
         raise TrainingRefused(
             f"{list(run.data)}: {len(dataset)} training samples, fewer than one batch of {run.batch}"
@@ -177,7 +199,7 @@ def train(cfg: PolicyConfig, run: TrainConfig, device: torch.device | None = Non
     identity = run.identity(cfg, len(dataset))
     step = trainer.resume(run.state_file, identity, device)
     t0 = time.time()
-    losses = _optimise(trainer, dataset, run, (step, identity), (device, autocast))
+    losses = _optimise(trainer, dataset, run, (step, identity), (device, autocast), ranks)
     record = {
         "command": run.command,
         "data": [str(p) for p in run.data],
@@ -190,15 +212,18 @@ def train(cfg: PolicyConfig, run: TrainConfig, device: torch.device | None = Non
         "final_loss_mean_last_100": float(np.mean(losses[-100:])) if losses else None,
         "train_seconds_this_run": round(time.time() - t0, 1),
         "device": str(device),
+        "ranks": ranks.world,
         "mixed_precision": "bfloat16 autocast" if autocast else "off",
         "torch": torch.__version__,
     }
     trainer.ema.copy_to(policy.parameters())
-    save_policy(policy.cpu(), run.out, record)
-    run.out.with_suffix(".json").write_text(
-        json.dumps({"config": json.loads(cfg.to_json()), "record": record}, indent=2) + "\n"
-    )
-    run.state_file.unlink(missing_ok=True)
+    if ranks.main:
+        save_policy(policy.cpu(), run.out, record)
+        run.out.with_suffix(".json").write_text(
+            json.dumps({"config": json.loads(cfg.to_json()), "record": record}, indent=2) + "\n"
+        )
+        run.state_file.unlink(missing_ok=True)
+    distributed.barrier(ranks)
     return record
 
 
@@ -208,16 +233,24 @@ def _optimise(
     run: TrainConfig,
     start: tuple[int, dict],
     where: tuple[torch.device, bool],
+    ranks: Ranks,
 ) -> list[float]:
     """Steps from `start = (step, identity)` to `run.steps` on `where = (device, autocast)`, saving
-    the state every `STATE_EVERY_STEPS` and at the end; returns this session's losses."""
+    the state every `STATE_EVERY_STEPS` and at the end; returns this session's losses (of the
+    global batch). Each rank builds the whole global batch, its cloud shifts and its noise, then
+    keeps its rows (`Ranks.rows`), so that any number of ranks trains alike."""
     step, identity = start
     device, autocast = where
     policy, cfg = trainer.policy, trainer.policy.cfg
+    rows = ranks.rows(run.batch)
+    model = BatchLoss(policy)
+    if ranks.distributed:
+        ids = [device.index] if device.type == "cuda" else None
+        model = torch.nn.parallel.DistributedDataParallel(model, device_ids=ids)
     loader_gen = torch.Generator().manual_seed(run.seed + step)
     augment_gen = torch.Generator().manual_seed(run.seed + 1 + step)
     losses: list[float] = []
-    with Progress(*training_columns()) as progress:
+    with Progress(*training_columns(), disable=not ranks.main) as progress:
         task = progress.add_task("train policy", total=run.steps, completed=step, loss="")
         while step < run.steps:
             order = torch.randperm(len(dataset), generator=loader_gen)
@@ -225,17 +258,19 @@ def _optimise(
                 b = {key: v.to(device) for key, v in dataset.batch(order[k : k + run.batch]).items()}
                 if cfg.cloud_shift_m > 0:
                     b["points"] = shift_clouds(b["points"], cfg.cloud_shift_m, augment_gen)
+                noise, t = draw_noise(torch.zeros_like(b["action"]), cfg.train_timesteps)
+                mine = {key: v[rows] for key, v in b.items()}
                 with torch.autocast("cuda", dtype=torch.bfloat16, enabled=autocast):
-                    loss = policy.loss(b)
+                    loss = model(mine, noise[rows], t[rows])
                 trainer.opt.zero_grad()
                 loss.backward()
                 trainer.opt.step()
                 trainer.sched.step()
                 trainer.ema.step(policy.parameters())
                 step += 1
-                losses.append(loss.item())
+                losses.append(distributed.mean_over_ranks(ranks, loss))
                 progress.update(task, completed=step, loss=f"loss {np.mean(losses[-50:]):.4f}")
-                if step % STATE_EVERY_STEPS == 0 or step == run.steps:
+                if ranks.main and (step % STATE_EVERY_STEPS == 0 or step == run.steps):
                     trainer.save(run.state_file, identity, step)
                 if step >= run.steps:
                     break
