@@ -2,6 +2,7 @@
 weights one process trains on the same global batch, and torchrun's variables are read strictly."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -53,7 +54,13 @@ def test_two_ranks_train_the_weights_one_process_trains(tmp_path):
     one, two, other = (tmp_path / f"{n}.safetensors" for n in ("one", "two", "other-seed"))
     _run([sys.executable, *train, "--out", str(one)])
     torchrun = [sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2"]
-    _run([*torchrun, *train, "--out", str(two)])
+    # On a copy without G*'s cache: rank 0 computes it while the other waits, then reads it.
+    fresh = tmp_path / "fresh.zarr"
+    shutil.copytree(data, fresh)
+    assert not list(tmp_path.glob(".fresh.zarr.gstar-*"))
+    fresh_train = [a if a != str(data) else str(fresh) for a in train]
+    _run([*torchrun, *fresh_train, "--out", str(two)])
+    assert len(list(tmp_path.glob(".fresh.zarr.gstar-*.npy"))) == 1
     _run([sys.executable, *train[:-1], "4", "--out", str(other)])
     a, b, c = load_file(one), load_file(two), load_file(other)
     assert a.keys() == b.keys() and len(a) > 10
@@ -69,7 +76,7 @@ def test_two_ranks_train_the_weights_one_process_trains(tmp_path):
     # Four steps with another seed's noise and batches move weights hundreds of such steps.
     assert max(steps_apart(a[k], c[k]) for k in a) > 100.0
     records = [json.loads(p.with_suffix(".json").read_text())["record"] for p in (one, two)]
-    assert [r["ranks"] for r in records] == [1, 2]
+    assert [(r["ranks"], r["batch_per_rank"]) for r in records] == [(1, 8), (2, 4)]
     assert records[0]["final_loss_mean_last_100"] == pytest.approx(
         records[1]["final_loss_mean_last_100"], rel=1e-4
     )

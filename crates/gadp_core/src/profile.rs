@@ -275,8 +275,18 @@ impl GripperProfile {
             "reach.body_above_tcp_m",
             reach.body_above_tcp_m,
             0.0,
-            self.tcp_length_m,
+            TCP_LENGTH_MAX_M,
         )?;
+        if reach.body_above_tcp_m > self.tcp_length_m {
+            return Err(RuleViolation::new(
+                "reach.body_above_tcp_m",
+                reach.body_above_tcp_m,
+                format!(
+                    "the hand's body ends at the flange, tcp_length_m = {} above the TCP",
+                    self.tcp_length_m
+                ),
+            ));
+        }
         let Some(finger) = reach.finger_m else {
             return Ok(());
         };
@@ -286,14 +296,15 @@ impl GripperProfile {
             FINGER_DIMENSION_MIN_M,
             HAND_REACH_MAX_M,
         )?;
-        // The pads' inner faces stand half the opening from the axis: the fingers reach further.
-        if finger < self.max_width_m / 2.0 {
+        // The open fingers' outer faces stand half the opening plus a finger's thickness out.
+        let outer = self.max_width_m / 2.0 + self.finger.thickness_m;
+        if finger < outer {
             return Err(RuleViolation::new(
                 "reach.finger_m",
                 finger,
                 format!(
-                    "the open pads alone stand max_width_m / 2 = {} from the tool axis",
-                    self.max_width_m / 2.0
+                    "the open fingers' outer faces stand max_width_m / 2 + finger.thickness_m \
+                     = {outer} from the tool axis"
                 ),
             ));
         }

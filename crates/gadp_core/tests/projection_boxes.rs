@@ -113,8 +113,10 @@ fn clarabel_retries_the_consistent_faces_when_it_stalls_on_the_per_step_ones() {
     // A case proptest found (projection_boxes.proptest-regressions): with the per-step faces
     // the z bounds are infeasible by 14 um, which the chain solver proves and clarabel cannot
     // (it stops at its iteration limit, the primal residual stalled near 2e-5); both must then
-    // go on to one face for the chunk, where both solve it to the same optimum.
-    let g = profile("G5");
+    // go on to one face for the chunk, where both solve it to the same optimum. Found with the
+    // fingers' footprint the pads give (before G5 stated its reach).
+    let mut g = profile("G5");
+    g.reach = None;
     let b = KeepOutBox {
         min: [0.0, 0.0, 0.048977165211049924],
         max: [0.02, 0.02, 0.0698027110163826],
@@ -309,6 +311,12 @@ fn the_hand_body_stays_out_of_a_tall_box_the_fingers_pass() {
             "{p:?}"
         );
     }
+    // The least correction leaves the last waypoint on a face of the box grown by the body: its
+    // side (the body's reach and eps_safe away; cheaper here) or its top (the body eps_safe over).
+    let last = *path(&start, &out.corrected).last().unwrap();
+    let on_side = (last.x - (b.min[0] - body - c.eps_safe)).abs() < 1e-9;
+    let on_top = (last.z - (b.max[2] + c.eps_safe - above)).abs() < 1e-9;
+    assert!(on_side || on_top, "{last:?}");
     // Without the body stated, only the fingers are kept out: the chunk passes unchanged.
     let mut fingers_only = g.clone();
     fingers_only.reach = None;
@@ -353,6 +361,9 @@ fn a_stated_finger_reach_replaces_the_one_the_boxes_give() {
         (kept.status, passed.status),
         (Status::Solved, Status::Unchanged)
     );
+    let last = *path(&start, &kept.corrected).last().unwrap();
+    let floor = b.max[2] + c.eps_safe + g.fingertip_below_tcp_m;
+    assert!((last.z - floor).abs() < 1e-9, "{last:?}");
     for p in path(&start, &kept.corrected) {
         let clear_side = p.x + stated + c.eps_safe <= b.min[0] + 1e-9;
         let over = p.z - g.fingertip_below_tcp_m >= b.max[2] + c.eps_safe - 1e-9;

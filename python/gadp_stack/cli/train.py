@@ -74,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         os.execve(sys.executable, [sys.executable, "-m", "gadp_stack.cli", *sys.argv[1:]], env)
     from gadp_stack.policy.config import method_config, shipped_checkpoint
     from gadp_stack.torch_runtime import device
+    from gadp_stack.training.distributed import from_environment
     from gadp_stack.training.policy import TrainConfig, TrainingRefused, train
 
     try:
@@ -109,5 +110,6 @@ def run(args: argparse.Namespace) -> int:
     except TrainingRefused as e:
         print(f"refused: {e}", file=sys.stderr)
         return 2
-    print(json.dumps(record, indent=2))
+    if from_environment().main:  # under torchrun, the main rank speaks for the run
+        print(json.dumps(record, indent=2))
     return 0

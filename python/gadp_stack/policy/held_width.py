@@ -6,8 +6,9 @@ Why: the demonstrations show a jaw closed on the block, 5 cm wide, and wider rea
 the jaw opens to release. Closed on a wider object (a 5.9 cm bottle, a 6 cm cup), the extended
 mapping's unscaled reading (`extended_mapping.closed_jaw_state`) shows the policy a release-phase
 width during the carry, and it lowers and opens the hand short of the bin (traced in
-docs/experiments/object-suite.md). A reading at or under the cap is left as it is, so objects no
-wider than the training objects read as before."""
+docs/experiments/object-suite.md). A reading at or under the cap is left as it is: objects narrower
+than the training objects read as before, and the training objects within a fraction of a
+millimetre (G0 reads 48.5 - 50.3 mm closed on the 5 cm block; readings over 50 mm read as 50)."""
 
 from __future__ import annotations
 

@@ -111,6 +111,8 @@ def stroke_reach(sim: PandaSim, tcp: np.ndarray) -> list[StrokeSample]:
     deepest finger point, the point the projection keeps above the table; its `reach` the farthest
     points from the axis, by which the projection grows keep-out boxes."""
     m, d = sim.model, sim.data
+    # The tool axis, from the flange towards the TCP (down at home).
+    axis = d.site_xmat[sim.cell.flange_site].reshape(3, 3)[:, 2].copy()
     fingers = set(sim.cell.finger_geoms)
     body = [g for g in sorted(sim.cell.gripper_geoms) if g not in fingers]
     rows = []
@@ -122,18 +124,22 @@ def stroke_reach(sim: PandaSim, tcp: np.ndarray) -> list[StrokeSample]:
             sim.hold_tick()
         lowest = min(lowest_point_z(m, d, g) for g in sim.cell.finger_geoms)
 
-        def points(geoms: list[int]) -> np.ndarray:
-            return np.vstack([geom_points(m, d, g) for g in geoms]) - tcp
+        def about_axis(geoms: list[int]) -> tuple[np.ndarray, np.ndarray]:
+            """Each point's distance from the tool axis, and its height above the TCP along it."""
+            rel = np.vstack([geom_points(m, d, g) for g in geoms]) - tcp
+            along = rel @ axis
+            return np.linalg.norm(rel - along[:, None] * axis, axis=1), -along
 
-        finger_points, body_points = points(sorted(fingers)), points(body)
+        finger_reach, _ = about_axis(sorted(fingers))
+        body_reach, body_height = about_axis(body)
         rows.append(
             StrokeSample(
                 fraction,
                 sim.jaw_width(),
                 float(tcp[2] - lowest),
-                float(np.hypot(finger_points[:, 0], finger_points[:, 1]).max()),
-                float(np.hypot(body_points[:, 0], body_points[:, 1]).max()),
-                float(body_points[:, 2].min()),
+                float(finger_reach.max()),
+                float(body_reach.max()),
+                float(body_height.min()),
             )
         )
     return rows

@@ -4,7 +4,9 @@ DistributedDataParallel averaging the gradients (gloo on the CPU, NCCL on CUDA; 
 LOCAL_RANK). Every rank draws the whole global batch's diffusion noise, timesteps and cloud shifts
 from the same seeded generators and keeps its rows, so N ranks train the weights one process
 trains on the same global batch, up to the order of the gradient sums. Rank 0 alone writes the
-progress, the saved state and the checkpoint. Without torchrun's variables: one process, as ever."""
+progress, the saved state and the checkpoint, so on several hosts `--out`'s folder and the
+datasets must be on storage every host shares (a rank that finds another step to resume from is
+refused). Without torchrun's variables: one process, as ever."""
 
 from __future__ import annotations
 
@@ -59,8 +61,14 @@ def from_environment(env: Mapping[str, str] = os.environ) -> Ranks:
 
 
 def rank_device(ranks: Ranks, device: torch.device) -> torch.device:
-    """Where this rank trains: CUDA ranks each take their local GPU, CPU ranks share the CPU."""
+    """Where this rank trains: CUDA ranks each take their local GPU, CPU ranks share the CPU. A
+    numbered GPU is refused under torchrun, which gives each rank its own."""
     if ranks.distributed and device.type == "cuda":
+        if device.index is not None:
+            raise DistributedError(
+                f"--device {device}: under torchrun each rank trains on its LOCAL_RANK's GPU; "
+                "pass --device cuda"
+            )
         return torch.device("cuda", ranks.local_rank)
     return device
 
@@ -86,6 +94,17 @@ def mean_over_ranks(ranks: Ranks, value: torch.Tensor) -> float:
     total = value.detach().clone()
     torch.distributed.all_reduce(total)
     return float(total) / ranks.world
+
+
+def same_on_every_rank(ranks: Ranks, value: int) -> bool:
+    """Whether every rank holds the same integer (a resumed step: a rank on a host that does not
+    share `--out`'s folder would start again from 0)."""
+    if not ranks.distributed:
+        return True
+    low, high = torch.tensor([value]), torch.tensor([-value])
+    torch.distributed.all_reduce(low, op=torch.distributed.ReduceOp.MIN)
+    torch.distributed.all_reduce(high, op=torch.distributed.ReduceOp.MIN)
+    return int(low) == value == -int(high)
 
 
 def stop(ranks: Ranks) -> None:

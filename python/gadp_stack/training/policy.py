@@ -108,6 +108,7 @@ class _Trainer:
     opt: torch.optim.Optimizer
     sched: torch.optim.lr_scheduler.LambdaLR
     ema: EMAModel
+    rank_batch: int | None = None  # the samples each rank trained on per step (the last step's)
 
     @staticmethod
     def for_policy(policy: GADPPolicy, run: TrainConfig) -> _Trainer:
@@ -166,7 +167,10 @@ def train(cfg: PolicyConfig, run: TrainConfig, device: torch.device | None = Non
         ranks.rows(run.batch)
     except DistributedError as e:
         raise TrainingRefused(str(e)) from e
-    device = distributed.rank_device(ranks, device or torch.device("cpu"))
+    try:
+        device = distributed.rank_device(ranks, device or torch.device("cpu"))
+    except DistributedError as e:
+        raise TrainingRefused(str(e)) from e
     distributed.start(ranks, device)
     try:
         return _train(cfg, run, device, ranks)
@@ -198,6 +202,11 @@ def _train(cfg: PolicyConfig, run: TrainConfig, device: torch.device, ranks: Ran
     trainer = _Trainer.for_policy(policy, run)
     identity = run.identity(cfg, len(dataset))
     step = trainer.resume(run.state_file, identity, device)
+    if not distributed.same_on_every_rank(ranks, step):
+        raise TrainingRefused(
+            f"rank {ranks.rank} resumes {run.state_file} at step {step}, another rank elsewhere: every "
+            "host must see the same --out folder (shared storage)"
+        )
     t0 = time.time()
     losses = _optimise(trainer, dataset, run, (step, identity), (device, autocast), ranks)
     record = {
@@ -213,6 +222,7 @@ def _train(cfg: PolicyConfig, run: TrainConfig, device: torch.device, ranks: Ran
         "train_seconds_this_run": round(time.time() - t0, 1),
         "device": str(device),
         "ranks": ranks.world,
+        "batch_per_rank": trainer.rank_batch,
         "mixed_precision": "bfloat16 autocast" if autocast else "off",
         "torch": torch.__version__,
     }
@@ -250,16 +260,20 @@ def _optimise(
     loader_gen = torch.Generator().manual_seed(run.seed + step)
     augment_gen = torch.Generator().manual_seed(run.seed + 1 + step)
     losses: list[float] = []
+    rank_batch = None
     with Progress(*training_columns(), disable=not ranks.main) as progress:
         task = progress.add_task("train policy", total=run.steps, completed=step, loss="")
         while step < run.steps:
             order = torch.randperm(len(dataset), generator=loader_gen)
             for k in range(0, len(order) - run.batch + 1, run.batch):
-                b = {key: v.to(device) for key, v in dataset.batch(order[k : k + run.batch]).items()}
+                mine = {key: v.to(device) for key, v in dataset.batch(order[k : k + run.batch][rows]).items()}
                 if cfg.cloud_shift_m > 0:
-                    b["points"] = shift_clouds(b["points"], cfg.cloud_shift_m, augment_gen)
-                noise, t = draw_noise(torch.zeros_like(b["action"]), cfg.train_timesteps)
-                mine = {key: v[rows] for key, v in b.items()}
+                    # The global batch's shifts, drawn in one call as one process draws them.
+                    zero = mine["points"].new_zeros((run.batch, *mine["points"].shape[1:]))
+                    mine["points"] = mine["points"] + shift_clouds(zero, cfg.cloud_shift_m, augment_gen)[rows]
+                global_actions = mine["action"].new_zeros((run.batch, *mine["action"].shape[1:]))
+                noise, t = draw_noise(global_actions, cfg.train_timesteps)
+                rank_batch = len(mine["action"])
                 with torch.autocast("cuda", dtype=torch.bfloat16, enabled=autocast):
                     loss = model(mine, noise[rows], t[rows])
                 trainer.opt.zero_grad()
@@ -274,6 +288,7 @@ def _optimise(
                     trainer.save(run.state_file, identity, step)
                 if step >= run.steps:
                     break
+    trainer.rank_batch = rank_batch
     return losses
 
 

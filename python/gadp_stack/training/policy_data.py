@@ -79,7 +79,8 @@ def wrist_maps(path: Path, data, pipeline: ObservationPipeline) -> np.ndarray:
     except FileNotFoundError:  # not cached yet (or pruned by another training just now)
         gstar_maps = pipeline.wrist_view(depth, None)
         try:  # G* is 0 or 1: stored as bytes
-            tmp = cache.with_suffix(".tmp.npy")
+            # One writer's own file: data-parallel ranks on several hosts may write it at once.
+            tmp = cache.with_name(f"{cache.stem}.{os.getpid()}.tmp.npy")
             np.save(tmp, gstar_maps.astype(np.uint8))
             tmp.replace(cache)
             _mark_used(cache)

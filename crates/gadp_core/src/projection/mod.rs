@@ -160,32 +160,42 @@ pub struct Projector {
     qp: Option<QpCache>,
 }
 
-/// Keep-out boxes grown horizontally by the open fingers' footprint radius, so that protecting
-/// the one fingertip point keeps both fingers out of a box at any yaw; and, where the profile
-/// states the hand's body, each box once more grown by the body's reach and lowered so that the
-/// fingertip point's bound keeps the body's lowest point (that far above the TCP) out of it.
+/// Keep-out boxes grown for the hand, modelled as two stacked prisms about the tool axis: the
+/// fingers (the profile's finger reach, from the fingertip up to the body) and, where the profile
+/// states it, the body (its reach, from its lowest point up to the flange). Each prism turns every
+/// box into one the fingertip point must stay out of: grown horizontally by the prism's reach (both
+/// fingers at any yaw), its top lowered by how far the prism's bottom lies above the fingertip, its
+/// bottom by how far the prism's top does, so that passing over a box keeps the prism's bottom
+/// above it and passing under keeps its top below. A profile without the body keeps the fingertip
+/// point alone under a box, as before the body was stated. The arm above the flange is not
+/// modelled.
 fn with_hand_footprint(mut c: SafetyConstraints, profile: &GripperProfile) -> SafetyConstraints {
-    let grown = |b: &KeepOutBox, radius: f64, lower: f64| {
+    let grown = |b: &KeepOutBox, radius: f64, bottom_above_tip: f64, top_above_tip: f64| {
         let mut g = *b;
         for a in 0..2 {
             g.min[a] -= radius;
             g.max[a] += radius;
         }
-        g.min[2] -= lower;
-        g.max[2] -= lower;
+        g.min[2] -= top_above_tip;
+        g.max[2] -= bottom_above_tip;
         g
     };
-    let fingers = profile.footprint_radius_m();
+    let below = profile.fingertip_below_tcp_m;
+    let flange = profile.tcp_length_m + below; // above the fingertip
+    let body = profile.body_footprint_m();
+    let fingers_top = body.map_or(0.0, |(_, above_tcp)| above_tcp + below);
+    let radius = profile.footprint_radius_m();
     let mut boxes: Vec<KeepOutBox> = c
         .keepout_boxes
         .iter()
-        .map(|b| grown(b, fingers, 0.0))
+        .map(|b| grown(b, radius, 0.0, fingers_top))
         .collect();
-    if let Some((body, above_tcp)) = profile.body_footprint_m() {
-        // The fingertip point lies `fingertip_below_tcp_m` under the TCP, the body's lowest point
-        // `above_tcp` over it: the box moves down by their sum.
-        let lower = above_tcp + profile.fingertip_below_tcp_m;
-        boxes.extend(c.keepout_boxes.iter().map(|b| grown(b, body, lower)));
+    if let Some((reach, above_tcp)) = body {
+        boxes.extend(
+            c.keepout_boxes
+                .iter()
+                .map(|b| grown(b, reach, above_tcp + below, flange)),
+        );
     }
     c.keepout_boxes = boxes;
     c
