@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -44,7 +45,7 @@ class Measurement:
     quantity: str
     profile_m: float
     measured_m: float
-    bound: str = "equal"
+    bound: Literal["equal", "at_least", "at_most"] = "equal"
 
     @property
     def error_m(self) -> float:

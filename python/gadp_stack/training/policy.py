@@ -108,7 +108,6 @@ class _Trainer:
     opt: torch.optim.Optimizer
     sched: torch.optim.lr_scheduler.LambdaLR
     ema: EMAModel
-    rank_batch: int | None = None  # the samples each rank trained on per step (the last step's)
 
     @staticmethod
     def for_policy(policy: GADPPolicy, run: TrainConfig) -> _Trainer:
@@ -222,7 +221,8 @@ def _train(cfg: PolicyConfig, run: TrainConfig, device: torch.device, ranks: Ran
         "train_seconds_this_run": round(time.time() - t0, 1),
         "device": str(device),
         "ranks": ranks.world,
-        "batch_per_rank": trainer.rank_batch,
+        # The rows `_optimise` loads per step on each rank.
+        "batch_per_rank": len(range(run.batch)[ranks.rows(run.batch)]),
         "mixed_precision": "bfloat16 autocast" if autocast else "off",
         "torch": torch.__version__,
     }
@@ -247,8 +247,9 @@ def _optimise(
 ) -> list[float]:
     """Steps from `start = (step, identity)` to `run.steps` on `where = (device, autocast)`, saving
     the state every `STATE_EVERY_STEPS` and at the end; returns this session's losses (of the
-    global batch). Each rank builds the whole global batch, its cloud shifts and its noise, then
-    keeps its rows (`Ranks.rows`), so that any number of ranks trains alike."""
+    global batch). Each rank loads its rows of the global batch (`Ranks.rows`) and draws the whole
+    global batch's cloud shifts and noise, keeping its rows, so that any number of ranks trains
+    alike."""
     step, identity = start
     device, autocast = where
     policy, cfg = trainer.policy, trainer.policy.cfg
@@ -260,7 +261,6 @@ def _optimise(
     loader_gen = torch.Generator().manual_seed(run.seed + step)
     augment_gen = torch.Generator().manual_seed(run.seed + 1 + step)
     losses: list[float] = []
-    rank_batch = None
     with Progress(*training_columns(), disable=not ranks.main) as progress:
         task = progress.add_task("train policy", total=run.steps, completed=step, loss="")
         while step < run.steps:
@@ -273,7 +273,6 @@ def _optimise(
                     mine["points"] = mine["points"] + shift_clouds(zero, cfg.cloud_shift_m, augment_gen)[rows]
                 global_actions = mine["action"].new_zeros((run.batch, *mine["action"].shape[1:]))
                 noise, t = draw_noise(global_actions, cfg.train_timesteps)
-                rank_batch = len(mine["action"])
                 with torch.autocast("cuda", dtype=torch.bfloat16, enabled=autocast):
                     loss = model(mine, noise[rows], t[rows])
                 trainer.opt.zero_grad()
@@ -288,7 +287,6 @@ def _optimise(
                     trainer.save(run.state_file, identity, step)
                 if step >= run.steps:
                     break
-    trainer.rank_batch = rank_batch
     return losses
 
 
