@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use gadp_core::{KeepOutBox, Mode, SafetyConstraints, SolverChoice, Status};
+use gadp_core::{KeepOutBox, Mode, Projector, SafetyConstraints, SolverChoice, Status};
 use nalgebra::Vector3;
 use proptest::prelude::*;
 
@@ -109,12 +109,13 @@ fn greedy_can_trap_itself_where_the_joint_optimum_exists() {
 }
 
 #[test]
-fn clarabel_retries_the_consistent_faces_when_it_stalls_on_the_per_step_ones() {
-    // A case proptest found (projection_boxes.proptest-regressions): with the per-step faces
-    // the z bounds are infeasible by 14 um, which the chain solver proves and clarabel cannot
-    // (it stops at its iteration limit, the primal residual stalled near 2e-5); both must then
-    // go on to one face for the chunk, where both solve it to the same optimum. Found with the
-    // fingers' footprint the pads give (before G5 stated its reach).
+fn a_case_where_clarabel_stalled_on_the_per_step_faces_is_solved_by_both() {
+    // A case proptest found (projection_boxes.proptest-regressions): with the per-step faces as
+    // they were chosen before each face bounded the waypoint before it too, the z bounds were
+    // infeasible by 14 um, which the chain solver proved and clarabel could not (it stopped at
+    // its iteration limit, and the projection retried one face for the chunk). Found with the
+    // fingers' footprint the pads give (before G5 stated its reach). Both solvers must still
+    // agree on it.
     let mut g = profile("G5");
     g.reach = None;
     let b = KeepOutBox {
@@ -140,11 +141,6 @@ fn clarabel_retries_the_consistent_faces_when_it_stalls_on_the_per_step_ones() {
         "{qp:?}"
     );
     assert!(violation(&g, &c, &start, &qp.corrected) <= TOL);
-    assert!(
-        qp.iterations > 200,
-        "both attempts counted: {}",
-        qp.iterations
-    );
     assert!(
         (chain.cost - qp.cost).abs() < 1e-9,
         "{} vs {}",
@@ -190,9 +186,14 @@ proptest! {
         let g = profile("G1");
         let c = constraints(step, boxes);
         for mode in [Mode::Joint, Mode::Greedy, Mode::Independent] {
+            let projector = Projector::new(&g, c.clone(), mode, SolverChoice::Auto).unwrap();
             let out = project(&g, &c, mode, SolverChoice::Auto, &start, &deltas);
             if !out.status.is_hold() {
                 prop_assert!(violation(&g, &c, &start, &out.corrected) <= TOL, "{mode}: {out:?}");
+                // Between the waypoints too: no segment cuts a box's corner.
+                let grown = projector.constraints();
+                let cut = segment_violation(&g, grown, &start, &out.corrected);
+                prop_assert!(cut <= TOL, "{mode}: a segment {cut} m deep: {out:?}");
             }
         }
     }
@@ -423,5 +424,41 @@ fn a_chunk_heading_out_through_a_wall_it_cannot_jump_is_still_solved() {
             "{solver:?}: {}",
             out.max_violation_m
         );
+    }
+}
+
+#[test]
+fn a_segment_from_over_a_box_to_beside_it_does_not_cut_its_corner() {
+    // The suite's one contact (G2, milk): both waypoints clear of the bin wall's grown box, one
+    // over its top and one beside it, and the straight segment between them through its upper edge.
+    let g = profile("G2");
+    let wall = KeepOutBox {
+        min: [-0.2, 0.1, 0.0],
+        max: [0.2, 0.11, 0.06],
+    };
+    let c = constraints(0.05, vec![wall]);
+    let projector = Projector::new(&g, c.clone(), Mode::Joint, SolverChoice::Auto).unwrap();
+    let grown = projector.constraints().keepout_boxes[0];
+    let eps = c.eps_safe;
+    let below = g.fingertip_below_tcp_m;
+    // The fingertip from 1 cm over the inflated box's top, 2 cm inside its far face, to 1 cm
+    // beyond that face and 3 cm under its top: the segment reaches 7 mm into it.
+    let start = Vector3::new(
+        0.0,
+        grown.max[1] + eps - 0.02,
+        grown.max[2] + eps + below + 0.01,
+    );
+    let deltas = vec![Vector3::new(0.0, 0.03, -0.04)];
+    let cut = segment_violation(&g, projector.constraints(), &start, &deltas);
+    let tips_clear = violation(&g, projector.constraints(), &start, &deltas);
+    assert!(
+        tips_clear <= 0.0 && cut > 0.005,
+        "the case: waypoints clear ({tips_clear}), the segment {cut} m deep"
+    );
+    for solver in [SolverChoice::Chain, SolverChoice::Clarabel] {
+        let out = project(&g, &c, Mode::Joint, solver, &start, &deltas);
+        assert_eq!(out.status, Status::Solved, "{solver:?}");
+        let cut = segment_violation(&g, projector.constraints(), &start, &out.corrected);
+        assert!(cut <= TOL, "{solver:?}: the segment {cut} m deep: {out:?}");
     }
 }

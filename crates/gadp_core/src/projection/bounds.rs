@@ -5,11 +5,13 @@
 //! the *nominal* fingertip point is furthest outside of (largest signed clearance), among the
 //! faces whose half-space leaves that step's other bounds satisfiable and is reachable from the
 //! start within the per-step bounds. A nominal point inside a box therefore leaves through its
-//! nearest reachable face. When those per-step faces leave the chunk infeasible (a path crossing
-//! a box would have to jump between faces), the projection tries again with one face per box
-//! for the whole chunk (`FaceRule::Consistent`). The chosen face becomes one more axis bound,
-//! so boxes keep the problem axis-aligned. Constraints hold at the chunk's waypoints; a straight
-//! segment between two waypoints on different faces of a box may cut its corner.
+//! nearest reachable face. Each step's face bounds the waypoint before it too (the start, for
+//! the first step, when some face holds it: the first step's face is then one that does), so
+//! both ends of every straight segment lie in one half-space and the segment stays out of the
+//! box, not only its waypoints. When those faces leave the chunk infeasible (a path crossing a
+//! box would have to jump between faces), the projection tries again with one face per box for
+//! the whole chunk (`FaceRule::Consistent`). The chosen face becomes one more axis bound, so
+//! boxes keep the problem axis-aligned.
 
 use nalgebra::Vector3;
 
@@ -142,7 +144,7 @@ impl AxisBounds {
         // it left them, and the chosen faces tighten those bounds.
         let shift = -fingertip_offset(fingertip_below_tcp); // TCP minus fingertip point
         for b in &c.keepout_boxes {
-            let steps: Vec<[Option<Face>; 6]> = (0..n)
+            let mut steps: Vec<[Option<Face>; 6]> = (0..n)
                 .map(|j| {
                     // Where the TCP can be after j + 1 steps at most, per axis.
                     let travel = |a: usize| (j + 1) as f64 * self.step_hi[a];
@@ -174,10 +176,37 @@ impl AxisBounds {
                     row
                 })
                 .collect();
+            // The segment from the start stays out of the box when the first step's face holds
+            // the start too; a start inside the box (no face holds it) leaves by any face.
+            let holds_start = |f: &Face| {
+                if f.upper {
+                    start[f.axis] <= f.bound
+                } else {
+                    start[f.axis] >= f.bound
+                }
+            };
+            if let Some(first) = steps.first_mut() {
+                if first.iter().flatten().any(holds_start) {
+                    first.iter_mut().for_each(|f| {
+                        if f.is_some_and(|f| !holds_start(&f)) {
+                            *f = None
+                        }
+                    });
+                }
+            }
             for (j, face) in rule.choose(&steps).into_iter().enumerate() {
                 match face {
-                    Some(f) if f.upper => self.hi[f.axis][j] = self.hi[f.axis][j].min(f.bound),
-                    Some(f) => self.lo[f.axis][j] = self.lo[f.axis][j].max(f.bound),
+                    // The face bounds the waypoint before too: the segment ending here is in
+                    // its half-space.
+                    Some(f) => {
+                        for k in j.saturating_sub(1)..=j {
+                            if f.upper {
+                                self.hi[f.axis][k] = self.hi[f.axis][k].min(f.bound);
+                            } else {
+                                self.lo[f.axis][k] = self.lo[f.axis][k].max(f.bound);
+                            }
+                        }
+                    }
                     // No face is compatible: force the step infeasible on z.
                     None => self.lo[2][j] = f64::INFINITY,
                 }
@@ -201,9 +230,45 @@ impl AxisBounds {
     }
 }
 
+/// How deep (metres) the straight segment `from -> to` of the fingertip point reaches into the box
+/// `[lo, hi]` at its deepest; negative when it stays out (minus its distance along the axis it
+/// clears by least). The depth along the segment is the least of six linear functions of the
+/// segment's parameter, a concave function, so its maximum lies at an end or where two of them
+/// cross.
+fn segment_depth(from: &Vector3<f64>, to: &Vector3<f64>, lo: &[f64; 3], hi: &[f64; 3]) -> f64 {
+    // Face k's depth at t is value[k] + slope[k] * t.
+    let mut value = [0.0; 6];
+    let mut slope = [0.0; 6];
+    for a in 0..3 {
+        let step = to[a] - from[a];
+        (value[2 * a], slope[2 * a]) = (from[a] - lo[a], step);
+        (value[2 * a + 1], slope[2 * a + 1]) = (hi[a] - from[a], -step);
+    }
+    let depth = |t: f64| {
+        (0..6)
+            .map(|k| value[k] + slope[k] * t)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut deepest = depth(0.0).max(depth(1.0));
+    for i in 0..6 {
+        for k in i + 1..6 {
+            let ds = slope[i] - slope[k];
+            if ds != 0.0 {
+                let t = (value[k] - value[i]) / ds;
+                if t > 0.0 && t < 1.0 {
+                    deepest = deepest.max(depth(t));
+                }
+            }
+        }
+    }
+    deepest
+}
+
 /// Largest violation (metres) of the *original* constraints by the path `start + cumsum(steps)`:
-/// table, workspace, step bounds, keep-out boxes (penetration depth into the eps-inflated box)
-/// and planes. 0 when the path is feasible; `+inf` when a waypoint is not finite.
+/// table, workspace, step bounds, keep-out boxes (how deep the fingertip point's straight path
+/// reaches into the eps-inflated box, waypoints and the segments between them) and planes. The
+/// segment from a start already inside a box is not counted (the path leaves from there); its
+/// end is. 0 when the path is feasible; `+inf` when a waypoint is not finite.
 pub(crate) fn path_violation(
     start: &Vector3<f64>,
     steps: &[Vector3<f64>],
@@ -214,7 +279,8 @@ pub(crate) fn path_violation(
     let floor = c.table_z + c.clearance_m() + fingertip_below_tcp;
     let mut worst: f64 = 0.0;
     let mut p = *start;
-    for s in steps {
+    let mut previous_tip = *start + fingertip_offset(fingertip_below_tcp);
+    for (j, s) in steps.iter().enumerate() {
         p += s;
         if !(p.iter().all(|c| c.is_finite()) && s.iter().all(|c| c.is_finite())) {
             return f64::INFINITY;
@@ -233,13 +299,17 @@ pub(crate) fn path_violation(
             }
         }
         for b in &c.keepout_boxes {
-            let depth = (0..3)
-                .map(|a| {
-                    (q[a] - (b.min[a] - c.clearance_m())).min((b.max[a] + c.clearance_m()) - q[a])
-                })
-                .fold(f64::INFINITY, f64::min);
+            let lo = b.min.map(|m| m - c.clearance_m());
+            let hi = b.max.map(|m| m + c.clearance_m());
+            let inside = |t: &Vector3<f64>| (0..3).all(|a| t[a] > lo[a] && t[a] < hi[a]);
+            let depth = if j == 0 && inside(&previous_tip) {
+                segment_depth(&q, &q, &lo, &hi)
+            } else {
+                segment_depth(&previous_tip, &q, &lo, &hi)
+            };
             worst = worst.max(depth);
         }
+        previous_tip = q;
         for (normal, rhs) in planes {
             worst = worst.max(rhs - normal.dot(&q));
         }

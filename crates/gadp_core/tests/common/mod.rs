@@ -89,6 +89,41 @@ pub fn violation(
     worst
 }
 
+/// Deepest reach (metres) of the fingertip point's straight path into any eps-inflated keep-out
+/// box of the projector's constraint set (the boxes grown by the hand), sampled at 200 points a
+/// segment: independent of the crate's exact check. The segment from a start inside a box is
+/// left out, as the crate leaves it out. Negative or 0 when every segment stays out.
+pub fn segment_violation(
+    profile: &GripperProfile,
+    grown: &SafetyConstraints,
+    start: &Vector3<f64>,
+    steps: &[Vector3<f64>],
+) -> f64 {
+    let tip = |p: &Vector3<f64>| Vector3::new(p.x, p.y, p.z - profile.fingertip_below_tcp_m);
+    let eps = grown.eps_safe + grown.tracking_margin_m;
+    let depth = |b: &gadp_core::KeepOutBox, q: &Vector3<f64>| {
+        (0..3)
+            .map(|a| (q[a] - (b.min[a] - eps)).min(b.max[a] + eps - q[a]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut worst = f64::NEG_INFINITY;
+    let mut from = tip(start);
+    for (j, p) in path(start, steps).iter().enumerate() {
+        let to = tip(p);
+        for b in &grown.keepout_boxes {
+            if j == 0 && depth(b, &from) > 0.0 {
+                continue;
+            }
+            for i in 0..=200 {
+                let t = i as f64 / 200.0;
+                worst = worst.max(depth(b, &(from + (to - from) * t)));
+            }
+        }
+        from = to;
+    }
+    worst
+}
+
 pub fn vec3(
     range: std::ops::Range<f64>,
     z: std::ops::Range<f64>,
