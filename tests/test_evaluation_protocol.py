@@ -447,3 +447,27 @@ def test_a_missing_checkpoint_or_profile_is_refused_naming_it(tmp_path):
         protocol_for(spec(tmp_path / "missing.safetensors"))
     with pytest.raises(EvaluationError, match="--grippers lab/G9.yaml"):
         check_cells(dataclasses.replace(spec(tmp_path / "x"), grippers=("lab/G9.yaml",)))
+
+
+def test_obstacles_are_in_the_protocol_and_its_header_and_one_that_breaks_a_rule_is_refused(tmp_path):
+    path = checkpoint(tmp_path)
+    plain = protocol_for(spec(path))
+    walled = protocol_for(spec(path, obstacles=("0.36,0.03,0,0.64,0.05,0.08",)))
+    wall = {"name": "obstacle0", "min_m": [0.36, 0.03, 0.0], "max_m": [0.64, 0.05, 0.08]}
+    assert plain["obstacles"] == [] and walled == {**plain, "obstacles": [wall]}
+    assert "obstacle obstacle0 (0.36, 0.03, 0.0)..(0.64, 0.05, 0.08) m" in protocol_header(walled)
+    assert "in the scene" not in protocol_header(plain)
+    with pytest.raises(EvaluationError, match=r"--obstacle #1 = '0.36,0.03,0': expected six numbers"):
+        spec(path, obstacles=("0.36,0.03,0",))
+    with pytest.raises(
+        EvaluationError, match=r"--obstacle: scene.obstacles\[0\] .*overlaps the object region"
+    ):
+        spec(path, obstacles=("0.45,-0.1,0,0.5,-0.05,0.05",))
+
+
+def test_a_version_7_record_ran_without_obstacles(tmp_path):
+    now = protocol_for(spec(checkpoint(tmp_path)))
+    version_7 = {k: v for k, v in now.items() if k != "obstacles"} | {"schema_version": 7}
+    assert protocol_differences(version_7, now) == []
+    wall = [{"name": "obstacle0", "min_m": [0.36, 0.03, 0.0], "max_m": [0.64, 0.05, 0.08]}]
+    assert protocol_differences(version_7, {**now, "obstacles": wall}) == ["obstacles"]

@@ -118,6 +118,14 @@ def _add_policy_args(ev: argparse.ArgumentParser) -> None:
         "floor, the step certified by the projection (beyond the paper; the projection must be on)",
     )
     ev.add_argument(
+        "--obstacle",
+        action="append",
+        default=[],
+        metavar="X0,Y0,Z0,X1,Y1,Z1",
+        help="a box (cell frame, m) built into every scene as a solid the policy never saw and kept "
+        "out of by the safety projection; repeat for more (e.g. a wall between the object and the bin)",
+    )
+    ev.add_argument(
         "--cap-held-width",
         action="store_true",
         help="while the jaw is closed, the policy reads its width as at most the widest object the "
@@ -175,6 +183,7 @@ def spec_from(args: argparse.Namespace, device: str) -> EvalSpec:
         align_jaw=args.align_jaw,
         grasp_descent=args.grasp_descent,
         cap_held_width=args.cap_held_width,
+        obstacles=tuple(args.obstacle),
         errors=BuildErrors(
             tcp_length_m=args.calibration_error_mm / 1e3,
             table_height_m=args.table_height_error_mm / 1e3,
@@ -241,6 +250,7 @@ MATRIX_SETS = (
     "align_jaw",
     "grasp_descent",
     "cap_held_width",
+    "obstacle",
     "calibration_error_mm",
     "table_height_error_mm",
     "fingertip_reach_error_mm",

@@ -201,6 +201,9 @@ def protocol_for(spec: EvalSpec) -> dict:
         "grasp_descent": spec.grasp_descent,
         "held_width_cap_m": _held_width_cap(spec),
         "left_out": left_out_cells(spec),
+        "obstacles": [
+            {"name": o.name, "min_m": list(o.min_m), "max_m": list(o.max_m)} for o in spec.obstacle_boxes
+        ],
         "device": spec.device,
     }
 
@@ -214,6 +217,7 @@ def scene_for(spec: EvalSpec, obj: str) -> SceneConfig:
         tcp_length_error_m=spec.errors.tcp_length_m,
         table_height_error_m=spec.errors.table_height_m,
         fingertip_reach_error_m=spec.errors.fingertip_reach_m,
+        obstacles=spec.obstacle_boxes,
     )
 
 
@@ -473,6 +477,8 @@ def protocol_header(protocol: dict) -> str:
         calibration += f"; closed jaw's width read as at most {cap_mm:g} mm (the training objects' widest)"
     for c in p["left_out"]:
         calibration += f"; left out: {c['gripper']} x {c['object']} ({c['reason']})"
+    for o in p["obstacles"]:
+        calibration += f"; obstacle {o['name']} {tuple(o['min_m'])}..{tuple(o['max_m'])} m in the scene"
     grippers, objects = (
         ", ".join(p["train_grippers"]) or "unrecorded",
         ", ".join(p["train_objects"]) or "unrecorded",

@@ -13,14 +13,15 @@ takes a missing one as not recorded (`report.grasp_heights`). Version 5 adds the
 `grasp_descent` (`--grasp-descent`), which did not exist before (`V4_ABSENT_KEYS`); version 6 its
 `left_out` cells (a jaw too narrow for an object), of which there were none before: every object
 then fitted every jaw (`V5_ABSENT_KEYS`); version 7 its `held_width_cap_m` (`--cap-held-width`;
-None when off), which did not exist before (`V6_ABSENT_KEYS`)."""
+None when off), which did not exist before (`V6_ABSENT_KEYS`); version 8 its `obstacles`
+(`--obstacle`), of which there were none before (`V7_ABSENT_KEYS`)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-SCHEMA_VERSION = 7
+SCHEMA_VERSION = 8
 # Version 1's missing keys and what they stood for when it was written (the option's default).
 V1_ABSENT_KEYS = {
     "method": "ours",  # before the baselines, every checkpoint was ours
@@ -38,6 +39,7 @@ V2_ABSENT_KEYS = {"cell": "panda-tabletop", "cell_id": "unrecorded"}
 V4_ABSENT_KEYS = {"grasp_descent": False}
 V5_ABSENT_KEYS = {"left_out": []}
 V6_ABSENT_KEYS = {"held_width_cap_m": None}
+V7_ABSENT_KEYS = {"obstacles": []}
 PROTOCOL_FILE = "protocol.json"
 EPISODE_LOG_FILE = "episodes.jsonl"
 EPISODES_FILE = "episodes.json"
@@ -57,10 +59,11 @@ def upgraded_protocol(protocol: dict, source: str) -> dict:
             **V4_ABSENT_KEYS,
             **V5_ABSENT_KEYS,
             **V6_ABSENT_KEYS,
+            **V7_ABSENT_KEYS,
             **protocol,
             "schema_version": SCHEMA_VERSION,
         }
-    later = {**V6_ABSENT_KEYS}
+    later = {**V6_ABSENT_KEYS, **V7_ABSENT_KEYS}
     if version == 2:
         absent = {**V2_ABSENT_KEYS, **V4_ABSENT_KEYS, **V5_ABSENT_KEYS, **later}
         return {**absent, **protocol, "schema_version": SCHEMA_VERSION}
@@ -71,6 +74,8 @@ def upgraded_protocol(protocol: dict, source: str) -> dict:
         return {**V5_ABSENT_KEYS, **later, **protocol, "schema_version": SCHEMA_VERSION}
     if version == 6:
         return {**later, **protocol, "schema_version": SCHEMA_VERSION}
+    if version == 7:
+        return {**V7_ABSENT_KEYS, **protocol, "schema_version": SCHEMA_VERSION}
     if version == SCHEMA_VERSION:
         return protocol
     raise RecordVersionError(

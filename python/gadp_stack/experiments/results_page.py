@@ -229,13 +229,14 @@ def _in_paper_cell(p: dict) -> bool:
 
 def _nominal_cell(p: dict) -> bool:
     """The paper's cell (the Panda's: other arms have sections of their own), profiles as built,
-    the table where it is believed, the wrist self-filter on."""
+    the table where it is believed, the wrist self-filter on, no obstacle added."""
     return (
         _in_paper_cell(p)
         and not p["tcp_length_error_m"]
         and not p.get("table_height_error_m", 0.0)
         and not p.get("fingertip_reach_error_m", 0.0)
         and p["wrist_self_filter"]
+        and not p.get("obstacles")
     )
 
 

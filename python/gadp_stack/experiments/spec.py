@@ -12,9 +12,10 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from gadp_stack.cell_profile import load_cell
+from gadp_stack.cell_profile import load_cell, spec_of
 from gadp_stack.core import PROJECTION_MODES, CellError, CellProfile, ObjectError, ObjectProfile
 from gadp_stack.object_profile import load_object, shipped_object_names
+from gadp_stack.obstacles import MAX_RUNTIME_OBSTACLES, Obstacle, ObstacleError, parse_obstacle
 from gadp_stack.paths import object_profile_path
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, evaluation_split
 from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
@@ -22,6 +23,7 @@ from gadp_stack.sim.scene import (
     PROCEDURAL_OBJECT,
     TABLE_HEIGHT_ERROR_MAX_M,
     TCP_LENGTH_ERROR_MAX_M,
+    SceneConfig,
 )
 
 
@@ -96,6 +98,9 @@ class EvalSpec:
     align_jaw: bool = False
     grasp_descent: bool = False
     cap_held_width: bool = False
+    # Obstacles built into every scene and kept out of by the projection, `x0,y0,z0,x1,y1,z1` (m)
+    # each (`--obstacle`); parsed against the cell into `obstacle_boxes`.
+    obstacles: tuple[str, ...] = ()
     errors: BuildErrors = field(default_factory=BuildErrors)
     videos: int = 0
     device: str = "cpu"
@@ -105,6 +110,7 @@ class EvalSpec:
     cell_profile: CellProfile | None = field(default=None, compare=False, repr=False)  # read from `cell`
     # The objects as read from `objects` (names under configs/objects/ or paths), in order.
     object_profiles: tuple[ObjectProfile, ...] = field(default=(), init=False, compare=False, repr=False)
+    obstacle_boxes: tuple[Obstacle, ...] = field(default=(), init=False, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         refused = self._refusals()
@@ -164,6 +170,27 @@ class EvalSpec:
             object.__setattr__(self, "cell_profile", load_cell(self.cell))
         except CellError as e:
             out.append(f"--cell {self.cell}: {e}")
+            return out
+        out += self._obstacle_refusals()
+        return out
+
+    def _obstacle_refusals(self) -> list[str]:
+        """Each `--obstacle` that is not a box of the cell, or that the scene cannot stand (over
+        the object's region or the bin), named with the rule."""
+        if len(self.obstacles) > MAX_RUNTIME_OBSTACLES:
+            return [f"--obstacle: {len(self.obstacles)} given, at most {MAX_RUNTIME_OBSTACLES}"]
+        out, boxes = [], []
+        for i, text in enumerate(self.obstacles):
+            try:
+                boxes.append(parse_obstacle(text, spec_of(self.cell_profile), i))
+            except ObstacleError as e:
+                out.append(str(e))
+        object.__setattr__(self, "obstacle_boxes", tuple(boxes))
+        if not out and boxes:
+            try:
+                SceneConfig(cell=self.cell_profile, obstacles=tuple(boxes))
+            except ValueError as e:
+                out.append(f"--obstacle: {e}")
         return out
 
     def _object_refusals(self) -> list[str]:

@@ -12,7 +12,7 @@ from gadp_stack.core import GripperMapping, GripperProfile
 from gadp_stack.sim import cameras as cam
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.controller import CartesianController
-from gadp_stack.sim.geometry import bin_surfaces
+from gadp_stack.sim.geometry import horizontal_surfaces
 from gadp_stack.sim.grippers import GripperBuild, build_gripper
 from gadp_stack.sim.scene import build_scene, check_object_extent
 
@@ -43,10 +43,10 @@ class GripperCell:
     object_qadr: int
     physics_per_servo: int
     cameras: dict[str, cam.Camera]
-    surface_kind: np.ndarray  # per geom: 0 other, 1 table, 2 bin
+    surface_kind: np.ndarray  # per geom: 0 other, 1 table, 2 bin, 3 obstacle
     robot_geom: np.ndarray  # per geom: a collidable arm or hand geom
     moving_robot_geom_ids: np.ndarray
-    surfaces: np.ndarray  # rows (x0, y0, x1, y1, top_z) of the bin's surfaces
+    surfaces: np.ndarray  # rows (x0, y0, x1, y1, top_z) of the bin's and the obstacles' surfaces
     object_dof: int
     robot_body_geom: np.ndarray
     finger_geom_ids: np.ndarray
@@ -66,11 +66,15 @@ def _robot_geoms(m: mujoco.MjModel, gripper: GripperBuild) -> dict:
         b for b in range(m.nbody) if m.body(b).name.startswith(("link", "attachment", "adapter", "gripper/"))
     }
     bin_body = m.body("bin").id
-    # Per geom: 0 = other, 1 = table, 2 = bin (the surfaces a robot contact is counted on);
+    # Per geom: 0 = other, 1 = table, 2 = bin, 3 = obstacle (the surfaces a robot contact is counted on);
     # and whether the geom belongs to the arm or the hand (collidable ones only).
     surface_kind = np.zeros(m.ngeom, dtype=np.int8)
     surface_kind[m.geom("table").id] = 1
     surface_kind[m.geom_bodyid == bin_body] = 2
+    surface_bodies = [bin_body]
+    if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "obstacles") >= 0:
+        surface_bodies.append(m.body("obstacles").id)
+        surface_kind[m.geom_bodyid == surface_bodies[-1]] = 3
     robot_geom = np.isin(m.geom_bodyid, list(robot_bodies)) & (
         (m.geom_contype != 0) | (m.geom_conaffinity != 0)
     )
@@ -81,7 +85,7 @@ def _robot_geoms(m: mujoco.MjModel, gripper: GripperBuild) -> dict:
         "robot_geom": robot_geom,
         # The base (link0) stands on the table and never moves: the contact gate ignores it.
         "moving_robot_geom_ids": np.flatnonzero(robot_geom & (m.geom_bodyid != m.body("link0").id)),
-        "surfaces": bin_surfaces(m, bin_body),
+        "surfaces": horizontal_surfaces(m, surface_bodies),
         "robot_body_geom": np.isin(m.geom_bodyid, list(robot_bodies)),
         "finger_geom_ids": np.array([g for g in sorted(gripper_geoms) if m.geom_bodyid[g] in finger_bodies]),
         "gripper_geom_mask": np.isin(np.arange(m.ngeom), sorted(gripper_geoms)),

@@ -109,9 +109,10 @@ class PandaSim:
     @property
     def keepout_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
         """The scene's keep-out boxes for the safety projection: the bin's walls and floor, then the
-        cell's own (`safety.keepout_boxes`)."""
-        own = [(b.min, b.max) for b in self.config.scene.spec.safety.keepout_boxes]
-        return [*self.config.scene.bin_keepout_boxes(), *own]
+        cell's own (`safety.keepout_boxes`), then the scene's obstacles."""
+        scene = self.config.scene
+        own = [(b.min, b.max) for b in scene.spec.safety.keepout_boxes]
+        return [*scene.bin_keepout_boxes(), *own, *(o.box for o in scene.obstacles)]
 
     def constraints(self) -> CellConstraints:
         return CellConstraints(keepout_boxes=tuple(self.keepout_boxes), cell=self.config.scene.cell)
@@ -151,6 +152,10 @@ class PandaSim:
             start_offset_m=tuple(float(v) for v in start_offset),
             object_pose=(float(object_xy[0]), float(object_xy[1]), float(object_yaw)),
         )
+        if (
+            self.config.scene.obstacles
+        ):  # counted only where there are obstacles, so records without keep their keys
+            self.stats.contacts["obstacle"] = 0
         self._settle(0.3)
         self._frames = FrameCapture(self.config)
         return self.observe()

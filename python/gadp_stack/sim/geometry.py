@@ -70,12 +70,13 @@ def geom_points(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> np.ndarray:
     return d.geom_xpos[g] + (m.geom_aabb[g, :3] + signs * m.geom_aabb[g, 3:]) @ rot.T
 
 
-def bin_surfaces(m: mujoco.MjModel, bin_body: int) -> np.ndarray:
-    """Rows `(x0, y0, x1, y1, top_z)` of the horizontal surfaces a finger can be above: the bin's
-    floor and walls (world frame, from the compiled boxes); the table top elsewhere."""
+def horizontal_surfaces(m: mujoco.MjModel, bodies: list[int]) -> np.ndarray:
+    """Rows `(x0, y0, x1, y1, top_z)` of the horizontal surfaces a finger can be above: the boxes
+    of `bodies`, the bin's floor and walls and the obstacles (world frame, from the compiled
+    boxes); the table top elsewhere."""
     rows = []
-    for g in np.flatnonzero(m.geom_bodyid == bin_body):
-        centre = m.body_pos[bin_body] + m.geom_pos[g]
+    for g in np.flatnonzero(np.isin(m.geom_bodyid, bodies)):
+        centre = m.body_pos[m.geom_bodyid[g]] + m.geom_pos[g]
         half = m.geom_size[g]
         rows.append(
             (

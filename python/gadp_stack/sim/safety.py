@@ -1,5 +1,5 @@
-"""Safety monitoring: robot contacts with the table and the bin (onsets, normal force, the
-collision reflex) and the fingertips' clearance above the surface below them."""
+"""Safety monitoring: robot contacts with the table, the bin and the obstacles (onsets, normal force,
+the collision reflex) and the fingertips' clearance above the surface below them."""
 
 from __future__ import annotations
 
@@ -15,8 +15,8 @@ from gadp_stack.sim.stats import EpisodeStats
 REFLEX_FORCE_N = 30.0
 # Within a servo tick (10 ms) no finger point falls this far (2 m/s, above the Panda's speed).
 CLEARANCE_GATE_M = 0.02
-# Per surface kind (other, table, bin): whether a robot geom touches it.
-_NOT_TOUCHING = np.zeros(3, dtype=bool)
+# Per surface kind (other, table, bin, obstacle): whether a robot geom touches it.
+_NOT_TOUCHING = np.zeros(4, dtype=bool)
 
 
 def fingertip_clearance(cell: GripperCell, table_top_z: float) -> float:
@@ -51,12 +51,12 @@ class SafetyMonitor:
         return near, touchable
 
     def watch_contacts(self, cell: GripperCell, stats: EpisodeStats) -> None:
-        """Robot-table and robot-bin contacts: onsets counted, normal force summed, the reflex
-        above `REFLEX_FORCE_N`."""
+        """Robot contacts with the table, the bin and the obstacles: onsets counted, normal force
+        summed, the reflex above `REFLEX_FORCE_N`."""
         m, d = cell.model, cell.data
         touching = _NOT_TOUCHING
         if d.ncon:
-            touching = np.zeros(3, dtype=bool)
+            touching = np.zeros(4, dtype=bool)
             pairs = d.contact.geom[: d.ncon]
             kind, robot = cell.surface_kind, cell.robot_geom
             kind1, kind2 = kind[pairs[:, 0]], kind[pairs[:, 1]]
@@ -68,7 +68,7 @@ class SafetyMonitor:
                     mujoco.mj_contactForce(m, d, int(i), force)
                     total += abs(float(force[0]))
                     touching[max(kind1[i], kind2[i])] = True
-                for kind, name in ((1, "table"), (2, "bin")):
+                for kind, name in ((1, "table"), (2, "bin"), (3, "obstacle")):
                     if touching[kind] and not self.touching[kind]:
                         stats.contacts[name] += 1
                         stats.collisions += 1

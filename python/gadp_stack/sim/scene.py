@@ -14,6 +14,7 @@ import numpy as np
 from gadp_stack import object_profile as objects
 from gadp_stack.cell_profile import CellSpec, default_cell, spec_of
 from gadp_stack.core import CellProfile, ObjectError, ObjectProfile
+from gadp_stack.obstacles import Obstacle, ObstacleError, check_obstacle, overlaps_xy
 from gadp_stack.paths import object_profile_path
 from gadp_stack.sim.arms import load_arm
 from gadp_stack.sim.assets import object_mesh_path
@@ -160,6 +161,9 @@ class SceneConfig:
     # constraints, the point cloud's crop and the bin's keep-out boxes put it. The object and the
     # bin stand on the true table.
     table_height_error_m: float = 0.0
+    # Boxes standing in the cell besides the bin (nominal frame, on the true table like the bin),
+    # built as solids and kept out of by the safety projection (`PandaSim.keepout_boxes`).
+    obstacles: tuple[Obstacle, ...] = ()
     # The object's profile as read from `object` when the scene was made (None: procedural).
     object_profile: ObjectProfile | None = field(default=None, init=False, compare=False, repr=False)
 
@@ -195,6 +199,26 @@ class SceneConfig:
         move = lambda c: (c[0] + dx, c[1] + dy, c[2])  # noqa: E731
         return [(move(lo), move(hi)) for lo, hi in boxes]
 
+    def _check_obstacles(self) -> None:
+        """Each obstacle a box of the cell's (`obstacles.check_obstacle`), clear of the object's
+        region (the object would spawn inside it) and of the bin, on the table."""
+        layout, (bin_lo, bin_hi) = self.layout(), self.bin_keepout_boxes()[-1]  # the floor spans the bin
+        (rx0, ry0), (rx1, ry1) = layout.object_region
+        region = ((rx0, ry0, 0.0), (rx1, ry1, 0.0))
+        for i, o in enumerate(self.obstacles):
+            field = f"scene.obstacles[{i}]"
+            if not isinstance(o, Obstacle):
+                raise ValueError(f"{field} = {o!r}: expected an Obstacle (gadp_stack.obstacles)")
+            try:
+                check_obstacle(o.name, o.min_m, o.max_m, self.spec, field)
+            except ObstacleError as e:
+                raise ValueError(str(e)) from None
+            for what, box in (("the object region", region), ("the bin", (bin_lo, bin_hi))):
+                if overlaps_xy(o.box, box):
+                    raise ValueError(
+                        f"{field} = {o.min_m}..{o.max_m}: overlaps {what} {box[0][:2]}..{box[1][:2]}"
+                    )
+
     def __post_init__(self) -> None:
         if self.object != PROCEDURAL_OBJECT:
             try:
@@ -226,6 +250,7 @@ class SceneConfig:
                 f"scene.table_height_error_m = {self.table_height_error_m}: expected within "
                 f"+-{TABLE_HEIGHT_ERROR_MAX_M} m"
             )
+        self._check_obstacles()
         for name, size in (("front_size", self.front_size), ("wrist_size", self.wrist_size)):
             if size is None:
                 continue
@@ -334,6 +359,21 @@ def _add_object(mj: mujoco.MjSpec, cfg: SceneConfig) -> None:
         _add_shape(body, cfg.shape)
     else:
         add_profile_geoms(mj, body, cfg.object_profile, object_profile_path(cfg.object).parent)
+
+
+def _add_obstacles(world: mujoco.MjsBody, cfg: SceneConfig) -> None:
+    """The obstacles as solid boxes, in a body standing on the true table (as the bin does)."""
+    if not cfg.obstacles:
+        return
+    body = world.add_body(name="obstacles", pos=[0.0, 0.0, cfg.table_height_error_m])
+    for i, o in enumerate(cfg.obstacles):
+        body.add_geom(
+            name=f"obstacle{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[(b - a) / 2 for a, b in zip(o.min_m, o.max_m, strict=True)],
+            pos=[(a + b) / 2 for a, b in zip(o.min_m, o.max_m, strict=True)],
+            rgba=[0.5, 0.5, 0.5, 1.0],
+        )
 
 
 def _add_bin(world: mujoco.MjsBody, cfg: SceneConfig) -> None:
@@ -454,6 +494,7 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     _mount_gripper(spec, gripper, cfg)
     _add_object(spec, cfg)
     _add_bin(world, cfg)
+    _add_obstacles(world, cfg)
     front = cell.cameras.front
     pos = np.array(front.position_m)
     world.add_camera(

@@ -1,0 +1,94 @@
+"""Obstacles: axis-aligned boxes in a cell besides its bin, which the safety projection keeps the
+hand out of. `gadp eval --obstacle` builds them into the emulated scene (solids the policy never
+saw) and the projection's constraints; the running stack takes them at run time through the
+controller's `obstacles/set` queryable. One rule for both: a box is six finite numbers, its lower
+corner below its upper one on every axis, inside the arm's target box (the cell profile's
+`arm.limits.target_min_m` .. `target_max_m`, where the arm can command its TCP) and, standing on
+the table or above it, never below the table's top (z = 0 in the cell frame)."""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from gadp_stack.cell import Box
+from gadp_stack.cell_profile import CellSpec
+
+# Run-time obstacles a stack holds at once: each adds two boxes (fingers and body) to every
+# projection, whose chain solver is linear in them; a cell with more needs a planner, not boxes.
+MAX_RUNTIME_OBSTACLES = 16
+# A run-time obstacle's name: as an object profile's (1-64 letters, digits, `_`, `-`, `.`).
+OBSTACLE_NAME_PATTERN = r"^[A-Za-z0-9_.\-]{1,64}$"
+# The thinnest obstacle side (m): a thinner one is a typo, and the emulator's contacts would
+# tunnel through it.
+MIN_OBSTACLE_SIDE_M = 0.002
+
+
+class ObstacleError(ValueError):
+    """A box that is not an obstacle this cell can take (names the field, the value and the rule)."""
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A named box (world frame, m)."""
+
+    name: str
+    min_m: tuple[float, float, float]
+    max_m: tuple[float, float, float]
+
+    @property
+    def box(self) -> Box:
+        return (self.min_m, self.max_m)
+
+
+def check_obstacle(
+    name: str, min_m: Sequence[float], max_m: Sequence[float], cell: CellSpec, field: str
+) -> Obstacle:
+    """`min_m`/`max_m` as an obstacle of `cell`, or `ObstacleError` naming `field`."""
+    if not re.match(OBSTACLE_NAME_PATTERN, name):
+        raise ObstacleError(f"{field}.name = {name!r}: expected 1-64 letters, digits, '_', '-' or '.'")
+    corners = []
+    for key, corner in (("min_m", min_m), ("max_m", max_m)):
+        values = list(corner)
+        if len(values) != 3 or not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
+            raise ObstacleError(f"{field}.{key} = {values!r}: expected three finite numbers (m)")
+        corners.append(tuple(float(v) for v in values))
+    lo, hi = corners
+    for axis, (a, b) in zip("xyz", zip(lo, hi, strict=True), strict=True):
+        if b - a < MIN_OBSTACLE_SIDE_M:
+            raise ObstacleError(
+                f"{field}: {axis} from {a} to {b} m: the upper corner must lie at least "
+                f"{MIN_OBSTACLE_SIDE_M} m above the lower one"
+            )
+    limits = cell.arm.limits
+    inside = all(limits.target_min_m[a] <= lo[a] and hi[a] <= limits.target_max_m[a] for a in range(3))
+    if not inside:
+        raise ObstacleError(
+            f"{field} = {lo}..{hi}: outside the arm's target box {limits.target_min_m}..{limits.target_max_m}"
+        )
+    if lo[2] < 0.0:
+        raise ObstacleError(f"{field}.min_m z = {lo[2]}: below the table's top (z = 0)")
+    return Obstacle(name, lo, hi)
+
+
+def parse_obstacle(text: str, cell: CellSpec, index: int) -> Obstacle:
+    """`x0,y0,z0,x1,y1,z1` (m) as an obstacle named `obstacle{index}` (the `--obstacle` option)."""
+    field = f"--obstacle #{index + 1}"
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise ObstacleError(
+            f"{field} = {text!r}: expected six comma-separated numbers x0,y0,z0,x1,y1,z1 (m)"
+        ) from None
+    if len(values) != 6:
+        raise ObstacleError(
+            f"{field} = {text!r}: expected six numbers x0,y0,z0,x1,y1,z1 (m), got {len(values)}"
+        )
+    return check_obstacle(f"obstacle{index}", values[:3], values[3:], cell, field)
+
+
+def overlaps_xy(a: Box, b: Box) -> bool:
+    """The boxes' footprints on the table overlap (touching edges do not)."""
+    return all(a[0][k] < b[1][k] and b[0][k] < a[1][k] for k in range(2))
