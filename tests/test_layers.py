@@ -14,8 +14,8 @@ PACKAGE = REPO_ROOT / "python" / "gadp_stack"
 # object profiles stand on the core's profiles; the bus and the grasp map stand on the
 # foundation; the emulator (a cell) on
 # those; datasets on the emulator (collection); the policy on the grasp map, the cell interface and
-# the datasets' format; training on the policy; the stack runs the policy in a cell; the
-# experiments measure everything; the CLI fronts all of it.
+# the datasets' format; training on the policy; the stack runs the policy in a cell; the driver
+# contract checks the stack's robot side; the experiments measure everything; the CLI fronts all of it.
 LAYERS = (
     {"core", "paths", "seeds", "terminal", "progress", "torch_runtime"},
     {"cell", "cell_profile", "object_profile"},
@@ -25,6 +25,7 @@ LAYERS = (
     {"policy"},
     {"training"},
     {"stack"},
+    {"driver"},
     {"experiments"},
     {"cli"},
 )

@@ -13,6 +13,7 @@ import time
 from collections import OrderedDict
 
 import numpy as np
+import zenoh
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.core import GripperProfile
@@ -52,6 +53,11 @@ class SimNode(Node):
         self.session.declare_subscriber(self.keys.command, self._on_command)
         self.episode_queries = self.session.declare_queryable(self.keys.episode_start)
         self.gripper_queries = self.session.declare_queryable(self.keys.sim_gripper)
+        # An episode's end must arrive (lost, the supervisor waits out the episode's timeout): it
+        # waits for room behind a frame in the link's queue where Zenoh's default drops it.
+        self._publishers[self.keys.episode_end] = self.session.declare_publisher(
+            self.keys.episode_end, congestion_control=zenoh.CongestionControl.BLOCK
+        )
         self.in_episode = False
         self.max_actions = ep.max_actions
         self.last_command_seq = 0
