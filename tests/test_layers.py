@@ -11,15 +11,15 @@ PACKAGE = REPO_ROOT / "python" / "gadp_stack"
 
 # Lowest first. Foundation modules need nothing of the project but the Rust core; the cell
 # interface (the records a cell and the policy exchange) and the typed views of the cell and
-# object profiles stand on the core's profiles; the bus and the grasp map stand on the
-# foundation; the emulator (a cell) on
+# object profiles stand on the core's profiles; the bus, the grasp map and the obstacles' rule
+# stand on the foundation; the emulator (a cell) on
 # those; datasets on the emulator (collection); the policy on the grasp map, the cell interface and
 # the datasets' format; training on the policy; the stack runs the policy in a cell; the driver
 # contract checks the stack's robot side; the experiments measure everything; the CLI fronts all of it.
 LAYERS = (
     {"core", "paths", "seeds", "terminal", "progress", "torch_runtime"},
     {"cell", "cell_profile", "object_profile"},
-    {"bus", "grasp"},
+    {"bus", "grasp", "obstacles"},
     {"sim"},
     {"data"},
     {"policy"},

@@ -6,12 +6,19 @@ import pytest
 
 from gadp_stack.cell_profile import default_cell, spec_of
 from gadp_stack.core import GripperProfile
-from gadp_stack.obstacles import MIN_OBSTACLE_SIDE_M, Obstacle, ObstacleError, check_obstacle, parse_obstacle
+from gadp_stack.obstacles import (
+    MIN_OBSTACLE_SIDE_M,
+    Obstacle,
+    ObstacleError,
+    check_obstacle,
+    parse_obstacle,
+    target_box,
+)
 from gadp_stack.paths import GRIPPER_DIR
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.scene import SceneConfig
 
-CELL = spec_of(default_cell())  # the Panda cell: its target box is 0.2..0.8, -0.45..0.45, 0..0.6 m
+CELL = target_box(spec_of(default_cell()))  # the Panda cell's: 0.2..0.8, -0.45..0.45, 0..0.6 m
 # A wall under the arm's home TCP (0.4635, 0, 0.306), between the object's region (y <= -0.02)
 # and the bin (y >= 0.1).
 WALL = Obstacle("wall", (0.40, -0.01, 0.0), (0.52, 0.05, 0.10))

@@ -12,9 +12,11 @@ import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from gadp_stack.cell import Box
-from gadp_stack.cell_profile import CellSpec
+if TYPE_CHECKING:  # an operator command checks boxes without the array libraries
+    from gadp_stack.cell import Box
+    from gadp_stack.cell_profile import CellSpec
 
 # Run-time obstacles a stack holds at once: each adds two boxes (fingers and body) to every
 # projection, whose chain solver is linear in them; a cell with more needs a planner, not boxes.
@@ -43,15 +45,21 @@ class Obstacle:
         return (self.min_m, self.max_m)
 
 
+def target_box(cell: CellSpec) -> Box:
+    """Where a cell's obstacles may be: its arm's target box."""
+    return (cell.arm.limits.target_min_m, cell.arm.limits.target_max_m)
+
+
 def check_obstacle(
-    name: str, min_m: Sequence[float], max_m: Sequence[float], cell: CellSpec, field: str
+    name: str, min_m: Sequence[float], max_m: Sequence[float], within: Box, field: str
 ) -> Obstacle:
-    """`min_m`/`max_m` as an obstacle of `cell`, or `ObstacleError` naming `field`."""
-    if not re.match(OBSTACLE_NAME_PATTERN, name):
+    """`min_m`/`max_m` as an obstacle inside `within` (`target_box`), or `ObstacleError` naming
+    `field`."""
+    if not isinstance(name, str) or not re.match(OBSTACLE_NAME_PATTERN, name):
         raise ObstacleError(f"{field}.name = {name!r}: expected 1-64 letters, digits, '_', '-' or '.'")
     corners = []
     for key, corner in (("min_m", min_m), ("max_m", max_m)):
-        values = list(corner)
+        values = list(corner) if isinstance(corner, list | tuple) else [corner]
         if len(values) != 3 or not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
             raise ObstacleError(f"{field}.{key} = {values!r}: expected three finite numbers (m)")
         corners.append(tuple(float(v) for v in values))
@@ -62,18 +70,17 @@ def check_obstacle(
                 f"{field}: {axis} from {a} to {b} m: the upper corner must lie at least "
                 f"{MIN_OBSTACLE_SIDE_M} m above the lower one"
             )
-    limits = cell.arm.limits
-    inside = all(limits.target_min_m[a] <= lo[a] and hi[a] <= limits.target_max_m[a] for a in range(3))
-    if not inside:
+    box_lo, box_hi = within
+    if not all(box_lo[a] <= lo[a] and hi[a] <= box_hi[a] for a in range(3)):
         raise ObstacleError(
-            f"{field} = {lo}..{hi}: outside the arm's target box {limits.target_min_m}..{limits.target_max_m}"
+            f"{field} = {lo}..{hi}: outside the arm's target box {tuple(box_lo)}..{tuple(box_hi)}"
         )
     if lo[2] < 0.0:
         raise ObstacleError(f"{field}.min_m z = {lo[2]}: below the table's top (z = 0)")
     return Obstacle(name, lo, hi)
 
 
-def parse_obstacle(text: str, cell: CellSpec, index: int) -> Obstacle:
+def parse_obstacle(text: str, within: Box, index: int) -> Obstacle:
     """`x0,y0,z0,x1,y1,z1` (m) as an obstacle named `obstacle{index}` (the `--obstacle` option)."""
     field = f"--obstacle #{index + 1}"
     try:
@@ -86,9 +93,28 @@ def parse_obstacle(text: str, cell: CellSpec, index: int) -> Obstacle:
         raise ObstacleError(
             f"{field} = {text!r}: expected six numbers x0,y0,z0,x1,y1,z1 (m), got {len(values)}"
         )
-    return check_obstacle(f"obstacle{index}", values[:3], values[3:], cell, field)
+    return check_obstacle(f"obstacle{index}", values[:3], values[3:], within, field)
 
 
 def overlaps_xy(a: Box, b: Box) -> bool:
     """The boxes' footprints on the table overlap (touching edges do not)."""
     return all(a[0][k] < b[1][k] and b[0][k] < a[1][k] for k in range(2))
+
+
+def check_scene_obstacles(
+    obstacles: Sequence[Obstacle], within: Box, object_region_xy: tuple, bin_box: Box
+) -> None:
+    """Each of a scene's obstacles a box inside `within`, clear of the object's region (the object
+    would spawn inside it) and of the bin; `ObstacleError` names the first that is not."""
+    (rx0, ry0), (rx1, ry1) = object_region_xy
+    region = ((rx0, ry0, 0.0), (rx1, ry1, 0.0))
+    for i, o in enumerate(obstacles):
+        field = f"scene.obstacles[{i}]"
+        if not isinstance(o, Obstacle):
+            raise ObstacleError(f"{field} = {o!r}: expected an Obstacle (gadp_stack.obstacles)")
+        check_obstacle(o.name, o.min_m, o.max_m, within, field)
+        for what, box in (("the object region", region), ("the bin", bin_box)):
+            if overlaps_xy(o.box, box):
+                raise ObstacleError(
+                    f"{field} = {o.min_m}..{o.max_m}: overlaps {what} {box[0][:2]}..{box[1][:2]}"
+                )

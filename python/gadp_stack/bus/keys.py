@@ -63,6 +63,16 @@ class Keys:
         """Queryable of the controller: a GripperRequest hot-swaps the gripper at a chunk boundary."""
         return self._k("gripper/set")
 
+    @property
+    def obstacles_set(self) -> str:
+        """Queryable of the controller: an ObstacleRequest adds, removes or clears run-time obstacles."""
+        return self._k("obstacles/set")
+
+    @property
+    def obstacles(self) -> str:
+        """The run-time obstacles the controller holds (`Obstacles`)."""
+        return self._k("obstacles/held")
+
     def heartbeat(self, node: str) -> str:
         return self._k(f"health/{node}")
 

@@ -176,6 +176,7 @@ class ControllerStatus(_Message, frozen=True):
     actions_stale: int
     clamped: int  # commands the final clamp changed
     clamped_on_plan: int = 0  # ... that started where their chunk, as certified, planned them
+    keepout_refused: int = 0  # commands never sent: the hand would have entered a keep-out box
 
 
 class GripperMounted(_Message, frozen=True):
@@ -193,6 +194,24 @@ class Heartbeat(_Message, frozen=True):
     uptime_s: float
     restarts: int
     counters: dict[str, int]
+
+
+class ObstacleBox(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """A named keep-out box (cell frame, m)."""
+
+    name: str
+    min_m: tuple[float, float, float]
+    max_m: tuple[float, float, float]
+
+
+class Obstacles(_Message, frozen=True):
+    """The run-time obstacles the controller holds, published at 1 Hz and on every change (late
+    joiners learn them within a second): the policy's projection keeps the hand out of them from
+    its next chunk, the controller's final check from its next command. `revision` counts the
+    changes since the controller started."""
+
+    revision: int
+    boxes: list[ObstacleBox]
 
 
 class EpisodeEnd(_Message, frozen=True):
@@ -214,6 +233,7 @@ Message = (
     | GripperMounted
     | Heartbeat
     | EpisodeEnd
+    | Obstacles
 )
 MESSAGE_TYPES: tuple[type, ...] = Message.__args__  # type: ignore[attr-defined]
 
@@ -342,6 +362,24 @@ class GripperRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     # While the gripper is closed (it may hold an object) the swap waits for the release; with
     # defer false it is refused instead.
     defer: bool = True
+
+
+class ObstacleRequest(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """`obstacles/set`: `add` a named box (replacing one of that name), `remove` one by name, or
+    `clear` them all. The controller checks the box (`obstacles.check_obstacle`) and refuses, with
+    the reason, what it cannot take; the obstacles it held stay."""
+
+    op: Literal["add", "remove", "clear"]
+    name: str = ""
+    min_m: list[float] | None = None
+    max_m: list[float] | None = None
+
+
+class ObstaclesHeld(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """The controller's reply to `obstacles/set`: the obstacles it now holds, by name."""
+
+    revision: int
+    names: list[str]
 
 
 class EpisodeStarted(msgspec.Struct, frozen=True, forbid_unknown_fields=True):

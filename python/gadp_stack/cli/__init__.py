@@ -28,6 +28,7 @@ COMMANDS: dict[str, str] = {
     "report": "report",
     "run": "run",
     "gripper": "gripper",
+    "obstacles": "obstacles",
     "driver": "driver",
     "replay": "replay",
     "view": "view",

@@ -15,7 +15,7 @@ from pathlib import Path
 from gadp_stack.cell_profile import load_cell, spec_of
 from gadp_stack.core import PROJECTION_MODES, CellError, CellProfile, ObjectError, ObjectProfile
 from gadp_stack.object_profile import load_object, shipped_object_names
-from gadp_stack.obstacles import MAX_RUNTIME_OBSTACLES, Obstacle, ObstacleError, parse_obstacle
+from gadp_stack.obstacles import MAX_RUNTIME_OBSTACLES, Obstacle, ObstacleError, parse_obstacle, target_box
 from gadp_stack.paths import object_profile_path
 from gadp_stack.seeds import EVALUATION_SEEDS, SeedRangeError, evaluation_split
 from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M
@@ -182,7 +182,7 @@ class EvalSpec:
         out, boxes = [], []
         for i, text in enumerate(self.obstacles):
             try:
-                boxes.append(parse_obstacle(text, spec_of(self.cell_profile), i))
+                boxes.append(parse_obstacle(text, target_box(spec_of(self.cell_profile)), i))
             except ObstacleError as e:
                 out.append(str(e))
         object.__setattr__(self, "obstacle_boxes", tuple(boxes))

@@ -173,10 +173,17 @@ class Sampler:
         # demonstrations' cell).
         eps_safe = p.eps_safe_m if cell is None else spec_of(cell).safety.eps_safe_m
         self.profile = profile
+        self._cell, self._eps_safe = cell or default_cell(), eps_safe
+        self.set_keepout_boxes(keepout_boxes)
+
+    def set_keepout_boxes(self, keepout_boxes: Sequence[tuple[Sequence[float], Sequence[float]]]) -> None:
+        """The boxes the projection keeps the hand out of from the next chunk on (the cell's, then
+        a running stack's obstacles); the noise stream goes on as it was."""
+        p = self.cfg.projection
         self.constraints = SafetyConstraints.for_arm(
-            cell or default_cell(), p.table_z_m, eps_safe, list(keepout_boxes)
+            self._cell, p.table_z_m, self._eps_safe, list(keepout_boxes)
         )
-        self.projector = Projector(profile, self.constraints, p.mode) if p.enabled else None
+        self.projector = Projector(self.profile, self.constraints, p.mode) if p.enabled else None
 
     def _project(
         self, sample: torch.Tensor, start_tcp: np.ndarray

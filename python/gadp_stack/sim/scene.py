@@ -14,7 +14,7 @@ import numpy as np
 from gadp_stack import object_profile as objects
 from gadp_stack.cell_profile import CellSpec, default_cell, spec_of
 from gadp_stack.core import CellProfile, ObjectError, ObjectProfile
-from gadp_stack.obstacles import Obstacle, ObstacleError, check_obstacle, overlaps_xy
+from gadp_stack.obstacles import Obstacle, ObstacleError, check_scene_obstacles, target_box
 from gadp_stack.paths import object_profile_path
 from gadp_stack.sim.arms import load_arm
 from gadp_stack.sim.assets import object_mesh_path
@@ -200,24 +200,16 @@ class SceneConfig:
         return [(move(lo), move(hi)) for lo, hi in boxes]
 
     def _check_obstacles(self) -> None:
-        """Each obstacle a box of the cell's (`obstacles.check_obstacle`), clear of the object's
-        region (the object would spawn inside it) and of the bin, on the table."""
-        layout, (bin_lo, bin_hi) = self.layout(), self.bin_keepout_boxes()[-1]  # the floor spans the bin
-        (rx0, ry0), (rx1, ry1) = layout.object_region
-        region = ((rx0, ry0, 0.0), (rx1, ry1, 0.0))
-        for i, o in enumerate(self.obstacles):
-            field = f"scene.obstacles[{i}]"
-            if not isinstance(o, Obstacle):
-                raise ValueError(f"{field} = {o!r}: expected an Obstacle (gadp_stack.obstacles)")
-            try:
-                check_obstacle(o.name, o.min_m, o.max_m, self.spec, field)
-            except ObstacleError as e:
-                raise ValueError(str(e)) from None
-            for what, box in (("the object region", region), ("the bin", (bin_lo, bin_hi))):
-                if overlaps_xy(o.box, box):
-                    raise ValueError(
-                        f"{field} = {o.min_m}..{o.max_m}: overlaps {what} {box[0][:2]}..{box[1][:2]}"
-                    )
+        """Each obstacle a box of the cell's, clear of the object's region and of the bin."""
+        try:  # the bin's floor spans the bin
+            check_scene_obstacles(
+                self.obstacles,
+                target_box(self.spec),
+                self.layout().object_region,
+                self.bin_keepout_boxes()[-1],
+            )
+        except ObstacleError as e:
+            raise ValueError(str(e)) from None
 
     def __post_init__(self) -> None:
         if self.object != PROCEDURAL_OBJECT:

@@ -9,22 +9,22 @@ byte-identical commands (`gadp replay`)."""
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import msgspec
 import numpy as np
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.cell_profile import default_cell, spec_of
 from gadp_stack.core import (
     ACTION_DIM,
     ActionScheduler,
-    CellProfile,
     GripperProfile,
     ProfileError,
     SchedulerError,
 )
-from gadp_stack.stack.limits import CommandBounds, clamp_action
+from gadp_stack.stack.controller_settings import ControllerSettings
+from gadp_stack.stack.keepout import HeldObstacles, KeepoutCheck
+from gadp_stack.stack.limits import clamp_action
 from gadp_stack.stack.swap_phases import RESYNC, SwapEvent, SwapOrder, SwapPhase, SwapRequest, SwapState
 
 STATUS_PERIOD_S = 0.1  # status is also sent on every change
@@ -37,55 +37,7 @@ PLANS_KEPT = 16  # chunks whose plan is remembered (a few seconds of chunks)
 # A swap waits at most this long for the release or the clearance, then is refused (the operator
 # waits 60 s for the answer by default, so the refusal reaches them).
 SWAP_WAIT_MAX_S = 50.0
-MOUNTED_PERIOD_S = 1.0  # late joiners (a restarted policy) learn the gripper within this
-
-
-@dataclass(frozen=True)
-class ControllerSettings:
-    tick_period_s: float
-    execution_offset_s: float
-    max_starved_ticks: int
-    aggregation: str
-    resume_on_fresh_chunk: bool
-    swap_at: str
-    robot_state_timeout_s: float
-    table_z_m: float
-    eps_safe_m: float
-    # A swap moves the fingertips by the change of gripper length, with no projection to check
-    # the new ones: it waits until they would stay this high (the highest surface, table or
-    # keep-out box top, plus eps_safe).
-    swap_floor_z_m: float = float("-inf")  # journals written before the field replay without it
-    # The final bounds of the cell's arm; journals written before cells were files replay with
-    # the Panda cell's, which every journal then ran with.
-    bounds: CommandBounds = field(default_factory=lambda: CommandBounds.of(default_cell()))
-
-    def __post_init__(self) -> None:
-        if isinstance(self.bounds, dict):  # read back from a journal (JSON: lists for tuples)
-            b = self.bounds
-            bounds = CommandBounds(
-                b["step_m"], tuple(b["workspace_min_m"]), tuple(b["workspace_max_m"]), b["rotation_step_rad"]
-            )
-            object.__setattr__(self, "bounds", bounds)
-
-    @classmethod
-    def from_profile(cls, spec, cell: CellProfile) -> ControllerSettings:
-        """From a launch profile's spec and its cell (the table's top is the cell frame's z = 0)."""
-        period = 1.0 / spec.rates.controller_hz
-        s = spec.scheduler
-        eps_safe = spec_of(cell).safety.eps_safe_m
-        return cls(
-            period,
-            s.execution_offset_s,
-            max(1, int(round(s.max_starved_s / period))),
-            s.aggregation,
-            s.resume_on_fresh_chunk,
-            s.swap_at,
-            spec.node("controller").inputs.robot_state_timeout_s,
-            0.0,
-            eps_safe,
-            max([0.0, *(hi[2] for _, hi in cell.keepout_boxes())]) + eps_safe,
-            CommandBounds.of(cell),
-        )
+MOUNTED_PERIOD_S = 1.0  # late joiners (a restarted policy) learn the gripper and the obstacles within this
 
 
 class SwapExpired(msgspec.Struct, frozen=True):
@@ -173,6 +125,9 @@ class ControllerCore:
         self._last_status: tuple | None = None
         self._next_status = -np.inf
         self._next_mounted = -np.inf
+        self.obstacles = HeldObstacles(settings.obstacle_region_m)
+        self.keepout = KeepoutCheck(settings.keepout_boxes_m, settings.table_z_m)
+        self.keepout_refused = 0  # commands the final check refused: the hand would enter a box
         self._mount(profile_yaml, source)
 
     # -- helpers -----------------------------------------------------------------------------
@@ -221,6 +176,7 @@ class ControllerCore:
             st.actions_stale,
             self.clamped,
             self.clamped_on_plan,
+            self.keepout_refused,
             self.episode,
             self.profile.id,
         )
@@ -242,11 +198,25 @@ class ControllerCore:
                     actions_stale=st.actions_stale,
                     clamped=self.clamped,
                     clamped_on_plan=self.clamped_on_plan,
+                    keepout_refused=self.keepout_refused,
                 ),
             )
         ]
 
+    def obstacles_message(self, wall_ns: int) -> Publish:
+        held = self.obstacles
+        boxes = [msg.ObstacleBox(o.name, o.min_m, o.max_m) for o in held.by_name.values()]
+        return Publish(
+            "obstacles", msg.Obstacles(header=self._header(wall_ns), revision=held.revision, boxes=boxes)
+        )
+
     # -- events ------------------------------------------------------------------------------
+    def request_obstacles(self, request: msg.ObstacleRequest, wall_ns: int) -> list[Output]:
+        """Applies an `obstacles/set` request: the new set is published, and the policy's projection
+        honours it from its next chunk, this controller's final check from its next command. A
+        request it cannot take keeps the obstacles held and says why (`obstacles.refusal`)."""
+        return [self.obstacles_message(wall_ns)] if self.obstacles.apply(request) else []
+
     def on_state(self, state: msg.RobotState, mono: float, wall_ns: int) -> list[Output]:
         if state.header.episode != self.episode:
             self.episode = state.header.episode
@@ -424,6 +394,8 @@ class ControllerCore:
         if mono >= self._next_mounted:
             self._next_mounted = mono + MOUNTED_PERIOD_S
             out.append(self.mounted_message(wall_ns))
+            if self.settings.obstacle_region_m is not None:
+                out.append(self.obstacles_message(wall_ns))
         if self.fault is not None:
             return out + self._status(mono, wall_ns)
         if (fault := self._clock_fault(mono, now)) is not None:
@@ -456,6 +428,10 @@ class ControllerCore:
             planned = self._planned_start(int(c.seq), float(c.due), c.action)
             if clamped and planned is not None and np.linalg.norm(origin - planned) <= ON_PLAN_TOLERANCE_M:
                 self.clamped_on_plan += 1
+            if action is not None and not self.keepout.clear(self.profile, self.obstacles, origin, action):
+                # Never sent: the arm holds where it is, and the next chunk is planned around the box.
+                self.keepout_refused += 1
+                action = None
             if action is not None:
                 self.expected_origin = origin + action[:3]
                 self.cmd_seq += 1

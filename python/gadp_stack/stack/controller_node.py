@@ -1,17 +1,19 @@
 """The `controller` node: runs ControllerCore at `controller_hz` on the robot clock, publishes
-commands and status, serves `gripper/set` (validate, then swap at the next chunk boundary), and
-journals every input with its clock readings for replay."""
+commands and status, serves `gripper/set` (validate, then swap at the next chunk boundary) and
+`obstacles/set` (run-time keep-out boxes, from the next chunk and command), and journals every
+input with its clock readings for replay."""
 
 from __future__ import annotations
 
 import dataclasses
 import queue
 import time
+from pathlib import Path
 
 import msgspec
 
 from gadp_stack.bus import messages as msg
-from gadp_stack.bus.recordlog import RecordWriter
+from gadp_stack.bus.recordlog import RecordWriter, read_records
 from gadp_stack.core import GripperProfile, ProfileError
 from gadp_stack.stack.controller_core import (
     ClockFault,
@@ -47,8 +49,10 @@ class ControllerNode(Node):
             self.keys.chunk, lambda s: self._on_input("chunk", s, msg.ActionChunk)
         )
         self.gripper_queries = self.session.declare_queryable(self.keys.gripper_set)
+        self.obstacle_queries = self.session.declare_queryable(self.keys.obstacles_set)
         self.waiting_swaps: dict[str, tuple[object, float]] = {}  # request id -> (operator query, received)
         self.swap_deadline: float | None = None
+        held = _obstacle_requests(run_dir / JOURNAL_NAME)
         self.journal = RecordWriter(run_dir / JOURNAL_NAME)
         self.journal.write(
             "init",
@@ -56,6 +60,8 @@ class ControllerNode(Node):
             0,
             msgspec.json.encode(JournalStart(dataclasses.asdict(self.settings), yaml_text, source)),
         )
+        for payload in held:  # a restarted controller keeps out of what it was told to before
+            self._handle("obstacle_request", time.monotonic(), time.time_ns(), payload)
         self.swap_started = 0.0
         self.swap_request = ""
 
@@ -188,6 +194,20 @@ class ControllerNode(Node):
                 old.reply_err("superseded by a newer gripper/set before it was applied")
             self.waiting_swaps[request] = (query, mono)
 
+    def _serve_obstacles_set(self) -> None:
+        while (query := self.obstacle_queries.try_recv()) is not None:
+            if self.request(query, msg.ObstacleRequest) is None:
+                continue
+            held = self.core.obstacles
+            revision = held.revision
+            self._handle("obstacle_request", time.monotonic(), time.time_ns(), query.payload.to_bytes())
+            if held.revision == revision:  # refused: the obstacles held stay
+                self._refused(str(query.key_expr))
+                query.reply_err(f"obstacle refused: {held.refusal}")
+                continue
+            held = msg.ObstaclesHeld(revision=held.revision, names=sorted(held.by_name))
+            query.reply(query.key_expr, msg.to_json(held))
+
     def run(self) -> None:
         self.announce()
         period = self.settings.tick_period_s
@@ -199,6 +219,7 @@ class ControllerNode(Node):
             for item in self.inputs.drain() + _drain(self.swap_replies):
                 self._handle(*item)
             self._serve_gripper_set()
+            self._serve_obstacles_set()
             if self.swap_deadline is not None and time.monotonic() > self.swap_deadline:
                 # The arm never answered (it may be down): count the swap failed; the arm's gripper is
                 # read back after.
@@ -218,6 +239,15 @@ class ControllerNode(Node):
     def close(self) -> None:
         self.journal.close()
         super().close()
+
+
+def _obstacle_requests(journal: Path) -> list[bytes]:
+    """The obstacle requests an earlier controller of this run journaled, in order (none when this
+    is the first). Applied again, they give the obstacles it held; the refused ones change nothing
+    again."""
+    if not journal.exists():
+        return []
+    return [payload for kind, _, _, payload in read_records(journal) if kind == "obstacle_request"]
 
 
 def _drain(q: queue.SimpleQueue) -> list:
@@ -246,6 +276,8 @@ def replay_event(core: ControllerCore, kind: str, mono: float, wall_ns: int, pay
     if kind == "swap_reply":
         r = msgspec.json.decode(payload, type=SwapReply)
         return core.swap_done(r.ok, r.yaml, r.source, mono, wall_ns)
+    if kind == "obstacle_request":
+        return core.request_obstacles(msg.from_json(payload, msg.ObstacleRequest), wall_ns)
     raise ValueError(f"unknown journal record kind {kind!r}")
 
 

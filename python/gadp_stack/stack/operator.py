@@ -1,4 +1,5 @@
-"""Operator commands on a running stack, as any outside Zenoh client would send them."""
+"""Operator commands on a running stack (a gripper swap, run-time obstacles), as any outside Zenoh
+client would send them."""
 
 from __future__ import annotations
 
@@ -61,6 +62,41 @@ def set_gripper(
         while not first_chunk and time.monotonic() < deadline:
             time.sleep(0.005)
         print(swap_report(answer, mounted_s, first_chunk[0] - t0 if first_chunk else None))
+        return 0
+    finally:
+        session.close()
+
+
+def set_obstacles(
+    request: msg.ObstacleRequest,
+    profile_path: Path,
+    host: str | None,
+    namespace: str | None,
+    timeout_s: float,
+) -> int:
+    """`gadp obstacles add|remove|clear`: asks the controller, which checks the box and answers
+    with the obstacles it now holds. Exit 0 held, 2 refused, 1 no answer."""
+    try:
+        launch = load_profile(profile_path, namespace=namespace)
+    except LaunchProfileError as e:
+        _say(f"refused {e}")
+        return 2
+    spec = launch.spec
+    keys = Keys(spec.namespace)
+    session = open_session(spec.zenoh[host or spec.hosts()[0]])
+    try:
+        # The same request twice leaves the same obstacles, so a controller restarting mid-request
+        # is asked again.
+        replies = query_until_answered(session, keys.obstacles_set, msg.to_json(request), timeout_s)
+        if not replies:
+            _say(f"no controller answered on {keys.obstacles_set} within {timeout_s} s")
+            return 1
+        r = replies[0]
+        if r.ok is None:
+            _say(f"refused {r.err.payload.to_string()}")
+            return 2
+        held = msg.from_json(r.ok.payload.to_bytes(), msg.ObstaclesHeld, keys.obstacles_set)
+        print(f"obstacles held (revision {held.revision}): {', '.join(held.names) or 'none'}")
         return 0
     finally:
         session.close()

@@ -44,6 +44,8 @@ class PolicyNode(Node):
         self.observations = self.inbox("observations")
         self.status: msg.ControllerStatus | None = None
         self.mounted: msg.GripperMounted | None = None
+        self.obstacles: msg.Obstacles | None = None  # the controller's newest run-time obstacles
+        self.sampler_obstacles: list[msg.ObstacleBox] = []  # what the sampler's projection keeps out of
         self.sampler = None
         self.descent: GraspDescent | None = None  # the mounted gripper's, with grasp.descent on
         self.sampler_key: tuple[str, int] | None = None
@@ -63,6 +65,7 @@ class PolicyNode(Node):
         s.declare_subscriber(self.keys.observation, self._on_observation)
         s.declare_subscriber(self.keys.controller_status, self._on_status)
         s.declare_subscriber(self.keys.gripper_mounted, self._on_mounted)
+        s.declare_subscriber(self.keys.obstacles, self._on_obstacles)
 
     def _trace(self) -> None:
         """Traces the networks for the observation shapes before announcing, so that the first
@@ -95,6 +98,25 @@ class PolicyNode(Node):
         if (m := self.read(sample, msg.GripperMounted)) is not None:
             self.mounted = m
 
+    def _on_obstacles(self, sample) -> None:
+        if (m := self.read(sample, msg.Obstacles)) is not None:
+            self.obstacles = m
+
+    def _keepout_boxes(self) -> list:
+        """The cell's boxes, then the run-time obstacles the controller holds."""
+        held = [] if self.obstacles is None else [(b.min_m, b.max_m) for b in self.obstacles.boxes]
+        return [*self.profile.keepout_boxes_m(), *held]
+
+    def _follow_obstacles(self) -> None:
+        """A new set of run-time obstacles: the next chunk's projection keeps the hand out of it."""
+        o = self.obstacles
+        if self.sampler is None or o is None or o.boxes == self.sampler_obstacles:
+            return
+        self.sampler.set_keepout_boxes(self._keepout_boxes())
+        self.descent = GraspDescent.of(self.sampler) if self.spec.grasp.descent else None
+        self.sampler_obstacles = o.boxes
+        self.count("obstacle_updates")
+
     # -- state -------------------------------------------------------------------------------
     def _sampler_for(self, profile_id: str, episode: int):
         """The sampler (mapping + projector) of the mounted gripper, rebuilt on a swap or a new episode."""
@@ -120,13 +142,14 @@ class PolicyNode(Node):
                 self.policy,
                 profile,
                 max(episode, 0),
-                keepout_boxes=self.profile.keepout_boxes_m(),
+                keepout_boxes=self._keepout_boxes(),
                 projection=projection,
                 cell=self.profile.cell,
             )
             sampler.share_traced(self.traced_sampler)
             self.descent = GraspDescent.of(sampler) if self.spec.grasp.descent else None
             self.sampler, self.sampler_key = sampler, (profile_id, episode)
+            self.sampler_obstacles = [] if self.obstacles is None else self.obstacles.boxes
             self.mapping = GripperMapping(self.base, profile)
         return self.sampler
 
@@ -224,4 +247,5 @@ class PolicyNode(Node):
             if self.unabsorbed is not None:
                 self._absorb(*self.unabsorbed)
             if self._should_plan():
+                self._follow_obstacles()
                 self._plan()

@@ -30,6 +30,14 @@ from gadp_stack.core import (
     aggregation_names,
 )
 from gadp_stack.object_profile import shipped_object_names
+from gadp_stack.obstacles import (
+    MAX_RUNTIME_OBSTACLES,
+    OBSTACLE_NAME_PATTERN,
+    Obstacle,
+    ObstacleError,
+    check_obstacle,
+    target_box,
+)
 from gadp_stack.seeds import EVALUATION_SEEDS
 from gadp_stack.stack.registry import CRITICAL, NODE_NAMES
 
@@ -220,6 +228,22 @@ class Render(_Strict):
     point_count: int = Field(default=2048, ge=16, le=16384)
 
 
+class SceneObstacle(_Strict):
+    name: str = Field(pattern=OBSTACLE_NAME_PATTERN)
+    min_m: tuple[float, float, float]
+    max_m: tuple[float, float, float]
+
+
+class EmulatorSettings(_Strict):
+    obstacles: list[SceneObstacle] = Field(
+        default_factory=list,
+        max_length=MAX_RUNTIME_OBSTACLES,
+        description="solid boxes the emulator builds into the cell (cell frame, m), as things standing "
+        "in a real cell: the running stack keeps the hand out of them only once told, through "
+        "obstacles/set (`gadp obstacles add`)",
+    )
+
+
 class Recording(_Strict):
     dir: str = "runs"
     rerun: bool = True
@@ -255,6 +279,7 @@ class LaunchProfile(_Strict):
     grasp: GraspSettings = Field(default_factory=GraspSettings)
     episode: EpisodeSettings = Field(default_factory=EpisodeSettings)
     render: Render = Field(default_factory=Render)
+    emulator: EmulatorSettings = Field(default_factory=EmulatorSettings)
     record: Recording = Field(default_factory=Recording)
     processes: Processes = Field(default_factory=Processes)
     startup_timeout_s: float = Field(default=60.0, gt=0.0, le=600.0)
@@ -331,6 +356,11 @@ class ResolvedProfile(BaseModel):
     checkpoint_path: Path
     ggcnn_path: Path
 
+    def scene_obstacles(self) -> tuple[Obstacle, ...]:
+        """The solids the emulator builds into the cell (`emulator.obstacles`), checked against the
+        cell when the profile was loaded."""
+        return tuple(Obstacle(o.name, o.min_m, o.max_m) for o in self.spec.emulator.obstacles)
+
 
 def _key(loc: tuple) -> str:
     return ".".join(str(p) for p in loc) or "<root>"
@@ -392,6 +422,12 @@ def load_profile(
         cell = CellProfile.load(cell_path)
     except CellError as e:
         raise LaunchProfileError(str(path), "cell", f"refused cell profile: {e}", str(cell_path)) from e
+    for i, o in enumerate(spec.emulator.obstacles):
+        key = f"emulator.obstacles.{i}"
+        try:
+            check_obstacle(o.name, o.min_m, o.max_m, target_box(spec_of(cell)), key)
+        except ObstacleError as e:
+            raise LaunchProfileError(str(path), key, str(e), o.name) from e
     return ResolvedProfile(
         source=path.resolve(),
         spec=spec,

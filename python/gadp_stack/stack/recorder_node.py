@@ -53,6 +53,7 @@ class RecorderNode(Node):
         )
         self.rr = None
         self.mounted: GripperProfile | None = None  # from gripper/mounted, for the fingertip
+        self.obstacles: list[msg.ObstacleBox] = []  # the run-time obstacles last shown
         if rec.rerun:
             import rerun as rr
 
@@ -132,6 +133,19 @@ class RecorderNode(Node):
             rec.log("policy/projection_status", rr.TextLog(m.projection_status))
         elif isinstance(m, msg.EpisodeEnd):
             rec.log("episodes", rr.TextLog(f"episode {m.header.episode}: {m.reason} {m.outcome_json}"))
+        elif isinstance(m, msg.Obstacles) and m.boxes != self.obstacles:  # announced every second
+            self.obstacles = m.boxes
+            rec.log(
+                "world/obstacles",
+                rr.Boxes3D(
+                    mins=[b.min_m for b in m.boxes],
+                    sizes=[[hi - lo for lo, hi in zip(b.min_m, b.max_m, strict=True)] for b in m.boxes],
+                    labels=[b.name for b in m.boxes],
+                    colors=[[200, 40, 200, 120]],
+                ),
+            )
+            names = ", ".join(b.name for b in m.boxes) or "none"
+            rec.log("episodes", rr.TextLog(f"obstacles (revision {m.revision}): {names}"))
         elif isinstance(m, msg.GripperMounted) and (
             self.mounted is None or self.mounted.id != m.header.profile_id
         ):  # announced every second: an event only when it changes

@@ -87,6 +87,7 @@ class SimNode(Node):
             cell=self.profile.cell,
             front_size=None if r.front_size is None else tuple(r.front_size),  # None: the cell's
             wrist_size=None if r.wrist_size is None else tuple(r.wrist_size),
+            obstacles=self.profile.scene_obstacles(),
         )
         return SimConfig(
             action_period_s=rates.action_period_s,
