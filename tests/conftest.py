@@ -31,6 +31,7 @@ GADP_COMMANDS_MARKED = {
     "view": "stack",  # a viewer server, with rerun's own processes
     "bench stack": "stack",
     "bench operator": "stack",
+    "driver check": "stack",  # starts a driver node
     "collect": "slow",  # emulator episodes
     "eval": "slow",
     "sim": "slow",

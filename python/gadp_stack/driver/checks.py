@@ -21,6 +21,7 @@ from gadp_stack.sim.motion import RESYNC_DISTANCE_M
 
 # A rate is met within this fraction of the profile's (a loaded host renders late now and then).
 RATE_TOLERANCE = 0.2
+HEARTBEAT_RATE_MIN = 0.5  # of heartbeat_hz, at least
 # The robot clock advances with the wall clock within this fraction: the controller extrapolates
 # it from its own monotonic clock between states.
 CLOCK_RATE_TOLERANCE = 0.2
@@ -63,13 +64,16 @@ def check_announce(p: DriverProbe) -> str:
     t0 = time.monotonic()
     time.sleep(MEASURE_S)
     beats = p.of(msg.Heartbeat, t0)
-    _expect_rate(len(beats) / MEASURE_S, p.rates.heartbeat_hz, "heartbeats on health/sim")
+    rate, want = len(beats) / MEASURE_S, p.rates.heartbeat_hz
+    # A beat is due once per period of the node's own loop, which a slow tick delays; the
+    # supervisor restarts a node only after seconds of silence.
+    expect(rate >= HEARTBEAT_RATE_MIN * want, f"{rate:.1f} heartbeats/s on health/sim (profile {want:g} Hz)")
     last = beats[-1]
     expect(
         last.pid > 0 and last.header.node == "sim",
         f"heartbeat from node {last.header.node!r}, pid {last.pid}",
     )
-    return f"token declared; {len(beats) / MEASURE_S:.1f} heartbeats/s; pid {last.pid}"
+    return f"token declared; {rate:.1f} heartbeats/s; pid {last.pid}"
 
 
 def check_state_rate(p: DriverProbe) -> str:
@@ -262,10 +266,10 @@ def check_duplicate(p: DriverProbe) -> str:
     p.run(c)
     p.idle_state()
     before = p.counters()
-    p.expect_not_run(msg.encode(c), "a second copy of a command it ran")
+    p.expect_not_run("a second copy of a command it ran", msg.encode(c))
     p.expect_counted(before, "commands_duplicated")
     reissued = p.command(action(dx=0.01), seq=c.cmd_seq)  # another stamp: a restarted controller's
-    p.expect_not_run(reissued, "the id of a command it ran, from another sender")
+    p.expect_not_run("the id of a command it ran, from another sender", reissued)
     p.expect_counted(before, "commands_reissued")
     return f"command {c.cmd_seq} ran once; its copy and its reissue were not run, each counted"
 
@@ -278,17 +282,17 @@ def check_stale(p: DriverProbe) -> str:
     p.run(newer)
     p.expect_counted(before, "commands_lost")
     p.idle_state()
-    p.expect_not_run(late, f"command {late.cmd_seq}, arriving after {newer.cmd_seq}")
+    p.expect_not_run(f"command {late.cmd_seq}, arriving after {newer.cmd_seq}", late)
     return f"{late.cmd_seq} after {newer.cmd_seq}: not run; the gap counted as lost"
 
 
 def check_foreign(p: DriverProbe) -> str:
     p.start_episode()
     before = p.counters()
-    p.expect_not_run(p.command(action(dx=0.01), episode=p.episode + 1000), "a command for another episode")
+    p.expect_not_run("a command for another episode", p.command(action(dx=0.01), episode=p.episode + 1000))
     p.expect_counted(before, "commands_refused")
     p.expect_not_run(
-        p.command(action(dx=0.01), profile_id=FOREIGN_PROFILE_ID), "a command for another gripper"
+        "a command for another gripper", p.command(action(dx=0.01), profile_id=FOREIGN_PROFILE_ID)
     )
     p.expect_counted(before, "commands_refused", 2)
     p.run(p.command(action(dx=0.01)))
@@ -314,8 +318,7 @@ def check_malformed(p: DriverProbe) -> str:
         "schema version 2": changed(header=msgspec.structs.replace(good_header, schema=2)),
         "a payload over the input limit": b"\x00" * (p.max_message_bytes + 1),
     }
-    for what, payload in bad.items():
-        p.expect_not_run(payload, what)
+    p.expect_not_run(f"one of: {', '.join(bad)}", *bad.values())
     p.expect_counted(before, "refused:controller/cmd", len(bad))
     expect(p.of(msg.Heartbeat)[-1].pid == pid, "the driver restarted")
     return f"{len(bad)} malformed payloads not run, each counted; the driver kept running"
@@ -324,10 +327,12 @@ def check_malformed(p: DriverProbe) -> str:
 def check_non_finite(p: DriverProbe) -> str:
     p.start_episode()
     s0, before = p.idle_state(), p.counters()
+    non_finite = []
     for channel, value in ((0, math.nan), (2, math.inf), (7, -math.inf)):
         a = action(dx=0.01)
         a[channel] = value
-        p.expect_not_run(p.command(a), f"an action with {value} in channel {channel}")
+        non_finite.append(p.command(a))
+    p.expect_not_run("an action with NaN or Inf", *non_finite)
     p.expect_counted(before, "refused:controller/cmd", 3)
     drift = float(np.linalg.norm(p.idle_state().tcp.numpy() - s0.tcp.numpy()))
     expect(drift <= HOLD_DRIFT_M, f"the arm moved {drift:.4f} m")
@@ -405,7 +410,7 @@ def check_episode_end(p: DriverProbe) -> str:
         f"unexecuted_commands {end.unexecuted_commands}, expected {unrun} (received, never run)",
     )
     before = p.counters()
-    p.expect_not_run(p.command(action(dx=0.01)), "a command for the ended episode")
+    p.expect_not_run("a command for the ended episode", p.command(action(dx=0.01)))
     p.expect_counted(before, "commands_refused")
     p.start_episode()
     superseded, t1 = p.episode, time.monotonic()
@@ -453,7 +458,7 @@ def check_swap(p: DriverProbe) -> str:
     expect(frame is not None, "no frame for the new gripper within 2 s")
     before = p.counters()
     p.expect_not_run(
-        p.command(action(dz=0.01), profile_id=mounted.profile_id), "a command for the old gripper"
+        "a command for the old gripper", p.command(action(dz=0.01), profile_id=mounted.profile_id)
     )
     p.expect_counted(before, "commands_refused")
     p.run(p.command(action(dz=0.01)))
@@ -483,7 +488,7 @@ def check_restart(p: DriverProbe) -> str:
         p.gripper_on_arm().profile_id == p.state().header.profile_id, "sim/gripper and the states disagree"
     )
     before = p.counters()
-    p.expect_not_run(p.command(action(dz=0.01)), "a command before any episode of the restarted driver")
+    p.expect_not_run("a command before any episode of the restarted driver", p.command(action(dz=0.01)))
     p.expect_counted(before, "commands_refused")
     p.start_episode()
     p.run(p.command(action(dz=0.01)))

@@ -25,7 +25,7 @@ CLAUSES: tuple[Clause, ...] = (
         "D01",
         "announce",
         "Once serving, the driver holds the liveliness token alive/sim and sends a Heartbeat on "
-        "health/sim at heartbeat_hz (pid, restarts, counters).",
+        "health/sim at heartbeat_hz, at least half of it (pid, restarts, counters).",
         checks.check_announce,
     ),
     Clause(

@@ -309,10 +309,12 @@ class DriverProbe:
         expect(done is not None, f"command {command.cmd_seq} sent; the states never reported it run and over")
         return done
 
-    def expect_not_run(self, command: msg.Command | bytes, what: str) -> None:
-        """Sends `command` and checks that no action starts (no state says one runs) within an
+    def expect_not_run(self, what: str, *commands: msg.Command | bytes) -> None:
+        """Sends `commands` and checks that no action starts (no state says one runs) within an
         action period."""
-        sent = self.send(command)
+        sent = time.monotonic()
+        for c in commands:
+            self.send(c)
         time.sleep(self.rates.action_period_s)
         ran = sorted({a.cmd_seq for a in self.actions_run(sent)})
         expect(not ran, f"{what}: the arm ran it (last_command_seq {ran})")
