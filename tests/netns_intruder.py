@@ -1,5 +1,6 @@
-"""Run inside the compute namespace by test_multihost: tries to command the arm over the robot's
-Zenoh endpoint without credentials and with the policy's credentials; prints what got through."""
+"""Run inside the compute namespace by test_multihost: tries to command the arm, swap its gripper
+and set obstacles over the robot's Zenoh endpoint without credentials and with the policy's
+credentials; prints what got through."""
 
 import json
 import sys
@@ -41,10 +42,15 @@ def attempt(auth: dict | None) -> dict:
     req = msg.to_json(msg.GripperRequest(profile_yaml="name: x", source="intruder"))
     replies = [r for r in s.get(keys.gripper_set, payload=req, timeout=2.0)]
     sim_replies = [r for r in s.get(keys.sim_gripper, timeout=2.0)]
+    wall = msg.to_json(
+        msg.ObstacleRequest(op="add", name="intruder", min_m=[0.3, 0.3, 0.0], max_m=[0.4, 0.4, 0.1])
+    )
+    obstacle_replies = [r for r in s.get(keys.obstacles_set, payload=wall, timeout=2.0)]
     out = {
         "peers": len(s.info.peers_zid()) + len(s.info.routers_zid()),
         "gripper_set_replies": len(replies),
         "sim_replies": len(sim_replies),
+        "obstacles_set_replies": len(obstacle_replies),
     }
     s.close()
     return out

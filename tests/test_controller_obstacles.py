@@ -129,3 +129,21 @@ def test_a_journal_with_obstacle_requests_replays_byte_identical(tmp_path):
     report = replay_journal(tmp_path / "controller.journal")
     assert report.identical, report.summary()
     assert rig.core.keepout_refused >= 1
+
+
+def test_a_restarted_controller_takes_up_the_obstacles_its_journal_holds_and_replays(tmp_path):
+    from gadp_stack.stack.controller_core import ControllerCore
+    from gadp_stack.stack.controller_node import _obstacle_requests
+
+    rig = Rig(tmp_path, settings=TAKES)
+    request(rig, UNDER)
+    request(rig, msg.ObstacleRequest(op="remove", name="nothing"))  # refused: changes nothing again
+    request(rig, msg.ObstacleRequest(op="add", name="post", min_m=[0.3, 0.2, 0.0], max_m=[0.32, 0.22, 0.2]))
+    rig.journal.close()
+    journal = tmp_path / "controller.journal"
+    restarted = ControllerCore(TAKES, rig.core.profile_yaml, rig.core.profile_source)
+    for payload in _obstacle_requests(journal):
+        restarted.request_obstacles(msg.from_json(payload, msg.ObstacleRequest), 0)
+    assert restarted.obstacles.by_name == rig.core.obstacles.by_name
+    assert sorted(restarted.obstacles.by_name) == ["plate", "post"]
+    assert _obstacle_requests(tmp_path / "none.journal") == []

@@ -180,6 +180,35 @@ def two_hosts(tmp_path_factory):
             env=env,
             cwd=REPO_ROOT,
         )
+        facts["operator_obstacle"] = subprocess.run(
+            [
+                "ip",
+                "netns",
+                "exec",
+                prefix + "a",
+                sys.executable,
+                "-m",
+                "gadp_stack.cli",
+                "obstacles",
+                "add",
+                "post",
+                "--min",
+                "0.7,0.3,0",
+                "--max",
+                "0.72,0.32,0.1",
+                "--profile",
+                str(PROFILE),
+                "--host",
+                "operator",
+                "--namespace",
+                namespace,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env=env,
+            cwd=REPO_ROOT,
+        )
         try:
             robot.proc.wait(ROBOT_EPISODES_TIMEOUT_S)
         except subprocess.TimeoutExpired:
@@ -231,12 +260,19 @@ def test_operator_with_credentials_swaps_the_gripper(two_hosts):
     assert "mounted G3" in op.stdout
 
 
+def test_operator_with_credentials_sets_an_obstacle(two_hosts):
+    op = two_hosts["operator_obstacle"]
+    assert op.returncode == 0, op.stderr + op.stdout
+    assert op.stdout.strip() == "obstacles held (revision 1): post"
+
+
 def test_peers_without_the_right_credentials_cannot_command_the_arm(two_hosts):
     i = two_hosts["intruder"]
     assert i["no_credentials"]["peers"] == 0 and i["wrong_password"]["peers"] == 0
     assert i["policy"]["peers"] == 1, "the policy's credentials should open a session"
     for who in ("no_credentials", "wrong_password", "policy"):
         assert i[who]["gripper_set_replies"] == 0 and i[who]["sim_replies"] == 0, who
+        assert i[who]["obstacles_set_replies"] == 0, who
     intruding = [m for _, m in _bus(two_hosts["robot_dir"]) if m.header.node == "intruder"]
     assert not intruding, "a command from a peer without command rights reached the robot host"
 

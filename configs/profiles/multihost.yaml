@@ -34,12 +34,13 @@ zenoh:
         - {id: chunks_in, permission: allow, flows: [ingress], messages: [put], key_exprs: ["gadp/*/policy/**"]}
         - {id: chunks_route, permission: allow, flows: [egress], messages: [declare_subscriber], key_exprs: ["gadp/*/policy/**"]}
         - {id: observe_subscribe, permission: allow, flows: [ingress], messages: [declare_subscriber],
-           key_exprs: ["gadp/*/perception/**", "gadp/*/controller/status", "gadp/*/gripper/mounted"]}
+           key_exprs: ["gadp/*/perception/**", "gadp/*/controller/status", "gadp/*/gripper/mounted", "gadp/*/obstacles/held"]}
         - {id: observe_data, permission: allow, flows: [egress], messages: [put],
-           key_exprs: ["gadp/*/perception/**", "gadp/*/controller/status", "gadp/*/gripper/mounted"]}
+           key_exprs: ["gadp/*/perception/**", "gadp/*/controller/status", "gadp/*/gripper/mounted", "gadp/*/obstacles/held"]}
         - {id: alive, permission: allow, flows: [ingress, egress], key_exprs: ["gadp/*/alive/**"],
            messages: [liveliness_token, declare_liveliness_subscriber, liveliness_query, reply]}
         - {id: gripper_set, permission: allow, flows: [ingress, egress], messages: [query, declare_queryable, reply], key_exprs: ["gadp/*/gripper/set"]}
+        - {id: obstacles_set, permission: allow, flows: [ingress, egress], messages: [query, declare_queryable, reply], key_exprs: ["gadp/*/obstacles/set"]}
         - {id: watch_chunks, permission: allow, flows: [ingress], messages: [declare_subscriber], key_exprs: ["gadp/*/policy/**"]}
         - {id: watch_chunks_data, permission: allow, flows: [egress], messages: [put], key_exprs: ["gadp/*/policy/**"]}
         - {id: no_commands, permission: deny, flows: [ingress, egress], key_exprs: ["gadp/*/controller/cmd/**", "gadp/*/controller/cmd", "gadp/*/sim/**"],
@@ -51,7 +52,7 @@ zenoh:
       policies:
         - {id: robot_local, rules: [local_all], subjects: [robot]}
         - {id: compute, rules: [chunks_in, chunks_route, observe_subscribe, observe_data, alive], subjects: [policy, operator]}
-        - {id: operate, rules: [gripper_set, watch_chunks, watch_chunks_data], subjects: [operator]}
+        - {id: operate, rules: [gripper_set, obstacles_set, watch_chunks, watch_chunks_data], subjects: [operator]}
         - {id: remote_never_commands, rules: [no_commands], subjects: [policy, operator]}
   compute:
     mode: router
