@@ -10,10 +10,12 @@ import pytest
 
 from conftest import run_gadp
 from gadp_stack.cli import main
+from gadp_stack.driver.check import check_driver
 from gadp_stack.driver.contract import CLAUSES
 from gadp_stack.paths import REPO_ROOT
+from stack_harness import SIM_PROFILE
 
-BROKEN = "tests/fixtures/drivers/broken_driver.py:BrokenDriver"
+FIXTURE = "tests/fixtures/drivers/broken_driver.py"
 CHECK_TIMEOUT_S = 240  # about 50 s of clauses and two driver start-ups, on a loaded machine
 
 
@@ -67,10 +69,20 @@ def test_the_emulator_node_passes_every_clause(tmp_path):
 def test_the_broken_driver_fails_exactly_the_clauses_it_breaks(tmp_path):
     from fixtures.drivers.broken_driver import BROKEN_CLAUSES
 
-    code, report = _report("--driver", BROKEN, "--run-dir", str(tmp_path))
+    code, report = _report("--driver", f"{FIXTURE}:BrokenDriver", "--run-dir", str(tmp_path))
     assert code == 1
     assert report["failed"] == list(BROKEN_CLAUSES), report["clauses"]
     details = {c["name"]: c["detail"] for c in report["clauses"]}
     assert "states while idle" in details["state-rate"]
     assert "a command for another episode: the arm ran it" in details["foreign"]
     assert "unexecuted_commands []" in details["episode-end"]
+
+
+@pytest.mark.slow
+@pytest.mark.stack
+def test_a_driver_that_never_comes_up_fails_every_clause_saying_why(tmp_path):
+    report = check_driver(f"{FIXTURE}:DriverThatNeverComesUp", SIM_PROFILE, run_dir=tmp_path)
+    assert not report.passed and report.failed == [c.name for c in CLAUSES]
+    for result in report.clauses:
+        assert "the driver exited with code 1 before it was up" in result.detail
+        assert "ConnectionError: the arm at 192.0.2.1 does not answer" in result.detail

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import asdict
 from pathlib import Path
 
 from gadp_stack import terminal
@@ -60,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"refused {e}", file=sys.stderr)
         return 2
     if args.json:
-        terminal.print_json({**asdict(report), "passed": report.passed, "failed": report.failed})
+        terminal.print_json(report)
     else:
         passed = sum(c.passed for c in report.clauses)
         console.print(

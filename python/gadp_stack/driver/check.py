@@ -40,14 +40,8 @@ class DriverReport:
     namespace: str
     run_dir: str
     clauses: list[ClauseResult]
-
-    @property
-    def passed(self) -> bool:
-        return all(c.passed for c in self.clauses)
-
-    @property
-    def failed(self) -> list[str]:
-        return [c.name for c in self.clauses if not c.passed]
+    passed: bool  # every clause
+    failed: list[str]  # the broken clauses' names, in the contract's order
 
 
 def _run_clause(probe: DriverProbe, clause: Clause) -> ClauseResult:
@@ -56,7 +50,7 @@ def _run_clause(probe: DriverProbe, clause: Clause) -> ClauseResult:
         passed, detail = True, clause.check(probe)
     except ClauseFailed as e:
         passed, detail = False, str(e)
-    except (msg.SchemaError, ValueError, KeyError, IndexError, TypeError) as e:
+    except (ValueError, KeyError, IndexError, TypeError) as e:
         # A reply or a message the check could not read: the driver's doing, reported as such.
         passed, detail = False, f"{type(e).__name__}: {e}"
     return ClauseResult(clause.id, clause.name, passed, detail, round(time.monotonic() - t0, 2))
@@ -123,4 +117,5 @@ def check_driver(
     finally:
         driver.stop()
         probe.close()
-    return DriverReport(target, str(profile.source), namespace, str(run_dir), results)
+    failed = [r.name for r in results if not r.passed]
+    return DriverReport(target, str(profile.source), namespace, str(run_dir), results, not failed, failed)

@@ -150,4 +150,3 @@ CLAUSES: tuple[Clause, ...] = (
         checks.check_restart,
     ),
 )
-BY_NAME = {c.name: c for c in CLAUSES}
