@@ -86,7 +86,8 @@ class EpisodeProgress:
 
 class EpisodeOutcome(TypedDict):
     """The record an episode leaves (episode records store it as is, plus the runner's figures).
-    `cause` is one of `sim.task.CAUSES`; contacts count onsets per surface (`table`, `bin`);
+    `cause` is one of `sim.task.CAUSES`; contacts count onsets per surface (`table`, `bin`, and
+    `obstacle` where the scene has obstacles);
     `grasp_height_m` is the TCP's height above the table on the first tick with the close
     commanded and the hand touching the object (None when that never came);
     poses are `(x, y, yaw)` of the object at the start and the TCP's start offset (m)."""

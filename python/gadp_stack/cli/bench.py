@@ -45,6 +45,16 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     operator.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"))
     operator.add_argument("--swaps", type=int, default=10)
     _add_output_args(operator, plots=False)
+    obstacles = commands.add_parser(
+        "obstacles", help="the running stack against a wall it learns of mid-episode (obstacles/set)"
+    )
+    obstacles.add_argument("--profile", type=Path, default=Path("configs/profiles/sim.yaml"))
+    obstacles.add_argument("--episodes", type=int, default=10)
+    obstacles.add_argument(
+        "--seed", type=int, required=True, help="the first episode's seed (evaluation seeds)"
+    )
+    obstacles.add_argument("--out", type=Path, required=True)
+    obstacles.add_argument("--json", action="store_true")
     policy = commands.add_parser("policy", help="observation -> safe chunk latency")
     policy.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
     policy.add_argument("--calls", type=int, default=200)
@@ -91,6 +101,13 @@ def _operator(args: argparse.Namespace) -> int:
     return 0
 
 
+def _obstacles(args: argparse.Namespace) -> int:
+    from gadp_stack.experiments.bench import obstacles as bench
+
+    run = bench.run(args.profile, args.episodes, args.seed, args.out, args.json)
+    return 0 if len(run.episodes) == args.episodes else 1
+
+
 def _policy(args: argparse.Namespace) -> int:
     from gadp_stack.experiments.bench import policy as bench
 
@@ -104,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
         "sim": _sim,
         "stack": _stack,
         "operator": _operator,
+        "obstacles": _obstacles,
         "policy": _policy,
     }
     return handlers[args.bench_command](args)
