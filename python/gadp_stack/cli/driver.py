@@ -10,7 +10,9 @@ from gadp_stack import terminal
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
-    from gadp_stack.driver.target import EMULATOR_TARGET
+    from gadp_stack.stack.registry import BY_NAME  # imports nothing of the stack: --help stays light
+
+    emulator = BY_NAME["sim"].target
 
     driver = subparsers.add_parser("driver", help="robot driver tools")
     commands = driver.add_subparsers(dest="driver_command", required=True)
@@ -21,9 +23,9 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     check.add_argument(
         "--driver",
-        default=EMULATOR_TARGET,
+        default=emulator,
         help="the driver's Node subclass, module:Class or path/to/file.py:Class "
-        f"(default the emulator's, {EMULATOR_TARGET})",
+        f"(default the emulator's, {emulator})",
     )
     check.add_argument(
         "--profile",

@@ -8,10 +8,8 @@ import importlib.util
 from pathlib import Path
 
 from gadp_stack.stack.node import Node
-from gadp_stack.stack.registry import BY_NAME
 
 DRIVER_NODE_NAME = "sim"
-EMULATOR_TARGET = BY_NAME[DRIVER_NODE_NAME].target
 
 
 class DriverTargetError(ValueError):
