@@ -258,6 +258,31 @@ def test_a_cell_whose_jaw_is_too_narrow_is_left_out_with_its_reason_and_never_ru
     assert "left out: G4 x bowl (the jaw opens 75 mm" in protocol_header(protocol)
 
 
+def test_a_jaw_that_closes_no_narrower_than_the_object_is_left_out_too():
+    """The symmetric rule: G1's fingers stop 35 mm apart, the bar is at most 26.5 mm across the jaw
+    at the cell's yaws (its 20 mm width turned 0.3 rad within the pads' band): no grip, left out.
+    G0, which closes to 0, takes it; the bowl's walls (65 mm) close on no jaw's minimum."""
+    from gadp_stack.cell_profile import default_cell
+    from gadp_stack.sim.object_check import jaw_fits
+
+    fits = {j.gripper: j for j in jaw_fits(load_object("bar"), OBJECT_DIR, default_cell())}
+    assert not fits["G1"].fits and fits["G0"].fits and fits["G0"].reason == ""
+    assert (
+        fits["G1"].reason
+        == "the jaw closes to 35 mm; the object is at most 26.5 mm across it at the cell's yaws"
+    )
+    s = EvalSpec(
+        checkpoint=shipped_checkpoint("ours"),
+        out=Path("/nonexistent"),
+        grippers=("G0", "G1"),
+        objects=("bar",),
+        trials=1,
+        first_seed=EVALUATION_SEEDS.start,
+    )
+    (left,) = protocol_for(s)["left_out"]
+    assert (left["gripper"], left["object"], left["reason"]) == ("G1", "bar", fits["G1"].reason)
+
+
 def test_a_version_5_record_left_nothing_out():
     from gadp_stack.experiments.records import upgraded_protocol
 

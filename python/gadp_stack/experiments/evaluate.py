@@ -557,10 +557,11 @@ def evaluate(spec: EvalSpec) -> str:
 
 
 def left_out_cells(spec: EvalSpec) -> list[dict]:
-    """The (gripper, object) cells whose jaw cannot open wide enough for the object at the cell's
-    yaws (`gadp sim check --object`): left out of the evaluation, each with its reason, never run
-    and counted as a failure or dropped unseen."""
-    from gadp_stack.sim.object_check import JAW_CLEARANCE_M, jaw_fit
+    """The (gripper, object) cells whose jaw cannot take the object at the cell's yaws (`gadp sim
+    check --object`: it opens too little, or closes no narrower than the object is across it): left
+    out of the evaluation, each with its reason, never run and counted as a failure or dropped
+    unseen."""
+    from gadp_stack.sim.object_check import jaw_fit
 
     cell, out = spec.load_cell(), []
     for g in spec.grippers:
@@ -571,11 +572,7 @@ def left_out_cells(spec: EvalSpec) -> list[dict]:
         for name, obj in zip(spec.objects, spec.object_profiles, strict=True):
             fit = jaw_fit(obj, object_profile_path(name).parent, gripper, cell)
             if not fit.fits:
-                reason = (
-                    f"the jaw opens {fit.opens_mm:g} mm; the object needs {fit.needed_mm:g} mm at the "
-                    f"cell's worst yaw ({1e3 * JAW_CLEARANCE_M:g} mm a side)"
-                )
-                out.append({"gripper": g, "object": name, "reason": reason})
+                out.append({"gripper": g, "object": name, "reason": fit.reason})
     return out
 
 

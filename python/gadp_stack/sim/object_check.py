@@ -99,10 +99,15 @@ def _geom_points(geom) -> np.ndarray:
 
 def jaw_width_needed_m(obj: ObjectProfile, folder: Path, yaw_range_rad: float) -> float:
     """The widest the object lies across the jaw, at any yaw the cell places it at, plus the
-    clearance both sides. The jaw closes along world y over a band as wide as its pads, centred on
-    the object: the width is that section's, so a long object turned is as wide as its slice (a
-    bottle lying across the jaw), a round one as wide as it is. Mesh files resolve against
-    `folder`, the object file's."""
+    clearance both sides (`widest_section_m`)."""
+    return widest_section_m(obj, folder, yaw_range_rad) + 2 * JAW_CLEARANCE_M
+
+
+def widest_section_m(obj: ObjectProfile, folder: Path, yaw_range_rad: float) -> float:
+    """The widest the object lies across the jaw at any yaw the cell places it at. The jaw closes
+    along world y over a band as wide as its pads, centred on the object: the width is that
+    section's, so a long object turned is as wide as its slice (a bottle lying across the jaw), a
+    round one as wide as it is. Mesh files resolve against `folder`, the object file's."""
     spec = spec_of(obj)
     meshes = _mesh_surface_points(obj, folder) if any(isinstance(g, objects.Mesh) for g in spec.geoms) else {}
     points = np.concatenate([meshes[i] if i in meshes else _geom_points(g) for i, g in enumerate(spec.geoms)])
@@ -115,7 +120,7 @@ def jaw_width_needed_m(obj: ObjectProfile, folder: Path, yaw_range_rad: float) -
         band = y[np.abs(x) <= JAW_BAND_HALF_WIDTH_M]
         if band.size:
             widest = max(widest, float(band.max() - band.min()))
-    return widest + 2 * JAW_CLEARANCE_M
+    return widest
 
 
 def _fits_bin(obj: ObjectProfile, cell: CellProfile) -> CellMeasurement:
@@ -146,12 +151,31 @@ def _rests(sim: PandaSim, xy: tuple[float, float]) -> CellMeasurement:
 
 @dataclass(frozen=True)
 class JawFit:
-    """Whether one shipped gripper's jaw opens wide enough for the object at the cell's yaws."""
+    """Whether one gripper's jaw can take the object at the cell's yaws: it opens wide enough for
+    the widest section plus the clearance, and closes narrower than that section (a jaw whose
+    fingers stop short of the object never grips it)."""
 
     gripper: str
     fits: bool
     needed_mm: float
     opens_mm: float
+    section_mm: float  # the widest section, without the clearance
+    closes_mm: float
+
+    @property
+    def reason(self) -> str:
+        """Why the jaw cannot take it (empty when it can)."""
+        if self.needed_mm > self.opens_mm:
+            return (
+                f"the jaw opens {self.opens_mm:g} mm; the object needs {self.needed_mm:g} mm at the cell's "
+                f"worst yaw ({1e3 * JAW_CLEARANCE_M:g} mm a side)"
+            )
+        if self.closes_mm >= self.section_mm:
+            return (
+                f"the jaw closes to {self.closes_mm:g} mm; the object is at most {self.section_mm:g} mm "
+                "across it at the cell's yaws"
+            )
+        return ""
 
 
 @dataclass(frozen=True)
@@ -169,11 +193,13 @@ class ObjectCheck:
 
 
 def jaw_fit(obj: ObjectProfile, folder: Path, gripper: GripperProfile, cell: CellProfile) -> JawFit:
-    """Whether `gripper`'s jaw opens wide enough for the object (its file in `folder`) at `cell`'s
-    yaws."""
-    needed = jaw_width_needed_m(obj, folder, cell_spec_of(cell).objects.yaw_range_rad)
-    opens = gripper.max_width_m
-    return JawFit(gripper.name, needed <= opens, round(1e3 * needed, 1), round(1e3 * opens, 1))
+    """Whether `gripper`'s jaw can take the object (its file in `folder`) at `cell`'s yaws."""
+    section = widest_section_m(obj, folder, cell_spec_of(cell).objects.yaw_range_rad)
+    needed, opens, closes = section + 2 * JAW_CLEARANCE_M, gripper.max_width_m, gripper.min_width_m
+    mm = lambda v: round(1e3 * v, 1)  # noqa: E731
+    return JawFit(
+        gripper.name, needed <= opens and closes < section, mm(needed), mm(opens), mm(section), mm(closes)
+    )
 
 
 def jaw_fits(obj: ObjectProfile, folder: Path, cell: CellProfile) -> list[JawFit]:
