@@ -48,15 +48,9 @@ def set_gripper(
         t0 = time.monotonic()
         req = msg.to_json(msg.GripperRequest(profile_yaml=text, source=str(path), defer=defer))
         # Mounting a profile is idempotent, so a controller restarting mid-request is asked again.
-        replies = query_until_answered(session, keys.gripper_set, req, timeout_s)
-        if not replies:
-            _say(f"no controller answered on {keys.gripper_set} within {timeout_s} s")
-            return 1
-        r = replies[0]
-        if r.ok is None:
-            _say(f"refused {r.err.payload.to_string()}")
-            return 2
-        answer = msg.from_json(r.ok.payload.to_bytes(), msg.GripperSwapped, keys.gripper_set)
+        code, answer = _ask_controller(session, keys.gripper_set, req, msg.GripperSwapped, timeout_s)
+        if answer is None:
+            return code
         mounted_s = time.monotonic() - t0
         deadline = time.monotonic() + timeout_s
         while not first_chunk and time.monotonic() < deadline:
@@ -87,19 +81,29 @@ def set_obstacles(
     try:
         # The same request twice leaves the same obstacles, so a controller restarting mid-request
         # is asked again.
-        replies = query_until_answered(session, keys.obstacles_set, msg.to_json(request), timeout_s)
-        if not replies:
-            _say(f"no controller answered on {keys.obstacles_set} within {timeout_s} s")
-            return 1
-        r = replies[0]
-        if r.ok is None:
-            _say(f"refused {r.err.payload.to_string()}")
-            return 2
-        held = msg.from_json(r.ok.payload.to_bytes(), msg.ObstaclesHeld, keys.obstacles_set)
+        code, held = _ask_controller(
+            session, keys.obstacles_set, msg.to_json(request), msg.ObstaclesHeld, timeout_s
+        )
+        if held is None:
+            return code
         print(f"obstacles held (revision {held.revision}): {', '.join(held.names) or 'none'}")
         return 0
     finally:
         session.close()
+
+
+def _ask_controller(session, key: str, payload: bytes, answer_type: type, timeout_s: float):
+    """The controller's answer to a query on `key`, asked again while none answers: `(0, answer)`,
+    or `(2, None)` refused and `(1, None)` no answer, each said on stderr."""
+    replies = query_until_answered(session, key, payload, timeout_s)
+    if not replies:
+        _say(f"no controller answered on {key} within {timeout_s} s")
+        return 1, None
+    r = replies[0]
+    if r.ok is None:
+        _say(f"refused {r.err.payload.to_string()}")
+        return 2, None
+    return 0, msg.from_json(r.ok.payload.to_bytes(), answer_type, key)
 
 
 def swap_report(answer: msg.GripperSwapped, mounted_s: float, first_chunk_s: float | None) -> str:
