@@ -55,6 +55,19 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     )
     obstacles.add_argument("--out", type=Path, required=True)
     obstacles.add_argument("--json", action="store_true")
+    network = commands.add_parser(
+        "network", help="the two-host stack over a tc netem link (root): outcomes, commands, stale chunks"
+    )
+    network.add_argument("--link", choices=("clean", "lossy", "spiky"), required=True, help="netem profile")
+    network.add_argument("--episodes", type=int, default=10)
+    network.add_argument(
+        "--seed", type=int, required=True, help="the first episode's seed (evaluation seeds)"
+    )
+    network.add_argument(
+        "--outage-s", type=float, default=4.0, help="the link cut this long once per episode (0: never)"
+    )
+    network.add_argument("--out", type=Path, required=True)
+    network.add_argument("--json", action="store_true")
     policy = commands.add_parser("policy", help="observation -> safe chunk latency")
     policy.add_argument("--checkpoint", type=Path, default=Path("models/policy/cpu.safetensors"))
     policy.add_argument("--calls", type=int, default=200)
@@ -108,6 +121,19 @@ def _obstacles(args: argparse.Namespace) -> int:
     return 0 if len(run.episodes) == args.episodes else 1
 
 
+def _network(args: argparse.Namespace) -> int:
+    from gadp_stack.experiments.bench import network as bench
+    from gadp_stack.experiments.two_hosts import TwoHostsUnavailable
+    from gadp_stack.seeds import SeedRangeError
+
+    try:
+        run = bench.run(args.link, args.episodes, args.seed, args.outage_s, args.out, args.json)
+    except (TwoHostsUnavailable, SeedRangeError, bench.NetworkBenchRefused) as e:
+        terminal.console(stderr=True).print(f"[red]refused[/red] {e}", highlight=False)
+        return 2
+    return 0 if len(run.episodes) == args.episodes else 1
+
+
 def _policy(args: argparse.Namespace) -> int:
     from gadp_stack.experiments.bench import policy as bench
 
@@ -122,6 +148,7 @@ def run(args: argparse.Namespace) -> int:
         "stack": _stack,
         "operator": _operator,
         "obstacles": _obstacles,
+        "network": _network,
         "policy": _policy,
     }
     return handlers[args.bench_command](args)
