@@ -27,7 +27,7 @@ def run(request, tmp_path_factory):
     try:
         return network.measure(link, 1, SEED, OUTAGE_S, tmp_path_factory.mktemp(f"netem-{link.name}"))
     except NetemUnavailable as e:
-        pytest.skip(f"{link.name}: this kernel has no netem ({e})")
+        pytest.skip(f"{link.name}: {e}")
 
 
 def test_the_episode_ends_with_success_over_the_lossy_link(run):

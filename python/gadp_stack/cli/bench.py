@@ -123,7 +123,7 @@ def _obstacles(args: argparse.Namespace) -> int:
 
 def _network(args: argparse.Namespace) -> int:
     from gadp_stack.experiments.bench import network as bench
-    from gadp_stack.experiments.two_hosts import TwoHostsUnavailable
+    from gadp_stack.experiments.two_hosts import TwoHostsError, TwoHostsUnavailable
     from gadp_stack.seeds import SeedRangeError
 
     try:
@@ -131,6 +131,9 @@ def _network(args: argparse.Namespace) -> int:
     except (TwoHostsUnavailable, SeedRangeError, bench.NetworkBenchRefused) as e:
         terminal.console(stderr=True).print(f"[red]refused[/red] {e}", highlight=False)
         return 2
+    except TwoHostsError as e:
+        terminal.console(stderr=True).print(f"[red]failed[/red] {e}", highlight=False)
+        return 1
     return 0 if len(run.episodes) == args.episodes else 1
 
 

@@ -54,7 +54,10 @@ def apply_netem(prefix: str, netem_args: tuple[str, ...]) -> None:
         ["bash", str(NETNS_SCRIPT), "netem", prefix, *netem_args], capture_output=True, text=True
     )
     if r.returncode != 0:
-        raise NetemUnavailable(f"tc qdisc ... netem {' '.join(netem_args)}: {r.stderr.strip()}")
+        why = r.stderr.strip()
+        if "qdisc kind is unknown" in why:
+            why += " (this kernel has no sch_netem: CONFIG_NET_SCH_NETEM)"
+        raise NetemUnavailable(f"`netem {' '.join(netem_args)}` on the link: tc answered: {why}")
 
 
 class Host:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import statistics
+import subprocess
 import threading
 import time
 from collections.abc import Iterable
@@ -34,6 +35,7 @@ from gadp_stack.bus import messages as msg
 from gadp_stack.experiments.two_hosts import (
     MULTIHOST_PROFILE,
     TwoHosts,
+    TwoHostsError,
     apply_netem,
     bus_messages,
     netns,
@@ -212,7 +214,13 @@ def _drive(hosts: TwoHosts, episodes: int, outage_s: float, episode_timeout_s: f
         time.sleep(outage_s)
         windows.append((k, cut, time.time_ns()))
         netns("heal", hosts.prefix)
-    hosts.robot.proc.wait(episodes * episode_timeout_s)
+    try:
+        hosts.robot.proc.wait(episodes * episode_timeout_s)
+    except subprocess.TimeoutExpired:
+        raise TwoHostsError(
+            f"the robot host's {episodes} episodes outlasted {episodes * episode_timeout_s:.0f} s:\n"
+            + hosts.robot.output()[-4000:]
+        ) from None
     return windows
 
 
@@ -235,8 +243,8 @@ def measure(link: LinkProfile, episodes: int, first_seed: int, outage_s: float, 
             windows = _drive(hosts, episodes, outage_s, episode_timeout_s)
         finally:
             applied = spikes.stop()
-        robot_output = hosts.robot.output()
-    (out / "robot-host.log").write_text(robot_output)
+        (out / "robot-host.log").write_text(hosts.robot.output())
+        (out / "compute-host.log").write_text(hosts.compute.output())
     outcomes = json.loads((hosts.robot_dir / "outcomes.json").read_text())["outcomes"]
     run = analyse(
         link, first_seed, outage_s, outcomes, list(bus_messages(hosts.robot_dir)), windows,
