@@ -7,6 +7,7 @@ import os
 import shutil
 import subprocess
 from pathlib import Path
+from unittest.mock import ANY
 
 import av
 import numpy as np
@@ -20,7 +21,8 @@ from gadp_stack.cli import main
 from gadp_stack.core import GripperProfile
 from gadp_stack.data.collect import collect
 from gadp_stack.data.dataset import DemoWriter
-from gadp_stack.data.lerobot_export import LeRobotExportError, export_lerobot
+from gadp_stack.data.lerobot_export import UNSTATED_FEATURES, LeRobotExportError, export_lerobot
+from gadp_stack.data.lerobot_source import FEATURES
 from gadp_stack.paths import GRIPPER_DIR, REPO_ROOT
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.scene import SceneConfig
@@ -85,6 +87,12 @@ def test_the_export_has_lerobots_files_and_the_sources_frames(collected, exporte
         np.stack(data["observation.state"].to_numpy(zero_copy_only=False)), src["state"]
     )
     np.testing.assert_array_equal(np.stack(data["action"].to_numpy(zero_copy_only=False)), src["action"])
+    # The point clouds and the wrist depth, float32 as in the zarr, which `gadp train` reads back.
+    root = zarr.open_group(str(collected), mode="r")
+    for key, feature in {k: v for k, v in FEATURES.items() if k not in ("state", "action")}.items():
+        source = root[f"data/{key}"][:]
+        assert features[feature] == {"dtype": "float32", "shape": list(source.shape[1:]), "names": ANY}, key
+        np.testing.assert_array_equal(np.array(data[feature].to_pylist(), dtype=np.float32), source)
     frame_index = data["frame_index"].to_numpy()
     np.testing.assert_array_equal(frame_index, np.arange(frames) - np.repeat(starts, ends - starts))
     np.testing.assert_array_equal(data["episode_index"].to_numpy(), np.repeat([0, 1], ends - starts))
@@ -108,7 +116,7 @@ def test_the_export_has_lerobots_files_and_the_sources_frames(collected, exporte
     assert tasks.index.tolist() == episodes[0]["tasks"] and tasks["task_index"].tolist() == [0]
 
     stats = json.loads((exported / "meta/stats.json").read_text())
-    assert set(stats) == set(features)
+    assert set(stats) == set(features) - set(UNSTATED_FEATURES)
     for key, feature_stats in stats.items():
         assert set(feature_stats) == STAT_NAMES, key
         assert set(episodes[0]) >= {f"stats/{key}/{s}" for s in STAT_NAMES}
@@ -223,6 +231,14 @@ def replace_array(key, values):
     return replace
 
 
+def drop_array(key):
+    def drop(root):
+        group, name = key.rsplit("/", 1)
+        del root[group][name]
+
+    return drop
+
+
 def set_episodes(value):
     def change(root):
         root.attrs["episodes"] = value(root.attrs["episodes"])
@@ -261,6 +277,11 @@ DAMAGE = {
         replace_array("data/state", lambda r: np.full(r["data/state"].shape, "x")),
         "data/state has dtype <U1",
     ),
+    "cloud-without-z": (
+        replace_array("data/point_cloud", lambda r: r["data/point_cloud"][:, :, :2]),
+        "data/point_cloud has shape (8, 16, 2), expected (N, P, 3)",
+    ),
+    "no-wrist-depth": (drop_array("data/wrist_depth"), "no data/wrist_depth"),
     "camera-of-floats": (
         replace_array("data/front_rgb", lambda r: np.zeros(r["data/front_rgb"].shape, np.float32)),
         "data/front_rgb has dtype float32",

@@ -14,8 +14,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     formats = export.add_subparsers(dest="format", required=True)
     lerobot = formats.add_parser(
         "lerobot",
-        help="a LeRobot dataset (codebase v3.0: parquet frames, episode metadata, stats, AV1 videos of "
-        "the cameras; the point clouds and wrist depth stay in the zarr)",
+        help="a LeRobot dataset (codebase v3.0: parquet frames with the point clouds and wrist depth, "
+        "episode metadata, stats, AV1 videos of the cameras), which `gadp train --data` reads",
     )
     lerobot.add_argument("dataset", type=Path, help="a `gadp collect` zarr dataset")
     lerobot.add_argument("out", type=Path, help="the LeRobot dataset's folder (must not exist)")

@@ -15,7 +15,12 @@ from gadp_stack.policy.config import MAP_POOLS, METHOD_NAMES
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     train = subparsers.add_parser("train", help="train the policy on a `gadp collect` dataset (resumes)")
     train.add_argument(
-        "--data", type=Path, nargs="+", required=True, help="one or more `gadp collect` datasets"
+        "--data",
+        type=Path,
+        nargs="+",
+        required=True,
+        help="one or more `gadp collect` zarr datasets or LeRobot datasets (v3.0, read with LeRobot in "
+        ".venv-lerobot; features by name: docs/policy.md)",
     )
     train.add_argument(
         "--self-filter", action="store_true", help="train on the point cloud without the robot's own points"

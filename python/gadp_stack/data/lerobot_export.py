@@ -5,24 +5,29 @@ on-disk format `codebase_version` v3.0 as lerobot 0.4.4 writes and reads it (its
 ```
 OUT/
   meta/info.json     fps, totals, path templates, features (dtype, shape, names; videos' codec info)
-  meta/stats.json    per feature min, max, mean, std, count, q01..q99 over every frame
+  meta/stats.json    per feature min, max, mean, std, count, q01..q99 over every frame (none for
+                     the point clouds and the wrist depth)
   meta/tasks.parquet the task strings (the index) and their task_index
   meta/episodes/chunk-000/file-000.parquet  one row per episode: tasks, length, its frame range,
                      data and video files and spans, stats/<feature>/<stat>, source/<field>
-  data/chunk-000/file-000.parquet  one row per frame: observation.state, action, timestamp,
-                     frame_index, episode_index, index, task_index
+  data/chunk-000/file-000.parquet  one row per frame: observation.state, action,
+                     observation.point_cloud, observation.point_cloud_self_filtered,
+                     observation.wrist_depth, timestamp, frame_index, episode_index, index, task_index
   videos/observation.images.{wrist,front}/chunk-000/file-000.mp4  every episode back to back
 ```
 
-From the source: `data/state` is `observation.state`, `data/action` is `action`, `data/wrist_rgb`
-and `data/front_rgb` (where recorded) are the camera videos (AV1, yuv420p, LeRobot's default
-encoder settings). Each episode's object names its task; its seed, outcome, object, gripper, start
-pose and offset are kept as `source/*` columns of the episode metadata. The point clouds and the
-wrist depth are not exported: LeRobot has no point-cloud or depth feature, and as plain float
-arrays they would be most of the parquet frames (24 KB a cloud per frame) with per-element stats
-that mean nothing for unordered points. One data file and one video file per camera hold every
-episode: LeRobot finds each episode through its metadata, and its size limits in info.json only
-decide where LeRobot itself would append."""
+From the source: `data/state` is `observation.state`, `data/action` is `action`, the point clouds
+`data/point_cloud` and `data/point_cloud_self_filtered` are `observation.point_cloud` and
+`observation.point_cloud_self_filtered` (float32 (P, 3), world frame, m), `data/wrist_depth` is
+`observation.wrist_depth` (float32 (H, W), m along the optical axis): float arrays of the same
+values, which `gadp train` reads back (training/lerobot_data.py; LeRobot has no point-cloud or
+depth dtype, and a depth video or PNG would round the metres). `data/wrist_rgb` and
+`data/front_rgb` (where recorded) are the camera videos (AV1, yuv420p, LeRobot's default encoder
+settings). Each episode's object names its task; its seed, outcome, object, gripper, start pose
+and offset, and the dataset's wrist self-filter, are kept as `source/*` columns of the episode
+metadata (what a checkpoint's record of its training data lists). One data file and one video
+file per camera hold every episode: LeRobot finds each episode through its metadata, and its size
+limits in info.json only decide where LeRobot itself would append."""
 
 from __future__ import annotations
 
@@ -45,8 +50,10 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 from gadp_stack.data.lerobot_source import (
     ACTION_NAMES,
     CAMERAS,
+    FEATURES,
     SOURCE_FIELDS,
     STATE_NAMES,
+    WRIST_SELF_FILTER_FIELD,
     LeRobotExportError,
     Source,
     read_array,
@@ -67,6 +74,10 @@ VIDEO_PATH = "videos/{video_key}/chunk-{chunk_index:03d}/file-{file_index:03d}.m
 VIDEO_CODEC = "libsvtav1"
 VIDEO_PIX_FMT = "yuv420p"
 VIDEO_OPTIONS = {"g": "2", "crf": "30", "preset": "12"}
+# Features without stats: LeRobot's would be per element, meaningless for unordered points and
+# most of the metadata (6 MB an episode of 48 frames at the default sizes, measured); LeRobot
+# aggregates the stats of the features that have them, so it still appends to the export.
+UNSTATED_FEATURES = tuple(FEATURES[k] for k in ("point_cloud", "point_cloud_self_filtered", "wrist_depth"))
 QUANTILES = {"q01": 0.01, "q10": 0.10, "q50": 0.50, "q90": 0.90, "q99": 0.99}
 INDEX_FEATURES = {
     "timestamp": "float32",
@@ -128,6 +139,19 @@ def image_stats(histogram: np.ndarray, frames: int) -> dict[str, np.ndarray]:
 def fixed_size_lists(values: np.ndarray) -> pa.FixedSizeListArray:
     """(n, d) values as the fixed-size lists `datasets` stores a LeRobot (d,) feature as."""
     return pa.FixedSizeListArray.from_arrays(pa.array(values.ravel()), values.shape[1])
+
+
+def nested_lists(values: np.ndarray) -> pa.ListArray:
+    """(n, a, b) values as the lists of lists `datasets` stores a LeRobot (a, b) feature as (its
+    Array2D)."""
+    n, a, b = values.shape
+    rows = pa.ListArray.from_arrays(np.arange(0, n * a * b + 1, b, dtype=np.int32), pa.array(values.ravel()))
+    return pa.ListArray.from_arrays(np.arange(0, n * a + 1, a, dtype=np.int32), rows)
+
+
+def column(values: np.ndarray) -> pa.Array:
+    """A frame column of the data parquet, by the feature's dimensions."""
+    return {1: pa.array, 2: fixed_size_lists, 3: nested_lists}[values.ndim](values)
 
 
 def video_info(path: Path) -> dict:
@@ -219,16 +243,17 @@ def write_dataset(source: Source, root: Path, show_progress: bool) -> dict:
     columns = frame_columns(source, episode_task)
     data_file = root / DATA_PATH.format(chunk_index=0, file_index=0)
     data_file.parent.mkdir(parents=True)
-    table = pa.table({k: fixed_size_lists(v) if v.ndim == 2 else pa.array(v) for k, v in columns.items()})
+    table = pa.table({k: column(v) for k, v in columns.items()})
     pq.write_table(table, data_file, compression="snappy")
     histograms = write_videos(source, root, show_progress)
 
     starts, ends = source.episode_starts, source.episode_ends
-    stats = {k: vector_stats(v) for k, v in columns.items()}
+    stated = {k: v for k, v in columns.items() if k not in UNSTATED_FEATURES}
+    stats = {k: vector_stats(v) for k, v in stated.items()}
     stats.update({CAMERAS[c]: image_stats(np.sum(h, axis=0), int(ends[-1])) for c, h in histograms.items()})
     episode_stats = [
         {
-            **{k: vector_stats(v[s:e]) for k, v in columns.items()},
+            **{k: vector_stats(v[s:e]) for k, v in stated.items()},
             **{CAMERAS[c]: image_stats(h[i], int(e - s)) for c, h in histograms.items()},
         }
         for i, (s, e) in enumerate(zip(starts, ends, strict=True))
@@ -268,8 +293,10 @@ def frame_columns(source: Source, episode_task: np.ndarray) -> dict[str, np.ndar
     episode_of_frame = np.repeat(np.arange(len(ends), dtype=np.int64), lengths)
     frame_index = np.arange(frames, dtype=np.int64) - np.repeat(starts, lengths)
     return {
-        "observation.state": read_array(source.path, data["state"], "data/state").astype(np.float32),
-        "action": read_array(source.path, data["action"], "data/action").astype(np.float32),
+        **{
+            feature: read_array(source.path, data[key], f"data/{key}").astype(np.float32)
+            for key, feature in FEATURES.items()
+        },
         "timestamp": (frame_index / source.fps).astype(np.float32),
         "frame_index": frame_index,
         "episode_index": episode_of_frame,
@@ -323,9 +350,16 @@ def encoder_refusal(source: Source, camera: str) -> Iterator[None]:
 def features(source: Source, root: Path) -> dict[str, dict]:
     """info.json's features, in LeRobot's order: the dataset's own, then the index columns."""
     data = source.root["data"]
+    names = {
+        "state": list(STATE_NAMES),
+        "action": list(ACTION_NAMES),
+        "point_cloud": ["points", "xyz"],
+        "point_cloud_self_filtered": ["points", "xyz"],
+        "wrist_depth": ["height", "width"],
+    }
     result = {
-        "observation.state": {"dtype": "float32", "shape": [len(STATE_NAMES)], "names": list(STATE_NAMES)},
-        "action": {"dtype": "float32", "shape": [len(ACTION_NAMES)], "names": list(ACTION_NAMES)},
+        feature: {"dtype": "float32", "shape": list(data[key].shape[1:]), "names": names[key]}
+        for key, feature in FEATURES.items()
     }
     for camera in source.cameras:
         key = CAMERAS[camera]
@@ -370,6 +404,7 @@ def write_episodes(
             rows[f"stats/{feature}/{stat}"] = [e[feature][stat].tolist() for e in episode_stats]
     for field in SOURCE_FIELDS:
         rows[f"source/{field}"] = [r[field] for r in source.records]
+    rows[f"source/{WRIST_SELF_FILTER_FIELD}"] = [source.wrist_self_filter] * count
     path = root / EPISODES_PATH.format(chunk_index=0, file_index=0)
     path.parent.mkdir(parents=True)
     pq.write_table(pa.table(rows), path, compression="snappy")

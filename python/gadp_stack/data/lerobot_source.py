@@ -20,6 +20,15 @@ TIMESTAMP_TOLERANCE_S = 1e-4
 STATE_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "width")
 ACTION_NAMES = ("dx", "dy", "dz", "droll", "dpitch", "dyaw", "open", "close")
 CAMERAS = {"wrist_rgb": "observation.images.wrist", "front_rgb": "observation.images.front"}
+# The zarr's arrays exported as float32 features of the same shape (after the frame axis), and what
+# `gadp train` reads back from a LeRobot dataset by these names (training/lerobot_data.py).
+FEATURES = {
+    "state": "observation.state",
+    "action": "action",
+    "point_cloud": "observation.point_cloud",
+    "point_cloud_self_filtered": "observation.point_cloud_self_filtered",
+    "wrist_depth": "observation.wrist_depth",
+}
 # Each episode's record (attrs.episodes) kept in the episode metadata as `source/<field>`.
 SOURCE_FIELDS = (
     "seed",
@@ -31,6 +40,9 @@ SOURCE_FIELDS = (
     "object_pose",
     "start_offset_m",
 )
+# attrs.wrist_self_filter, a column of every episode too (LeRobot keeps no dataset-wide record of
+# its own), so that a checkpoint trained on the export records it.
+WRIST_SELF_FILTER_FIELD = "wrist_self_filter"
 
 
 class LeRobotExportError(ValueError):
@@ -70,6 +82,7 @@ class Source:
     fps: int
     cameras: tuple[str, ...]
     records: list[dict]
+    wrist_self_filter: bool
 
     @property
     def episode_starts(self) -> np.ndarray:
@@ -90,7 +103,8 @@ def read_source(path: Path) -> Source:
         raise LeRobotExportError(f"{path}: its zarr metadata is not JSON ({e})") from e
     except ValueError as e:
         raise LeRobotExportError(str(e)) from e
-    for key in ("data/state", "data/action", "data/timestamp", "data/wrist_rgb", "meta/episode_ends"):
+    required = ("timestamp", "wrist_rgb", *FEATURES)
+    for key in (*(f"data/{k}" for k in required), "meta/episode_ends"):
         if key not in root:
             raise LeRobotExportError(f"{path}: no {key}")
     ends_array = _array(path, root, "meta/episode_ends", "iu", "integer frame ends")
@@ -101,12 +115,12 @@ def read_source(path: Path) -> Source:
         raise LeRobotExportError(f"{path}: meta/episode_ends = {ends.tolist()}: expected increasing ends > 0")
     frames = int(ends[-1])
     cameras = tuple(k for k in CAMERAS if f"data/{k}" in root)
-    for key in ("state", "action", "timestamp"):
+    for key in ("timestamp", *FEATURES):
         _array(path, root, f"data/{key}", "iuf", "numbers")
     for key in cameras:
         _array(path, root, f"data/{key}", "u", "(N, H, W, 3) uint8 RGB")
     expected = {"state": (len(STATE_NAMES),), "action": (len(ACTION_NAMES),), "timestamp": ()}
-    for key in ("state", "action", "timestamp", *cameras):
+    for key in ("timestamp", *FEATURES, *cameras):
         shape = root[f"data/{key}"].shape
         if shape[0] != frames:
             raise LeRobotExportError(
@@ -114,12 +128,21 @@ def read_source(path: Path) -> Source:
             )
         if key in expected and shape[1:] != expected[key]:
             raise LeRobotExportError(f"{path}: data/{key} has shape {shape}, expected (N, *{expected[key]})")
+        if key in ("point_cloud", "point_cloud_self_filtered") and (len(shape) != 3 or shape[2] != 3):
+            raise LeRobotExportError(f"{path}: data/{key} has shape {shape}, expected (N, P, 3)")
+        if key == "wrist_depth" and len(shape) != 3:
+            raise LeRobotExportError(f"{path}: data/wrist_depth has shape {shape}, expected (N, H, W)")
         if key in cameras and (len(shape) != 4 or shape[3] != 3 or root[f"data/{key}"].dtype != np.uint8):
             raise LeRobotExportError(f"{path}: data/{key} is not (N, H, W, 3) uint8 RGB ({shape})")
     records = check_records(path, root.attrs.get("episodes", []), len(ends))
     timestamps = read_array(path, root["data/timestamp"], "data/timestamp").astype(np.float64)
     fps = frame_rate(path, timestamps, ends)
-    return Source(path, root, ends, fps, cameras, records)
+    wrist_self_filter = root.attrs.get("wrist_self_filter", False)
+    if not isinstance(wrist_self_filter, bool):
+        raise LeRobotExportError(
+            f"{path}: attrs.wrist_self_filter = {wrist_self_filter!r}, expected true or false"
+        )
+    return Source(path, root, ends, fps, cameras, records, wrist_self_filter)
 
 
 def check_records(path: Path, records: object, episodes: int) -> list[dict]:

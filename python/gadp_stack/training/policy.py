@@ -14,7 +14,6 @@ import numpy as np
 from diffusers.training_utils import EMAModel
 from rich.progress import Progress
 
-from gadp_stack.data.dataset import open_dataset
 from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import GGCNN_WEIGHTS
 from gadp_stack.policy.checkpoint import save_policy
@@ -25,7 +24,13 @@ from gadp_stack.progress import training_columns
 from gadp_stack.torch_runtime import torch
 from gadp_stack.training import distributed
 from gadp_stack.training.distributed import BatchLoss, DistributedError, Ranks
-from gadp_stack.training.policy_data import DemoDataset, provenance, shift_clouds
+from gadp_stack.training.policy_data import (
+    DemoDataset,
+    frame_keys,
+    open_training_data,
+    provenance,
+    shift_clouds,
+)
 
 WARMUP_FRACTION = 0.05
 # An unfinished run saves its state this often (steps), and at its end.
@@ -82,10 +87,10 @@ class TrainConfig:
         }
 
 
-def _check_can_start(run: TrainConfig, ranks: Ranks) -> None:
+def _check_can_start(run: TrainConfig, cfg: PolicyConfig, ranks: Ranks) -> None:
     """Refuses to replace a finished checkpoint unless `fresh`, and any dataset that cannot be
-    opened (every one is checked before any is loaded); then the main rank discards the state when
-    `fresh`."""
+    opened or lacks what a `cfg` policy trains on (every one is checked before any is loaded); then
+    the main rank discards the state when `fresh`."""
     if run.out.exists() and not run.state_file.exists() and not run.fresh:
         raise TrainingRefused(
             f"{run.out} exists and no unfinished run of it ({run.state_file.name}) is there to resume; "
@@ -93,7 +98,7 @@ def _check_can_start(run: TrainConfig, ranks: Ranks) -> None:
         )
     try:
         for path in run.data:
-            open_dataset(path)
+            open_training_data(path, frame_keys(cfg), read_frames=False)
     except ValueError as e:
         raise TrainingRefused(str(e)) from e
     if run.fresh and ranks.main:
@@ -178,7 +183,7 @@ def train(cfg: PolicyConfig, run: TrainConfig, device: torch.device | None = Non
 
 
 def _train(cfg: PolicyConfig, run: TrainConfig, device: torch.device, ranks: Ranks) -> dict:
-    _check_can_start(run, ranks)
+    _check_can_start(run, cfg, ranks)
     distributed.barrier(ranks)  # the main rank has discarded a state it was told to
     torch.manual_seed(run.seed)
     np.random.seed(run.seed)
@@ -186,10 +191,10 @@ def _train(cfg: PolicyConfig, run: TrainConfig, device: torch.device, ranks: Ran
     pipeline = ObservationPipeline(cfg, GraspPredictor(GGCNN_WEIGHTS) if cfg.use_gstar else None)
     # The main rank computes and caches G* beside the datasets; the others then read the cache.
     if ranks.main:
-        dataset = DemoDataset(list(run.data), cfg, pipeline)
+        dataset = _load(run, cfg, pipeline)
     distributed.barrier(ranks)
     if not ranks.main:
-        dataset = DemoDataset(list(run.data), cfg, pipeline)
+        dataset = _load(run, cfg, pipeline)
     if len(dataset) < run.batch:
         raise TrainingRefused(
             f"{list(run.data)}: {len(dataset)} training samples, fewer than one batch of {run.batch}"
@@ -235,6 +240,13 @@ def _train(cfg: PolicyConfig, run: TrainConfig, device: torch.device, ranks: Ran
         run.state_file.unlink(missing_ok=True)
     distributed.barrier(ranks)
     return record
+
+
+def _load(run: TrainConfig, cfg: PolicyConfig, pipeline: ObservationPipeline) -> DemoDataset:
+    try:
+        return DemoDataset(list(run.data), cfg, pipeline)
+    except ValueError as e:  # data it cannot train on as asked (too few points, LeRobot failing on a frame)
+        raise TrainingRefused(str(e)) from e
 
 
 def _optimise(

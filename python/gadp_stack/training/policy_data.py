@@ -12,35 +12,43 @@ from pathlib import Path
 import numpy as np
 
 from gadp_stack.core import GripperMapping, GripperProfile
-from gadp_stack.data.dataset import open_dataset
 from gadp_stack.grasp import gstar as gstar_module
 from gadp_stack.paths import BASE_GRIPPER, gripper_profile_path
 from gadp_stack.policy import observation as observation_module
 from gadp_stack.policy.config import PolicyConfig
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.torch_runtime import torch
+from gadp_stack.training.lerobot_data import is_lerobot_dataset, lerobot_training_data
+from gadp_stack.training.training_data import TrainingData, zarr_training_data
+
+
+def open_training_data(path: Path, keys: tuple[str, ...], read_frames: bool = True) -> TrainingData:
+    """A `gadp collect` zarr or a LeRobot dataset with the frames of `keys` (the zarr's names), or
+    a ValueError naming what is missing or wrong; `read_frames` False only checks a LeRobot
+    dataset (a zarr's frames are read when sliced)."""
+    if is_lerobot_dataset(path):
+        return lerobot_training_data(path, keys, read_frames)
+    return zarr_training_data(path)
+
+
+def cloud_key(cfg: PolicyConfig) -> str:
+    return "point_cloud_self_filtered" if cfg.self_filter else "point_cloud"
+
+
+def frame_keys(cfg: PolicyConfig) -> tuple[str, ...]:
+    """The arrays (`data/*`) a policy of `cfg` trains on."""
+    keys = ["state", "action", cloud_key(cfg), "wrist_depth"]
+    if cfg.wrist_channels and not cfg.use_gstar:
+        keys.append("wrist_rgb")
+    if cfg.front_channels:
+        keys.append("front_rgb")
+    return tuple(keys)
 
 
 def provenance(path: Path, only_successful: bool = True) -> dict:
     """What a policy trained on `path` saw: the objects, grippers, seeds and start poses of the
-    episodes it keeps (read from the dataset's meta, without its frames)."""
-    root = open_dataset(path)
-    keep = (
-        root["meta/episode_success"][:]
-        if only_successful
-        else np.ones(root["meta/episode_seed"].shape, dtype=bool)
-    )
-    records = [r for r, k in zip(root.attrs["episodes"], keep, strict=True) if k]
-    return {
-        "path": str(path),
-        "objects": sorted({r["object"] for r in records}),
-        "grippers": sorted({r["gripper"] for r in records}),
-        "seeds": [int(x) for x in root["meta/episode_seed"][:][keep]],
-        "object_poses": np.round(root["meta/episode_object_pose"][:][keep], 5).tolist(),
-        "start_offsets_m": np.round(root["meta/episode_start_offset_m"][:][keep], 5).tolist(),
-        # Datasets written before the wrist self-filter existed hold the raw wrist depth.
-        "wrist_self_filter": bool(root.attrs.get("wrist_self_filter", False)),
-    }
+    episodes it keeps (read from the dataset's episode records, without its frames)."""
+    return open_training_data(path, (), read_frames=False).provenance(only_successful)
 
 
 CACHE_KEY_CHARS = 16  # of the key's hex digest in a cache's name
@@ -122,9 +130,10 @@ def shift_clouds(points: torch.Tensor, max_shift_m: float, generator: torch.Gene
 
 
 class DemoDataset(torch.utils.data.Dataset):
-    """All steps of all successful episodes of one or more datasets, preloaded as tensors (workers
-    would only compete for the two cores). `provenance` lists what the policy was trained on:
-    per dataset its path, object and the seeds and start poses of the episodes kept."""
+    """All steps of all successful episodes of one or more datasets (`gadp collect` zarrs or
+    LeRobot datasets), preloaded as tensors (workers would only compete for the two cores).
+    `provenance` lists what the policy was trained on: per dataset its path, object and the seeds
+    and start poses of the episodes kept."""
 
     def __init__(
         self,
@@ -134,24 +143,23 @@ class DemoDataset(torch.utils.data.Dataset):
         only_successful: bool = True,
     ) -> None:
         self.cfg = cfg
-        cloud_key = "point_cloud_self_filtered" if cfg.self_filter else "point_cloud"
         base = GripperProfile.load(BASE_GRIPPER)
         parts: dict[str, list[np.ndarray]] = {"points": [], "state": [], "action": [], "map": []}
         obs_index, action_index, rows = [], [], []
         self.provenance = []
         offset = 0
         for path in [paths] if isinstance(paths, (str, Path)) else list(paths):
-            root = open_dataset(Path(path))
-            ends = np.asarray(root["meta/episode_ends"][:])
+            source = open_training_data(Path(path), frame_keys(cfg))
+            ends = source.episode_ends
             starts = np.concatenate([[0], ends[:-1]])
-            keep = root["meta/episode_success"][:] if only_successful else np.ones(len(ends), dtype=bool)
-            data = root["data"]
-            parts["points"].append(pipeline.points(data[cloud_key][:]))
-            # Proprio goes through the same mapping as online, for the gripper each demo was made with.
-            state = data["state"][:]
-            records = root.attrs["episodes"]
-            for (s, e), record in zip(zip(starts, ends, strict=True), records, strict=True):
-                mounted = GripperProfile.load(gripper_profile_path(record["gripper"]))
+            keep = source.success if only_successful else np.ones(len(ends), dtype=bool)
+            data = source.frames
+            parts["points"].append(pipeline.points(data[cloud_key(cfg)][:]))
+            # Proprio goes through the same mapping as online, for the gripper each demo was made with
+            # (on a copy: a LeRobot dataset's frames are arrays, sliced as views).
+            state = np.array(data["state"][:])
+            for s, e, gripper in zip(starts, ends, source.grippers, strict=True):
+                mounted = GripperProfile.load(gripper_profile_path(gripper))
                 state[s:e] = pipeline.state(state[s:e], GripperMapping(base, mounted))
             parts["state"].append(state.astype(np.float32))
             parts["action"].append(data["action"][:].astype(np.float32))
@@ -165,7 +173,7 @@ class DemoDataset(torch.utils.data.Dataset):
                 action_index.append(offset + np.clip(i - c.action_start + np.arange(c.horizon), s, e - 1))
                 rows.append(offset + i[:, 0])
             offset += int(ends[-1]) if len(ends) else 0
-            self.provenance.append(provenance(Path(path), only_successful))
+            self.provenance.append(source.provenance(only_successful))
         if not rows:
             raise ValueError(f"{paths}: no successful episode to train on")
         self.points = torch.from_numpy(np.concatenate(parts["points"]))
