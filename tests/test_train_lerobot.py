@@ -19,6 +19,7 @@ from gadp_stack.core import GripperProfile
 from gadp_stack.data.collect import collect
 from gadp_stack.data.lerobot_export import export_lerobot
 from gadp_stack.data.lerobot_source import ACTION_NAMES, STATE_NAMES
+from gadp_stack.experiments.evaluate import trained_seeds
 from gadp_stack.grasp.ggcnn import GraspPredictor
 from gadp_stack.paths import GGCNN_WEIGHTS, GRIPPER_DIR, REPO_ROOT
 from gadp_stack.policy.config import method_config
@@ -56,6 +57,18 @@ def exported(collected, tmp_path_factory):
     return out
 
 
+def gadp_train(*args: str) -> subprocess.CompletedProcess:
+    """`gadp train ARGS` on the CPU in a process of its own, LeRobot's caches in the test's."""
+    return subprocess.run(
+        [sys.executable, "-m", "gadp_stack.cli", "train", *args, "--device", "cpu"],
+        capture_output=True,
+        text=True,
+        cwd=REPO_ROOT,
+        env={**gadp_env(None), "HF_HOME": os.environ["HF_HOME"]},
+        timeout=600,
+    )
+
+
 def without_path(record: dict) -> dict:
     return {k: v for k, v in record.items() if k != "path"}
 
@@ -83,14 +96,8 @@ def test_the_export_gives_the_zarrs_samples_every_one(lerobot, collected, export
 @pytest.mark.slow  # the emulator collects the dataset; training
 def test_gadp_train_trains_from_the_export_and_records_its_episodes(lerobot, collected, exported, tmp_path):
     out = tmp_path / "p.safetensors"
-    r = subprocess.run(
-        [sys.executable, "-m", "gadp_stack.cli", "train", "--data", str(exported), "--self-filter"]
-        + ["--steps", "2", "--batch", "4", "--device", "cpu", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        cwd=REPO_ROOT,
-        env={**gadp_env(None), "HF_HOME": os.environ["HF_HOME"]},
-        timeout=600,
+    r = gadp_train(
+        "--data", str(exported), "--self-filter", "--steps", "2", "--batch", "4", "--out", str(out)
     )
     assert r.returncode == 0, r.stderr[-4000:]
     record = json.loads(out.with_suffix(".json").read_text())["record"]
@@ -98,6 +105,7 @@ def test_gadp_train_trains_from_the_export_and_records_its_episodes(lerobot, col
     # What `gadp eval` refuses to evaluate on: the zarr's seeds, objects and grippers.
     assert [without_path(p) for p in record["training_data"]] == [without_path(provenance(collected))]
     assert record["training_data"][0]["path"] == str(exported)
+    assert trained_seeds(out) == set(provenance(collected)["seeds"]), "read from the checkpoint itself"
 
 
 def record_with_lerobot(tmp_path, datasets: dict) -> None:
@@ -182,20 +190,19 @@ TEAM = {
 }
 
 
-@pytest.mark.slow  # LeRobot's recorder, and `gadp train`'s check of each dataset through LeRobot
+@pytest.mark.slow  # LeRobot's recorder, and `gadp train` checking each dataset through LeRobot
 def test_lerobot_recordings_lacking_or_mistyping_what_training_reads_are_refused_each_named(
-    lerobot, tmp_path, capsys, monkeypatch
+    lerobot, tmp_path
 ):
     record_with_lerobot(tmp_path, {name: dataset for name, (dataset, _) in REFUSED.items()})
-    monkeypatch.setenv("MALLOC_MMAP_MAX_", "0")  # `gadp train` in this process, not re-executed
     for name, (_, named) in REFUSED.items():
         out = tmp_path / f"{name}.safetensors"
-        assert main(["train", "--data", str(tmp_path / name), "--out", str(out)]) == 2, name
-        err = capsys.readouterr().err
-        assert err.startswith(f"refused: {tmp_path / name}: refused as training data"), err
+        r = gadp_train("--data", str(tmp_path / name), "--out", str(out))
+        assert r.returncode == 2, (name, r.stderr[-4000:])
+        assert r.stderr.startswith(f"refused: {tmp_path / name}: refused as training data"), r.stderr
         for item in named:
-            assert f"\n  - {item}" in err, (name, item, err)
-        assert f"{len(named)} problem(s)" in err, err
+            assert f"\n  - {item}" in r.stderr, (name, item, r.stderr)
+        assert f"{len(named)} problem(s)" in r.stderr and "Traceback" not in r.stderr, r.stderr
         assert not out.exists()
 
 
