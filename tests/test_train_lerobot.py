@@ -6,6 +6,7 @@ the episodes' `source/*` columns are refused, each named, exit 2. LeRobot reads 
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -26,7 +27,7 @@ from gadp_stack.policy.config import method_config
 from gadp_stack.policy.observation import ObservationPipeline
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.scene import SceneConfig
-from gadp_stack.training.lerobot_data import LEROBOT_PYTHON
+from gadp_stack.training.lerobot_data import LEROBOT_PYTHON, LeRobotDataError
 from gadp_stack.training.policy_data import DemoDataset, open_training_data, provenance
 
 
@@ -228,6 +229,12 @@ def test_a_recordings_state_and_action_are_mapped_by_element_name(lerobot, tmp_p
         "start_offsets_m": [[0.0, 0.0, 0.0]],
         "wrist_self_filter": True,
     }
+    # Frames missing from the folder: LeRobot would fetch them from the Hub; named instead.
+    shutil.rmtree(tmp_path / "team" / "data")
+    with pytest.raises(
+        LeRobotDataError, match="team: LeRobot's LeRobotDataset cannot read it: files of the "
+    ):
+        open_training_data(tmp_path / "team", keys)
 
 
 def test_a_camera_method_is_refused_for_a_lerobot_dataset(tmp_path, capsys, monkeypatch):

@@ -53,8 +53,16 @@ def main(root: Path, out: Path, features: list[str]) -> None:
 
 
 if __name__ == "__main__":
+    from huggingface_hub.errors import OfflineModeIsEnabled
+
     try:
         main(Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3:])
+    except OfflineModeIsEnabled:  # LeRobot looks on the Hub for what the folder lacks
+        print(
+            "files of the dataset are missing from its folder (LeRobot looked for them on the Hub)",
+            file=sys.stderr,
+        )
+        sys.exit(1)
     except Exception as e:  # reported to the caller in one line, which names the dataset
         print(f"{type(e).__name__}: {e}", file=sys.stderr)
         sys.exit(1)
