@@ -138,23 +138,20 @@ def test_an_evaluation_object_the_checkpoint_trained_on_is_refused_as_unseen(tmp
         protocol_for(spec([str(claimed)]))
 
 
-def test_the_jaw_width_an_object_needs_is_its_section_at_the_worst_yaw_plus_the_clearance():
-    """A ball needs its diameter at any yaw; a long bar lying across the jaw needs its slice, which
-    grows with the yaw as a rotated rectangle's does within the pads' band (w / cos + 2 b tan);
-    both with 5 mm a side."""
+def test_the_width_across_the_jaw_is_the_objects_section_at_the_worst_yaw():
+    """A ball is its diameter across the jaw at any yaw; a long bar lying across the jaw is its
+    slice, which grows with the yaw as a rotated rectangle's does within the pads' band
+    (w / cos + 2 b tan)."""
     from gadp_stack.cell_profile import default_cell
     from gadp_stack.sim.object_check import (
         JAW_BAND_HALF_WIDTH_M,
-        JAW_CLEARANCE_M,
         jaw_fits,
-        jaw_width_needed_m,
+        widest_section_m,
     )
 
     ball = load_object("ball")
     for yaw in (0.0, 0.3, 1.2):
-        assert jaw_width_needed_m(ball, OBJECT_DIR, yaw) == pytest.approx(
-            0.06 + 2 * JAW_CLEARANCE_M, abs=1e-9
-        )
+        assert widest_section_m(ball, OBJECT_DIR, yaw) == pytest.approx(0.06, abs=1e-9)
     bar = ObjectProfile.from_yaml(
         (FIXTURES / "valid-every-geom.yaml")
         .read_text()
@@ -168,11 +165,9 @@ def test_the_jaw_width_an_object_needs_is_its_section_at_the_worst_yaw_plus_the_
     b, w = JAW_BAND_HALF_WIDTH_M, 0.02
     for yaw in (0.0, 0.3):
         slice_m = w / math.cos(yaw) + 2 * b * math.tan(yaw)
-        assert jaw_width_needed_m(bar_across, OBJECT_DIR, yaw) == pytest.approx(
-            slice_m + 2 * JAW_CLEARANCE_M, abs=2e-3
-        )
+        assert widest_section_m(bar_across, OBJECT_DIR, yaw) == pytest.approx(slice_m, abs=2e-3)
     fits = {j.gripper: j.fits for j in jaw_fits(load_object("bowl"), OBJECT_DIR, default_cell())}
-    assert fits["G4"] is False and fits["G1"] is True  # the bowl's 16 walls span 65 mm: G4 opens 75
+    assert fits["G4"] is True and fits["G1"] is True  # the bowl's 16 walls span 65.3 mm: G4 opens 75
 
 
 @settings(max_examples=100, deadline=None)
@@ -239,29 +234,32 @@ def test_sim_check_passes_a_suite_object_and_refuses_a_mesh_built_off_its_stated
 
 
 def test_a_cell_whose_jaw_is_too_narrow_is_left_out_with_its_reason_and_never_run():
+    """The long narrow fixture gripper opens 60 mm: the bowl (65.3 mm across) cannot go between its
+    fingers, the block (58.1 mm at the worst yaw) can; G4 (75 mm) takes both."""
     from gadp_stack.experiments.evaluate import protocol_header, runnable_jobs
 
+    narrow = str(REPO_ROOT / "tests" / "fixtures" / "grippers" / "extra-long-narrow.yaml")
     s = EvalSpec(
         checkpoint=shipped_checkpoint("ours"),
         out=Path("/nonexistent"),
-        grippers=("G1", "G4"),
+        grippers=(narrow, "G4"),
         objects=("block", "bowl"),
         trials=2,
         first_seed=EVALUATION_SEEDS.start,
     )
     protocol = protocol_for(s)
     (left,) = protocol["left_out"]
-    assert (left["gripper"], left["object"]) == ("G4", "bowl")
-    assert "opens 75 mm" in left["reason"] and "needs 75.3 mm" in left["reason"]
+    assert (left["gripper"], left["object"]) == (narrow, "bowl")
+    assert left["reason"] == "the jaw opens 60 mm; the object is 65.3 mm across it at the cell's worst yaw"
     jobs = runnable_jobs(s, protocol)
-    assert len(jobs) == len(s.jobs()) - 2 and not [j for j in jobs if j[:2] == ("G4", "bowl")]
-    assert "left out: G4 x bowl (the jaw opens 75 mm" in protocol_header(protocol)
+    assert len(jobs) == len(s.jobs()) - 2 and not [j for j in jobs if j[:2] == (narrow, "bowl")]
+    assert f"left out: {narrow} x bowl (the jaw opens 60 mm" in protocol_header(protocol)
 
 
 def test_a_jaw_that_closes_no_narrower_than_the_object_is_left_out_too():
     """The symmetric rule: G1's fingers stop 35 mm apart, the bar is at most 26.5 mm across the jaw
     at the cell's yaws (its 20 mm width turned 0.3 rad within the pads' band): no grip, left out.
-    G0, which closes to 0, takes it; the bowl's walls (65 mm) close on no jaw's minimum."""
+    G0, which closes to 0, takes it."""
     from gadp_stack.cell_profile import default_cell
     from gadp_stack.sim.object_check import jaw_fits
 

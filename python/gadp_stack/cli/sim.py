@@ -146,10 +146,10 @@ def _check_objects(given: list[str], cell_given: str | None, as_json: bool) -> i
             for r in c.checks:
                 table.add_row(r.quantity, r.expected, r.measured, "ok" if r.ok else "[red]FAILED[/red]")
             for j in c.jaws:
-                wide = j.needed_mm > j.opens_mm
+                wide = j.opens_mm <= j.section_mm
                 why = "opens too little" if wide else "closes too wide"
                 verdict = "takes it" if j.fits else f"[yellow]{why}: left out[/yellow]"
-                demanded = f"opens >= {j.needed_mm:g}, closes < {j.section_mm:g} mm"
+                demanded = f"opens > {j.section_mm:g}, closes < {j.section_mm:g} mm"
                 table.add_row(f"{j.gripper}'s jaw", demanded, f"{j.closes_mm:g}..{j.opens_mm:g} mm", verdict)
             console.print(table)
     return 0 if all(c.ok for c in checks) else 1

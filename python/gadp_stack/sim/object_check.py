@@ -23,9 +23,6 @@ from gadp_stack.sim.env import PandaSim
 from gadp_stack.sim.geometry import exact_lowest_z
 from gadp_stack.sim.scene import SceneConfig, add_profile_geoms
 
-# Room the jaw needs beyond the object's width, a side (m): the policy's placement error across
-# the jaw is a few millimetres (`policy/jaw_alignment.py`: 5 mm a side at yaw 0 took the block).
-JAW_CLEARANCE_M = 0.005
 # An object put down has come to rest within this of the table (m) ...
 REST_HEIGHT_TOLERANCE_M = 0.002
 # ... moving slower than this (m/s) ...
@@ -97,12 +94,6 @@ def _geom_points(geom) -> np.ndarray:
     return (along[:, None, :] + ball[None]).reshape(-1, 3)
 
 
-def jaw_width_needed_m(obj: ObjectProfile, folder: Path, yaw_range_rad: float) -> float:
-    """The widest the object lies across the jaw, at any yaw the cell places it at, plus the
-    clearance both sides (`widest_section_m`)."""
-    return widest_section_m(obj, folder, yaw_range_rad) + 2 * JAW_CLEARANCE_M
-
-
 def widest_section_m(obj: ObjectProfile, folder: Path, yaw_range_rad: float) -> float:
     """The widest the object lies across the jaw at any yaw the cell places it at. The jaw closes
     along world y over a band as wide as its pads, centred on the object: the width is that
@@ -151,24 +142,24 @@ def _rests(sim: PandaSim, xy: tuple[float, float]) -> CellMeasurement:
 
 @dataclass(frozen=True)
 class JawFit:
-    """Whether one gripper's jaw can take the object at the cell's yaws: it opens wide enough for
-    the widest section plus the clearance, and closes narrower than that section (a jaw whose
-    fingers stop short of the object never grips it)."""
+    """Whether one gripper's jaw can take the object at the cell's yaws: it opens wider than the
+    object's widest section across it and closes narrower (a jaw that cannot open around the object,
+    or whose fingers stop short of it, never grips it). No margin is asked beyond the section: a
+    60 mm jaw took the block (58.1 mm at the worst yaw) 16 times in 20 (results section 04)."""
 
     gripper: str
     fits: bool
-    needed_mm: float
+    section_mm: float  # the widest section across the jaw at the cell's yaws
     opens_mm: float
-    section_mm: float  # the widest section, without the clearance
     closes_mm: float
 
     @property
     def reason(self) -> str:
         """Why the jaw cannot take it (empty when it can)."""
-        if self.needed_mm > self.opens_mm:
+        if self.opens_mm <= self.section_mm:
             return (
-                f"the jaw opens {self.opens_mm:g} mm; the object needs {self.needed_mm:g} mm at the cell's "
-                f"worst yaw ({1e3 * JAW_CLEARANCE_M:g} mm a side)"
+                f"the jaw opens {self.opens_mm:g} mm; the object is {self.section_mm:g} mm across it at the "
+                "cell's worst yaw"
             )
         if self.closes_mm >= self.section_mm:
             return (
@@ -195,11 +186,9 @@ class ObjectCheck:
 def jaw_fit(obj: ObjectProfile, folder: Path, gripper: GripperProfile, cell: CellProfile) -> JawFit:
     """Whether `gripper`'s jaw can take the object (its file in `folder`) at `cell`'s yaws."""
     section = widest_section_m(obj, folder, cell_spec_of(cell).objects.yaw_range_rad)
-    needed, opens, closes = section + 2 * JAW_CLEARANCE_M, gripper.max_width_m, gripper.min_width_m
+    opens, closes = gripper.max_width_m, gripper.min_width_m
     mm = lambda v: round(1e3 * v, 1)  # noqa: E731
-    return JawFit(
-        gripper.name, needed <= opens and closes < section, mm(needed), mm(opens), mm(section), mm(closes)
-    )
+    return JawFit(gripper.name, closes < section < opens, mm(section), mm(opens), mm(closes))
 
 
 def jaw_fits(obj: ObjectProfile, folder: Path, cell: CellProfile) -> list[JawFit]:
