@@ -147,3 +147,17 @@ def test_a_restarted_controller_takes_up_the_obstacles_its_journal_holds_and_rep
     assert restarted.obstacles.by_name == rig.core.obstacles.by_name
     assert sorted(restarted.obstacles.by_name) == ["plate", "post"]
     assert _obstacle_requests(tmp_path / "none.journal") == []
+    # A second restart reads only what the last controller journaled (its restored requests are
+    # journaled after its `init`), never the first controller's again: no request is doubled.
+    import msgspec
+
+    from gadp_stack.bus.recordlog import RecordWriter
+    from gadp_stack.stack.controller_core import JournalStart
+
+    held = _obstacle_requests(journal)
+    again = RecordWriter(journal)
+    again.write("init", 0.0, 0, msgspec.json.encode(JournalStart(dataclasses.asdict(TAKES), "", "")))
+    for payload in held:
+        again.write("obstacle_request", 0.0, 0, payload)
+    again.close()
+    assert _obstacle_requests(journal) == held

@@ -19,9 +19,9 @@ from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.scene import SceneConfig
 
 CELL = target_box(spec_of(default_cell()))  # the Panda cell's: 0.2..0.8, -0.45..0.45, 0..0.6 m
-# A wall under the arm's home TCP (0.4635, 0, 0.306), between the object's region (y <= -0.02)
-# and the bin (y >= 0.1).
-WALL = Obstacle("wall", (0.40, -0.01, 0.0), (0.52, 0.05, 0.10))
+# A wall under the arm's home TCP (0.4635, 0, 0.306) and G0's +y finger, between where the block
+# may lie (its region, y <= -0.02, grown by its 35 mm reach) and the bin (y >= 0.1).
+WALL = Obstacle("wall", (0.40, 0.025, 0.0), (0.52, 0.09, 0.10))
 
 
 @pytest.mark.parametrize(
@@ -54,6 +54,10 @@ def test_the_option_reads_six_numbers_and_names_which_option_is_wrong():
 
 def test_a_scene_refuses_an_obstacle_over_the_objects_region_or_the_bin():
     SceneConfig(obstacles=(WALL,))
+    # Beside the region's edge but within the block's reach of it: the block could lie against it.
+    touching = Obstacle("w", (0.45, 0.0, 0.0), (0.5, 0.02, 0.05))
+    with pytest.raises(ValueError, match=r"scene.obstacles\[0\] .*overlaps the object region"):
+        SceneConfig(obstacles=(touching,))
     over_region = Obstacle("w", (0.45, -0.1, 0.0), (0.5, -0.05, 0.05))
     with pytest.raises(ValueError, match=r"scene.obstacles\[0\] .*overlaps the object region"):
         SceneConfig(obstacles=(over_region,))
@@ -86,7 +90,7 @@ def test_the_scene_builds_the_obstacle_keeps_it_out_and_counts_a_strike_as_a_con
         assert sim.stats.contacts["obstacle"] >= 1 and sim.stats.contacts["table"] == 0
         # A finger over the wall measures its clearance from the wall's top.
         tops = {tuple(np.round(row, 6)) for row in sim.cell.surfaces}
-        assert (0.40, -0.01, 0.52, 0.05, 0.10) in tops
+        assert (0.40, 0.025, 0.52, 0.09, 0.10) in tops
     finally:
         plain.close()
         sim.close()

@@ -200,14 +200,16 @@ class SceneConfig:
         return [(move(lo), move(hi)) for lo, hi in boxes]
 
     def _check_obstacles(self) -> None:
-        """Each obstacle a box of the cell's, clear of the object's region and of the bin."""
+        """Each obstacle a box of the cell's, clear of where the object may lie (its region grown by
+        its reach from its centre at any yaw) and of the bin."""
+        (x0, y0), (x1, y1) = self.layout().object_region
+        reach = 0.0
+        if self.object_profile is not None:
+            lo, hi = self.object_profile.extent_m()
+            reach = float(np.hypot(max(-lo[0], hi[0]), max(-lo[1], hi[1])))
+        region = ((x0 - reach, y0 - reach), (x1 + reach, y1 + reach))
         try:  # the bin's floor spans the bin
-            check_scene_obstacles(
-                self.obstacles,
-                target_box(self.spec),
-                self.layout().object_region,
-                self.bin_keepout_boxes()[-1],
-            )
+            check_scene_obstacles(self.obstacles, target_box(self.spec), region, self.bin_keepout_boxes()[-1])
         except ObstacleError as e:
             raise ValueError(str(e)) from None
 

@@ -206,6 +206,7 @@ class ControllerNode(Node):
                 query.reply_err(f"obstacle refused: {held.refusal}")
                 continue
             held = msg.ObstaclesHeld(revision=held.revision, names=sorted(held.by_name))
+            self.journal.flush()  # on disk before the operator is told: a restart takes it up
             query.reply(query.key_expr, msg.to_json(held))
 
     def run(self) -> None:
@@ -242,12 +243,18 @@ class ControllerNode(Node):
 
 
 def _obstacle_requests(journal: Path) -> list[bytes]:
-    """The obstacle requests an earlier controller of this run journaled, in order (none when this
-    is the first). Applied again, they give the obstacles it held; the refused ones change nothing
-    again."""
+    """The obstacle requests the last controller of this run journaled, in order (none when this is
+    the first): those after the journal's last `init`, its restored ones included. Applied again,
+    they give the obstacles it held; the refused ones change nothing again."""
     if not journal.exists():
         return []
-    return [payload for kind, _, _, payload in read_records(journal) if kind == "obstacle_request"]
+    requests: list[bytes] = []
+    for kind, _, _, payload in read_records(journal):
+        if kind == "init":
+            requests = []
+        elif kind == "obstacle_request":
+            requests.append(payload)
+    return requests
 
 
 def _drain(q: queue.SimpleQueue) -> list:

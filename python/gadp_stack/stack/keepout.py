@@ -8,7 +8,7 @@ import numpy as np
 
 from gadp_stack.bus import messages as msg
 from gadp_stack.cell import Box
-from gadp_stack.core import GripperProfile, Projector, SafetyConstraints
+from gadp_stack.core import GripperProfile, ProjectionError, Projector, SafetyConstraints
 from gadp_stack.obstacles import MAX_RUNTIME_OBSTACLES, Obstacle, ObstacleError, check_obstacle
 
 
@@ -81,5 +81,8 @@ class KeepoutCheck:
         check = self._built[1]
         if check is None:
             return True
-        _, result = check.project(origin, action[None, :3])
+        try:
+            _, result = check.project(origin, action[None, :3])
+        except ProjectionError:  # an origin outside the cell: nothing is certified from there
+            return False
         return result.status == "unchanged"

@@ -79,8 +79,8 @@ def set_obstacles(
     keys = Keys(spec.namespace)
     session = open_session(spec.zenoh[host or spec.hosts()[0]])
     try:
-        # The same request twice leaves the same obstacles, so a controller restarting mid-request
-        # is asked again.
+        # Asked again while no controller answers (one restarting has no queryable for a second); an
+        # add or a clear twice leaves the same obstacles, a remove twice is refused the second time.
         code, held = _ask_controller(
             session, keys.obstacles_set, msg.to_json(request), msg.ObstaclesHeld, timeout_s
         )

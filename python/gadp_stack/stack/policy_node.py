@@ -102,19 +102,23 @@ class PolicyNode(Node):
         if (m := self.read(sample, msg.Obstacles)) is not None:
             self.obstacles = m
 
-    def _keepout_boxes(self) -> list:
-        """The cell's boxes, then the run-time obstacles the controller holds."""
-        held = [] if self.obstacles is None else [(b.min_m, b.max_m) for b in self.obstacles.boxes]
-        return [*self.profile.keepout_boxes_m(), *held]
+    def _keepout_boxes(self, held: list[msg.ObstacleBox]) -> list:
+        """The cell's boxes, then the run-time obstacles `held`."""
+        return [*self.profile.keepout_boxes_m(), *((b.min_m, b.max_m) for b in held)]
+
+    def _held(self) -> list[msg.ObstacleBox]:
+        """The controller's obstacles, read once (a callback may replace the message meanwhile)."""
+        o = self.obstacles
+        return [] if o is None else o.boxes
 
     def _follow_obstacles(self) -> None:
         """A new set of run-time obstacles: the next chunk's projection keeps the hand out of it."""
-        o = self.obstacles
-        if self.sampler is None or o is None or o.boxes == self.sampler_obstacles:
+        held = self._held()
+        if self.sampler is None or held == self.sampler_obstacles:
             return
-        self.sampler.set_keepout_boxes(self._keepout_boxes())
+        self.sampler.set_keepout_boxes(self._keepout_boxes(held))
         self.descent = GraspDescent.of(self.sampler) if self.spec.grasp.descent else None
-        self.sampler_obstacles = o.boxes
+        self.sampler_obstacles = held
         self.count("obstacle_updates")
 
     # -- state -------------------------------------------------------------------------------
@@ -138,18 +142,19 @@ class PolicyNode(Node):
                 eps_safe_m=self.profile.eps_safe_m,
                 table_z_m=0.0,  # the cell frame's table top
             )
+            held = self._held()
             sampler = Sampler(
                 self.policy,
                 profile,
                 max(episode, 0),
-                keepout_boxes=self._keepout_boxes(),
+                keepout_boxes=self._keepout_boxes(held),
                 projection=projection,
                 cell=self.profile.cell,
             )
             sampler.share_traced(self.traced_sampler)
             self.descent = GraspDescent.of(sampler) if self.spec.grasp.descent else None
             self.sampler, self.sampler_key = sampler, (profile_id, episode)
-            self.sampler_obstacles = [] if self.obstacles is None else self.obstacles.boxes
+            self.sampler_obstacles = held
             self.mapping = GripperMapping(self.base, profile)
         return self.sampler
 

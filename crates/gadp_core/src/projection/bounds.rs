@@ -16,6 +16,7 @@
 use nalgebra::Vector3;
 
 use crate::constraints::SafetyConstraints;
+use crate::limits::FEASIBILITY_TOLERANCE_M;
 
 /// Per-axis arrays for a chunk of `len` steps (struct of arrays: the chain solver reads one axis).
 #[derive(Debug, Default, Clone)]
@@ -178,11 +179,14 @@ impl AxisBounds {
                 .collect();
             // The segment from the start stays out of the box when the first step's face holds
             // the start too; a start inside the box (no face holds it) leaves by any face.
+            // Within the feasibility tolerance: a start on a face, read through another rounding
+            // of the same sums, holds it (the check then measures that first segment).
+            let tol = FEASIBILITY_TOLERANCE_M;
             let holds_start = |f: &Face| {
                 if f.upper {
-                    start[f.axis] <= f.bound
+                    start[f.axis] <= f.bound + tol
                 } else {
-                    start[f.axis] >= f.bound
+                    start[f.axis] >= f.bound - tol
                 }
             };
             if let Some(first) = steps.first_mut() {
@@ -268,7 +272,9 @@ fn segment_depth(from: &Vector3<f64>, to: &Vector3<f64>, lo: &[f64; 3], hi: &[f6
 /// table, workspace, step bounds, keep-out boxes (how deep the fingertip point's straight path
 /// reaches into the eps-inflated box, waypoints and the segments between them) and planes. The
 /// segment from a start already inside a box is not counted (the path leaves from there); its
-/// end is. 0 when the path is feasible; `+inf` when a waypoint is not finite.
+/// end is. So a first step from inside a box thinner than one step could cross it: the boxes the
+/// hand's reach grows are wider than the arm's step (the Panda's 5 cm). 0 when the path is
+/// feasible; `+inf` when a waypoint is not finite.
 pub(crate) fn path_violation(
     start: &Vector3<f64>,
     steps: &[Vector3<f64>],
