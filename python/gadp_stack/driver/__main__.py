@@ -5,7 +5,6 @@ TARGET names a `Node` subclass called `sim` (`module:Class` or `path/to/file.py:
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
 
@@ -24,17 +23,7 @@ def main(argv: list[str] | None = None) -> int:
     node = load_driver_class(args.target)(
         load_profile(args.profile, namespace=args.namespace), args.host, args.run_dir
     )
-
-    def stop(*_):
-        node.stopping.set()
-
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
-    try:
-        node.run()
-    finally:
-        node.close()
-    return 0
+    return node.serve()
 
 
 if __name__ == "__main__":

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
 
@@ -24,17 +23,7 @@ def main(argv: list[str] | None = None) -> int:
     args, _extra = p.parse_known_args(argv)
     profile = load_profile(args.profile, args.gripper, args.namespace)
     node = BY_NAME[args.node].load()(profile, args.host, args.run_dir)
-
-    def stop(*_):
-        node.stopping.set()
-
-    signal.signal(signal.SIGTERM, stop)
-    signal.signal(signal.SIGINT, stop)
-    try:
-        node.run()
-    finally:
-        node.close()
-    return 0
+    return node.serve()
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ The nodes are listed in `registry.py` and started by `python -m gadp_stack.stack
 from __future__ import annotations
 
 import os
+import signal
 import threading
 import time
 from collections import deque
@@ -150,6 +151,20 @@ class Node:
 
     def _refused(self, key: str) -> None:
         self.count("refused:" + key.split("/", 2)[-1])  # the key within the namespace
+
+    def serve(self) -> int:
+        """A node process's main: runs the node until SIGTERM or SIGINT, then closes it."""
+
+        def stop(*_) -> None:
+            self.stopping.set()
+
+        signal.signal(signal.SIGTERM, stop)
+        signal.signal(signal.SIGINT, stop)
+        try:
+            self.run()
+        finally:
+            self.close()
+        return 0
 
     def run(self) -> None:
         """The node's loop: announce, then work and beat until `self.stopping` is set."""
