@@ -55,6 +55,7 @@ class WalledRun:
     wall: Obstacle
     first_seed: int
     episodes: list[WalledEpisode]
+    stopped: str  # why the run ended before its last episode (empty: it did not)
     keepout_refused: int  # commands the controller's final check never sent, over the run
     success_rate: float
     obstacle_contacts: int
@@ -145,7 +146,7 @@ def measure(
         )
         session = open_session(spec.zenoh[spec.hosts()[0]])
         watch = _Watch(session, keys)
-        rows = []
+        rows, stopped = [], ""
         try:
             for k in range(episodes):
                 started = watch.wait(watch.first_command, k, FIRST_COMMAND_TIMEOUT_S, stack, "command")
@@ -166,14 +167,17 @@ def measure(
                     )
                 )  # fmt: skip
                 print(f"episode {k + 1}/{episodes}: {o['cause']}", file=sys.stderr)
-            refused = watch.status.keepout_refused if watch.status is not None else 0
+        except RuntimeError as e:  # the stack stopped answering: the episodes so far are kept
+            stopped = str(e)
         finally:
             session.close()
             stop_stack(stack)
+    refused = watch.status.keepout_refused if watch.status is not None else 0
     run = WalledRun(
         wall,
         first_seed,
         rows,
+        stopped,
         refused,
         100.0 * sum(r.success for r in rows) / max(len(rows), 1),
         sum(r.obstacle_contacts for r in rows),
@@ -202,6 +206,8 @@ def run(profile_path: Path, episodes: int, first_seed: int, out: Path, as_json: 
         )  # fmt: skip
     console = terminal.console()
     console.print(table)
+    if result.stopped:
+        console.print(f"[red]stopped[/red] {result.stopped}")
     console.print(
         f"success {result.success_rate:.0f} %; contacts with the wall {result.obstacle_contacts}; "
         f"commands the controller's keep-out check refused {result.keepout_refused}; "
