@@ -460,7 +460,8 @@ def test_obstacles_are_in_the_protocol_and_its_header_and_one_that_breaks_a_rule
     with pytest.raises(EvaluationError, match=r"--obstacle #1 = '0.36,0.03,0': expected six numbers"):
         spec(path, obstacles=("0.36,0.03,0",))
     with pytest.raises(
-        EvaluationError, match=r"--obstacle: scene.obstacles\[0\] .*overlaps the object region"
+        EvaluationError,
+        match=r"--obstacle with --objects block: scene.obstacles\[0\] .*overlaps the object region",
     ):
         spec(path, obstacles=("0.45,-0.1,0,0.5,-0.05,0.05",))
 
@@ -471,3 +472,14 @@ def test_a_version_7_record_ran_without_obstacles(tmp_path):
     assert protocol_differences(version_7, now) == []
     wall = [{"name": "obstacle0", "min_m": [0.36, 0.03, 0.0], "max_m": [0.64, 0.05, 0.08]}]
     assert protocol_differences(version_7, {**now, "obstacles": wall}) == ["obstacles"]
+
+
+def test_an_obstacle_clear_of_the_block_but_not_of_a_longer_object_is_refused_naming_it(tmp_path):
+    # The wall at y 0.03 - 0.05 m clears the block's reach from the region (y <= -0.02 + 0.035 m),
+    # not the lying bottle's: each object of the evaluation is checked, not only the first.
+    wall = ("0.36,0.03,0,0.64,0.05,0.08",)
+    dataclasses.replace(spec(checkpoint(tmp_path)), obstacles=wall)
+    with pytest.raises(
+        EvaluationError, match=r"--obstacle with --objects bottle: .*overlaps the object region"
+    ):
+        dataclasses.replace(spec(checkpoint(tmp_path)), objects=("block", "bottle"), obstacles=wall)

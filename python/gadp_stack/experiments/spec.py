@@ -175,8 +175,8 @@ class EvalSpec:
         return out
 
     def _obstacle_refusals(self) -> list[str]:
-        """Each `--obstacle` that is not a box of the cell, or that the scene cannot stand (over
-        the object's region or the bin), named with the rule."""
+        """Each `--obstacle` that is not a box of the cell, or that a scene of the evaluation cannot
+        stand (where one of its objects may lie, or over the bin), named with the rule."""
         if len(self.obstacles) > MAX_RUNTIME_OBSTACLES:
             return [f"--obstacle: {len(self.obstacles)} given, at most {MAX_RUNTIME_OBSTACLES}"]
         out, boxes = [], []
@@ -186,11 +186,12 @@ class EvalSpec:
             except ObstacleError as e:
                 out.append(str(e))
         object.__setattr__(self, "obstacle_boxes", tuple(boxes))
-        if not out and boxes:
+        every_object_read = len(self.object_profiles) == len(self.objects)  # else refused already
+        for name in self.objects if not out and boxes and every_object_read else ():
             try:
-                SceneConfig(cell=self.cell_profile, obstacles=tuple(boxes))
+                SceneConfig(object=name, cell=self.cell_profile, obstacles=tuple(boxes))
             except ValueError as e:
-                out.append(f"--obstacle: {e}")
+                out.append(f"--obstacle with --objects {name}: {e}")
         return out
 
     def _object_refusals(self) -> list[str]:

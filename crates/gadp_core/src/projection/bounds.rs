@@ -44,6 +44,26 @@ pub(crate) struct Face {
     clearance: f64,
 }
 
+impl Face {
+    /// Whether TCP coordinate `x` on the face's axis lies in its half-space, within `tol`.
+    fn holds(&self, x: f64, tol: f64) -> bool {
+        if self.upper {
+            x <= self.bound + tol
+        } else {
+            x >= self.bound - tol
+        }
+    }
+
+    /// Narrows step `k`'s bounds to the face's half-space.
+    fn bound_step(&self, lo: &mut [Vec<f64>; 3], hi: &mut [Vec<f64>; 3], k: usize) {
+        if self.upper {
+            hi[self.axis][k] = hi[self.axis][k].min(self.bound);
+        } else {
+            lo[self.axis][k] = lo[self.axis][k].max(self.bound);
+        }
+    }
+}
+
 /// How each keep-out box is convexified over a chunk.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum FaceRule {
@@ -181,14 +201,7 @@ impl AxisBounds {
             // the start too; a start inside the box (no face holds it) leaves by any face.
             // Within the feasibility tolerance: a start on a face, read through another rounding
             // of the same sums, holds it (the check then measures that first segment).
-            let tol = FEASIBILITY_TOLERANCE_M;
-            let holds_start = |f: &Face| {
-                if f.upper {
-                    start[f.axis] <= f.bound + tol
-                } else {
-                    start[f.axis] >= f.bound - tol
-                }
-            };
+            let holds_start = |f: &Face| f.holds(start[f.axis], FEASIBILITY_TOLERANCE_M);
             if let Some(first) = steps.first_mut() {
                 if first.iter().flatten().any(holds_start) {
                     first.iter_mut().for_each(|f| {
@@ -204,11 +217,7 @@ impl AxisBounds {
                     // its half-space.
                     Some(f) => {
                         for k in j.saturating_sub(1)..=j {
-                            if f.upper {
-                                self.hi[f.axis][k] = self.hi[f.axis][k].min(f.bound);
-                            } else {
-                                self.lo[f.axis][k] = self.lo[f.axis][k].max(f.bound);
-                            }
+                            f.bound_step(&mut self.lo, &mut self.hi, k);
                         }
                     }
                     // No face is compatible: force the step infeasible on z.
