@@ -18,6 +18,20 @@ def write_or_print(text: str, path: Path, write: bool) -> int:
     return 0
 
 
+def add_running_stack_args(parser: argparse.ArgumentParser, timeout_s: float, timeout_help: str) -> None:
+    """The options of an operator command on a running stack: its launch profile, this host, its
+    namespace, and how long to wait for the answer."""
+    parser.add_argument(
+        "--profile",
+        type=Path,
+        default=Path("configs/profiles/sim.yaml"),
+        help="launch profile of the running stack",
+    )
+    parser.add_argument("--host", default=None)
+    parser.add_argument("--namespace", default=None)
+    parser.add_argument("--timeout", type=float, default=timeout_s, help=timeout_help)
+
+
 def profile_files(given: list[str], default_dir: Path) -> list[Path]:
     """The YAML files a `list`/`check` command reads: each file given, each folder's `*.yaml`,
     or `default_dir`'s when none is given."""

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+
+from gadp_stack.cli.common import add_running_stack_args
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -15,17 +16,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "after the release while the gripper is closed)",
     )
     gset.add_argument("gripper", help="gripper name (G3) or profile path")
-    gset.add_argument(
-        "--profile",
-        type=Path,
-        default=Path("configs/profiles/sim.yaml"),
-        help="launch profile of the running stack",
-    )
-    gset.add_argument("--host", default=None)
-    gset.add_argument("--namespace", default=None)
-    gset.add_argument(
-        "--timeout", type=float, default=60.0, help="seconds to wait for the swap (a deferred one waits)"
-    )
+    add_running_stack_args(gset, 60.0, "seconds to wait for the swap (a deferred one waits)")
     gset.add_argument(
         "--no-defer",
         dest="defer",

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+
+from gadp_stack.cli.common import add_running_stack_args
 
 
 def _corner(text: str) -> list[float]:
@@ -35,15 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     remove.add_argument("name")
     clear = commands.add_parser("clear", help="remove every run-time box")
     for command in (add, remove, clear):
-        command.add_argument(
-            "--profile",
-            type=Path,
-            default=Path("configs/profiles/sim.yaml"),
-            help="launch profile of the running stack",
-        )
-        command.add_argument("--host", default=None)
-        command.add_argument("--namespace", default=None)
-        command.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the controller")
+        add_running_stack_args(command, 10.0, "seconds to wait for the controller")
     return obstacles
 
 
