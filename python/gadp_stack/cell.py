@@ -46,6 +46,9 @@ class CellFeatures:
 
     self_filtered_cloud: bool  # observations carry `point_cloud_self_filtered`
     tool_yaw: bool  # an action's yaw (a[5]) turns the tool; otherwise every rotation is held
+    # A bent mount (the profile's `mount`) is turned back: the cell controls the mounted TCP frame
+    # and holds it as G0's, and its readings map in SE(3); off, the paper's eq. 5 alone.
+    mount_compensation: bool = True
 
 
 @dataclass(frozen=True)

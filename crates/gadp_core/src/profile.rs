@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::document;
 use crate::error::ProfileError;
 use crate::limits::*;
+use crate::mount::Mount;
 
 /// The mechanical family of a gripper; the simulator builds each family differently.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
@@ -137,6 +138,11 @@ pub struct GripperProfile {
     /// it, `footprint_radius_m`, and the hand's body is not kept out of keep-out boxes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reach: Option<HandReach>,
+    /// How the hand sits on the flange (absent: straight, its TCP `tcp_length_m` along the
+    /// flange axis and its jaw closing along G0's). The profile's other lengths are the hand's
+    /// own, along its own axis.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mount: Option<Mount>,
     /// Calibration provenance and tolerance.
     #[serde(default)]
     pub calibration: Calibration,
@@ -161,6 +167,43 @@ impl GripperProfile {
     /// point above the TCP)`, in metres, when the profile states it.
     pub fn body_footprint_m(&self) -> Option<(f64, f64)> {
         self.reach.as_ref().map(|r| (r.body_m, r.body_above_tcp_m))
+    }
+
+    /// The mount, when the hand does not sit straight.
+    pub fn bent_mount(&self) -> Option<&Mount> {
+        self.mount.as_ref().filter(|m| !m.is_straight())
+    }
+
+    /// The hand as the paper's mapping alone sees it (the mount ablation): a straight hand on the
+    /// flange axis whose fingertip depth and reaches bound the bent hand's, measured from the
+    /// point `tcp_length_m` along the flange axis that the arm then controls. The open fingers
+    /// are bounded by a cylinder of `footprint_radius_m` about the hand's axis down to the
+    /// fingertips, the body by one of its reach from `body_above_tcp_m` up; a tilt `t` lowers
+    /// the cylinder's deepest point to `r sin t + (L + b) cos t` below the flange, and tilt and
+    /// offset move it sideways by at most `(L + b) sin t + |offset|`. A straight hand is itself.
+    pub fn on_axis_bound(&self) -> GripperProfile {
+        let Some(mount) = self.bent_mount() else {
+            return self.clone();
+        };
+        let (sin, cos) = mount.tilt_deg.to_radians().abs().sin_cos();
+        let length = self.tcp_length_m;
+        let radius = self.footprint_radius_m();
+        let tips = length + self.fingertip_below_tcp_m;
+        let off_axis = mount.offset_m[0].hypot(mount.offset_m[1]);
+        let (body_m, body_above) = self
+            .body_footprint_m()
+            .unwrap_or((radius, self.tcp_length_m - self.finger.length_m));
+        let body_low = length - body_above;
+        GripperProfile {
+            fingertip_below_tcp_m: radius * sin + tips * cos - length,
+            reach: Some(HandReach {
+                finger_m: Some(radius + tips * sin + off_axis),
+                body_m: body_m + body_low * sin + off_axis,
+                body_above_tcp_m: (length - (body_m * sin + body_low * cos)).max(0.0),
+            }),
+            mount: None,
+            ..self.clone()
+        }
     }
 
     /// Reads, parses and validates a profile file.
@@ -237,6 +280,9 @@ impl GripperProfile {
         }
         if let Some(reach) = &self.reach {
             self.check_reach(reach)?;
+        }
+        if let Some((field, value, reason)) = self.mount.as_ref().and_then(Mount::broken_rule) {
+            return Err(RuleViolation::new(field, value, reason));
         }
         if self.min_width_m >= self.max_width_m {
             return Err(RuleViolation::new(

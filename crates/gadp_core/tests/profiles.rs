@@ -135,3 +135,29 @@ fn profile_id_tracks_content() {
     b.tcp_length_m += 0.001;
     assert_ne!(a.id(), b.id(), "same name, other numbers: another profile");
 }
+
+/// The mount ablation's straight bound of a bent hand: deeper and wider than the hand, never less.
+#[test]
+fn on_axis_bound_covers_the_bent_hand() {
+    let dir = repo().join("configs/grippers/mounts");
+    for name in ["G3-tilt15", "G3-offset30", "G0-clock90"] {
+        let bent = GripperProfile::load(dir.join(format!("{name}.yaml"))).unwrap();
+        let bound = bent.on_axis_bound();
+        assert!(bound.mount.is_none(), "{name}: the bound sits straight");
+        assert!(
+            bound.fingertip_below_tcp_m >= bent.fingertip_below_tcp_m - 1e-12,
+            "{name}"
+        );
+        assert!(
+            bound.footprint_radius_m() >= bent.footprint_radius_m(),
+            "{name}"
+        );
+        // The tilted open fingers' deepest corner: the cylinder of the footprint radius tilted.
+        let tilt = bent.mount.as_ref().unwrap().tilt_deg.to_radians();
+        let deepest = bent.footprint_radius_m() * tilt.sin()
+            + (bent.tcp_length_m + bent.fingertip_below_tcp_m) * tilt.cos();
+        assert!((bound.fingertip_below_tcp_m - (deepest - bent.tcp_length_m)).abs() < 1e-12);
+    }
+    let straight = GripperProfile::load(repo().join("configs/grippers/G3.yaml")).unwrap();
+    assert_eq!(straight.on_axis_bound(), straight);
+}

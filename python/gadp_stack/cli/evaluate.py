@@ -37,7 +37,8 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         "--ablation",
         default="none",
         help="none | no-mapping | no-projection (mapping on) | "
-        "paper-no-projection (mapping and projection off, the paper's row) | no-gstar (an RGB checkpoint)",
+        "paper-no-projection (mapping and projection off, the paper's row) | no-gstar (an RGB checkpoint) | "
+        "paper-mapping (eq. 5 alone: a profile's bent mount neither turned back nor mapped)",
     )
     ev.add_argument(
         "--randomize", action="store_true", help="randomise the object's x, y and yaw over the scene region"

@@ -218,6 +218,7 @@ def scene_for(spec: EvalSpec, obj: str) -> SceneConfig:
         table_height_error_m=spec.errors.table_height_m,
         fingertip_reach_error_m=spec.errors.fingertip_reach_m,
         obstacles=spec.obstacle_boxes,
+        mount_compensation=ABLATIONS[spec.ablation].mount_compensation,
     )
 
 

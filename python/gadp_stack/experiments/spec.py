@@ -36,11 +36,14 @@ class EvaluationError(ValueError):
 @dataclass(frozen=True)
 class Ablation:
     """What an ablation switches off (the paper's "Ours w/o Projection" turns off both the mapping
-    and the projection: `paper-no-projection`)."""
+    and the projection: `paper-no-projection`; `paper-mapping` keeps the paper's eq. 5 but drops
+    the mount's rotation and offset terms, so the arm holds the flange as if a bent hand sat
+    straight)."""
 
     mapping: bool = True
     projection: bool = True
     needs_rgb_checkpoint: bool = False  # wrist RGB instead of G*: a checkpoint trained that way
+    mount_compensation: bool = True
 
 
 ABLATIONS = {
@@ -49,6 +52,7 @@ ABLATIONS = {
     "no-projection": Ablation(projection=False),
     "paper-no-projection": Ablation(mapping=False, projection=False),
     "no-gstar": Ablation(needs_rgb_checkpoint=True),
+    "paper-mapping": Ablation(mount_compensation=False),
 }
 
 

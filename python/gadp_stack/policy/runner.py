@@ -146,13 +146,16 @@ class PolicyRunner:
                 "the checkpoint reads the self-filtered point cloud: the cell needs self_filter on"
             )
         obs = cell.reset(seed)
-        mapping = GripperMapping(self.base, cell.profile)
+        mapping = GripperMapping(self.base, cell.profile, cell.features.mount_compensation)
         alignment = self._alignment(cell, obs, mapping)
         history = deque(
             [self._encode(obs, mapping, False, alignment, cell.tool_yaw)] * self.cfg.n_obs_steps,
             maxlen=self.cfg.n_obs_steps,
         )
-        sampler = self._sampler(cell.profile, seed, list(history), cell.constraints())
+        # The projection keeps the hand the arm controls out: the mounted TCP frame, held as G0's,
+        # or (the mount ablation) a straight bound of the bent hand about the flange axis.
+        hand = cell.profile if cell.features.mount_compensation else cell.profile.on_axis_bound()
+        sampler = self._sampler(hand, seed, list(history), cell.constraints())
         descent = GraspDescent.of(sampler) if self.grasp_descent else None
         descents_m, descents_refused = [], 0
         statuses: dict[str, int] = {}

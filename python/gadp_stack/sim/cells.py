@@ -111,7 +111,7 @@ def build_cell(gripper: GripperBuild, config: SimConfig, base: GripperProfile) -
         spec=spec,
         model=m,
         data=mujoco.MjData(m),
-        mapping=GripperMapping(base, gripper.profile),
+        mapping=GripperMapping(base, gripper.profile, config.scene.mount_compensation),
         controller=CartesianController(m, "tcp", config.scene.spec.arm),
         flange_site=m.site("attachment_site").id,
         tcp_site=m.site("tcp").id,

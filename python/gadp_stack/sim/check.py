@@ -14,7 +14,7 @@ import numpy as np
 from gadp_stack.core import ACTION_DIM, GripperProfile
 from gadp_stack.sim.config import SimConfig
 from gadp_stack.sim.env import PandaSim
-from gadp_stack.sim.geometry import geom_points
+from gadp_stack.sim.geometry import geom_points, pad_centres
 from gadp_stack.sim.grippers import build_gripper, lowest_point_z
 from gadp_stack.sim.scene import SceneConfig
 
@@ -64,18 +64,32 @@ def calibration_sim(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SC
     return PandaSim(profile, SimConfig(render=False, scene=scene))
 
 
+def hand_frame(sim: PandaSim) -> tuple[np.ndarray, np.ndarray]:
+    """The hand's mounting frame now (world): the flange's, or a bent mount's bracket."""
+    m, d = sim.model, sim.data
+    bracket = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "adapter_mount")
+    if bracket < 0:
+        return d.site_xpos[sim.cell.flange_site].copy(), d.site_xmat[sim.cell.flange_site].reshape(
+            3, 3
+        ).copy()
+    return d.xpos[bracket].copy(), d.xmat[bracket].reshape(3, 3).copy()
+
+
 def measure(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SCENE) -> list[Measurement]:
-    """TCP length (flange to the midpoint of the pad centres, along the tool axis) and jaw opening
-    (between the pads' inner faces), with the arm at home and the gripper open and settled; and
-    the fingertip reach below that TCP, the deepest over the whole stroke (`stroke_reach`)."""
+    """TCP length (the hand's mounting point to the midpoint of the pad centres, along the hand's
+    axis) and jaw opening (between the pads' inner faces), with the arm at home and the gripper
+    open and settled; the fingertip reach below that TCP, the deepest over the whole stroke
+    (`stroke_reach`); and for a bent mount, where the mount puts the TCP and the pads
+    (`mount_measurements`)."""
     sim = calibration_sim(profile, scene)
     d = sim.data
-    flange = d.site_xpos[sim.cell.flange_site]
-    axis = d.site_xmat[sim.cell.flange_site].reshape(3, 3)[:, 2]
+    origin, frame = hand_frame(sim)
+    axis = frame[:, 2]
     pads = [g for side in sim.cell.pads for g in side]
     tcp = np.mean([d.geom_xpos[g] for g in pads], axis=0)
     width = sim.jaw_width()
-    tcp_length = float(np.dot(tcp - flange, axis))
+    tcp_length = float(np.dot(tcp - origin, axis))
+    mount = [] if profile.is_straight else mount_measurements(sim, profile, scene)
     rows = stroke_reach(sim, tcp)
     measured = [
         Measurement("tcp_length_m", profile.tcp_length_m, tcp_length),
@@ -89,7 +103,45 @@ def measure(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SCENE) -> 
             Measurement("reach.body_m", body[0], max(r.body_m for r in rows), "at_least"),
             Measurement("reach.body_above_tcp_m", body[1], min(r.body_above_m for r in rows), "at_most"),
         ]
-    return measured
+    return measured + mount
+
+
+def _in_flange(sim: PandaSim, points: list[np.ndarray]) -> list[np.ndarray]:
+    d = sim.data
+    flange, rot = d.site_xpos[sim.cell.flange_site], d.site_xmat[sim.cell.flange_site].reshape(3, 3)
+    return [(p - flange) @ rot for p in points]
+
+
+def mount_measurements(sim: PandaSim, profile: GripperProfile, scene: SceneConfig) -> list[Measurement]:
+    """A bent mount as built: the TCP (the pads' midpoint) in the flange frame against the
+    profile's `tcp_in_flange`, and each pad centre against the same hand built straight and moved
+    by the profile's mount (which checks the clocking too, that the TCP alone cannot show)."""
+    left, right = _in_flange(sim, list(pad_centres(sim.data, sim.cell.pads)))
+    tcp = (left + right) / 2
+    stated = np.array(profile.tcp_in_flange())
+    straight = calibration_sim(
+        GripperProfile.from_yaml(straight_json(profile), f"{profile.name} straight"), scene
+    )
+    pads_straight = _in_flange(straight, list(pad_centres(straight.data, straight.cell.pads)))
+    straight.close()
+    pos, quat = profile.hand_in_flange()
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, np.array(quat))
+    expected = [np.array(pos) + rot.reshape(3, 3) @ p for p in pads_straight]
+    off = max(
+        float(np.linalg.norm(built - want)) for built, want in zip((left, right), expected, strict=True)
+    )
+    return [
+        *(Measurement(f"mount: TCP in the flange frame [{i}]", stated[i], tcp[i]) for i in range(3)),
+        Measurement("mount: pad centres off the mount's (clock, tilt, offset)", 0.0, off),
+    ]
+
+
+def straight_json(profile: GripperProfile) -> str:
+    """The profile's JSON without its mount: the same hand, sitting straight."""
+    fields = json.loads(profile.to_json())
+    fields.pop("mount", None)
+    return json.dumps(fields)
 
 
 @dataclass(frozen=True)
@@ -112,8 +164,8 @@ def stroke_reach(sim: PandaSim, tcp: np.ndarray) -> list[StrokeSample]:
     deepest finger point, the point the projection keeps above the table; its `reach` the farthest
     points from the axis, by which the projection grows keep-out boxes."""
     m, d = sim.model, sim.data
-    # The tool axis, from the flange towards the TCP (down at home).
-    axis = d.site_xmat[sim.cell.flange_site].reshape(3, 3)[:, 2].copy()
+    # The tool axis, from the hand's mounting point towards the TCP (down at home).
+    axis = hand_frame(sim)[1][:, 2]
     fingers = set(sim.cell.finger_geoms)
     body = [g for g in sorted(sim.cell.gripper_geoms) if g not in fingers]
     rows = []

@@ -95,7 +95,11 @@ class PandaSim:
     # -- the cell interface's fixed parts ----------------------------------------------------
     @property
     def features(self) -> CellFeatures:
-        return CellFeatures(self_filtered_cloud=self.config.self_filter, tool_yaw=self.config.tool_yaw)
+        return CellFeatures(
+            self_filtered_cloud=self.config.self_filter,
+            tool_yaw=self.config.tool_yaw,
+            mount_compensation=self.config.scene.mount_compensation,
+        )
 
     @property
     def time_s(self) -> float:
@@ -120,6 +124,11 @@ class PandaSim:
     def wrist_camera_geometry(self) -> WristCameraGeometry:
         return wrist_camera_geometry(self.cell)
 
+    @property
+    def turns_mount_back(self) -> bool:
+        """Whether the arm holds the mounted TCP as G0's was held (a bent mount, compensated)."""
+        return self.config.scene.mount_compensation and not self.profile.is_straight
+
     # -- episode ---------------------------------------------------------------------------
     def reset(self, seed: int, object_xy: tuple[float, float] | None = None) -> Observation:
         """Home (the mounted TCP where G0's is in the home posture; or a random offset of it,
@@ -139,7 +148,16 @@ class PandaSim:
         # (-dh along the tool, which points down), so the policy's first mapped height is theirs.
         # From the shared joint posture a 13 cm gripper's TCP would start 7 cm higher.
         start = start_offset + np.array([0.0, 0.0, -self.cell.mapping.height_offset_m])
-        if start.any():  # kinematic IK to the start, before any physics step
+        if self.turns_mount_back:
+            # A bent mount turned back: the mounted TCP frame held as G0's (the flange's at home),
+            # starting where G0's TCP was.
+            flange = d.site_xpos[self.cell.flange_site]
+            home = d.site_xmat[self.cell.flange_site].reshape(3, 3).copy()
+            self.controller.orientation = home
+            g0_tcp = flange + home[:, 2] * self.base.tcp_length_m
+            start = g0_tcp + start_offset - self.controller.commanded_tcp()
+            motion.ik_to_pose(self.controller, m, d, start, home)
+        elif start.any():  # kinematic IK to the start, before any physics step
             motion.ik_to_offset(self.controller, m, d, start)
         d.ctrl[:7] = d.qpos[:7]
         self.target = self.controller.commanded_tcp()
@@ -360,8 +378,11 @@ class PandaSim:
         The new cell is built (or taken from the cache) first; if that fails nothing changes."""
         cell: GripperCell = self._cells.cell_for(profile)
         transfer_state(self.cell, cell, self.gripper_closed)
+        bent = self.turns_mount_back
         self.cell = cell
-        if self.config.tool_yaw:  # the new hand keeps the commanded yaw, not the measured one
+        # The new hand keeps the commanded yaw, not the measured one; a bent mount on either side
+        # of the swap keeps the mounted TCP frame held as G0's.
+        if self.config.tool_yaw or bent or self.turns_mount_back:
             self._turn_tool(self.tool_yaw)
         self.data.ctrl[:7] = self.controller.q_des
         # The TCP moved by the length change: re-base the target on the new gripper's TCP.

@@ -8,7 +8,7 @@ import numpy as np
 
 from gadp_stack.cell_profile import ArmLimits
 from gadp_stack.core import ACTION_DIM
-from gadp_stack.sim.controller import CartesianController
+from gadp_stack.sim.controller import CartesianController, orientation_error
 from gadp_stack.sim.grippers import GripperBuild
 
 # Re-base the commanded target on the measured TCP when they drift this far apart (m).
@@ -85,6 +85,39 @@ def ik_to_offset(
     d.qpos[:7] = controller.q_des
     mujoco.mj_forward(m, d)
     controller.reset(d.qpos[:7])
+
+
+class MountUnreachableError(ValueError):
+    """The arm cannot hold a bent mount's TCP frame as G0's at the start pose (a joint at its
+    range): the profile's mount asks for a rotation this arm's wrist does not have."""
+
+
+# A start pose whose orientation or position the IK leaves further off than this is refused.
+START_IK_TURN_TOLERANCE_RAD = 1e-3
+START_IK_POSITION_TOLERANCE_M = 1e-3
+
+
+def ik_to_pose(
+    controller: CartesianController,
+    m: mujoco.MjModel,
+    d: mujoco.MjData,
+    offset: np.ndarray,
+    orientation: np.ndarray,
+) -> None:
+    """`ik_to_offset` with the controlled TCP frame turned to `orientation` (a bent mount's
+    compensation); refuses a pose the arm's joints do not reach (`MountUnreachableError`)."""
+    target = controller.commanded_tcp() + offset
+    controller.orientation = orientation
+    ik_to_offset(controller, m, d, offset)
+    pos, rot = controller.site_pose(controller.q_des)
+    turn = float(np.linalg.norm(orientation_error(rot, orientation)))
+    miss = float(np.linalg.norm(pos - target))
+    if turn > START_IK_TURN_TOLERANCE_RAD or miss > START_IK_POSITION_TOLERANCE_M:
+        raise MountUnreachableError(
+            f"the arm cannot hold the mounted TCP as G0's at the start: {np.degrees(turn):.2f} deg and "
+            f"{1e3 * miss:.1f} mm off after the IK (joints {np.round(controller.q_des, 3).tolist()})"
+        )
+    controller.orientation = orientation.copy()
 
 
 def open_fingers(m: mujoco.MjModel, d: mujoco.MjData, gripper: GripperBuild) -> None:

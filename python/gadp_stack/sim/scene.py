@@ -18,7 +18,8 @@ from gadp_stack.obstacles import Obstacle, ObstacleError, check_scene_obstacles,
 from gadp_stack.paths import object_profile_path
 from gadp_stack.sim.arms import load_arm
 from gadp_stack.sim.assets import object_mesh_path
-from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, FINGERTIP_REACH_ERROR_MAX_M, GripperBuild
+from gadp_stack.sim.grippers import FINGERTIP_REACH_ERROR_MAX_M, GripperBuild
+from gadp_stack.sim.mount import mount_gripper
 
 PHYSICS_TIMESTEP_S = 0.002  # 500 Hz
 # A box, cylinder or capsule described by `SceneConfig.shape`: GG-CNN's training objects, so that
@@ -164,6 +165,10 @@ class SceneConfig:
     # Boxes standing in the cell besides the bin (nominal frame, on the true table like the bin),
     # built as solids and kept out of by the safety projection (`PandaSim.keepout_boxes`).
     obstacles: tuple[Obstacle, ...] = ()
+    # Whether the arm turns a bent mount back (the SE(3) mapping: it controls the mounted TCP and
+    # holds it as G0's was held); off, it controls the flange as if the hand sat straight (the
+    # paper's mapping alone, the mount ablation).
+    mount_compensation: bool = True
     # The object's profile as read from `object` when the scene was made (None: procedural).
     object_profile: ObjectProfile | None = field(default=None, init=False, compare=False, repr=False)
 
@@ -422,40 +427,6 @@ def _add_arm(spec: mujoco.MjSpec, arm) -> None:
             body.gravcomp = 1.0
 
 
-def _mount_gripper(spec: mujoco.MjSpec, gripper: GripperBuild, cfg: SceneConfig) -> None:
-    """The TCP site, the wrist camera and the hand (on an adapter where the profile needs one) on
-    the arm's flange."""
-    mount = spec.body("attachment")
-    # The hand is built to the profile (the truth); the TCP the arm controls sits the calibration
-    # error above the true one.
-    believed_tcp_m = gripper.profile.tcp_length_m - cfg.tcp_length_error_m
-    mount.add_site(name="tcp", pos=[0.0, 0.0, believed_tcp_m], size=[0.004, 0, 0], group=4)
-    wrist = cfg.spec.cameras.wrist
-    mount.add_camera(
-        name="wrist", pos=list(wrist.position_m), quat=list(wrist.quat_wxyz), fovy=wrist.fovy_deg
-    )
-    if gripper.mount_offset_m > 0:
-        adapter = mount.add_body(name="adapter")
-        adapter.add_geom(
-            name="adapter_geom",
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            fromto=[0, 0, 0, 0, 0, gripper.mount_offset_m],
-            size=[ADAPTER_RADIUS_M, 0, 0],
-            rgba=[0.15, 0.15, 0.15, 1.0],
-            mass=0.05,
-        )
-        adapter.gravcomp = 1.0
-        site = adapter.add_site(
-            name="gripper_mount", pos=[0.0, 0.0, gripper.mount_offset_m], quat=[0.7071068, 0, 0, 0.7071068]
-        )
-    else:
-        site = spec.site("attachment_site")
-    spec.attach(gripper.spec, prefix="gripper/", site=site)
-    for body in spec.bodies:
-        if body.name.startswith("gripper/"):
-            body.gravcomp = 1.0
-
-
 def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
     """The scene of `cfg`'s cell with `gripper` mounted."""
     spec = load_arm(cfg.spec.arm.model)
@@ -485,7 +456,7 @@ def build_scene(gripper: GripperBuild, cfg: SceneConfig) -> mujoco.MjSpec:
         rgba=[0.55, 0.45, 0.35, 1.0],
     )
     _add_arm(spec, cell.arm)
-    _mount_gripper(spec, gripper, cfg)
+    mount_gripper(spec, gripper, cfg.spec.cameras.wrist, cfg.tcp_length_error_m, cfg.mount_compensation)
     _add_object(spec, cfg)
     _add_bin(world, cfg)
     _add_obstacles(world, cfg)

@@ -10,8 +10,9 @@ use crate::mapping::{
     GripperMapping, ACTION_DIM, PROPRIO_DIM, PROPRIO_WIDTH_COLUMN, PROPRIO_YAW_COLUMN,
 };
 
-/// The gripper mapping of paper eq. 5 from `base` (G0) to `mounted`:
-/// `z' = z + height_offset_m`, `g' = width_scale * g`.
+/// The gripper mapping from `base` (G0) to `mounted`: paper eq. 5 (`z' = z + height_offset_m`,
+/// `g' = width_scale * g`) and, for a hand whose profile states a bent mount, the mount's whole
+/// transform in SE(3) (`mount_in_se3=False`: eq. 5 alone, the mount ablation's mapping).
 #[pyclass(name = "GripperMapping", module = "gadp_stack.core", frozen)]
 pub struct PyGripperMapping {
     inner: GripperMapping,
@@ -40,10 +41,19 @@ impl PyGripperMapping {
 #[pymethods]
 impl PyGripperMapping {
     #[new]
-    fn new(base: &PyGripperProfile, mounted: &PyGripperProfile) -> Self {
-        Self {
-            inner: GripperMapping::new(&base.inner, &mounted.inner),
-        }
+    #[pyo3(signature = (base, mounted, mount_in_se3 = true))]
+    fn new(base: &PyGripperProfile, mounted: &PyGripperProfile, mount_in_se3: bool) -> Self {
+        let inner = if mount_in_se3 {
+            GripperMapping::new(&base.inner, &mounted.inner)
+        } else {
+            GripperMapping::translational(&base.inner, &mounted.inner)
+        };
+        Self { inner }
+    }
+    /// Whether the mapping carries a mount's rotation and offset (a bent mount, in SE(3)).
+    #[getter]
+    fn maps_mount(&self) -> bool {
+        self.inner.mount.is_some()
     }
     /// `dh = tcp_length(base) - tcp_length(mounted)`, metres.
     #[getter]
@@ -85,8 +95,10 @@ impl PyGripperMapping {
     }
     fn __repr__(&self) -> String {
         format!(
-            "GripperMapping(height_offset_m={}, width_scale={})",
-            self.inner.height_offset_m, self.inner.width_scale
+            "GripperMapping(height_offset_m={}, width_scale={}, maps_mount={})",
+            self.inner.height_offset_m,
+            self.inner.width_scale,
+            self.inner.mount.is_some()
         )
     }
 }

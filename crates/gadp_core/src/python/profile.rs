@@ -74,6 +74,48 @@ impl PyGripperProfile {
     fn body_footprint_m(&self) -> Option<(f64, f64)> {
         self.inner.body_footprint_m()
     }
+    /// Whether the hand sits straight on the flange (no `mount`, or every mount field zero).
+    #[getter]
+    fn is_straight(&self) -> bool {
+        self.inner.bent_mount().is_none()
+    }
+    /// `(clock_deg, tilt_deg, (offset_x_m, offset_y_m))` of the mount (zeros when straight).
+    #[getter]
+    fn mount(&self) -> (f64, f64, (f64, f64)) {
+        let m = self.inner.mount.clone().unwrap_or(crate::mount::Mount {
+            clock_deg: 0.0,
+            tilt_deg: 0.0,
+            offset_m: [0.0, 0.0],
+        });
+        (m.clock_deg, m.tilt_deg, (m.offset_m[0], m.offset_m[1]))
+    }
+    /// The hand frame in the flange frame: `(position (3,), quaternion (w, x, y, z))`, the
+    /// identity when straight.
+    fn hand_in_flange(&self) -> ([f64; 3], [f64; 4]) {
+        match self.inner.bent_mount() {
+            None => ([0.0; 3], [1.0, 0.0, 0.0, 0.0]),
+            Some(m) => {
+                let q = nalgebra::UnitQuaternion::from_rotation_matrix(&m.rotation());
+                let t = m.translation();
+                ([t.x, t.y, t.z], [q.w, q.i, q.j, q.k])
+            }
+        }
+    }
+    /// The TCP in the flange frame, metres: `(0, 0, tcp_length_m)` when straight.
+    fn tcp_in_flange(&self) -> [f64; 3] {
+        let p = match self.inner.bent_mount() {
+            None => nalgebra::Vector3::new(0.0, 0.0, self.inner.tcp_length_m),
+            Some(m) => m.tcp_in_flange(self.inner.tcp_length_m),
+        };
+        [p.x, p.y, p.z]
+    }
+    /// The straight hand on the flange axis that bounds this one's fingers and body, as the
+    /// paper's mapping alone (the mount ablation) controls it; a straight profile is itself.
+    fn on_axis_bound(&self) -> Self {
+        Self {
+            inner: self.inner.on_axis_bound(),
+        }
+    }
     /// Content id `name@hash`: chunks carry it, and the scheduler refuses chunks for another.
     #[getter]
     fn id(&self) -> String {
