@@ -156,7 +156,7 @@ class PandaSim:
             self.controller.orientation = home
             g0_tcp = flange + home[:, 2] * self.base.tcp_length_m
             start = g0_tcp + start_offset - self.controller.commanded_tcp()
-            motion.ik_to_pose(self.controller, m, d, start, home)
+            motion.ik_to_pose(self.controller, m, d, start, home, np.radians(self.profile.mount[0]))
         elif start.any():  # kinematic IK to the start, before any physics step
             motion.ik_to_offset(self.controller, m, d, start)
         d.ctrl[:7] = d.qpos[:7]

@@ -8,7 +8,7 @@ import numpy as np
 
 from gadp_stack.cell_profile import ArmLimits
 from gadp_stack.core import ACTION_DIM
-from gadp_stack.sim.controller import CartesianController, orientation_error
+from gadp_stack.sim.controller import JOINT_RANGE_MARGIN_RAD, CartesianController, orientation_error
 from gadp_stack.sim.grippers import GripperBuild
 
 # Re-base the commanded target on the measured TCP when they drift this far apart (m).
@@ -103,12 +103,29 @@ def ik_to_pose(
     d: mujoco.MjData,
     offset: np.ndarray,
     orientation: np.ndarray,
+    clock_rad: float,
 ) -> None:
     """`ik_to_offset` with the controlled TCP frame turned to `orientation` (a bent mount's
-    compensation); refuses a pose the arm's joints do not reach (`MountUnreachableError`)."""
+    compensation), from the posture whose last joint (the flange axis) turns the clocking back:
+    the IK alone would spread the turn over the arm's other joints. That posture is the
+    controller's nullspace home (set alike each episode), which keeps it. Refuses a pose the
+    arm's joints do not reach (`MountUnreachableError`)."""
     target = controller.commanded_tcp() + offset
     controller.orientation = orientation
-    ik_to_offset(controller, m, d, offset)
+    seeds = []
+    for turn in (clock_rad, -clock_rad):
+        q = controller.q_des.copy()
+        q[6] = np.clip(
+            q[6] + turn, *(controller.q_range[6] + [JOINT_RANGE_MARGIN_RAD, -JOINT_RANGE_MARGIN_RAD])
+        )
+        rot = controller.site_pose(q)[1]
+        seeds.append((float(np.linalg.norm(orientation_error(rot, orientation))), q))
+    d.qpos[:7] = min(seeds, key=lambda s: s[0])[1]
+    mujoco.mj_forward(m, d)
+    controller.reset(d.qpos[:7])
+    controller.orientation = orientation
+    controller.home_q = d.qpos[:7].copy()  # the nullspace pull keeps the turned posture
+    ik_to_offset(controller, m, d, target - controller.commanded_tcp())
     pos, rot = controller.site_pose(controller.q_des)
     turn = float(np.linalg.norm(orientation_error(rot, orientation)))
     miss = float(np.linalg.norm(pos - target))
@@ -118,6 +135,7 @@ def ik_to_pose(
             f"{1e3 * miss:.1f} mm off after the IK (joints {np.round(controller.q_des, 3).tolist()})"
         )
     controller.orientation = orientation.copy()
+    controller.home_q = controller.q_des.copy()
 
 
 def open_fingers(m: mujoco.MjModel, d: mujoco.MjData, gripper: GripperBuild) -> None:

@@ -284,7 +284,10 @@ class ControllerCore:
         if self.holding():
             return "release"
         tcp_z = float(self.robot.tcp.numpy()[2])
-        tips_z = tcp_z + self.profile.tcp_length_m - new.tcp_length_m - new.fingertip_below_tcp_m
+        # A bent mount arrives as the flange holds it, before the arm turns it back: its fingers
+        # reach as deep as its straight bound's (`on_axis_bound`); a straight hand's bound is itself.
+        bound = new.on_axis_bound()
+        tips_z = tcp_z + self.profile.tcp_length_m - bound.tcp_length_m - bound.fingertip_below_tcp_m
         return "clearance" if tips_z < self.settings.swap_floor_z_m else ""
 
     def holding(self) -> bool:
