@@ -136,3 +136,18 @@ def test_the_paper_mapping_ablation_builds_its_scenes_uncompensated(tmp_path):
 
     assert scene_for(spec("none"), "block").mount_compensation
     assert not scene_for(spec("paper-mapping"), "block").mount_compensation
+
+
+@pytest.mark.slow
+def test_a_swap_to_a_bent_mount_turns_it_back():
+    """Swapped in mid-episode, a clocked hand is turned back to G0's jaw direction while held."""
+    g0_jaw, _ = jaw_and_reading(GripperProfile.load(BASE_GRIPPER), True)
+    sim = PandaSim(GripperProfile.load(BASE_GRIPPER), SimConfig(render=False))
+    sim.swap_gripper(bent("G0-clock90"))
+    tcp = sim.observe(frames=False).tcp
+    for _ in range(200):  # 2 s of servo ticks holding the target
+        sim.hold_tick()
+    left, right = pad_centres(sim.data, sim.cell.pads)
+    assert abs((right - left) / np.linalg.norm(right - left) @ g0_jaw) > np.cos(np.radians(1.0))
+    assert np.linalg.norm(sim.observe(frames=False).tcp - tcp) < 2e-3, "turned about the mounted TCP"
+    sim.close()
