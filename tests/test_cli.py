@@ -17,6 +17,19 @@ def test_profiles_check_passes_on_the_shipped_profiles():
     r = gadp("profiles", "check")
     assert r.returncode == 0, r.stderr
     assert "6 valid, 0 refused" in r.stdout
+    r = gadp("profiles", "check", str(REPO_ROOT / "configs/grippers/mounts"))
+    assert r.returncode == 0, r.stderr
+    assert "8 valid, 0 refused" in r.stdout and "c90" in r.stdout and "t15" in r.stdout
+
+
+def test_profiles_check_shows_the_mount():
+    r = gadp("profiles", "check", "--json", str(REPO_ROOT / "configs/grippers/mounts/G3-tilt15.yaml"))
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["valid"][0]["mount"] == {
+        "clock_deg": 0.0,
+        "tilt_deg": 15.0,
+        "offset_m": [0.0, 0.0],
+    }
 
 
 def test_profiles_check_fails_on_a_bad_profile_and_still_lists_the_good_ones():

@@ -22,7 +22,26 @@ class ValidProfile:
     tcp_length_m: float
     max_width_m: float
     fingertip_below_tcp_m: float
+    mount: Mount
     id: str
+
+
+@dataclass(frozen=True)
+class Mount:
+    """The profile's mount (zeros: straight)."""
+
+    clock_deg: float
+    tilt_deg: float
+    offset_m: tuple[float, float]
+
+    def shown(self) -> str:
+        """`c90 t15 o30,0`: clocked 90 degrees, tilted 15, off axis by (30, 0) mm; `-`: straight."""
+        parts = [
+            f"c{self.clock_deg:g}" if self.clock_deg else "",
+            f"t{self.tilt_deg:g}" if self.tilt_deg else "",
+            f"o{1e3 * self.offset_m[0]:g},{1e3 * self.offset_m[1]:g}" if any(self.offset_m) else "",
+        ]
+        return " ".join(p for p in parts if p) or "-"
 
 
 @dataclass(frozen=True)
@@ -62,23 +81,34 @@ def check(paths: list[Path]) -> CheckReport:
             continue
         valid.append(
             ValidProfile(
-                _shown(path), p.name, p.kind, p.tcp_length_m, p.max_width_m, p.fingertip_below_tcp_m, p.id
+                _shown(path),
+                p.name,
+                p.kind,
+                p.tcp_length_m,
+                p.max_width_m,
+                p.fingertip_below_tcp_m,
+                Mount(p.mount[0], p.mount[1], p.mount[2]),
+                p.id,
             )
         )
     return CheckReport(valid, refused)
 
 
 def report_table(report: CheckReport) -> Table:
-    """Files relative to the folder they share, named in the title: full paths would take the row."""
+    """Files relative to the folder they share, named in the title: full paths would take the row.
+    The mount column only when a profile is mounted bent (80 columns hold no more)."""
     folder = os.path.commonpath([Path(p.file).parent for p in report.valid]) if report.valid else "."
+    bent = any(p.mount.shown() != "-" for p in report.valid)
+    legend = "; mount: clocked c, tilted t degrees, off axis o x,y mm" if bent else ""
     table = terminal.table(
-        f"Gripper profiles in {folder} (tip: the fingertip's reach below the TCP)",
+        f"Gripper profiles in {folder} (tip: the fingertip's reach below the TCP{legend})",
         [
             "file",
             "kind",
             terminal.number("TCP mm"),
             terminal.number("jaw mm"),
             terminal.number("tip mm"),
+            *(["mount"] if bent else []),
             "id",
         ],
     )
@@ -89,6 +119,7 @@ def report_table(report: CheckReport) -> Table:
             f"{1e3 * p.tcp_length_m:.1f}",
             f"{1e3 * p.max_width_m:.1f}",
             f"{1e3 * p.fingertip_below_tcp_m:.1f}",
+            *([p.mount.shown()] if bent else []),
             p.id,
         )
     return table
