@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from conftest import FIXTURES
 from gadp_stack.core import GripperMapping, GripperProfile, ProfileError
 from gadp_stack.paths import BASE_GRIPPER, REPO_ROOT
 from gadp_stack.sim import check as sim_check
@@ -87,10 +88,21 @@ def jaw_and_reading(profile: GripperProfile, compensated: bool) -> tuple[np.ndar
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["G0-clock90", "G3-tilt15", "G3-offset30"])
-def test_a_compensated_mount_starts_as_g0(name):
+@pytest.mark.parametrize(
+    "path",
+    [
+        MOUNTS / "G0-clock90.yaml",
+        MOUNTS / "G3-tilt15.yaml",
+        MOUNTS / "G3-offset30.yaml",
+        # Clocked the other way, tilted and off axis at once: the start posture must turn the
+        # last joint the right way, which the IK's small-angle error cannot tell at a half turn.
+        FIXTURES / "extra-mount-combined.yaml",
+    ],
+    ids=lambda p: p.stem,
+)
+def test_a_compensated_mount_starts_as_g0(path):
     g0_jaw, g0_reading = jaw_and_reading(GripperProfile.load(BASE_GRIPPER), True)
-    jaw, reading = jaw_and_reading(bent(name), True)
+    jaw, reading = jaw_and_reading(GripperProfile.load(path), True)
     assert abs(jaw @ g0_jaw) > np.cos(np.radians(1.0)), "the jaw is turned back to G0's"
     assert np.linalg.norm(reading[:3] - g0_reading[:3]) < 2e-3, "the mounted TCP starts at G0's"
     turn = np.angle(np.exp(1j * (reading[3:6] - g0_reading[3:6])))

@@ -97,6 +97,12 @@ START_IK_TURN_TOLERANCE_RAD = 1e-3
 START_IK_POSITION_TOLERANCE_M = 1e-3
 
 
+def rotation_angle(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle of the rotation taking `a` to `b` (rad, 0 to pi): the IK's small-angle error
+    vanishes again at pi, so it cannot tell a half turn from none."""
+    return float(np.arccos(np.clip((np.trace(a.T @ b) - 1.0) / 2.0, -1.0, 1.0)))
+
+
 def ik_to_pose(
     controller: CartesianController,
     m: mujoco.MjModel,
@@ -119,7 +125,7 @@ def ik_to_pose(
             q[6] + turn, *(controller.q_range[6] + [JOINT_RANGE_MARGIN_RAD, -JOINT_RANGE_MARGIN_RAD])
         )
         rot = controller.site_pose(q)[1]
-        seeds.append((float(np.linalg.norm(orientation_error(rot, orientation))), q))
+        seeds.append((rotation_angle(rot, orientation), q))
     d.qpos[:7] = min(seeds, key=lambda s: s[0])[1]
     mujoco.mj_forward(m, d)
     controller.reset(d.qpos[:7])
