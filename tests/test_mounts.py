@@ -163,3 +163,16 @@ def test_a_swap_to_a_bent_mount_turns_it_back():
     assert abs((right - left) / np.linalg.norm(right - left) @ g0_jaw) > np.cos(np.radians(1.0))
     assert np.linalg.norm(sim.observe(frames=False).tcp - tcp) < 2e-3, "turned about the mounted TCP"
     sim.close()
+
+
+@pytest.mark.slow
+def test_a_pose_the_arm_cannot_hold_is_refused():
+    """A TCP frame turned half a turn (the tool pointing up): the IK's small-angle error vanishes
+    there, so it does not move, and the whole angle refuses the pose."""
+    from gadp_stack.sim.motion import MountUnreachableError, ik_to_pose
+
+    sim = PandaSim(GripperProfile.load(BASE_GRIPPER), SimConfig(render=False))
+    up = np.diag([1.0, -1.0, -1.0]) @ sim.controller.orientation
+    with pytest.raises(MountUnreachableError, match="cannot hold the mounted TCP"):
+        ik_to_pose(sim.controller, sim.model, sim.data, np.zeros(3), up, 0.0)
+    sim.close()

@@ -8,7 +8,7 @@ import numpy as np
 
 from gadp_stack.cell_profile import ArmLimits
 from gadp_stack.core import ACTION_DIM
-from gadp_stack.sim.controller import JOINT_RANGE_MARGIN_RAD, CartesianController, orientation_error
+from gadp_stack.sim.controller import JOINT_RANGE_MARGIN_RAD, CartesianController
 from gadp_stack.sim.grippers import GripperBuild
 
 # Re-base the commanded target on the measured TCP when they drift this far apart (m).
@@ -133,7 +133,7 @@ def ik_to_pose(
     controller.home_q = d.qpos[:7].copy()  # the nullspace pull keeps the turned posture
     ik_to_offset(controller, m, d, target - controller.commanded_tcp())
     pos, rot = controller.site_pose(controller.q_des)
-    turn = float(np.linalg.norm(orientation_error(rot, orientation)))
+    turn = rotation_angle(rot, orientation)
     miss = float(np.linalg.norm(pos - target))
     if turn > START_IK_TURN_TOLERANCE_RAD or miss > START_IK_POSITION_TOLERANCE_M:
         raise MountUnreachableError(
