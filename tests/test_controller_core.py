@@ -307,6 +307,22 @@ def test_a_swap_waits_until_the_longer_gripper_s_fingertips_clear_the_surfaces()
     assert len([o for o in rig.outputs if isinstance(o, SwapOrder)]) == 1
 
 
+def test_a_swap_out_of_a_tilted_mount_counts_the_flange_s_tilt():
+    """Out of G3 tilted 15 degrees (held straight, so the flange is tilted back 15), a straight G3
+    arrives tilted 15: its fingers reach 198.3 mm below the flange, not the 188.5 of a hand
+    pointing down. With the TCP at 8.3 cm its tips would come to 6.5 cm, under the 7 cm floor."""
+    rig = Rig()
+    tilted = (GRIPPER_DIR / "mounts" / "G3-tilt15.yaml").read_text()
+    rig.core = ControllerCore(SETTINGS, tilted, "G3-tilt15.yaml")
+    straight_g3 = GripperProfile.from_yaml(G3_YAML, "G3.yaml")
+    rig.origin = np.array([0.5, 0.0, 0.083])
+    rig.state()
+    assert rig.core.swap_blocker(straight_g3) == "clearance"
+    rig.origin = np.array([0.5, 0.0, 0.095])
+    rig.state()
+    assert rig.core.swap_blocker(straight_g3) == ""
+
+
 def test_a_swap_that_waits_too_long_for_the_release_is_refused_and_replays(tmp_path):
     rig = Rig(tmp_path)
     rig.gripper_closed = True  # e.g. a missed grasp the policy never opens again

@@ -58,12 +58,18 @@ def describe(measurements) -> str:
 
 def test_fixtures_span_the_intended_designs():
     profiles = {p.stem: GripperProfile.load(p) for p in EXTRA}
-    assert sorted(profiles) == ["extra-2f85-long", "extra-long-narrow", "extra-short-wide"]
+    assert sorted(profiles) == [
+        "extra-2f85-long",
+        "extra-long-narrow",
+        "extra-mount-combined",
+        "extra-short-wide",
+    ]
     tcps = [p.tcp_length_m for p in profiles.values()]
     jaws = [p.max_width_m for p in profiles.values()]
     assert min(tcps) == 0.13 and max(tcps) == 0.26
     assert min(jaws) == 0.06 and 0.11 <= max(jaws) <= 0.115
     assert profiles["extra-2f85-long"].kind == "robotiq_2f85"
+    assert not profiles["extra-mount-combined"].is_straight
 
 
 @pytest.mark.slow

@@ -35,7 +35,7 @@ def with_mount(mount: dict) -> str:
 @pytest.mark.parametrize(
     ("mount", "field"),
     [
-        ({"clock_deg": 150.0}, "mount.clock_deg"),
+        ({"clock_deg": 116.0}, "mount.clock_deg"),
         ({"tilt_deg": float("inf")}, "mount.tilt_deg"),
         ({"offset_m": [0.05, 0.02]}, "mount.offset_m"),
         ({"twist_deg": 1.0}, "twist_deg"),
@@ -75,7 +75,9 @@ def test_the_paper_mapping_alone_drops_the_mount():
     # The flange pointing down: eq. 5 leaves the yaw; SE(3) reads the hand's turned jaw.
     rows = np.array([[0.5, 0.0, 0.3, np.pi, 0.0, 0.0, 0.04]])
     assert paper.map_proprio(rows)[0, 5] == pytest.approx(0.0)
-    assert abs(abs(se3.map_proprio(rows)[0, 5]) - np.pi / 2) < 1e-9
+    # The flange's x, y axes are world x, -y (pointing down): the hand's x, turned +90 about the
+    # flange's z (world -z), reads a yaw of -90 degrees.
+    assert se3.map_proprio(rows)[0, 5] == pytest.approx(-np.pi / 2)
 
 
 def jaw_and_reading(profile: GripperProfile, compensated: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -104,15 +106,30 @@ def test_a_compensated_mount_starts_as_g0(path):
     g0_jaw, g0_reading = jaw_and_reading(GripperProfile.load(BASE_GRIPPER), True)
     jaw, reading = jaw_and_reading(GripperProfile.load(path), True)
     assert abs(jaw @ g0_jaw) > np.cos(np.radians(1.0)), "the jaw is turned back to G0's"
-    assert np.linalg.norm(reading[:3] - g0_reading[:3]) < 2e-3, "the mounted TCP starts at G0's"
+    assert np.linalg.norm(reading[:3] - g0_reading[:3]) < 1e-3, "the mounted TCP starts at G0's"
+    # Within 0.3 mrad: a start posture that spread the turn over the arm read 2.7 mrad off.
     turn = np.angle(np.exp(1j * (reading[3:6] - g0_reading[3:6])))
-    assert np.all(np.abs(turn) < np.radians(0.5)), "the policy reads G0's orientation"
+    assert np.all(np.abs(turn) < 3e-4), "the policy reads G0's orientation"
+
+
+def start_joints(profile: GripperProfile) -> np.ndarray:
+    sim = PandaSim(profile, SimConfig(render=False))
+    q = sim.data.qpos[:7].copy()
+    sim.close()
+    return q
+
+
+@pytest.mark.slow
+def test_a_clocked_hand_is_turned_back_by_the_last_joint_alone():
+    g0, clocked = start_joints(GripperProfile.load(BASE_GRIPPER)), start_joints(bent("G0-clock90"))
+    assert np.allclose(clocked[:6], g0[:6], atol=2e-3), "the other joints stay in G0's posture"
+    assert abs(abs(clocked[6] - g0[6]) - np.pi / 2) < 2e-3
 
 
 @pytest.mark.slow
 def test_the_ablation_leaves_the_clocked_jaw_turned():
     g0_jaw, _ = jaw_and_reading(GripperProfile.load(BASE_GRIPPER), True)
-    jaw, reading = jaw_and_reading(bent("G0-clock90"), False)
+    jaw, _ = jaw_and_reading(bent("G0-clock90"), False)
     assert abs(jaw @ g0_jaw) < np.sin(np.radians(1.0)), "the jaw closes across G0's"
 
 
@@ -162,6 +179,8 @@ def test_a_swap_to_a_bent_mount_turns_it_back():
     left, right = pad_centres(sim.data, sim.cell.pads)
     assert abs((right - left) / np.linalg.norm(right - left) @ g0_jaw) > np.cos(np.radians(1.0))
     assert np.linalg.norm(sim.observe(frames=False).tcp - tcp) < 2e-3, "turned about the mounted TCP"
+    g0 = start_joints(GripperProfile.load(BASE_GRIPPER))
+    assert np.allclose(sim.data.qpos[:6], g0[:6], atol=5e-3), "pulled to the mount's turned home"
     sim.close()
 
 
@@ -173,6 +192,13 @@ def test_a_pose_the_arm_cannot_hold_is_refused():
 
     sim = PandaSim(GripperProfile.load(BASE_GRIPPER), SimConfig(render=False))
     up = np.diag([1.0, -1.0, -1.0]) @ sim.controller.orientation
-    with pytest.raises(MountUnreachableError, match="cannot hold the mounted TCP"):
-        ik_to_pose(sim.controller, sim.model, sim.data, np.zeros(3), up, 0.0)
+    with pytest.raises(MountUnreachableError, match="G0: the arm cannot hold the mounted TCP"):
+        ik_to_pose(sim.controller, sim.model, sim.data, np.zeros(3), up, 0.0, "G0")
     sim.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("clock", [-115.0, 115.0])
+def test_the_clocking_limits_are_reachable(clock):
+    """`MOUNT_CLOCK_MAX_DEG` either way: the arm turns the hand back (the start IK refuses none)."""
+    jaw_and_reading(GripperProfile.from_yaml(with_mount({"clock_deg": clock, "tilt_deg": 30.0})), True)

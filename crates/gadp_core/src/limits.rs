@@ -23,13 +23,14 @@ pub const FINGER_DIMENSION_MAX_M: f64 = 0.10;
 pub const HAND_REACH_MAX_M: f64 = 0.25;
 /// Largest clocking of a hand about the flange axis a profile may state, in degrees. The
 /// compensation turns the flange back by it with the arm's last joint: the Panda's turns
-/// +-2.8973 rad (datasheet) and rests at 0.785 rad in the cell's home posture, so 120 degrees
-/// (2.09 rad) either way keeps it 0.3 rad inside its range. (Near 180 degrees a rotation error
-/// also loses its direction, and the IK would not know which way to turn.)
-pub const MOUNT_CLOCK_MAX_DEG: f64 = 120.0;
+/// +-2.8973 rad (datasheet) and rests at 0.7853 rad in the cell's home posture, so 115 degrees
+/// (2.007 rad) either way keeps it 0.1 rad inside its range (120 would leave 0.002 rad, inside
+/// the controller's 0.02 rad joint margin). Another arm's start IK refuses a mount its joints
+/// cannot turn back (`MountUnreachableError`, Python).
+pub const MOUNT_CLOCK_MAX_DEG: f64 = 115.0;
 /// Largest tilt of a hand's axis from the flange axis (an angled adapter), in degrees: the
 /// compensation tilts the flange back by it, and at the home posture the Panda's wrist flexion
-/// (joint 6 at 1.57 rad, range -0.0175..3.7525 rad, datasheet) keeps over 1 rad either way.
+/// (joint 6 at 1.9 rad, range -0.0175..3.7525 rad, datasheet) keeps over 1.3 rad either way.
 pub const MOUNT_TILT_MAX_DEG: f64 = 30.0;
 /// Farthest a hand's mounting point may lie off the flange axis (an offset plate), in metres.
 pub const MOUNT_OFFSET_MAX_M: f64 = 0.05;

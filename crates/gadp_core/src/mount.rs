@@ -127,7 +127,7 @@ mod tests {
     #[test]
     fn offset_and_angles_are_bounded() {
         assert_eq!(
-            mount(121.0, 0.0, [0.0, 0.0]).broken_rule().unwrap().0,
+            mount(116.0, 0.0, [0.0, 0.0]).broken_rule().unwrap().0,
             "mount.clock_deg"
         );
         assert_eq!(
@@ -142,6 +142,6 @@ mod tests {
             mount(0.0, 0.0, [f64::NAN, 0.0]).broken_rule().unwrap().0,
             "mount.offset_m[0]"
         );
-        assert!(mount(-120.0, 30.0, [0.03, 0.0]).broken_rule().is_none());
+        assert!(mount(-115.0, 30.0, [0.03, 0.0]).broken_rule().is_none());
     }
 }

@@ -174,22 +174,26 @@ impl GripperProfile {
         self.mount.as_ref().filter(|m| !m.is_straight())
     }
 
-    /// The hand as the paper's mapping alone sees it (the mount ablation): a straight hand on the
-    /// flange axis whose fingertip depth and reaches bound the bent hand's, measured from the
-    /// point `tcp_length_m` along the flange axis that the arm then controls. The open fingers
-    /// are bounded by a cylinder of `footprint_radius_m` about the hand's axis down to the
-    /// fingertips, the body by one of its reach from `body_above_tcp_m` up; a tilt `t` lowers
-    /// the cylinder's deepest point to `r sin t + (L + b) cos t` below the flange, and tilt and
-    /// offset move it sideways by at most `(L + b) sin t + |offset|`. A straight hand is itself.
-    pub fn on_axis_bound(&self) -> GripperProfile {
-        let Some(mount) = self.bent_mount() else {
+    /// The hand as the paper's mapping alone sees it (the mount ablation), or as it arrives on a
+    /// flange held `flange_tilt_deg` from pointing down (a swap out of a tilted mount): a straight
+    /// hand on the flange axis whose fingertip depth and reaches bound the hand's, measured from
+    /// the point `tcp_length_m` along the flange axis. The open fingers are bounded by a cylinder
+    /// of `footprint_radius_m` about the hand's axis down to the fingertips, the body by one of
+    /// its reach from `body_above_tcp_m` up; a tilt `t` (the mount's and the flange's, added)
+    /// lowers the cylinder's deepest point to `r sin t + (L + b) cos t` below the flange, and tilt
+    /// and offset move it sideways by at most `(L + b) sin t + |offset|`. A straight hand on an
+    /// untilted flange is itself.
+    pub fn on_axis_bound(&self, flange_tilt_deg: f64) -> GripperProfile {
+        let mount = self.bent_mount();
+        if mount.is_none() && flange_tilt_deg == 0.0 {
             return self.clone();
-        };
-        let (sin, cos) = mount.tilt_deg.to_radians().abs().sin_cos();
+        }
+        let tilt = mount.map_or(0.0, |m| m.tilt_deg.abs()) + flange_tilt_deg.abs();
+        let (sin, cos) = tilt.to_radians().sin_cos();
         let length = self.tcp_length_m;
         let radius = self.footprint_radius_m();
         let tips = length + self.fingertip_below_tcp_m;
-        let off_axis = mount.offset_m[0].hypot(mount.offset_m[1]);
+        let off_axis = mount.map_or(0.0, |m| m.offset_m[0].hypot(m.offset_m[1]));
         let (body_m, body_above) = self
             .body_footprint_m()
             .unwrap_or((radius, self.tcp_length_m - self.finger.length_m));
@@ -199,6 +203,8 @@ impl GripperProfile {
             reach: Some(HandReach {
                 finger_m: Some(radius + tips * sin + off_axis),
                 body_m: body_m + body_low * sin + off_axis,
+                // Tilted far enough, the body's deepest edge could hang below the TCP: the bound
+                // then keeps all of it out as fingers (its reach is the body's, the larger).
                 body_above_tcp_m: (length - (body_m * sin + body_low * cos)).max(0.0),
             }),
             mount: None,

@@ -142,7 +142,7 @@ fn on_axis_bound_covers_the_bent_hand() {
     let dir = repo().join("configs/grippers/mounts");
     for name in ["G3-tilt15", "G3-offset30", "G0-clock90"] {
         let bent = GripperProfile::load(dir.join(format!("{name}.yaml"))).unwrap();
-        let bound = bent.on_axis_bound();
+        let bound = bent.on_axis_bound(0.0);
         assert!(bound.mount.is_none(), "{name}: the bound sits straight");
         assert!(
             bound.fingertip_below_tcp_m >= bent.fingertip_below_tcp_m - 1e-12,
@@ -159,5 +159,12 @@ fn on_axis_bound_covers_the_bent_hand() {
         assert!((bound.fingertip_below_tcp_m - (deepest - bent.tcp_length_m)).abs() < 1e-12);
     }
     let straight = GripperProfile::load(repo().join("configs/grippers/G3.yaml")).unwrap();
-    assert_eq!(straight.on_axis_bound(), straight);
+    assert_eq!(straight.on_axis_bound(0.0), straight);
+    // A straight hand on a flange tilted 15 degrees reaches as deep as the same hand tilted 15.
+    let tilted = GripperProfile::load(dir.join("G3-tilt15.yaml")).unwrap();
+    let arriving = straight.on_axis_bound(15.0);
+    assert_eq!(
+        arriving.fingertip_below_tcp_m,
+        tilted.on_axis_bound(0.0).fingertip_below_tcp_m
+    );
 }

@@ -87,7 +87,7 @@ def check(paths: list[Path]) -> CheckReport:
                 p.tcp_length_m,
                 p.max_width_m,
                 p.fingertip_below_tcp_m,
-                Mount(p.mount[0], p.mount[1], p.mount[2]),
+                Mount(p.mount_clock_deg, p.mount_tilt_deg, p.mount_offset_m),
                 p.id,
             )
         )

@@ -71,11 +71,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def check_gripper(given: str) -> GripperCheck:
     from gadp_stack.sim.check import measure
     from gadp_stack.sim.grippers import GripperBuildError
+    from gadp_stack.sim.motion import MountUnreachableError
 
     try:
         profile = load_gripper(given)
         measured = measure(profile)
-    except (ProfileError, GripperBuildError) as e:
+    except (ProfileError, GripperBuildError, MountUnreachableError) as e:
         return GripperCheck(given, None, None, [], error=str(e))
     tolerance = json.loads(profile.to_json())["calibration"]["tolerance_m"]
     quantities = [

@@ -230,6 +230,7 @@ def check_cells(spec: EvalSpec) -> None:
     extent)."""
     from gadp_stack.sim.check import BuildMismatchError, verify_build
     from gadp_stack.sim.grippers import GripperBuildError, build_gripper
+    from gadp_stack.sim.motion import MountUnreachableError
     from gadp_stack.sim.scene import build_scene, check_object_extent
 
     for gripper in spec.grippers:
@@ -240,7 +241,7 @@ def check_cells(spec: EvalSpec) -> None:
             raise EvaluationError(f"--grippers {gripper}: {e}") from e
         try:
             verify_build(profile, scene_for(spec, spec.objects[0]), source=str(path))
-        except (BuildMismatchError, GripperBuildError) as e:
+        except (BuildMismatchError, GripperBuildError, MountUnreachableError) as e:
             raise EvaluationError(f"--grippers {gripper}: {e}") from e
     base = GripperProfile.load(BASE_GRIPPER)
     for obj in spec.objects:  # each object built once, G0 mounted: a mesh off its stated extent

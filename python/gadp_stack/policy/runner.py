@@ -154,7 +154,7 @@ class PolicyRunner:
         )
         # The projection keeps the hand the arm controls out: the mounted TCP frame, held as G0's,
         # or (the mount ablation) a straight bound of the bent hand about the flange axis.
-        hand = cell.profile if cell.features.mount_compensation else cell.profile.on_axis_bound()
+        hand = cell.profile if cell.features.mount_compensation else cell.profile.on_axis_bound(0.0)
         sampler = self._sampler(hand, seed, list(history), cell.constraints())
         descent = GraspDescent.of(sampler) if self.grasp_descent else None
         descents_m, descents_refused = [], 0

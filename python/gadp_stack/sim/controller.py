@@ -43,7 +43,9 @@ class CartesianController:
         self.model = model
         self.site_id = model.site(tcp_site).id
         self.kin = mujoco.MjData(model)
-        self.home_q = np.asarray(arm.home_joints_rad, dtype=float)
+        # The arm's home posture, and the posture the nullspace pulls to (a bent mount's turned home).
+        self.arm_home_q = np.asarray(arm.home_joints_rad, dtype=float)
+        self.home_q = self.arm_home_q.copy()
         self.joint_speed_limit = np.array(arm.joint_speed_limit_rad_s) * JOINT_SPEED_MARGIN
         # The joint servos damp with kv = kp * kv_per_kp: a position servo lags by that times the
         # velocity, which the command leads by.

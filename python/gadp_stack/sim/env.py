@@ -144,21 +144,32 @@ class PandaSim:
         motion.open_fingers(m, d, self.gripper)
         mujoco.mj_forward(m, d)
         self.controller.reset(d.qpos[:7])
-        # Home is a TCP pose: the mounted gripper's TCP starts where G0's did in the demonstrations
-        # (-dh along the tool, which points down), so the policy's first mapped height is theirs.
-        # From the shared joint posture a 13 cm gripper's TCP would start 7 cm higher.
-        start = start_offset + np.array([0.0, 0.0, -self.cell.mapping.height_offset_m])
+        # Set before the start IK, so that a start it refuses is recorded as this episode's.
+        self.stats = EpisodeStats(
+            start_offset_m=tuple(float(v) for v in start_offset),
+            object_pose=(float(object_xy[0]), float(object_xy[1]), float(object_yaw)),
+        )
         if self.turns_mount_back:
             # A bent mount turned back: the mounted TCP frame held as G0's (the flange's at home),
             # starting where G0's TCP was.
             flange = d.site_xpos[self.cell.flange_site]
             home = d.site_xmat[self.cell.flange_site].reshape(3, 3).copy()
-            self.controller.orientation = home
             g0_tcp = flange + home[:, 2] * self.base.tcp_length_m
             start = g0_tcp + start_offset - self.controller.commanded_tcp()
-            motion.ik_to_pose(self.controller, m, d, start, home, np.radians(self.profile.mount[0]))
-        elif start.any():  # kinematic IK to the start, before any physics step
-            motion.ik_to_offset(self.controller, m, d, start)
+            clock = np.radians(self.profile.mount_clock_deg)
+            hand = (
+                f"{self.profile.name} (mount clock_deg {self.profile.mount_clock_deg:g}, tilt_deg "
+                f"{self.profile.mount_tilt_deg:g}, offset_m {list(self.profile.mount_offset_m)})"
+            )
+            motion.ik_to_pose(self.controller, m, d, start, home, clock, hand)
+        else:
+            # Home is a TCP pose: the mounted gripper's TCP starts where G0's did in the
+            # demonstrations (-dh along the tool, which points down), so the policy's first mapped
+            # height is theirs. From the shared joint posture a 13 cm gripper's TCP would start 7 cm
+            # higher.
+            start = start_offset + np.array([0.0, 0.0, -self.cell.mapping.height_offset_m])
+            if start.any():  # kinematic IK to the start, before any physics step
+                motion.ik_to_offset(self.controller, m, d, start)
         d.ctrl[:7] = d.qpos[:7]
         self.target = self.controller.commanded_tcp()
         self._tool_home = self.controller.orientation.copy()
@@ -166,10 +177,6 @@ class PandaSim:
         self.gripper_closed = False
         self._safety = SafetyMonitor()
         self._task = task.PickAndPlace()
-        self.stats = EpisodeStats(
-            start_offset_m=tuple(float(v) for v in start_offset),
-            object_pose=(float(object_xy[0]), float(object_xy[1]), float(object_yaw)),
-        )
         if (
             self.config.scene.obstacles
         ):  # counted only where there are obstacles, so records without keep their keys
@@ -378,11 +385,14 @@ class PandaSim:
         The new cell is built (or taken from the cache) first; if that fails nothing changes."""
         cell: GripperCell = self._cells.cell_for(profile)
         transfer_state(self.cell, cell, self.gripper_closed)
-        bent = self.turns_mount_back
+        old_turned_back = self.turns_mount_back
         self.cell = cell
+        if self.turns_mount_back:  # the arm turns the new hand back, pulled to its turned home
+            clock = np.radians(profile.mount_clock_deg)
+            self.controller.home_q = motion.turned_home(self.controller, self._tool_home, clock)
         # The new hand keeps the commanded yaw, not the measured one; a bent mount on either side
         # of the swap keeps the mounted TCP frame held as G0's.
-        if self.config.tool_yaw or bent or self.turns_mount_back:
+        if self.config.tool_yaw or old_turned_back or self.turns_mount_back:
             self._turn_tool(self.tool_yaw)
         self.data.ctrl[:7] = self.controller.q_des
         # The TCP moved by the length change: re-base the target on the new gripper's TCP.

@@ -89,7 +89,9 @@ def ik_to_offset(
 
 class MountUnreachableError(ValueError):
     """The arm cannot hold a bent mount's TCP frame as G0's at the start pose (a joint at its
-    range): the profile's mount asks for a rotation this arm's wrist does not have."""
+    range): the profile's mount asks for a rotation this arm's wrist does not have. Raised where
+    the emulator resets (so `gadp eval` refuses the gripper before any episode, and `gadp sim
+    check` reports it); the message names the hand."""
 
 
 # A start pose whose orientation or position the IK leaves further off than this is refused.
@@ -103,6 +105,22 @@ def rotation_angle(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arccos(np.clip((np.trace(a.T @ b) - 1.0) / 2.0, -1.0, 1.0)))
 
 
+def turned_home(controller: CartesianController, orientation: np.ndarray, clock_rad: float) -> np.ndarray:
+    """The arm's home posture with its last joint (the flange axis) turned back by a mount's
+    clocking, whichever way leaves the controlled TCP frame nearer `orientation` (by the whole
+    angle: the IK's small-angle error vanishes again at a half turn). The IK alone would spread
+    the turn over the arm's other joints, and a nullspace pull to the unturned home would keep
+    twisting them: this posture is a bent mount's nullspace home, a function of the arm and the
+    mount only, so every episode and every swap into the mount pulls alike."""
+    low, high = controller.q_range[6] + [JOINT_RANGE_MARGIN_RAD, -JOINT_RANGE_MARGIN_RAD]
+    candidates = []
+    for turn in (clock_rad, -clock_rad):
+        q = controller.arm_home_q.copy()
+        q[6] = np.clip(q[6] + turn, low, high)
+        candidates.append((rotation_angle(controller.site_pose(q)[1], orientation), q))
+    return min(candidates, key=lambda c: c[0])[1]
+
+
 def ik_to_pose(
     controller: CartesianController,
     m: mujoco.MjModel,
@@ -110,38 +128,27 @@ def ik_to_pose(
     offset: np.ndarray,
     orientation: np.ndarray,
     clock_rad: float,
+    hand: str,
 ) -> None:
     """`ik_to_offset` with the controlled TCP frame turned to `orientation` (a bent mount's
-    compensation), from the posture whose last joint (the flange axis) turns the clocking back:
-    the IK alone would spread the turn over the arm's other joints. That posture is the
-    controller's nullspace home (set alike each episode), which keeps it. Refuses a pose the
-    arm's joints do not reach (`MountUnreachableError`)."""
+    compensation), from the mount's `turned_home`, which becomes the nullspace home. Refuses a
+    pose the arm's joints do not reach (`MountUnreachableError`, naming `hand`)."""
     target = controller.commanded_tcp() + offset
-    controller.orientation = orientation
-    seeds = []
-    for turn in (clock_rad, -clock_rad):
-        q = controller.q_des.copy()
-        q[6] = np.clip(
-            q[6] + turn, *(controller.q_range[6] + [JOINT_RANGE_MARGIN_RAD, -JOINT_RANGE_MARGIN_RAD])
-        )
-        rot = controller.site_pose(q)[1]
-        seeds.append((rotation_angle(rot, orientation), q))
-    d.qpos[:7] = min(seeds, key=lambda s: s[0])[1]
+    controller.home_q = turned_home(controller, orientation, clock_rad)
+    d.qpos[:7] = controller.home_q
     mujoco.mj_forward(m, d)
     controller.reset(d.qpos[:7])
     controller.orientation = orientation
-    controller.home_q = d.qpos[:7].copy()  # the nullspace pull keeps the turned posture
     ik_to_offset(controller, m, d, target - controller.commanded_tcp())
     pos, rot = controller.site_pose(controller.q_des)
     turn = rotation_angle(rot, orientation)
     miss = float(np.linalg.norm(pos - target))
     if turn > START_IK_TURN_TOLERANCE_RAD or miss > START_IK_POSITION_TOLERANCE_M:
         raise MountUnreachableError(
-            f"the arm cannot hold the mounted TCP as G0's at the start: {np.degrees(turn):.2f} deg and "
-            f"{1e3 * miss:.1f} mm off after the IK (joints {np.round(controller.q_des, 3).tolist()})"
+            f"{hand}: the arm cannot hold the mounted TCP as G0's at the start: {np.degrees(turn):.2f} deg "
+            f"and {1e3 * miss:.1f} mm off after the IK (joints {np.round(controller.q_des, 3).tolist()})"
         )
-    controller.orientation = orientation.copy()
-    controller.home_q = controller.q_des.copy()
+    controller.orientation = orientation.copy()  # the IK's reset took the reached one
 
 
 def open_fingers(m: mujoco.MjModel, d: mujoco.MjData, gripper: GripperBuild) -> None:

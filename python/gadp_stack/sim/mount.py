@@ -11,6 +11,7 @@ from gadp_stack.sim.grippers import ADAPTER_RADIUS_M, GripperBuild
 
 # The plate a bent mount's bracket is drawn as (visual only: the hand's own geoms collide).
 MOUNT_PLATE_HALF_THICKNESS_M = 0.004
+MOUNT_PLATE_MASS_KG = 0.083  # that plate in aluminium (2700 kg/m3)
 
 
 def mount_gripper(
@@ -34,7 +35,7 @@ def mount_gripper(
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
             size=[ADAPTER_RADIUS_M, MOUNT_PLATE_HALF_THICKNESS_M, 0],
             rgba=[0.2, 0.2, 0.22, 1.0],
-            mass=0.05,
+            mass=MOUNT_PLATE_MASS_KG,
             contype=0,
             conaffinity=0,
         )

@@ -284,10 +284,16 @@ class ControllerCore:
         if self.holding():
             return "release"
         tcp_z = float(self.robot.tcp.numpy()[2])
-        # A bent mount arrives as the flange holds it, before the arm turns it back: its fingers
-        # reach as deep as its straight bound's (`on_axis_bound`); a straight hand's bound is itself.
-        bound = new.on_axis_bound()
-        tips_z = tcp_z + self.profile.tcp_length_m - bound.tcp_length_m - bound.fingertip_below_tcp_m
+        # The new hand arrives as the flange holds it now, before the arm turns a bent mount back:
+        # on a flange tilted back by the old hand's mount, its fingers reach as deep as its
+        # straight bound under that tilt (`on_axis_bound`; a straight hand on an untilted flange
+        # is itself). The flange stands the old hand's length above its TCP, less what the old
+        # mount's offset drops under its tilt.
+        old_tilt = self.profile.mount_tilt_deg
+        bound = new.on_axis_bound(old_tilt)
+        drop = np.hypot(*self.profile.mount_offset_m) * abs(np.sin(np.radians(old_tilt)))
+        flange_z = tcp_z + self.profile.tcp_length_m - drop
+        tips_z = flange_z - bound.tcp_length_m - bound.fingertip_below_tcp_m
         return "clearance" if tips_z < self.settings.swap_floor_z_m else ""
 
     def holding(self) -> bool:

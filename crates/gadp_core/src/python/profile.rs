@@ -79,15 +79,23 @@ impl PyGripperProfile {
     fn is_straight(&self) -> bool {
         self.inner.bent_mount().is_none()
     }
-    /// `(clock_deg, tilt_deg, (offset_x_m, offset_y_m))` of the mount (zeros when straight).
+    /// The mount's clocking about the flange axis, degrees (0 when straight).
     #[getter]
-    fn mount(&self) -> (f64, f64, (f64, f64)) {
-        let m = self.inner.mount.clone().unwrap_or(crate::mount::Mount {
-            clock_deg: 0.0,
-            tilt_deg: 0.0,
-            offset_m: [0.0, 0.0],
-        });
-        (m.clock_deg, m.tilt_deg, (m.offset_m[0], m.offset_m[1]))
+    fn mount_clock_deg(&self) -> f64 {
+        self.inner.mount.as_ref().map_or(0.0, |m| m.clock_deg)
+    }
+    /// The mount's tilt of the hand's axis, degrees (0 when straight).
+    #[getter]
+    fn mount_tilt_deg(&self) -> f64 {
+        self.inner.mount.as_ref().map_or(0.0, |m| m.tilt_deg)
+    }
+    /// The mount's offset of the hand off the flange axis, `(x, y)` metres (zeros when straight).
+    #[getter]
+    fn mount_offset_m(&self) -> (f64, f64) {
+        self.inner
+            .mount
+            .as_ref()
+            .map_or((0.0, 0.0), |m| (m.offset_m[0], m.offset_m[1]))
     }
     /// The hand frame in the flange frame: `(position (3,), quaternion (w, x, y, z))`, the
     /// identity when straight.
@@ -110,10 +118,12 @@ impl PyGripperProfile {
         [p.x, p.y, p.z]
     }
     /// The straight hand on the flange axis that bounds this one's fingers and body, as the
-    /// paper's mapping alone (the mount ablation) controls it; a straight profile is itself.
-    fn on_axis_bound(&self) -> Self {
+    /// paper's mapping alone (the mount ablation) controls it, or as it arrives on a flange held
+    /// `flange_tilt_deg` from pointing down; a straight profile on an untilted flange is itself.
+    #[pyo3(signature = (flange_tilt_deg = 0.0))]
+    fn on_axis_bound(&self, flange_tilt_deg: f64) -> Self {
         Self {
-            inner: self.inner.on_axis_bound(),
+            inner: self.inner.on_axis_bound(flange_tilt_deg),
         }
     }
     /// Content id `name@hash`: chunks carry it, and the scheduler refuses chunks for another.
