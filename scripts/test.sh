@@ -11,4 +11,4 @@ echo "== cargo test"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
 echo "== pytest (every tier)"
-.venv/bin/python -m pytest
+.venv/bin/python -m pytest --durations=15  # the slowest named: the suite sits near its 25-minute budget
