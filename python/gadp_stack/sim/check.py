@@ -64,14 +64,18 @@ def calibration_sim(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SC
     return PandaSim(profile, SimConfig(render=False, scene=scene))
 
 
+def flange_frame(sim: PandaSim) -> tuple[np.ndarray, np.ndarray]:
+    """The flange's position and rotation now (world)."""
+    site = sim.cell.flange_site
+    return sim.data.site_xpos[site].copy(), sim.data.site_xmat[site].reshape(3, 3).copy()
+
+
 def hand_frame(sim: PandaSim) -> tuple[np.ndarray, np.ndarray]:
     """The hand's mounting frame now (world): the flange's, or a bent mount's bracket."""
     m, d = sim.model, sim.data
     bracket = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "adapter_mount")
     if bracket < 0:
-        return d.site_xpos[sim.cell.flange_site].copy(), d.site_xmat[sim.cell.flange_site].reshape(
-            3, 3
-        ).copy()
+        return flange_frame(sim)
     return d.xpos[bracket].copy(), d.xmat[bracket].reshape(3, 3).copy()
 
 
@@ -107,8 +111,7 @@ def measure(profile: GripperProfile, scene: SceneConfig = CALIBRATION_SCENE) -> 
 
 
 def _in_flange(sim: PandaSim, points: list[np.ndarray]) -> list[np.ndarray]:
-    d = sim.data
-    flange, rot = d.site_xpos[sim.cell.flange_site], d.site_xmat[sim.cell.flange_site].reshape(3, 3)
+    flange, rot = flange_frame(sim)
     return [(p - flange) @ rot for p in points]
 
 
